@@ -1,0 +1,26 @@
+"""Parameter sets and units at the boundary."""
+
+from headopt.params.sets import (
+    ParameterSet,
+    ParameterSetError,
+    UnknownNameError,
+    available_parameter_sets,
+    data_dir,
+    load_parameter_set,
+    lookup,
+)
+from headopt.params.units import UnitError, closest_name, parse_quantity, to_si
+
+__all__ = [
+    "ParameterSet",
+    "ParameterSetError",
+    "UnknownNameError",
+    "UnitError",
+    "available_parameter_sets",
+    "closest_name",
+    "data_dir",
+    "load_parameter_set",
+    "lookup",
+    "parse_quantity",
+    "to_si",
+]

@@ -1,0 +1,233 @@
+"""Parameter sets: YAML files under ``data/`` holding values with units and citations.
+
+A parameter set file looks like::
+
+    name: paper_reference
+    description: Mean strengths and cutting coefficients of the source paper.
+    citations:
+      paper: "Modelling and simulation of an harvester head mechanism, Table 2"
+    parameters:
+      cutting_coefficient_x: {value: 7.76 N/mm^2, unit: Pa, citation: paper}
+      species:                       # groups nest; keys flatten to "species.white_oak..."
+        white_oak:
+          specific_gravity: {value: 0.60, unit: "1", citation: wood_handbook}
+
+Every leaf has ``value`` (a quantity string or number), ``unit`` (the SI unit it
+converts to: ``m``, ``Pa``, ``N/m``, ``kg/m^3``, ``1``...) and ``citation`` (a key of
+``citations``). Values are converted to SI once, when the file is read.
+Asking for an unknown name raises :class:`UnknownNameError` naming the closest one.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from headopt.params.units import UnitError, closest_name, parse_quantity
+
+__all__ = [
+    "UnknownNameError",
+    "ParameterSetError",
+    "ParameterSet",
+    "data_dir",
+    "available_parameter_sets",
+    "load_parameter_set",
+    "lookup",
+]
+
+
+class UnknownNameError(KeyError):
+    """An unknown or misspelt name; the message names the closest valid one."""
+
+    def __init__(self, kind: str, name: str, valid) -> None:
+        valid = sorted(valid)
+        best = closest_name(name, valid)
+        hint = f"; did you mean {best!r}?" if best else ""
+        shown = ", ".join(valid[:30]) + (" ..." if len(valid) > 30 else "")
+        self.message = f"unknown {kind} {name!r}{hint} (valid: {shown})"
+        self.closest = best
+        super().__init__(self.message)
+
+    def __str__(self) -> str:  # KeyError would repr() the message
+        return self.message
+
+
+class ParameterSetError(ValueError):
+    """A parameter set file is malformed; lists every problem found."""
+
+
+def data_dir() -> Path:
+    """Return the project's ``data/`` folder (``HEADOPT_DATA`` overrides)."""
+    env = os.environ.get("HEADOPT_DATA")
+    if env:
+        return Path(env)
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        candidate = parent / "data"
+        if (candidate / "parameters").is_dir():
+            return candidate
+    raise FileNotFoundError("cannot find headopt's data/ folder; set HEADOPT_DATA")
+
+
+def _parameters_dir() -> Path:
+    return data_dir() / "parameters"
+
+
+def available_parameter_sets() -> list[str]:
+    """Names of the parameter sets shipped in ``data/parameters``."""
+    return sorted(p.stem for p in _parameters_dir().glob("*.yaml"))
+
+
+@dataclass(frozen=True)
+class ParameterSet(Mapping[str, float]):
+    """A flat, read-only map of parameter name to SI value, with units and citations."""
+
+    name: str
+    data: dict[str, float]
+    units: dict[str, str]
+    citation_keys: dict[str, str]
+    citations: dict[str, str]
+    description: str = ""
+    source: str = ""
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def __getitem__(self, key: str) -> float:
+        try:
+            return self.data[key]
+        except KeyError:
+            raise UnknownNameError(f"parameter in set {self.name!r}", key, self.data) from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.data)
+
+    def __len__(self) -> int:
+        return len(self.data)
+
+    def group(self, prefix: str) -> dict[str, float]:
+        """Return the parameters under ``prefix.`` with the prefix removed."""
+        pre = prefix.rstrip(".") + "."
+        out = {k[len(pre):]: v for k, v in self.data.items() if k.startswith(pre)}
+        if not out:
+            groups = {k.split(".")[0] for k in self.data if "." in k}
+            groups |= {".".join(k.split(".")[:2]) for k in self.data if k.count(".") >= 2}
+            raise UnknownNameError(f"group in set {self.name!r}", prefix, groups)
+        return out
+
+    def citation_of(self, key: str) -> str:
+        """Full citation text of a parameter."""
+        self[key]
+        return self.citations.get(self.citation_keys.get(key, ""), "")
+
+    def with_overrides(self, overrides: Mapping[str, float]) -> ParameterSet:
+        """Return a copy with some SI values replaced (names must exist)."""
+        new = dict(self.data)
+        for k, v in overrides.items():
+            self[k]
+            new[k] = float(v)
+        return ParameterSet(self.name, new, dict(self.units), dict(self.citation_keys),
+                            dict(self.citations), self.description, self.source,
+                            dict(self.extra))
+
+
+def _is_leaf(node: Any) -> bool:
+    return isinstance(node, Mapping) and "value" in node
+
+
+def _flatten(node: Mapping, prefix: str, out: dict, problems: list[str], where: str,
+             citations: Mapping[str, str]) -> None:
+    for key, item in node.items():
+        name = f"{prefix}{key}"
+        if _is_leaf(item):
+            unknown = set(item) - {"value", "unit", "citation", "description", "note"}
+            if unknown:
+                problems.append(f"{where}: parameters.{name}: unknown field(s) {sorted(unknown)}; "
+                                "expected value, unit, citation, description, note")
+            unit = item.get("unit")
+            if unit is None:
+                problems.append(f"{where}: parameters.{name}: missing 'unit' (the SI unit)")
+                continue
+            cite = item.get("citation")
+            if cite is None:
+                problems.append(f"{where}: parameters.{name}: missing 'citation'")
+            elif cite not in citations:
+                best = closest_name(str(cite), citations)
+                hint = f" (did you mean {best!r}?)" if best else ""
+                problems.append(f"{where}: parameters.{name}: citation {cite!r} is not a key of "
+                                f"'citations'{hint}")
+            try:
+                value = parse_quantity(item["value"], str(unit),
+                                       where=f"{where}: parameters.{name}",
+                                       allow_bare=False)
+            except UnitError as exc:
+                problems.append(str(exc))
+                continue
+            out[name] = (value, str(unit), str(cite))
+        elif isinstance(item, Mapping):
+            _flatten(item, f"{name}.", out, problems, where, citations)
+        else:
+            problems.append(f"{where}: parameters.{name}: expected a mapping with value/unit/"
+                            f"citation, got {item!r}")
+
+
+def load_parameter_set(name_or_path: str | os.PathLike) -> ParameterSet:
+    """Load a parameter set by name (from ``data/parameters``) or by file path.
+
+    Raises
+    ------
+    UnknownNameError
+        If no set of that name exists (names the closest).
+    ParameterSetError
+        If the file is malformed (every problem listed at once).
+    """
+    path = Path(name_or_path)
+    if path.suffix not in (".yaml", ".yml"):
+        names = available_parameter_sets()
+        if str(name_or_path) not in names:
+            raise UnknownNameError("parameter set", str(name_or_path), names)
+        path = _parameters_dir() / f"{name_or_path}.yaml"
+    with open(path, encoding="utf-8") as fh:
+        doc = yaml.safe_load(fh)
+    where = str(path)
+    problems: list[str] = []
+    if not isinstance(doc, Mapping):
+        raise ParameterSetError(f"{where}: expected a mapping at top level")
+    allowed = {"name", "description", "citations", "parameters", "extra", "generated"}
+    for key in set(doc) - allowed:
+        best = closest_name(str(key), allowed)
+        problems.append(f"{where}: unknown top-level key {key!r}"
+                        + (f" (did you mean {best!r}?)" if best else ""))
+    citations = doc.get("citations") or {}
+    if not isinstance(citations, Mapping):
+        problems.append(f"{where}: 'citations' must map keys to citation texts")
+        citations = {}
+    params = doc.get("parameters")
+    flat: dict[str, tuple[float, str, str]] = {}
+    if not isinstance(params, Mapping):
+        problems.append(f"{where}: 'parameters' must be a mapping")
+    else:
+        _flatten(params, "", flat, problems, where, citations)
+    if problems:
+        raise ParameterSetError("\n".join(problems))
+    return ParameterSet(
+        name=str(doc.get("name", path.stem)),
+        data={k: v[0] for k, v in flat.items()},
+        units={k: v[1] for k, v in flat.items()},
+        citation_keys={k: v[2] for k, v in flat.items()},
+        citations={str(k): str(v) for k, v in citations.items()},
+        description=str(doc.get("description", "")),
+        source=where,
+        extra=dict(doc.get("extra") or {}),
+    )
+
+
+def lookup(mapping: Mapping[str, Any], key: str, kind: str = "name") -> Any:
+    """``mapping[key]``, raising :class:`UnknownNameError` with the closest key."""
+    try:
+        return mapping[key]
+    except KeyError:
+        raise UnknownNameError(kind, key, mapping) from None
