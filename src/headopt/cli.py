@@ -1,0 +1,71 @@
+"""The ``headopt`` command line: a thin layer over the library.
+
+Each sub-command lives beside the library code it calls, in a module that defines
+``register(subparsers)``; that function adds a parser whose ``handler`` default is a
+callable ``handler(args) -> int``. This file only collects them, so every command is
+a library call a notebook can make the same way.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+import headopt
+
+# module path of each command group, in the order shown by --help
+COMMAND_MODULES = [
+    "headopt.study.commands",  # run, validate, report
+    "headopt.trees.commands",  # tree
+    "headopt.sim.commands",  # simulate
+    "headopt.calibration.commands",  # calibrate
+    "headopt.report.cadh_commands",  # cadh-map
+    "headopt.bench_commands",  # bench
+]
+
+
+class CommandError(Exception):
+    """An error a command reports on stderr with a non-zero exit code."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Build the argument parser with every available sub-command."""
+    parser = argparse.ArgumentParser(
+        prog="headopt",
+        description="Design optimisation and uncertainty quantification of harvester heads.",
+    )
+    parser.add_argument("--version", action="version", version=f"headopt {headopt.__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name is not None and name.startswith(exc.name):
+                continue  # that command group is not built yet
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    handler = getattr(args, "handler", None)
+    if handler is None:
+        parser.print_help(sys.stderr)
+        return 2
+    try:
+        return int(handler(args) or 0)
+    except CommandError as exc:
+        print(f"headopt {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+    except (ValueError, KeyError, FileNotFoundError) as exc:
+        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        print(f"headopt {args.command}: error: {msg}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
