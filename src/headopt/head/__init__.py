@@ -1,0 +1,1 @@
+"""headopt.head."""
