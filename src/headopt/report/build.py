@@ -1,0 +1,204 @@
+"""Write a report folder (figures, results, summary, manifest, HTML) and rebuild it.
+
+Layout of a report folder::
+
+    report.html              self-contained page (figures embedded)
+    summary.json             headline numbers
+    manifest.json            provenance: study hash, seed, versions, timings, host
+    study.yaml               the study file as given
+    report.json              what the page shows (titles, warnings, references, lists)
+    figures/<name>.png|svg   every figure
+    results/<name>.parquet|csv  every table
+
+:func:`rebuild_report` rewrites ``report.html`` from the stored files alone.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from headopt.report.html import render_report_html
+
+__all__ = ["write_report", "rebuild_report", "save_figure", "safe_file_stem", "json_safe",
+           "REPORT_FILES"]
+
+REPORT_FILES = ("report.html", "summary.json", "manifest.json", "study.yaml", "report.json")
+_STEM = re.compile(r"[^A-Za-z0-9_-]+")
+
+
+def safe_file_stem(name: str) -> str:
+    """A file stem made only of letters, digits, ``_`` and ``-`` (never a path)."""
+    stem = _STEM.sub("_", str(name)).strip("_")
+    return stem[:80] or "item"
+
+
+def json_safe(value: Any, where: str = "", problems: list[str] | None = None) -> Any:
+    """Convert numpy scalars/arrays to JSON types; NaN/inf become None and are recorded.
+
+    Parameters
+    ----------
+    value : Any
+        Nested dicts/lists of numbers and text.
+    where : str
+        Path of ``value`` (for the problem list).
+    problems : list, optional
+        Receives a message for every non-finite number replaced by None.
+
+    Returns
+    -------
+    Any
+    """
+    if isinstance(value, Mapping):
+        return {str(k): json_safe(v, f"{where}.{k}" if where else str(k), problems)
+                for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v, f"{where}[{i}]", problems) for i, v in enumerate(value)]
+    if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):
+        return json_safe(value.tolist(), where, problems)
+    if isinstance(value, bool) or value is None or isinstance(value, (str, int)):
+        return value
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            if problems is not None:
+                problems.append(f"summary value {where} is {value}; stored as null")
+            return None
+        return value
+    return str(value)
+
+
+def save_figure(figure: Any, folder: Path, name: str) -> list[str]:
+    """Save a matplotlib figure as PNG and SVG; return the relative file names."""
+    folder.mkdir(parents=True, exist_ok=True)
+    stem = safe_file_stem(name)
+    files = []
+    for ext in ("png", "svg"):
+        target = folder / f"{stem}.{ext}"
+        figure.savefig(target, dpi=110, bbox_inches="tight", metadata=_fig_metadata(ext))
+        files.append(f"{folder.name}/{stem}.{ext}")
+    return files
+
+
+def _fig_metadata(ext: str) -> dict:
+    # fixed metadata so the same figure gives the same bytes
+    if ext == "svg":
+        return {"Date": None}
+    return {"Software": None}
+
+
+def _write_json(path: Path, data: Any) -> None:
+    path.write_text(json.dumps(data, indent=2, sort_keys=False, allow_nan=False) + "\n",
+                    encoding="utf-8")
+
+
+def write_report(folder: str | Path, *, title: str, description: str, kind: str,
+                 study_text: str, tables: Mapping[str, pd.DataFrame],
+                 figures: Mapping[str, Any], summary: Mapping[str, Any],
+                 warnings: Sequence[str], references: Sequence[str], notes: Sequence[str],
+                 manifest: Mapping[str, Any]) -> Path:
+    """Write every report file into ``folder`` and return the path of ``report.html``.
+
+    Parameters
+    ----------
+    folder : str or Path
+        Report folder (created if needed).
+    title, description, kind : str
+        Study name, description and kind.
+    study_text : str
+        The study file text (echoed).
+    tables : mapping
+        Name -> DataFrame, written as parquet and CSV.
+    figures : mapping
+        Name -> matplotlib Figure, written as PNG and SVG (then closed).
+    summary : mapping
+        Headline numbers (``summary.json``).
+    warnings, references, notes : sequence of str
+        Report sections.
+    manifest : mapping
+        Provenance (``manifest.json``).
+
+    Returns
+    -------
+    Path
+    """
+    import matplotlib.pyplot as plt
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    warnings = list(warnings)
+    figure_files: dict[str, list[str]] = {}
+    for name, fig in figures.items():
+        figure_files[name] = save_figure(fig, folder / "figures", name)
+        plt.close(fig)
+    table_files: dict[str, list[str]] = {}
+    results = folder / "results"
+    results.mkdir(exist_ok=True)
+    for name, frame in tables.items():
+        stem = safe_file_stem(name)
+        frame = frame.reset_index(drop=True)
+        frame.to_parquet(results / f"{stem}.parquet", index=False)
+        frame.to_csv(results / f"{stem}.csv", index=False)
+        table_files[name] = [f"results/{stem}.parquet", f"results/{stem}.csv"]
+    summary_clean = json_safe(dict(summary), "", warnings)
+    _write_json(folder / "summary.json", summary_clean)
+    _write_json(folder / "manifest.json", json_safe(dict(manifest)))
+    (folder / "study.yaml").write_text(study_text, encoding="utf-8")
+    meta = {"title": title, "description": description, "kind": kind,
+            "warnings": warnings, "references": list(references), "notes": list(notes),
+            "tables": table_files, "figures": figure_files}
+    _write_json(folder / "report.json", meta)
+    return rebuild_report(folder)
+
+
+def rebuild_report(folder: str | Path) -> Path:
+    """Rewrite ``report.html`` of a report folder from its stored files.
+
+    Parameters
+    ----------
+    folder : str or Path
+        A folder written by :func:`write_report`.
+
+    Returns
+    -------
+    Path
+        The rewritten ``report.html``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the folder lacks a stored file the page needs (named in the message).
+    """
+    folder = Path(folder)
+    needed = ["report.json", "summary.json", "manifest.json", "study.yaml"]
+    missing = [n for n in needed if not (folder / n).is_file()]
+    if missing:
+        raise FileNotFoundError(f"{folder}: not a headopt report folder (missing "
+                                f"{', '.join(missing)})")
+    meta = json.loads((folder / "report.json").read_text(encoding="utf-8"))
+    summary = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
+    manifest = json.loads((folder / "manifest.json").read_text(encoding="utf-8"))
+    tables = {}
+    for name, files in meta["tables"].items():
+        parquet = [f for f in files if f.endswith(".parquet")][0]
+        tables[name] = pd.read_parquet(folder / parquet)
+    figures = {}
+    for name, files in meta["figures"].items():
+        png = [f for f in files if f.endswith(".png")][0]
+        figures[name] = (folder / png).read_bytes()
+    page = render_report_html(
+        title=meta["title"], description=meta["description"], kind=meta["kind"],
+        study_text=(folder / "study.yaml").read_text(encoding="utf-8"), summary=summary,
+        tables=tables, table_files=meta["tables"], figures=figures,
+        figure_files=meta["figures"], warnings=meta["warnings"],
+        references=meta["references"], notes=meta["notes"], manifest=manifest)
+    target = folder / "report.html"
+    tmp = folder / "report.html.tmp"
+    tmp.write_text(page, encoding="utf-8")
+    tmp.replace(target)
+    return target

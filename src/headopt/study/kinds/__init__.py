@@ -1,0 +1,117 @@
+"""One module per study kind; each dispatches to the library layer that owns the science.
+
+A kind module defines ``REQUIRES`` (the ``"module:attribute"`` names of the layer API it
+calls), ``check(study, doc) -> list[Problem]`` (kind-specific validation, no side
+effects) and ``run(study, ctx) -> KindResult``. A kind whose layer is not built fails
+validation with ``not available: <layer> is not built``; it never fakes results.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from headopt.study.errors import Problem
+from headopt.study.schema import Study
+from headopt.study.yamlio import YamlDocument
+
+__all__ = ["KindResult", "RunContext", "KIND_MODULES", "check_kind", "run_kind",
+           "missing_requirements", "kind_module"]
+
+KIND_MODULES = {
+    "cadh_map": "headopt.study.kinds.cadh_map",
+    "simulation": "headopt.study.kinds.simulation",
+    "design_comparison": "headopt.study.kinds.simulation",
+    "monte_carlo": "headopt.study.kinds.sensitivity",
+    "sobol": "headopt.study.kinds.sensitivity",
+    "morris": "headopt.study.kinds.sensitivity",
+    "optimisation": "headopt.study.kinds.optimisation",
+    "robust_optimisation": "headopt.study.kinds.optimisation",
+}
+
+
+@dataclass
+class RunContext:
+    """What a running kind may use.
+
+    Attributes
+    ----------
+    workdir : Path
+        The temporary report folder (renamed into place when the run succeeds).
+    store_dir : Path
+        Folder for the UQ layer's results store (kept across interrupted runs).
+    progress : callable
+        ``progress(message)`` reports progress to the user.
+    """
+
+    workdir: Path
+    store_dir: Path
+    progress: Callable[[str], None]
+
+
+@dataclass
+class KindResult:
+    """What a study kind hands to the report.
+
+    Attributes
+    ----------
+    tables : dict
+        Name -> pandas DataFrame (written as parquet and CSV, shown in the report).
+    figures : dict
+        Name -> matplotlib Figure (written as PNG and SVG, embedded in the report).
+    summary : dict
+        Headline numbers (JSON-serialisable) for ``summary.json``.
+    warnings : list
+        Messages the report shows prominently (failed samples, non-converged indices).
+    references : list
+        Citations of the models used.
+    notes : list
+        Short explanatory paragraphs for the report.
+    """
+
+    tables: dict[str, Any] = field(default_factory=dict)
+    figures: dict[str, Any] = field(default_factory=dict)
+    summary: dict[str, Any] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
+    references: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+
+def kind_module(kind: str):
+    """Import the module of a study kind."""
+    return importlib.import_module(KIND_MODULES[kind])
+
+
+def missing_requirements(requires: list[str]) -> list[str]:
+    """The ``module:attribute`` requirements that cannot be imported."""
+    missing = []
+    for item in requires:
+        module_name, _, attr = item.partition(":")
+        try:
+            module = importlib.import_module(module_name)
+        except ImportError:
+            missing.append(item)
+            continue
+        if attr and not hasattr(module, attr):
+            missing.append(item)
+    return missing
+
+
+def check_kind(study: Study, doc: YamlDocument) -> list[Problem]:
+    """Kind-specific validation, including whether the layers it needs are built."""
+    module = kind_module(study.kind)
+    missing = missing_requirements(module.requires(study))
+    if missing:
+        layers = sorted({m.partition(":")[0] for m in missing})
+        return [Problem(("kind",), f"study kind {study.kind!r} is not available: "
+                        f"{', '.join(layers)} is not built (missing {', '.join(missing)})",
+                        "a kind whose layer is installed", doc.line_of(("kind",)))]
+    return list(module.check(study, doc))
+
+
+def run_kind(study: Study, ctx: RunContext) -> KindResult:
+    """Run a validated study through the module of its kind."""
+    return kind_module(study.kind).run(study, ctx)
