@@ -143,6 +143,20 @@ def _mle(family: str, x: np.ndarray) -> dict[str, float]:
     raise ValueError(f"unknown family {family!r}; expected one of {CANDIDATE_FAMILIES}")
 
 
+def _moments(family: str, p: dict[str, float]) -> tuple[float, float]:
+    """Closed-form mean and standard deviation of a fitted family."""
+    if family == "norm":
+        return p["loc"], p["scale"]
+    if family == "lognorm":
+        m = p["scale"] * np.exp(p["s"] ** 2 / 2)
+        return float(m), float(m * np.sqrt(np.expm1(p["s"] ** 2)))
+    if family == "gamma":
+        return p["a"] * p["scale"], float(np.sqrt(p["a"]) * p["scale"])
+    g1 = special.gamma(1 + 1 / p["c"])
+    g2 = special.gamma(1 + 2 / p["c"])
+    return float(p["scale"] * g1), float(p["scale"] * np.sqrt(g2 - g1**2))
+
+
 def anderson_darling_statistic(x: np.ndarray, cdf) -> float:
     """Anderson-Darling A^2 of a sample against a fully specified CDF.
 
@@ -260,10 +274,8 @@ def bootstrap_fit(x: Sequence[float], family: str, n_boot: int, seed: int,
     for b in range(n_boot):
         sample = arr[idx[b]]
         p = _mle(family, sample)
-        d = getattr(stats, family)(**p)
         reps[b, :-2] = [p[k] for k in _PARAM_NAMES[family]]
-        reps[b, -2] = d.mean()
-        reps[b, -1] = d.std()
+        reps[b, -2:] = _moments(family, p)
     alpha = (1 - level) / 2
     lo = np.quantile(reps, alpha, axis=0)
     hi = np.quantile(reps, 1 - alpha, axis=0)
