@@ -73,15 +73,16 @@ def _quantity(unit: str):
 
 def _positive(value: float) -> float:
     if not value > 0:
-        raise PydanticCustomError("positive", "must be positive, got {value} (SI)",
-                                  {"value": value, "expected": "a value > 0"})
+        raise PydanticCustomError("positive", "must be positive, got {value} in SI units",
+                                  {"value": f"{value:.6g}", "expected": "a value > 0"})
     return value
 
 
 def _non_negative(value: float) -> float:
     if not value >= 0:
-        raise PydanticCustomError("non_negative", "must not be negative, got {value} (SI)",
-                                  {"value": value, "expected": "a value >= 0"})
+        raise PydanticCustomError("non_negative",
+                                  "must not be negative, got {value} in SI units",
+                                  {"value": f"{value:.6g}", "expected": "a value >= 0"})
     return value
 
 

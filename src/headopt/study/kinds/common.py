@@ -1,0 +1,57 @@
+"""Checks and helpers shared by the study kinds."""
+
+from __future__ import annotations
+
+from headopt.params import (
+    ParameterSet,
+    ParameterSetError,
+    UnitError,
+    UnknownNameError,
+    load_parameter_set,
+    parse_quantity,
+)
+from headopt.study.errors import Problem
+from headopt.study.schema import SetRef, Study
+from headopt.study.yamlio import YamlDocument
+
+__all__ = ["check_parameter_ref", "material_parameters", "PAPER_REFERENCE"]
+
+PAPER_REFERENCE = ("Modelling and simulation of an harvester head mechanism (ECOMEF project): "
+                   "spike contact areas (Eq. 1-2), equivalent adhesion coefficient (Fig. 10-11), "
+                   "delimbing law (Eq. 3-4, Table 2), simulation of the reference head "
+                   "(Fig. 16-17).")
+
+
+def check_parameter_ref(ref: SetRef, path: tuple, doc: YamlDocument) -> list[Problem]:
+    """Problems of a parameter-set reference: unknown set, unknown override, wrong unit."""
+    try:
+        pset = load_parameter_set(ref.set)
+    except UnknownNameError as exc:
+        return [Problem((*path, "set"), str(exc), "the name of a set in data/parameters",
+                        doc.line_of((*path, "set")))]
+    except ParameterSetError as exc:
+        return [Problem((*path, "set"), f"parameter set is malformed: {exc}", "",
+                        doc.line_of((*path, "set")))]
+    problems = []
+    for key, value in ref.overrides.items():
+        where = (*path, "overrides", key)
+        if key not in pset.data:
+            problems.append(Problem(where, str(UnknownNameError(
+                f"parameter of set {pset.name!r}", key, pset.data)), "", doc.line_of(where)))
+            continue
+        unit = pset.units[key]
+        try:
+            parse_quantity(value, unit, where="", allow_bare=False)
+        except UnitError as exc:
+            problems.append(Problem(where, str(exc).lstrip(": "), f"a quantity in {unit}",
+                                    doc.line_of(where)))
+    return problems
+
+
+def material_parameters(study: Study) -> ParameterSet:
+    """The study's material parameter set with its overrides applied (SI)."""
+    ref = study.parameters
+    pset = load_parameter_set(ref.set)
+    values = {k: parse_quantity(v, pset.units[k], where=f"parameters.overrides.{k}")
+              for k, v in ref.overrides.items()}
+    return pset.with_overrides(values)
