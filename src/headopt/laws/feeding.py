@@ -1,0 +1,1059 @@
+"""Spiked feed roller against a trunk: spike areas, roller contact, c_adh (paper §2.1).
+
+The spike solid
+---------------
+A spike is a steel rod of diameter ``Φs`` (radius ``R = Φs/2``) standing ``hs`` proud of
+the roller drum, its tip made by two oblique plane cuts. In the spike frame the axis is
+``z`` (radial, ``z = 0`` on the drum, ``z = hs`` at the tip), ``x`` is the feed direction
+and ``y`` the lateral direction (along the roller axis). With ``t1 = tan φ1`` and
+``t2 = tan φ2`` (``φ1`` front cut angle, ``φ2`` back cut angle, both measured from the
+rod's cross-section plane) the solid is::
+
+    x² + y² ≤ R²,   0 ≤ z ≤ hs,
+    z ≤ hs − t1·(x + R)            (front cut: an elliptical face from the tip edge x = −R)
+    z ≤ hs − a_f − t2·x            (back cut: a steeper bevel from the rod axis x = 0)
+
+with ``a_f = R·t1`` the radial drop of the front face between the tip (``x = −R``) and
+the rod axis. The back cut passes through the line ``x = 0, z = hs − a_f`` of the front
+face and is active only for ``x > 0`` (it requires ``φ2 ≥ φ1``; ``φ2 = φ1`` means a single
+cut). Admissible angles: ``0 < φ1 ≤ φ2 < π/2`` and ``a_f ≤ hs`` (the front face must not
+reach the drum before the axis).
+
+Closed forms (exact for this solid, penetration depth ``h`` measured along the axis from
+the tip, the trunk surface taken as a plane normal to the spike axis):
+
+* Frontal area (projection along x, Eq. 1). The silhouette seen along x is a rectangle
+  ``Φs × (hs − a_f)`` under a half-ellipse of semi-axes ``R`` (lateral) and ``a_f``
+  (radial); the back cut lies at ``x ≥ 0`` and never reaches the silhouette edge
+  ``x = −sqrt(R² − y²)``. The embedded part ``z ≥ hs − h`` projects to the cap of that
+  half-ellipse beyond the chord at ``a'_f = a_f − h`` from its centre, plus the shank
+  rectangle ``Φs·a_r`` with ``a_r = h − a_f`` once ``h > a_f``::
+
+      A_f = [Φs·max(h − a_f, 0) + (a_f·Φs/4)(π − r_f − sin r_f)]·cos θ_r,
+      r_f = 2 arcsin(max(a_f − h, 0)/a_f).
+
+* Transverse area (projection along z, Eq. 2). The top of the solid falls monotonically
+  with x, so the embedded part projects onto the disc cut by a chord ``x = X(h)``::
+
+      X(h) = h/t1 − R              for h ≤ a_f   (chord on the front face)
+      X(h) = (h − a_f)/t2          for h > a_f   (chord on the back face)
+      A_t = (R²/2)(π + r_t + sin r_t),  r_t = 2 arcsin(clip(X/R, −1, 1))
+
+  (the disc minus the cap beyond the chord: Eq. 2 with ``a_t = b_t = R``).
+
+Both are exact where the trunk surface over the spike's footprint is a plane normal to the
+spike axis. On the roller the trunk is a cylinder and the rows are tilted; the model of the
+paper (used here) takes each spike's depth at its axis, ``h_i = h0 − clearance_i``, and
+projects with ``cos θ``. :mod:`headopt.geometry.stud_areas` measures the error of that
+approximation against a boolean of the real solids.
+
+Non-smooth points (for gradient-based use): ``A_f`` and ``A_t`` are C¹ at ``h = 0``
+(they grow like ``h^{3/2}``); ``A_f`` is C¹ at ``h = a_f`` and has a kink at ``h = hs``
+(depth capped); ``A_t`` has a kink where the chord moves from the front to the back face
+(``h = a_f``) and where it leaves the disc (``X = R``). The lateral clearance has a kink
+where a spike leaves the trunk (``|y| = r_t``). Arguments of ``arcsin`` and ``sqrt`` are
+kept strictly inside their domains (clipped ``1e-12`` inside), and end values are selected
+with :func:`~headopt.laws.backend.where`, so neither value nor CasADi derivative is ever NaN.
+
+Roller contact
+--------------
+``N_r`` rows at angles ``θ_k = phase + 2πk/N_r`` from the contact normal; rows with even
+``k`` (the paper's odd rows: 1st, 3rd, ...) carry ``n_a = spikes_per_row_odd`` spikes,
+the others ``n_b = spikes_per_row_even``, at lateral offsets ``y = (i − (n − 1)/2)·p``
+with pitch ``p = (W − Φs)/(max(n_a, n_b) − 1)``: a staggered pattern when the counts
+differ by one, the outer spikes flush with the roller's width. The reference depth ``h0``
+is the depth of a spike tip at ``y = 0`` on the contact normal (the centre spike of an odd
+row when ``phase = 0``). Spike ``(k, i)`` penetrates ::
+
+    h_i = h0 − (r_t − sqrt(r_t² − y_i²)) − (D_r/2 + hs)(1 − cos θ_k)
+
+(lateral clearance from the trunk's curvature, rotational clearance of the tip of its row).
+Clamp equilibrium ``F_s = σ⊥·Σ A_t(h_i)·cos θ_k`` (areas projected on the clamp
+direction) fixes ``h0``; ``F_e,max = σ//·Σ A_f(h_i)·cos θ_k``; ``c_adh = F_e,max/F_s``.
+
+Roller body contact: at ``h0 = hs`` the drum touches the trunk on the contact normal.
+The spikes alone carry at most ``σ⊥·ΣA_t(hs)`` (:func:`spike_clamp_capacity`). A larger
+clamp force either raises :class:`SpikeOverloadError` (``on_overload="raise"``, the
+default of the single-design functions) or is accepted with ``h0 = hs`` and the excess
+carried by the drum, which is assumed to transmit no feed force
+(``on_overload="saturate"``, the default of the batch route, which flags it).
+
+References
+----------
+.. [1] Modelling and simulation of an harvester head mechanism (ECOMEF project), §2.1,
+   Eq. 1-2, Figs. 3, 5, 6, 10, 11.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from headopt.laws import backend as bk
+
+__all__ = [
+    "SpikeOverloadError",
+    "StudAreaTable",
+    "RollerGeometry",
+    "FeedingBatch",
+    "front_face_drop",
+    "spike_frontal_area",
+    "spike_transverse_area",
+    "spike_transverse_area_slope",
+    "roller_layout",
+    "roller_spike_depths",
+    "roller_contact_areas",
+    "spike_clamp_capacity",
+    "reference_depth_for_clamp",
+    "max_feed_force",
+    "adhesion_coefficient",
+    "adhesion_coefficient_batch",
+]
+
+# distance kept from the end points of arcsin/sqrt domains (relative), see module doc
+_DOMAIN_MARGIN = 1e-12
+
+
+class SpikeOverloadError(ValueError):
+    """The clamp force exceeds what the spikes can carry before the drum touches."""
+
+
+# ---------------------------------------------------------------------------
+# validation
+# ---------------------------------------------------------------------------
+
+
+def _check_spike(spike_diameter, spike_height, front_cut_angle, back_cut_angle) -> None:
+    bk.require_positive("spike_diameter", spike_diameter)
+    bk.require_positive("spike_height", spike_height)
+    bk.require_in_range("front_cut_angle", front_cut_angle, 0.0, np.pi / 2)
+    bk.require_in_range("back_cut_angle", back_cut_angle, 0.0, np.pi / 2)
+    if bk.is_symbolic(spike_diameter, spike_height, front_cut_angle, back_cut_angle):
+        return
+    phi1 = np.asarray(front_cut_angle, dtype=float)
+    phi2 = np.asarray(back_cut_angle, dtype=float)
+    if np.any(phi1 <= 0) or np.any(phi1 >= np.pi / 2):
+        raise ValueError(f"front_cut_angle must lie in (0, pi/2) rad, got {front_cut_angle!r}")
+    if np.any(phi2 >= np.pi / 2):
+        raise ValueError(f"back_cut_angle must be < pi/2 rad, got {back_cut_angle!r}")
+    if np.any(phi2 < phi1):
+        raise ValueError(f"back_cut_angle ({back_cut_angle!r}) must be >= front_cut_angle "
+                         f"({front_cut_angle!r}): a shallower back cut would not cut the rod")
+    drop = 0.5 * np.asarray(spike_diameter, dtype=float) * np.tan(phi1)
+    if np.any(drop > np.asarray(spike_height, dtype=float) * (1 + 1e-12)):
+        raise ValueError(
+            "front_cut_angle too steep for the spike: the front face drop "
+            f"(spike_diameter/2)*tan(front_cut_angle) = {drop!r} m exceeds spike_height "
+            f"{spike_height!r} m")
+
+
+def _check_depth(depth, spike_height) -> None:
+    if bk.is_symbolic(depth, spike_height):
+        return
+    d = np.asarray(depth, dtype=float)
+    if not np.all(np.isfinite(d)):
+        raise ValueError(f"depth must be finite, got {depth!r}")
+    if np.any(d > np.asarray(spike_height, dtype=float) * (1 + 1e-12)):
+        raise ValueError(f"depth {depth!r} m is beyond the spike (spike_height "
+                         f"{spike_height!r} m): the roller body would be in the trunk")
+
+
+# ---------------------------------------------------------------------------
+# single spike: backend-neutral cores (no validation)
+# ---------------------------------------------------------------------------
+
+
+def front_face_drop(spike_diameter, front_cut_angle):
+    """Radial drop ``a_f`` of the front cut face from the tip to the rod axis.
+
+    Parameters
+    ----------
+    spike_diameter : float or array or casadi.SX
+        Rod diameter Φs [m].
+    front_cut_angle : float or array or casadi.SX
+        Front cut angle φ1 from the rod's cross-section plane [rad].
+
+    Returns
+    -------
+    float or array or casadi.SX
+        ``a_f = (Φs/2)·tan φ1`` [m], the radial semi-axis of the frontal half-ellipse.
+    """
+    return 0.5 * spike_diameter * bk.tan(front_cut_angle)
+
+
+def _frontal_core(h, R, hs, t1):
+    a_f = R * t1
+    hc = bk.fmin(h, hs)
+    u = bk.clip((a_f - hc) / a_f, 0.0, 1.0 - _DOMAIN_MARGIN)
+    cap = a_f * R * (0.5 * bk.PI - bk.arcsin(u) - u * bk.sqrt(1.0 - u * u))
+    rect = 2.0 * R * bk.fmax(hc - a_f, 0.0)
+    return bk.where(h > 0, cap + rect, 0.0 * h)
+
+
+def _chord(h, R, hs, t1, t2):
+    a_f = R * t1
+    hc = bk.fmin(h, hs)
+    return bk.where(hc <= a_f, hc / t1 - R, (hc - a_f) / t2)
+
+
+def _transverse_core(h, R, hs, t1, t2):
+    u = _chord(h, R, hs, t1, t2) / R
+    uc = bk.clip(u, -1.0 + _DOMAIN_MARGIN, 1.0 - _DOMAIN_MARGIN)
+    part = R * R * (0.5 * bk.PI + bk.arcsin(uc) + uc * bk.sqrt(1.0 - uc * uc))
+    full = bk.PI * R * R + 0.0 * h
+    return bk.where(h > 0, bk.where(u >= 1.0, full, part), 0.0 * h)
+
+
+def _transverse_slope_np(h, R, hs, t1, t2):
+    """dA_t/dh (numpy): chord length over the chord speed."""
+    u = _chord(h, R, hs, t1, t2) / R
+    inside = (h > 0) & (h < hs) & (u < 1.0) & (u > -1.0)
+    dxdh = np.where(h <= R * t1, 1.0 / t1, 1.0 / t2)
+    chord = 2.0 * R * np.sqrt(np.clip(1.0 - u * u, 0.0, 1.0))
+    return np.where(inside, chord * dxdh, 0.0)
+
+
+# ---------------------------------------------------------------------------
+# single spike: public laws
+# ---------------------------------------------------------------------------
+
+
+def spike_frontal_area(depth, spike_diameter, spike_height, front_cut_angle, back_cut_angle,
+                       row_angle=0.0):
+    """Frontal area A_f of the embedded part of an elliptical spike (paper Eq. 1).
+
+    The embedded part (the spike beyond ``spike_height − depth`` from the drum) projected
+    on the plane normal to the feed direction: an elliptical cap, plus the shank rectangle
+    ``Φs·(h − a_f)`` once the depth passes the front face drop ``a_f``; times
+    ``cos(row_angle)`` for a row rotated from the contact normal.
+
+    Parameters
+    ----------
+    depth : float or array or casadi.SX
+        Penetration depth h of the tip into the trunk [m]; ``depth <= 0`` gives 0
+        (no contact); ``depth > spike_height`` raises (the drum would be in the trunk).
+    spike_diameter : float or array or casadi.SX
+        Rod diameter Φs [m].
+    spike_height : float or array or casadi.SX
+        Height hs of the tip above the drum [m].
+    front_cut_angle : float or array or casadi.SX
+        Front cut angle φ1 from the rod's cross-section plane [rad].
+    back_cut_angle : float or array or casadi.SX
+        Back cut angle φ2 ≥ φ1 [rad] (does not change A_f; checked for validity).
+    row_angle : float or array or casadi.SX
+        Angle θ_r of the spike's row from the contact normal [rad].
+
+    Returns
+    -------
+    float or array or casadi.SX
+        A_f [m²].
+
+    Raises
+    ------
+    ValueError
+        Naming the argument: non-positive sizes, angles out of range, depth beyond the
+        spike.
+
+    References
+    ----------
+    .. [1] ECOMEF harvester-head paper, §2.1, Eq. 1, Fig. 6a.
+    """
+    _check_spike(spike_diameter, spike_height, front_cut_angle, back_cut_angle)
+    _check_depth(depth, spike_height)
+    R = 0.5 * spike_diameter
+    return _frontal_core(depth, R, spike_height, bk.tan(front_cut_angle)) * bk.cos(row_angle)
+
+
+def spike_transverse_area(depth, spike_diameter, spike_height, front_cut_angle, back_cut_angle,
+                          row_angle=0.0):
+    """Transverse area A_t of the embedded part of an elliptical spike (paper Eq. 2).
+
+    The embedded part projected on the plane normal to the spike axis (the gripping
+    direction): the rod's disc minus the cap beyond the chord where the cut faces meet
+    the trunk surface; times ``cos(row_angle)`` to project it on the clamp direction.
+
+    Parameters
+    ----------
+    depth : float or array or casadi.SX
+        Penetration depth h [m]; ``<= 0`` gives 0, ``> spike_height`` raises.
+    spike_diameter : float or array or casadi.SX
+        Rod diameter Φs [m].
+    spike_height : float or array or casadi.SX
+        Height hs [m].
+    front_cut_angle : float or array or casadi.SX
+        Front cut angle φ1 [rad].
+    back_cut_angle : float or array or casadi.SX
+        Back cut angle φ2 ≥ φ1 [rad].
+    row_angle : float or array or casadi.SX
+        Angle of the spike's row from the contact normal [rad] (default 0).
+
+    Returns
+    -------
+    float or array or casadi.SX
+        A_t [m²].
+
+    Raises
+    ------
+    ValueError
+        Naming the argument, as :func:`spike_frontal_area`.
+
+    References
+    ----------
+    .. [1] ECOMEF harvester-head paper, §2.1, Eq. 2, Fig. 6b.
+    """
+    _check_spike(spike_diameter, spike_height, front_cut_angle, back_cut_angle)
+    _check_depth(depth, spike_height)
+    R = 0.5 * spike_diameter
+    t1 = bk.tan(front_cut_angle)
+    t2 = bk.tan(back_cut_angle)
+    return _transverse_core(depth, R, spike_height, t1, t2) * bk.cos(row_angle)
+
+
+def spike_transverse_area_slope(depth, spike_diameter, spike_height, front_cut_angle,
+                                back_cut_angle):
+    """Derivative dA_t/dh of :func:`spike_transverse_area` (numpy only).
+
+    Equal to the chord length ``2·sqrt(R² − X²)`` times ``dX/dh`` (``1/tan φ1`` on the
+    front face, ``1/tan φ2`` on the back face); 0 outside ``0 < h < hs`` and once the
+    chord has left the disc. Used by the Newton steps of the batch clamp solver.
+
+    Parameters
+    ----------
+    depth : float or array
+        Penetration depth h [m].
+    spike_diameter : float or array
+        Rod diameter Φs [m].
+    spike_height : float or array
+        Height hs [m].
+    front_cut_angle : float or array
+        Front cut angle φ1 [rad].
+    back_cut_angle : float or array
+        Back cut angle φ2 [rad].
+
+    Returns
+    -------
+    numpy.ndarray
+        dA_t/dh [m].
+    """
+    _check_spike(spike_diameter, spike_height, front_cut_angle, back_cut_angle)
+    return _transverse_slope_np(np.asarray(depth, dtype=float), 0.5 * np.asarray(spike_diameter),
+                                np.asarray(spike_height, dtype=float), np.tan(front_cut_angle),
+                                np.tan(back_cut_angle))
+
+
+# ---------------------------------------------------------------------------
+# studs without closed form: a tabulated area-versus-depth function
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class StudAreaTable:
+    """Areas of a stud shape tabulated against depth (numeric route, numpy only).
+
+    Built by :func:`headopt.geometry.stud_areas.tabulate_stud` from a mesh of the stud;
+    :func:`roller_contact_areas` uses it in place of the elliptical closed forms when a
+    :class:`RollerGeometry` carries one. Linear interpolation between samples; 0 at and
+    below depth 0; the last sample beyond the table.
+
+    Attributes
+    ----------
+    name : str
+        Shape name (e.g. ``"cone"``).
+    height : float
+        Stud height above the drum [m] (the last depth sample).
+    base_width : float
+        Lateral width of the stud at the drum [m] (sets the lateral pitch).
+    depths : numpy.ndarray
+        Increasing depths from 0 to ``height`` [m].
+    frontal : numpy.ndarray
+        Frontal area at each depth [m²] (non-decreasing).
+    transverse : numpy.ndarray
+        Transverse area at each depth [m²] (non-decreasing).
+    """
+
+    name: str
+    height: float
+    base_width: float
+    depths: np.ndarray = field(repr=False)
+    frontal: np.ndarray = field(repr=False)
+    transverse: np.ndarray = field(repr=False)
+
+    def __post_init__(self) -> None:
+        d = np.asarray(self.depths, dtype=float)
+        problems = []
+        for name in ("frontal", "transverse"):
+            a = np.asarray(getattr(self, name), dtype=float)
+            if a.shape != d.shape:
+                problems.append(f"{name} has shape {a.shape}, depths {d.shape}")
+            elif not np.all(np.isfinite(a)) or np.any(a < 0) or np.any(np.diff(a) < -1e-15):
+                problems.append(f"{name} must be finite, >= 0 and non-decreasing")
+        if d.ndim != 1 or d.size < 2 or np.any(np.diff(d) <= 0) or abs(d[0]) > 1e-15:
+            problems.append("depths must be a 1-D increasing array starting at 0")
+        elif abs(d[-1] - self.height) > 1e-9 * self.height:
+            problems.append(f"depths must end at height {self.height!r}")
+        if not self.base_width > 0:
+            problems.append(f"base_width must be > 0, got {self.base_width!r}")
+        if problems:
+            raise ValueError(f"StudAreaTable {self.name!r}: " + "; ".join(problems))
+
+    def _interp(self, depth, values):
+        if bk.is_symbolic(depth):
+            raise TypeError(f"StudAreaTable {self.name!r} is numpy-only; CasADi symbols need "
+                            "the elliptical closed form")
+        h = np.asarray(depth, dtype=float)
+        return np.where(h > 0, np.interp(h, self.depths, values), 0.0)
+
+    def frontal_area(self, depth):
+        """Frontal area at ``depth`` [m] → [m²]."""
+        return self._interp(depth, self.frontal)
+
+    def transverse_area(self, depth):
+        """Transverse area at ``depth`` [m] → [m²]."""
+        return self._interp(depth, self.transverse)
+
+
+# ---------------------------------------------------------------------------
+# roller pattern
+# ---------------------------------------------------------------------------
+
+
+_ROLLER_FLOAT_FIELDS = ("diameter", "width", "phase", "spike_diameter", "spike_height",
+                        "front_cut_angle", "back_cut_angle")
+_ROLLER_INT_FIELDS = ("rows", "spikes_per_row_odd", "spikes_per_row_even")
+
+
+@dataclass(frozen=True)
+class RollerGeometry:
+    """A spiked feed roller (SI units).
+
+    Attributes
+    ----------
+    diameter : float or casadi.SX
+        Drum diameter D_r at the spike base [m].
+    width : float or casadi.SX
+        Roller width W along its axis [m].
+    rows : int
+        Number of spike rows N_r around the circumference.
+    spikes_per_row_odd : int
+        Spikes n_a in the 1st, 3rd, ... rows (row 0 at ``phase`` is one of them).
+    spikes_per_row_even : int
+        Spikes n_b in the 2nd, 4th, ... rows.
+    phase : float or casadi.SX
+        Angle of row 0 from the contact normal [rad] (0, π/N_r, 2π/N_r in the paper).
+    spike_diameter : float or casadi.SX
+        Spike rod diameter Φs [m].
+    spike_height : float or casadi.SX
+        Spike height hs above the drum [m].
+    front_cut_angle : float or casadi.SX
+        Front cut angle φ1 [rad].
+    back_cut_angle : float or casadi.SX
+        Back cut angle φ2 ≥ φ1 [rad].
+    stud : StudAreaTable or None
+        A tabulated non-elliptical stud replacing the closed forms (numpy only); its
+        ``height`` must equal ``spike_height`` and its ``base_width`` ``spike_diameter``.
+    """
+
+    diameter: Any
+    width: Any
+    rows: int
+    spikes_per_row_odd: int
+    spikes_per_row_even: int
+    phase: Any
+    spike_diameter: Any
+    spike_height: Any
+    front_cut_angle: Any
+    back_cut_angle: Any
+    stud: StudAreaTable | None = None
+
+    def __post_init__(self) -> None:
+        problems = []
+        for name in _ROLLER_INT_FIELDS:
+            v = getattr(self, name)
+            if bk.is_symbolic(v) or not float(v).is_integer() or int(v) < 1:
+                problems.append(f"{name} must be a whole number >= 1, got {v!r}")
+            else:
+                object.__setattr__(self, name, int(v))
+        for name in ("diameter", "width"):
+            try:
+                bk.require_positive(name, getattr(self, name))
+            except ValueError as exc:
+                problems.append(str(exc))
+        try:
+            bk.require_in_range("phase", self.phase, -2 * np.pi, 2 * np.pi)
+        except ValueError as exc:
+            problems.append(str(exc))
+        try:
+            _check_spike(self.spike_diameter, self.spike_height, self.front_cut_angle,
+                         self.back_cut_angle)
+        except ValueError as exc:
+            problems.append(str(exc))
+        numeric = not bk.is_symbolic(*(getattr(self, n) for n in _ROLLER_FLOAT_FIELDS))
+        if numeric and not problems:
+            if self.spike_diameter > self.width:
+                problems.append(f"spike_diameter {self.spike_diameter!r} m exceeds roller "
+                                f"width {self.width!r} m")
+            if self.stud is not None:
+                if abs(self.stud.height - self.spike_height) > 1e-9 * self.spike_height:
+                    problems.append(f"stud height {self.stud.height!r} m differs from "
+                                    f"spike_height {self.spike_height!r} m")
+                if abs(self.stud.base_width - self.spike_diameter) > 1e-9 * self.spike_diameter:
+                    problems.append(f"stud base_width {self.stud.base_width!r} m differs from "
+                                    f"spike_diameter {self.spike_diameter!r} m")
+        if problems:
+            raise ValueError("RollerGeometry: " + "; ".join(problems))
+
+    @property
+    def spike_count(self) -> int:
+        """Total number of spikes on the roller."""
+        n_odd_rows = (self.rows + 1) // 2
+        return n_odd_rows * self.spikes_per_row_odd + (self.rows - n_odd_rows) * \
+            self.spikes_per_row_even
+
+    @classmethod
+    def from_params(cls, mapping: Mapping[str, Any], spike: Mapping[str, Any] | None = None,
+                    **overrides: Any) -> RollerGeometry:
+        """Build a roller from a parameter-set group (SI values keyed by field name).
+
+        Parameters
+        ----------
+        mapping : Mapping[str, float]
+            Roller fields (``diameter`` [m], ``width`` [m], ``rows`` [-],
+            ``spikes_per_row_odd`` [-], ``spikes_per_row_even`` [-], ``phase`` [rad]) and
+            optionally the spike fields; e.g. ``ParameterSet.group("rollers.kesla_350")``.
+        spike : Mapping[str, float], optional
+            Spike fields (``spike_diameter`` [m], ``spike_height`` [m],
+            ``front_cut_angle`` [rad], ``back_cut_angle`` [rad]), or the same without the
+            ``spike_`` prefix (``diameter``, ``height``), e.g. a ``spikes.s22x14`` group.
+        **overrides
+            Field values that replace the mapping's.
+
+        Returns
+        -------
+        RollerGeometry
+
+        Raises
+        ------
+        KeyError
+            ``UnknownNameError`` for an unknown field, naming the closest valid one.
+        ValueError
+            For missing fields (all listed) or invalid values.
+        """
+        from difflib import get_close_matches
+
+        valid = [f.name for f in fields(cls)]
+        values: dict[str, Any] = {}
+        if spike is not None:
+            for key, v in spike.items():
+                k = {"diameter": "spike_diameter", "height": "spike_height"}.get(key, key)
+                values[k] = v
+        values.update(mapping)
+        values.update(overrides)
+        unknown = [k for k in values if k not in valid]
+        if unknown:
+            hints = []
+            for k in unknown:
+                best = get_close_matches(k, valid, n=1, cutoff=0.5)
+                hints.append(f"{k!r}" + (f" (did you mean {best[0]!r}?)" if best else ""))
+            raise KeyError(f"unknown roller field(s) {', '.join(hints)}; valid: {valid}")
+        missing = [n for n in valid if n != "stud" and n not in values]
+        if missing:
+            raise ValueError(f"roller parameters missing field(s) {missing}")
+        return cls(**values)
+
+
+def _like(const, *refs):
+    """A numeric constant array as the backend of ``refs`` (casadi.DM column if symbolic)."""
+    if bk.is_symbolic(*refs):
+        return ca.DM(np.asarray(const, dtype=float).reshape(-1, 1))
+    return np.asarray(const, dtype=float)
+
+
+def _layout_constants(rows: int, n_odd: int, n_even: int):
+    ks, us = [], []
+    for k in range(rows):
+        n = n_odd if k % 2 == 0 else n_even
+        for i in range(n):
+            ks.append(k)
+            us.append(i - 0.5 * (n - 1))
+    return np.asarray(ks, dtype=float), np.asarray(us, dtype=float)
+
+
+def roller_layout(roller: RollerGeometry):
+    """Row angle and lateral offset of every spike of a roller.
+
+    Parameters
+    ----------
+    roller : RollerGeometry
+        The roller (its float fields may be CasADi symbols).
+
+    Returns
+    -------
+    row_angle : numpy.ndarray or casadi.SX
+        θ_k of each spike's row from the contact normal [rad], not wrapped.
+    lateral_offset : numpy.ndarray or casadi.SX
+        y of each spike from the roller's mid-plane [m].
+    """
+    ks, us = _layout_constants(roller.rows, roller.spikes_per_row_odd,
+                               roller.spikes_per_row_even)
+    n_max = max(roller.spikes_per_row_odd, roller.spikes_per_row_even)
+    pitch = (roller.width - roller.spike_diameter) / max(n_max - 1, 1)
+    refs = (roller.width, roller.spike_diameter, roller.phase)
+    theta = roller.phase + _like(2.0 * np.pi * ks / roller.rows, *refs)
+    y = _like(us, *refs) * pitch
+    return theta, y
+
+
+def _depths(h0, trunk_radius, theta, y, drum_radius, hs):
+    inside = y * y < trunk_radius * trunk_radius
+    lateral = bk.where(inside, trunk_radius - bk.safe_sqrt(trunk_radius**2 - y * y),
+                       trunk_radius + hs + 0.0 * y)
+    rotational = (drum_radius + hs) * (1.0 - bk.cos(theta))
+    return h0 - lateral - rotational
+
+
+def roller_spike_depths(reference_depth, trunk_diameter, roller: RollerGeometry):
+    """Penetration depth of every spike given the reference depth h0.
+
+    ``h_i = h0 − (r_t − sqrt(r_t² − y_i²)) − (D_r/2 + hs)(1 − cos θ_i)``; a spike beyond
+    the trunk's edge (``|y| ≥ r_t``) gets a clearance larger than its height.
+
+    Parameters
+    ----------
+    reference_depth : float or casadi.SX
+        h0, depth of a tip at ``y = 0`` on the contact normal [m].
+    trunk_diameter : float or casadi.SX
+        Local trunk diameter [m].
+    roller : RollerGeometry
+        The roller.
+
+    Returns
+    -------
+    numpy.ndarray or casadi.SX
+        Signed depth of each spike [m], in :func:`roller_layout` order; negative means
+        a gap (the spike does not touch).
+    """
+    bk.require_positive("trunk_diameter", trunk_diameter)
+    theta, y = roller_layout(roller)
+    return _depths(reference_depth, 0.5 * trunk_diameter, theta, y, 0.5 * roller.diameter,
+                   roller.spike_height)
+
+
+def roller_contact_areas(reference_depth, trunk_diameter, roller: RollerGeometry):
+    """Summed transverse and frontal areas of all spikes in the trunk.
+
+    ``ΣA_t = Σ A_t(h_i)·cos θ_i`` (projected on the clamp direction) and
+    ``ΣA_f = Σ A_f(h_i)·cos θ_i`` (Eq. 1, projected on the plane normal to the feed).
+    Accepts a CasADi symbolic ``reference_depth`` and symbolic float fields of
+    ``roller`` (e.g. for an equality constraint ``F_s = σ⊥·ΣA_t(h0)`` in an optimiser;
+    keep ``0 ≤ h0 ≤ hs`` by variable bounds; beyond ``hs`` the areas saturate).
+
+    Parameters
+    ----------
+    reference_depth : float or casadi.SX
+        h0 [m], in ``[0, spike_height]`` (numeric values outside raise).
+    trunk_diameter : float or casadi.SX
+        Local trunk diameter [m].
+    roller : RollerGeometry
+        The roller.
+
+    Returns
+    -------
+    sum_transverse : float or casadi.SX
+        ΣA_t [m²].
+    sum_frontal : float or casadi.SX
+        ΣA_f [m²].
+
+    Raises
+    ------
+    ValueError
+        Naming ``reference_depth`` if negative or beyond the spike height (the drum
+        would be in the trunk), or ``trunk_diameter`` if not positive.
+    """
+    bk.require_nonnegative("reference_depth", reference_depth)
+    if not bk.is_symbolic(reference_depth, roller.spike_height):
+        if np.any(np.asarray(reference_depth) > roller.spike_height * (1 + 1e-12)):
+            raise ValueError(f"reference_depth {reference_depth!r} m is beyond spike_height "
+                             f"{roller.spike_height!r} m: the roller body would be in the trunk")
+    h = roller_spike_depths(reference_depth, trunk_diameter, roller)
+    theta, _ = roller_layout(roller)
+    c = bk.cos(theta)
+    hs = roller.spike_height
+    if roller.stud is not None:
+        at = roller.stud.transverse_area(bk.fmin(h, hs))
+        af = roller.stud.frontal_area(bk.fmin(h, hs))
+    else:
+        R = 0.5 * roller.spike_diameter
+        t1 = bk.tan(roller.front_cut_angle)
+        t2 = bk.tan(roller.back_cut_angle)
+        at = _transverse_core(h, R, hs, t1, t2)
+        af = _frontal_core(h, R, hs, t1)
+    return bk.sum_all(at * c), bk.sum_all(af * c)
+
+
+def spike_clamp_capacity(trunk_diameter, roller: RollerGeometry, stress_perpendicular):
+    """Largest clamp force the spikes carry before the drum touches the trunk.
+
+    Parameters
+    ----------
+    trunk_diameter : float
+        Local trunk diameter [m].
+    roller : RollerGeometry
+        The roller.
+    stress_perpendicular : float
+        Admissible stress σ⊥ across the fibres [Pa].
+
+    Returns
+    -------
+    float
+        ``σ⊥·ΣA_t(h0 = hs)`` [N].
+    """
+    bk.require_positive("stress_perpendicular", stress_perpendicular)
+    at, _ = roller_contact_areas(roller.spike_height, trunk_diameter, roller)
+    return stress_perpendicular * at
+
+
+def _check_overload_mode(on_overload: str) -> None:
+    if on_overload not in ("raise", "saturate"):
+        raise ValueError(f"on_overload must be 'raise' or 'saturate', got {on_overload!r}")
+
+
+def reference_depth_for_clamp(clamp_force, trunk_diameter, roller: RollerGeometry,
+                              stress_perpendicular, *, on_overload: str = "raise") -> float:
+    """Solve the clamp equilibrium ``F_s = σ⊥·ΣA_t(h0)`` for h0 (numeric, brentq).
+
+    ΣA_t is continuous and non-decreasing in h0 on ``[0, hs]``, zero at 0, so a root is
+    bracketed whenever ``0 < F_s ≤`` :func:`spike_clamp_capacity`. Where ΣA_t is flat
+    (every touching spike's disc fully embedded) any h0 of the flat part solves it; the
+    one returned still satisfies the equilibrium to round-off.
+
+    Parameters
+    ----------
+    clamp_force : float
+        Clamp force F_s pressing the roller on the trunk [N], > 0.
+    trunk_diameter : float
+        Local trunk diameter [m].
+    roller : RollerGeometry
+        The roller.
+    stress_perpendicular : float
+        σ⊥ [Pa].
+    on_overload : {"raise", "saturate"}
+        What to do when F_s exceeds the spikes' capacity: raise
+        :class:`SpikeOverloadError`, or return ``hs`` (drum in contact carries the rest).
+
+    Returns
+    -------
+    float
+        h0 [m].
+
+    Raises
+    ------
+    ValueError
+        Naming the argument for bad input; :class:`SpikeOverloadError` (a ValueError)
+        naming ``clamp_force`` when overloaded and ``on_overload="raise"``.
+    """
+    from scipy.optimize import brentq
+
+    _check_overload_mode(on_overload)
+    bk.require_positive("clamp_force", clamp_force)
+    bk.require_positive("stress_perpendicular", stress_perpendicular)
+    bk.require_positive("trunk_diameter", trunk_diameter)
+    fs = float(clamp_force)
+    hs = float(roller.spike_height)
+    cap = float(spike_clamp_capacity(trunk_diameter, roller, stress_perpendicular))
+    if fs > cap:
+        if on_overload == "raise":
+            raise SpikeOverloadError(
+                f"clamp_force {fs:.6g} N exceeds the spikes' capacity {cap:.6g} N at this "
+                f"trunk diameter ({float(trunk_diameter):.4g} m): the roller body would touch "
+                "the trunk; lower the clamp force or use on_overload='saturate'")
+        return hs
+
+    def g(h0: float) -> float:
+        at, _ = roller_contact_areas(h0, trunk_diameter, roller)
+        return float(stress_perpendicular * at) - fs
+
+    if g(hs) == 0.0:
+        return hs
+    return float(brentq(g, 0.0, hs, xtol=1e-16, rtol=4 * np.finfo(float).eps, maxiter=200))
+
+
+def max_feed_force(clamp_force, trunk_diameter, roller: RollerGeometry, stress_perpendicular,
+                   stress_parallel, *, on_overload: str = "raise") -> float:
+    """Maximum transmissible feed force ``F_e,max = σ//·ΣA_f(h0)`` at a clamp force.
+
+    Parameters
+    ----------
+    clamp_force : float
+        F_s [N].
+    trunk_diameter : float
+        Local trunk diameter [m].
+    roller : RollerGeometry
+        The roller.
+    stress_perpendicular : float
+        σ⊥ [Pa] (fixes h0 by the clamp equilibrium).
+    stress_parallel : float
+        σ// along the fibres [Pa].
+    on_overload : {"raise", "saturate"}
+        See :func:`reference_depth_for_clamp`.
+
+    Returns
+    -------
+    float
+        F_e,max [N].
+    """
+    bk.require_positive("stress_parallel", stress_parallel)
+    h0 = reference_depth_for_clamp(clamp_force, trunk_diameter, roller, stress_perpendicular,
+                                   on_overload=on_overload)
+    _, af = roller_contact_areas(h0, trunk_diameter, roller)
+    return float(stress_parallel * af)
+
+
+def adhesion_coefficient(clamp_force, trunk_diameter, roller: RollerGeometry,
+                         stress_perpendicular, stress_parallel, *,
+                         on_overload: str = "raise") -> float:
+    """Equivalent adhesion coefficient ``c_adh = F_e,max / F_s`` (paper §2.3, Figs. 10-11).
+
+    Parameters
+    ----------
+    clamp_force : float
+        F_s [N].
+    trunk_diameter : float
+        Local trunk diameter [m].
+    roller : RollerGeometry
+        The roller.
+    stress_perpendicular : float
+        σ⊥ [Pa].
+    stress_parallel : float
+        σ// [Pa].
+    on_overload : {"raise", "saturate"}
+        See :func:`reference_depth_for_clamp`.
+
+    Returns
+    -------
+    float
+        c_adh [-].
+    """
+    return max_feed_force(clamp_force, trunk_diameter, roller, stress_perpendicular,
+                          stress_parallel, on_overload=on_overload) / float(clamp_force)
+
+
+# ---------------------------------------------------------------------------
+# batch route: many designs at once (numpy)
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class FeedingBatch:
+    """Results of :func:`adhesion_coefficient_batch`, one entry per design (SI).
+
+    Attributes
+    ----------
+    adhesion_coefficient : numpy.ndarray
+        c_adh [-].
+    reference_depth : numpy.ndarray
+        h0 [m].
+    max_feed_force : numpy.ndarray
+        F_e,max [N].
+    sum_transverse_area : numpy.ndarray
+        ΣA_t at h0 [m²].
+    sum_frontal_area : numpy.ndarray
+        ΣA_f at h0 [m²].
+    capacity : numpy.ndarray
+        Spike clamp capacity σ⊥·ΣA_t(hs) [N].
+    body_contact : numpy.ndarray
+        True where the clamp force exceeded the capacity (h0 = hs, drum touching).
+    spikes_in_contact : numpy.ndarray
+        Number of spikes with positive depth.
+    """
+
+    adhesion_coefficient: np.ndarray
+    reference_depth: np.ndarray
+    max_feed_force: np.ndarray
+    sum_transverse_area: np.ndarray
+    sum_frontal_area: np.ndarray
+    capacity: np.ndarray
+    body_contact: np.ndarray
+    spikes_in_contact: np.ndarray
+
+
+def _design_arrays(design, n_hint: int):
+    if isinstance(design, RollerGeometry):
+        if design.stud is not None:
+            raise ValueError("design: the batch route needs elliptical spikes (stud is set)")
+        design = {n: getattr(design, n) for n in _ROLLER_FLOAT_FIELDS + _ROLLER_INT_FIELDS}
+    names = _ROLLER_FLOAT_FIELDS + _ROLLER_INT_FIELDS
+    missing = [n for n in names if n not in design]
+    unknown = [n for n in design if n not in names]
+    if missing or unknown:
+        raise ValueError(f"design: missing field(s) {missing}, unknown field(s) {unknown}; "
+                         f"expected {list(names)}")
+    arrs = {n: np.asarray(design[n], dtype=float) for n in names}
+    return arrs
+
+
+def _batch_layout(D, W, rows, n_odd, n_even, phase, phi_s, hs, trunk_r):
+    """Flat arrays of the spikes that can touch (clearance < hs) over all designs."""
+    n = D.shape[0]
+    Rr = 0.5 * D
+    # rows that may touch: (Rr + hs)(1 - cos θ) < hs
+    theta_max = np.arccos(np.clip(1.0 - hs / (Rr + hs), -1.0, 1.0))
+    rows_i = rows.astype(np.int64)
+    half = np.minimum(np.ceil(theta_max * rows / (2 * np.pi)).astype(np.int64) + 1,
+                      (rows_i - 1) // 2)
+    J = int(half.max())
+    j = np.arange(-J, J + 1)[None, :]
+    k0 = np.rint(-phase * rows / (2 * np.pi)).astype(np.int64)
+    k = np.mod(k0[:, None] + j, rows_i[:, None])
+    row_ok = np.abs(j) <= half[:, None]
+    # half <= (rows - 1) // 2, so the 2*half + 1 rows kept per design are distinct
+    theta = phase[:, None] + 2 * np.pi * k / rows[:, None]
+    theta = theta - 2 * np.pi * np.rint(theta / (2 * np.pi))
+    nk = np.where(k % 2 == 0, n_odd[:, None], n_even[:, None]).astype(np.int64)
+    S = int(max(n_odd.max(), n_even.max()))
+    i = np.arange(S)[None, None, :]
+    spike_ok = row_ok[:, :, None] & (i < nk[:, :, None])
+    n_max = np.maximum(n_odd, n_even)
+    pitch = (W - phi_s) / np.maximum(n_max - 1, 1)
+    y = (i - 0.5 * (nk[:, :, None] - 1)) * pitch[:, None, None]
+    th3 = np.broadcast_to(theta[:, :, None], y.shape)
+    clearance = -_depths(0.0, trunk_r[:, None, None], th3, y, Rr[:, None, None],
+                         hs[:, None, None])
+    keep = spike_ok & (clearance < hs[:, None, None])
+    idx = np.nonzero(keep)
+    design = idx[0]
+    return design, clearance[idx], np.cos(th3[idx]), n
+
+
+def adhesion_coefficient_batch(clamp_force, trunk_diameter, design, stress_perpendicular,
+                               stress_parallel, *, on_overload: str = "saturate",
+                               tolerance: float = 1e-12, max_iterations: int = 100
+                               ) -> FeedingBatch:
+    """c_adh of many designs at once (vectorised numpy; all inputs broadcast together).
+
+    Only spikes whose clearance is below the spike height (the ones that can touch for
+    ``h0 ≤ hs``) are kept, flattened over all designs; the clamp equilibrium is solved
+    for every design together by safeguarded Newton steps (bisection whenever a Newton
+    step leaves the bracket) on ``g(h0) = σ⊥·ΣA_t(h0) − F_s`` over ``[0, hs]``.
+
+    Parameters
+    ----------
+    clamp_force : array_like
+        F_s [N], > 0.
+    trunk_diameter : array_like
+        Local trunk diameter [m].
+    design : RollerGeometry or Mapping[str, array_like]
+        Roller fields as arrays (names of :class:`RollerGeometry`: ``diameter`` [m],
+        ``width`` [m], ``rows`` [-], ``spikes_per_row_odd`` [-], ``spikes_per_row_even``
+        [-], ``phase`` [rad], ``spike_diameter`` [m], ``spike_height`` [m],
+        ``front_cut_angle`` [rad], ``back_cut_angle`` [rad]); integer counts as whole
+        numbers.
+    stress_perpendicular : array_like
+        σ⊥ [Pa].
+    stress_parallel : array_like
+        σ// [Pa].
+    on_overload : {"saturate", "raise"}
+        Overloaded designs get ``h0 = hs`` and ``body_contact = True`` (default), or
+        raise :class:`SpikeOverloadError` listing how many and the first index.
+    tolerance : float
+        Relative tolerance on the clamp equilibrium [-].
+    max_iterations : int
+        Iteration cap of the solver.
+
+    Returns
+    -------
+    FeedingBatch
+        Arrays of shape ``(n,)``.
+    """
+    _check_overload_mode(on_overload)
+    d = _design_arrays(design, 0)
+    bk.require_positive("clamp_force", clamp_force)
+    bk.require_positive("trunk_diameter", trunk_diameter)
+    bk.require_positive("stress_perpendicular", stress_perpendicular)
+    bk.require_positive("stress_parallel", stress_parallel)
+    arrays = np.broadcast_arrays(np.asarray(clamp_force, dtype=float),
+                                 np.asarray(trunk_diameter, dtype=float),
+                                 np.asarray(stress_perpendicular, dtype=float),
+                                 np.asarray(stress_parallel, dtype=float),
+                                 *d.values())
+    arrays = [np.ravel(a).astype(float) for a in arrays]
+    fs, dt, s_perp, s_par = arrays[:4]
+    dd = dict(zip(d.keys(), arrays[4:], strict=True))
+    # validate every design at once (the checks name the field)
+    for name in _ROLLER_INT_FIELDS:
+        v = dd[name]
+        if np.any(v < 1) or np.any(v != np.round(v)):
+            raise ValueError(f"design field {name} must hold whole numbers >= 1")
+    for name in ("diameter", "width"):
+        bk.require_positive(f"design field {name}", dd[name])
+    _check_spike(dd["spike_diameter"], dd["spike_height"], dd["front_cut_angle"],
+                 dd["back_cut_angle"])
+    if np.any(dd["spike_diameter"] > dd["width"]):
+        raise ValueError("design field spike_diameter exceeds width for some designs")
+
+    R = 0.5 * dd["spike_diameter"]
+    hs = dd["spike_height"]
+    t1 = np.tan(dd["front_cut_angle"])
+    t2 = np.tan(dd["back_cut_angle"])
+    owner, clearance, cos_t, n = _batch_layout(
+        dd["diameter"], dd["width"], dd["rows"], dd["spikes_per_row_odd"],
+        dd["spikes_per_row_even"], dd["phase"], dd["spike_diameter"], hs, 0.5 * dt)
+    Ro, hso, t1o, t2o = R[owner], hs[owner], t1[owner], t2[owner]
+    w_t = s_perp[owner] * cos_t
+
+    def g_and_slope(h0):
+        h = h0[owner] - clearance
+        at = _transverse_core(h, Ro, hso, t1o, t2o)
+        sl = _transverse_slope_np(h, Ro, hso, t1o, t2o)
+        return (np.bincount(owner, weights=w_t * at, minlength=n) - fs,
+                np.bincount(owner, weights=w_t * sl, minlength=n))
+
+    g_hi, _ = g_and_slope(hs)
+    capacity = g_hi + fs
+    over = g_hi < 0
+    if np.any(over) and on_overload == "raise":
+        first = int(np.argmax(over))
+        raise SpikeOverloadError(
+            f"clamp_force exceeds the spikes' capacity for {int(over.sum())} design(s) "
+            f"(first index {first}: {fs[first]:.6g} N > {capacity[first]:.6g} N); "
+            "use on_overload='saturate'")
+    lo = np.zeros(n)
+    hi = hs.copy()
+    h0 = 0.5 * hs
+    done = over.copy()
+    h0 = np.where(over, hs, h0)
+    for _ in range(max_iterations):
+        g, s = g_and_slope(h0)
+        conv = np.abs(g) <= tolerance * fs
+        done |= conv
+        if np.all(done):
+            break
+        pos = g > 0
+        hi = np.where(pos & ~done, h0, hi)
+        lo = np.where(~pos & ~done, h0, lo)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = h0 - g / s
+        ok = (s > 0) & (step > lo) & (step < hi)
+        new = np.where(ok, step, 0.5 * (lo + hi))
+        done |= (hi - lo) <= 4 * np.finfo(float).eps * hs
+        h0 = np.where(done, h0, new)
+    h = h0[owner] - clearance
+    sum_at = np.bincount(owner, weights=cos_t * _transverse_core(h, Ro, hso, t1o, t2o),
+                         minlength=n)
+    sum_af = np.bincount(owner, weights=cos_t * _frontal_core(h, Ro, hso, t1o),
+                         minlength=n)
+    fe = s_par * sum_af
+    touching = np.bincount(owner, weights=(h > 0).astype(float), minlength=n)
+    return FeedingBatch(
+        adhesion_coefficient=fe / fs,
+        reference_depth=h0,
+        max_feed_force=fe,
+        sum_transverse_area=sum_at,
+        sum_frontal_area=sum_af,
+        capacity=capacity,
+        body_contact=over,
+        spikes_in_contact=touching.astype(np.int64),
+    )
