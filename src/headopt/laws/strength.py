@@ -1,0 +1,178 @@
+"""Strength checks: knife blade and spike root bending (elementary beam theory).
+
+Blade (section model)
+---------------------
+The blade is a cantilever of length ``knife.length`` (root section to the edge) loaded
+at the edge by the component of the cutting force normal to the blade face; the root
+moment is ``M = F · arm`` and the largest bending stress is ``σ = M / Z``. The root
+section is ``knife.width`` wide (along the edge):
+
+* plain blade: a rectangle ``width × e``, ``Z = width · e² / 6``;
+* ribbed blade: a web of thickness ``e`` with ribs of width ``w`` at pitch ``λ`` on one
+  face, standing ``h = e_rib - e`` proud of the web (``e_rib`` is the total thickness
+  across a rib). Per unit width the section is the web (``1 × e``) plus a rib fraction
+  ``φ = w/λ`` of a ``1 × h`` strip on top: centroid ``ȳ`` from the plain face, second
+  moment ``I'`` by the parallel-axis theorem, extreme fibre ``c = max(ȳ, e_rib - ȳ)``,
+  and ``Z = width · I' / c``. This is exact when the width holds a whole number of
+  pitches (the per-pitch section repeated); otherwise it is the pitch-averaged section.
+
+Ribs raise ``Z`` above that of the bare web (and below that of a plain plate of the full
+thickness ``e_rib``) while keeping the web thin where the wood is cut.
+
+Spike
+-----
+A spike is a circular rod of diameter ``d`` cantilevered from the roller; its share of
+the feed force acts at a lever arm from the root: ``σ = 32 F arm / (π d³)``. The arm
+can be given, or computed as the distance from the root to the centroid of the frontal
+area of the embedded part (:func:`frontal_area_lever_arm`).
+
+All laws run on numpy arrays and on CasADi symbols.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from headopt.laws.backend import PI, fmax, is_symbolic, require_nonnegative, require_positive, where
+from headopt.laws.delimbing import KnifeGeometry
+
+__all__ = [
+    "blade_section_modulus",
+    "blade_bending_stress",
+    "spike_section_modulus",
+    "spike_root_bending_stress",
+    "frontal_area_lever_arm",
+]
+
+
+def blade_section_modulus(knife: KnifeGeometry):
+    """Elastic section modulus of the blade's root section [m³] (see module).
+
+    Parameters
+    ----------
+    knife : KnifeGeometry
+        The knife (``width``, ``thickness`` and rib fields, in m).
+
+    Returns
+    -------
+    array_like or casadi.SX
+        Z [m³]; ``width · e² / 6`` for a plain knife.
+    """
+    e = knife.thickness
+    has_ribs = knife.rib_pitch > 0
+    phi = where(has_ribs, knife.rib_width / where(has_ribs, knife.rib_pitch, 1.0), 0.0)
+    h = where(has_ribs, fmax(knife.rib_thickness - e, 0.0), 0.0)
+    area = e + phi * h
+    y_bar = (0.5 * e * e + phi * h * (e + 0.5 * h)) / area
+    inertia = (e**3 / 12.0 + e * (y_bar - 0.5 * e) ** 2
+               + phi * (h**3 / 12.0 + h * (e + 0.5 * h - y_bar) ** 2))
+    extreme = fmax(y_bar, e + h - y_bar)
+    return knife.width * inertia / extreme
+
+
+def blade_bending_stress(force, knife: KnifeGeometry, lever_arm=None):
+    """Largest bending stress at the blade root under the cutting load.
+
+    Parameters
+    ----------
+    force : array_like or casadi.SX
+        Load normal to the blade face at the edge (e.g. the cutting force F(p)) [N].
+    knife : KnifeGeometry
+        The knife.
+    lever_arm : array_like or casadi.SX, optional
+        Distance from the root section to the load [m]; default ``knife.length``.
+
+    Returns
+    -------
+    array_like or casadi.SX
+        σ = F · arm / Z [Pa].
+    """
+    require_nonnegative("force", force)
+    arm = knife.length if lever_arm is None else lever_arm
+    require_positive("lever_arm", arm)
+    return force * arm / blade_section_modulus(knife)
+
+
+def spike_section_modulus(spike_diameter):
+    """Section modulus of a circular rod, π d³ / 32 [m³].
+
+    Parameters
+    ----------
+    spike_diameter : array_like or casadi.SX
+        d [m].
+
+    Returns
+    -------
+    array_like or casadi.SX
+        Z [m³].
+    """
+    require_positive("spike_diameter", spike_diameter)
+    return PI * spike_diameter**3 / 32.0
+
+
+def spike_root_bending_stress(force, spike_diameter, lever_arm):
+    """Bending stress at the root of a spike (circular rod), 32 F arm / (π d³).
+
+    Parameters
+    ----------
+    force : array_like or casadi.SX
+        The spike's share of the feed force, normal to its axis [N].
+    spike_diameter : array_like or casadi.SX
+        Φs [m].
+    lever_arm : array_like or casadi.SX
+        Distance from the root to the load's line of action [m] (e.g.
+        :func:`frontal_area_lever_arm`).
+
+    Returns
+    -------
+    array_like or casadi.SX
+        σ [Pa].
+    """
+    require_nonnegative("force", force)
+    require_positive("lever_arm", lever_arm)
+    return force * lever_arm / spike_section_modulus(spike_diameter)
+
+
+_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(16)
+
+
+def frontal_area_lever_arm(depth, spike_height, frontal_area: Callable, nodes: int = 16):
+    """Distance from the spike root to the centroid of the embedded frontal area.
+
+    With ``A_f(y)`` the frontal area of the part within ``y`` of the tip, the strip at
+    ``y`` has width ``dA_f/dy``; its centroid lies ``ȳ = h - ∫_0^h A_f dy / A_f(h)``
+    below the tip (integration by parts), so the arm from the root is
+    ``spike_height - h + ∫_0^h A_f(y) dy / A_f(h)``. The integral is Gauss-Legendre with
+    ``nodes`` points (exact for polynomial A_f of degree < 2·nodes).
+
+    Parameters
+    ----------
+    depth : array_like or casadi.SX
+        h, penetration of the spike tip into the wood [m], in (0, spike_height].
+    spike_height : array_like or casadi.SX
+        hs, protrusion of the spike from the roller [m].
+    frontal_area : callable
+        ``frontal_area(y) -> A_f`` [m²] for a depth y [m] (e.g. a closure over
+        ``headopt.laws.feeding.spike_frontal_area``), backend-neutral.
+    nodes : int
+        Gauss-Legendre points.
+
+    Returns
+    -------
+    array_like or casadi.SX
+        Lever arm [m].
+    """
+    require_positive("depth", depth)
+    require_positive("spike_height", spike_height)
+    if not (is_symbolic(depth) or is_symbolic(spike_height)) and np.any(
+            np.asarray(depth, dtype=float) > np.asarray(spike_height, dtype=float)):
+        raise ValueError(f"depth must be <= spike_height, got depth={depth!r}, "
+                         f"spike_height={spike_height!r}")
+    x, w = (_GL_NODES, _GL_WEIGHTS) if nodes == 16 else np.polynomial.legendre.leggauss(nodes)
+    integral = 0.0
+    for xi, wi in zip(x, w, strict=True):
+        integral = integral + float(wi) * frontal_area(0.5 * depth * (1.0 + float(xi)))
+    integral = 0.5 * depth * integral
+    return spike_height - depth + integral / frontal_area(depth)
