@@ -1,1 +1,86 @@
-"""headopt.uq."""
+"""Uncertainty and sensitivity layer: inputs, samplers, execution, store, analyses.
+
+Public entry points (see the UQ section of ``docs/ARCHITECTURE.md``)::
+
+    from headopt import uq
+    space = uq.InputSpace([...])                      # or uq.load_calibrated_inputs(...)
+    res = uq.run_monte_carlo(model, space, n=10_000, seed=1, store="mc.sqlite")
+    uq.summarize(res); uq.exceedance_probability(res.values("c_adh"), 0.3, above=False)
+    sens = uq.run_sobol(model, space, n_base=1024, seed=1)
+"""
+
+from headopt.uq.analysis import (
+    MorrisIndices,
+    ProbabilityEstimate,
+    SobolIndices,
+    binomial_interval,
+    convergence,
+    exceedance_probability,
+    morris_indices,
+    sobol_indices,
+    summarize,
+)
+from headopt.uq.execution import (
+    EvaluationFailure,
+    PointModel,
+    SensitivityStudy,
+    StudyResults,
+    VectorModel,
+    as_space,
+    evaluate,
+    run_monte_carlo,
+    run_morris,
+    run_sobol,
+)
+from headopt.uq.inputs import (
+    Categorical,
+    Fixed,
+    InputSpace,
+    JointNormal,
+    Marginal,
+    StreamSeed,
+    UncertainInput,
+    sample_seed_sequence,
+    tolerance,
+    tree_population,
+)
+from headopt.uq.samplers import SampleSet, morris_sample, saltelli_sample, sample
+from headopt.uq.store import ResultStore, StoreCorruptedError
+
+__all__ = [
+    "Categorical",
+    "EvaluationFailure",
+    "Fixed",
+    "InputSpace",
+    "JointNormal",
+    "Marginal",
+    "MorrisIndices",
+    "PointModel",
+    "ProbabilityEstimate",
+    "ResultStore",
+    "SampleSet",
+    "SensitivityStudy",
+    "SobolIndices",
+    "StoreCorruptedError",
+    "StreamSeed",
+    "StudyResults",
+    "UncertainInput",
+    "VectorModel",
+    "as_space",
+    "binomial_interval",
+    "convergence",
+    "evaluate",
+    "exceedance_probability",
+    "morris_indices",
+    "morris_sample",
+    "run_monte_carlo",
+    "run_morris",
+    "run_sobol",
+    "saltelli_sample",
+    "sample",
+    "sample_seed_sequence",
+    "sobol_indices",
+    "summarize",
+    "tolerance",
+    "tree_population",
+]

@@ -1,0 +1,604 @@
+"""Evaluation of a model over a sample set: joblib (loky or dask), store, progress.
+
+Two model kinds:
+
+- :class:`VectorModel`: ``function(inputs: dict[str, ndarray]) -> dict[str, ndarray]``,
+  vectorised over samples (analytic c_adh and cutting-load models); evaluated in chunks
+  of ``chunk_size`` samples.
+- :class:`PointModel`: ``function(inputs: dict[str, value][, rng]) -> dict[str, float]``,
+  one sample at a time (the simulators); if it declares ``uses_stream`` it receives a
+  generator on the sample's own stream.
+
+Chunks are fixed blocks of the global sample index (``[c·chunk, (c+1)·chunk)``), never
+derived from the worker count, and every sample's result depends only on its inputs and
+its stream: results are bit-identical for any number of workers and any backend.
+
+A sample *fails* if its evaluation raises, returns a non-finite output, or lacks an
+output; it is recorded with its reason (``status="failed"``) and counted, and the study
+goes on. A vectorised chunk that raises is re-run sample by sample to find the culprits.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.metadata
+import inspect
+import os
+import platform
+import time
+import traceback
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from headopt.uq.inputs import InputSpace, UncertainInput, fingerprint, sample_seed_sequence
+from headopt.uq.samplers import SampleSet, morris_sample, saltelli_sample, sample
+from headopt.uq.store import ResultStore, evaluation_keys
+
+__all__ = [
+    "EvaluationFailure",
+    "VectorModel",
+    "PointModel",
+    "StudyResults",
+    "evaluate",
+    "run_monte_carlo",
+    "run_sobol",
+    "run_morris",
+    "as_space",
+]
+
+DEFAULT_VECTOR_CHUNK = 8192
+
+
+class EvaluationFailure(Exception):
+    """Raised by a model to report a failed evaluation with a reason (not fatal)."""
+
+
+def _callable_name(function: Callable) -> str:
+    mod = getattr(function, "__module__", "") or ""
+    qual = getattr(function, "__qualname__", type(function).__name__)
+    return f"{mod}.{qual}" if mod else qual
+
+
+@dataclass(frozen=True, eq=False)
+class _ModelBase:
+    function: Callable
+    outputs: tuple[str, ...]
+    name: str = ""
+    parameters: Mapping[str, Any] = field(default_factory=dict)
+    version: str = "1"
+
+    def __post_init__(self) -> None:
+        outs = (self.outputs,) if isinstance(self.outputs, str) else tuple(self.outputs)
+        if not outs or len(set(outs)) != len(outs):
+            raise ValueError(f"model outputs must be distinct names, got {self.outputs!r}")
+        object.__setattr__(self, "outputs", outs)
+        if not self.name:
+            object.__setattr__(self, "name", _callable_name(self.function))
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-able description (name, kind, outputs, fixed parameters, version)."""
+        return {"name": self.name, "kind": self.kind, "outputs": list(self.outputs),
+                "parameters": dict(self.parameters), "version": self.version,
+                "uses_stream": self.uses_stream}
+
+    def fingerprint(self) -> str:
+        """sha256 of the description: part of every store key."""
+        return fingerprint(self.describe())
+
+
+@dataclass(frozen=True, eq=False)
+class VectorModel(_ModelBase):
+    """A model vectorised over samples.
+
+    Parameters
+    ----------
+    function : callable
+        ``function(inputs) -> outputs``, dicts of arrays of equal length n.
+    outputs : sequence of str
+        Output names (each returned as an array of n floats).
+    name : str
+        Name recorded in outputs and store keys (default: the function's path).
+    parameters : mapping
+        Fixed parameters the function closes over (recorded and hashed, so a change
+        invalidates stored results).
+    version : str
+        Bump when the function changes meaning.
+    """
+
+    kind: str = field(default="vector", init=False)
+    uses_stream: bool = field(default=False, init=False)
+
+
+@dataclass(frozen=True, eq=False)
+class PointModel(_ModelBase):
+    """A model evaluated one sample at a time (simulators).
+
+    Parameters
+    ----------
+    function : callable
+        ``function(inputs)`` or, with ``uses_stream``, ``function(inputs, rng)``;
+        ``inputs`` maps names to scalars; returns a mapping of output name to float.
+        Raise :class:`EvaluationFailure` (or anything) to fail the sample with a reason.
+    outputs : sequence of str
+        Output names.
+    name, parameters, version
+        As for :class:`VectorModel`.
+    uses_stream : bool
+        Pass ``numpy.random.Generator`` on the sample's own stream as second argument.
+    """
+
+    uses_stream: bool = False
+    kind: str = field(default="point", init=False)
+
+
+Model = VectorModel | PointModel
+
+
+def _reason(exc: BaseException) -> str:
+    if isinstance(exc, EvaluationFailure):
+        return str(exc)
+    frame = traceback.extract_tb(exc.__traceback__)[-1:] if exc.__traceback__ else []
+    where = f" (at {os.path.basename(frame[0].filename)}:{frame[0].lineno})" if frame else ""
+    return f"{type(exc).__name__}: {exc}{where}"
+
+
+def _check_outputs(outputs: Mapping[str, Any], names: Sequence[str], n: int
+                   ) -> tuple[np.ndarray, list[str | None]]:
+    """Outputs as an n × k float matrix plus a failure reason per sample (or None)."""
+    out = np.full((n, len(names)), np.nan)
+    reasons: list[str | None] = [None] * n
+    if not isinstance(outputs, Mapping):
+        return out, [f"model returned {type(outputs).__name__}, expected a mapping"] * n
+    missing = [k for k in names if k not in outputs]
+    if missing:
+        return out, [f"model did not return output(s) {missing}"] * n
+    for j, k in enumerate(names):
+        try:
+            col = np.asarray(outputs[k], dtype=float)
+        except (TypeError, ValueError) as exc:
+            return out, [f"output {k!r} is not numeric ({exc})"] * n
+        if col.ndim == 0 and n == 1:
+            col = col.reshape(1)
+        if col.shape != (n,):
+            return out, [f"output {k!r} has shape {col.shape}, expected ({n},)"] * n
+        out[:, j] = col
+    bad = ~np.isfinite(out)
+    for i in np.flatnonzero(bad.any(axis=1)).tolist():
+        which = [f"{names[j]}={out[i, j]!r}" for j in np.flatnonzero(bad[i]).tolist()]
+        reasons[i] = "non-finite output: " + ", ".join(which)
+    return out, reasons
+
+
+def _scalar(v: Any) -> Any:
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+def _run_task(model: Model, values: dict[str, np.ndarray], index: np.ndarray,
+              root_seed: int) -> tuple:
+    """Evaluate one chunk; returns (index, outputs, reasons, elapsed, pid)."""
+    n = len(index)
+    names = model.outputs
+    if model.kind == "vector":
+        t0 = time.perf_counter()
+        try:
+            outputs, reasons = _check_outputs(model.function(values), names, n)
+            elapsed = np.full(n, (time.perf_counter() - t0) / n)
+        except Exception:  # noqa: BLE001 - isolate the failing samples one by one
+            outputs = np.full((n, len(names)), np.nan)
+            reasons = [None] * n
+            elapsed = np.zeros(n)
+            for i in range(n):
+                t1 = time.perf_counter()
+                one = {k: v[i:i + 1] for k, v in values.items()}
+                try:
+                    o, r = _check_outputs(model.function(one), names, 1)
+                    outputs[i], reasons[i] = o[0], r[0]
+                except Exception as exc:  # noqa: BLE001
+                    reasons[i] = _reason(exc)
+                elapsed[i] = time.perf_counter() - t1
+        return index, outputs, reasons, elapsed, os.getpid()
+    outputs = np.full((n, len(names)), np.nan)
+    reasons = [None] * n
+    elapsed = np.zeros(n)
+    for i in range(n):
+        t1 = time.perf_counter()
+        one = {k: _scalar(v[i]) for k, v in values.items()}
+        try:
+            if model.uses_stream:
+                rng = np.random.default_rng(sample_seed_sequence(root_seed, int(index[i])))
+                res = model.function(one, rng)
+            else:
+                res = model.function(one)
+            if isinstance(res, Mapping):
+                res = {k: np.asarray(res[k], dtype=float).reshape(-1) for k in names
+                       if k in res}
+            o, r = _check_outputs(res, names, 1)
+            outputs[i], reasons[i] = o[0], r[0]
+        except Exception as exc:  # noqa: BLE001 - a failed sample is recorded, not fatal
+            reasons[i] = _reason(exc)
+        elapsed[i] = time.perf_counter() - t1
+    return index, outputs, reasons, elapsed, os.getpid()
+
+
+@dataclass
+class StudyResults:
+    """Results of a study: one row per sample, plus metadata.
+
+    Attributes
+    ----------
+    frame : pandas.DataFrame
+        ``sample_index``, the input columns, the output columns, ``status``
+        (``ok``/``failed``), ``reason``, ``elapsed_s``, ``reused`` (read from the store).
+    metadata : dict
+        Root seed, sampler, model, inputs, counts, backend, timings, versions.
+    samples : SampleSet
+        The design.
+    """
+
+    frame: pd.DataFrame
+    metadata: dict[str, Any]
+    samples: SampleSet
+
+    @property
+    def outputs(self) -> tuple[str, ...]:
+        """Output names."""
+        return tuple(self.metadata["model"]["outputs"])
+
+    @property
+    def n_failed(self) -> int:
+        """Number of failed samples."""
+        return int((self.frame["status"] == "failed").sum())
+
+    @property
+    def ok(self) -> pd.DataFrame:
+        """Rows of successful samples."""
+        return self.frame[self.frame["status"] == "ok"]
+
+    def failures(self) -> pd.DataFrame:
+        """Failed samples with their reasons."""
+        return self.frame.loc[self.frame["status"] == "failed", ["sample_index", "reason"]]
+
+    def values(self, output: str, *, ok_only: bool = True) -> np.ndarray:
+        """One output as an array (successful samples only by default)."""
+        if output not in self.frame.columns or output not in self.outputs:
+            from headopt.params import UnknownNameError
+
+            raise UnknownNameError("output", output, self.outputs)
+        frame = self.ok if ok_only else self.frame
+        return frame[output].to_numpy(dtype=float)
+
+
+def as_space(inputs: InputSpace | Iterable[UncertainInput]) -> InputSpace:
+    """An :class:`InputSpace` from a space or a list of inputs."""
+    return inputs if isinstance(inputs, InputSpace) else InputSpace(inputs)
+
+
+def _versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for pkg in ("headopt", "numpy", "scipy", "pandas", "SALib", "joblib", "distributed"):
+        try:
+            out[pkg] = importlib.metadata.version(pkg)
+        except importlib.metadata.PackageNotFoundError:
+            out[pkg] = "absent"
+    return out
+
+
+def _check_model(model: Any) -> None:
+    if not isinstance(model, (VectorModel, PointModel)):
+        raise TypeError("model must be a headopt.uq.VectorModel or PointModel (wrap a plain "
+                        f"function in one), got {type(model).__name__}")
+    if model.kind == "point":
+        params = list(inspect.signature(model.function).parameters)
+        need = 2 if model.uses_stream else 1
+        if len(params) < need:
+            raise ValueError(f"model {model.name!r}: uses_stream={model.uses_stream} needs a "
+                             f"function of {need} argument(s), got {params}")
+
+
+@contextlib.contextmanager
+def _progress_bar(enabled: bool, total: int, description: str):
+    if not enabled:
+        yield lambda k: None
+        return
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), TimeRemainingColumn(), transient=False) as bar:
+        task = bar.add_task(description, total=total)
+        yield lambda k: bar.advance(task, k)
+
+
+def _iterate_tasks(tasks: list[tuple], workers: int, backend: str, scheduler: Any):
+    """Yield task results as they complete (serial, loky, or dask through joblib)."""
+    from joblib import Parallel, delayed, parallel_config
+
+    calls = (delayed(_run_task)(*t) for t in tasks)
+    if scheduler is not None:
+        from distributed import Client
+
+        own = not isinstance(scheduler, Client)
+        client = Client(scheduler, set_as_default=False) if own else scheduler
+        try:
+            with parallel_config(backend="dask", client=client):
+                n_jobs = workers if workers > 1 else -1
+                yield from Parallel(n_jobs=n_jobs, return_as="generator_unordered")(calls)
+        finally:
+            if own:
+                client.close()
+        return
+    if workers == 1 or len(tasks) <= 1:
+        for t in tasks:
+            yield _run_task(*t)
+        return
+    with parallel_config(backend=backend):
+        yield from Parallel(n_jobs=workers, return_as="generator_unordered")(calls)
+
+
+def evaluate(model: Model, samples: SampleSet, *, store: str | os.PathLike | None = None,
+             workers: int = 1, backend: str = "loky", scheduler: Any = None,
+             chunk_size: int | None = None, progress: bool = False) -> StudyResults:
+    """Evaluate ``model`` on every sample, in parallel, resuming from a store.
+
+    Parameters
+    ----------
+    model : VectorModel or PointModel
+        The model.
+    samples : SampleSet
+        The design (from :func:`headopt.uq.sample` and friends).
+    store : path, optional
+        SQLite results store; samples already in it are read, not recomputed; new
+        evaluations are written as each task completes.
+    workers : int
+        Worker processes [-] (1: in this process).
+    backend : str
+        joblib backend on one machine (``loky`` default).
+    scheduler : str or distributed.Client, optional
+        A dask.distributed scheduler address (or client): use joblib's dask backend.
+    chunk_size : int, optional
+        Samples per task [-] (default 8192 for vector models, 1 for point models).
+    progress : bool
+        Show a rich progress bar.
+
+    Returns
+    -------
+    StudyResults
+        One row per sample and the study metadata.
+    """
+    _check_model(model)
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise ValueError(f"workers must be a positive integer, got {workers!r}")
+    if chunk_size is None:
+        chunk_size = DEFAULT_VECTOR_CHUNK if model.kind == "vector" else 1
+    if not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+        raise ValueError(f"chunk_size must be a positive integer, got {chunk_size!r}")
+    t_start = time.perf_counter()
+    n, names = samples.n, model.outputs
+    index = np.arange(n)
+    outputs = np.full((n, len(names)), np.nan)
+    reasons: list[str | None] = [None] * n
+    elapsed = np.zeros(n)
+    reused = np.zeros(n, dtype=bool)
+    done = np.zeros(n, dtype=bool)
+    keys: list[str] | None = None
+    db: ResultStore | None = None
+    pids: set[int] = set()
+    n_written = 0
+    try:
+        if store is not None:
+            db = ResultStore(store)
+            keys = evaluation_keys(model.fingerprint(), samples.values, samples.root_seed,
+                                   index, model.uses_stream)
+            position = {k: i for i, k in enumerate(keys)}
+            for rec in db.read(keys).values():
+                i = position[rec.key]
+                outputs[i] = [float(rec.outputs.get(k, np.nan)) for k in names]
+                reasons[i] = rec.reason if rec.status == "failed" else None
+                elapsed[i] = rec.elapsed_s
+                reused[i] = done[i] = True
+        pending = index[~done]
+        chunk_id = pending // chunk_size
+        blocks = np.split(pending, np.flatnonzero(np.diff(chunk_id)) + 1) if len(pending) \
+            else []
+        tasks = [(model, samples.subset(b), b, samples.root_seed) for b in blocks]
+        t_eval = time.perf_counter()
+        with _progress_bar(progress and len(pending) > 0, len(pending),
+                           f"{model.name} ({len(pending)} evaluations)") as advance:
+            for idx, out, why, el, pid in _iterate_tasks(tasks, int(workers), backend,
+                                                         scheduler):
+                outputs[idx] = out
+                elapsed[idx] = el
+                pids.add(pid)
+                for j, i in enumerate(idx.tolist()):
+                    reasons[i] = why[j]
+                if db is not None:
+                    n_written += db.write(
+                        (keys[i], i, "ok" if why[j] is None else "failed", why[j],
+                         dict(zip(names, out[j].tolist(), strict=True)), float(el[j]))
+                        for j, i in enumerate(idx.tolist()))
+                advance(len(idx))
+        t_end = time.perf_counter()
+    finally:
+        if db is not None:
+            db.close()
+    status = np.where([r is None for r in reasons], "ok", "failed")
+    columns: dict[str, Any] = {"sample_index": index}
+    for k, v in samples.values.items():
+        columns[k] = v
+    for j, k in enumerate(names):
+        columns[k] = outputs[:, j]
+    columns["status"] = status
+    columns["reason"] = pd.array(reasons, dtype=object)
+    columns["elapsed_s"] = elapsed
+    columns["reused"] = reused
+    frame = pd.DataFrame(columns)
+    n_failed = int((status == "failed").sum())
+    metadata = {
+        "root_seed": samples.root_seed,
+        "sampling": samples.describe(),
+        "model": model.describe() | {"fingerprint": model.fingerprint()},
+        "counts": {"total": n, "ok": n - n_failed, "failed": n_failed,
+                   "evaluated": int(len(pending)), "reused": int(reused.sum()),
+                   "written": int(n_written)},
+        "execution": {"workers": int(workers), "backend": "dask" if scheduler is not None
+                      else backend, "scheduler": None if scheduler is None else str(scheduler),
+                      "chunk_size": int(chunk_size), "tasks": len(tasks),
+                      "processes": len(pids), "store": None if store is None else str(store)},
+        "timings_s": {"total": t_end - t_start, "evaluation": t_end - t_eval,
+                      "model_time_sum": float(elapsed[~reused].sum())},
+        "versions": _versions(),
+    }
+    return StudyResults(frame, metadata, samples)
+
+
+def run_monte_carlo(model: Model, inputs: InputSpace | Iterable[UncertainInput], n: int,
+                    seed: int, *, sampler: str = "mc", store: str | os.PathLike | None = None,
+                    workers: int = 1, backend: str = "loky", scheduler: Any = None,
+                    chunk_size: int | None = None, progress: bool = True) -> StudyResults:
+    """Monte Carlo (or LHS, or scrambled Sobol QMC) study of a model.
+
+    Parameters
+    ----------
+    model : VectorModel or PointModel
+        The model.
+    inputs : InputSpace or list of UncertainInput
+        The uncertain inputs.
+    n : int
+        Number of samples [-] (power of two for ``sampler="sobol"``).
+    seed : int
+        Root seed [-].
+    sampler : {"mc", "lhs", "sobol"}
+        Design.
+    store, workers, backend, scheduler, chunk_size, progress
+        As for :func:`evaluate`.
+
+    Returns
+    -------
+    StudyResults
+        Rows per sample and metadata.
+    """
+    samples = sample(as_space(inputs), n, seed, method=sampler)
+    return evaluate(model, samples, store=store, workers=workers, backend=backend,
+                    scheduler=scheduler, chunk_size=chunk_size, progress=progress)
+
+
+@dataclass
+class SensitivityStudy:
+    """A sensitivity study: the evaluations and the indices of each output."""
+
+    results: StudyResults
+    indices: dict[str, Any]
+
+
+def run_sobol(model: Model, inputs: InputSpace | Iterable[UncertainInput], n_base: int,
+              seed: int, *, outputs: Sequence[str] | None = None,
+              calc_second_order: bool = True, groups: Mapping[str, Sequence[str]] | None = None,
+              num_resamples: int = 1000, conf_level: float = 0.95,
+              store: str | os.PathLike | None = None, workers: int = 1, backend: str = "loky",
+              scheduler: Any = None, chunk_size: int | None = None,
+              progress: bool = True) -> SensitivityStudy:
+    """Sobol indices (first, total, second order) with bootstrap intervals.
+
+    Parameters
+    ----------
+    model : VectorModel or PointModel
+        The model.
+    inputs : InputSpace or list of UncertainInput
+        The inputs; joint groups stay one group.
+    n_base : int
+        Saltelli base size N [-], a power of two.
+    seed : int
+        Root seed [-] (design scrambling and bootstrap).
+    outputs : sequence of str, optional
+        Outputs to analyse (default all).
+    calc_second_order : bool
+        Also second-order indices.
+    groups : mapping of group name to input names, optional
+        Grouped inputs (see :meth:`InputSpace.regroup`).
+    num_resamples : int
+        Bootstrap resamples [-].
+    conf_level : float
+        Confidence level of the intervals [-].
+    store, workers, backend, scheduler, chunk_size, progress
+        As for :func:`evaluate`.
+
+    Returns
+    -------
+    SensitivityStudy
+        ``indices[output]`` is a :class:`headopt.uq.analysis.SobolIndices`.
+    """
+    from headopt.uq.analysis import sobol_indices
+
+    space = as_space(inputs)
+    if groups:
+        space = space.regroup(groups)
+    samples = saltelli_sample(space, n_base, seed, calc_second_order=calc_second_order)
+    res = evaluate(model, samples, store=store, workers=workers, backend=backend,
+                   scheduler=scheduler, chunk_size=chunk_size, progress=progress)
+    wanted = list(outputs) if outputs else list(model.outputs)
+    indices = {k: sobol_indices(res, k, num_resamples=num_resamples, conf_level=conf_level)
+               for k in wanted}
+    return SensitivityStudy(res, indices)
+
+
+def run_morris(model: Model, inputs: InputSpace | Iterable[UncertainInput], trajectories: int,
+               seed: int, *, outputs: Sequence[str] | None = None, num_levels: int = 4,
+               tail: float = 0.01, groups: Mapping[str, Sequence[str]] | None = None,
+               num_resamples: int = 1000, conf_level: float = 0.95,
+               store: str | os.PathLike | None = None, workers: int = 1, backend: str = "loky",
+               scheduler: Any = None, chunk_size: int | None = None,
+               progress: bool = True) -> SensitivityStudy:
+    """Morris screening: μ, μ* (with bootstrap interval) and σ of elementary effects.
+
+    Parameters
+    ----------
+    model : VectorModel or PointModel
+        The model.
+    inputs : InputSpace or list of UncertainInput
+        The inputs.
+    trajectories : int
+        Number of trajectories r [-].
+    seed : int
+        Root seed [-].
+    outputs : sequence of str, optional
+        Outputs to analyse (default all).
+    num_levels : int
+        Grid levels [-].
+    tail : float
+        Probability cut at each end of every input [-].
+    groups : mapping, optional
+        Grouped inputs.
+    num_resamples, conf_level
+        Bootstrap of μ*.
+    store, workers, backend, scheduler, chunk_size, progress
+        As for :func:`evaluate`.
+
+    Returns
+    -------
+    SensitivityStudy
+        ``indices[output]`` is a :class:`headopt.uq.analysis.MorrisIndices`.
+    """
+    from headopt.uq.analysis import morris_indices
+
+    space = as_space(inputs)
+    if groups:
+        space = space.regroup(groups)
+    samples = morris_sample(space, trajectories, seed, num_levels=num_levels, tail=tail)
+    res = evaluate(model, samples, store=store, workers=workers, backend=backend,
+                   scheduler=scheduler, chunk_size=chunk_size, progress=progress)
+    wanted = list(outputs) if outputs else list(model.outputs)
+    indices = {k: morris_indices(res, k, num_resamples=num_resamples, conf_level=conf_level)
+               for k in wanted}
+    return SensitivityStudy(res, indices)
