@@ -75,13 +75,17 @@ def json_safe(value: Any, where: str = "", problems: list[str] | None = None) ->
 
 def save_figure(figure: Any, folder: Path, name: str) -> list[str]:
     """Save a matplotlib figure as PNG and SVG; return the relative file names."""
+    import matplotlib
+
     folder.mkdir(parents=True, exist_ok=True)
     stem = safe_file_stem(name)
     files = []
-    for ext in ("png", "svg"):
-        target = folder / f"{stem}.{ext}"
-        figure.savefig(target, dpi=110, bbox_inches="tight", metadata=_fig_metadata(ext))
-        files.append(f"{folder.name}/{stem}.{ext}")
+    # a fixed salt makes the SVG element ids, and so the file, reproducible
+    with matplotlib.rc_context({"svg.hashsalt": f"headopt-{stem}"}):
+        for ext in ("png", "svg"):
+            target = folder / f"{stem}.{ext}"
+            figure.savefig(target, dpi=110, bbox_inches="tight", metadata=_fig_metadata(ext))
+            files.append(f"{folder.name}/{stem}.{ext}")
     return files
 
 

@@ -27,9 +27,6 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
     """Kind-specific checks: the material set and its overrides."""
     problems = check_parameter_ref(study.parameters, ("parameters",), doc)
     spec: CadhMapSpec = study.cadh_map  # type: ignore[assignment]
-    for i, spike in enumerate(spec.spike_types):
-        if spike.height <= 0 or spike.diameter <= 0:
-            continue
     if spec.trunk_diameters.start >= spec.trunk_diameters.stop:
         problems.append(Problem(("cadh_map", "trunk_diameters"), "start must be below stop",
                                 "start < stop", doc.line_of(("cadh_map", "trunk_diameters"))))

@@ -43,8 +43,6 @@ def requires(study: Study) -> list[str]:
 
 def check(study: Study, doc: YamlDocument) -> list[Problem]:
     """The heads exist, the trees are given, the material set and overrides are valid."""
-    from headopt.sim import load_head
-
     problems = check_parameter_ref(study.parameters, ("parameters",), doc)
     if study.trees is None:
         problems.append(Problem(("trees",), f"a {study.kind} study needs a tree population",
