@@ -1,1 +1,54 @@
-"""headopt.opt."""
+"""Design optimisation: design problems as data, CasADi (IPOPT) and scipy routes.
+
+Public API (see the "Optimisation" section of ``docs/ARCHITECTURE.md``)::
+
+    problem = load_design_problem("harvester_head")
+    result = solve(problem, method="ipopt")          # or "slsqp", "trust-constr", "de"
+    front = pareto_front(problem, n=20)
+"""
+
+from headopt.opt.api import solve
+from headopt.opt.casadi_route import diagnose, kkt_residuals, solve_ipopt
+from headopt.opt.models import Model, get_model, model_names, register_model
+from headopt.opt.problem import (
+    DesignConstraint,
+    DesignObjective,
+    DesignProblem,
+    DesignProblemError,
+    DesignVariable,
+    available_design_problems,
+    load_design_problem,
+    problem_from_dict,
+)
+from headopt.opt.result import (
+    ConstraintReport,
+    InfeasibilityReport,
+    KKTResiduals,
+    OptimisationResult,
+)
+from headopt.opt.scipy_route import solve_differential_evolution, solve_scipy
+
+__all__ = [
+    "ConstraintReport",
+    "DesignConstraint",
+    "DesignObjective",
+    "DesignProblem",
+    "DesignProblemError",
+    "DesignVariable",
+    "InfeasibilityReport",
+    "KKTResiduals",
+    "Model",
+    "OptimisationResult",
+    "available_design_problems",
+    "diagnose",
+    "get_model",
+    "kkt_residuals",
+    "load_design_problem",
+    "model_names",
+    "problem_from_dict",
+    "register_model",
+    "solve",
+    "solve_differential_evolution",
+    "solve_ipopt",
+    "solve_scipy",
+]

@@ -1,0 +1,489 @@
+"""Design problems as data: variables, fixed parameters, constraints and objectives.
+
+A design problem lives in ``data/design/<name>.yaml``::
+
+    name: cylinder_can
+    description: ...
+    model: cylinder_can                 # a model registered in headopt.opt.models
+    citations: {key: "text"}
+    parameter_sets: [paper_reference]   # optional, loaded with load_parameter_set
+    parameters:                         # fixed inputs of the model, with units
+      volume: {value: 1 L, unit: m^3, citation: key}
+    variables:
+      radius: {lower: 1 cm, upper: 50 cm, reference: 10 cm, unit: m}
+      rows: {values: [24, 36, 48], reference: 36, integer: true}
+    constraints:
+      volume_match: {output: volume, equal: 1 L, unit: m^3, citation: key}
+      torque: {output: roller_torque, upper: 2500 N*m, unit: N*m}
+    objectives:
+      area: {output: surface_area, sense: minimize, scale: 0.05 m^2}
+
+The file is checked whole: every problem (unknown keys, misspelt names with the
+closest valid one, bad units, bounds in the wrong order, references outside the
+bounds) is reported together in one :class:`DesignProblemError`.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from headopt.params import UnitError, closest_name, data_dir, load_parameter_set, parse_quantity
+
+__all__ = [
+    "DesignProblemError",
+    "DesignVariable",
+    "DesignConstraint",
+    "DesignObjective",
+    "DesignProblem",
+    "available_design_problems",
+    "load_design_problem",
+]
+
+
+class DesignProblemError(ValueError):
+    """A design problem is malformed; the message lists every problem found."""
+
+
+@dataclass(frozen=True)
+class DesignVariable:
+    """One design variable, in SI.
+
+    Attributes
+    ----------
+    name : str
+        Variable name (an input of the model).
+    lower, upper : float
+        Bounds [SI unit of ``unit``].
+    reference : float
+        The reference head's value [SI], used as start point and for comparisons.
+    unit : str
+        SI unit name (``"m"``, ``"rad"``, ``"Pa"``, ``"1"``).
+    integer : bool
+        True for an integer variable (enumerated, never relaxed).
+    values : tuple of float
+        Allowed values of an integer variable (empty for continuous ones).
+    """
+
+    name: str
+    lower: float
+    upper: float
+    reference: float
+    unit: str = "1"
+    integer: bool = False
+    values: tuple[float, ...] = ()
+    description: str = ""
+
+    def choices(self) -> tuple[float, ...]:
+        """Allowed values of an integer variable (``values`` or every integer in bounds)."""
+        if self.values:
+            return self.values
+        return tuple(float(v) for v in range(int(np.ceil(self.lower)),
+                                             int(np.floor(self.upper)) + 1))
+
+
+@dataclass(frozen=True)
+class DesignConstraint:
+    """A bound on a model output: ``lower <= output <= upper`` (SI).
+
+    ``lower``/``upper`` are ``-inf``/``inf`` when absent; an equality has both equal.
+    """
+
+    name: str
+    output: str
+    lower: float = -np.inf
+    upper: float = np.inf
+    unit: str = "1"
+    citation: str = ""
+    description: str = ""
+
+    @property
+    def is_equality(self) -> bool:
+        """True if the constraint is an equality."""
+        return bool(self.lower == self.upper)
+
+    @property
+    def scale(self) -> float:
+        """A positive scale [SI] for normalising the constraint (its largest finite bound)."""
+        finite = [abs(b) for b in (self.lower, self.upper) if np.isfinite(b) and b != 0]
+        return max(finite) if finite else 1.0
+
+
+@dataclass(frozen=True)
+class DesignObjective:
+    """An objective on a model output; ``sense`` is ``"minimize"`` or ``"maximize"``."""
+
+    name: str
+    output: str
+    sense: str = "minimize"
+    scale: float = 1.0
+    unit: str = "1"
+    description: str = ""
+
+    @property
+    def sign(self) -> float:
+        """+1 for minimisation, -1 for maximisation (solvers minimise sign*value)."""
+        return 1.0 if self.sense == "minimize" else -1.0
+
+
+@dataclass
+class DesignProblem:
+    """A design problem read from data (see the module docstring).
+
+    Attributes
+    ----------
+    name : str
+        Problem name.
+    model : str
+        Name of the registered model evaluating the outputs.
+    variables : dict of DesignVariable
+        Design variables in declaration order.
+    constraints : dict of DesignConstraint
+        Constraints on model outputs.
+    objectives : dict of DesignObjective
+        Objectives; the first one is the default primary objective.
+    parameters : dict of float
+        Fixed model inputs [SI] (parameter sets first, the file's own block on top).
+    citations : dict of str
+        Citation texts keyed as in the file.
+    source : str
+        Where the problem came from.
+    """
+
+    name: str
+    model: str
+    variables: dict[str, DesignVariable]
+    constraints: dict[str, DesignConstraint]
+    objectives: dict[str, DesignObjective]
+    parameters: dict[str, float] = field(default_factory=dict)
+    citations: dict[str, str] = field(default_factory=dict)
+    description: str = ""
+    source: str = "<memory>"
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def continuous(self) -> list[DesignVariable]:
+        """Continuous design variables, in order."""
+        return [v for v in self.variables.values() if not v.integer]
+
+    @property
+    def integers(self) -> list[DesignVariable]:
+        """Integer design variables, in order."""
+        return [v for v in self.variables.values() if v.integer]
+
+    def integer_combinations(self) -> list[dict[str, float]]:
+        """Every combination of the integer variables' allowed values."""
+        ints = self.integers
+        if not ints:
+            return [{}]
+        return [dict(zip([v.name for v in ints], combo, strict=True))
+                for combo in itertools.product(*[v.choices() for v in ints])]
+
+    def reference_design(self) -> dict[str, float]:
+        """The reference head's design (every variable's ``reference`` value) [SI]."""
+        return {v.name: v.reference for v in self.variables.values()}
+
+    def with_bounds(self, **bounds: tuple[float, float]) -> DesignProblem:
+        """A copy with new ``(lower, upper)`` bounds [SI] for the named variables.
+
+        The reference value is clipped into the new bounds.
+        """
+        new = dict(self.variables)
+        for name, (lo, hi) in bounds.items():
+            if name not in new:
+                raise DesignProblemError(_unknown("variable", name, new))
+            v = new[name]
+            new[name] = DesignVariable(v.name, float(lo), float(hi),
+                                       float(np.clip(v.reference, lo, hi)), v.unit, v.integer,
+                                       tuple(x for x in v.values if lo <= x <= hi),
+                                       v.description)
+        return DesignProblem(self.name, self.model, new, dict(self.constraints),
+                             dict(self.objectives), dict(self.parameters), dict(self.citations),
+                             self.description, self.source, dict(self.extra))
+
+    def with_parameters(self, **values: float) -> DesignProblem:
+        """A copy with some fixed parameters replaced [SI]; names must exist."""
+        params = dict(self.parameters)
+        for key, value in values.items():
+            if key not in params:
+                raise DesignProblemError(_unknown("parameter", key, params))
+            params[key] = float(value)
+        return DesignProblem(self.name, self.model, dict(self.variables),
+                             dict(self.constraints), dict(self.objectives), params,
+                             dict(self.citations), self.description, self.source,
+                             dict(self.extra))
+
+    def with_constraint_bounds(self, name: str, lower: float | None = None,
+                               upper: float | None = None) -> DesignProblem:
+        """A copy with new bounds [SI] on constraint ``name``."""
+        if name not in self.constraints:
+            raise DesignProblemError(_unknown("constraint", name, self.constraints))
+        c = self.constraints[name]
+        cons = dict(self.constraints)
+        cons[name] = DesignConstraint(c.name, c.output,
+                                      c.lower if lower is None else float(lower),
+                                      c.upper if upper is None else float(upper),
+                                      c.unit, c.citation, c.description)
+        return DesignProblem(self.name, self.model, dict(self.variables), cons,
+                             dict(self.objectives), dict(self.parameters),
+                             dict(self.citations), self.description, self.source,
+                             dict(self.extra))
+
+
+def _unknown(kind: str, name: str, valid) -> str:
+    best = closest_name(name, valid)
+    hint = f" (did you mean {best!r}?)" if best else ""
+    return f"unknown {kind} {name!r}{hint}; valid: {sorted(valid)}"
+
+
+_TOP_KEYS = {"name", "description", "model", "citations", "parameter_sets", "parameters",
+             "variables", "constraints", "objectives", "extra"}
+_VAR_KEYS = {"lower", "upper", "reference", "unit", "integer", "values", "description",
+             "citation"}
+_CON_KEYS = {"output", "lower", "upper", "equal", "unit", "citation", "description"}
+_OBJ_KEYS = {"output", "sense", "scale", "unit", "description"}
+_PAR_KEYS = {"value", "unit", "citation", "description"}
+
+
+def _check_keys(node: Mapping, allowed: set[str], where: str, problems: list[str]) -> None:
+    for key in node:
+        if key not in allowed:
+            best = closest_name(str(key), allowed)
+            hint = f" (did you mean {best!r}?)" if best else ""
+            problems.append(f"{where}: unknown key {key!r}{hint}; allowed: {sorted(allowed)}")
+
+
+def _quantity(value: Any, unit: str, where: str, problems: list[str]) -> float:
+    try:
+        return parse_quantity(value, unit, where=where)
+    except UnitError as exc:
+        problems.append(str(exc))
+        return float("nan")
+
+
+def design_dir() -> Path:
+    """Return the ``data/design/`` folder."""
+    return data_dir() / "design"
+
+
+def available_design_problems() -> list[str]:
+    """Names of the design problems shipped under ``data/design/``."""
+    return sorted(p.stem for p in design_dir().glob("*.yaml"))
+
+
+def load_design_problem(name_or_path: str | os.PathLike) -> DesignProblem:
+    """Load and validate a design problem.
+
+    Parameters
+    ----------
+    name_or_path : str or path-like
+        A name under ``data/design/`` (``"harvester_head"``) or a path to a YAML file.
+
+    Returns
+    -------
+    DesignProblem
+        The validated problem, every value in SI.
+
+    Raises
+    ------
+    DesignProblemError
+        Listing every problem of the file at once (unknown keys and names with the
+        closest valid name, unit errors, inconsistent bounds, unknown model outputs).
+    """
+    text = str(name_or_path)
+    path = Path(text)
+    if not (path.suffix in (".yaml", ".yml") or path.exists()):
+        path = design_dir() / f"{text}.yaml"
+        if not path.exists():
+            raise DesignProblemError(_unknown("design problem", text,
+                                              available_design_problems()))
+    with open(path, encoding="utf-8") as fh:
+        doc = yaml.safe_load(fh)
+    return problem_from_dict(doc, where=str(path))
+
+
+def problem_from_dict(doc: Any, where: str = "<dict>") -> DesignProblem:
+    """Validate a design problem given as a dictionary (the parsed YAML).
+
+    Parameters
+    ----------
+    doc : mapping
+        The problem, as in the YAML file.
+    where : str
+        Name of the source, used in error messages.
+
+    Returns
+    -------
+    DesignProblem
+        The validated problem.
+    """
+    from headopt.opt.models import get_model, model_names  # models depend on this module
+
+    problems: list[str] = []
+    if not isinstance(doc, Mapping):
+        raise DesignProblemError(f"{where}: a design problem must be a mapping")
+    _check_keys(doc, _TOP_KEYS, where, problems)
+    model_name = str(doc.get("model", ""))
+    model = None
+    if model_name not in model_names():
+        problems.append(f"{where}: model: " + _unknown("model", model_name, model_names()))
+    else:
+        model = get_model(model_name)
+    citations = {str(k): str(v) for k, v in (doc.get("citations") or {}).items()}
+
+    # fixed parameters: parameter sets, then the file's own block on top
+    params: dict[str, float] = {}
+    for set_name in doc.get("parameter_sets") or []:
+        try:
+            pset = load_parameter_set(set_name)
+        except (KeyError, ValueError, FileNotFoundError) as exc:
+            problems.append(f"{where}: parameter_sets: {exc}")
+            continue
+        params.update(dict(pset))
+        citations.update({f"{pset.name}:{k}": v for k, v in pset.citations.items()})
+    for key, node in (doc.get("parameters") or {}).items():
+        w = f"{where}: parameters.{key}"
+        if not isinstance(node, Mapping) or "value" not in node or "unit" not in node:
+            problems.append(f"{w}: expected a mapping with 'value' and 'unit'")
+            continue
+        _check_keys(node, _PAR_KEYS, w, problems)
+        if "citation" in node and str(node["citation"]) not in citations:
+            problems.append(f"{w}: citation " + _unknown("citation key", str(node["citation"]),
+                                                         citations))
+        params[str(key)] = _quantity(node["value"], str(node["unit"]), w, problems)
+
+    variables: dict[str, DesignVariable] = {}
+    for key, node in (doc.get("variables") or {}).items():
+        w = f"{where}: variables.{key}"
+        if not isinstance(node, Mapping):
+            problems.append(f"{w}: expected a mapping")
+            continue
+        _check_keys(node, _VAR_KEYS, w, problems)
+        unit = str(node.get("unit", "1"))
+        integer = bool(node.get("integer", False))
+        values: tuple[float, ...] = ()
+        if "values" in node:
+            raw = node["values"]
+            if not integer:
+                problems.append(f"{w}: 'values' is only for integer variables")
+            if not isinstance(raw, list) or not raw:
+                problems.append(f"{w}.values: expected a non-empty list")
+                raw = []
+            vals = [_quantity(v, unit, f"{w}.values", problems) for v in raw]
+            if integer and any(np.isfinite(v) and v != round(v) for v in vals):
+                problems.append(f"{w}.values: integer variable with non-integer values {vals}")
+            values = tuple(sorted(vals))
+        if "lower" in node and "upper" in node:
+            lo = _quantity(node["lower"], unit, f"{w}.lower", problems)
+            hi = _quantity(node["upper"], unit, f"{w}.upper", problems)
+        elif values:
+            lo, hi = values[0], values[-1]
+        else:
+            problems.append(f"{w}: needs 'lower' and 'upper' (or 'values' if integer)")
+            continue
+        if np.isfinite(lo) and np.isfinite(hi) and not lo < hi:
+            problems.append(f"{w}: lower ({lo}) must be below upper ({hi}) [{unit}]")
+        if "reference" not in node:
+            problems.append(f"{w}: needs 'reference' (the reference head's value)")
+            ref = lo
+        else:
+            ref = _quantity(node["reference"], unit, f"{w}.reference", problems)
+            if np.isfinite(ref) and np.isfinite(lo) and np.isfinite(hi) and not lo <= ref <= hi:
+                problems.append(f"{w}: reference {ref} outside [{lo}, {hi}] [{unit}]")
+            if values and np.isfinite(ref) and ref not in values:
+                problems.append(f"{w}: reference {ref} is not one of values {list(values)}")
+        variables[str(key)] = DesignVariable(str(key), lo, hi, ref, unit, integer, values,
+                                             str(node.get("description", "")))
+
+    outputs = model.outputs if model is not None else {}
+    if model is not None:
+        needed = set(model.design_names)
+        for name in needed - set(variables):
+            problems.append(f"{where}: variables: model {model_name!r} needs variable "
+                            f"{name!r}" + _hint(name, set(variables) - needed))
+        for name in set(variables) - needed:
+            problems.append(f"{where}: variables: " + _unknown("variable", name, needed))
+        for name in model.integer_names:
+            if name in variables and not variables[name].integer:
+                problems.append(f"{where}: variables.{name}: must be 'integer: true' "
+                                "(the model uses it as a count)")
+        for name in set(model.design_names) - set(model.integer_names):
+            if name in variables and variables[name].integer:
+                problems.append(f"{where}: variables.{name}: the model treats it as "
+                                "continuous; remove 'integer: true'")
+        for name in model.parameter_names:
+            if name not in params:
+                problems.append(f"{where}: parameters: model {model_name!r} needs parameter "
+                                f"{name!r}" + _hint(name, set(params)))
+
+    constraints: dict[str, DesignConstraint] = {}
+    for key, node in (doc.get("constraints") or {}).items():
+        w = f"{where}: constraints.{key}"
+        if not isinstance(node, Mapping) or "output" not in node:
+            problems.append(f"{w}: expected a mapping with 'output'")
+            continue
+        _check_keys(node, _CON_KEYS, w, problems)
+        out = str(node["output"])
+        if model is not None and out not in outputs:
+            problems.append(f"{w}.output: " + _unknown("model output", out, outputs))
+        unit = str(node.get("unit", outputs.get(out, "1")))
+        if model is not None and out in outputs and unit != outputs[out]:
+            problems.append(f"{w}.unit: {unit!r} but output {out!r} is in {outputs[out]!r}")
+        lo, hi = -np.inf, np.inf
+        if "equal" in node:
+            if "lower" in node or "upper" in node:
+                problems.append(f"{w}: give either 'equal' or 'lower'/'upper'")
+            lo = hi = _quantity(node["equal"], unit, f"{w}.equal", problems)
+        if "lower" in node:
+            lo = _quantity(node["lower"], unit, f"{w}.lower", problems)
+        if "upper" in node:
+            hi = _quantity(node["upper"], unit, f"{w}.upper", problems)
+        if not ("equal" in node or "lower" in node or "upper" in node):
+            problems.append(f"{w}: needs 'upper', 'lower' or 'equal'")
+        if lo > hi:
+            problems.append(f"{w}: lower ({lo}) above upper ({hi})")
+        cit = str(node.get("citation", ""))
+        if cit and cit not in citations:
+            problems.append(f"{w}.citation: " + _unknown("citation key", cit, citations))
+        constraints[str(key)] = DesignConstraint(str(key), out, lo, hi, unit, cit,
+                                                 str(node.get("description", "")))
+
+    objectives: dict[str, DesignObjective] = {}
+    for key, node in (doc.get("objectives") or {}).items():
+        w = f"{where}: objectives.{key}"
+        if not isinstance(node, Mapping) or "output" not in node:
+            problems.append(f"{w}: expected a mapping with 'output'")
+            continue
+        _check_keys(node, _OBJ_KEYS, w, problems)
+        out = str(node["output"])
+        if model is not None and out not in outputs:
+            problems.append(f"{w}.output: " + _unknown("model output", out, outputs))
+        sense = str(node.get("sense", "minimize"))
+        if sense not in ("minimize", "maximize"):
+            problems.append(f"{w}.sense: " + _unknown("sense", sense, ["minimize", "maximize"]))
+        unit = outputs.get(out, str(node.get("unit", "1")))
+        scale = _quantity(node.get("scale", 1.0), unit, f"{w}.scale", problems)
+        if np.isfinite(scale) and scale <= 0:
+            problems.append(f"{w}.scale: must be > 0")
+        objectives[str(key)] = DesignObjective(str(key), out, sense, scale, unit,
+                                               str(node.get("description", "")))
+    if not objectives:
+        problems.append(f"{where}: objectives: at least one objective is needed")
+    if problems:
+        raise DesignProblemError(f"{len(problems)} problem(s) in design problem:\n  "
+                                 + "\n  ".join(problems))
+    return DesignProblem(str(doc.get("name", Path(where).stem)), model_name, variables,
+                         constraints, objectives, params, citations,
+                         str(doc.get("description", "")), where, dict(doc.get("extra") or {}))
+
+
+def _hint(name: str, valid) -> str:
+    best = closest_name(name, valid)
+    return f" (found {best!r}: misspelt?)" if best else ""

@@ -1,0 +1,316 @@
+"""The scipy route: SLSQP / trust-constr on the same NLP, differential evolution.
+
+The NLP is the one of :mod:`headopt.opt.nlp` (same scaled variables, same rows), but
+every function value comes from the model evaluated in *numpy* on floats, and the
+derivatives from finite differences by default: an independent numeric route that
+cross-checks IPOPT's exact-derivative solution. ``jac="exact"`` uses CasADi's
+derivatives instead (fast, not independent).
+
+Differential evolution handles the mixed-integer problem directly (scipy's
+``integrality``) and objectives that are not smooth (quantiles). Its model is the
+*reduced* one: the auxiliaries are solved numerically for each design
+(:meth:`headopt.opt.models.Model.numeric_outputs`), so it needs no equality rows.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+
+import numpy as np
+from scipy import optimize
+
+from headopt.opt.casadi_route import finish_result
+from headopt.opt.models import get_model
+from headopt.opt.nlp import NLPLayout
+from headopt.opt.problem import DesignProblem
+from headopt.opt.result import KKTResiduals, OptimisationResult
+
+__all__ = ["solve_scipy", "solve_differential_evolution"]
+
+
+def _kkt_least_squares(layout: NLPLayout, w: np.ndarray, weights: np.ndarray,
+                       lbg: np.ndarray, ubg: np.ndarray, tol: float = 1e-6
+                       ) -> tuple[KKTResiduals, np.ndarray]:
+    """KKT residuals at a point from least-squares multipliers of the active set."""
+    sym = layout.symbolic()
+    grad = np.array(sym["grad_f"](w, weights)).ravel()
+    jac = np.array(sym["jac_g"](w))
+    g = np.array(sym["g_fun"](w)).ravel()
+    cols, signs = [], []
+    for i in range(len(g)):
+        if np.isfinite(ubg[i]) and g[i] >= ubg[i] - tol:
+            cols.append(jac[i])
+            signs.append(1.0)
+        elif np.isfinite(lbg[i]) and g[i] <= lbg[i] + tol:
+            cols.append(-jac[i])
+            signs.append(-1.0)
+        else:
+            cols.append(None)
+            signs.append(0.0)
+    active = [i for i, c in enumerate(cols) if c is not None]
+    eq = {i for i in active if lbg[i] == ubg[i]}
+    bound_cols = []
+    for k in range(layout.n):
+        if w[k] >= 1 - tol:
+            bound_cols.append((k, 1.0))
+        elif w[k] <= tol:
+            bound_cols.append((k, -1.0))
+    mat = [cols[i] for i in active] + [s * np.eye(layout.n)[k] for k, s in bound_cols]
+    lam_g = np.zeros(len(g))
+    lam_x = np.zeros(layout.n)
+    if mat:
+        a = np.array(mat).T
+        # ∇f + Σ μ_i a_i = 0 with μ >= 0 (inequalities), free sign for equalities
+        lo = [(-np.inf if i in eq else 0.0) for i in active] + [0.0] * len(bound_cols)
+        res = optimize.lsq_linear(a, -grad, bounds=(lo, np.inf))
+        mu = res.x
+        for j, i in enumerate(active):
+            lam_g[i] = mu[j] * signs[i]
+        for j, (k, s) in enumerate(bound_cols):
+            lam_x[k] = mu[len(active) + j] * s
+    stat = grad + jac.T @ lam_g + lam_x
+    viol = np.maximum(np.maximum(lbg - g, g - ubg), 0.0)
+    viol = np.where(np.isfinite(viol), viol, 0.0)
+    slack = np.where(lam_g > 0, ubg - g, g - lbg)
+    slack = np.where(np.isfinite(slack), slack, 0.0)
+    comp = np.abs(lam_g * slack)
+    return (KKTResiduals(float(np.max(np.abs(stat))), float(np.max(viol, initial=0.0)),
+                         float(np.max(comp, initial=0.0))), lam_g)
+
+
+def _solve_scipy_one(problem: DesignProblem, integers: Mapping[str, float], method: str,
+                     objective, eps, start, jac: str, tol: float, maxiter: int
+                     ) -> OptimisationResult:
+    layout = NLPLayout(problem, integers)
+    weights = layout.weights(objective)
+    lbg, ubg = layout.bounds(eps)
+    counter = {"g": 0}
+    cache: dict[bytes, np.ndarray] = {}
+
+    def gvec(w):
+        key = np.asarray(w, dtype=float).tobytes()
+        if key not in cache:
+            counter["g"] += 1
+            if len(cache) > 64:
+                cache.clear()
+            cache[key] = layout.g_numeric(w)
+        return cache[key]
+
+    def fun(w):
+        return layout.f_from_g(gvec(w), weights)
+
+    eq_idx = [i for i in range(len(lbg)) if lbg[i] == ubg[i]]
+    lo_idx = [i for i in range(len(lbg)) if np.isfinite(lbg[i]) and lbg[i] != ubg[i]]
+    hi_idx = [i for i in range(len(lbg)) if np.isfinite(ubg[i]) and lbg[i] != ubg[i]]
+
+    def ineq(w):
+        g = gvec(w)
+        return np.concatenate([g[lo_idx] - lbg[lo_idx], ubg[hi_idx] - g[hi_idx]])
+
+    def eq(w):
+        g = gvec(w)
+        return g[eq_idx] - lbg[eq_idx]
+
+    jac_f: Callable | str | None = None
+    jac_ineq = jac_eq = None
+    if jac == "exact":
+        sym = layout.symbolic()
+
+        def jac_f(w):
+            return np.array(sym["grad_f"](w, weights)).ravel()
+
+        def _jg(w):
+            return np.array(sym["jac_g"](w))
+
+        def jac_ineq(w):
+            j = _jg(w)
+            return np.vstack([j[lo_idx], -j[hi_idx]])
+
+        def jac_eq(w):
+            return _jg(w)[eq_idx]
+
+    w0 = layout.scale(dict(start or problem.reference_design()) | layout.integers)
+    history: list[dict[str, float]] = []
+
+    def callback(*args):
+        wk = args[0]
+        history.append({"iteration": len(history), "objective": fun(wk),
+                        "primal_infeasibility": float(np.max(
+                            np.concatenate([-np.minimum(ineq(wk), 0.0), np.abs(eq(wk)),
+                                            [0.0]])))})
+
+    bounds = optimize.Bounds(np.zeros(layout.n), np.ones(layout.n))
+    t0 = time.perf_counter()
+    if method == "slsqp":
+        cons = []
+        if lo_idx or hi_idx:
+            cons.append({"type": "ineq", "fun": ineq, **({"jac": jac_ineq} if jac_ineq else {})})
+        if eq_idx:
+            cons.append({"type": "eq", "fun": eq, **({"jac": jac_eq} if jac_eq else {})})
+        res = optimize.minimize(fun, w0, method="SLSQP", jac=jac_f, bounds=bounds,
+                                constraints=cons, tol=tol, callback=callback,
+                                options={"maxiter": maxiter})
+    elif method == "trust-constr":
+        cons = []
+        n_ineq = len(lo_idx) + len(hi_idx)
+        if n_ineq:
+            cons.append(optimize.NonlinearConstraint(ineq, 0.0, np.inf,
+                                                     jac=jac_ineq or "2-point"))
+        if eq_idx:
+            cons.append(optimize.NonlinearConstraint(eq, 0.0, 0.0, jac=jac_eq or "2-point"))
+        res = optimize.minimize(fun, w0, method="trust-constr", jac=jac_f or "2-point",
+                                hess=optimize.BFGS(), bounds=bounds, constraints=cons,
+                                options={"maxiter": maxiter, "gtol": tol, "xtol": tol * 1e-2},
+                                callback=lambda xk, state: callback(xk))
+    else:
+        raise ValueError(f"method: unknown scipy method {method!r}; expected 'slsqp' or "
+                         "'trust-constr'")
+    wall = time.perf_counter() - t0
+    w = np.clip(res.x, 0.0, 1.0)
+    kkt, lam_g = _kkt_least_squares(layout, w, weights, lbg, ubg)
+    g = gvec(w)
+    primal = float(np.max(np.maximum(np.maximum(lbg - g, g - ubg), 0.0), initial=0.0))
+    ok = bool(res.success) and primal < 1e-6
+    message = str(res.message)
+    result = finish_result(layout, method, w, ok, message, int(getattr(res, "nit", 0)),
+                           {"nlp_g": counter["g"], "nfev": int(getattr(res, "nfev", 0))},
+                           wall, history, kkt, lam_g,
+                           {"w": w, "integers": dict(layout.integers)})
+    if not res.success and primal > 1e-6 and "infeasible" in message.lower():
+        result.status = "infeasible"
+    return result
+
+
+def solve_scipy(problem: DesignProblem, *, method: str = "slsqp",
+                objective: str | Mapping[str, float] | None = None,
+                eps: Mapping[str, tuple[float, float]] | None = None,
+                start: Mapping[str, float] | None = None,
+                integers: Mapping[str, float] | None = None, jac: str = "2-point",
+                tol: float = 1e-10, maxiter: int = 500) -> OptimisationResult:
+    """Solve a design problem with scipy (SLSQP or trust-constr), enumerating integers.
+
+    Parameters
+    ----------
+    problem : DesignProblem
+        The problem.
+    method : {"slsqp", "trust-constr"}
+        scipy method.
+    objective, eps, start, integers
+        As in :func:`headopt.opt.casadi_route.solve_ipopt`.
+    jac : {"2-point", "exact"}
+        Finite differences on numpy evaluations (independent route) or CasADi's exact
+        derivatives.
+    tol : float
+        Solver tolerance on the scaled problem [-].
+    maxiter : int
+        Iteration limit.
+
+    Returns
+    -------
+    OptimisationResult
+    """
+    if jac not in ("2-point", "exact"):
+        raise ValueError(f"jac: expected '2-point' or 'exact', got {jac!r}")
+    combos = [dict(integers)] if integers is not None else problem.integer_combinations()
+    results = [_solve_scipy_one(problem, c, method, objective, eps, start, jac, tol, maxiter)
+               for c in combos]
+    from headopt.opt.casadi_route import _pick_best, _score
+
+    best = _pick_best(problem, results, objective)
+    if len(combos) > 1:
+        best.enumeration = [{**r.raw["integers"], "status": r.status,
+                             "objective": _score(problem, r, objective)} for r in results]
+    return best
+
+
+def solve_differential_evolution(problem: DesignProblem, *,
+                                 objective: str | Mapping[str, float] | None = None,
+                                 seed: int = 20261213, maxiter: int = 200, popsize: int = 20,
+                                 tol: float = 1e-8, polish: bool = True,
+                                 statistic: Callable[[Mapping[str, float]], float] | None = None
+                                 ) -> OptimisationResult:
+    """Mixed-integer solve by scipy differential evolution on the reduced model.
+
+    Integer variables are handled by scipy's ``integrality`` over the index of their
+    allowed values; constraints by ``NonlinearConstraint`` on numpy re-evaluations.
+
+    Parameters
+    ----------
+    problem : DesignProblem
+        The problem.
+    objective : str or dict, optional
+        Objective name or weights (default: the first objective).
+    seed : int
+        Root seed of the evolution (recorded in the result's ``raw``).
+    maxiter, popsize, tol : int, int, float
+        Differential-evolution settings.
+    polish : bool
+        Polish the best member with a local solver (scipy's trust-constr).
+    statistic : callable, optional
+        A replacement objective ``statistic(design) -> float`` (minimised), for
+        objectives that are not smooth such as a quantile over scenarios.
+
+    Returns
+    -------
+    OptimisationResult
+    """
+    model = get_model(problem.model)
+    names = list(problem.variables)
+    vars_ = list(problem.variables.values())
+    lower = np.array([0.0 if v.integer else v.lower for v in vars_])
+    upper = np.array([len(v.choices()) - 1.0 if v.integer else v.upper for v in vars_])
+    integrality = np.array([v.integer for v in vars_])
+    layout0 = NLPLayout(problem, {v.name: v.reference for v in problem.integers})
+    weights = layout0.weights(objective)
+    objs = list(problem.objectives.values())
+    cons = list(problem.constraints.values())
+    count = {"n": 0}
+    cache: dict[bytes, dict[str, float]] = {}
+
+    def design_of(z):
+        d = {}
+        for i, v in enumerate(vars_):
+            d[v.name] = v.choices()[int(round(z[i]))] if v.integer else float(z[i])
+        return d
+
+    def outputs_of(z):
+        key = np.asarray(z, dtype=float).tobytes()
+        if key not in cache:
+            count["n"] += 1
+            if len(cache) > 256:
+                cache.clear()
+            cache[key] = model.numeric_outputs(design_of(z), problem.parameters)
+        return cache[key]
+
+    def fun(z):
+        if statistic is not None:
+            return float(statistic(design_of(z)))
+        out = outputs_of(z)
+        val = sum(weights[k] * o.sign * out[o.output] / o.scale for k, o in enumerate(objs))
+        return float(val) if np.isfinite(val) else 1e30
+
+    def cvec(z):
+        out = outputs_of(z)
+        return np.array([out[c.output] / c.scale for c in cons])
+
+    constraints = []
+    if cons:
+        constraints.append(optimize.NonlinearConstraint(
+            cvec, np.array([c.lower / c.scale for c in cons]),
+            np.array([c.upper / c.scale for c in cons])))
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(np.random.SeedSequence(seed))
+    res = optimize.differential_evolution(fun, list(zip(lower, upper, strict=True)),
+                                          constraints=constraints, integrality=integrality,
+                                          seed=rng, maxiter=maxiter, popsize=popsize, tol=tol,
+                                          polish=polish)
+    wall = time.perf_counter() - t0
+    design = design_of(res.x)
+    ints = {v.name: design[v.name] for v in problem.integers}
+    layout = NLPLayout(problem, ints)
+    w = layout.scale({k: design[k] for k in names})
+    out = finish_result(layout, "differential_evolution", w, bool(res.success),
+                        str(res.message), int(res.nit), {"model": count["n"]}, wall, [],
+                        None, None, {"seed": seed, "integers": ints})
+    return out
