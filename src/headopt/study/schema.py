@@ -227,6 +227,8 @@ class CadhMapSpec(_Strict):
     roller_diameters: list[PositiveLength] = Field(min_length=1)
     trunk_diameters: LengthSweep
     clamp_force: PositiveForce
+    #: a clamp force above the spikes' capacity (drum on the trunk): fail, or saturate h0
+    on_overload: Literal["raise", "saturate"] = "raise"
 
 
 class Case(_Strict):

@@ -75,7 +75,7 @@ def adhesion_map(spec: CadhMapSpec, stress_perpendicular: float,
             for trunk in trunks:
                 c = float(np.asarray(adhesion_coefficient(
                     spec.clamp_force, float(trunk), roller, stress_perpendicular,
-                    stress_parallel)))
+                    stress_parallel, on_overload=spec.on_overload)))
                 rows.append({"spike_type": _spike_name(spike),
                              "spike_diameter_m": spike.diameter,
                              "spike_height_m": spike.height,
