@@ -1,0 +1,301 @@
+"""Flexuosity: random sweep and crook of the trunk centreline, and the graders' metric.
+
+The Weber-Penn curvature (``0Curve``, ``0CurveV``) bends the trunk in one plane per
+segment. Hardwood trunks also sweep (long, gentle bows) and crook (short, abrupt bends)
+in every direction. :func:`flexuosity_displacement` draws a horizontal displacement
+field ``d(z)`` of height ``z`` with a *degree of flexuosity* (roughly the sweep it gives,
+in cm per m), made of
+
+* sweep: a few sine bows per lateral axis, mode ``m`` with half-wavelength ``H/m`` and
+  amplitude ``N(0, 1) * degree/100 * (H/m) * 0.5``;
+* crook: Poisson(``crook_rate_per_m * H``) dog-legs, each a smooth lateral step of
+  ``N(0, 1) * degree/100 * crook_length_m * 2`` over ``crook_length_m`` in a random azimuth.
+
+:func:`sweep_cm_per_m` measures sweep as log graders do (largest deviation from the
+chord, in cm per metre of bend length, bends split at inflection points), in every
+direction around the chord. The metric is positively homogeneous of degree 1 in the
+lateral deviation, which lets the generator scale a trunk into a requested sweep class
+exactly (``headopt.trees.generator``).
+
+References
+----------
+German / Bavarian hardwood log grading practice (RVR, Rahmenvereinbarung für den
+Rohholzhandel in Deutschland, 2015): sweep ("Krümmung") in cm/m, classes ≤ 2, 2-4, > 4.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+__all__ = [
+    "Flexuosity",
+    "SWEEP_CLASSES",
+    "parse_sweep_class",
+    "flexuosity_displacement",
+    "sweep_cm_per_m",
+    "sweep_of_lateral",
+    "draw_sweep_target",
+]
+
+# named classes [cm/m]: (low, high); draws stay a margin inside each class
+SWEEP_CLASSES: dict[str, tuple[float, float]] = {
+    "<=2": (0.0, 2.0),
+    "2-4": (2.0, 4.0),
+    ">4": (4.0, np.inf),
+}
+_OPEN_TOP = 8.0  # highest target drawn for the open class "> 4" [cm/m]
+
+
+@dataclass(frozen=True)
+class Flexuosity:
+    """Degree and shape of the random trunk flexuosity.
+
+    Attributes
+    ----------
+    degree : float
+        Degree of flexuosity [-], about the sweep produced in cm/m; 0 = none.
+    crook_rate_per_m : float
+        Mean number of crooks per metre of trunk [1/m].
+    crook_length_m : float
+        Length over which a crook turns [m].
+    sweep_modes : int
+        Number of sine bows per lateral axis [-].
+    """
+
+    degree: float = 1.0
+    crook_rate_per_m: float = 0.08
+    crook_length_m: float = 0.8
+    sweep_modes: int = 3
+
+    def __post_init__(self) -> None:
+        problems = []
+        if not np.isfinite(self.degree) or self.degree < 0:
+            problems.append(f"degree: expected >= 0, got {self.degree!r}")
+        if not np.isfinite(self.crook_rate_per_m) or self.crook_rate_per_m < 0:
+            problems.append(f"crook_rate_per_m: expected >= 0 [1/m], got "
+                            f"{self.crook_rate_per_m!r}")
+        if not np.isfinite(self.crook_length_m) or self.crook_length_m <= 0:
+            problems.append(f"crook_length_m: expected > 0 [m], got {self.crook_length_m!r}")
+        if int(self.sweep_modes) != self.sweep_modes or self.sweep_modes < 0:
+            problems.append(f"sweep_modes: expected an integer >= 0, got {self.sweep_modes!r}")
+        if problems:
+            raise ValueError("Flexuosity: " + "; ".join(problems))
+
+    def to_dict(self) -> dict:
+        """Plain record for JSON."""
+        return asdict(self)
+
+
+def parse_sweep_class(value) -> tuple[float, float]:
+    """Read a sweep class: a name of :data:`SWEEP_CLASSES` or a ``(low, high)`` pair [cm/m].
+
+    Parameters
+    ----------
+    value : str or tuple
+        ``"<=2"``, ``"2-4"``, ``">4"`` (spaces and ``≤`` accepted) or ``(low, high)``.
+
+    Returns
+    -------
+    tuple of float
+        ``(low, high)`` [cm/m]; ``high`` may be ``inf``.
+    """
+    if isinstance(value, str):
+        key = value.replace(" ", "").replace("≤", "<=").replace("–", "-").replace("cm/m", "")
+        if key in SWEEP_CLASSES:
+            return SWEEP_CLASSES[key]
+        if "-" in key and not key.startswith("-"):
+            lo, hi = key.split("-", 1)
+            try:
+                return parse_sweep_class((float(lo), float(hi)))
+            except ValueError:
+                pass
+        raise ValueError(f"sweep_class: expected one of {sorted(SWEEP_CLASSES)} or 'low-high' "
+                         f"in cm/m, got {value!r}")
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"sweep_class: expected a class name or (low, high) in cm/m, "
+                         f"got {value!r}") from None
+    if not (0.0 <= lo < hi):
+        raise ValueError(f"sweep_class: expected 0 <= low < high [cm/m], got {value!r}")
+    return lo, hi
+
+
+def draw_sweep_target(sweep_class, rng: np.random.Generator) -> float:
+    """Draw a sweep value [cm/m] uniformly inside a class, 5 % of its width from its ends."""
+    lo, hi = parse_sweep_class(sweep_class)
+    top = hi if np.isfinite(hi) else max(_OPEN_TOP, 2.0 * lo)
+    margin = 0.05 * (top - lo)
+    return float(rng.uniform(lo + margin, top - margin))
+
+
+def flexuosity_displacement(z: np.ndarray, height: float, flex: Flexuosity,
+                            rng: np.random.Generator) -> np.ndarray:
+    """Horizontal displacement of the trunk centreline at heights ``z`` [m].
+
+    Parameters
+    ----------
+    z : numpy.ndarray
+        Heights (or arc lengths) along the trunk [m].
+    height : float
+        Trunk length the bows are fitted to [m].
+    flex : Flexuosity
+        Degree and shape.
+    rng : numpy.random.Generator
+        Source of the draws (the same number of draws whatever ``degree``).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(len(z), 2)`` displacement in x and y [m], zero at ``z = 0``.
+    """
+    z = np.asarray(z, dtype=float)
+    out = np.zeros((z.size, 2))
+    scale = flex.degree / 100.0
+    modes = int(flex.sweep_modes)
+    amp = rng.standard_normal((modes, 2))
+    phase = rng.uniform(0.0, 2.0 * np.pi, (modes, 2))
+    for m in range(1, modes + 1):
+        half = height / m
+        a = 0.5 * scale * half * amp[m - 1]
+        arg = np.pi * m * z[:, None] / height + phase[m - 1]
+        out += a * (np.sin(arg) - np.sin(phase[m - 1]))
+    n_crook = int(rng.poisson(flex.crook_rate_per_m * height))
+    where = rng.uniform(0.1 * height, 0.9 * height, n_crook)
+    azim = rng.uniform(0.0, 2.0 * np.pi, n_crook)
+    size = 2.0 * scale * flex.crook_length_m * rng.standard_normal(n_crook)
+    for zc, az, dz in zip(where, azim, size, strict=True):
+        t = np.clip((z - zc) / flex.crook_length_m + 0.5, 0.0, 1.0)
+        step = t * t * (3.0 - 2.0 * t)
+        out += dz * step[:, None] * np.array([np.cos(az), np.sin(az)])
+    return out
+
+
+def _lateral_coordinates(points: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3 or p.shape[0] < 3:
+        raise ValueError(f"points: expected an (n>=3, 3) array [m], got shape {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError("points: contains NaN or inf")
+    chord = p[-1] - p[0]
+    length = float(np.linalg.norm(chord))
+    if length <= 0:
+        raise ValueError("points: the first and last points coincide (no chord)")
+    axis = chord / length
+    rel = p - p[0]
+    zc = rel @ axis
+    lateral = rel - np.outer(zc, axis)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(axis, helper)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(axis, e1)
+    order = np.argsort(zc, kind="stable")
+    zs = zc[order]
+    n = max(int(np.ceil(length / step)) + 1, 3)
+    grid = np.linspace(0.0, length, n)
+    w = np.column_stack([np.interp(grid, zs, (lateral @ e)[order]) for e in (e1, e2)])
+    return grid, w
+
+
+def sweep_of_lateral(z: np.ndarray, w: np.ndarray, *, min_bend_m: float = 1.0,
+                     smoothing_m: float = 0.5) -> tuple[float, list[tuple[float, float]]]:
+    """Sweep of a one-directional lateral offset ``w(z)`` [cm/m] and its bends.
+
+    Bends are split at the inflection points of ``w`` (sign changes of its second
+    derivative, after a moving average over ``smoothing_m``); inflections closer than
+    ``min_bend_m`` to the previous split are dropped. Each bend's sweep is its largest
+    distance from its own chord over its length.
+
+    Parameters
+    ----------
+    z : numpy.ndarray
+        Uniformly spaced positions along the chord [m].
+    w : numpy.ndarray
+        Lateral offsets [m].
+    min_bend_m : float
+        Shortest bend counted [m].
+    smoothing_m : float
+        Window of the moving average used to find inflections [m].
+
+    Returns
+    -------
+    sweep : float
+        Largest bend sweep [cm/m].
+    bends : list of (start, end)
+        The bends [m].
+    """
+    z = np.asarray(z, float)
+    w = np.asarray(w, float)
+    h = z[1] - z[0]
+    win = max(int(round(smoothing_m / h)), 1)
+    if win > 1 and w.size > win:
+        kernel = np.ones(win) / win
+        pad = np.pad(w, (win // 2, win - 1 - win // 2), mode="edge")
+        ws = np.convolve(pad, kernel, mode="valid")
+    else:
+        ws = w
+    d2 = np.diff(ws, 2)
+    scale = np.max(np.abs(d2)) if d2.size else 0.0
+    splits = [0]
+    if scale > 0:
+        sig = np.where(np.abs(d2) > 1e-6 * scale, np.sign(d2), 0.0)
+        nz = np.nonzero(sig)[0]
+        if nz.size > 1:
+            change = nz[1:][sig[nz[1:]] != sig[nz[:-1]]]
+            prev = nz[:-1][sig[nz[1:]] != sig[nz[:-1]]]
+            for a, b in zip(prev, change, strict=True):
+                k = int((a + b) // 2) + 1
+                if z[k] - z[splits[-1]] >= min_bend_m and z[-1] - z[k] >= min_bend_m:
+                    splits.append(k)
+    splits.append(z.size - 1)
+    best = 0.0
+    bends = []
+    for a, b in zip(splits[:-1], splits[1:], strict=True):
+        length = z[b] - z[a]
+        if length <= 0:
+            continue
+        seg_z = z[a:b + 1]
+        chord = w[a] + (w[b] - w[a]) * (seg_z - z[a]) / length
+        dev = float(np.max(np.abs(w[a:b + 1] - chord)))
+        best = max(best, 100.0 * dev / length)
+        bends.append((float(z[a]), float(z[b])))
+    return best, bends
+
+
+def sweep_cm_per_m(points: np.ndarray, *, step_m: float = 0.05, directions: int = 18,
+                   min_bend_m: float = 1.0, smoothing_m: float = 0.5) -> float:
+    """Sweep of a centreline as log graders measure it [cm/m].
+
+    The centreline is expressed as lateral offsets from its chord (first to last point),
+    resampled every ``step_m`` along the chord, and projected on ``directions`` directions
+    around the chord; in each direction the offsets are cut into bends at inflection
+    points (:func:`sweep_of_lateral`) and the largest deviation of a bend from its chord,
+    over the bend's length, is the sweep. The result is the maximum over directions and
+    bends (directions every 10 degrees under-read a planar bend by at most 1 - cos 5°,
+    0.4 %).
+
+    Parameters
+    ----------
+    points : numpy.ndarray
+        ``(n, 3)`` centreline from the butt up [m].
+    step_m : float
+        Resampling step along the chord [m].
+    directions : int
+        Number of directions over 180 degrees [-].
+    min_bend_m : float
+        Shortest bend counted [m].
+    smoothing_m : float
+        Window used to locate inflections [m].
+
+    Returns
+    -------
+    float
+        Sweep [cm/m].
+    """
+    z, w = _lateral_coordinates(points, step_m)
+    phi = np.pi * np.arange(directions) / directions
+    proj = w @ np.vstack([np.cos(phi), np.sin(phi)])
+    return max(sweep_of_lateral(z, proj[:, j], min_bend_m=min_bend_m,
+                                smoothing_m=smoothing_m)[0] for j in range(directions))

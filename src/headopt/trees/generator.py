@@ -1,0 +1,465 @@
+"""Weber & Penn (1995) stem growth, vectorised level by level, with trunk flexuosity.
+
+All stems of one level grow together: one numpy row per stem, the profile curve built
+point by point (point N+1 from point N and the stem's frame, rotated by the curve rule
+of each segment). Segment splits add rows (clones) as they happen. The trunk is built
+with ``sub`` points per segment (the segment's turn spread over them) so its
+centreline is smooth enough for the sweep metric; the flexuosity displacement is then
+added, the trunk optionally rescaled into a sweep class, and only then are the
+branches placed on it.
+
+Not generated: leaves and pruning (their parameters are read and validated only).
+Simplifications, stated: clones spread evenly around the stem axis (``360/(n+1)``
+apart plus ±20° noise) rather than by the paper's spread formula; stems that form a
+helix (negative ``nCurveV``) do not split; the tree scale ``Scale + U(ScaleV)`` is kept
+above ``0.05 * Scale``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from headopt.trees import rules
+from headopt.trees.flexuosity import (
+    Flexuosity,
+    draw_sweep_target,
+    flexuosity_displacement,
+    sweep_cm_per_m,
+)
+from headopt.trees.parameters import WeberPennParameters
+
+__all__ = ["StemLevel", "GrownTree", "grow_tree", "TRUNK_POINTS"]
+
+TRUNK_POINTS = 160  # about this many centreline points on the trunk
+MAX_CLONES = 3  # clones per split, at most
+TOP_DIAMETER_M = 0.07  # sweep is measured on the trunk down to this diameter [m]
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(n > 0, n, 1.0)
+
+
+def _rotate_about_x(x, y, z, angle):
+    """Turn frames about their own x axis by ``angle`` [rad] (z toward +y)."""
+    c = np.cos(angle)[:, None]
+    s = np.sin(angle)[:, None]
+    return x, c * y - s * z, c * z + s * y
+
+
+def _rotate_about_z(x, y, z, angle):
+    c = np.cos(angle)[:, None]
+    s = np.sin(angle)[:, None]
+    return c * x + s * y, c * y - s * x, z
+
+
+@dataclass
+class StemLevel:
+    """All stems of one level, one row each (SI units).
+
+    Attributes
+    ----------
+    points : (m, K, 3) array
+        Centreline nodes [m]; nodes before ``first`` are shared with the parent stem.
+    radius : (m, K) array
+        Radius at each node (without lobes) [m].
+    first : (m,) int array
+        Index of the stem's own base node (0, or the split node of a clone).
+    length, base_radius, length_max : (m,) arrays
+        Weber-Penn length [m], base radius [m] and ``nLength + U(nLengthV)`` [-].
+    parent : (m,) int array
+        Global id of the parent stem (-1 for the trunk).
+    offset : (m,) array
+        Nominal Weber-Penn offset of the base along the parent [m].
+    clone_of : (m,) int array
+        Row this stem was split from (-1 if none).
+    xaxis : (m, S, 3) array
+        Frame x axis of each segment (for the children's frames).
+    sub : int
+        Nodes per segment.
+    """
+
+    level: int
+    points: np.ndarray
+    radius: np.ndarray
+    first: np.ndarray
+    length: np.ndarray
+    base_radius: np.ndarray
+    length_max: np.ndarray
+    parent: np.ndarray
+    offset: np.ndarray
+    clone_of: np.ndarray
+    xaxis: np.ndarray
+    sub: int
+    segments: int
+    id0: int = 0
+
+    @property
+    def count(self) -> int:
+        """Number of stems."""
+        return int(self.points.shape[0])
+
+
+@dataclass
+class GrownTree:
+    """Result of :func:`grow_tree`, the raw material of :class:`headopt.trees.Tree`."""
+
+    params: WeberPennParameters
+    levels: list[StemLevel]
+    scale_tree: float
+    base_length: float
+    sweep_cm_per_m: float
+    sweep_section_m: float
+    sweep_target: float | None
+    flexuosity: Flexuosity | None
+    notes: list[str] = field(default_factory=list)
+
+
+def _uniform(rng: np.random.Generator, spread, size=None) -> np.ndarray:
+    """``U(spread)``: uniform in [-spread, spread]."""
+    return np.asarray(spread) * rng.uniform(-1.0, 1.0, size)
+
+
+def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, base_radius,
+                rng: np.random.Generator, *, sub: int = 1, fork_segment: int = -1):
+    """Grow every stem of a level from its base frame; returns arrays (clones appended)."""
+    S = int(params.level(level, "CurveRes"))
+    curve = params.level(level, "Curve")
+    curve_back = params.level(level, "CurveBack")
+    curve_v = params.level(level, "CurveV")
+    seg_splits = params.level(level, "SegSplits")
+    split_angle = params.level(level, "SplitAngle")
+    split_angle_v = params.level(level, "SplitAngleV")
+    base_splits = int(params["0BaseSplits"]) if level == 0 else 0
+    attraction = params["AttractionUp"] if level >= 2 else 0.0
+    m = p0.shape[0]
+    K = S * sub + 1
+    x = _unit(x0.astype(float))
+    z = _unit(z0.astype(float))
+    y = np.cross(z, x)
+    pts = np.zeros((m, K, 3))
+    pts[:, 0] = p0
+    xseg = np.zeros((m, S, 3))
+    first = np.zeros(m, dtype=int)
+    clone_of = np.full(m, -1, dtype=int)
+    src = np.arange(m)  # which input stem each row belongs to
+    err = np.zeros(m)
+    if curve_v < 0:  # helix: no curve rule, no splits
+        radius_h = rules.helix_radius(length, S, curve_v)
+        t = np.linspace(0.0, 1.0, K)
+        theta = 2.0 * np.pi * S * t
+        lx = radius_h[:, None] * (np.cos(theta)[None, :] - 1.0)
+        ly = radius_h[:, None] * np.sin(theta)[None, :]
+        lz = length[:, None] * t[None, :]
+        pts = (p0[:, None, :] + lx[..., None] * x[:, None, :] + ly[..., None] * y[:, None, :]
+               + lz[..., None] * z[:, None, :])
+        xseg[:] = x[:, None, :]
+        return pts, xseg, first, clone_of, src
+    det = np.deg2rad(rules.segment_curve_angles(curve, curve_back, S))
+    seg_len = length / S
+    for k in range(S):
+        n = x.shape[0]
+        angle = det[k] + np.deg2rad(_uniform(rng, curve_v, n)) / S
+        step = seg_len[src] / sub
+        for i in range(sub):
+            x, y, z = _rotate_about_x(x, y, z, angle / sub)
+            if attraction != 0.0:
+                decl = np.arccos(np.clip(z[:, 2], -1, 1))
+                orient = np.arccos(np.clip(y[:, 2], -1, 1))
+                up = attraction * decl * np.cos(orient) / S / sub
+                x, y, z = _rotate_about_x(x, y, z, up)
+            j = k * sub + i
+            pts[:, j + 1] = pts[:, j] + z * step[:, None]
+        xseg[:, k] = x
+        if k == S - 1:
+            break
+        if level == 0 and k == 0 and base_splits > 0:
+            nsplit = np.full(n, base_splits)
+        else:
+            wanted = seg_splits + err
+            nsplit = np.floor(wanted + 0.5).astype(int)
+            err = wanted - nsplit
+        if level == 0 and k == fork_segment:
+            nsplit[0] = max(nsplit[0], 1)
+        nsplit = np.minimum(nsplit, MAX_CLONES)
+        rows = np.nonzero(nsplit > 0)[0]
+        if rows.size == 0:
+            continue
+        new = []
+        for r in rows:
+            members = nsplit[r] + 1
+            decl = np.rad2deg(np.arccos(np.clip(z[r, 2], -1, 1)))
+            spread0 = rng.uniform(0.0, 360.0)
+            for j in range(members):
+                psi = np.deg2rad(spread0 + 360.0 * j / members + _uniform(rng, 20.0))
+                ang = np.deg2rad(max(split_angle + float(_uniform(rng, split_angle_v)) - decl,
+                                     0.0))
+                fx, fy, fz = _rotate_about_z(x[r:r + 1], y[r:r + 1], z[r:r + 1],
+                                             np.array([psi]))
+                fx, fy, fz = _rotate_about_x(fx, fy, fz, np.array([ang]))
+                if j == 0:
+                    x[r], y[r], z[r] = fx[0], fy[0], fz[0]
+                else:
+                    new.append((r, fx[0], fy[0], fz[0]))
+        if new:
+            idx = np.array([r for r, *_ in new])
+            x = np.vstack([x, [f[1] for f in new]])
+            y = np.vstack([y, [f[2] for f in new]])
+            z = np.vstack([z, [f[3] for f in new]])
+            pts = np.concatenate([pts, pts[idx]], axis=0)
+            xseg = np.concatenate([xseg, xseg[idx]], axis=0)
+            first = np.concatenate([first, np.full(idx.size, (k + 1) * sub)])
+            clone_of = np.concatenate([clone_of, idx])
+            src = np.concatenate([src, src[idx]])
+            err = np.concatenate([err, err[idx]])
+    return pts, xseg, first, clone_of, src
+
+
+def _radius_profile(params: WeberPennParameters, level: int, K: int, length, base_radius):
+    zf = np.linspace(0.0, 1.0, K)[None, :]
+    r = rules.taper_radius(zf, base_radius[:, None], length[:, None],
+                           params.level(level, "Taper"))
+    if level == 0:
+        r = r * rules.flare_factor(zf, params["Flare"])
+    return np.maximum(r, 0.0)
+
+
+def _apply_flexuosity(trunk: StemLevel, flex: Flexuosity, rng: np.random.Generator) -> None:
+    height = float(trunk.length[0])
+    base = trunk.points[0, 0]
+    zrel = trunk.points[..., 2] - base[2]
+    disp = flexuosity_displacement(zrel.ravel(), height, flex, rng)
+    trunk.points[..., :2] += disp.reshape(zrel.shape + (2,))
+
+
+def _sweep_section_end(trunk: StemLevel) -> int:
+    """Last node of the main trunk counted for sweep: below the first fork and the top."""
+    end = trunk.points.shape[1] - 1
+    if trunk.count > 1:
+        end = min(end, int(trunk.first[1:].min()))
+    small = np.nonzero(2.0 * trunk.radius[0] < TOP_DIAMETER_M)[0]
+    if small.size:
+        end = min(end, int(small[0]))
+    return max(end, 2)
+
+
+def _rescale_trunk(trunk: StemLevel, end: int, factor: float) -> None:
+    """Scale the main trunk's lateral deviation from its section chord by ``factor``."""
+    p = trunk.points
+    main = p[0]
+    a = main[end] - main[0]
+    a = a / np.linalg.norm(a)
+    rel = main - main[0]
+    lateral = rel - np.outer(rel @ a, a)
+    disp_main = (factor - 1.0) * lateral
+    disp_main[end + 1:] = disp_main[end]
+    disp = np.zeros_like(p)
+    disp[0] = disp_main
+    for r in range(1, trunk.count):
+        parent = trunk.clone_of[r]
+        f = trunk.first[r]
+        disp[r, :f + 1] = disp[parent, :f + 1]
+        disp[r, f + 1:] = disp[parent, f]
+    trunk.points = p + disp
+
+
+def _children(params: WeberPennParameters, parent: StemLevel, grandparent: StemLevel | None,
+              base_length: float, rng: np.random.Generator):
+    """Place the children of every stem of ``parent``; returns their base frames and sizes."""
+    child_level = parent.level + 1
+    S = parent.segments
+    sub = parent.sub
+    m = parent.count
+    branches = params.level(child_level, "Branches")
+    if branches <= 0 or m == 0:
+        return None
+    L = parent.length
+    seg_nominal = L / S
+    if child_level == 1:
+        total = np.full(m, branches, dtype=float)
+    elif child_level == 2:
+        gp_len = grandparent.length[parent.parent - grandparent.id0]
+        total = rules.substem_total(2, branches, L, gp_len, parent.length_max)
+    else:
+        gp_len = grandparent.length[parent.parent - grandparent.id0]
+        total = rules.substem_total(child_level, branches, parent_offset=parent.offset,
+                                    grandparent_length=gp_len)
+    kk = np.arange(S)
+    if parent.level == 0:
+        lo = kk[None, :] * seg_nominal[:, None]
+        weights = np.clip((lo + seg_nominal[:, None] - base_length) / seg_nominal[:, None],
+                          0.0, 1.0)
+        denom = np.maximum(weights.sum(axis=1), 1e-12)
+        per_seg = total / denom
+    else:
+        weights = np.ones((m, S))
+        per_seg = total / S
+    own_seg = parent.first // sub
+    weights = np.where(kk[None, :] >= own_seg[:, None], weights, 0.0)
+    counts = np.zeros((m, S), dtype=int)
+    err = np.zeros(m)
+    for k in range(S):
+        wanted = per_seg * weights[:, k] + err
+        c = np.where(weights[:, k] > 0, np.floor(wanted + 0.5), 0).astype(int)
+        counts[:, k] = np.maximum(c, 0)
+        err = np.where(weights[:, k] > 0, wanted - counts[:, k], err)
+    n_total = int(counts.sum())
+    if n_total == 0:
+        return None
+    prow, pseg = np.nonzero(counts)
+    reps = counts[prow, pseg]
+    row = np.repeat(prow, reps)
+    seg = np.repeat(pseg, reps)
+    starts = np.cumsum(reps) - reps
+    within = np.arange(n_total) - np.repeat(starts, reps)
+    nseg = np.repeat(reps, reps)
+    seg_lo = seg * seg_nominal[row]
+    if parent.level == 0:
+        seg_lo = np.maximum(seg_lo, base_length)
+    seg_hi = (seg + 1) * seg_nominal[row]
+    offset = seg_lo + (seg_hi - seg_lo) * (within + 0.5) / nseg
+    # geometry of the parent at the offset
+    fidx = offset / seg_nominal[row] * sub
+    i0 = np.clip(np.floor(fidx).astype(int), 0, parent.points.shape[1] - 2)
+    frac = (fidx - i0)[:, None]
+    pos = parent.points[row, i0] * (1 - frac) + parent.points[row, i0 + 1] * frac
+    tangent = _unit(parent.points[row, i0 + 1] - parent.points[row, i0])
+    rad_at = parent.radius[row, i0] * (1 - frac[:, 0]) + parent.radius[row, i0 + 1] * frac[:, 0]
+    xax = parent.xaxis[row, np.minimum(seg, S - 1)]
+    xax = _unit(xax - (xax * tangent).sum(axis=1, keepdims=True) * tangent)
+    yax = np.cross(tangent, xax)
+    # rotation about the parent, running along each parent
+    rot = params.level(child_level, "Rotate")
+    rot_v = params.level(child_level, "RotateV")
+    order = np.lexsort((offset, row))
+    row, seg, offset, pos, tangent, rad_at, xax, yax = (
+        a[order] for a in (row, seg, offset, pos, tangent, rad_at, xax, yax))
+    first_of_row = np.r_[True, row[1:] != row[:-1]]
+    grp_start = np.maximum.accumulate(np.where(first_of_row, np.arange(n_total), 0))
+    idx_in = np.arange(n_total) - grp_start
+    if rot >= 0:
+        inc = rot + _uniform(rng, rot_v, n_total)
+    else:
+        inc = (180.0 + rot + _uniform(rng, rot_v, n_total)) * np.where(idx_in % 2 == 0, 1, -1)
+    start_rot = rng.uniform(0.0, 360.0, m)
+    inc = np.where(first_of_row, start_rot[row], inc)
+    csum = np.cumsum(inc)
+    azim = np.deg2rad(csum - np.r_[0.0, csum][grp_start])
+    down = rules.down_angle(params.level(child_level, "DownAngle"),
+                            params.level(child_level, "DownAngleV"), L[row], offset,
+                            base_length if parent.level == 0 else 0.0,
+                            rng.uniform(-1.0, 1.0, n_total))
+    down = np.deg2rad(down)
+    normal = np.cos(azim)[:, None] * xax + np.sin(azim)[:, None] * yax
+    zc = np.cos(down)[:, None] * tangent + np.sin(down)[:, None] * normal
+    xc = _unit(np.cross(tangent, normal))
+    # length and radius
+    lmax = params.level(child_level, "Length") + _uniform(
+        rng, params.level(child_level, "LengthV"), n_total)
+    lchild = rules.child_length(child_level, L[row], offset, lmax, int(params["Shape"]),
+                                base_length)
+    ratio = params.level(child_level, "DiameterRatio")
+    if ratio > 0:
+        draw = ratio + _uniform(rng, params.level(child_level, "DiameterRatioV"), n_total)
+        rchild = np.clip(draw, 0.0, 1.0) * rad_at
+    else:
+        rchild = rules.child_radius(parent.base_radius[row], lchild, L[row],
+                                    params["RatioPower"], rad_at)
+    keep = (lchild > 1e-3) & (rchild > 1e-4)
+    return dict(pos=pos[keep], x=xc[keep], z=zc[keep], length=lchild[keep],
+                radius=rchild[keep], length_max=lmax[keep],
+                parent=(row + parent.id0)[keep], offset=offset[keep])
+
+
+def grow_tree(params: WeberPennParameters, rng: np.random.Generator, *,
+              levels: int | None = None, flexuosity: Flexuosity | None = None,
+              sweep_class=None) -> GrownTree:
+    """Grow a Weber-Penn tree; see the module docstring for what is and is not generated.
+
+    Parameters
+    ----------
+    params : WeberPennParameters
+        Validated parameters.
+    rng : numpy.random.Generator
+        The tree's random stream.
+    levels : int, optional
+        Stem levels to grow (1 = trunk only, 2 = trunk and its branches); default
+        ``Levels`` of the parameters.
+    flexuosity : Flexuosity, optional
+        Random sweep and crook added to the trunk; a sweep class without it uses
+        ``Flexuosity()``.
+    sweep_class : str or tuple, optional
+        Requested sweep class [cm/m] (see :func:`headopt.trees.flexuosity.parse_sweep_class`).
+
+    Returns
+    -------
+    GrownTree
+    """
+    n_levels = int(params["Levels"]) if levels is None else int(levels)
+    if not 1 <= n_levels <= 4:
+        raise ValueError(f"levels: expected 1-4 stem levels, got {levels!r}")
+    notes = ["leaves not generated", "pruning not generated"]
+    scale = params["Scale"]
+    scale_tree = max(scale + float(_uniform(rng, params["ScaleV"])), 0.05 * scale)
+    base_length = params["BaseSize"] * scale_tree
+    L0 = rules.trunk_length(scale_tree, params["0Length"],
+                            float(_uniform(rng, params["0LengthV"])))
+    r0 = L0 * params["Ratio"] * (params["0Scale"] + float(_uniform(rng, params["0ScaleV"])))
+    S0 = int(params["0CurveRes"])
+    sub = max(1, int(np.ceil(TRUNK_POINTS / S0)))
+    fork = params["ForkHeight"]
+    fork_segment = int(np.clip(np.floor(fork * S0) - 1, 0, S0 - 2)) if fork > 0 else -1
+    az = rng.uniform(0.0, 2.0 * np.pi)
+    x0 = np.array([[np.cos(az), np.sin(az), 0.0]])
+    z0 = np.array([[0.0, 0.0, 1.0]])
+    length = np.array([L0])
+    rad = np.array([r0])
+    pts, xseg, first, clone_of, src = _grow_level(params, 0, np.zeros((1, 3)), x0, z0, length,
+                                                  rad, rng, sub=sub,
+                                                  fork_segment=fork_segment)
+    K = pts.shape[1]
+    trunk = StemLevel(0, pts, _radius_profile(params, 0, K, length[src], rad[src]), first,
+                      length[src], rad[src], np.ones(src.size), np.full(src.size, -1),
+                      np.zeros(src.size), clone_of, xseg, sub, S0, 0)
+    flex_rng, child_rng = (np.random.default_rng(s) for s in
+                           np.random.SeedSequence(rng.integers(2 ** 63)).spawn(2))
+    if sweep_class is not None and flexuosity is None:
+        flexuosity = Flexuosity()
+    if flexuosity is not None:
+        _apply_flexuosity(trunk, flexuosity, flex_rng)
+    end = _sweep_section_end(trunk)
+    measured = sweep_cm_per_m(trunk.points[0, :end + 1])
+    target = None
+    if sweep_class is not None:
+        target = draw_sweep_target(sweep_class, flex_rng)
+        if measured <= 0.0:
+            raise ValueError("sweep_class: the trunk has no lateral deviation to scale")
+        _rescale_trunk(trunk, end, target / measured)
+        measured = sweep_cm_per_m(trunk.points[0, :end + 1])
+    section = float(np.linalg.norm(trunk.points[0, end] - trunk.points[0, 0]))
+    result = [trunk]
+    next_id = trunk.count
+    for lev in range(1, n_levels):
+        parent = result[-1]
+        grand = result[-2] if len(result) > 1 else None
+        kids = _children(params, parent, grand, base_length, child_rng)
+        if kids is None:
+            break
+        Sk = int(params.level(lev, "CurveRes"))
+        subk = 8 if params.level(lev, "CurveV") < 0 else 1
+        pts, xseg, first, clone_of, src = _grow_level(params, lev, kids["pos"], kids["x"],
+                                                      kids["z"], kids["length"],
+                                                      kids["radius"], child_rng, sub=subk)
+        Kk = pts.shape[1]
+        stems = StemLevel(lev, pts,
+                          _radius_profile(params, lev, Kk, kids["length"][src],
+                                          kids["radius"][src]),
+                          first, kids["length"][src], kids["radius"][src],
+                          kids["length_max"][src], kids["parent"][src], kids["offset"][src],
+                          clone_of, xseg, subk, Sk, next_id)
+        next_id += stems.count
+        result.append(stems)
+    return GrownTree(params, result, scale_tree, base_length, float(measured), section,
+                     target, flexuosity, notes)
