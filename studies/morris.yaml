@@ -13,6 +13,6 @@ uncertain:
   cutting_coefficient_edge: {distribution: norm, mean: 85.27 N/mm, sd: 15.3 N/mm}
   branch_diameter: {distribution: uniform, low: 30 mm, high: 90 mm}
 sampler: {method: morris, n: 20, levels: 4}
-sensitivity: {model: cutting_load}
-outputs: [peak_force]
+sensitivity: {model: cutting_load, knife: plain_knife, insertion_angle: 45 deg}
+outputs: [peak_force_N, mean_force_N]
 execution: {workers: 2}

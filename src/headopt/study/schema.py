@@ -262,12 +262,24 @@ class ComparisonSpec(SimulationSpec):
 
 
 class SensitivitySpec(_Strict):
-    """Which model the Monte Carlo / Sobol / Morris study evaluates, and where."""
+    """Which model a Monte Carlo / Sobol / Morris study evaluates, at which fixed point.
 
-    model: str = Field(min_length=1)
+    ``model: adhesion`` evaluates c_adh of the roller (``roller``, ``roller_diameter``,
+    ``spike``) at a clamp force and trunk diameter; ``model: cutting_load`` the cutting
+    force of one branch (``branch_diameter``, ``insertion_angle``) by a knife of the
+    ``knife`` group of the ``knives`` parameter set. Inputs listed under ``uncertain``
+    replace the fixed values given here or in the material parameter set.
+    """
+
+    model: Literal["adhesion", "cutting_load"]
+    roller: RollerSpec | None = None
+    roller_diameter: PositiveLength | None = None
+    spike: SpikeType | None = None
     trunk_diameter: PositiveLength | None = None
     clamp_force: PositiveForce | None = None
+    knife: str = "plain_knife"
     branch_diameter: PositiveLength | None = None
+    insertion_angle: Angle | None = None
     threshold: float | None = None
 
 
