@@ -607,11 +607,13 @@ def roller_layout(roller: RollerGeometry):
     return theta, y
 
 
-def _depths(h0, trunk_radius, theta, y, drum_radius, hs):
+def _depths(h0, trunk_radius, theta, y, drum_radius, hs, R):
     inside = y * y < trunk_radius * trunk_radius
     lateral = bk.where(inside, trunk_radius - bk.safe_sqrt(trunk_radius**2 - y * y),
                        trunk_radius + hs + 0.0 * y)
-    rotational = (drum_radius + hs) * (1.0 - bk.cos(theta))
+    # the tip point sits at (x, z) = (-R, hs) in the spike frame: after the row's rotation
+    # its height along the contact normal is (Rr + hs) cos θ + R sin θ
+    rotational = (drum_radius + hs) * (1.0 - bk.cos(theta)) - R * bk.sin(theta)
     return h0 - lateral - rotational
 
 
@@ -639,7 +641,7 @@ def roller_spike_depths(reference_depth, trunk_diameter, roller: RollerGeometry)
     bk.require_positive("trunk_diameter", trunk_diameter)
     theta, y = roller_layout(roller)
     return _depths(reference_depth, 0.5 * trunk_diameter, theta, y, 0.5 * roller.diameter,
-                   roller.spike_height)
+                   roller.spike_height, 0.5 * roller.spike_diameter)
 
 
 def roller_contact_areas(reference_depth, trunk_diameter, roller: RollerGeometry):
@@ -900,7 +902,9 @@ def _batch_layout(D, W, rows, n_odd, n_even, phase, phi_s, hs, trunk_r):
     n = D.shape[0]
     Rr = 0.5 * D
     # rows that may touch: (Rr + hs)(1 - cos θ) < hs
-    theta_max = np.arccos(np.clip(1.0 - hs / (Rr + hs), -1.0, 1.0))
+    rho = np.hypot(Rr + hs, 0.5 * phi_s)
+    theta_max = np.arccos(np.clip((Rr + hs) / rho - hs / rho, -1.0, 1.0)) + \
+        np.arctan2(0.5 * phi_s, Rr + hs)
     rows_i = rows.astype(np.int64)
     half = np.minimum(np.ceil(theta_max * rows / (2 * np.pi)).astype(np.int64) + 1,
                       (rows_i - 1) // 2)
@@ -921,7 +925,7 @@ def _batch_layout(D, W, rows, n_odd, n_even, phase, phi_s, hs, trunk_r):
     y = (i - 0.5 * (nk[:, :, None] - 1)) * pitch[:, None, None]
     th3 = np.broadcast_to(theta[:, :, None], y.shape)
     clearance = -_depths(0.0, trunk_r[:, None, None], th3, y, Rr[:, None, None],
-                         hs[:, None, None])
+                         hs[:, None, None], 0.5 * phi_s[:, None, None])
     keep = spike_ok & (clearance < hs[:, None, None])
     idx = np.nonzero(keep)
     design = idx[0]
