@@ -1,0 +1,279 @@
+"""Run the whole calibration on a folder of records and write the calibrated set.
+
+Inputs in ``directory``: ``gripping_tests.csv``, ``feeding_tests.csv``,
+``cutting_curves.csv`` and ``knives.csv`` (schemas in :mod:`headopt.calibration.records`
+and ``data/experiments/README.md``). Outputs in ``out_dir``: ``<name>.yaml`` (the
+calibrated parameter set, format of docs/ARCHITECTURE.md "Calibrated parameter set"),
+``excluded_records.csv``, ``fits.csv``, ``factor_effects.csv``, ``cutting_curves_fit.csv``
+and ``figures/*.png``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from headopt.calibration.cutting import (
+    K_NAMES,
+    CuttingFit,
+    fit_curves_individually,
+    fit_cutting_coefficients,
+)
+from headopt.calibration.derive import (
+    Exclusion,
+    cutting_regressors,
+    derive_stress_parallel,
+    derive_stress_perpendicular,
+    knives_from_table,
+)
+from headopt.calibration.factors import factor_effects
+from headopt.calibration.fitting import FitComparison, bootstrap_fit, fit_candidates
+from headopt.calibration.records import read_records
+from headopt.params import load_parameter_set
+
+__all__ = ["CalibrationResult", "calibrate", "FILES", "FACTORS"]
+
+FILES = {"gripping": "gripping_tests.csv", "feeding": "feeding_tests.csv",
+         "cutting": "cutting_curves.csv", "knives": "knives.csv"}
+FACTORS = ("roller_diameter_mm", "debarked", "rows", "spike_pattern", "spike_type", "phase")
+
+
+@dataclass
+class CalibrationResult:
+    """Everything the calibration found (also written to disk by :func:`calibrate`)."""
+
+    perpendicular: pd.DataFrame
+    parallel: pd.DataFrame
+    fits: dict[str, FitComparison]
+    factor_tables: dict[str, pd.DataFrame]
+    cutting_points: pd.DataFrame
+    cutting: CuttingFit
+    per_curve: pd.DataFrame
+    moisture_fit: FitComparison
+    exclusions: list[Exclusion]
+    document: dict
+    outputs: dict[str, Path] = field(default_factory=dict)
+
+
+def _si(value: float, unit: str) -> str:
+    return f"{value:.6g} {unit}"
+
+
+def calibrate(directory: str | Path, out_dir: str | Path | None = None, *, seed: int = 20261213,
+              n_boot: int = 1000, name: str = "calibrated_oak", figures: bool = True,
+              command: str | None = None) -> CalibrationResult:
+    """Calibrate sigma_perp, sigma_par and the k's from a folder of test records.
+
+    Parameters
+    ----------
+    directory : str or Path
+        Folder with the four record files (see :data:`FILES`).
+    out_dir : str or Path, optional
+        Where to write the parameter set, tables and figures (nothing written if None).
+    seed : int
+        Root seed of the bootstrap resampling (recorded in the output).
+    n_boot : int
+        Bootstrap resamples per quantity [-].
+    name : str
+        Name of the parameter set (and of its YAML file).
+    figures : bool
+        Also draw the figures.
+    command : str, optional
+        The command line recorded in ``generated.by``.
+
+    Returns
+    -------
+    CalibrationResult
+    """
+    directory = Path(directory)
+    missing = [f for f in FILES.values() if not (directory / f).is_file()]
+    if missing:
+        raise FileNotFoundError(f"{directory}: missing record file(s) {missing}; expected "
+                                f"{sorted(FILES.values())}")
+    tables = {k: read_records(directory / f, k) for k, f in FILES.items()}
+    exclusions: list[Exclusion] = []
+    perp = derive_stress_perpendicular(tables["gripping"], exclusions)
+    par = derive_stress_parallel(tables["feeding"], exclusions)
+    ss = np.random.SeedSequence(seed)
+    seeds = [int(s.generate_state(1)[0]) for s in ss.spawn(3)]
+    fits: dict[str, FitComparison] = {}
+    tables_f: dict[str, pd.DataFrame] = {}
+    for quantity, frame, s in (("stress_perpendicular", perp, seeds[0]),
+                               ("stress_parallel", par, seeds[1])):
+        sample = frame.loc[frame["included"], quantity].to_numpy(float)
+        comp = fit_candidates(sample, quantity)
+        ci, _ = bootstrap_fit(sample, comp.best.family, n_boot, s)
+        comp.bootstrap, comp.bootstrap_samples, comp.seed = ci, n_boot, s
+        fits[quantity] = comp
+        tables_f[quantity] = factor_effects(frame[frame["included"]], quantity, FACTORS)
+    knives = knives_from_table(tables["knives"])
+    points = cutting_regressors(tables["cutting"], knives, exclusions)
+    used = points[points["included"]]
+    ref = load_parameter_set("paper_reference")
+    wh = load_parameter_set("wood_handbook_green")
+    t_ref = ref["reference_moisture_ratio"]
+    mp = wh["species.white_oak.fibre_saturation_moisture"]
+    cut = fit_cutting_coefficients(used[["area_x", "area_z", "edge_length"]].to_numpy(float),
+                                   used["force"].to_numpy(float),
+                                   used["moisture_ratio"].to_numpy(float), t_ref, mp)
+    points = points.copy()
+    points["fitted_force"] = np.nan
+    points.loc[points["included"], "fitted_force"] = cut.linear.fitted
+    per_curve = fit_curves_individually(used, cut)
+    moisture = used.groupby("curve_id")["moisture_ratio"].first().to_numpy(float)
+    mfit = fit_candidates(moisture, "moisture_ratio")
+    mci, _ = bootstrap_fit(moisture, mfit.best.family, n_boot, seeds[2])
+    mfit.bootstrap, mfit.bootstrap_samples, mfit.seed = mci, n_boot, seeds[2]
+    doc = _document(name, directory, seed, fits, cut, mfit, tables, exclusions, command)
+    result = CalibrationResult(perp, par, fits, tables_f, points, cut, per_curve, mfit,
+                               exclusions, doc)
+    if out_dir is not None:
+        _write(result, Path(out_dir), name, figures)
+    return result
+
+
+def _dist_entry(comp: FitComparison, unit: str) -> dict:
+    best = comp.best
+    return {
+        "family": best.family,
+        "parameters": {k: float(v) for k, v in best.parameters.items()},
+        "unit": unit,
+        "aic": float(best.aic),
+        "ks_pvalue": float(best.ks_pvalue),
+        "ad_statistic": float(best.ad_statistic),
+        "n": int(best.n),
+        "mean": float(best.mean),
+        "std": float(best.std),
+        "ci95": {k: [float(a), float(b)] for k, (a, b) in comp.bootstrap.items()},
+        "bootstrap": {"samples": comp.bootstrap_samples, "seed": comp.seed,
+                      "method": "percentile"},
+        "candidates": {f.family: {"aic": float(f.aic), "ks_pvalue": float(f.ks_pvalue),
+                                  "ad_statistic": float(f.ad_statistic)}
+                       for f in comp.fits},
+    }
+
+
+def _document(name, directory, seed, fits, cut: CuttingFit, mfit, tables, exclusions,
+              command) -> dict:
+    generated_inputs = [str(t.path) for t in tables.values() if t.generated]
+    note = ("Fitted by headopt.calibration from the records in "
+            f"{directory}. ")
+    if generated_inputs:
+        note += ("Its input records are GENERATED stand-ins (data/experiments/"
+                 "generate_campaign.py), not measurements: these values show the "
+                 "pipeline at work and reproduce the paper's means by construction. ")
+    note += (f"{len(exclusions)} record(s) excluded by rules (excluded_records.csv). "
+             "The k covariance is the least-squares estimation covariance of the pooled "
+             "fit (uncertainty of the mean k's), not a branch-to-branch spread.")
+    cite = "calibration"
+    perp, par = fits["stress_perpendicular"].best, fits["stress_parallel"].best
+    params = {
+        "stress_perpendicular": {"value": _si(perp.mean, "Pa"), "unit": "Pa",
+                                 "citation": cite, "description": "fitted mean sigma_perp"},
+        "stress_parallel": {"value": _si(par.mean, "Pa"), "unit": "Pa", "citation": cite,
+                            "description": "fitted mean sigma_par"},
+        "cutting_coefficient_x": {"value": _si(cut.mean[0], "Pa"), "unit": "Pa",
+                                  "citation": cite, "description": "k_Sx at T_ref"},
+        "cutting_coefficient_z": {"value": _si(cut.mean[1], "Pa"), "unit": "Pa",
+                                  "citation": cite, "description": "k_Sz at T_ref"},
+        "cutting_coefficient_edge": {"value": _si(cut.mean[2], "N/m"), "unit": "N/m",
+                                     "citation": cite, "description": "k_L at T_ref"},
+        "reference_moisture_ratio": {"value": float(cut.reference_moisture_ratio),
+                                     "unit": "1", "citation": "paper_reference",
+                                     "description": "T_ref at which the k's hold"},
+        "fibre_saturation_moisture": {"value": float(cut.fibre_saturation), "unit": "1",
+                                      "citation": "wood_handbook",
+                                      "description": "Mp of the moisture law (white oak)"},
+    }
+    if cut.dry_to_green_ratio is not None:
+        params["dry_to_green_ratio"] = {"value": float(cut.dry_to_green_ratio), "unit": "1",
+                                        "citation": cite,
+                                        "description": "fitted R = k(12 %) / k(green)"}
+    moisture_model = {
+        "kind": "wood_handbook_eq_5_3" if cut.dry_to_green_ratio is not None
+        else "not_identified",
+        "law": "headopt.laws.delimbing.cutting_coefficients",
+        "formula": "k(T_H) = k_ref * f(T_H) / f(T_ref), "
+                   "f(M) = R ** ((Mp - min(M, Mp)) / (Mp - 0.12))",
+        "reference_moisture_ratio": float(cut.reference_moisture_ratio),
+        "fibre_saturation_moisture": float(cut.fibre_saturation),
+        "dry_to_green_ratio": (float(cut.dry_to_green_ratio)
+                               if cut.dry_to_green_ratio is not None else None),
+        "dry_to_green_ratio_se": (float(cut.dry_to_green_ratio_se)
+                                  if cut.dry_to_green_ratio_se is not None else None),
+        "joint_covariance_with_ratio": [[float(v) for v in row]
+                                        for row in cut.full_covariance],
+    }
+    return {
+        "name": name,
+        "description": "Calibrated strengths of the roller/trunk contact and cutting "
+                       "coefficients with their distributions (headopt calibrate).",
+        "generated": {"by": command or f"headopt calibrate {directory}", "seed": int(seed),
+                      "note": note, "inputs": [str(t.path) for t in tables.values()],
+                      "generated_inputs": generated_inputs},
+        "citations": {
+            "calibration": f"Fitted by headopt calibrate from {directory} "
+                           f"({'GENERATED stand-in records' if generated_inputs else 'records'}).",
+            "paper_reference": "Modelling and simulation of an harvester head mechanism "
+                               "(ECOMEF), Table 2 context; reference moisture assumed in "
+                               "data/parameters/paper_reference.yaml.",
+            "wood_handbook": "Kretschmann (2010), Wood Handbook FPL-GTR-190, Table 5-13 "
+                             "and Eq. 5-3.",
+        },
+        "parameters": params,
+        "extra": {
+            "distributions": {
+                "stress_perpendicular": _dist_entry(fits["stress_perpendicular"], "Pa"),
+                "stress_parallel": _dist_entry(fits["stress_parallel"], "Pa"),
+            },
+            "cutting_coefficients": {
+                "names": list(K_NAMES),
+                "mean": [float(v) for v in cut.mean],
+                "covariance": [[float(v) for v in row] for row in cut.covariance],
+                "units": ["Pa", "Pa", "N/m"],
+                "n_points": int(cut.linear.residuals.size),
+                "residual_std": float(cut.linear.sigma),
+                "r_squared": float(cut.linear.r_squared),
+                "moisture_model": moisture_model,
+            },
+            "moisture_ratio": {**_dist_entry(mfit, "1"),
+                               "note": "distribution of the branch moisture ratios of the "
+                                       "cutting campaign"},
+            "excluded_records": len(exclusions),
+        },
+    }
+
+
+def _write(result: CalibrationResult, out: Path, name: str, figures: bool) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {}
+    paths["parameters"] = out / f"{name}.yaml"
+    with open(paths["parameters"], "w", encoding="utf-8") as fh:
+        fh.write("# Written by headopt calibrate; see 'generated' for how and from what.\n")
+        yaml.safe_dump(result.document, fh, sort_keys=False, width=100)
+    paths["excluded"] = out / "excluded_records.csv"
+    ex = pd.DataFrame([asdict(e) for e in result.exclusions],
+                      columns=["file", "row", "record", "quantity", "rule", "reason"])
+    ex.to_csv(paths["excluded"], index=False)
+    rows = []
+    for q, comp in list(result.fits.items()) + [("moisture_ratio", result.moisture_fit)]:
+        for f in comp.fits:
+            rows.append({"quantity": q, "family": f.family, "aic": f.aic, "loglik": f.loglik,
+                         "ks_statistic": f.ks_statistic, "ks_pvalue": f.ks_pvalue,
+                         "ad_statistic": f.ad_statistic, "mean": f.mean, "std": f.std,
+                         "parameters": f.parameters, "chosen": f is comp.best})
+    paths["fits"] = out / "fits.csv"
+    pd.DataFrame(rows).to_csv(paths["fits"], index=False)
+    paths["factor_effects"] = out / "factor_effects.csv"
+    pd.concat(result.factor_tables, names=["quantity"]).to_csv(paths["factor_effects"])
+    paths["per_curve"] = out / "cutting_curves_fit.csv"
+    result.per_curve.to_csv(paths["per_curve"], index=False)
+    if figures:
+        from headopt.calibration.figures import draw_all
+
+        paths.update(draw_all(result, out / "figures"))
+    result.outputs = paths
