@@ -1,0 +1,29 @@
+"""``headopt cadh-map``: write the c_adh map (PNG and CSV) into a folder."""
+
+from __future__ import annotations
+
+import argparse
+
+from headopt.params import parse_quantity
+
+__all__ = ["register"]
+
+
+def _handler(args: argparse.Namespace) -> int:
+    from headopt.report.cadh_map import plot_cadh_map
+
+    force = parse_quantity(args.clamp_force, "N", where="--clamp-force")
+    paths = plot_cadh_map(args.out, clamp_force=force)
+    for kind, path in paths.items():
+        print(f"{kind}: {path}")
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add ``headopt cadh-map`` to the command line."""
+    p = subparsers.add_parser(
+        "cadh-map", help="c_adh versus trunk diameter for the shipped spike types and rollers")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--clamp-force", default="20 kN",
+                   help="clamp force of one roller, with unit (default: 20 kN)")
+    p.set_defaults(handler=_handler)

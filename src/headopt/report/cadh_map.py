@@ -1,0 +1,179 @@
+"""The c_adh map: equivalent adhesion coefficient against trunk diameter (paper Fig. 11).
+
+For every spike type and roller of the shipped parameter sets (``spikes``, ``rollers``)
+and a sweep of trunk diameters, the clamp equilibrium is solved at one clamp force with
+the mean admissible stresses of ``paper_reference`` and ``c_adh = F_e,max / F_s`` is
+plotted (PNG) and tabulated (CSV). Points where the clamp force exceeds what the spikes
+carry (the drum touching the trunk; ``h0 = hs``) are drawn with open markers and flagged
+in the CSV (``body_contact``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from headopt.laws.feeding import RollerGeometry, adhesion_coefficient_batch
+from headopt.params import load_parameter_set, lookup
+
+__all__ = ["DEFAULT_ROLLERS", "DEFAULT_SPIKES", "cadh_table", "plot_cadh_map"]
+
+DEFAULT_ROLLERS = ("r150", "r250", "kesla_350")
+DEFAULT_SPIKES = ("s16x14", "s20x14", "s22x14")
+
+
+def _groups(pset, names: Sequence[str], kind: str) -> dict[str, dict[str, float]]:
+    available = {k.split(".")[0] for k in pset}
+    out = {}
+    for name in names:
+        lookup({a: a for a in available}, name, kind)
+        out[name] = pset.group(name)
+    return out
+
+
+def cadh_table(clamp_force: float = 20e3, trunk_diameters: Sequence[float] | None = None, *,
+               rollers: Sequence[str] = DEFAULT_ROLLERS,
+               spikes: Sequence[str] = DEFAULT_SPIKES,
+               material: str = "paper_reference") -> pd.DataFrame:
+    """Tabulate c_adh for every roller × spike type × trunk diameter.
+
+    Parameters
+    ----------
+    clamp_force : float
+        Clamp force F_s of one roller on the trunk [N].
+    trunk_diameters : sequence of float, optional
+        Trunk diameters [m]; default 100 to 600 mm every 10 mm.
+    rollers : sequence of str
+        Roller names of the ``rollers`` parameter set.
+    spikes : sequence of str
+        Spike names of the ``spikes`` parameter set.
+    material : str
+        Parameter set holding ``stress_perpendicular`` and ``stress_parallel``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per point: ``roller``, ``roller_diameter_m``, ``spike_type``,
+        ``spike_diameter_m``, ``spike_height_m``, ``trunk_diameter_m``, ``clamp_force_N``,
+        ``reference_depth_m``, ``max_feed_force_N``, ``c_adh``, ``body_contact``,
+        ``spikes_in_contact``.
+    """
+    if not (np.isfinite(clamp_force) and clamp_force > 0):
+        raise ValueError(f"clamp_force must be a finite force > 0 N, got {clamp_force!r}")
+    if trunk_diameters is None:
+        trunk_diameters = np.arange(0.10, 0.6001, 0.01)
+    trunks = np.asarray(trunk_diameters, dtype=float)
+    if trunks.ndim != 1 or trunks.size == 0 or np.any(~np.isfinite(trunks)) or np.any(trunks <= 0):
+        raise ValueError("trunk_diameters must be a non-empty list of diameters > 0 m")
+    roller_set = load_parameter_set("rollers")
+    spike_set = load_parameter_set("spikes")
+    mat = load_parameter_set(material)
+    s_perp = mat["stress_perpendicular"]
+    s_par = mat["stress_parallel"]
+    frames = []
+    for rname, rgroup in _groups(roller_set, rollers, "roller").items():
+        for sname, sgroup in _groups(spike_set, spikes, "spike type").items():
+            roller = RollerGeometry.from_params(rgroup, sgroup)
+            res = adhesion_coefficient_batch(clamp_force, trunks, roller, s_perp, s_par,
+                                             on_overload="saturate")
+            frames.append(pd.DataFrame({
+                "roller": rname,
+                "roller_diameter_m": roller.diameter,
+                "spike_type": sname,
+                "spike_diameter_m": roller.spike_diameter,
+                "spike_height_m": roller.spike_height,
+                "trunk_diameter_m": trunks,
+                "clamp_force_N": float(clamp_force),
+                "reference_depth_m": res.reference_depth,
+                "max_feed_force_N": res.max_feed_force,
+                "c_adh": res.adhesion_coefficient,
+                "body_contact": res.body_contact,
+                "spikes_in_contact": res.spikes_in_contact,
+            }))
+    table = pd.concat(frames, ignore_index=True)
+    if not np.all(np.isfinite(table["c_adh"].to_numpy())):
+        raise ValueError("c_adh map produced a non-finite value")
+    return table
+
+
+def _label(spike: str) -> str:
+    return spike.lstrip("s").replace("x", " × ") + " mm"
+
+
+def plot_cadh_map(out_dir: str | Path, clamp_force: float = 20e3,
+                  trunk_diameters: Sequence[float] | None = None, *,
+                  rollers: Sequence[str] = DEFAULT_ROLLERS,
+                  spikes: Sequence[str] = DEFAULT_SPIKES,
+                  material: str = "paper_reference") -> dict[str, Path]:
+    """Write ``cadh_map.png`` and ``cadh_map.csv`` into ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Output folder (created).
+    clamp_force : float
+        Clamp force F_s [N].
+    trunk_diameters : sequence of float, optional
+        Trunk diameters [m] (default 100-600 mm).
+    rollers : sequence of str
+        Roller names (one panel each).
+    spikes : sequence of str
+        Spike type names (one line each).
+    material : str
+        Parameter set of the admissible stresses.
+
+    Returns
+    -------
+    dict
+        ``{"png": path, "csv": path}``.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    table = cadh_table(clamp_force, trunk_diameters, rollers=rollers, spikes=spikes,
+                       material=material)
+    csv = out / "cadh_map.csv"
+    table.to_csv(csv, index=False, float_format="%.6g")
+
+    fig, axes = plt.subplots(1, len(rollers), figsize=(4.6 * len(rollers), 4.4),
+                             squeeze=False, sharey=True)
+    colours = plt.get_cmap("viridis")(np.linspace(0.0, 0.8, len(spikes)))
+    for ax, rname in zip(axes[0], rollers, strict=True):
+        sub = table[table["roller"] == rname]
+        for colour, sname in zip(colours, spikes, strict=True):
+            g = sub[sub["spike_type"] == sname]
+            d = g["trunk_diameter_m"].to_numpy() * 1e3
+            c = g["c_adh"].to_numpy()
+            body = g["body_contact"].to_numpy(bool)
+            ax.plot(d, c, color=colour, lw=1.8, label=f"spike {_label(sname)}")
+            if body.any():
+                ax.plot(d[body], c[body], ls="none", marker="o", ms=4, mfc="white",
+                        mec=colour)
+        dr = float(sub["roller_diameter_m"].iloc[0])
+        ax.set_title(f"roller Ø {dr * 1e3:g} mm ({rname})", fontsize=10)
+        ax.set_xlabel("trunk diameter [mm]")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("equivalent adhesion coefficient $c_{adh}$ [-]")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    if table["body_contact"].any():
+        from matplotlib.lines import Line2D
+
+        handles.append(Line2D([], [], ls="none", marker="o", mfc="white", mec="k"))
+        labels.append("drum touches trunk (h0 = hs)")
+    axes[0][-1].legend(handles, labels, fontsize=8, loc="lower right")
+    mat = load_parameter_set(material)
+    fig.suptitle(f"$c_{{adh}} = F_{{e,max}}/F_s$ at clamp force {clamp_force / 1e3:g} kN "
+                 f"(σ⊥ = {mat['stress_perpendicular'] / 1e6:.2f} MPa, "
+                 f"σ// = {mat['stress_parallel'] / 1e6:.2f} MPa)", fontsize=11)
+    fig.tight_layout()
+    png = out / "cadh_map.png"
+    fig.savefig(png, dpi=130)
+    plt.close(fig)
+    return {"png": png, "csv": csv}
