@@ -1,1 +1,36 @@
-"""headopt.trees."""
+"""Tree generator: Weber & Penn (1995) stems, trunk flexuosity, hardwood presets, exports.
+
+Leaves and pruning are not generated. See ``docs/ARCHITECTURE.md`` ("Trees").
+"""
+
+from headopt.trees.api import generate_population, generate_tree, resolve_spec
+from headopt.trees.flexuosity import SWEEP_CLASSES, Flexuosity, parse_sweep_class, sweep_cm_per_m
+from headopt.trees.parameters import (
+    TreeParameterError,
+    WeberPennParameters,
+    load_weber_penn,
+    parameters_from_mapping,
+)
+from headopt.trees.species import SpeciesPreset, available_species, load_species
+from headopt.trees.tree import PlanarBranch, PlanarTrunk, Tree, TreeBranch
+
+__all__ = [
+    "Flexuosity",
+    "PlanarBranch",
+    "PlanarTrunk",
+    "SWEEP_CLASSES",
+    "SpeciesPreset",
+    "Tree",
+    "TreeBranch",
+    "TreeParameterError",
+    "WeberPennParameters",
+    "available_species",
+    "generate_population",
+    "generate_tree",
+    "load_species",
+    "load_weber_penn",
+    "parameters_from_mapping",
+    "parse_sweep_class",
+    "resolve_spec",
+    "sweep_cm_per_m",
+]

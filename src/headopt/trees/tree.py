@@ -1,0 +1,512 @@
+"""The generated tree: trunk profile, branches, volume and mass, planar view, exports."""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from headopt.trees import rules
+from headopt.trees.generator import GrownTree, StemLevel
+
+from headopt.laws.delimbing import branch_section_axes
+
+__all__ = ["Tree", "TreeBranch", "PlanarTrunk", "PlanarBranch", "branch_axes", "build_tree"]
+
+BREAST_HEIGHT_M = 1.3
+
+
+def branch_axes(diameter, insertion_angle) -> tuple[np.ndarray, np.ndarray]:
+    """Axes of a branch's section in the trunk surface: ``(phi_par, phi_perp)`` [m].
+
+    A thin wrapper of :func:`headopt.laws.delimbing.branch_section_axes` (the one
+    definition: ``phi_perp = phi``, ``phi_par = phi / sin(theta_b)``) that keeps the
+    insertion angle inside (0, pi) for stems leaving exactly along their parent.
+
+    Parameters
+    ----------
+    diameter : array_like
+        Branch base diameter [m], positive.
+    insertion_angle : array_like
+        Angle between branch and trunk axes [rad].
+    """
+    theta = np.clip(np.asarray(insertion_angle, dtype=float), 1e-3, np.pi - 1e-3)
+    par, perp = branch_section_axes(np.asarray(diameter, dtype=float), theta)
+    return np.asarray(par, dtype=float), np.asarray(perp, dtype=float)
+
+
+@dataclass(frozen=True)
+class TreeBranch:
+    """One stem other than the main trunk (a branch, or a codominant stem of a fork).
+
+    Attributes
+    ----------
+    index : int
+        Global stem id (0 is the main trunk).
+    parent : int
+        Global id of the stem it grows from (0 = the main trunk).
+    level : int
+        Weber-Penn level (0 for a codominant trunk stem, 1 for a branch of the trunk...).
+    position_m : float
+        Arc length of its base along the parent from the parent's base [m]; for
+        ``parent == 0`` this is the position along the trunk from the butt.
+    azimuth_rad : float
+        Direction of the branch around its parent, from the global x axis [rad].
+    insertion_angle_rad : float
+        Angle between the branch and the parent's axis at the base [rad].
+    diameter_m, length_m : float
+        Base diameter [m] and length [m].
+    axis_parallel_m, axis_perpendicular_m : float
+        Section axes at the parent's surface, Φ// and Φ⊥ [m].
+    is_fork : bool
+        True for a codominant stem (a segment split).
+    height_m : float
+        Height of the base above the butt [m].
+    """
+
+    index: int
+    parent: int
+    level: int
+    position_m: float
+    azimuth_rad: float
+    insertion_angle_rad: float
+    diameter_m: float
+    length_m: float
+    axis_parallel_m: float
+    axis_perpendicular_m: float
+    is_fork: bool
+    height_m: float
+
+
+@dataclass(frozen=True)
+class PlanarBranch:
+    """A branch of the main trunk seen in the clamping plane.
+
+    Attributes
+    ----------
+    position_m : float
+        Position along the trunk axis from the butt [m].
+    side : int
+        +1 or -1: which side of the trunk axis in the plane.
+    diameter_m, insertion_angle_rad, length_m : float
+        Base diameter [m], insertion angle [rad], length [m].
+    axis_parallel_m, axis_perpendicular_m : float
+        Φ// and Φ⊥ [m].
+    mass_kg : float
+        Green mass of the branch stem (its own wood) [kg].
+    """
+
+    position_m: float
+    side: int
+    diameter_m: float
+    insertion_angle_rad: float
+    length_m: float
+    axis_parallel_m: float
+    axis_perpendicular_m: float
+    mass_kg: float
+
+
+@dataclass(frozen=True)
+class PlanarTrunk:
+    """The main trunk projected on the plane of its axis and a clamping direction.
+
+    Attributes
+    ----------
+    s : numpy.ndarray
+        Position along the trunk axis (butt-to-top chord) from the butt [m], increasing.
+    offset : numpy.ndarray
+        Lateral deviation of the centreline in the plane [m].
+    radius : numpy.ndarray
+        Trunk radius [m].
+    branches : list[PlanarBranch]
+        Branches of the main trunk.
+    mass_kg : float
+        Green mass of the main trunk [kg].
+    inertia_kgm2 : float
+        Moment of inertia of the main trunk about the axis normal to the plane through
+        its centre of mass [kg m²].
+    centre_of_mass_m : tuple of float
+        ``(s, offset)`` of the centre of mass [m].
+    azimuth_rad : float
+        Direction of the clamping plane's lateral axis [rad].
+    """
+
+    s: np.ndarray
+    offset: np.ndarray
+    radius: np.ndarray
+    branches: list[PlanarBranch]
+    mass_kg: float
+    inertia_kgm2: float
+    centre_of_mass_m: tuple[float, float]
+    azimuth_rad: float
+
+
+def _frustum_volumes(points: np.ndarray, radius: np.ndarray) -> np.ndarray:
+    h = np.linalg.norm(np.diff(points, axis=-2), axis=-1)
+    r1, r2 = radius[..., :-1], radius[..., 1:]
+    return np.pi * h * (r1 * r1 + r1 * r2 + r2 * r2) / 3.0
+
+
+def _stem_volumes(level: StemLevel) -> np.ndarray:
+    vol = _frustum_volumes(level.points, level.radius)
+    k = np.arange(vol.shape[1])[None, :]
+    return np.where(k >= level.first[:, None], vol, 0.0).sum(axis=1)
+
+
+@dataclass
+class Tree:
+    """A generated tree (SI units). Build it with :func:`headopt.trees.generate_tree`.
+
+    Leaves and pruning are not generated.
+
+    Attributes
+    ----------
+    height_m : float
+        Height of the highest trunk point above the butt [m].
+    dbh_m : float
+        Trunk diameter at 1.3 m along the trunk (the top diameter if shorter) [m].
+    volume_m3 : float
+        Wood volume of the trunk, codominant stems included, lobes included [m³].
+    mass_kg : float
+        Green mass of that volume [kg].
+    sweep_cm_per_m : float
+        Sweep of the main trunk below its first fork and 7 cm top [cm/m].
+    stem_s, stem_points, stem_radius : numpy.ndarray
+        Main trunk: arc length from the butt [m], centreline ``(n, 3)`` [m], radius [m].
+    branches : list[TreeBranch]
+        Every other stem.
+    """
+
+    height_m: float
+    dbh_m: float
+    volume_m3: float
+    mass_kg: float
+    sweep_cm_per_m: float
+    stem_s: np.ndarray
+    stem_points: np.ndarray
+    stem_radius: np.ndarray
+    branches: list[TreeBranch]
+    branch_volume_m3: float
+    density_kg_m3: float
+    seed: Any
+    species: str
+    grown: GrownTree = field(repr=False)
+    info: dict = field(default_factory=dict)
+
+    # ------------------------------------------------------------------ views
+    def branches_of_trunk(self) -> list[TreeBranch]:
+        """Branches growing from the main trunk (``parent == 0``, not forks)."""
+        return [b for b in self.branches if b.parent == 0 and not b.is_fork]
+
+    def planar(self, azimuth: float = 0.0) -> PlanarTrunk:
+        """Project the main trunk on the plane of its axis and direction ``azimuth``.
+
+        Parameters
+        ----------
+        azimuth : float
+            Direction of the in-plane lateral axis, from the global x axis [rad].
+
+        Returns
+        -------
+        PlanarTrunk
+        """
+        p = self.stem_points
+        axis = p[-1] - p[0]
+        axis = axis / np.linalg.norm(axis)
+        d = np.array([np.cos(azimuth), np.sin(azimuth), 0.0])
+        lat = d - (d @ axis) * axis
+        if np.linalg.norm(lat) < 1e-9:
+            raise ValueError("planar: the trunk axis is horizontal along the azimuth")
+        lat /= np.linalg.norm(lat)
+        rel = p - p[0]
+        s = rel @ axis
+        off = rel @ lat
+        keep = np.r_[True, np.diff(np.maximum.accumulate(s)) > 0] & (s >= np.maximum.accumulate(s))
+        s, off, r = s[keep], off[keep], self.stem_radius[keep]
+        # mass properties of the main trunk: slices of area A ds
+        lobe = rules.lobed_area_factor(int(self.grown.params["Lobes"]),
+                                       self.grown.params["LobeDepth"])
+        ds = np.diff(s)
+        sm = 0.5 * (s[1:] + s[:-1])
+        om = 0.5 * (off[1:] + off[:-1])
+        rm2 = (r[1:] ** 2 + r[1:] * r[:-1] + r[:-1] ** 2) / 3.0
+        dm = self.density_kg_m3 * np.pi * rm2 * lobe * ds
+        mass = float(dm.sum())
+        sc = float((dm * sm).sum() / mass)
+        oc = float((dm * om).sum() / mass)
+        inertia = float((dm * ((sm - sc) ** 2 + (om - oc) ** 2 + rm2 / 4.0 + ds ** 2 / 12.0))
+                        .sum())
+        vols = self.info.get("_branch_own_volume", {})
+        out = []
+        for b, vec in zip(self.branches, self.info.get("_branch_dirs", []), strict=False):
+            if b.parent != 0 or b.is_fork:
+                continue
+            pos = float(np.interp(b.position_m, self.stem_s, rel @ axis))
+            side = 1 if float(vec @ lat) >= 0 else -1
+            out.append(PlanarBranch(pos, side, b.diameter_m, b.insertion_angle_rad, b.length_m,
+                                    b.axis_parallel_m, b.axis_perpendicular_m,
+                                    float(vols.get(b.index, 0.0) * self.density_kg_m3)))
+        return PlanarTrunk(s, off, r, out, mass, inertia, (sc, oc), float(azimuth))
+
+    # ---------------------------------------------------------------- exports
+    def to_dict(self, *, include_geometry: bool = True) -> dict:
+        """JSON-ready description (SI units, names carry their unit)."""
+        g = self.grown
+        d: dict[str, Any] = {
+            "species": self.species,
+            "seed": self.seed,
+            "height_m": self.height_m,
+            "dbh_m": self.dbh_m,
+            "volume_m3": self.volume_m3,
+            "mass_kg": self.mass_kg,
+            "branch_volume_m3": self.branch_volume_m3,
+            "density_kg_m3": self.density_kg_m3,
+            "sweep_cm_per_m": self.sweep_cm_per_m,
+            "sweep_section_m": g.sweep_section_m,
+            "sweep_target_cm_per_m": g.sweep_target,
+            "flexuosity": None if g.flexuosity is None else g.flexuosity.to_dict(),
+            "levels_generated": len(g.levels),
+            "stem_counts_per_level": [lv.count for lv in g.levels],
+            "notes": list(g.notes),
+            "weber_penn": g.params.to_dict(),
+            "branches": [asdict(b) for b in self.branches],
+        }
+        d.update({k: v for k, v in self.info.items() if not k.startswith("_")})
+        if include_geometry:
+            d["stem"] = {"s_m": self.stem_s.tolist(), "points_m": self.stem_points.tolist(),
+                         "radius_m": self.stem_radius.tolist()}
+        return d
+
+    def to_json(self, path: str | os.PathLike | None = None, **kwargs) -> str:
+        """JSON text of :meth:`to_dict`; also written to ``path`` when given."""
+        text = json.dumps(self.to_dict(**kwargs), indent=1, allow_nan=False)
+        if path is not None:
+            Path(path).write_text(text, encoding="utf-8")
+        return text
+
+    def _tubes(self, sides=(16, 6, 4, 3)):
+        verts, faces = [], []
+        nv = 0
+        lobes = int(self.grown.params["Lobes"])
+        depth = self.grown.params["LobeDepth"]
+        for lv in self.grown.levels:
+            n = sides[min(lv.level, len(sides) - 1)]
+            ang = 2 * np.pi * np.arange(n) / n
+            factor = rules.lobe_factor(ang, lobes, depth) if lv.level == 0 else np.ones(n)
+            for r in range(lv.count):
+                p = lv.points[r, lv.first[r]:]
+                rad = lv.radius[r, lv.first[r]:]
+                if p.shape[0] < 2:
+                    continue
+                t = np.gradient(p, axis=0)
+                t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-12)
+                helper = np.where(np.abs(t[:, :1]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
+                u = np.cross(t, helper)
+                u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-12)
+                w = np.cross(t, u)
+                ring = (p[:, None, :] + (rad[:, None] * factor[None, :])[..., None]
+                        * (np.cos(ang)[None, :, None] * u[:, None, :]
+                           + np.sin(ang)[None, :, None] * w[:, None, :]))
+                k = p.shape[0]
+                verts.append(ring.reshape(-1, 3))
+                i = np.arange(k - 1)[:, None]
+                j = np.arange(n)[None, :]
+                a = nv + i * n + j
+                b = nv + i * n + (j + 1) % n
+                c = a + n
+                e = b + n
+                faces.append(np.stack([a, b, e], -1).reshape(-1, 3))
+                faces.append(np.stack([a, e, c], -1).reshape(-1, 3))
+                nv += k * n
+        return np.vstack(verts), np.vstack(faces)
+
+    def write_mesh(self, path: str | os.PathLike) -> Path:
+        """Write the tree as a triangle mesh: ``.obj`` (Wavefront) or ``.ply`` (ASCII).
+
+        Parameters
+        ----------
+        path : str or PathLike
+            Output file; the suffix chooses the format.
+        """
+        path = Path(path)
+        v, f = self._tubes()
+        if path.suffix.lower() == ".obj":
+            with open(path, "w", encoding="ascii") as fh:
+                fh.write(f"# headopt tree {self.species} seed {self.seed}; units m; z up\n")
+                np.savetxt(fh, v, fmt="v %.5f %.5f %.5f")
+                np.savetxt(fh, f + 1, fmt="f %d %d %d")
+        elif path.suffix.lower() == ".ply":
+            with open(path, "w", encoding="ascii") as fh:
+                fh.write("ply\nformat ascii 1.0\ncomment headopt tree, units m\n"
+                         f"element vertex {len(v)}\nproperty float x\nproperty float y\n"
+                         f"property float z\nelement face {len(f)}\n"
+                         "property list uchar int vertex_indices\nend_header\n")
+                np.savetxt(fh, v, fmt="%.5f %.5f %.5f")
+                np.savetxt(fh, np.column_stack([np.full(len(f), 3), f]), fmt="%d %d %d %d")
+        else:
+            raise ValueError(f"write_mesh: path {str(path)!r} must end in .obj or .ply")
+        return path
+
+    def write_png(self, path: str | os.PathLike, *, dpi: int = 110) -> Path:
+        """Picture of the tree: two side views, and the trunk's sweep and taper.
+
+        Parameters
+        ----------
+        path : str or PathLike
+            Output ``.png`` file.
+        dpi : int
+            Resolution [dots per inch].
+        """
+        import matplotlib
+
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+        from matplotlib.collections import LineCollection
+
+        path = Path(path)
+        fig, axes = plt.subplots(1, 4, figsize=(15, 7.5),
+                                 gridspec_kw={"width_ratios": [3, 3, 1.3, 1.3]})
+        colours = ["#5b3a1e", "#7a5230", "#4f7f3a", "#7fae5b"]
+        for ax, (ia, name) in zip(axes[:2], ((0, "x"), (1, "y")), strict=True):
+            for lv in reversed(self.grown.levels):
+                segs, widths = [], []
+                for r in range(lv.count):
+                    p = lv.points[r, lv.first[r]:]
+                    rad = lv.radius[r, lv.first[r]:]
+                    if lv.level == 0:
+                        continue
+                    segs.append(p[:, [ia, 2]])
+                    widths.append(max(rad[0] * 2 * 40, 0.3))
+                if segs:
+                    ax.add_collection(LineCollection(segs, linewidths=widths,
+                                                     colors=colours[min(lv.level, 3)],
+                                                     alpha=0.85, capstyle="round"))
+            trunk = self.grown.levels[0]
+            for r in range(trunk.count):
+                p = trunk.points[r, trunk.first[r]:]
+                rad = trunk.radius[r, trunk.first[r]:]
+                ax.fill(np.r_[p[:, ia] - rad, (p[:, ia] + rad)[::-1]],
+                        np.r_[p[:, 2], p[::-1, 2]], color=colours[0], lw=0)
+            ax.set_aspect("equal")
+            ax.autoscale_view()
+            ax.set_xlabel(f"{name} [m]")
+            ax.set_ylabel("height z [m]")
+            ax.set_title(f"side view, looking along {'y' if ia == 0 else 'x'}")
+            ax.grid(alpha=0.3)
+        pl = self.planar(0.0)
+        pl90 = self.planar(np.pi / 2)
+        axes[2].plot(100 * pl.offset, pl.s, label="in x-z plane")
+        axes[2].plot(100 * pl90.offset, pl90.s, label="in y-z plane")
+        axes[2].set_xlabel("centreline offset from chord [cm]")
+        axes[2].set_ylabel("along trunk axis [m]")
+        axes[2].set_title(f"sweep {self.sweep_cm_per_m:.2f} cm/m")
+        axes[2].legend(fontsize=8)
+        axes[2].grid(alpha=0.3)
+        axes[3].plot(200 * self.stem_radius, self.stem_s, color=colours[0])
+        for b in self.branches_of_trunk():
+            axes[3].plot([0, 100 * b.diameter_m], [b.position_m] * 2, color=colours[2], lw=1)
+        axes[3].set_xlabel("trunk / branch diameter [cm]")
+        axes[3].set_title("taper, branches")
+        axes[3].grid(alpha=0.3)
+        fig.suptitle(f"{self.species} (seed {self.seed}): height {self.height_m:.1f} m, "
+                     f"DBH {100 * self.dbh_m:.1f} cm, trunk {self.volume_m3:.2f} m³ / "
+                     f"{self.mass_kg:.0f} kg green, {len(self.branches_of_trunk())} branches "
+                     f"on the trunk, {sum(b.is_fork for b in self.branches)} fork stems")
+        fig.tight_layout()
+        fig.savefig(path, dpi=dpi)
+        plt.close(fig)
+        return path
+
+
+def build_tree(grown: GrownTree, *, density_kg_m3: float, seed: Any, species: str,
+               info: dict | None = None) -> Tree:
+    """Assemble a :class:`Tree` from the grown stems.
+
+    Parameters
+    ----------
+    grown : GrownTree
+        Output of :func:`headopt.trees.generator.grow_tree`.
+    density_kg_m3 : float
+        Green wood density [kg/m³].
+    seed : Any
+        The seed recorded in the outputs.
+    species : str
+        Name recorded in the outputs.
+    info : dict, optional
+        Extra JSON-ready fields recorded in the outputs.
+    """
+    trunk = grown.levels[0]
+    p = trunk.points[0]
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))]
+    radius = trunk.radius[0]
+    lobe = rules.lobed_area_factor(int(grown.params["Lobes"]), grown.params["LobeDepth"])
+    vol_levels = [_stem_volumes(lv) for lv in grown.levels]
+    trunk_volume = float(vol_levels[0].sum() * lobe)
+    branch_volume = float(sum(v.sum() for v in vol_levels[1:]))
+    height = float(max(lv.points[..., 2].max() for lv in grown.levels[:1]) - p[0, 2])
+    dbh = 2.0 * float(np.interp(min(BREAST_HEIGHT_M, s[-1]), s, radius))
+    # arc length of every stem's nodes, to report positions along parents
+    arc = [np.concatenate([np.zeros((lv.count, 1)),
+                           np.cumsum(np.linalg.norm(np.diff(lv.points, axis=1), axis=2), axis=1)],
+                          axis=1) for lv in grown.levels]
+    ids = [np.arange(lv.count) + lv.id0 for lv in grown.levels]
+    where = {}  # global id -> (level index, row)
+    for li, lv in enumerate(grown.levels):
+        for r in range(lv.count):
+            where[lv.id0 + r] = (li, r)
+    records: list[tuple] = []
+    for li, lv in enumerate(grown.levels):
+        K = lv.points.shape[1]
+        for r in range(lv.count):
+            gid = int(ids[li][r])
+            if gid == 0:
+                continue
+            f = int(lv.first[r])
+            base = lv.points[r, f]
+            direction = lv.points[r, min(f + 1, K - 1)] - base
+            if lv.clone_of[r] >= 0:  # fork: parent is the stem it split from
+                prow = int(lv.clone_of[r])
+                pli = li
+                pos = float(arc[li][prow, f])
+                pdir = lv.points[prow, min(f, K - 2) + 1] - lv.points[prow, min(f, K - 2)]
+                # direction of the parent before the split
+                pdir = lv.points[prow, f] - lv.points[prow, max(f - 1, 0)]
+                parent_gid = int(ids[li][prow])
+                fork = True
+            else:
+                parent_gid = int(lv.parent[r])
+                pli, prow = where[parent_gid]
+                plv = grown.levels[pli]
+                fidx = lv.offset[r] / (plv.length[prow] / plv.segments) * plv.sub
+                i0 = int(np.clip(np.floor(fidx), 0, plv.points.shape[1] - 2))
+                fr = fidx - i0
+                pos = float(arc[pli][prow, i0] * (1 - fr) + arc[pli][prow, i0 + 1] * fr)
+                pdir = plv.points[prow, i0 + 1] - plv.points[prow, i0]
+                fork = False
+            pdir = pdir / max(np.linalg.norm(pdir), 1e-12)
+            dn = direction / max(np.linalg.norm(direction), 1e-12)
+            ins = float(np.arccos(np.clip(dn @ pdir, -1.0, 1.0)))
+            radial = dn - (dn @ pdir) * pdir
+            az = float(np.arctan2(radial[1], radial[0]))
+            records.append((gid, parent_gid, lv.level, pos, az, ins,
+                            2.0 * float(lv.radius[r, f]),
+                            float(arc[li][r, -1] - arc[li][r, f]), fork,
+                            float(base[2] - p[0, 2]), dn, float(vol_levels[li][r])))
+    if records:
+        diam = np.array([rec[6] for rec in records])
+        ins = np.array([rec[5] for rec in records])
+        par, perp = branch_axes(diam, ins)
+    branches = [TreeBranch(rec[0], rec[1], rec[2], rec[3], rec[4], rec[5], rec[6], rec[7],
+                           float(par[i]), float(perp[i]), rec[8], rec[9])
+                for i, rec in enumerate(records)]
+    extra = dict(info or {})
+    extra["_branch_dirs"] = [rec[10] for rec in records]
+    extra["_branch_own_volume"] = {rec[0]: rec[11] for rec in records}
+    extra.setdefault("section_axes_from", "headopt.laws.delimbing.branch_section_axes")
+    return Tree(height, dbh, trunk_volume, trunk_volume * density_kg_m3, grown.sweep_cm_per_m,
+                s, p.copy(), radius.copy(), branches, branch_volume, float(density_kg_m3),
+                seed, species, grown, extra)
