@@ -3,7 +3,8 @@ name: calibrated_oak
 description: Calibrated strengths of the roller/trunk contact and cutting coefficients with their distributions
   (headopt calibrate).
 generated:
-  by: headopt calibrate data/experiments --out /tmp/w/cal --seed 20261213 --bootstrap 1000 --name calibrated_oak
+  by: headopt calibrate data/experiments --out reports/calibration --seed 20261213 --bootstrap 1000 --name
+    calibrated_oak
   seed: 20261213
   note: 'Fitted by headopt.calibration from the records in data/experiments. Its input records are GENERATED
     stand-ins (data/experiments/generate_campaign.py), not measurements: these values show the pipeline
