@@ -718,25 +718,28 @@ def cutting_force(penetration, axis_parallel, axis_perpendicular, knife: KnifeGe
 # ---------------------------------------------------------------------------
 
 
-def _chord_primitives(x, a):
-    """Primitives from -a of sqrt(a²-y²)·y^n, n = 0, 1, 2, at x ∈ [-a, a]."""
-    r = safe_sqrt(a * a - x * x)
-    asn = arcsin(clip(x / a, -1.0, 1.0))
-    s0 = 0.5 * (x * r + a * a * asn) + 0.25 * PI * a * a
-    s1 = -(r**3) / 3.0
-    s2 = 0.125 * (x * (2.0 * x * x - a * a) * r + a**4 * asn) + PI * a**4 / 16.0
-    return s0, s1, s2
-
-
 def _chord_weighted_integral(lo, hi, a_par, a_perp, c0, c1, c2):
-    """∫_lo^hi L_eq(p) (c0 + c1 p + c2 p²) dp, exactly (0 <= lo <= hi <= Φ//)."""
+    """∫_lo^hi L_eq(p) (c0 + c1 p + c2 p²) dp, exactly (0 <= lo <= hi <= Φ//).
+
+    With x = p - a, a = Φ//2, the primitives from -a of sqrt(a²-x²)·x^n are written
+    through the segment area A_xeq (n = 0) and R = (a²-x²)^(3/2) (n = 1, 2:
+    S1 = -R/3, S2 = (a²/4)·S0 - x·R/4), so that their CasADi gradients stay finite at
+    the ends of the ellipse (no sqrt or arcsin of 0 or ±1 is differentiated).
+    """
     a = 0.5 * a_par
     d0 = c0 + c1 * a + c2 * a * a
     d1 = c1 + 2.0 * c2 * a
     d2 = c2
-    h0, h1, h2 = _chord_primitives(hi - a, a)
-    l0, l1, l2 = _chord_primitives(lo - a, a)
-    return (a_perp / a) * (d0 * (h0 - l0) + d1 * (h1 - l1) + d2 * (h2 - l2))
+    ratio = a_perp / a  # 2b/a
+
+    def primitives(p):
+        area = _area_x(p, a_par, a_perp)  # = (2b/a) S0
+        r3 = fmax(p * (a_par - p), 0.0) ** 1.5
+        return area, -ratio * r3 / 3.0, 0.25 * a * a * area - 0.25 * ratio * (p - a) * r3
+
+    h0, h1, h2 = primitives(hi)
+    l0, l1, l2 = primitives(lo)
+    return d0 * (h0 - l0) + d1 * (h1 - l1) + d2 * (h2 - l2)
 
 
 def _wedge_energy(a_par, a_perp, slope, cap, smoothing: float):
