@@ -51,9 +51,11 @@ Non-smooth points (for gradient-based use): ``A_f`` and ``A_t`` are C¹ at ``h =
 (they grow like ``h^{3/2}``); ``A_f`` is C¹ at ``h = a_f`` and has a kink at ``h = hs``
 (depth capped); ``A_t`` has a kink where the chord moves from the front to the back face
 (``h = a_f``) and where it leaves the disc (``X = R``). The lateral clearance has a kink
-where a spike leaves the trunk (``|y| = r_t``). Arguments of ``arcsin`` and ``sqrt`` are
-kept strictly inside their domains (clipped ``1e-12`` inside), and end values are selected
-with :func:`~headopt.laws.backend.where`, so neither value nor CasADi derivative is ever NaN.
+where a spike leaves the trunk (``|y| = r_t``). The segment areas are written with
+``2·arcsin(sqrt(w/2))`` of the relative segment depth ``w`` (accurate for shallow caps;
+the arcsin argument never exceeds ``sqrt(1/2)``); ``sqrt`` arguments are clipped to at
+least ``1e-30``, and end values are selected with :func:`~headopt.laws.backend.where`, so
+neither value nor CasADi derivative is ever NaN.
 
 Roller contact
 --------------
@@ -114,8 +116,8 @@ __all__ = [
     "adhesion_coefficient_batch",
 ]
 
-# distance kept from the end points of arcsin/sqrt domains (relative), see module doc
-_DOMAIN_MARGIN = 1e-12
+# smallest relative segment depth fed to sqrt (keeps its derivative finite, see module doc)
+_W_MIN = 1e-30
 
 
 class SpikeOverloadError(ValueError):
@@ -185,35 +187,47 @@ def front_face_drop(spike_diameter, front_cut_angle):
     return 0.5 * spike_diameter * bk.tan(front_cut_angle)
 
 
+def _segment(w):
+    """Area of the segment of depth ``w`` of a unit circle, for ``0 < w <= 1``.
+
+    ``arccos(1 - w) - (1 - w)·sqrt(w(2 - w))`` written as ``2·arcsin(sqrt(w/2)) - ...``
+    so that small depths keep their relative accuracy (no ``1 - w`` inside an arcsin
+    near 1) and the arcsin argument stays below ``sqrt(1/2)``. Callers clip ``w`` into
+    ``[_W_MIN, 1]`` so that the sqrt's derivative stays finite.
+    """
+    return 2.0 * bk.arcsin(bk.sqrt(0.5 * w)) - (1.0 - w) * bk.sqrt(w * (2.0 - w))
+
+
 def _frontal_core(h, R, hs, t1):
     a_f = R * t1
     hc = bk.fmin(h, hs)
-    u = bk.clip((a_f - hc) / a_f, 0.0, 1.0 - _DOMAIN_MARGIN)
-    cap = a_f * R * (0.5 * bk.PI - bk.arcsin(u) - u * bk.sqrt(1.0 - u * u))
+    v = bk.clip(hc / a_f, _W_MIN, 1.0)
+    cap = a_f * R * _segment(v)  # Eq. 1: (a_f Φs/4)(π - r_f - sin r_f), r_f = 2 asin(1 - v)
     rect = 2.0 * R * bk.fmax(hc - a_f, 0.0)
     return bk.where(h > 0, cap + rect, 0.0 * h)
 
 
-def _chord(h, R, hs, t1, t2):
+def _chord_depth(h, R, hs, t1, t2):
+    """Depth ``w = (X + R)/R`` of the chord into the unit disc (0 at the tip edge)."""
     a_f = R * t1
     hc = bk.fmin(h, hs)
-    return bk.where(hc <= a_f, hc / t1 - R, (hc - a_f) / t2)
+    return bk.where(hc <= a_f, hc / a_f, 1.0 + (hc - a_f) / (t2 * R))
 
 
 def _transverse_core(h, R, hs, t1, t2):
-    u = _chord(h, R, hs, t1, t2) / R
-    uc = bk.clip(u, -1.0 + _DOMAIN_MARGIN, 1.0 - _DOMAIN_MARGIN)
-    part = R * R * (0.5 * bk.PI + bk.arcsin(uc) + uc * bk.sqrt(1.0 - uc * uc))
-    full = bk.PI * R * R + 0.0 * h
-    return bk.where(h > 0, bk.where(u >= 1.0, full, part), 0.0 * h)
+    w = _chord_depth(h, R, hs, t1, t2)
+    near = _segment(bk.clip(w, _W_MIN, 1.0))  # chord before the centre
+    far = bk.PI - _segment(bk.clip(2.0 - w, _W_MIN, 1.0))  # beyond: disc minus a cap
+    part = bk.where(w <= 1.0, near, bk.where(w < 2.0, far, bk.PI + 0.0 * w))
+    return bk.where(h > 0, R * R * part, 0.0 * h)
 
 
 def _transverse_slope_np(h, R, hs, t1, t2):
-    """dA_t/dh (numpy): chord length over the chord speed."""
-    u = _chord(h, R, hs, t1, t2) / R
-    inside = (h > 0) & (h < hs) & (u < 1.0) & (u > -1.0)
+    """dA_t/dh (numpy): chord length ``2R·sqrt(w(2 - w))`` times dX/dh."""
+    w = _chord_depth(h, R, hs, t1, t2)
+    inside = (h > 0) & (h < hs) & (w < 2.0)
     dxdh = np.where(h <= R * t1, 1.0 / t1, 1.0 / t2)
-    chord = 2.0 * R * np.sqrt(np.clip(1.0 - u * u, 0.0, 1.0))
+    chord = 2.0 * R * np.sqrt(np.clip(w * (2.0 - w), 0.0, 1.0))
     return np.where(inside, chord * dxdh, 0.0)
 
 
