@@ -412,10 +412,12 @@ class Tree:
         axes[3].set_xlabel("trunk / branch diameter [cm]")
         axes[3].set_title("taper, branches")
         axes[3].grid(alpha=0.3)
-        fig.suptitle(f"{self.species} (seed {self.seed}): height {self.height_m:.1f} m, "
+        seed = self.seed.get("entropy", self.seed) if isinstance(self.seed, dict) else self.seed
+        forks = sum(b.is_fork and b.level == 0 for b in self.branches)
+        fig.suptitle(f"{self.species} (seed {seed}): height {self.height_m:.1f} m, "
                      f"DBH {100 * self.dbh_m:.1f} cm, trunk {self.volume_m3:.2f} m³ / "
                      f"{self.mass_kg:.0f} kg green, {len(self.branches_of_trunk())} branches "
-                     f"on the trunk, {sum(b.is_fork for b in self.branches)} fork stems")
+                     f"on the trunk, {forks} codominant stem(s); leaves not drawn")
         fig.tight_layout()
         fig.savefig(path, dpi=dpi)
         plt.close(fig)

@@ -1,0 +1,46 @@
+"""``headopt tree``: generate one tree and write its JSON description, mesh and picture."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from headopt.trees.api import generate_tree
+
+__all__ = ["register", "run_tree"]
+
+
+def register(subparsers) -> None:
+    """Add the ``tree`` command to the ``headopt`` parser."""
+    p = subparsers.add_parser(
+        "tree", help="generate a tree (Weber-Penn + flexuosity) and write JSON, mesh, PNG",
+        description="Generate one tree and write DIR/tree.json, DIR/tree.obj (or .ply) and "
+                    "DIR/tree.png. Leaves and pruning are not generated.")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--species", help="species preset of data/species (oak, beech, ash, "
+                                       "chestnut, ...)")
+    src.add_argument("--params", help="Weber-Penn parameter file (Arbaro .xml or .yaml) or a "
+                                      "species preset .yaml")
+    p.add_argument("--seed", type=int, required=True, help="seed of the tree (integer >= 0)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--sweep-class", default=None,
+                   help="requested sweep class in cm/m: '<=2', '2-4', '>4' or 'low-high'")
+    p.add_argument("--levels", type=int, default=None, help="stem levels to grow (1-4)")
+    p.add_argument("--mesh", choices=("obj", "ply"), default="obj", help="mesh format")
+    p.set_defaults(handler=run_tree)
+
+
+def run_tree(args: argparse.Namespace) -> int:
+    """Handler of ``headopt tree``; returns the exit code."""
+    spec = args.species if args.species is not None else args.params
+    tree = generate_tree(spec, args.seed, sweep_class=args.sweep_class, levels=args.levels)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    tree.to_json(out / "tree.json")
+    mesh = tree.write_mesh(out / f"tree.{args.mesh}")
+    tree.write_png(out / "tree.png")
+    print(f"{tree.species} seed {args.seed}: height {tree.height_m:.2f} m, DBH "
+          f"{100 * tree.dbh_m:.1f} cm, trunk {tree.volume_m3:.3f} m3, {tree.mass_kg:.0f} kg, "
+          f"sweep {tree.sweep_cm_per_m:.2f} cm/m, {len(tree.branches)} stems besides the "
+          f"trunk -> {out / 'tree.json'}, {mesh}, {out / 'tree.png'}")
+    return 0
