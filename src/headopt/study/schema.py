@@ -188,6 +188,8 @@ class Execution(_Strict):
     """Where the evaluations run: joblib workers, or a dask scheduler address."""
 
     workers: int = Field(default=1, ge=1, le=1024)
+    #: samples per task (smaller: stored more often, so an interrupted run loses less)
+    chunk_size: int | None = Field(default=None, ge=1, le=1_000_000)
     scheduler: str | None = Field(default=None, pattern=r"^(tcp|tls|inproc)://\S+$")
 
 

@@ -278,6 +278,7 @@ def run(study: Study, ctx: RunContext) -> KindResult:
     ex = study.execution
     common: dict[str, Any] = {"store": ctx.store_dir / "evaluations.sqlite",
                               "workers": ex.workers, "scheduler": ex.scheduler,
+                              "chunk_size": ex.chunk_size,
                               "progress": False}
     ctx.progress(f"{study.kind}: model {spec.model}, {len(inputs)} inputs, n = {sampler.n}")
     tables: dict[str, pd.DataFrame] = {}
@@ -333,7 +334,8 @@ def run(study: Study, ctx: RunContext) -> KindResult:
     summary["failed"] = res.n_failed
     summary["reused_from_store"] = int(res.frame["reused"].sum())
     summary["statistics"] = {str(k): {c: float(v) for c, v in row.items()
-                                      if isinstance(v, (int, float, np.floating))}
+                                      if isinstance(v, (int, float, np.floating))
+                                      and np.isfinite(v)}  # open intervals: in the table
                              for k, row in stats.iterrows()}
     if res.n_failed:
         reasons = res.failures()["reason"].value_counts().head(3)

@@ -1,0 +1,153 @@
+"""Example studies: each validates; several run end to end through the command line."""
+
+import json
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from headopt.cli import main
+from headopt.study import StudyValidationError, validate_study
+
+ROOT = Path(__file__).resolve().parents[2]
+STUDIES = sorted((ROOT / "studies").glob("*.yaml"))
+NAMES = ["quickstart", "cadh_map", "reference_delimbing", "architectures", "sobol", "morris",
+         "optimise", "robust"]
+
+
+def test_every_named_example_exists():
+    assert sorted(p.stem for p in STUDIES) == sorted(NAMES)
+
+
+@pytest.mark.parametrize("path", STUDIES, ids=lambda p: p.stem)
+def test_example_validates(path):
+    try:
+        vs = validate_study(path)
+    except StudyValidationError as exc:
+        unbuilt = [p for p in exc.problems if "is not built" in p.message or
+                   "are not built" in p.message]
+        if unbuilt and len(unbuilt) == len(exc.problems):
+            pytest.skip(f"layer not built yet: {unbuilt[0].message}")
+        raise
+    assert vs.name == path.stem
+
+
+class _Page(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.imgs, self.links = [], []
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        if tag == "img":
+            self.imgs.append(attrs["src"])
+        if tag == "a":
+            self.links.append(attrs["href"])
+
+
+def _check_report(folder: Path):
+    for name in ("report.html", "summary.json", "manifest.json", "study.yaml", "report.json"):
+        assert (folder / name).is_file(), name
+    meta = json.loads((folder / "report.json").read_text())
+    assert meta["figures"] and meta["tables"]
+    for files in [*meta["figures"].values(), *meta["tables"].values()]:
+        for f in files:
+            assert (folder / f).is_file(), f
+    page = _Page()
+    page.feed((folder / "report.html").read_text())
+    assert len(page.imgs) == len(meta["figures"])
+    assert all(src.startswith("data:image/png;base64,") for src in page.imgs)
+    for href in page.links:
+        assert (folder / href).is_file(), href
+    return json.loads((folder / "summary.json").read_text())
+
+
+# reduced sizes so the suite stays fast; the full sizes run in minutes on 2 cores
+REDUCED = {
+    "quickstart": [],
+    "cadh_map": ["--set", "cadh_map.trunk_diameters.num=5"],
+    "sobol": ["--set", "sampler.n=64", "--set", "sampler.bootstrap=50",
+              "--set", "execution.workers=1"],
+    "morris": ["--set", "sampler.n=8", "--set", "sampler.bootstrap=50",
+               "--set", "execution.workers=1"],
+}
+
+
+@pytest.mark.parametrize("name", list(REDUCED))
+def test_example_runs_end_to_end(name, tmp_path, capsys):
+    try:
+        validate_study(ROOT / "studies" / f"{name}.yaml")
+    except StudyValidationError as exc:
+        if all("not built" in p.message for p in exc.problems):
+            pytest.skip("layer not built yet")
+        raise
+    rc = main(["run", str(ROOT / "studies" / f"{name}.yaml"), "--reports-dir", str(tmp_path),
+               "-q", *REDUCED[name]])
+    assert rc == 0, capsys.readouterr().err
+    summary = _check_report(tmp_path / name)
+    if name in ("quickstart", "cadh_map"):
+        table = pd.read_parquet(tmp_path / name / "results" / "cadh_map.parquet")
+        # c_adh = F_e,max / F_s is a physical ratio: positive, finite, of order one
+        assert (table["c_adh"] > 0).all() and (table["c_adh"] < 5).all()
+        assert summary["c_adh_max"] == pytest.approx(table["c_adh"].max(), rel=1e-12)
+    if name == "sobol":
+        assert set(summary["sobol_c_adh"]) == {"stress_perpendicular", "stress_parallel",
+                                               "clamp_force", "trunk_diameter"}
+    if name == "morris":
+        assert summary["evaluations"] == 8 * (4 + 1)  # 4 inputs: n trajectories of k + 1 points
+
+
+def _stored_rows(db: Path) -> int:
+    if not db.exists():
+        return 0
+    try:
+        with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=0.2) as con:
+            tables = [r[0] for r in con.execute(
+                "select name from sqlite_master where type='table'")]
+            return max((con.execute(f'select count(*) from "{t}"').fetchone()[0]
+                        for t in tables), default=0)
+    except sqlite3.Error:
+        return 0
+
+
+@pytest.mark.slow
+def test_killed_run_resumes_through_the_command_line(tmp_path):
+    pytest.importorskip("headopt.uq")
+    study = ROOT / "studies" / "morris.yaml"
+    args = ["--set", "sampler.n=150", "--set", "execution.workers=1",
+            "--set", "execution.chunk_size=6", "--set", "sampler.bootstrap=50"]
+    cmd = [sys.executable, "-m", "headopt.cli", "run", str(study), "--reports-dir",
+           str(tmp_path / "r"), "-q", *args]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    db = tmp_path / "r" / ".morris.partial" / "store" / "evaluations.sqlite"
+    deadline = time.time() + 60
+    while _stored_rows(db) < 30 and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run finished before it could be killed"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not (tmp_path / "r" / "morris").exists()  # no half-written report
+    stored = _stored_rows(db)
+    assert stored >= 30
+    done = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    summary = _check_report(tmp_path / "r" / "morris")
+    assert summary["evaluations"] == 150 * 5
+    assert summary["reused_from_store"] >= 30
+    manifest = json.loads((tmp_path / "r" / "morris" / "manifest.json").read_text())
+    assert manifest["resumed"] is True
+    # the resumed run gives the same numbers as an uninterrupted one
+    fresh = subprocess.run([*cmd[:6], str(tmp_path / "fresh"), *cmd[7:]], cwd=tmp_path,
+                           capture_output=True, text=True, timeout=300)
+    assert fresh.returncode == 0, fresh.stderr
+    a = pd.read_parquet(tmp_path / "r" / "morris" / "results" / "morris_peak_force_N.parquet")
+    b = pd.read_parquet(tmp_path / "fresh" / "morris" / "results" /
+                        "morris_peak_force_N.parquet")
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
