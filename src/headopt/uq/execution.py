@@ -40,6 +40,7 @@ from headopt.uq.store import ResultStore, evaluation_keys
 
 __all__ = [
     "EvaluationFailure",
+    "FAILURE_KEY",
     "VectorModel",
     "PointModel",
     "StudyResults",
@@ -51,6 +52,10 @@ __all__ = [
 ]
 
 DEFAULT_VECTOR_CHUNK = 8192
+#: a vectorised model may return, under this key, one failure reason per sample
+#: (``None`` or ``""`` where the sample is fine): those samples are recorded as failed
+#: with that reason, whatever their other outputs.
+FAILURE_KEY = "failure_reason"
 
 
 class EvaluationFailure(Exception):
@@ -70,6 +75,8 @@ class _ModelBase:
     name: str = ""
     parameters: Mapping[str, Any] = field(default_factory=dict)
     version: str = "1"
+    required: tuple[str, ...] = ()
+    validate: Callable[[set[str]], None] | None = None
 
     def __post_init__(self) -> None:
         outs = (self.outputs,) if isinstance(self.outputs, str) else tuple(self.outputs)
@@ -78,6 +85,7 @@ class _ModelBase:
         object.__setattr__(self, "outputs", outs)
         if not self.name:
             object.__setattr__(self, "name", _callable_name(self.function))
+        object.__setattr__(self, "required", tuple(self.required))
 
     def describe(self) -> dict[str, Any]:
         """JSON-able description (name, kind, outputs, fixed parameters, version)."""
@@ -97,7 +105,9 @@ class VectorModel(_ModelBase):
     Parameters
     ----------
     function : callable
-        ``function(inputs) -> outputs``, dicts of arrays of equal length n.
+        ``function(inputs) -> outputs``, dicts of arrays of equal length n; it may add
+        ``outputs[FAILURE_KEY]``, a reason per sample (``None`` where fine), to fail
+        samples without raising.
     outputs : sequence of str
         Output names (each returned as an array of n floats).
     name : str
@@ -107,6 +117,11 @@ class VectorModel(_ModelBase):
         invalidates stored results).
     version : str
         Bump when the function changes meaning.
+    required : tuple of str
+        Input names the function needs (checked before anything runs).
+    validate : callable, optional
+        ``validate(input_names)`` raises ``ValueError`` if the model cannot run on these
+        inputs (checked before anything runs, so a setup error is not 10⁵ failures).
     """
 
     kind: str = field(default="vector", init=False)
@@ -125,7 +140,7 @@ class PointModel(_ModelBase):
         Raise :class:`EvaluationFailure` (or anything) to fail the sample with a reason.
     outputs : sequence of str
         Output names.
-    name, parameters, version
+    name, parameters, version, required
         As for :class:`VectorModel`.
     uses_stream : bool
         Pass ``numpy.random.Generator`` on the sample's own stream as second argument.
@@ -153,6 +168,12 @@ def _check_outputs(outputs: Mapping[str, Any], names: Sequence[str], n: int
     reasons: list[str | None] = [None] * n
     if not isinstance(outputs, Mapping):
         return out, [f"model returned {type(outputs).__name__}, expected a mapping"] * n
+    declared = outputs.get(FAILURE_KEY)
+    if declared is not None:
+        declared = list(np.asarray(declared, dtype=object).reshape(-1))
+        if len(declared) != n:
+            return out, [f"{FAILURE_KEY!r} has {len(declared)} entries, expected {n}"] * n
+        outputs = {k: v for k, v in outputs.items() if k != FAILURE_KEY}
     missing = [k for k in names if k not in outputs]
     if missing:
         return out, [f"model did not return output(s) {missing}"] * n
@@ -170,6 +191,11 @@ def _check_outputs(outputs: Mapping[str, Any], names: Sequence[str], n: int
     for i in np.flatnonzero(bad.any(axis=1)).tolist():
         which = [f"{names[j]}={out[i, j]!r}" for j in np.flatnonzero(bad[i]).tolist()]
         reasons[i] = "non-finite output: " + ", ".join(which)
+    if declared is not None:
+        for i, why in enumerate(declared):
+            if why:
+                reasons[i] = str(why)
+                out[i] = np.nan
     return out, reasons
 
 
@@ -179,29 +205,38 @@ def _scalar(v: Any) -> Any:
     return v
 
 
+def _vector_block(model: Model, values: dict[str, np.ndarray], rows: np.ndarray,
+                  outputs: np.ndarray, reasons: list, elapsed: np.ndarray) -> None:
+    """Evaluate rows of a chunk; if the call raises, bisect to isolate the culprits."""
+    t0 = time.perf_counter()
+    part = {k: v[rows] for k, v in values.items()}
+    try:
+        o, r = _check_outputs(model.function(part), model.outputs, len(rows))
+    except Exception as exc:  # noqa: BLE001 - a failed sample is recorded, not fatal
+        if len(rows) == 1:
+            reasons[int(rows[0])] = _reason(exc)
+            elapsed[rows] = time.perf_counter() - t0
+            return
+        half = len(rows) // 2
+        _vector_block(model, values, rows[:half], outputs, reasons, elapsed)
+        _vector_block(model, values, rows[half:], outputs, reasons, elapsed)
+        return
+    outputs[rows] = o
+    elapsed[rows] = (time.perf_counter() - t0) / len(rows)
+    for j, i in enumerate(rows.tolist()):
+        reasons[i] = r[j]
+
+
 def _run_task(model: Model, values: dict[str, np.ndarray], index: np.ndarray,
               root_seed: int) -> tuple:
     """Evaluate one chunk; returns (index, outputs, reasons, elapsed, pid)."""
     n = len(index)
     names = model.outputs
     if model.kind == "vector":
-        t0 = time.perf_counter()
-        try:
-            outputs, reasons = _check_outputs(model.function(values), names, n)
-            elapsed = np.full(n, (time.perf_counter() - t0) / n)
-        except Exception:  # noqa: BLE001 - isolate the failing samples one by one
-            outputs = np.full((n, len(names)), np.nan)
-            reasons = [None] * n
-            elapsed = np.zeros(n)
-            for i in range(n):
-                t1 = time.perf_counter()
-                one = {k: v[i:i + 1] for k, v in values.items()}
-                try:
-                    o, r = _check_outputs(model.function(one), names, 1)
-                    outputs[i], reasons[i] = o[0], r[0]
-                except Exception as exc:  # noqa: BLE001
-                    reasons[i] = _reason(exc)
-                elapsed[i] = time.perf_counter() - t1
+        outputs = np.full((n, len(names)), np.nan)
+        reasons = [None] * n
+        elapsed = np.zeros(n)
+        _vector_block(model, values, np.arange(n), outputs, reasons, elapsed)
         return index, outputs, reasons, elapsed, os.getpid()
     outputs = np.full((n, len(names)), np.nan)
     reasons = [None] * n
@@ -289,10 +324,24 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def _check_model(model: Any) -> None:
+def _check_model(model: Any, samples: SampleSet | None = None) -> None:
     if not isinstance(model, (VectorModel, PointModel)):
         raise TypeError("model must be a headopt.uq.VectorModel or PointModel (wrap a plain "
                         f"function in one), got {type(model).__name__}")
+    if samples is not None:
+        missing = [k for k in model.required if k not in samples.values]
+        if missing:
+            from headopt.params import closest_name
+
+            hints = []
+            for k in missing:
+                best = closest_name(k, samples.values)
+                hints.append(f"{k!r}" + (f" (an input is called {best!r})" if best else ""))
+            raise ValueError(f"model {model.name!r} needs input(s) {', '.join(hints)}; give "
+                             "them as uncertain inputs (or Fixed) or as the model's defaults; "
+                             f"inputs given: {sorted(samples.values)}")
+        if model.validate is not None:
+            model.validate(set(samples.values))
     if model.kind == "point":
         params = list(inspect.signature(model.function).parameters)
         need = 2 if model.uses_stream else 1
@@ -377,7 +426,7 @@ def evaluate(model: Model, samples: SampleSet, *, store: str | os.PathLike | Non
     StudyResults
         One row per sample and the study metadata.
     """
-    _check_model(model)
+    _check_model(model, samples)
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
     if chunk_size is None:

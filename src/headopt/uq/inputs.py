@@ -489,10 +489,14 @@ class InputSpace:
     ----------
     inputs : iterable of UncertainInput
         The inputs; names must be unique.
+    metadata : mapping, optional
+        Where the inputs came from (file, generator, assumptions), recorded in outputs.
     """
 
-    def __init__(self, inputs: Iterable[UncertainInput]) -> None:
+    def __init__(self, inputs: Iterable[UncertainInput],
+                 metadata: Mapping[str, Any] | None = None) -> None:
         self.inputs: tuple[UncertainInput, ...] = tuple(inputs)
+        self.metadata: dict[str, Any] = dict(metadata or {})
         seen: dict[str, int] = {}
         for item in self.inputs:
             if not isinstance(item, UncertainInput):
@@ -658,7 +662,21 @@ class InputSpace:
         space.names = self.names
         space.dimension_names = self.dimension_names
         space.dim = self.dim
+        space.metadata = dict(self.metadata) | {"groups": {k: list(v) for k, v in groups.items()}}
         return space
+
+    def select(self, names: Sequence[str]) -> InputSpace:
+        """A space with only the inputs holding ``names`` (a joint group comes whole)."""
+        keep = []
+        for n in names:
+            item = self[n]
+            if item not in keep:
+                keep.append(item)
+        return InputSpace([i for i in self.inputs if i in keep], self.metadata)
+
+    def with_inputs(self, extra: Iterable[UncertainInput]) -> InputSpace:
+        """A space with more inputs appended (names must stay unique)."""
+        return InputSpace(list(self.inputs) + list(extra), self.metadata)
 
     def closest(self, name: str) -> str | None:
         """Closest input name (for messages)."""

@@ -1,0 +1,276 @@
+"""Uncertain inputs from the calibrated parameter set (calibration → UQ contract).
+
+:func:`load_calibrated_inputs` reads the ``extra`` block of
+``data/parameters/calibrated_oak.yaml`` (format in ``docs/ARCHITECTURE.md``, "Calibrated
+parameter set"): the fitted family of σ⊥, σ// (and any other quantity) as ``scipy.stats``
+names and arguments, the joint normal of the cutting coefficients with its covariance,
+and the distribution of the moisture ratio. Every problem of the file is reported at
+once, each with the file and the field.
+
+:func:`reference_inputs` is the fallback used until calibration has run: the paper's
+means (``paper_reference``) with the Wood Handbook coefficients of variation
+(``wood_handbook_green``, Table 5-6). It is labelled as such in the space's metadata.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from headopt.params import (
+    ParameterSet,
+    ParameterSetError,
+    UnknownNameError,
+    closest_name,
+    data_dir,
+    load_parameter_set,
+)
+from headopt.uq.inputs import Fixed, InputSpace, JointNormal, Marginal, UncertainInput
+
+__all__ = ["CalibratedSetError", "load_calibrated_inputs", "reference_inputs",
+           "CUTTING_COEFFICIENT_NAMES", "CALIBRATED_SET"]
+
+CALIBRATED_SET = "calibrated_oak"
+CUTTING_COEFFICIENT_NAMES = ("cutting_coefficient_x", "cutting_coefficient_z",
+                             "cutting_coefficient_edge")
+_EXPECTED_UNITS = {"stress_perpendicular": "Pa", "stress_parallel": "Pa", "moisture_ratio": "1"}
+
+
+class CalibratedSetError(ParameterSetError):
+    """The calibrated parameter set is malformed; lists every problem found."""
+
+
+def _resolve(name_or_path: str | os.PathLike) -> Path:
+    path = Path(name_or_path)
+    if path.suffix in (".yaml", ".yml"):
+        return path
+    return data_dir() / "parameters" / f"{name_or_path}.yaml"
+
+
+def _marginal(name: str, node: Any, where: str, problems: list[str]) -> Marginal | None:
+    if not isinstance(node, Mapping):
+        problems.append(f"{where}: expected a mapping with family, parameters, unit")
+        return None
+    for key in ("family", "parameters"):
+        if key not in node:
+            best = closest_name(key, [str(k) for k in node])
+            problems.append(f"{where}: missing field {key!r}"
+                            + (f" (found {best!r}: misspelt?)" if best else ""))
+    family, params, unit = node.get("family"), node.get("parameters"), node.get("unit")
+    bad = False
+    if not isinstance(family, str):
+        problems.append(f"{where}.family: expected a scipy.stats family name, got {family!r}")
+        bad = True
+    if not isinstance(params, Mapping) or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in params.values()):
+        problems.append(f"{where}.parameters: expected a mapping of numbers (SI), got {params!r}")
+        bad = True
+    if unit is None:
+        problems.append(f"{where}.unit: missing (the SI unit of the quantity)")
+    elif name in _EXPECTED_UNITS and str(unit) != _EXPECTED_UNITS[name]:
+        problems.append(f"{where}.unit: {unit!r}, expected {_EXPECTED_UNITS[name]!r}")
+    if bad:
+        return None
+    try:
+        return Marginal(name, family, dict(params), str(unit or "1"))
+    except (ValueError, KeyError) as exc:
+        problems.append(f"{where}: {exc}")
+        return None
+
+
+def _joint(node: Any, where: str, problems: list[str]) -> JointNormal | None:
+    if not isinstance(node, Mapping):
+        problems.append(f"{where}: expected a mapping with names, mean, covariance")
+        return None
+    names, mean, cov = node.get("names"), node.get("mean"), node.get("covariance")
+    n_before = len(problems)
+    if not isinstance(names, Sequence) or isinstance(names, str) or not names:
+        problems.append(f"{where}.names: expected a list of names, got {names!r}")
+    elif list(names) != list(CUTTING_COEFFICIENT_NAMES):
+        problems.append(f"{where}.names: {list(names)}, expected "
+                        f"{list(CUTTING_COEFFICIENT_NAMES)} (the names of the paper_reference "
+                        "set)")
+    try:
+        mean_arr = np.asarray(mean, dtype=float)
+        if mean_arr.shape != (3,):
+            problems.append(f"{where}.mean: expected 3 numbers, got {mean!r}")
+    except (TypeError, ValueError):
+        problems.append(f"{where}.mean: expected 3 numbers, got {mean!r}")
+    try:
+        cov_arr = np.asarray(cov, dtype=float)
+        if cov_arr.shape != (3, 3):
+            problems.append(f"{where}.covariance: expected a 3 × 3 matrix, got shape "
+                            f"{cov_arr.shape}")
+    except (TypeError, ValueError):
+        problems.append(f"{where}.covariance: expected a 3 × 3 matrix of numbers, got {cov!r}")
+    if len(problems) > n_before:
+        return None
+    try:
+        return JointNormal(tuple(names), mean_arr, cov_arr, units=("Pa", "Pa", "N/m"),
+                           group="cutting_coefficients")
+    except ValueError as exc:
+        problems.append(f"{where}: {exc}")
+        return None
+
+
+def load_calibrated_inputs(name_or_path: str | os.PathLike = CALIBRATED_SET, *,
+                           include: Sequence[str] | None = None,
+                           fallback: bool = False) -> InputSpace:
+    """Uncertain inputs from a calibrated parameter set.
+
+    Parameters
+    ----------
+    name_or_path : str or path-like
+        Set name under ``data/parameters`` or a YAML path (default ``calibrated_oak``).
+    include : sequence of str, optional
+        Inputs to keep (``stress_perpendicular``, ``stress_parallel``,
+        ``cutting_coefficients`` for the joint k group, ``moisture_ratio``, or any other
+        fitted quantity); default: all the file provides.
+    fallback : bool
+        If the file does not exist, return :func:`reference_inputs` (paper means, Wood
+        Handbook CoVs) instead of raising.
+
+    Returns
+    -------
+    InputSpace
+        Marginals, the joint k group, moisture; ``metadata`` records the file, its
+        ``generated`` block and the k moisture model.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the file is absent and ``fallback`` is False.
+    CalibratedSetError
+        If the file is malformed (every problem listed, with file and field).
+    """
+    path = _resolve(name_or_path)
+    if not path.exists():
+        if fallback:
+            space = reference_inputs()
+            return space.select(_expand(include, space)) if include else space
+        raise FileNotFoundError(f"calibrated parameter set {path} does not exist (run "
+                                "`headopt calibrate`, or pass fallback=True for the paper "
+                                "means with Wood Handbook coefficients of variation)")
+    try:
+        pset = load_parameter_set(path)
+    except ParameterSetError as exc:
+        raise CalibratedSetError(str(exc)) from exc
+    where = str(path)
+    extra = pset.extra
+    problems: list[str] = []
+    inputs: list[UncertainInput] = []
+    dists = extra.get("distributions")
+    if not isinstance(dists, Mapping) or not dists:
+        problems.append(f"{where}: extra.distributions: missing or empty (expected the fitted "
+                        "family of stress_perpendicular, stress_parallel ...)")
+        dists = {}
+    for name, node in dists.items():
+        m = _marginal(str(name), node, f"{where}: extra.distributions.{name}", problems)
+        if m is not None:
+            inputs.append(m)
+    moisture_model = None
+    if "cutting_coefficients" in extra:
+        j = _joint(extra["cutting_coefficients"], f"{where}: extra.cutting_coefficients",
+                   problems)
+        if j is not None:
+            inputs.append(j)
+        if isinstance(extra["cutting_coefficients"], Mapping):
+            moisture_model = extra["cutting_coefficients"].get("moisture_model")
+    if "moisture_ratio" in extra:
+        m = _marginal("moisture_ratio", extra["moisture_ratio"],
+                      f"{where}: extra.moisture_ratio", problems)
+        if m is not None:
+            inputs.append(m)
+    known = {"distributions", "cutting_coefficients", "moisture_ratio"}
+    if problems:
+        raise CalibratedSetError("\n".join(problems))
+    meta = {"source": where, "kind": "calibrated", "generated": extra.get("generated"),
+            "moisture_model": moisture_model,
+            "other_extra_keys": sorted(set(extra) - known)}
+    space = InputSpace(inputs, meta)
+    return space.select(_expand(include, space)) if include else space
+
+
+def _expand(include: Sequence[str], space: InputSpace) -> list[str]:
+    out = []
+    for name in include:
+        if name == "cutting_coefficients":
+            out.extend(CUTTING_COEFFICIENT_NAMES)
+        else:
+            if name not in space.names:
+                raise UnknownNameError("calibrated input", name,
+                                       list(space.names) + ["cutting_coefficients"])
+            out.append(name)
+    return out
+
+
+def _lognormal(name: str, mean: float, cov: float, unit: str) -> Marginal:
+    s = float(np.sqrt(np.log1p(cov * cov)))
+    return Marginal(name, "lognorm", {"s": s, "loc": 0.0, "scale": mean / np.sqrt(1 + cov * cov)},
+                    unit)
+
+
+def reference_inputs(*, reference: str | ParameterSet = "paper_reference",
+                     variation: str | ParameterSet = "wood_handbook_green",
+                     family: str = "lognorm",
+                     cutting_coefficient_cov_property: str = "compression_parallel"
+                     ) -> InputSpace:
+    """Fallback inputs: the paper's means with Wood Handbook coefficients of variation.
+
+    σ⊥ takes the CoV of compression perpendicular to grain (28 %), σ// that of
+    compression parallel (18 %), Wood Handbook Table 5-6. The paper gives no spread of
+    k_Sx, k_Sz, k_L: each takes the CoV of ``cutting_coefficient_cov_property``
+    (compression parallel, 18 %, by default — an assumption: cutting across a branch
+    fails the wood along its fibres), independently (diagonal covariance). The moisture
+    ratio is fixed at the paper set's reference moisture.
+
+    Parameters
+    ----------
+    reference : str or ParameterSet
+        Set holding the means (``paper_reference``).
+    variation : str or ParameterSet
+        Set holding ``coefficient_of_variation.*`` (``wood_handbook_green``).
+    family : {"lognorm", "norm"}
+        Family of σ⊥ and σ// (lognormal by default: positive, same mean and CoV).
+    cutting_coefficient_cov_property : str
+        Which Wood Handbook CoV the k's take.
+
+    Returns
+    -------
+    InputSpace
+        ``stress_perpendicular``, ``stress_parallel``, the joint k group,
+        ``moisture_ratio`` (fixed); metadata says it is the fallback and cites the sources.
+    """
+    ref = reference if isinstance(reference, ParameterSet) else load_parameter_set(reference)
+    var = variation if isinstance(variation, ParameterSet) else load_parameter_set(variation)
+    cv = var.group("coefficient_of_variation")
+    cov_perp = cv["compression_perpendicular"]
+    cov_par = cv["compression_parallel"]
+    if cutting_coefficient_cov_property not in cv:
+        raise UnknownNameError("coefficient of variation", cutting_coefficient_cov_property, cv)
+    cov_k = cv[cutting_coefficient_cov_property]
+    stresses = []
+    for name, cov in (("stress_perpendicular", cov_perp), ("stress_parallel", cov_par)):
+        mean = ref[name]
+        if family == "lognorm":
+            stresses.append(_lognormal(name, mean, cov, "Pa"))
+        elif family == "norm":
+            stresses.append(Marginal(name, "norm", {"loc": mean, "scale": cov * mean}, "Pa"))
+        else:
+            raise ValueError(f"family must be 'lognorm' or 'norm', got {family!r}")
+    mean_k = np.array([ref[n] for n in CUTTING_COEFFICIENT_NAMES])
+    joint = JointNormal(CUTTING_COEFFICIENT_NAMES, mean_k, np.diag((cov_k * mean_k) ** 2),
+                        units=("Pa", "Pa", "N/m"), group="cutting_coefficients")
+    moisture = Fixed("moisture_ratio", ref["reference_moisture_ratio"])
+    meta = {"kind": "reference_fallback",
+            "source": f"{ref.source} (means) + {var.source} (coefficients of variation)",
+            "note": "paper means with Wood Handbook Table 5-6 CoVs; k's independent with the "
+                    f"CoV of {cutting_coefficient_cov_property} (assumption)",
+            "citations": {"means": ref.citation_of("stress_perpendicular"),
+                          "variation": var.citation_of(
+                              "coefficient_of_variation.compression_perpendicular")}}
+    return InputSpace([*stresses, joint, moisture], meta)

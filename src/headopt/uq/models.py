@@ -1,0 +1,519 @@
+"""Model adapters: the force laws and the simulator as UQ models.
+
+Analytic models (vectorised over samples, built on :mod:`headopt.laws`; no law is
+re-implemented here, only called):
+
+- :func:`adhesion_model` — c_adh of a roller (``adhesion_coefficient_batch``), or, with
+  ``method="table"``, from a table of the law's clamp equilibrium solved once per roller
+  and trunk diameter on 4096 values of ΣA_t = F_s/σ⊥ (h0, ΣA_f), then interpolated in
+  F_s/σ⊥ (c_adh depends on the clamp force and σ⊥ only through that ratio): much faster,
+  relative error below 1e-4 against the exact route (see the tests);
+- :func:`cutting_load_model` — peak and mean cutting force and cut energy of a branch
+  (``cutting_force``, ``cut_energy``; the peak by a 17-point grid refined by a parabola,
+  relative error below 1e-4 against a 4001-point search);
+- :func:`stall_model` — both, and the stall margin of the feed: the rollers' feed
+  capacity (traction ``c_adh·F_s`` per roller, capped by the motor torque over the roller
+  radius, the paper's torque = force × radius reasoning) against the branch's peak force.
+
+Simulator adapter: :func:`simulator_model` runs ``headopt.sim.simulate`` on a tree of
+``headopt.trees.generate_tree`` per sample (a :class:`~headopt.uq.PointModel`); a
+simulation that raises or reports ``ok = False`` is a failed sample with its reason.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+import numpy as np
+
+from headopt.uq.execution import EvaluationFailure, PointModel, VectorModel
+
+__all__ = ["adhesion_model", "cutting_load_model", "stall_model", "simulator_model",
+           "ADHESION_OUTPUTS", "CUTTING_OUTPUTS", "STALL_OUTPUTS", "SIMULATOR_OUTPUTS"]
+
+ADHESION_OUTPUTS = ("c_adh", "max_feed_force_N", "reference_depth_m", "body_contact")
+CUTTING_OUTPUTS = ("peak_force_N", "mean_force_N", "cut_energy_J")
+STALL_OUTPUTS = ("c_adh", "peak_force_N", "feed_capacity_N", "stall_margin_N", "stall")
+SIMULATOR_OUTPUTS = ("delimbing_time_s", "mean_speed_m_s", "peak_power_kW", "mean_power_kW",
+                     "peak_roller_torque_Nm", "energy_per_metre_kJ_m", "stalls",
+                     "slip_fraction", "branches_uncut")
+_ROLLER_PREFIX = "roller."
+
+
+def _column(inputs: Mapping[str, np.ndarray], defaults: Mapping[str, Any], name: str,
+            n: int) -> np.ndarray:
+    value = inputs[name] if name in inputs else defaults[name]
+    return np.broadcast_to(np.asarray(value, dtype=float), (n,))
+
+
+def _length(inputs: Mapping[str, np.ndarray]) -> int:
+    for v in inputs.values():
+        return int(np.shape(v)[0])
+    raise ValueError("the model received no inputs")
+
+
+def _screen(checks: list[tuple[str, np.ndarray, float, float, bool]], n: int
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """Rows outside the laws' domains: ``(valid mask, reasons)``, without raising.
+
+    Each check is ``(name, values, low, high, low_inclusive)``; a value must lie in
+    ``(low, high]`` (``[low, high]`` when ``low_inclusive``). The laws raise on such
+    inputs; screening them here records each sample's reason and keeps the other
+    samples of the chunk vectorised.
+    """
+    reasons = np.full(n, None, dtype=object)
+    for name, values, low, high, inclusive in checks:
+        below = values < low if inclusive else values <= low
+        bad = below | (values > high) | ~np.isfinite(values)
+        for i in np.flatnonzero(bad & (reasons == None)).tolist():  # noqa: E711
+            side = ">=" if inclusive else ">"
+            reasons[i] = (f"input {name} = {float(values[i])!r} outside the law's domain "
+                          f"({side} {low:g}" + (f", <= {high:g})" if np.isfinite(high) else ")"))
+    return np.equal(reasons, None), reasons
+
+
+def _run_valid(function, valid: np.ndarray, reasons: np.ndarray, n: int,
+               outputs: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """Call ``function(index)`` on the valid rows only; NaN and a reason elsewhere."""
+    out = {k: np.full(n, np.nan) for k in outputs}
+    if valid.any():
+        res = function(np.flatnonzero(valid))
+        for k in outputs:
+            out[k][valid] = res[k]
+    if not valid.all():
+        out["failure_reason"] = reasons
+    return out
+
+
+def _roller_fields(roller) -> dict[str, Any]:
+    return {f.name: getattr(roller, f.name) for f in fields(roller) if f.name != "stud"}
+
+
+def _check_defaults(defaults: Mapping[str, Any], allowed: tuple[str, ...], what: str) -> None:
+    from headopt.params import UnknownNameError
+
+    for k in defaults:
+        if k not in allowed:
+            raise UnknownNameError(f"fixed input of the {what} model", k, allowed)
+
+
+@dataclass(frozen=True)
+class _AdhesionTable:
+    """ΣA_t and ΣA_f of a roller over a grid of reference depths (from the law)."""
+
+    sum_transverse: np.ndarray
+    sum_frontal: np.ndarray
+    depth: np.ndarray
+
+    @classmethod
+    def build(cls, roller, trunk_diameter: float, points: int) -> _AdhesionTable:
+        """Solve the law's clamp equilibrium on a grid of ΣA_t = F_s/σ⊥ (σ⊥ = σ// = 1)."""
+        from headopt.laws.feeding import adhesion_coefficient_batch, spike_clamp_capacity
+
+        capacity = float(spike_clamp_capacity(trunk_diameter, roller, 1.0))
+        need = capacity * np.linspace(0.0, 1.0, points)[1:]
+        res = adhesion_coefficient_batch(need, trunk_diameter, roller, 1.0, 1.0)
+        return cls(np.concatenate([[0.0], need]), np.concatenate([[0.0], res.sum_frontal_area]),
+                   np.concatenate([[0.0], res.reference_depth]))
+
+    def evaluate(self, clamp_force, stress_perpendicular, stress_parallel):
+        """c_adh, F_e,max, h0 and the overload flag by interpolation in ΣA_t."""
+        from headopt.laws.backend import require_positive
+
+        require_positive("clamp_force", clamp_force)
+        require_positive("stress_perpendicular", stress_perpendicular)
+        require_positive("stress_parallel", stress_parallel)
+        need = clamp_force / stress_perpendicular
+        over = need > self.sum_transverse[-1]
+        sum_af = np.interp(need, self.sum_transverse, self.sum_frontal)
+        depth = np.interp(need, self.sum_transverse, self.depth)
+        fe = stress_parallel * sum_af
+        return fe / clamp_force, fe, depth, over
+
+
+class _AdhesionFunction:
+    """Picklable vectorised c_adh (module-level so loky and dask can ship it)."""
+
+    def __init__(self, roller, defaults: Mapping[str, Any], method: str, points: int) -> None:
+        self.roller = roller
+        self.defaults = dict(defaults)
+        self.method = method
+        self.points = points
+        self._tables: dict[float, _AdhesionTable] = {}
+
+    def __call__(self, inputs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        from headopt.laws.feeding import adhesion_coefficient_batch
+
+        n = _length(inputs)
+        fs = _column(inputs, self.defaults, "clamp_force", n)
+        dt = _column(inputs, self.defaults, "trunk_diameter", n)
+        sp = _column(inputs, self.defaults, "stress_perpendicular", n)
+        sq = _column(inputs, self.defaults, "stress_parallel", n)
+        overrides = {k[len(_ROLLER_PREFIX):]: np.asarray(v, dtype=float)
+                     for k, v in inputs.items() if k.startswith(_ROLLER_PREFIX)}
+        valid, reasons = _screen([("clamp_force", fs, 0.0, np.inf, False),
+                                  ("trunk_diameter", dt, 0.0, np.inf, False),
+                                  ("stress_perpendicular", sp, 0.0, np.inf, False),
+                                  ("stress_parallel", sq, 0.0, np.inf, False)], n)
+        if self.method == "table":
+            if overrides or np.unique(dt).size != 1:
+                raise ValueError("adhesion_model(method='table') needs a fixed roller and a "
+                                 "fixed trunk diameter; use method='law'")
+            key = float(dt[0])
+            if key not in self._tables:
+                self._tables[key] = _AdhesionTable.build(self.roller, key, self.points)
+            table = self._tables[key]
+
+            def run(ix):
+                c, fe, h0, over = table.evaluate(fs[ix], sp[ix], sq[ix])
+                return {"c_adh": c, "max_feed_force_N": fe, "reference_depth_m": h0,
+                        "body_contact": over.astype(float)}
+        else:
+            def run(ix):
+                design = _roller_fields(self.roller) | {k: v[ix] for k, v in overrides.items()}
+                res = adhesion_coefficient_batch(fs[ix], dt[ix], design, sp[ix], sq[ix])
+                return {"c_adh": res.adhesion_coefficient,
+                        "max_feed_force_N": res.max_feed_force,
+                        "reference_depth_m": res.reference_depth,
+                        "body_contact": res.body_contact.astype(float)}
+        return _run_valid(run, valid, reasons, n, ADHESION_OUTPUTS)
+
+
+def adhesion_model(roller, *, defaults: Mapping[str, float] | None = None,
+                   method: str = "law", table_points: int = 4097) -> VectorModel:
+    """c_adh of a roller as a vectorised UQ model.
+
+    Inputs (sampled, or fixed in ``defaults``): ``stress_perpendicular`` [Pa],
+    ``stress_parallel`` [Pa], ``clamp_force`` (per roller) [N], ``trunk_diameter`` [m];
+    design tolerances as ``roller.<field>`` inputs (e.g. ``roller.spike_height`` [m]).
+
+    Parameters
+    ----------
+    roller : headopt.laws.feeding.RollerGeometry
+        Nominal roller.
+    defaults : mapping, optional
+        Fixed values (SI) of inputs that are not sampled.
+    method : {"law", "table"}
+        ``law``: the exact batch route of the law for every sample; ``table``: the law's
+        clamp equilibrium tabulated once per trunk diameter over F_s/σ⊥, then
+        interpolated (fixed roller and trunk diameter only).
+    table_points : int
+        Depth points of the table [-].
+
+    Returns
+    -------
+    VectorModel
+        Outputs ``c_adh`` [-], ``max_feed_force_N`` [N], ``reference_depth_m`` [m],
+        ``body_contact`` (1 where the clamp force exceeds the spikes' capacity).
+    """
+    names = ("stress_perpendicular", "stress_parallel", "clamp_force", "trunk_diameter")
+    defaults = dict(defaults or {})
+    _check_defaults(defaults, names, "adhesion")
+    if method not in ("law", "table"):
+        raise ValueError(f"method must be 'law' or 'table', got {method!r}")
+    function = _AdhesionFunction(roller, defaults, method, int(table_points))
+    params = {"roller": _roller_fields(roller), "defaults": defaults, "method": method}
+    if method == "table":
+        params["table_points"] = int(table_points)
+    return VectorModel(function, ADHESION_OUTPUTS, name="headopt.uq.models.adhesion",
+                       parameters=params,
+                       required=tuple(k for k in names if k not in defaults))
+
+
+_CUT_NAMES = ("cutting_coefficient_x", "cutting_coefficient_z", "cutting_coefficient_edge",
+              "branch_diameter", "insertion_angle", "moisture_ratio")
+
+
+class _CuttingFunction:
+    """Picklable vectorised cutting load of a branch."""
+
+    def __init__(self, knife, defaults: Mapping[str, Any],
+                 moisture: Mapping[str, float] | None, peak_points: int) -> None:
+        self.knife = knife
+        self.defaults = dict(defaults)
+        self.moisture = dict(moisture) if moisture else None
+        self.peak_points = peak_points
+
+    def coefficients(self, inputs, n):
+        from headopt.laws.delimbing import CuttingCoefficients, cutting_coefficients
+
+        k = [_column(inputs, self.defaults, name, n) for name in _CUT_NAMES[:3]]
+        if "moisture_ratio" in inputs or "moisture_ratio" in self.defaults:
+            if self.moisture is None:
+                raise ValueError("moisture_ratio is an input but the cutting-load model has no "
+                                 "moisture parameters (pass moisture={...})")
+            params = dict(self.moisture) | dict(zip(_CUT_NAMES[:3], k, strict=True))
+            return cutting_coefficients(_column(inputs, self.defaults, "moisture_ratio", n),
+                                        params)
+        return CuttingCoefficients(*k)
+
+    def loads(self, inputs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        n = _length(inputs)
+        cols = {k: _column(inputs, self.defaults, k, n) for k in _CUT_NAMES
+                if k in inputs or k in self.defaults}
+        checks = [(k, cols[k], 0.0, np.inf, True) for k in _CUT_NAMES[:3]]
+        checks += [("branch_diameter", cols["branch_diameter"], 0.0, np.inf, False),
+                   ("insertion_angle", cols["insertion_angle"], 0.0, np.pi - 1e-12, False)]
+        if "moisture_ratio" in cols:
+            checks.append(("moisture_ratio", cols["moisture_ratio"], 0.0, np.inf, True))
+        valid, reasons = _screen(checks, n)
+        return _run_valid(lambda ix: self._loads({k: v[ix] for k, v in cols.items()}),
+                          valid, reasons, n, CUTTING_OUTPUTS)
+
+    def _loads(self, inputs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        from headopt.laws.delimbing import branch_section_axes, cut_energy, cutting_force
+
+        n = _length(inputs)
+        coeff = self.coefficients(inputs, n)
+        a_par, a_perp = branch_section_axes(inputs["branch_diameter"], inputs["insertion_angle"])
+        a_par = np.asarray(a_par, dtype=float)
+        a_perp = np.asarray(a_perp, dtype=float)
+        g = self.peak_points
+        frac = np.linspace(0.0, 1.0, g)[:, None]
+        force = np.asarray(cutting_force(frac * a_par, a_par, a_perp, self.knife, coeff))
+        i = np.clip(force.argmax(axis=0), 1, g - 2)
+        cols = np.arange(n)
+        f0, f1, f2 = force[i - 1, cols], force[i, cols], force[i + 1, cols]
+        curv = f0 - 2.0 * f1 + f2
+        with np.errstate(divide="ignore", invalid="ignore"):
+            shift = np.where(curv < 0, 0.5 * (f0 - f2) / curv, 0.0)
+        x = np.clip((i + shift) / (g - 1), 0.0, 1.0)
+        refined = np.asarray(cutting_force(x * a_par, a_par, a_perp, self.knife, coeff))
+        peak = np.maximum(refined, force.max(axis=0))
+        energy = np.asarray(cut_energy(a_par, a_perp, self.knife, coeff), dtype=float)
+        return {"peak_force_N": peak, "mean_force_N": energy / a_par, "cut_energy_J": energy}
+
+    def __call__(self, inputs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        return self.loads(inputs)
+
+    def validate(self, names: set[str]) -> None:
+        """Raise if ``moisture_ratio`` is sampled but no moisture parameters were given."""
+        if ("moisture_ratio" in names or "moisture_ratio" in self.defaults) and \
+                self.moisture is None:
+            raise ValueError("the inputs include moisture_ratio but the cutting-load model "
+                             "has no moisture parameters: pass moisture= (a mapping with "
+                             "reference_moisture_ratio, dry_to_green_ratio, "
+                             "fibre_saturation_moisture, e.g. the calibrated parameter set), "
+                             "or drop moisture_ratio from the inputs")
+
+
+def _knife_params(knife) -> dict[str, Any]:
+    return asdict(knife) if hasattr(knife, "__dataclass_fields__") else {"knife": repr(knife)}
+
+
+def cutting_load_model(knife, *, defaults: Mapping[str, float] | None = None,
+                       moisture: Mapping[str, float] | None = None,
+                       peak_points: int = 17) -> VectorModel:
+    """Cutting load of a branch (paper Eq. 3-4) as a vectorised UQ model.
+
+    Inputs (sampled, or fixed in ``defaults``): ``cutting_coefficient_x`` [Pa],
+    ``cutting_coefficient_z`` [Pa], ``cutting_coefficient_edge`` [N/m] (the joint k group
+    of the calibrated set, at the reference moisture), ``branch_diameter`` [m],
+    ``insertion_angle`` [rad], and optionally ``moisture_ratio`` [-] (then the k's are
+    scaled by the law's moisture model with the ``moisture`` parameters).
+
+    Parameters
+    ----------
+    knife : headopt.laws.delimbing.KnifeGeometry
+        The knife.
+    defaults : mapping, optional
+        Fixed values (SI) of inputs that are not sampled.
+    moisture : mapping, optional
+        ``reference_moisture_ratio``, ``dry_to_green_ratio``,
+        ``fibre_saturation_moisture`` for ``headopt.laws.delimbing.cutting_coefficients``.
+    peak_points : int
+        Grid points over the penetration for the peak search [-] (≥ 5).
+
+    Returns
+    -------
+    VectorModel
+        Outputs ``peak_force_N`` [N], ``mean_force_N`` (energy / Φ//) [N],
+        ``cut_energy_J`` [J].
+    """
+    defaults = dict(defaults or {})
+    _check_defaults(defaults, _CUT_NAMES, "cutting-load")
+    if peak_points < 5:
+        raise ValueError(f"peak_points must be >= 5, got {peak_points!r}")
+    function = _CuttingFunction(knife, defaults, moisture, int(peak_points))
+    required = tuple(k for k in _CUT_NAMES[:5] if k not in defaults)
+    return VectorModel(function, CUTTING_OUTPUTS, name="headopt.uq.models.cutting_load",
+                       parameters={"knife": _knife_params(knife), "defaults": defaults,
+                                   "moisture": dict(moisture or {}),
+                                   "peak_points": int(peak_points)},
+                       required=required, validate=function.validate)
+
+
+class _StallFunction:
+    """Picklable stall margin: feed capacity of the rollers against the branch's peak load."""
+
+    def __init__(self, adhesion: _AdhesionFunction, cutting: _CuttingFunction, rollers: int,
+                 max_torque: float, roller_radius: float) -> None:
+        self.adhesion = adhesion
+        self.cutting = cutting
+        self.rollers = rollers
+        self.max_torque = max_torque
+        self.roller_radius = roller_radius
+
+    def __call__(self, inputs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        feed = self.adhesion(inputs)
+        cut = self.cutting(inputs)
+        per_roller = np.minimum(feed["max_feed_force_N"], self.max_torque / self.roller_radius)
+        capacity = self.rollers * per_roller
+        margin = capacity - cut["peak_force_N"]
+        out = {"c_adh": feed["c_adh"], "peak_force_N": cut["peak_force_N"],
+               "feed_capacity_N": capacity, "stall_margin_N": margin,
+               "stall": np.where(np.isfinite(margin), (margin < 0).astype(float), np.nan)}
+        why = [a or b for a, b in zip(feed.get("failure_reason", [None] * len(margin)),
+                                      cut.get("failure_reason", [None] * len(margin)),
+                                      strict=True)]
+        if any(why):
+            out["failure_reason"] = np.asarray(why, dtype=object)
+        return out
+
+
+def stall_model(roller, knife, *, max_torque_per_roller: float, rollers: int = 2,
+                defaults: Mapping[str, float] | None = None,
+                moisture: Mapping[str, float] | None = None, method: str = "law",
+                peak_points: int = 17) -> VectorModel:
+    """Stall of the feed in one branch: roller feed capacity against the peak cutting load.
+
+    Per roller the feed force is limited by traction, ``F_e,max = c_adh·F_s`` (the law),
+    and by the motor, ``T_max / (D_r/2)`` (the paper's average-load reasoning: 28 kN at a
+    350 mm roller ≈ 2500 N·m per roller); the feed stalls when ``rollers`` times that is
+    below the branch's peak cutting force. Inputs: those of :func:`adhesion_model` and
+    :func:`cutting_load_model`.
+
+    Parameters
+    ----------
+    roller : headopt.laws.feeding.RollerGeometry
+        Roller (all rollers alike).
+    knife : headopt.laws.delimbing.KnifeGeometry
+        Knife meeting the branch.
+    max_torque_per_roller : float
+        Motor torque limit per roller [N·m].
+    rollers : int
+        Number of driven rollers [-].
+    defaults : mapping, optional
+        Fixed inputs (SI).
+    moisture : mapping, optional
+        Moisture parameters of the k's (see :func:`cutting_load_model`).
+    method : {"law", "table"}
+        c_adh route (see :func:`adhesion_model`).
+    peak_points : int
+        Peak search grid [-].
+
+    Returns
+    -------
+    VectorModel
+        Outputs ``c_adh`` [-], ``peak_force_N`` [N], ``feed_capacity_N`` [N],
+        ``stall_margin_N`` [N] (negative: stall), ``stall`` (1 or 0).
+    """
+    defaults = dict(defaults or {})
+    ad_names = ("stress_perpendicular", "stress_parallel", "clamp_force", "trunk_diameter")
+    _check_defaults(defaults, ad_names + _CUT_NAMES, "stall")
+    ad = adhesion_model(roller, defaults={k: v for k, v in defaults.items() if k in ad_names},
+                        method=method)
+    cut = cutting_load_model(knife, defaults={k: v for k, v in defaults.items()
+                                              if k in _CUT_NAMES},
+                             moisture=moisture, peak_points=peak_points)
+    if not max_torque_per_roller > 0 or rollers < 1:
+        raise ValueError("max_torque_per_roller must be > 0 and rollers >= 1, got "
+                         f"{max_torque_per_roller!r}, {rollers!r}")
+    function = _StallFunction(ad.function, cut.function, int(rollers),
+                              float(max_torque_per_roller), 0.5 * float(roller.diameter))
+    return VectorModel(function, STALL_OUTPUTS, name="headopt.uq.models.stall",
+                       parameters={"adhesion": ad.parameters, "cutting": cut.parameters,
+                                   "rollers": int(rollers),
+                                   "max_torque_per_roller": float(max_torque_per_roller)},
+                       required=ad.required + cut.required, validate=cut.validate)
+
+
+class _SimulatorFunction:
+    """Picklable per-sample simulation: tree from the sample's inputs, then simulate."""
+
+    def __init__(self, head, fidelity: str, drive: str, defaults: Mapping[str, Any],
+                 outputs: tuple[str, ...], simulate: Callable | None,
+                 make_tree: Callable | None, options: Mapping[str, Any]) -> None:
+        self.head = head
+        self.fidelity = fidelity
+        self.drive = drive
+        self.defaults = dict(defaults)
+        self.outputs = outputs
+        self.simulate = simulate
+        self.make_tree = make_tree
+        self.options = dict(options)
+
+    def __call__(self, inputs: Mapping[str, Any]) -> dict[str, float]:
+        values = self.defaults | dict(inputs)
+        simulate = self.simulate
+        if simulate is None:
+            from headopt.sim import simulate
+        make_tree = self.make_tree
+        if make_tree is None:
+            from headopt.trees import generate_tree as make_tree
+        tree_kwargs = {}
+        if "sweep_class" in values:
+            tree_kwargs["sweep_class"] = values["sweep_class"]
+        tree = make_tree(values.get("species", "oak"), int(values["tree_seed"]), **tree_kwargs)
+        params = {k: v for k, v in values.items()
+                  if k not in ("species", "sweep_class", "tree_seed", "feed_speed")}
+        result = simulate(self.head, tree, feed_speed=float(values["feed_speed"]),
+                          fidelity=self.fidelity, drive=self.drive, params=params,
+                          **self.options)
+        if not getattr(result, "ok", False):
+            raise EvaluationFailure(f"simulation failed: {getattr(result, 'failure_reason', '')}")
+        kpis = result.kpis
+        missing = [k for k in self.outputs if k not in kpis]
+        if missing:
+            raise EvaluationFailure(f"simulation returned no KPI(s) {missing}")
+        return {k: float(kpis[k]) for k in self.outputs}
+
+
+def simulator_model(head, *, fidelity: str = "reduced", drive: str = "torque_limited",
+                    outputs: tuple[str, ...] = SIMULATOR_OUTPUTS,
+                    defaults: Mapping[str, Any] | None = None,
+                    simulate: Callable | None = None, make_tree: Callable | None = None,
+                    **options: Any) -> PointModel:
+    """The reduced or planar simulator as a per-sample UQ model.
+
+    Each sample's inputs give the tree (``species``, ``sweep_class``, ``tree_seed`` — see
+    :func:`headopt.uq.tree_population`), the ``feed_speed`` [m/s] and any material value
+    the simulator takes in ``params`` (``stress_perpendicular`` [Pa], the k's ...).
+
+    Parameters
+    ----------
+    head : HarvesterHead
+        The head (``headopt.sim.load_head``).
+    fidelity : {"reduced", "planar"}
+        Simulator level.
+    drive : {"torque_limited", "ideal"}
+        Roller drive model.
+    outputs : tuple of str
+        KPIs to return.
+    defaults : mapping, optional
+        Fixed inputs (SI), e.g. ``{"feed_speed": 4.0, "species": "oak"}``.
+    simulate, make_tree : callable, optional
+        Replacements of ``headopt.sim.simulate`` and ``headopt.trees.generate_tree``
+        (same signatures), e.g. a faster surrogate.
+    **options
+        Passed to ``simulate`` (``dt`` ...).
+
+    Returns
+    -------
+    PointModel
+        One simulation per sample; a raised error or ``ok = False`` fails the sample
+        with its reason.
+    """
+    defaults = dict(defaults or {})
+    function = _SimulatorFunction(head, fidelity, drive, defaults, tuple(outputs), simulate,
+                                  make_tree, options)
+    required = tuple(k for k in ("tree_seed", "feed_speed") if k not in defaults)
+    params = {"head": getattr(head, "name", repr(head)),
+              "head_source": getattr(head, "source", ""), "fidelity": fidelity,
+              "drive": drive, "defaults": defaults, "options": dict(options),
+              "simulate": getattr(simulate, "__qualname__", "headopt.sim.simulate"),
+              "make_tree": getattr(make_tree, "__qualname__", "headopt.trees.generate_tree")}
+    return PointModel(function, tuple(outputs), name=f"headopt.sim.{fidelity}",
+                      parameters=params, required=required)
