@@ -16,8 +16,12 @@ section is ``knife.width`` wide (along the edge):
   and ``Z = width · I' / c``. This is exact when the width holds a whole number of
   pitches (the per-pitch section repeated); otherwise it is the pitch-averaged section.
 
-Ribs raise ``Z`` above that of the bare web (and below that of a plain plate of the full
-thickness ``e_rib``) while keeping the web thin where the wood is cut.
+Ribs always raise the second moment ``I`` above that of the bare web (and keep it below
+that of a plain plate of the full thickness ``e_rib``) while the web stays thin where the
+wood is cut. The section modulus ``Z = I/c`` rises too for ribs of useful size, but a
+short, narrow rib can lower it: its tip becomes the extreme fibre (``c`` jumps from
+``e/2`` to ``e_rib - ȳ``) before it adds much ``I``. The stress check uses ``Z`` as it is,
+so an optimiser sees that penalty.
 
 Spike
 -----
@@ -39,6 +43,7 @@ from headopt.laws.backend import PI, fmax, is_symbolic, require_nonnegative, req
 from headopt.laws.delimbing import KnifeGeometry
 
 __all__ = [
+    "blade_second_moment",
     "blade_section_modulus",
     "blade_bending_stress",
     "spike_section_modulus",
@@ -47,8 +52,37 @@ __all__ = [
 ]
 
 
+def _blade_section(knife: KnifeGeometry):
+    e = knife.thickness
+    has_ribs = knife.rib_pitch > 0
+    phi = where(has_ribs, knife.rib_width / where(has_ribs, knife.rib_pitch, 1.0), 0.0)
+    h = where(has_ribs, fmax(knife.rib_thickness - e, 0.0), 0.0)
+    area = e + phi * h
+    y_bar = (0.5 * e * e + phi * h * (e + 0.5 * h)) / area
+    inertia = (e**3 / 12.0 + e * (y_bar - 0.5 * e) ** 2
+               + phi * (h**3 / 12.0 + h * (e + 0.5 * h - y_bar) ** 2))
+    extreme = fmax(y_bar, e + h - y_bar)
+    return knife.width * inertia, extreme
+
+
+def blade_second_moment(knife: KnifeGeometry):
+    """Second moment of area of the blade's root section about its centroid [m⁴].
+
+    Parameters
+    ----------
+    knife : KnifeGeometry
+        The knife (``width``, ``thickness`` and rib fields, in m).
+
+    Returns
+    -------
+    array_like or casadi.SX
+        I [m⁴]; ``width · e³ / 12`` for a plain knife. Ribs always raise it.
+    """
+    return _blade_section(knife)[0]
+
+
 def blade_section_modulus(knife: KnifeGeometry):
-    """Elastic section modulus of the blade's root section [m³] (see module).
+    """Elastic section modulus of the blade's root section, I / c [m³] (see module).
 
     Parameters
     ----------
@@ -60,16 +94,8 @@ def blade_section_modulus(knife: KnifeGeometry):
     array_like or casadi.SX
         Z [m³]; ``width · e² / 6`` for a plain knife.
     """
-    e = knife.thickness
-    has_ribs = knife.rib_pitch > 0
-    phi = where(has_ribs, knife.rib_width / where(has_ribs, knife.rib_pitch, 1.0), 0.0)
-    h = where(has_ribs, fmax(knife.rib_thickness - e, 0.0), 0.0)
-    area = e + phi * h
-    y_bar = (0.5 * e * e + phi * h * (e + 0.5 * h)) / area
-    inertia = (e**3 / 12.0 + e * (y_bar - 0.5 * e) ** 2
-               + phi * (h**3 / 12.0 + h * (e + 0.5 * h - y_bar) ** 2))
-    extreme = fmax(y_bar, e + h - y_bar)
-    return knife.width * inertia / extreme
+    inertia, extreme = _blade_section(knife)
+    return inertia / extreme
 
 
 def blade_bending_stress(force, knife: KnifeGeometry, lever_arm=None):
