@@ -95,6 +95,7 @@ class StemLevel:
     sub: int
     segments: int
     id0: int = 0
+    base_dir: np.ndarray | None = None
 
     @property
     def count(self) -> int:
@@ -146,6 +147,7 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
     clone_of = np.full(m, -1, dtype=int)
     src = np.arange(m)  # which input stem each row belongs to
     err = np.zeros(m)
+    base_dir = z.copy()  # direction at the stem's own base (insertion direction)
     if curve_v < 0:  # helix: no curve rule, no splits
         radius_h = rules.helix_radius(length, S, curve_v)
         t = np.linspace(0.0, 1.0, K)
@@ -156,7 +158,8 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
         pts = (p0[:, None, :] + lx[..., None] * x[:, None, :] + ly[..., None] * y[:, None, :]
                + lz[..., None] * z[:, None, :])
         xseg[:] = x[:, None, :]
-        return pts, xseg, first, clone_of, src
+        tangent0 = _unit(pts[:, 1] - pts[:, 0])
+        return pts, xseg, first, clone_of, src, tangent0
     det = np.deg2rad(rules.segment_curve_angles(curve, curve_back, S))
     seg_len = length / S
     for k in range(S):
@@ -214,7 +217,8 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
             clone_of = np.concatenate([clone_of, idx])
             src = np.concatenate([src, src[idx]])
             err = np.concatenate([err, err[idx]])
-    return pts, xseg, first, clone_of, src
+            base_dir = np.vstack([base_dir, z[n:]])
+    return pts, xseg, first, clone_of, src, base_dir
 
 
 def _radius_profile(params: WeberPennParameters, level: int, K: int, length, base_radius):
@@ -416,13 +420,13 @@ def grow_tree(params: WeberPennParameters, rng: np.random.Generator, *,
     z0 = np.array([[0.0, 0.0, 1.0]])
     length = np.array([L0])
     rad = np.array([r0])
-    pts, xseg, first, clone_of, src = _grow_level(params, 0, np.zeros((1, 3)), x0, z0, length,
+    pts, xseg, first, clone_of, src, bdir = _grow_level(params, 0, np.zeros((1, 3)), x0, z0, length,
                                                   rad, rng, sub=sub,
                                                   fork_segment=fork_segment)
     K = pts.shape[1]
     trunk = StemLevel(0, pts, _radius_profile(params, 0, K, length[src], rad[src]), first,
                       length[src], rad[src], np.ones(src.size), np.full(src.size, -1),
-                      np.zeros(src.size), clone_of, xseg, sub, S0, 0)
+                      np.zeros(src.size), clone_of, xseg, sub, S0, 0, bdir)
     flex_rng, child_rng = (np.random.default_rng(s) for s in
                            np.random.SeedSequence(rng.integers(2 ** 63)).spawn(2))
     if sweep_class is not None and flexuosity is None:
@@ -449,7 +453,7 @@ def grow_tree(params: WeberPennParameters, rng: np.random.Generator, *,
             break
         Sk = int(params.level(lev, "CurveRes"))
         subk = 8 if params.level(lev, "CurveV") < 0 else 1
-        pts, xseg, first, clone_of, src = _grow_level(params, lev, kids["pos"], kids["x"],
+        pts, xseg, first, clone_of, src, bdir = _grow_level(params, lev, kids["pos"], kids["x"],
                                                       kids["z"], kids["length"],
                                                       kids["radius"], child_rng, sub=subk)
         Kk = pts.shape[1]
@@ -458,7 +462,7 @@ def grow_tree(params: WeberPennParameters, rng: np.random.Generator, *,
                                           kids["radius"][src]),
                           first, kids["length"][src], kids["radius"][src],
                           kids["length_max"][src], kids["parent"][src], kids["offset"][src],
-                          clone_of, xseg, subk, Sk, next_id)
+                          clone_of, xseg, subk, Sk, next_id, bdir)
         next_id += stems.count
         result.append(stems)
     return GrownTree(params, result, scale_tree, base_length, float(measured), section,

@@ -469,12 +469,11 @@ def build_tree(grown: GrownTree, *, density_kg_m3: float, seed: Any, species: st
                 continue
             f = int(lv.first[r])
             base = lv.points[r, f]
-            direction = lv.points[r, min(f + 1, K - 1)] - base
+            direction = lv.base_dir[r]
             if lv.clone_of[r] >= 0:  # fork: parent is the stem it split from
                 prow = int(lv.clone_of[r])
                 pli = li
                 pos = float(arc[li][prow, f])
-                pdir = lv.points[prow, min(f, K - 2) + 1] - lv.points[prow, min(f, K - 2)]
                 # direction of the parent before the split
                 pdir = lv.points[prow, f] - lv.points[prow, max(f - 1, 0)]
                 parent_gid = int(ids[li][prow])
