@@ -1,0 +1,544 @@
+"""Harvester head described as data: frame, sub-frames, arms, cylinders, drives.
+
+A head is read from a YAML file under ``data/heads/`` (see :func:`load_head`). Every
+number carries a unit and a citation key, as in the parameter sets. Geometry is given
+in the *head frame*: ``x`` along the feed (the trunk moves towards +x, butt first, so
+branches arrive from -x), ``y`` in the clamping direction, origin on the trunk axis at
+the roller station. Arms are described on the +y side at the reference trunk diameter;
+``mirrored: true`` adds the same arm reflected to the -y side. Sides are called
+``left`` (+y) and ``right`` (-y), the paper's rollers G and D.
+
+Roller and knife geometries are referenced by name in the parameter sets owned by the
+feeding and delimbing layers (``data/parameters/rollers.yaml`` and ``knives.yaml``)
+and resolved with :meth:`HarvesterHead.roller_geometry` and
+:meth:`HarvesterHead.knife_geometry`.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from headopt.params import UnitError, UnknownNameError, closest_name, data_dir, parse_quantity
+
+__all__ = [
+    "HeadError",
+    "Cylinder",
+    "Arm",
+    "SubFrame",
+    "Drive",
+    "HarvesterHead",
+    "available_heads",
+    "load_head",
+    "heads_dir",
+]
+
+SIDES = {"left": 1.0, "right": -1.0}
+ARM_KINDS = ("knife", "roller")
+STATIONS = ("upper_knives", "rollers", "lower_knives")
+ARCHITECTURES = ("one_piece", "articulated")
+
+
+class HeadError(ValueError):
+    """A head file is malformed; the message lists every problem found."""
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """Hydraulic clamp cylinder: force = pressure × piston area along its line.
+
+    Attributes
+    ----------
+    frame_anchor : tuple of float
+        Anchor on the arm's parent (frame or sub-frame), head frame [m].
+    arm_anchor : tuple of float
+        Anchor on the arm at the reference trunk diameter, head frame [m].
+    piston_area : float
+        Piston area on the pressurised side [m²].
+    pressure : float
+        Clamp pressure [Pa].
+    """
+
+    frame_anchor: tuple[float, float]
+    arm_anchor: tuple[float, float]
+    piston_area: float
+    pressure: float
+
+    @property
+    def force(self) -> float:
+        """Cylinder force [N]."""
+        return self.pressure * self.piston_area
+
+
+@dataclass(frozen=True)
+class Arm:
+    """A hinged arm carrying a knife edge or a feed roller.
+
+    Attributes
+    ----------
+    name : str
+        Unique name, including its side (``upper_knife_left``).
+    kind : str
+        ``"knife"`` or ``"roller"``.
+    station : str
+        ``upper_knives``, ``rollers`` or ``lower_knives`` (the sub-assembly it belongs to).
+    side : float
+        +1 (left, +y) or -1 (right, -y).
+    pivot : tuple of float
+        Hinge on the parent body, head frame [m].
+    tip : tuple of float
+        Knife edge point, or roller axis, at the reference trunk diameter [m].
+    mass : float
+        Arm mass (roller included for roller arms) [kg].
+    inertia : float
+        Arm moment of inertia about its centre of mass [kg·m²].
+    cylinder : Cylinder
+        Clamp cylinder of the arm.
+    open_limit, close_limit : float
+        Rotation stops relative to the reference pose, opening and closing [rad].
+    component : str
+        Knife or roller name in the delimbing / feeding parameter sets.
+    """
+
+    name: str
+    kind: str
+    station: str
+    side: float
+    pivot: tuple[float, float]
+    tip: tuple[float, float]
+    mass: float
+    inertia: float
+    cylinder: Cylinder
+    open_limit: float
+    close_limit: float
+    component: str
+
+
+@dataclass(frozen=True)
+class SubFrame:
+    """A hinged sub-assembly of an articulated frame.
+
+    Attributes
+    ----------
+    name : str
+        ``upper_knives``, ``rollers`` or ``lower_knives``.
+    hinge : tuple of float
+        Hinge on the tilt support, head frame [m].
+    mass : float
+        [kg]
+    inertia : float
+        About the hinge [kg·m²].
+    stiffness : float
+        Centring rotary stiffness [N·m/rad].
+    damping_ratio : float
+        Damping ratio of the centring spring with the sub-frame inertia [-].
+    """
+
+    name: str
+    hinge: tuple[float, float]
+    mass: float
+    inertia: float
+    stiffness: float
+    damping_ratio: float
+
+    @property
+    def damping(self) -> float:
+        """Rotary damping coefficient 2ζ√(kI) [N·m·s/rad]."""
+        return 2.0 * self.damping_ratio * (self.stiffness * self.inertia) ** 0.5
+
+
+@dataclass(frozen=True)
+class Drive:
+    """Roller drive: speed-controlled hydraulic motors.
+
+    Attributes
+    ----------
+    max_torque_per_roller : float
+        Torque limit of each roller motor [N·m].
+    power_available : float
+        Power announced for the head, for comparison [W].
+    roller_inertia : float
+        Rotational inertia of one roller with its motor [kg·m²].
+    """
+
+    max_torque_per_roller: float
+    power_available: float
+    roller_inertia: float
+
+
+@dataclass(frozen=True)
+class HarvesterHead:
+    """A harvester head: the things the simulator builds bodies from.
+
+    Attributes
+    ----------
+    name : str
+    architecture : str
+        ``one_piece`` or ``articulated``.
+    reference_trunk_diameter : float
+        Diameter at which the arm tips are described [m].
+    arms : tuple of Arm
+    subframes : tuple of SubFrame
+        Empty for a one-piece frame.
+    drive : Drive
+    knife_friction : float
+        Coulomb friction coefficient of a knife on the stem [-].
+    tilt_support, fixed_knife, saw : tuple of float
+        Positions on the frame, head frame [m] (the saw is a position only).
+    source : str
+        File the head was read from.
+    citations : dict
+        Citation key to text.
+    """
+
+    name: str
+    architecture: str
+    reference_trunk_diameter: float
+    arms: tuple[Arm, ...]
+    subframes: tuple[SubFrame, ...]
+    drive: Drive
+    knife_friction: float
+    tilt_support: tuple[float, float]
+    fixed_knife: tuple[float, float]
+    saw: tuple[float, float]
+    source: str = ""
+    citations: dict[str, str] = field(default_factory=dict)
+
+    def arm(self, name: str) -> Arm:
+        """Return the arm called ``name`` (``UnknownNameError`` names the closest)."""
+        for a in self.arms:
+            if a.name == name:
+                return a
+        raise UnknownNameError(f"arm of head {self.name!r}", name, [a.name for a in self.arms])
+
+    @property
+    def knives(self) -> tuple[Arm, ...]:
+        """Knife arms, in feed order (first met by a branch first)."""
+        return tuple(sorted((a for a in self.arms if a.kind == "knife"), key=lambda a: a.tip[0]))
+
+    @property
+    def rollers(self) -> tuple[Arm, ...]:
+        """Roller arms."""
+        return tuple(a for a in self.arms if a.kind == "roller")
+
+    def with_arm(self, name: str, **changes: Any) -> HarvesterHead:
+        """Return a copy with fields of one arm replaced (for design variants)."""
+        self.arm(name)
+        arms = tuple(replace(a, **changes) if a.name == name else a for a in self.arms)
+        return replace(self, arms=arms)
+
+    def with_cylinder_pressure(self, kind: str, pressure: float) -> HarvesterHead:
+        """Return a copy with the clamp pressure of every arm of ``kind`` set [Pa]."""
+        if kind not in ARM_KINDS:
+            raise UnknownNameError("arm kind", kind, ARM_KINDS)
+        arms = tuple(replace(a, cylinder=replace(a.cylinder, pressure=float(pressure)))
+                     if a.kind == kind else a for a in self.arms)
+        return replace(self, arms=arms)
+
+    def roller_geometry(self, name: str | None = None):
+        """Resolve a roller name into a :class:`headopt.laws.feeding.RollerGeometry`.
+
+        The roller's fields come from the ``rollers`` parameter set and its spike type
+        from ``rollers.extra.default_spike`` in the ``spikes`` set.
+        """
+        return _roller_geometry(name or self.rollers[0].component, _mtime("rollers"),
+                                _mtime("spikes"))
+
+    def knife_geometry(self, name: str):
+        """Resolve a knife name into a :class:`headopt.laws.delimbing.KnifeGeometry`."""
+        return _knife_geometry(name, _mtime("knives"))
+
+
+def _mtime(set_name: str) -> float:
+    try:
+        return (data_dir() / "parameters" / f"{set_name}.yaml").stat().st_mtime
+    except OSError:
+        return 0.0
+
+
+@functools.lru_cache(maxsize=64)
+def _roller_geometry(name: str, *_mtimes: float):
+    from headopt.laws.feeding import RollerGeometry
+    from headopt.params import load_parameter_set, lookup
+
+    params = load_parameter_set("rollers")
+    group = params.group(name)
+    spike_name = lookup(params.extra.get("default_spike", {}), name,
+                        "spike type of roller (rollers.extra.default_spike)")
+    spike = load_parameter_set("spikes").group(spike_name)
+    return RollerGeometry.from_params(group, spike)
+
+
+@functools.lru_cache(maxsize=64)
+def _knife_geometry(name: str, *_mtimes: float):
+    from headopt.laws.delimbing import KnifeGeometry
+    from headopt.params import load_parameter_set
+
+    return KnifeGeometry.from_params(load_parameter_set("knives").group(name))
+
+
+# ---------------------------------------------------------------------------
+# loading
+# ---------------------------------------------------------------------------
+
+
+def heads_dir() -> Path:
+    """Folder holding the shipped head files (``data/heads``)."""
+    return data_dir() / "heads"
+
+
+def available_heads() -> list[str]:
+    """Names of the heads shipped in ``data/heads``."""
+    return sorted(p.stem for p in heads_dir().glob("*.yaml"))
+
+
+class _Reader:
+    """Collects every problem of one file so they are reported together."""
+
+    def __init__(self, where: str, citations: Mapping[str, str]) -> None:
+        self.where = where
+        self.citations = citations
+        self.problems: list[str] = []
+
+    def node(self, parent: Mapping, key: str, path: str) -> Any:
+        if not isinstance(parent, Mapping) or key not in parent:
+            valid = list(parent) if isinstance(parent, Mapping) else []
+            best = closest_name(key, valid) if valid else None
+            hint = f" (found {best!r}: misspelt?)" if best and best != key else ""
+            self.problems.append(f"{self.where}: {path}.{key}: missing{hint}")
+            return None
+        return parent[key]
+
+    def quantity(self, parent: Mapping, key: str, path: str, unit: str,
+                 default: float | None = None) -> float:
+        node = parent.get(key) if isinstance(parent, Mapping) else None
+        if node is None and default is not None:
+            return default
+        node = self.node(parent, key, path)
+        if node is None:
+            return float("nan")
+        return self._leaf(node, f"{path}.{key}", unit, vector=False)
+
+    def vector(self, parent: Mapping, key: str, path: str) -> tuple[float, float]:
+        node = self.node(parent, key, path)
+        if node is None:
+            return (float("nan"), float("nan"))
+        return self._leaf(node, f"{path}.{key}", "m", vector=True)
+
+    def _leaf(self, node: Any, path: str, unit: str, vector: bool):
+        bad = (float("nan"), float("nan")) if vector else float("nan")
+        if not isinstance(node, Mapping) or "value" not in node:
+            self.problems.append(f"{self.where}: {path}: expected a mapping with value, unit "
+                                 f"and citation, got {node!r}")
+            return bad
+        cite = node.get("citation")
+        if cite is None:
+            self.problems.append(f"{self.where}: {path}: missing 'citation'")
+        elif cite not in self.citations:
+            best = closest_name(str(cite), self.citations)
+            hint = f" (did you mean {best!r}?)" if best else ""
+            self.problems.append(f"{self.where}: {path}: citation {cite!r} is not a key of "
+                                 f"'citations'{hint}")
+        declared = node.get("unit", unit)
+        if str(declared) != unit:
+            self.problems.append(f"{self.where}: {path}: unit must be {unit!r}, got {declared!r}")
+        value = node["value"]
+        try:
+            if vector:
+                if not isinstance(value, (list, tuple)) or len(value) != 2:
+                    raise UnitError(f"{self.where}: {path}: expected a pair [x, y] of lengths, "
+                                    f"got {value!r}")
+                return tuple(parse_quantity(v, unit, where=f"{self.where}: {path}")
+                             for v in value)
+            return parse_quantity(value, unit, where=f"{self.where}: {path}")
+        except UnitError as exc:
+            self.problems.append(str(exc))
+            return bad
+
+    def text(self, parent: Mapping, key: str, path: str, choices=None) -> str:
+        node = self.node(parent, key, path)
+        if node is None:
+            return ""
+        value = str(node)
+        if choices is not None and value not in choices:
+            best = closest_name(value, choices)
+            hint = f"; did you mean {best!r}?" if best else ""
+            self.problems.append(f"{self.where}: {path}.{key}: {value!r} is not one of "
+                                 f"{list(choices)}{hint}")
+        return value
+
+    def unknown_keys(self, node: Mapping, allowed, path: str) -> None:
+        if not isinstance(node, Mapping):
+            self.problems.append(f"{self.where}: {path}: expected a mapping")
+            return
+        for key in node:
+            if key not in allowed:
+                best = closest_name(str(key), allowed)
+                hint = f" (did you mean {best!r}?)" if best else ""
+                self.problems.append(f"{self.where}: {path}: unknown key {key!r}{hint}")
+
+
+_TOP = ("name", "description", "architecture", "citations", "reference_trunk_diameter",
+        "drive", "knife_friction", "frame", "subframes", "arms")
+_ARM_KEYS = ("kind", "station", "component", "pivot", "tip", "mass", "inertia", "cylinder",
+             "open_limit", "close_limit", "mirrored", "note")
+_CYL_KEYS = ("frame_anchor", "arm_anchor", "piston_area", "pressure", "note")
+_SUB_KEYS = ("hinge", "mass", "inertia", "stiffness", "damping_ratio", "note")
+
+
+def _mirror(p: tuple[float, float]) -> tuple[float, float]:
+    return (p[0], -p[1])
+
+
+def load_head(name_or_path: str | os.PathLike) -> HarvesterHead:
+    """Load a harvester head by name (``data/heads/<name>.yaml``) or by file path.
+
+    Parameters
+    ----------
+    name_or_path : str or path-like
+        A shipped head name (``"kesla25rh_like"``) or a path to a YAML file.
+
+    Returns
+    -------
+    HarvesterHead
+
+    Raises
+    ------
+    UnknownNameError
+        If no head of that name exists (the message names the closest).
+    HeadError
+        If the file is malformed; every problem is listed with its field.
+    """
+    path = Path(name_or_path)
+    if path.suffix not in (".yaml", ".yml"):
+        names = available_heads()
+        if str(name_or_path) not in names:
+            raise UnknownNameError("head", str(name_or_path), names)
+        path = heads_dir() / f"{name_or_path}.yaml"
+    if not path.is_file():
+        raise FileNotFoundError(f"head file {path} does not exist")
+    return _load_head_file(str(path.resolve()), path.stat().st_mtime)
+
+
+@functools.lru_cache(maxsize=32)
+def _load_head_file(path_text: str, _mtime: float) -> HarvesterHead:
+    path = Path(path_text)
+    with open(path, encoding="utf-8") as fh:
+        doc = yaml.safe_load(fh)
+    where = str(path)
+    if not isinstance(doc, Mapping):
+        raise HeadError(f"{where}: expected a mapping at top level")
+    citations = doc.get("citations") or {}
+    r = _Reader(where, citations if isinstance(citations, Mapping) else {})
+    r.unknown_keys(doc, _TOP, "(top level)")
+    architecture = r.text(doc, "architecture", "(top level)", ARCHITECTURES)
+    ref_d = r.quantity(doc, "reference_trunk_diameter", "(top level)", "m")
+    knife_mu = r.quantity(doc, "knife_friction", "(top level)", "1")
+
+    drive_node = r.node(doc, "drive", "(top level)") or {}
+    r.unknown_keys(drive_node, ("max_torque_per_roller", "power_available", "roller_inertia"),
+                   "drive")
+    drive = Drive(
+        max_torque_per_roller=r.quantity(drive_node, "max_torque_per_roller", "drive", "N*m"),
+        power_available=r.quantity(drive_node, "power_available", "drive", "W"),
+        roller_inertia=r.quantity(drive_node, "roller_inertia", "drive", "kg*m^2"),
+    )
+
+    frame = r.node(doc, "frame", "(top level)") or {}
+    r.unknown_keys(frame, ("tilt_support", "fixed_knife", "saw", "note"), "frame")
+    tilt = r.vector(frame, "tilt_support", "frame")
+    fixed = r.vector(frame, "fixed_knife", "frame")
+    saw = r.vector(frame, "saw", "frame")
+
+    subframes: list[SubFrame] = []
+    sub_node = doc.get("subframes") or {}
+    if not isinstance(sub_node, Mapping):
+        r.problems.append(f"{where}: subframes: expected a mapping")
+        sub_node = {}
+    for sname, snode in sub_node.items():
+        spath = f"subframes.{sname}"
+        if sname not in STATIONS:
+            best = closest_name(str(sname), STATIONS)
+            r.problems.append(f"{where}: {spath}: unknown sub-frame; expected one of "
+                              f"{list(STATIONS)}" + (f" (did you mean {best!r}?)" if best else ""))
+        r.unknown_keys(snode, _SUB_KEYS, spath)
+        subframes.append(SubFrame(
+            name=str(sname), hinge=r.vector(snode, "hinge", spath),
+            mass=r.quantity(snode, "mass", spath, "kg"),
+            inertia=r.quantity(snode, "inertia", spath, "kg*m^2"),
+            stiffness=r.quantity(snode, "stiffness", spath, "N*m"),
+            damping_ratio=r.quantity(snode, "damping_ratio", spath, "1"),
+        ))
+    if architecture == "articulated" and not subframes:
+        r.problems.append(f"{where}: architecture 'articulated' needs a 'subframes' block")
+    if architecture == "one_piece" and subframes:
+        r.problems.append(f"{where}: architecture 'one_piece' must not have 'subframes'")
+
+    arms: list[Arm] = []
+    arms_node = r.node(doc, "arms", "(top level)") or {}
+    for aname, anode in arms_node.items():
+        apath = f"arms.{aname}"
+        r.unknown_keys(anode, _ARM_KEYS, apath)
+        if not isinstance(anode, Mapping):
+            continue
+        kind = r.text(anode, "kind", apath, ARM_KINDS)
+        station = r.text(anode, "station", apath, STATIONS)
+        cyl_node = r.node(anode, "cylinder", apath) or {}
+        r.unknown_keys(cyl_node, _CYL_KEYS, f"{apath}.cylinder")
+        cyl = Cylinder(
+            frame_anchor=r.vector(cyl_node, "frame_anchor", f"{apath}.cylinder"),
+            arm_anchor=r.vector(cyl_node, "arm_anchor", f"{apath}.cylinder"),
+            piston_area=r.quantity(cyl_node, "piston_area", f"{apath}.cylinder", "m^2"),
+            pressure=r.quantity(cyl_node, "pressure", f"{apath}.cylinder", "Pa"),
+        )
+        base = Arm(
+            name=f"{aname}_left", kind=kind, station=station, side=1.0,
+            pivot=r.vector(anode, "pivot", apath), tip=r.vector(anode, "tip", apath),
+            mass=r.quantity(anode, "mass", apath, "kg"),
+            inertia=r.quantity(anode, "inertia", apath, "kg*m^2"),
+            cylinder=cyl,
+            open_limit=r.quantity(anode, "open_limit", apath, "rad"),
+            close_limit=r.quantity(anode, "close_limit", apath, "rad"),
+            component=r.text(anode, "component", apath),
+        )
+        for label, value in (("mass", base.mass), ("inertia", base.inertia),
+                             ("cylinder.piston_area", cyl.piston_area),
+                             ("cylinder.pressure", cyl.pressure)):
+            if value == value and value <= 0:  # NaN already reported
+                r.problems.append(f"{where}: {apath}.{label}: must be > 0, got {value}")
+        if base.tip[1] == base.tip[1] and base.tip[1] <= 0:
+            r.problems.append(f"{where}: {apath}.tip: describe the arm on the +y (left) side, "
+                              f"got y = {base.tip[1]}")
+        if anode.get("mirrored", True):
+            arms.append(base)
+            arms.append(replace(
+                base, name=f"{aname}_right", side=-1.0, pivot=_mirror(base.pivot),
+                tip=_mirror(base.tip),
+                cylinder=replace(cyl, frame_anchor=_mirror(cyl.frame_anchor),
+                                 arm_anchor=_mirror(cyl.arm_anchor))))
+        else:
+            arms.append(base)
+    if not any(a.kind == "roller" for a in arms):
+        r.problems.append(f"{where}: arms: the head needs at least one roller arm")
+    if architecture == "articulated":
+        names = {s.name for s in subframes}
+        for a in arms:
+            if a.station not in names:
+                r.problems.append(f"{where}: arms.{a.name.rsplit('_', 1)[0]}: station "
+                                  f"{a.station!r} has no sub-frame")
+    if ref_d == ref_d and ref_d <= 0:
+        r.problems.append(f"{where}: reference_trunk_diameter: must be > 0")
+    if r.problems:
+        raise HeadError("\n".join(r.problems))
+    return HarvesterHead(
+        name=str(doc.get("name", path.stem)), architecture=architecture,
+        reference_trunk_diameter=ref_d, arms=tuple(arms), subframes=tuple(subframes),
+        drive=drive, knife_friction=knife_mu, tilt_support=tilt, fixed_knife=fixed, saw=saw,
+        source=where, citations={str(k): str(v) for k, v in citations.items()},
+    )

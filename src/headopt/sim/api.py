@@ -1,0 +1,116 @@
+"""One interface to both fidelity levels: :func:`simulate`."""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from collections.abc import Mapping
+from typing import Any
+
+from headopt.head.model import HarvesterHead, load_head
+from headopt.sim.result import Settings, SimulationResult, StallPolicy, failed_result
+from headopt.sim.setup import build_scene
+from headopt.sim.trunk import TrunkProfile
+
+__all__ = ["simulate", "FIDELITIES", "as_trunk"]
+
+FIDELITIES = ("planar", "reduced")
+
+
+def as_trunk(tree_or_trunk: Any) -> TrunkProfile:
+    """Accept a TrunkProfile, a ``PlanarTrunk`` or a ``Tree`` (``.planar()``)."""
+    if isinstance(tree_or_trunk, TrunkProfile):
+        return tree_or_trunk
+    if hasattr(tree_or_trunk, "planar") and callable(tree_or_trunk.planar):
+        return TrunkProfile.from_planar(tree_or_trunk.planar(),
+                                        label=getattr(tree_or_trunk, "label", "tree"))
+    if hasattr(tree_or_trunk, "s") and hasattr(tree_or_trunk, "radius"):
+        return TrunkProfile.from_planar(tree_or_trunk)
+    raise TypeError(f"trunk: expected a TrunkProfile, PlanarTrunk or Tree, got "
+                    f"{type(tree_or_trunk).__name__}")
+
+
+@functools.lru_cache(maxsize=8)
+def _parameter_set(name: str):
+    from headopt.params import load_parameter_set
+
+    return load_parameter_set(name)
+
+
+def simulate(head: HarvesterHead | str, trunk: Any, *, feed_speed: float,
+             fidelity: str = "planar", drive: str = "torque_limited", dt: float = 1e-3,
+             params: Mapping[str, float] | str = "paper_reference",
+             settings: Settings | None = None, stall_policy: StallPolicy | None = None
+             ) -> SimulationResult:
+    """Simulate a head feeding and delimbing a trunk.
+
+    Parameters
+    ----------
+    head : HarvesterHead or str
+        A head, or the name of one under ``data/heads``.
+    trunk : TrunkProfile, PlanarTrunk or Tree
+        The trunk, fed butt first.
+    feed_speed : float
+        Commanded feed speed [m/s].
+    fidelity : {"planar", "reduced"}
+        Planar multibody model (pymunk) or reduced 1-DOF axial model.
+    drive : {"torque_limited", "ideal"}
+        Roller motors limited to the head's torque per roller, or ideal speed control.
+    dt : float
+        Fixed time step [s] (ignored if ``settings`` is given).
+    params : Mapping or str
+        Wood and cutting parameters (``stress_perpendicular``, ``stress_parallel`` [Pa],
+        ``cutting_coefficient_x/_z`` [Pa], ``cutting_coefficient_edge`` [N/m]); a
+        parameter-set name or a mapping.
+    settings : Settings, optional
+        Numerical and detection settings.
+    stall_policy : StallPolicy, optional
+        Feed back and attack again on stall; None ends the run at the first stall.
+
+    Returns
+    -------
+    SimulationResult
+        ``ok=False`` with ``failure_reason`` on a numerical blow-up (never raised).
+
+    Raises
+    ------
+    ValueError
+        For invalid inputs (unknown head, drive or fidelity, bad trunk).
+    """
+    from headopt.params import UnknownNameError
+
+    if fidelity not in FIDELITIES:
+        raise UnknownNameError("fidelity", fidelity, FIDELITIES)
+    if isinstance(head, str):
+        head = load_head(head)
+    if isinstance(params, str):
+        params = _parameter_set(params)
+    settings = settings or Settings(dt=dt)
+    trunk_p = as_trunk(trunk)
+    scene = build_scene(head, trunk_p, feed_speed=feed_speed, drive=drive, params=params,
+                        end_margin=settings.end_margin)
+    meta = {"head": head.name, "architecture": head.architecture, "trunk": trunk_p.label,
+            "trunk_length_m": trunk_p.length, "branches": len(trunk_p.branches),
+            "feed_speed_m_s": float(feed_speed), "fidelity": fidelity, "drive": drive,
+            "dt_s": settings.dt, "sample_rate_Hz": settings.sample_rate,
+            "stall_policy": None if stall_policy is None else vars(stall_policy).copy()}
+    t0 = time.perf_counter()
+    try:
+        if fidelity == "planar":
+            from headopt.sim.planar import run_planar
+
+            result = run_planar(scene, settings, stall_policy, meta)
+        else:
+            from headopt.sim.reduced import run_reduced
+
+            result = run_reduced(scene, settings, stall_policy, meta)
+    except (ArithmeticError, ValueError) as exc:  # a blow-up inside the solver or a law
+        result = failed_result(f"numerical failure: {type(exc).__name__}: {exc}", meta)
+    result.meta["wall_time_s"] = time.perf_counter() - t0
+    if result.ok:
+        bad = [k for k, v in result.kpis.items() if not math.isfinite(v)]
+        if bad:
+            result = failed_result(f"non-finite KPI(s) {bad}", result.meta, result.timeseries,
+                                   result.events)
+    return result

@@ -1,0 +1,174 @@
+"""Bridges from the force-law layer to the time-stepping models.
+
+Nothing here defines a force law: the cutting force is
+:func:`headopt.laws.delimbing.cutting_force` and the adhesion coefficient
+:func:`headopt.laws.feeding.adhesion_coefficient_batch`. To keep the per-step cost
+of the simulator low, each law is evaluated once at set-up on a grid and interpolated:
+
+* the cutting force of each branch on 513 points uniform in the ellipse angle
+  ``θ = arccos(1 - 2p/Φ//)``, in which the chord ``L_eq = Φ⊥ sin θ`` and the segment
+  area are smooth (a grid uniform in ``p`` would carry the square-root behaviour at both
+  ends of the cut); the interpolation error is checked in the tests against the law;
+* ``c_adh`` on a grid of trunk diameter × clamp force, bilinear.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from headopt.laws import delimbing, feeding
+
+__all__ = ["CuttingTable", "AdhesionTable", "cutting_coefficients_from"]
+
+_N_THETA = 513
+
+
+def cutting_coefficients_from(params: Mapping[str, float]) -> delimbing.CuttingCoefficients:
+    """Cutting coefficients of Eq. 3 from a parameter set (at its reference moisture).
+
+    Parameters
+    ----------
+    params : Mapping[str, float]
+        Holds ``cutting_coefficient_x`` [Pa], ``cutting_coefficient_z`` [Pa] and
+        ``cutting_coefficient_edge`` [N/m].
+
+    Returns
+    -------
+    CuttingCoefficients
+    """
+    return delimbing.CuttingCoefficients.from_params(params)
+
+
+@dataclass
+class CuttingTable:
+    """F(p) of one branch for one knife, tabulated in the ellipse angle.
+
+    Attributes
+    ----------
+    axis_parallel, axis_perpendicular : float
+        Φ//, Φ⊥ [m].
+    energy : float
+        ∫F dp over the whole cut from :func:`headopt.laws.delimbing.cut_energy` [J].
+    """
+
+    axis_parallel: float
+    axis_perpendicular: float
+    values: list
+    energy: float
+    peak: float
+
+    @classmethod
+    def build(cls, branch_diameter: float, insertion_angle: float, knife, coefficients
+              ) -> CuttingTable:
+        """Tabulate the law for a branch.
+
+        Parameters
+        ----------
+        branch_diameter : float
+            Φ [m].
+        insertion_angle : float
+            θ_b [rad].
+        knife : KnifeGeometry
+            The knife that cuts it.
+        coefficients : CuttingCoefficients
+            k's of Eq. 3.
+
+        Returns
+        -------
+        CuttingTable
+        """
+        a_par, a_perp = delimbing.branch_section_axes(branch_diameter, insertion_angle)
+        a_par, a_perp = float(a_par), float(a_perp)
+        theta = np.linspace(0.0, np.pi, _N_THETA)
+        p = np.clip(0.5 * a_par * (1.0 - np.cos(theta)), 0.0, a_par)
+        force = np.asarray(delimbing.cutting_force(p, a_par, a_perp, knife, coefficients),
+                           dtype=float)
+        energy = float(delimbing.cut_energy(a_par, a_perp, knife, coefficients))
+        return cls(a_par, a_perp, [float(v) for v in force], energy, float(force.max()))
+
+    def force(self, penetration: float) -> float:
+        """Interpolated F(p) [N] for a penetration [m] in [0, Φ//]."""
+        a = self.axis_parallel
+        c = 1.0 - 2.0 * penetration / a
+        if c >= 1.0:
+            return self.values[0]
+        if c <= -1.0:
+            return self.values[-1]
+        u = math.acos(c) * ((_N_THETA - 1) / math.pi)
+        i = int(u)
+        if i >= _N_THETA - 1:
+            return self.values[-1]
+        v = self.values
+        return v[i] + (u - i) * (v[i + 1] - v[i])
+
+    def force_array(self, penetration: np.ndarray) -> np.ndarray:
+        """Vectorised interpolated F(p) [N]."""
+        a = self.axis_parallel
+        c = np.clip(1.0 - 2.0 * np.asarray(penetration, dtype=float) / a, -1.0, 1.0)
+        theta = np.arccos(c)
+        grid = np.linspace(0.0, np.pi, _N_THETA)
+        return np.interp(theta, grid, np.asarray(self.values))
+
+
+class AdhesionTable:
+    """c_adh(trunk diameter, clamp force) of one roller, bilinear on a grid.
+
+    Parameters
+    ----------
+    roller : RollerGeometry
+        The roller.
+    stress_perpendicular, stress_parallel : float
+        σ⊥, σ// [Pa].
+    diameters : array_like
+        Trunk diameters of the grid [m].
+    clamp_forces : array_like
+        Clamp forces of the grid [N].
+    """
+
+    def __init__(self, roller, stress_perpendicular: float, stress_parallel: float,
+                 diameters, clamp_forces) -> None:
+        d = np.asarray(diameters, dtype=float)
+        f = np.asarray(clamp_forces, dtype=float)
+        dd, ff = np.meshgrid(d, f, indexing="ij")
+        batch = feeding.adhesion_coefficient_batch(ff.ravel(), dd.ravel(), roller,
+                                                   stress_perpendicular, stress_parallel,
+                                                   on_overload="saturate")
+        c = np.asarray(batch.adhesion_coefficient, dtype=float).reshape(dd.shape)
+        if not np.all(np.isfinite(c)):
+            raise ValueError("adhesion table: the feeding law returned non-finite c_adh on the "
+                             f"grid d in [{d.min()}, {d.max()}] m, F in [{f.min()}, {f.max()}] N")
+        self.diameters = d
+        self.clamp_forces = f
+        self.values = c
+        self._d = [float(x) for x in d]
+        self._f = [float(x) for x in f]
+        self._c = [[float(x) for x in row] for row in c]
+        self.roller = roller
+
+    @staticmethod
+    def _locate(grid: list, x: float) -> tuple[int, float]:
+        n = len(grid)
+        if x <= grid[0]:
+            return 0, 0.0
+        if x >= grid[-1]:
+            return n - 2, 1.0
+        lo, hi = 0, n - 1
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if grid[mid] <= x:
+                lo = mid
+            else:
+                hi = mid
+        return lo, (x - grid[lo]) / (grid[lo + 1] - grid[lo])
+
+    def __call__(self, trunk_diameter: float, clamp_force: float) -> float:
+        """c_adh [-] at a trunk diameter [m] and clamp force [N] (clamped to the grid)."""
+        i, u = self._locate(self._d, trunk_diameter)
+        j, v = self._locate(self._f, clamp_force)
+        c = self._c
+        return ((1 - u) * (1 - v) * c[i][j] + u * (1 - v) * c[i + 1][j]
+                + (1 - u) * v * c[i][j + 1] + u * v * c[i + 1][j + 1])

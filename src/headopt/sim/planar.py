@@ -1,0 +1,787 @@
+"""Planar multibody model of the head feeding and delimbing a trunk (pymunk).
+
+Bodies (clamping plane, see :mod:`headopt.head.model` for the frame): the trunk (rigid
+outline of segments, mass and inertia from the profile), one body per arm hinged on the
+frame or on its sub-frame (articulated heads: sub-frames hinged on the tilt support with
+a centring rotary spring), one roller body per roller arm on a pivot with a
+speed-controlled motor (:class:`pymunk.SimpleMotor`; its ``max_force`` is the torque
+limit, infinite for the ideal drive). Cylinders push their arm with pressure × area
+along the line between their anchors, recomputed every step.
+
+Contacts: roller circles and knife-edge circles collide with the trunk outline only.
+A roller's friction is the equivalent adhesion coefficient c_adh of the feeding law for
+the local trunk diameter and the roller's measured clamp force (the trunk's segments
+have friction 1, so the contact friction, the product, is c_adh). Knife edges rub with
+the head's ``knife_friction``. Branches are not bodies: as a knife edge passes a branch
+section its penetration ``p`` drives the cutting law, applied at the edge against the
+feed on the trunk and as reaction on the knife, until ``p = Φ//``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pymunk
+from pymunk._chipmunk import lib
+
+from headopt.sim.result import EVENT_COLUMNS, Settings, SimulationResult, StallPolicy, \
+    compute_kpis, failed_result
+from headopt.sim.setup import Scene, arm_angle_for_tip_y, opening_sign, rotate_about
+
+__all__ = ["run_planar", "build_space"]
+
+_CAT_TRUNK, _CAT_ROLLER, _CAT_KNIFE = 0b001, 0b010, 0b100
+_EDGE_RADIUS = 0.003
+_CUT_RAMP = 0.001  # re-entry in a kerf: force ramps over 1 mm below the deepest point
+#: A clamp cylinder fed at constant pressure is a preloaded spring whose force changes by
+#: this fraction of p*A per metre of rod travel (1 % per 100 mm): the force follows the
+#: cylinder's line as the linkage moves and is computed by Chipmunk, not in Python.
+CYLINDER_STIFFNESS_FRACTION = 0.1
+_WINDOW = 0.35  # trunk outline kept in the space this far beyond the outer stations [m]
+
+
+class _Branch:
+    __slots__ = ("index", "spec", "start", "a_par", "knife", "table", "pmax", "severed",
+                 "t_start", "t_end", "peak", "energy")
+
+    def __init__(self, index, spec, a_par):
+        self.index = index
+        self.spec = spec
+        self.a_par = a_par
+        self.start = spec.position - 0.5 * a_par
+        self.knife = None
+        self.table = None
+        self.pmax = 0.0
+        self.severed = False
+        self.t_start = math.nan
+        self.t_end = math.nan
+        self.peak = 0.0
+        self.energy = 0.0
+
+
+class _ArmState:
+    __slots__ = ("arm", "body", "parent", "tip_local", "pivot_world", "fa_local", "aa_local",
+                 "cyl_force", "cyl_len", "open_sign", "shape", "roller", "motor", "name",
+                 "side", "kind", "component", "next", "pivot_local", "s_prev", "force", "clamp", "lock_time",
+                 "locked", "lock_start", "biting", "bite_start", "slipping", "slip_start",
+                 "slip_peak", "cadh", "torque", "power", "slip_v", "angle0", "reach_hint",
+                 "lock_peak", "cyl", "omega_prev", "omega_before", "tq_sign", "armed", "tip_off")
+
+
+class _SegmentWindow:
+    """Keeps in the space only the outline segments near the head (cheap steps)."""
+
+    def __init__(self, space, pairs, s0, h):
+        self.space, self.pairs, self.s0, self.h = space, pairs, s0, h
+        self.lo = self.hi = 0  # active segment indices [lo, hi)
+
+    def update(self, s_min: float, s_max: float) -> bool:
+        n = len(self.pairs)
+        lo = min(max(int((s_min - self.s0) / self.h), 0), n)
+        hi = min(max(int((s_max - self.s0) / self.h) + 1, lo), n)
+        if lo == self.lo and hi == self.hi:
+            return False
+        old = set(range(self.lo, self.hi))
+        new = set(range(lo, hi))
+        for i in sorted(old - new):
+            self.space.remove(*self.pairs[i])
+        for i in sorted(new - old):
+            self.space.add(*self.pairs[i])
+        self.lo, self.hi = lo, hi
+        return True
+
+
+def _outline(trunk, step):
+    n = max(2, int(math.ceil(trunk.length / step)) + 1)
+    s = np.linspace(trunk.s[0], trunk.s[-1], n)
+    return s, trunk.offset_at(s), trunk.radius_at(s)
+
+
+def build_space(scene: Scene, settings: Settings) -> dict[str, Any]:
+    """Build the pymunk space of a scene; returns the space and handles to its parts.
+
+    Parameters
+    ----------
+    scene : Scene
+    settings : Settings
+
+    Returns
+    -------
+    dict
+        ``space``, ``trunk`` (body), ``arms`` (list of ``_ArmState``), ``subframes``,
+        ``outline`` (s, offset, radius arrays), ``placement`` (butt position, angle).
+    """
+    head, trunk = scene.head, scene.trunk
+    space = pymunk.Space()
+    space.iterations = int(settings.iterations)
+    space.gravity = (0.0, 0.0)
+    space.collision_slop = 5e-4
+    static = space.static_body
+
+    # ---- trunk body: local x = -s (butt at the origin, top towards -x), local y = offset
+    s_g, off_g, r_g = _outline(trunk, settings.outline_step)
+    body = pymunk.Body(trunk.mass, trunk.inertia)
+    s_cm, o_cm = trunk.centre_of_mass
+    body.center_of_gravity = (-s_cm, o_cm)
+    knives_x = sorted(a.tip[0] for a in head.knives)
+    x_up, x_lo = knives_x[0], knives_x[-1]
+    s_butt_x = head.saw[0]
+    s_up, s_lo = s_butt_x - x_up, s_butt_x - x_lo
+    o_up, o_lo = float(trunk.offset_at(s_up)), float(trunk.offset_at(s_lo))
+    phi = math.atan2(o_lo - o_up, s_up - s_lo)
+    body.angle = -phi
+    # put the centreline at the roller station on the head axis
+    s_r = s_butt_x - 0.0
+    c, s_ = math.cos(-phi), math.sin(-phi)
+    lx, ly = -s_r, float(trunk.offset_at(s_r))
+    wx, wy = c * lx - s_ * ly, s_ * lx + c * ly
+    body.position = (0.0 - wx, 0.0 - wy)
+    space.add(body)
+    filt = pymunk.ShapeFilter(categories=_CAT_TRUNK, mask=_CAT_ROLLER | _CAT_KNIFE)
+    seg_pairs: list[list] = [[] for _ in range(len(s_g) - 1)]
+    for sign in (1.0, -1.0):
+        pts = [(-float(s_g[i]), float(off_g[i] + sign * r_g[i])) for i in range(len(s_g))]
+        segs = []
+        for i in range(len(pts) - 1):
+            seg = pymunk.Segment(body, pts[i], pts[i + 1], 0.0)
+            seg.friction = 1.0
+            seg.filter = filt
+            segs.append(seg)
+        for i, seg in enumerate(segs):
+            prev = pts[i - 1] if i > 0 else pts[i]
+            nxt = pts[i + 2] if i + 2 < len(pts) else pts[i + 1]
+            seg.set_neighbors(prev, nxt)
+            seg_pairs[i].append(seg)
+    window = _SegmentWindow(space, seg_pairs, float(s_g[0]), float(s_g[1] - s_g[0]))
+    window.update(s_lo - _WINDOW - 0.5, s_up + _WINDOW)
+
+    def surface_y(x_world: float, side: float) -> float:
+        loc = body.world_to_local((x_world, 0.0))
+        s = -loc.x
+        p = body.local_to_world((-s, float(trunk.offset_at(s) + side * trunk.radius_at(s))))
+        return p.y
+
+    # ---- sub-frames
+    parents: dict[str, pymunk.Body] = {}
+    subframes = []
+    for sf in head.subframes:
+        sb = pymunk.Body(sf.mass, sf.inertia)
+        sb.position = sf.hinge
+        space.add(sb)
+        space.add(pymunk.PivotJoint(static, sb, sf.hinge))
+        spring = pymunk.DampedRotarySpring(static, sb, 0.0, sf.stiffness, sf.damping)
+        space.add(spring)
+        parents[sf.name] = sb
+        subframes.append((sf, sb, spring))
+
+    # ---- arms
+    R = scene.roller_radius
+    arms: list[_ArmState] = []
+    max_torque = scene.max_torque
+    for arm in head.arms:
+        parent = parents.get(arm.station, static)
+        st = _ArmState()
+        st.arm, st.name, st.side, st.kind = arm, arm.name, arm.side, arm.kind
+        st.component = arm.component
+        st.open_sign = opening_sign(arm)
+        target = surface_y(arm.tip[0], arm.side)
+        if arm.kind == "roller":
+            target += arm.side * R
+        else:
+            target += arm.side * _EDGE_RADIUS  # the edge circle's centre
+        target -= arm.side * 0.0005  # start just touching
+        ang = arm_angle_for_tip_y(arm, target)
+        lo = -arm.close_limit if st.open_sign > 0 else -arm.open_limit
+        hi = arm.open_limit if st.open_sign > 0 else arm.close_limit
+        if ang is None:
+            ang = hi if st.open_sign > 0 else lo
+        ang = min(max(ang, lo), hi)
+        st.angle0 = ang
+        tip = rotate_about(arm.tip, arm.pivot, ang)
+        com = rotate_about(((arm.pivot[0] + arm.tip[0]) / 2, (arm.pivot[1] + arm.tip[1]) / 2),
+                           arm.pivot, ang)
+        ab = pymunk.Body(arm.mass, arm.inertia)
+        ab.position = com
+        ab.angle = ang
+        space.add(ab)
+        space.add(pymunk.PivotJoint(parent, ab, arm.pivot))
+        space.add(pymunk.RotaryLimitJoint(parent, ab, lo, hi))
+        st.body, st.parent = ab, parent
+        st.pivot_world = arm.pivot
+        st.pivot_local = parent.world_to_local(arm.pivot)
+        st.tip_local = ab.world_to_local(tip)
+        st.fa_local = parent.world_to_local(arm.cylinder.frame_anchor)
+        st.aa_local = ab.world_to_local(rotate_about(arm.cylinder.arm_anchor, arm.pivot, ang))
+        st.cyl_force = arm.cylinder.force
+        a_w = parent.local_to_world(st.fa_local)
+        b_w = ab.local_to_world(st.aa_local)
+        st.cyl_len = math.hypot(b_w.x - a_w.x, b_w.y - a_w.y)
+        # constant-pressure cylinder: a preloaded, very soft spring along its line
+        k_cyl = CYLINDER_STIFFNESS_FRACTION * st.cyl_force
+        st.cyl = pymunk.DampedSpring(parent, ab, st.fa_local, st.aa_local,
+                                     st.cyl_len + st.cyl_force / k_cyl, k_cyl, 0.0)
+        space.add(st.cyl)
+        st.roller = st.motor = None
+        if arm.kind == "roller":
+            j = scene.head.drive.roller_inertia
+            rb = pymunk.Body(2.0 * j / (R * R), j)
+            rb.position = tip
+            space.add(rb)
+            space.add(pymunk.PivotJoint(ab, rb, tip))
+            motor = pymunk.SimpleMotor(ab, rb, 0.0)
+            if math.isfinite(max_torque):
+                motor.max_force = max_torque
+            space.add(motor)
+            circ = pymunk.Circle(rb, R)
+            circ.friction = 1.0
+            circ.filter = pymunk.ShapeFilter(categories=_CAT_ROLLER, mask=_CAT_TRUNK)
+            space.add(circ)
+            st.roller, st.motor, st.shape = rb, motor, circ
+        else:
+            edge = pymunk.Circle(ab, _EDGE_RADIUS, st.tip_local)
+            edge.friction = head.knife_friction
+            edge.filter = pymunk.ShapeFilter(categories=_CAT_KNIFE, mask=_CAT_TRUNK)
+            space.add(edge)
+            st.shape = edge
+        st.next = 0
+        st.s_prev = math.nan
+        st.force = st.clamp = st.torque = st.power = st.slip_v = 0.0
+        st.cadh = 1.0
+        st.lock_time = 0.0
+        st.locked = st.biting = st.slipping = False
+        st.lock_start = st.bite_start = st.slip_start = math.nan
+        st.slip_peak = st.lock_peak = 0.0
+        arms.append(st)
+    return {"space": space, "trunk": body, "arms": arms, "subframes": subframes,
+            "outline": (s_g, off_g, r_g), "placement": (tuple(body.position), body.angle),
+            "window": window}
+
+
+def _contact(body) -> tuple[float, ...]:
+    """Contact measures of a body over its arbiters (impulses of the last step).
+
+    Returns ``(normal_impulse, tangential_impulse, dissipated_energy, x, y,
+    min_distance, angular_impulse)``: the dissipated energy is the impulse times the
+    relative velocity at the contact points, the angular impulse is about the body's
+    centre of gravity, x and y the mean contact point (NaN without contact).
+    """
+    acc = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    centre = body.local_to_world(body.center_of_gravity)
+
+    def cb(arb):
+        pts = arb.contact_point_set.points
+        if not pts:
+            return
+        j = arb.total_impulse  # impulse applied to this body (its shape comes first)
+        n = arb.normal
+        jn = j.x * n.x + j.y * n.y
+        jt = math.hypot(j.x - jn * n.x, j.y - jn * n.y)
+        ba, bb = arb.bodies
+        diss = 0.0
+        mxs = mys = 0.0
+        for p in pts:
+            mx = 0.5 * (p.point_a.x + p.point_b.x)
+            my = 0.5 * (p.point_a.y + p.point_b.y)
+            va = ba.velocity_at_world_point((mx, my))
+            vb = bb.velocity_at_world_point((mx, my))
+            diss -= (j.x * (va.x - vb.x) + j.y * (va.y - vb.y)) / len(pts)
+            mxs += mx / len(pts)
+            mys += my / len(pts)
+            acc[5] = min(acc[5], p.distance)
+        acc[0] += abs(jn)
+        acc[1] += jt
+        acc[2] += diss
+        acc[3] += mxs
+        acc[4] += mys
+        acc[6] += 1.0
+        acc[7] += (mxs - centre.x) * j.y - (mys - centre.y) * j.x
+
+    body.each_arbiter(cb)
+    k = acc[6]
+    if k:
+        return acc[0], acc[1], acc[2], acc[3] / k, acc[4] / k, acc[5], acc[7]
+    return 0.0, 0.0, 0.0, math.nan, math.nan, 0.0, 0.0
+
+
+def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | None,
+               meta: dict[str, Any]) -> SimulationResult:
+    """Run the planar model on a resolved scene.
+
+    Parameters
+    ----------
+    scene : Scene
+    settings : Settings
+    stall_policy : StallPolicy or None
+    meta : dict
+        Recorded into the result.
+
+    Returns
+    -------
+    SimulationResult
+        ``ok=False`` with the reason on a numerical blow-up; never raises for one.
+    """
+    from headopt.laws.delimbing import branch_section_axes
+
+    built = build_space(scene, settings)
+    space: pymunk.Space = built["space"]
+    trunk = built["trunk"]
+    arms: list[_ArmState] = built["arms"]
+    window: _SegmentWindow = built["window"]
+    s_g, off_g, r_g = built["outline"]
+    off_l = [float(v) for v in off_g]
+    r_l = [float(v) for v in r_g]
+    s0_g = float(s_g[0])
+    h_g = float(s_g[1] - s_g[0])
+    n_g = len(s_g)
+    dt = settings.dt
+    V = scene.feed_speed
+    R = scene.roller_radius
+    J_r = scene.head.drive.roller_inertia
+    accel = V / settings.ramp_time
+    trunk_len = scene.trunk.length
+    max_time = settings.max_time or (3.0 * (scene.end_s - scene.start_s) / V + 5.0)
+    knives = sorted((a for a in arms if a.kind == "knife"), key=lambda a: a.arm.tip[0])
+    rollers = [a for a in arms if a.kind == "roller"]
+    first_knife = knives[0] if knives else None
+    alpha = {c: float(g.clearance_angle) for c, g in scene.knives.items()}
+    mu_knife = scene.head.knife_friction
+
+    branches = []
+    for i, b in enumerate(scene.trunk.branches):
+        a_par, _ = branch_section_axes(b.diameter, b.insertion_angle)
+        branches.append(_Branch(i, b, float(a_par)))
+    side_lists = {1.0: [b for b in branches if b.spec.side > 0],
+                  -1.0: [b for b in branches if b.spec.side < 0]}
+    for lst in side_lists.values():
+        lst.sort(key=lambda b: b.start)
+
+    def geom(s):
+        u = (s - s0_g) / h_g
+        if u <= 0.0:
+            return off_l[0], r_l[0]
+        i = int(u)
+        if i >= n_g - 1:
+            return off_l[-1], r_l[-1]
+        f = u - i
+        return (off_l[i] + f * (off_l[i + 1] - off_l[i]), r_l[i] + f * (r_l[i + 1] - r_l[i]))
+
+    def cylinder_energy():
+        e = 0.0
+        for a in arms:
+            c = a.cyl
+            pa = a.parent.local_to_world(c.anchor_a)
+            pb = a.body.local_to_world(c.anchor_b)
+            e += 0.5 * c.stiffness * (math.hypot(pb.x - pa.x, pb.y - pa.y) - c.rest_length) ** 2
+        return e
+
+    def spring_energy():
+        return sum(0.5 * sp.stiffness * (sb.angle - sp.rest_angle) ** 2
+                   for _, sb, sp in built["subframes"])
+
+    events: list[dict] = []
+
+    def event(kind, subject, branch, start, end, peak, energy, detail=""):
+        events.append(dict(zip(EVENT_COLUMNS, (kind, subject, branch, start, end, peak,
+                                               energy, detail), strict=True)))
+
+    cols: dict[str, list] = {k: [] for k in (
+        "time_s", "trunk_position_m", "trunk_speed_m_s", "command_speed_m_s",
+        "trunk_x_m", "trunk_y_m", "trunk_angle_rad", "total_power_kW", "slipping")}
+    for a in arms:
+        if a.kind == "knife":
+            cols[f"force_{a.name}_N"] = []
+        else:
+            cols[f"torque_{a.name}_Nm"] = []
+            cols[f"power_{a.name}_kW"] = []
+            cols[f"slip_{a.name}_m_s"] = []
+            cols[f"c_adh_{a.name}"] = []
+        cols[f"clamp_{a.name}_N"] = []
+        cols[f"angle_{a.name}_rad"] = []
+    for sf, _, _ in built["subframes"]:
+        cols[f"angle_{sf.name}_rad"] = []
+
+    # ---- books and state
+    w_motor = w_cut = w_loss = w_damp = 0.0
+    ke0 = 0.5 * sum(b.kinetic_energy for b in space.bodies)  # chipmunk omits the 1/2
+    pe_cyl0, pe_spr0 = cylinder_energy(), spring_energy()
+    peak_torque = 0.0
+    v_cmd = 0.0
+    mode = "forward"
+    target = V
+    attempts = 0
+    stall_timer = 0.0
+    back_from = 0.0
+    stalled_final = False
+    failure = None
+    k_sample = settings.steps_per_sample
+    t_sample = k_sample * dt
+    s_upper = scene.start_s
+    t = 0.0
+    step = 0
+    n_steps_max = int(math.ceil(max_time / dt))
+    done_reason = "time limit"
+    slow_speed = settings.stall_speed_fraction * V
+    slip_tol = max(settings.slip_speed_fraction * V, settings.slip_speed_floor)
+    kin_limit = 50.0 * (0.5 * scene.trunk.mass * (2.0 * V) ** 2 + 1e4)
+    for a in rollers:
+        a.clamp = scene.nominal_roller_clamp
+        a.cadh = scene.adhesion(2.0 * geom(scene.start_s - a.arm.tip[0] + knives[0].arm.tip[0]
+                                           if knives else scene.start_s)[1], a.clamp)
+        a.shape.friction = a.cadh
+        a.omega_prev = a.omega_before = 0.0
+        a.tq_sign = 1.0
+    for a in arms:
+        a.armed = True
+        a.tip_off = a.arm.tip[0]
+    motor_list = [(a, a.motor, a.roller) for a in rollers]
+    arm_omega = {a.name: 0.0 for a in rollers}
+    # per-step work goes through Chipmunk's C API directly (the pymunk wrappers cost
+    # several microseconds per call); samples use the ordinary pymunk API
+    step_c = lib.cpSpaceStep
+    get_imp = lib.cpConstraintGetImpulse
+    get_w = lib.cpBodyGetAngularVelocity
+    get_rot = lib.cpBodyGetRotation
+    l2w = lib.cpBodyLocalToWorld
+    w2l = lib.cpBodyWorldToLocal
+    apply_f = lib.cpBodyApplyForceAtWorldPoint
+    set_rate = lib.cpSimpleMotorSetRate
+    space_c = space._space
+    trunk_c = trunk._body
+    motor_c = [(a, a.motor._constraint, a.roller._body) for a in rollers]
+
+    def armed_list():
+        return [(a, a.body._body, (a.tip_local.x, a.tip_local.y), side_lists[a.side])
+                for a in knives if a.armed]
+
+    armed = armed_list()
+    use_pymunk_step = True
+
+    while step < n_steps_max:
+        # ---- speed command (slew-limited); motor rates only change with it
+        if v_cmd != target:
+            if v_cmd < target:
+                v_cmd = min(target, v_cmd + accel * dt)
+            else:
+                v_cmd = max(target, v_cmd - accel * dt)
+            rate = v_cmd / R
+            for a, mc, _ in motor_c:
+                set_rate(mc, -a.side * rate)
+        # ---- knives near a branch: the cutting law, every step
+        if armed:
+            rv = get_rot(trunk_c)
+            for a, ab, tip_local, blist in armed:
+                ew = l2w(ab, tip_local)
+                loc = w2l(trunk_c, ew)
+                s = -loc.x
+                sp = a.s_prev
+                a.s_prev = s
+                ftot = 0.0
+                n_b = len(blist)
+                i = a.next
+                while i < n_b and (blist[i].severed or blist[i].start + blist[i].a_par < s - 0.05):
+                    if i == a.next:
+                        a.next = i + 1
+                    i += 1
+                i = a.next
+                while i < n_b and blist[i].start < s:
+                    br = blist[i]
+                    i += 1
+                    if br.severed:
+                        continue
+                    if br.knife is None:
+                        off, r = geom(s)
+                        gap = a.side * (loc.y - off) - r - _EDGE_RADIUS
+                        if gap > max(br.spec.diameter, 0.05) or s - br.start > 0.5 * br.a_par:
+                            continue
+                        br.knife = a
+                        br.table = scene.table(br.index, a.component)
+                        br.t_start = t
+                    elif br.knife is not a:
+                        continue
+                    p = s - br.start
+                    if p >= br.a_par:
+                        br.severed = True
+                        br.t_end = t
+                        event("branch", a.name, br.index, br.t_start, t, br.peak, br.energy,
+                              f"diameter {br.spec.diameter * 1e3:.0f} mm")
+                        continue
+                    if p > br.pmax:
+                        br.pmax = p
+                    f = br.table.force(p)
+                    if p < br.pmax - _CUT_RAMP:
+                        f = 0.0
+                    elif p < br.pmax:
+                        f *= (p - br.pmax + _CUT_RAMP) / _CUT_RAMP
+                    if f > br.peak:
+                        br.peak = f
+                    if sp == sp:
+                        de = f * (s - sp)
+                        br.energy += de
+                        w_cut += de
+                    ftot += f
+                a.force = ftot
+                if ftot > 0.0:
+                    fx, fy = ftot * rv.x, ftot * rv.y
+                    apply_f(trunk_c, (-fx, -fy), ew)
+                    apply_f(ab, (fx, fy), ew)
+        # ---- step
+        if use_pymunk_step:
+            space.step(dt)  # flushes pymunk's bookkeeping after shapes were added/removed
+            use_pymunk_step = False
+        else:
+            step_c(space_c, dt)
+        step += 1
+        t = step * dt
+        for a, mc, rb in motor_c:
+            j = get_imp(mc)  # Chipmunk reports |impulse|; the sign is found at samples
+            w = get_w(rb)
+            w_motor += j * a.tq_sign * (w - arm_omega[a.name])
+            if j > peak_torque * dt:
+                peak_torque = j / dt
+            a.omega_before = a.omega_prev
+            a.omega_prev = w
+        if step % k_sample:
+            continue
+        # ================= sample: measure, detect, check health =================
+        vel = trunk.velocity
+        rv = trunk.rotation_vector
+        v_ax = vel.x * rv.x + vel.y * rv.y
+        pos = trunk.position
+        ang = trunk.angle
+        if not (math.isfinite(pos.x) and math.isfinite(pos.y) and math.isfinite(ang)
+                and math.isfinite(v_ax)):
+            failure = f"numerical blow-up: non-finite trunk state at t = {t:.4f} s"
+            break
+        if abs(ang) > settings.max_trunk_angle:
+            failure = (f"numerical blow-up: trunk rotated {ang:.3f} rad (> "
+                       f"{settings.max_trunk_angle} rad) at t = {t:.4f} s")
+            break
+        total_power = 0.0
+        diss = 0.0
+        any_slip = False
+        s_min, s_max = math.inf, -math.inf
+        for a in arms:
+            body = a.roller if a.kind == "roller" else a.body
+            jn, jt, dj, cx, cy, dist, jang = _contact(body)
+            if -dist > settings.max_penetration:
+                failure = (f"numerical blow-up: {a.name} penetrates the stem by "
+                           f"{-dist * 1e3:.1f} mm (> {settings.max_penetration * 1e3:.0f} mm) "
+                           f"at t = {t:.4f} s")
+                break
+            diss += dj
+            normal = jn / dt
+            a.clamp = normal
+            if a.kind == "roller":
+                arm_w = a.body.angular_velocity
+                arm_omega[a.name] = arm_w
+                j = a.motor.impulse
+                w_now = a.roller.angular_velocity
+                tau_motor = J_r * (w_now - a.omega_before) / dt - jang / dt
+                if abs(tau_motor) > 1e-9:
+                    a.tq_sign = 1.0 if tau_motor > 0 else -1.0
+                omega_rel = w_now - arm_w
+                a.torque = j / dt * a.tq_sign * a.side
+                a.power = j / dt * a.tq_sign * omega_rel
+                total_power += a.power
+                if cx == cx:
+                    vr = a.roller.velocity_at_world_point((cx, cy))
+                    vt = trunk.velocity_at_world_point((cx, cy))
+                    slip = (vr.x - vt.x) * rv.x + (vr.y - vt.y) * rv.y
+                    loc_r = trunk.world_to_local((cx, cy))
+                    off, r = geom(-loc_r.x)
+                    if normal > 1.0:
+                        a.cadh = scene.adhesion(2.0 * r, normal)
+                        a.shape.friction = a.cadh
+                else:
+                    slip = 0.0
+                a.slip_v = slip
+                slipping = abs(slip) > slip_tol and abs(v_cmd) > slip_tol
+                if slipping and not a.slipping:
+                    a.slip_start, a.slip_peak = t, 0.0
+                if slipping:
+                    a.slip_peak = max(a.slip_peak, abs(slip))
+                if not slipping and a.slipping:
+                    event("slip", a.name, -1, a.slip_start, t, math.nan, math.nan,
+                          f"peak slip speed {a.slip_peak:.3f} m/s")
+                a.slipping = slipping
+                any_slip = any_slip or slipping
+            # over-centre: moment about the pivot of the limiting contact load
+            moment = 0.0
+            if normal > 1.0 and cx == cx:
+                piv = a.parent.local_to_world(a.pivot_local)
+                rx, ry = cx - piv.x, cy - piv.y
+                nx, ny = -rv.y * a.side, rv.x * a.side  # stem normal towards the arm
+                dirn = 1.0 if v_ax >= 0 else -1.0
+                if a.kind == "roller":
+                    tang = -a.cadh * normal * dirn
+                else:
+                    tang = (mu_knife * normal + a.force) * dirn
+                fx = normal * nx + tang * rv.x
+                fy = normal * ny + tang * rv.y
+                moment = (rx * fy - ry * fx) * a.open_sign
+            closing = moment < 0.0
+            if closing:
+                a.lock_time += t_sample
+                a.lock_peak = max(a.lock_peak, -moment)
+                if not a.locked and a.lock_time >= settings.lock_time:
+                    a.locked = True
+                    a.lock_start = t - a.lock_time
+            else:
+                if a.locked:
+                    event("locking", a.name, -1, a.lock_start, t, math.nan, math.nan,
+                          f"closing moment of the contact load up to {a.lock_peak:.0f} N*m")
+                a.locked = False
+                a.lock_time = 0.0
+                a.lock_peak = 0.0
+            if a.kind == "knife":
+                ew = a.body.local_to_world(a.tip_local)
+                loc = trunk.world_to_local(ew)
+                s = -loc.x
+                if a is first_knife:
+                    s_upper = s
+                s_min, s_max = min(s_min, s), max(s_max, s)
+                off, r = geom(s)
+                gap = a.side * (loc.y - off) - r - _EDGE_RADIUS
+                bite = False
+                if gap < settings.bite_contact_gap and normal > 1.0:
+                    la = settings.bite_lookahead
+                    off2, r2 = geom(min(s + la, trunk_len))
+                    rise = a.side * (off2 - off) + (r2 - r)
+                    # the edge's own path in the trunk frame is tilted by the trunk angle
+                    slope = rise / la + a.side * math.tan(ang)
+                    bite = math.atan(slope) > alpha[a.component]
+                if bite and not a.biting:
+                    a.bite_start = t
+                if not bite and a.biting:
+                    event("biting", a.name, -1, a.bite_start, t, math.nan, math.nan,
+                          "stem surface ahead steeper than the clearance angle")
+                a.biting = bite
+                # arm the knife if a branch it may cut is near
+                look = 2.0 * max(abs(v_ax), V) * t_sample + 0.01
+                blist = side_lists[a.side]
+                arm_it = a.force > 0.0
+                i = a.next
+                while not arm_it and i < len(blist) and blist[i].start < s + look:
+                    br = blist[i]
+                    i += 1
+                    if br.severed or (br.knife is not None and br.knife is not a):
+                        continue
+                    if br.start + br.a_par > s - 0.01:
+                        arm_it = True
+                if not arm_it:
+                    a.s_prev = math.nan
+                    a.force = 0.0
+                a.armed = arm_it
+        if failure:
+            break
+        armed = armed_list()
+        if s_min < math.inf:
+            use_pymunk_step = window.update(s_min - 2 * _WINDOW, s_max + _WINDOW)
+        w_loss += diss * k_sample
+        for _, sb, sp in built["subframes"]:
+            w_damp += sp.damping * (sb.angular_velocity ** 2) * t_sample
+        ke = 0.5 * sum(b.kinetic_energy for b in space.bodies)
+        if ke > kin_limit:
+            failure = (f"numerical blow-up: kinetic energy {ke:.3g} J grew beyond "
+                       f"{kin_limit:.3g} J without input at t = {t:.4f} s")
+            break
+        # ---- record
+        cols["time_s"].append(t)
+        cols["trunk_position_m"].append(s_upper - scene.start_s)
+        cols["trunk_speed_m_s"].append(v_ax)
+        cols["command_speed_m_s"].append(v_cmd)
+        cols["trunk_x_m"].append(pos.x)
+        cols["trunk_y_m"].append(pos.y)
+        cols["trunk_angle_rad"].append(ang)
+        cols["total_power_kW"].append(total_power / 1e3)
+        cols["slipping"].append(any_slip)
+        for a in arms:
+            if a.kind == "knife":
+                cols[f"force_{a.name}_N"].append(a.force)
+            else:
+                cols[f"torque_{a.name}_Nm"].append(a.torque)
+                cols[f"power_{a.name}_kW"].append(a.power / 1e3)
+                cols[f"slip_{a.name}_m_s"].append(a.slip_v)
+                cols[f"c_adh_{a.name}"].append(a.cadh)
+            cols[f"clamp_{a.name}_N"].append(a.clamp)
+            cols[f"angle_{a.name}_rad"].append(a.body.angle - a.parent.angle)
+        for sf, sb, _ in built["subframes"]:
+            cols[f"angle_{sf.name}_rad"].append(sb.angle)
+        # ---- stall and the operator policy
+        engaged = [b for b in branches if b.knife is not None and not b.severed]
+        if mode == "forward" and v_cmd >= 0.99 * V and v_ax < slow_speed and engaged:
+            stall_timer += t_sample
+        else:
+            stall_timer = 0.0
+        if stall_timer >= settings.stall_time:
+            detail = ", ".join(f"branch {b.index} at p = {b.pmax * 1e3:.0f}/"
+                               f"{b.a_par * 1e3:.0f} mm" for b in engaged)
+            event("stall", engaged[0].knife.name, engaged[0].index, t - stall_timer, t,
+                  max(b.peak for b in engaged), math.nan, detail)
+            stall_timer = 0.0
+            if stall_policy is not None and attempts < stall_policy.max_attempts:
+                attempts += 1
+                mode = "back"
+                target = -stall_policy.back_speed_fraction * V
+                back_from = s_upper
+                event("backoff", "operator", -1, t, math.nan, math.nan, math.nan,
+                      f"attempt {attempts} of {stall_policy.max_attempts}")
+            else:
+                stalled_final = True
+                done_reason = "stalled"
+                break
+        if mode == "back" and stall_policy is not None and \
+                back_from - s_upper >= stall_policy.back_distance:
+            mode = "forward"
+            target = V
+        if s_upper >= scene.end_s:
+            done_reason = "delimbed"
+            break
+    # ---- close open episodes
+    t_end = step * dt
+    for a in arms:
+        if a.slipping:
+            event("slip", a.name, -1, a.slip_start, t_end, math.nan, math.nan,
+                  f"peak slip speed {a.slip_peak:.3f} m/s")
+        if a.locked:
+            event("locking", a.name, -1, a.lock_start, t_end, math.nan, math.nan,
+                  f"closing moment of the contact load up to {a.lock_peak:.0f} N*m")
+        if a.biting:
+            event("biting", a.name, -1, a.bite_start, t_end, math.nan, math.nan,
+                  "stem surface ahead steeper than the clearance angle")
+    for b in branches:
+        if not b.severed:
+            event("branch_uncut", b.knife.name if b.knife is not None else "", b.index,
+                  b.t_start, math.nan, b.peak, b.energy,
+                  f"reached p = {b.pmax * 1e3:.0f} of {b.a_par * 1e3:.0f} mm")
+    event("end", "run", -1, t_end, t_end, math.nan, math.nan, done_reason)
+    ts = pd.DataFrame(cols)
+    ev = pd.DataFrame(events, columns=list(EVENT_COLUMNS))
+    meta = dict(meta)
+    meta.update(end_reason=done_reason, stalled=stalled_final, attempts=attempts,
+                roller_radius_m=R, nominal_roller_clamp_N=scene.nominal_roller_clamp)
+    geometry = {"outline": (s_g, off_g, r_g), "arms": [
+        {"name": a.name, "kind": a.kind, "pivot": a.arm.pivot, "tip": a.arm.tip,
+         "side": a.side, "station": a.arm.station} for a in arms],
+        "roller_radius": R, "saw": scene.head.saw, "placement": built["placement"],
+        "subframes": [(sf.name, sf.hinge) for sf, _, _ in built["subframes"]]}
+    if failure:
+        res = failed_result(failure, meta, ts, ev)
+        res.geometry = geometry
+        return res
+    ke1 = 0.5 * sum(b.kinetic_energy for b in space.bodies)
+    pe_cyl1, pe_spr1 = cylinder_energy(), spring_energy()
+    energy = {"motor_J": w_motor, "cylinders_J": pe_cyl0 - pe_cyl1, "cutting_J": w_cut,
+              "contact_losses_J": w_loss, "damper_losses_J": w_damp,
+              "kinetic_change_J": ke1 - ke0, "spring_change_J": pe_spr1 - pe_spr0}
+    energy["residual_J"] = (energy["motor_J"] + energy["cylinders_J"] - w_cut - w_loss - w_damp
+                            - energy["kinetic_change_J"] - energy["spring_change_J"])
+    distance = max(s_upper - scene.start_s, 0.0)
+    n_cut = sum(1 for b in branches if b.severed)
+    kpis = compute_kpis(ts, ev, motor_work=w_motor, duration=t_end, distance=distance,
+                        peak_torque=peak_torque, n_branches=len(branches), n_cut=n_cut)
+    return SimulationResult(ok=True, failure_reason=None, kpis=kpis, timeseries=ts, events=ev,
+                            energy=energy, meta=meta, geometry=geometry)

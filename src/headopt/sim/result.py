@@ -1,0 +1,219 @@
+"""Simulation settings, results and the KPI definitions shared by both fidelity levels."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["StallPolicy", "Settings", "SimulationResult", "KPI_NAMES", "EVENT_COLUMNS",
+           "compute_kpis", "failed_result"]
+
+KPI_NAMES = ("delimbing_time_s", "mean_speed_m_s", "peak_power_kW", "mean_power_kW",
+             "peak_roller_torque_Nm", "energy_per_metre_kJ_m", "stalls", "slip_fraction",
+             "branches_uncut")
+
+EVENT_COLUMNS = ("kind", "subject", "branch", "start_s", "end_s", "peak_force_N",
+                 "energy_J", "detail")
+
+
+@dataclass(frozen=True)
+class StallPolicy:
+    """Operator policy on stall: feed back a distance and attack again.
+
+    Attributes
+    ----------
+    back_distance : float
+        Distance fed backwards before a new attack [m].
+    max_attempts : int
+        Number of new attacks allowed before the run is given up.
+    back_speed_fraction : float
+        Reverse speed as a fraction of the feed speed [-].
+    """
+
+    back_distance: float = 0.3
+    max_attempts: int = 2
+    back_speed_fraction: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not self.back_distance > 0:
+            raise ValueError(f"StallPolicy.back_distance must be > 0 m, got "
+                             f"{self.back_distance!r}")
+        if int(self.max_attempts) != self.max_attempts or self.max_attempts < 0:
+            raise ValueError(f"StallPolicy.max_attempts must be a whole number >= 0, got "
+                             f"{self.max_attempts!r}")
+        if not 0 < self.back_speed_fraction <= 1:
+            raise ValueError("StallPolicy.back_speed_fraction must lie in (0, 1], got "
+                             f"{self.back_speed_fraction!r}")
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Numerical and detection settings (defaults are the documented criteria).
+
+    Attributes
+    ----------
+    dt : float
+        Fixed time step [s].
+    sample_rate : float
+        Rate of the output time series [Hz]; must divide 1/dt.
+    ramp_time : float
+        Time for the speed command to ramp from 0 to the feed speed [s].
+    max_time : float or None
+        Time limit [s]; None: 3 × (length / feed speed) + 5 s.
+    iterations : int
+        Chipmunk solver iterations per step.
+    stall_speed_fraction : float
+        Stall: axial speed below this fraction of the feed speed ... [-]
+    stall_time : float
+        ... for this long, with a knife in a branch [s].
+    slip_speed_fraction : float
+        Slip: roller surface speed minus trunk speed at the contact above this fraction
+        of the feed speed (the required feed force exceeded c_adh × clamp force) [-].
+    slip_speed_floor : float
+        ... and above this absolute speed [m/s].
+    lock_time : float
+        Over-centre: closing moment of the limiting contact load held this long [s].
+    bite_contact_gap : float
+        Biting is tested when a knife edge is within this gap of the stem [m].
+    bite_lookahead : float
+        Distance ahead of the edge over which the stem slope is measured [m].
+    max_penetration : float
+        Numerical health: roller or edge penetration into the stem beyond this fails [m].
+    max_trunk_angle : float
+        Numerical health: trunk rotation beyond this fails [rad].
+    outline_step : float
+        Length of the trunk outline segments [m].
+    end_margin : float
+        Delimbing ends when the upper knives pass the last branch by this distance [m].
+    """
+
+    dt: float = 1e-3
+    sample_rate: float = 200.0
+    ramp_time: float = 0.25
+    max_time: float | None = None
+    iterations: int = 10
+    stall_speed_fraction: float = 0.1
+    stall_time: float = 0.3
+    slip_speed_fraction: float = 0.05
+    slip_speed_floor: float = 0.05
+    lock_time: float = 0.02
+    bite_contact_gap: float = 0.003
+    bite_lookahead: float = 0.02
+    max_penetration: float = 0.03
+    max_trunk_angle: float = 0.6
+    outline_step: float = 0.05
+    end_margin: float = 0.1
+
+    def __post_init__(self) -> None:
+        problems = []
+        if not (self.dt > 0 and self.dt <= 0.01):
+            problems.append(f"dt must lie in (0, 0.01] s, got {self.dt!r}")
+        if self.sample_rate <= 0:
+            problems.append(f"sample_rate must be > 0 Hz, got {self.sample_rate!r}")
+        else:
+            ratio = 1.0 / (self.dt * self.sample_rate) if self.dt > 0 else 0
+            if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+                problems.append(f"sample_rate {self.sample_rate} Hz must divide 1/dt = "
+                                f"{1 / self.dt:g} Hz")
+        if problems:
+            raise ValueError("Settings: " + "; ".join(problems))
+
+    @property
+    def steps_per_sample(self) -> int:
+        """Number of time steps between two samples."""
+        return int(round(1.0 / (self.dt * self.sample_rate)))
+
+
+@dataclass
+class SimulationResult:
+    """Outcome of one simulation.
+
+    Attributes
+    ----------
+    ok : bool
+        False if the run failed numerically (see ``failure_reason``).
+    failure_reason : str or None
+    kpis : dict
+        The KPIs named in :data:`KPI_NAMES`.
+    timeseries : pandas.DataFrame
+        Samples at a fixed rate (``time_s`` first).
+    events : pandas.DataFrame
+        Columns :data:`EVENT_COLUMNS`.
+    energy : dict
+        Energy books of the run [J] (motor, cylinders, cutting, losses, kinetic change,
+        residual).
+    meta : dict
+        Inputs and settings (head, trunk, feed speed, drive, fidelity, dt ...).
+    geometry : dict
+        What the animation needs (outline and arm geometry).
+    """
+
+    ok: bool
+    failure_reason: str | None
+    kpis: dict[str, float]
+    timeseries: pd.DataFrame
+    events: pd.DataFrame
+    energy: dict[str, float] = field(default_factory=dict)
+    meta: dict[str, Any] = field(default_factory=dict)
+    geometry: dict[str, Any] = field(default_factory=dict)
+
+
+def compute_kpis(ts: pd.DataFrame, events: pd.DataFrame, *, motor_work: float,
+                 duration: float, distance: float, peak_torque: float, n_branches: int,
+                 n_cut: int) -> dict[str, float]:
+    """KPIs of a run from its time series and books.
+
+    Parameters
+    ----------
+    ts : pandas.DataFrame
+        Time series with ``total_power_kW`` and ``slipping``.
+    events : pandas.DataFrame
+        Event table.
+    motor_work : float
+        Work of the roller motors [J].
+    duration : float
+        Delimbing time (start of feed to end of run) [s].
+    distance : float
+        Distance fed [m].
+    peak_torque : float
+        Largest roller torque magnitude over all steps [N·m].
+    n_branches, n_cut : int
+        Branches of the trunk and branches severed.
+
+    Returns
+    -------
+    dict
+        KPI name → value (:data:`KPI_NAMES`).
+    """
+    stalls = int((events["kind"] == "stall").sum()) if len(events) else 0
+    power = ts["total_power_kW"].to_numpy() if len(ts) else np.zeros(1)
+    slip = ts["slipping"].to_numpy(dtype=bool) if len(ts) else np.zeros(1, dtype=bool)
+    dist = max(distance, 1e-9)
+    dur = max(duration, 1e-9)
+    return {
+        "delimbing_time_s": float(duration),
+        "mean_speed_m_s": float(distance / dur),
+        "peak_power_kW": float(np.max(power)),
+        "mean_power_kW": float(motor_work / dur / 1e3),
+        "peak_roller_torque_Nm": float(peak_torque),
+        "energy_per_metre_kJ_m": float(motor_work / dist / 1e3),
+        "stalls": float(stalls),
+        "slip_fraction": float(np.mean(slip)) if slip.size else 0.0,
+        "branches_uncut": float(n_branches - n_cut),
+    }
+
+
+def failed_result(reason: str, meta: dict[str, Any] | None = None,
+                  timeseries: pd.DataFrame | None = None,
+                  events: pd.DataFrame | None = None) -> SimulationResult:
+    """A failed run: ``ok=False``, KPIs NaN (flagged by ``ok``), the reason kept."""
+    nan = math.nan
+    return SimulationResult(
+        ok=False, failure_reason=reason, kpis={k: nan for k in KPI_NAMES},
+        timeseries=timeseries if timeseries is not None else pd.DataFrame(),
+        events=events if events is not None else pd.DataFrame(columns=list(EVENT_COLUMNS)),
+        meta=dict(meta or {}))

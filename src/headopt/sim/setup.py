@@ -1,0 +1,220 @@
+"""Set-up shared by both fidelity levels: resolving the head's parts, poses, clamps."""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from headopt.head.model import Arm, HarvesterHead
+from headopt.laws import feeding
+from headopt.sim.contact import AdhesionTable, CuttingTable, cutting_coefficients_from
+from headopt.sim.trunk import BranchSpec, TrunkProfile
+
+__all__ = ["Scene", "build_scene", "arm_angle_for_tip_y", "rotate_about", "static_clamp",
+           "DRIVES"]
+
+DRIVES = ("torque_limited", "ideal")
+
+
+def rotate_about(point, centre, angle: float) -> tuple[float, float]:
+    """Rotate ``point`` about ``centre`` by ``angle`` [rad] (planar)."""
+    c, s = math.cos(angle), math.sin(angle)
+    dx, dy = point[0] - centre[0], point[1] - centre[1]
+    return (centre[0] + c * dx - s * dy, centre[1] + s * dx + c * dy)
+
+
+def arm_angle_for_tip_y(arm: Arm, y_target: float) -> float | None:
+    """Rotation of an arm about its pivot that puts its tip at height ``y_target`` [m].
+
+    Returns the root closest to the reference pose, or None if out of reach.
+    """
+    dx, dy = arm.tip[0] - arm.pivot[0], arm.tip[1] - arm.pivot[1]
+    rho = math.hypot(dx, dy)
+    q = (y_target - arm.pivot[1]) / rho
+    if abs(q) > 1.0:
+        return None
+    phi0 = math.atan2(dy, dx)
+    cands = []
+    for base in (math.asin(q), math.pi - math.asin(q)):
+        t = base - phi0
+        t = (t + math.pi) % (2 * math.pi) - math.pi
+        cands.append(t)
+    return min(cands, key=abs)
+
+
+def opening_sign(arm: Arm) -> float:
+    """+1 if a positive (counter-clockwise) rotation opens the arm, else -1."""
+    dx = arm.tip[0] - arm.pivot[0]
+    return 1.0 if arm.side * dx > 0 else -1.0
+
+
+def static_clamp(arm: Arm, angle: float, roller_radius: float = 0.0) -> float:
+    """Quasi-static normal force of an arm tip on the stem at a pose [N].
+
+    The cylinder force (pressure × area along the line between its anchors) gives a
+    moment about the pivot; the stem's reaction, normal to the trunk axis at the contact
+    point, balances it.
+
+    Parameters
+    ----------
+    arm : Arm
+        The arm.
+    angle : float
+        Rotation of the arm from its reference pose [rad].
+    roller_radius : float
+        Contact radius of the roller for a roller arm [m] (the contact lies that far
+        from the axis towards the trunk); 0 for a knife.
+
+    Returns
+    -------
+    float
+        Normal force [N] (> 0 when the cylinder closes the arm).
+    """
+    cyl = arm.cylinder
+    a = cyl.frame_anchor
+    b = rotate_about(cyl.arm_anchor, arm.pivot, angle)
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    length = math.hypot(dx, dy)
+    fx, fy = cyl.force * dx / length, cyl.force * dy / length
+    rx, ry = b[0] - arm.pivot[0], b[1] - arm.pivot[1]
+    m_cyl = rx * fy - ry * fx
+    tip = rotate_about(arm.tip, arm.pivot, angle)
+    cx = tip[0] - arm.pivot[0]
+    # reaction (0, side * N) at the contact point: moment cx * side * N
+    return -m_cyl / (cx * arm.side)
+
+
+@dataclass
+class Scene:
+    """Everything both models need, resolved once.
+
+    Attributes
+    ----------
+    head, trunk : the inputs
+    roller : RollerGeometry
+    knives : dict
+        Knife component name → KnifeGeometry.
+    coefficients : CuttingCoefficients
+    stress_perpendicular, stress_parallel : float
+        [Pa]
+    adhesion : AdhesionTable
+    roller_radius : float
+        Effective contact radius of the rollers [m] (drum radius + spike height − depth
+        of the spikes at the nominal clamp on the reference diameter).
+    feed_speed : float
+        [m/s]
+    drive : str
+    """
+
+    head: HarvesterHead
+    trunk: TrunkProfile
+    roller: Any
+    knives: dict
+    coefficients: Any
+    stress_perpendicular: float
+    stress_parallel: float
+    adhesion: AdhesionTable
+    roller_radius: float
+    nominal_roller_clamp: float
+    feed_speed: float
+    drive: str
+    start_s: float
+    end_s: float
+    tables: dict
+
+    def table(self, branch_index: int, component: str) -> CuttingTable:
+        """Cutting table of a branch for a knife component (built on first use)."""
+        key = (branch_index, component)
+        tab = self.tables.get(key)
+        if tab is None:
+            b: BranchSpec = self.trunk.branches[branch_index]
+            tab = _cutting_table(b.diameter, b.insertion_angle, self.knives[component],
+                                 self.coefficients)
+            self.tables[key] = tab
+        return tab
+
+    @property
+    def max_torque(self) -> float:
+        """Torque limit per roller [N·m] (inf for the ideal drive)."""
+        return math.inf if self.drive == "ideal" else self.head.drive.max_torque_per_roller
+
+
+@functools.lru_cache(maxsize=4096)
+def _cutting_table(diameter: float, angle: float, knife, coefficients) -> CuttingTable:
+    return CuttingTable.build(diameter, angle, knife, coefficients)
+
+
+@functools.lru_cache(maxsize=32)
+def _roller_contact(roller, clamp0: float, d_ref: float, s_perp: float, s_par: float):
+    """Effective roller radius and the c_adh table (cached per roller and stresses)."""
+    h0 = feeding.reference_depth_for_clamp(clamp0, d_ref, roller, s_perp, on_overload="saturate")
+    radius = float(roller.diameter) / 2.0 + float(roller.spike_height) - float(h0)
+    diam = np.linspace(0.04, 1.0, 25)
+    forces = np.geomspace(200.0, clamp0 * 4.0, 16)
+    return radius, AdhesionTable(roller, s_perp, s_par, diam, forces)
+
+
+def build_scene(head: HarvesterHead, trunk: TrunkProfile, *, feed_speed: float, drive: str,
+                params: Mapping[str, float], end_margin: float) -> Scene:
+    """Resolve parts and laws for a run (shared by the planar and reduced models).
+
+    Parameters
+    ----------
+    head : HarvesterHead
+    trunk : TrunkProfile
+    feed_speed : float
+        [m/s]
+    drive : str
+        ``"torque_limited"`` or ``"ideal"``.
+    params : Mapping[str, float]
+        Holds ``stress_perpendicular``, ``stress_parallel`` [Pa] and the cutting
+        coefficients (e.g. the ``paper_reference`` set).
+    end_margin : float
+        [m]
+
+    Returns
+    -------
+    Scene
+    """
+    if drive not in DRIVES:
+        from headopt.params import UnknownNameError
+
+        raise UnknownNameError("drive", drive, DRIVES)
+    if not (np.isfinite(feed_speed) and feed_speed > 0):
+        raise ValueError(f"feed_speed must be > 0 m/s, got {feed_speed!r}")
+    roller = head.roller_geometry()
+    knives = {a.component: head.knife_geometry(a.component) for a in head.knives}
+    coeff = cutting_coefficients_from(params)
+    s_perp = float(params["stress_perpendicular"])
+    s_par = float(params["stress_parallel"])
+    rarm = head.rollers[0]
+    d_ref = head.reference_trunk_diameter
+    # nominal clamp at the reference pose with the drum radius as a first guess
+    drum_r = float(roller.diameter) / 2.0 + float(roller.spike_height)
+    clamp0 = static_clamp(rarm, 0.0, drum_r)
+    if not clamp0 > 0:
+        raise ValueError(f"{head.source}: roller arm {rarm.name}: its cylinder does not close "
+                         "the arm (static clamp <= 0); check the cylinder anchors")
+    radius, adhesion = _roller_contact(roller, float(clamp0), float(d_ref), s_perp, s_par)
+    # delimbing: from the upper knives at the start pose to past the last branch
+    knives_x = [a.tip[0] for a in head.knives]
+    x_first = min(knives_x)
+    start_s = head.saw[0] - x_first  # butt at the saw after felling
+    last = max((b.position + 0.5 * b.diameter / math.sin(b.insertion_angle)
+                for b in trunk.branches), default=start_s)
+    # keep the trunk gripped: the last roller must stay on it
+    x_roll = max(a.tip[0] for a in head.rollers)
+    grip_limit = trunk.s[-1] - (x_roll - x_first) - 0.2
+    end_s = min(max(last, start_s) + end_margin, grip_limit)
+    if end_s <= start_s:
+        raise ValueError(f"trunk {trunk.label!r} of length {trunk.length:.3g} m is too short "
+                         f"for head {head.name!r}: nothing to feed")
+    return Scene(head=head, trunk=trunk, roller=roller, knives=knives, coefficients=coeff,
+                 stress_perpendicular=s_perp, stress_parallel=s_par, adhesion=adhesion,
+                 roller_radius=radius, nominal_roller_clamp=clamp0, feed_speed=float(feed_speed),
+                 drive=drive, start_s=start_s, end_s=end_s, tables={})

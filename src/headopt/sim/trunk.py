@@ -1,0 +1,256 @@
+"""The simulator's trunk: a rigid planar outline with branches, mass and inertia.
+
+:class:`TrunkProfile` is what both fidelity levels read. It is built from a generated
+tree (:meth:`TrunkProfile.from_planar` on ``Tree.planar()``), or directly for checks
+(:meth:`TrunkProfile.straight_cylinder`, :meth:`TrunkProfile.from_arrays`).
+
+Coordinates: ``s`` is the arc length from the butt along the trunk axis [m]; ``offset``
+the lateral deviation of the centreline from the butt–top chord in the clamping plane
+[m]; ``radius`` the local stem radius [m]. Each branch has a position ``s``, a side
+(+1 towards +y, -1 towards -y), a diameter and an insertion angle; its section in the
+cutting plane has axes ``Φ// = Φ / sin θ_b`` and ``Φ⊥ = Φ`` (computed by
+:func:`headopt.laws.delimbing.branch_section_axes`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = ["BranchSpec", "TrunkProfile"]
+
+
+@dataclass(frozen=True)
+class BranchSpec:
+    """A first-order branch as the knives see it.
+
+    Attributes
+    ----------
+    position : float
+        Arc length of the branch centre from the butt [m].
+    side : float
+        +1 (left, +y) or -1 (right, -y).
+    diameter : float
+        Branch diameter at the stem [m].
+    insertion_angle : float
+        Angle between the branch and the stem axis [rad], in (0, π/2].
+    """
+
+    position: float
+    side: float
+    diameter: float
+    insertion_angle: float
+
+
+@dataclass(frozen=True)
+class TrunkProfile:
+    """Rigid planar trunk.
+
+    Attributes
+    ----------
+    s : numpy.ndarray
+        Stations along the axis from the butt, increasing [m].
+    offset : numpy.ndarray
+        Lateral centreline deviation at each station [m].
+    radius : numpy.ndarray
+        Stem radius at each station [m].
+    branches : tuple of BranchSpec
+        Branches sorted by position.
+    mass : float
+        Trunk mass [kg].
+    inertia : float
+        Moment of inertia about the centre of mass, about the axis normal to the
+        clamping plane [kg·m²].
+    centre_of_mass : tuple of float
+        ``(s, offset)`` of the centre of mass [m].
+    label : str
+        Where the trunk came from (for outputs).
+    """
+
+    s: np.ndarray
+    offset: np.ndarray
+    radius: np.ndarray
+    branches: tuple[BranchSpec, ...]
+    mass: float
+    inertia: float
+    centre_of_mass: tuple[float, float]
+    label: str = ""
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        problems = []
+        s = np.asarray(self.s, dtype=float)
+        off = np.asarray(self.offset, dtype=float)
+        rad = np.asarray(self.radius, dtype=float)
+        if s.ndim != 1 or s.size < 2:
+            problems.append(f"s must be a 1-D array of at least 2 stations, got shape {s.shape}")
+        elif off.shape != s.shape or rad.shape != s.shape:
+            problems.append(f"offset {off.shape} and radius {rad.shape} must match s {s.shape}")
+        else:
+            if not (np.all(np.isfinite(s)) and np.all(np.isfinite(off))
+                    and np.all(np.isfinite(rad))):
+                problems.append("s, offset and radius must be finite")
+            elif np.any(np.diff(s) <= 0):
+                problems.append("s must increase strictly")
+            elif np.any(rad <= 0):
+                problems.append(f"radius must be > 0 everywhere (min {rad.min()})")
+        if not (np.isfinite(self.mass) and self.mass > 0):
+            problems.append(f"mass must be > 0 kg, got {self.mass!r}")
+        if not (np.isfinite(self.inertia) and self.inertia > 0):
+            problems.append(f"inertia must be > 0 kg·m², got {self.inertia!r}")
+        for i, b in enumerate(self.branches):
+            if b.side not in (1.0, -1.0):
+                problems.append(f"branches[{i}].side must be +1 or -1, got {b.side!r}")
+            if not b.diameter > 0:
+                problems.append(f"branches[{i}].diameter must be > 0, got {b.diameter!r}")
+            if not 0 < b.insertion_angle <= np.pi / 2 + 1e-12:
+                problems.append(f"branches[{i}].insertion_angle must lie in (0, π/2] rad, "
+                                f"got {b.insertion_angle!r}")
+        if problems:
+            raise ValueError("TrunkProfile: " + "; ".join(problems))
+        object.__setattr__(self, "s", s)
+        object.__setattr__(self, "offset", off)
+        object.__setattr__(self, "radius", rad)
+        object.__setattr__(self, "branches",
+                           tuple(sorted(self.branches, key=lambda b: b.position)))
+
+    @property
+    def length(self) -> float:
+        """Trunk length along the axis [m]."""
+        return float(self.s[-1] - self.s[0])
+
+    def radius_at(self, s) -> np.ndarray:
+        """Stem radius at arc length ``s`` [m] (linear interpolation)."""
+        return np.interp(s, self.s, self.radius)
+
+    def offset_at(self, s) -> np.ndarray:
+        """Centreline offset at arc length ``s`` [m]."""
+        return np.interp(s, self.s, self.offset)
+
+    # ------------------------------------------------------------------ builders
+
+    @staticmethod
+    def _mass_properties(s, radius, offset, density):
+        """Mass, inertia about the CoM (normal to the plane) and CoM of a tapered solid."""
+        ds = np.diff(s)
+        r2 = 0.5 * (radius[1:] ** 2 + radius[:-1] ** 2)
+        area = np.pi * r2
+        dm = density * area * ds
+        sc = 0.5 * (s[1:] + s[:-1])
+        oc = 0.5 * (offset[1:] + offset[:-1])
+        m = float(dm.sum())
+        s_cm = float((dm * sc).sum() / m)
+        o_cm = float((dm * oc).sum() / m)
+        # each slice: a disc of radius r, thickness ds, about a diameter: m(r²/4 + ds²/12)
+        own = dm * (r2 / 4.0 + ds**2 / 12.0)
+        inertia = float((own + dm * ((sc - s_cm) ** 2 + (oc - o_cm) ** 2)).sum())
+        return m, inertia, (s_cm, o_cm)
+
+    @classmethod
+    def from_arrays(cls, s, offset, radius, branches=(), *, density: float,
+                    label: str = "") -> TrunkProfile:
+        """Build a trunk from stations; mass and inertia from its volume and density.
+
+        Parameters
+        ----------
+        s : array_like
+            Stations from the butt [m].
+        offset : array_like
+            Centreline deviation [m].
+        radius : array_like
+            Stem radius [m].
+        branches : iterable of BranchSpec
+            Branches.
+        density : float
+            Green density of the wood [kg/m³].
+        label : str
+            Description for outputs.
+
+        Returns
+        -------
+        TrunkProfile
+        """
+        if not (np.isfinite(density) and density > 0):
+            raise ValueError(f"density must be > 0 kg/m³, got {density!r}")
+        s = np.asarray(s, dtype=float)
+        offset = np.asarray(offset, dtype=float)
+        radius = np.asarray(radius, dtype=float)
+        if s.shape != offset.shape or s.shape != radius.shape or s.size < 2:
+            raise ValueError("TrunkProfile.from_arrays: s, offset and radius must be 1-D "
+                             f"arrays of the same length >= 2, got {s.shape}, {offset.shape}, "
+                             f"{radius.shape}")
+        m, inertia, com = cls._mass_properties(s, radius, offset, density)
+        return cls(s=s, offset=offset, radius=radius, branches=tuple(branches), mass=m,
+                   inertia=inertia, centre_of_mass=com, label=label,
+                   meta={"density_kg_m3": float(density)})
+
+    @classmethod
+    def straight_cylinder(cls, length: float, diameter: float, *, density: float = 1080.0,
+                          branches=(), stations: int = 61) -> TrunkProfile:
+        """A straight cylinder (the paper's check case), with optional branches.
+
+        Parameters
+        ----------
+        length : float
+            Trunk length [m].
+        diameter : float
+            Stem diameter [m].
+        density : float
+            Green density [kg/m³]; default fresh oak, about 1080 kg/m³ (DESIGN.md §8).
+        branches : iterable of BranchSpec
+            Branches.
+        stations : int
+            Number of outline stations.
+
+        Returns
+        -------
+        TrunkProfile
+        """
+        if not (length > 0 and diameter > 0):
+            raise ValueError(f"length and diameter must be > 0 m, got {length!r}, {diameter!r}")
+        s = np.linspace(0.0, float(length), int(stations))
+        return cls.from_arrays(s, np.zeros_like(s), np.full_like(s, diameter / 2.0), branches,
+                               density=density, label=f"straight cylinder {length:g} m x "
+                               f"{diameter * 1000:g} mm")
+
+    @classmethod
+    def from_planar(cls, planar: Any, *, label: str = "") -> TrunkProfile:
+        """Adapt a :class:`headopt.trees.PlanarTrunk` (``Tree.planar()``).
+
+        Parameters
+        ----------
+        planar : PlanarTrunk
+            Has ``s``, ``offset``, ``radius`` [m], ``branches`` (each with ``position``,
+            ``side``, ``diameter``, ``insertion_angle``), ``mass_kg`` and
+            ``inertia_kgm2`` (about the centre of mass).
+        label : str
+            Description for outputs.
+
+        Returns
+        -------
+        TrunkProfile
+        """
+        s = np.asarray(planar.s, dtype=float)
+        offset = np.asarray(planar.offset, dtype=float)
+        radius = np.asarray(planar.radius, dtype=float)
+        branches = []
+        for b in planar.branches:
+            side = float(getattr(b, "side", 1.0))
+            branches.append(BranchSpec(
+                position=float(getattr(b, "position", getattr(b, "position_m", np.nan))),
+                side=1.0 if side >= 0 else -1.0, diameter=float(getattr(b, "diameter",
+                                                                       getattr(b, "diameter_m",
+                                                                               np.nan))),
+                insertion_angle=float(getattr(b, "insertion_angle",
+                                              getattr(b, "insertion_angle_rad", np.nan)))))
+        mass = float(planar.mass_kg)
+        # the centre of mass of the volume distribution (radius only: uniform density)
+        density = mass / max(float(np.sum(np.pi * 0.5 * (radius[1:] ** 2 + radius[:-1] ** 2)
+                                          * np.diff(s))), 1e-12)
+        _, inertia_est, com = cls._mass_properties(s, radius, offset, density)
+        inertia = float(getattr(planar, "inertia_kgm2", inertia_est))
+        return cls(s=s, offset=offset, radius=radius, branches=tuple(branches), mass=mass,
+                   inertia=inertia, centre_of_mass=com, label=label or "planar trunk",
+                   meta={"density_kg_m3": density})
