@@ -166,7 +166,17 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
         n = x.shape[0]
         angle = det[k] + np.deg2rad(_uniform(rng, curve_v, n)) / S
         step = seg_len[src] / sub
-        for i in range(sub):
+        if sub > 1 and attraction == 0.0:  # uniform turn about a fixed x axis: closed form
+            th = np.arange(1, sub + 1)[None, :] * (angle / sub)[:, None]
+            c = np.cos(th)[..., None]
+            sn = np.sin(th)[..., None]
+            zs = c * z[:, None, :] + sn * y[:, None, :]
+            j0 = k * sub
+            pts[:, j0 + 1:j0 + sub + 1] = pts[:, j0][:, None, :] + np.cumsum(
+                zs * step[:, None, None], axis=1)
+            y = c[:, -1] * y - sn[:, -1] * z
+            z = zs[:, -1]
+        for i in range(sub if (sub == 1 or attraction != 0.0) else 0):
             x, y, z = _rotate_about_x(x, y, z, angle / sub)
             if attraction != 0.0:
                 decl = np.arccos(np.clip(z[:, 2], -1, 1))
@@ -190,34 +200,31 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
         rows = np.nonzero(nsplit > 0)[0]
         if rows.size == 0:
             continue
-        new = []
-        for r in rows:
-            members = nsplit[r] + 1
-            decl = np.rad2deg(np.arccos(np.clip(z[r, 2], -1, 1)))
-            spread0 = rng.uniform(0.0, 360.0)
-            for j in range(members):
-                psi = np.deg2rad(spread0 + 360.0 * j / members + _uniform(rng, 20.0))
-                ang = np.deg2rad(max(split_angle + float(_uniform(rng, split_angle_v)) - decl,
-                                     0.0))
-                fx, fy, fz = _rotate_about_z(x[r:r + 1], y[r:r + 1], z[r:r + 1],
-                                             np.array([psi]))
-                fx, fy, fz = _rotate_about_x(fx, fy, fz, np.array([ang]))
-                if j == 0:
-                    x[r], y[r], z[r] = fx[0], fy[0], fz[0]
-                else:
-                    new.append((r, fx[0], fy[0], fz[0]))
-        if new:
-            idx = np.array([r for r, *_ in new])
-            x = np.vstack([x, [f[1] for f in new]])
-            y = np.vstack([y, [f[2] for f in new]])
-            z = np.vstack([z, [f[3] for f in new]])
-            pts = np.concatenate([pts, pts[idx]], axis=0)
-            xseg = np.concatenate([xseg, xseg[idx]], axis=0)
-            first = np.concatenate([first, np.full(idx.size, (k + 1) * sub)])
-            clone_of = np.concatenate([clone_of, idx])
-            src = np.concatenate([src, src[idx]])
-            err = np.concatenate([err, err[idx]])
-            base_dir = np.vstack([base_dir, z[n:]])
+        members = nsplit[rows] + 1
+        mrow = np.repeat(rows, members)  # one entry per member (original first)
+        starts = np.cumsum(members) - members
+        j = np.arange(mrow.size) - np.repeat(starts, members)
+        decl = np.rad2deg(np.arccos(np.clip(z[mrow, 2], -1, 1)))
+        spread0 = np.repeat(rng.uniform(0.0, 360.0, rows.size), members)
+        psi = np.deg2rad(spread0 + 360.0 * j / np.repeat(members, members)
+                         + _uniform(rng, 20.0, mrow.size))
+        ang = np.deg2rad(np.maximum(split_angle + _uniform(rng, split_angle_v, mrow.size)
+                                    - decl, 0.0))
+        fx, fy, fz = _rotate_about_z(x[mrow], y[mrow], z[mrow], psi)
+        fx, fy, fz = _rotate_about_x(fx, fy, fz, ang)
+        orig = j == 0
+        x[mrow[orig]], y[mrow[orig]], z[mrow[orig]] = fx[orig], fy[orig], fz[orig]
+        idx = mrow[~orig]
+        x = np.vstack([x, fx[~orig]])
+        y = np.vstack([y, fy[~orig]])
+        z = np.vstack([z, fz[~orig]])
+        pts = np.concatenate([pts, pts[idx]], axis=0)
+        xseg = np.concatenate([xseg, xseg[idx]], axis=0)
+        first = np.concatenate([first, np.full(idx.size, (k + 1) * sub)])
+        clone_of = np.concatenate([clone_of, idx])
+        src = np.concatenate([src, src[idx]])
+        err = np.concatenate([err, err[idx]])
+        base_dir = np.vstack([base_dir, z[n:]])
     return pts, xseg, first, clone_of, src, base_dir
 
 
