@@ -10,10 +10,9 @@ from typing import Any
 
 import numpy as np
 
+from headopt.laws.delimbing import branch_section_axes
 from headopt.trees import rules
 from headopt.trees.generator import GrownTree, StemLevel
-
-from headopt.laws.delimbing import branch_section_axes
 
 __all__ = ["Tree", "TreeBranch", "PlanarTrunk", "PlanarBranch", "branch_axes", "build_tree"]
 
@@ -462,7 +461,6 @@ def build_tree(grown: GrownTree, *, density_kg_m3: float, seed: Any, species: st
             where[lv.id0 + r] = (li, r)
     records: list[tuple] = []
     for li, lv in enumerate(grown.levels):
-        K = lv.points.shape[1]
         for r in range(lv.count):
             gid = int(ids[li][r])
             if gid == 0:
