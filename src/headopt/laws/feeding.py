@@ -88,6 +88,7 @@ References
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any
@@ -129,7 +130,17 @@ class SpikeOverloadError(ValueError):
 # ---------------------------------------------------------------------------
 
 
+def _scalar_spike_ok(d, hs, p1, p2) -> bool:
+    """Fast path for plain scalars: True when valid (else the full check explains why)."""
+    if not all(type(v) in (float, int, np.float64) for v in (d, hs, p1, p2)):
+        return False
+    return (0.0 < d < math.inf and 0.0 < hs < math.inf and 0.0 < p1 <= p2 < 0.5 * math.pi
+            and 0.5 * d * math.tan(p1) <= hs * (1 + 1e-12))
+
+
 def _check_spike(spike_diameter, spike_height, front_cut_angle, back_cut_angle) -> None:
+    if _scalar_spike_ok(spike_diameter, spike_height, front_cut_angle, back_cut_angle):
+        return
     bk.require_positive("spike_diameter", spike_diameter)
     bk.require_positive("spike_height", spike_height)
     bk.require_in_range("front_cut_angle", front_cut_angle, 0.0, np.pi / 2)
@@ -154,6 +165,9 @@ def _check_spike(spike_diameter, spike_height, front_cut_angle, back_cut_angle) 
 
 
 def _check_depth(depth, spike_height) -> None:
+    if type(depth) in (float, int, np.float64) and type(spike_height) in (float, int, np.float64):
+        if math.isfinite(depth) and depth <= spike_height * (1 + 1e-12):
+            return
     if bk.is_symbolic(depth, spike_height):
         return
     d = np.asarray(depth, dtype=float)
@@ -215,16 +229,21 @@ def _chord_depth(h, R, hs, t1, t2):
 
 
 def _transverse_core(h, R, hs, t1, t2):
-    w = _chord_depth(h, R, hs, t1, t2)
-    near = _segment(bk.clip(w, _W_MIN, 1.0))  # chord before the centre
-    far = bk.PI - _segment(bk.clip(2.0 - w, _W_MIN, 1.0))  # beyond: disc minus a cap
-    part = bk.where(w <= 1.0, near, bk.where(w < 2.0, far, bk.PI + 0.0 * w))
+    return _transverse_from_w(h, _chord_depth(h, R, hs, t1, t2), R)
+
+
+def _transverse_from_w(h, w, R):
+    # the smaller of the two pieces the chord cuts: the embedded part before the centre
+    # (w <= 1), or the cap left out beyond it (disc minus a cap, 1 < w < 2)
+    sg = _segment(bk.clip(bk.fmin(w, 2.0 - w), _W_MIN, 1.0))
+    part = bk.where(w <= 1.0, sg, bk.where(w < 2.0, bk.PI - sg, bk.PI + 0.0 * w))
     return bk.where(h > 0, R * R * part, 0.0 * h)
 
 
-def _transverse_slope_np(h, R, hs, t1, t2):
+def _transverse_slope_np(h, R, hs, t1, t2, w=None):
     """dA_t/dh (numpy): chord length ``2R·sqrt(w(2 - w))`` times dX/dh."""
-    w = _chord_depth(h, R, hs, t1, t2)
+    if w is None:
+        w = _chord_depth(h, R, hs, t1, t2)
     inside = (h > 0) & (h < hs) & (w < 2.0)
     dxdh = np.where(h <= R * t1, 1.0 / t1, 1.0 / t2)
     chord = 2.0 * R * np.sqrt(np.clip(w * (2.0 - w), 0.0, 1.0))
@@ -937,13 +956,12 @@ def _batch_layout(D, W, rows, n_odd, n_even, phase, phi_s, hs, trunk_r):
     n_max = np.maximum(n_odd, n_even)
     pitch = (W - phi_s) / np.maximum(n_max - 1, 1)
     y = (i - 0.5 * (nk[:, :, None] - 1)) * pitch[:, None, None]
-    th3 = np.broadcast_to(theta[:, :, None], y.shape)
-    clearance = -_depths(0.0, trunk_r[:, None, None], th3, y, Rr[:, None, None],
+    clearance = -_depths(0.0, trunk_r[:, None, None], theta[:, :, None], y, Rr[:, None, None],
                          hs[:, None, None], 0.5 * phi_s[:, None, None])
     keep = spike_ok & (clearance < hs[:, None, None])
     idx = np.nonzero(keep)
     design = idx[0]
-    return design, clearance[idx], np.cos(th3[idx]), n
+    return design, clearance[idx], np.cos(theta)[idx[0], idx[1]], n
 
 
 def adhesion_coefficient_batch(clamp_force, trunk_diameter, design, stress_perpendicular,
@@ -1024,8 +1042,9 @@ def adhesion_coefficient_batch(clamp_force, trunk_diameter, design, stress_perpe
 
     def g_and_slope(h0):
         h = h0[owner] - clearance
-        at = _transverse_core(h, Ro, hso, t1o, t2o)
-        sl = _transverse_slope_np(h, Ro, hso, t1o, t2o)
+        w = _chord_depth(h, Ro, hso, t1o, t2o)
+        at = _transverse_from_w(h, w, Ro)
+        sl = _transverse_slope_np(h, Ro, hso, t1o, t2o, w)
         return (np.bincount(owner, weights=w_t * at, minlength=n) - fs,
                 np.bincount(owner, weights=w_t * sl, minlength=n))
 
