@@ -65,8 +65,18 @@ def _marginal(name: str, node: Any, where: str, problems: list[str]) -> Marginal
     if not isinstance(family, str):
         problems.append(f"{where}.family: expected a scipy.stats family name, got {family!r}")
         bad = True
-    if not isinstance(params, Mapping) or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) for v in params.values()):
+    if isinstance(params, Mapping):
+        numbers = {}
+        for key, v in params.items():
+            try:  # PyYAML reads 2.2e7 (no exponent sign) as a string: accept numeric text
+                numbers[str(key)] = float(v) if not isinstance(v, bool) else None
+            except (TypeError, ValueError):
+                numbers[str(key)] = None
+        if any(v is None for v in numbers.values()):
+            problems.append(f"{where}.parameters: expected numbers (SI), got {dict(params)!r}")
+            bad = True
+        params = numbers
+    else:
         problems.append(f"{where}.parameters: expected a mapping of numbers (SI), got {params!r}")
         bad = True
     if unit is None:
@@ -188,7 +198,7 @@ def load_calibrated_inputs(name_or_path: str | os.PathLike = CALIBRATED_SET, *,
     known = {"distributions", "cutting_coefficients", "moisture_ratio"}
     if problems:
         raise CalibratedSetError("\n".join(problems))
-    meta = {"source": where, "kind": "calibrated", "generated": extra.get("generated"),
+    meta = {"source": where, "kind": "calibrated", "description": pset.description,
             "moisture_model": moisture_model,
             "other_extra_keys": sorted(set(extra) - known)}
     space = InputSpace(inputs, meta)

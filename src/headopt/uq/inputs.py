@@ -506,9 +506,6 @@ class InputSpace:
         repeated = sorted(n for n, c in seen.items() if c > 1)
         if repeated:
             raise ValueError(f"InputSpace: input names repeat: {repeated}")
-        groups = [i.group for i in self.inputs if i.dim]
-        if len(set(groups)) != len(groups):
-            raise ValueError(f"InputSpace: group names repeat: {groups}")
         self.names: tuple[str, ...] = tuple(n for i in self.inputs for n in i.names)
         self.dimension_names: tuple[str, ...] = tuple(
             n for i in self.inputs for n in i.dimension_names)
@@ -525,8 +522,8 @@ class InputSpace:
 
     @property
     def group_names(self) -> list[str]:
-        """Sobol groups, one per input with design columns."""
-        return [i.group for i in self.inputs if i.dim]
+        """Sobol groups in order of first appearance (inputs sharing a group merge)."""
+        return list(dict.fromkeys(i.group for i in self.inputs if i.dim))
 
     @property
     def dimension_groups(self) -> list[str]:
@@ -612,8 +609,9 @@ class InputSpace:
         Parameters
         ----------
         groups : bool, optional
-            Include ``groups`` (default: only when a joint group exists, which must stay
-            one group).
+            Include ``groups`` (default: only when some group spans several columns —
+            a joint group, which must stay one group, or inputs merged by
+            :meth:`regroup`).
         bounds : tuple of float
             Bounds of every column [-].
 
@@ -626,7 +624,7 @@ class InputSpace:
             raise ValueError("InputSpace has no random inputs (all fixed)")
         problem: dict[str, Any] = {"num_vars": self.dim, "names": list(self.dimension_names),
                                    "bounds": [list(bounds)] * self.dim}
-        if groups or (groups is None and self.has_joint_groups):
+        if groups or (groups is None and len(self.group_names) != self.dim):
             problem["groups"] = self.dimension_groups
         return problem
 
