@@ -66,10 +66,10 @@ Breakpoints and guards (both backends)
 * ``sqrt`` of the chord is guarded (``max(p(Φ//-p), 0)``): ``L_eq`` is 0, never NaN, at
   the ends; its slope there is genuinely infinite, so optimisers keep ``p`` strictly
   inside ``(0, Φ//)`` with variable bounds.
-* ``A_xeq`` near the ends uses an exact power series in ``x = p/Φ//`` (to ``x^8``,
-  remainder < 1e-20 relative) instead of ``t - sin t cos t``, which would cancel; the
-  switch at ``x = 0.01`` is continuous to round-off and its CasADi gradient at ``p = 0``
-  is the true value 0.
+* ``A_xeq`` near the ends uses an exact power series in ``x = p/Φ//`` (``x^1.5`` times a
+  polynomial to ``x^6``, remainder < 1e-20 relative) instead of ``t - sin t cos t``,
+  which would cancel; the switch at ``x = 0.001`` is continuous to round-off and the
+  CasADi gradient at ``p = 0`` is the true value 0.
 * The wedge cap ``min(d tan β, e)`` is a kink (continuous, slope jump). With
   ``cap_smoothing = w > 0`` it is replaced by the C¹ quadratic blend
   ``u - (u - e + w)^2 / (4w)`` on ``|u - e| <= w`` (below the cap by at most ``w/4``,
@@ -131,7 +131,12 @@ ANGLE_SUM_TOLERANCE = 1e-9
 _PENETRATION_RTOL = 1e-12
 
 #: Switch between the series and the closed form of the ellipse segment, in x = q/Φ// [-].
-_SERIES_SWITCH = 0.01
+#: Above it the closed form loses at most ~1.5·ε/t² ≈ 4e-14 relative to cancellation
+#: (t = 2·asin(sqrt(x)) >= 0.063); below it 7 terms of the series leave < 1e-20.
+_SERIES_SWITCH = 1e-3
+_SQRT_SWITCH = float(np.sqrt(_SERIES_SWITCH))
+#: Floor under the sqrt of the segment (keeps its CasADi derivative finite at 0) [-].
+_TINY = 1e-300
 
 
 def _sqrt_one_minus_coefficients(n: int) -> np.ndarray:
@@ -145,7 +150,7 @@ def _sqrt_one_minus_coefficients(n: int) -> np.ndarray:
 
 # f(s) = t - sin t cos t with s = sin(t/2) equals 16 ∫_0^s σ² sqrt(1-σ²) dσ
 #      = s³ · Σ_k 16 c_k x^k / (2k + 3),  x = s².
-_SERIES = tuple(16.0 * c / (2 * k + 3) for k, c in enumerate(_sqrt_one_minus_coefficients(9)))
+_SERIES = tuple(16.0 * c / (2 * k + 3) for k, c in enumerate(_sqrt_one_minus_coefficients(7)))
 
 
 def _floor(x):
@@ -304,6 +309,7 @@ class KnifeGeometry:
 
 
 def _rib_fraction(knife: KnifeGeometry):
+    """Fraction w/λ of the edge on ribs (0 for a plain knife), backend-neutral."""
     pitch = knife.rib_pitch
     safe_pitch = where(pitch > 0, pitch, 1.0)
     return where(pitch > 0, knife.rib_width / safe_pitch, 0.0)
@@ -413,13 +419,34 @@ def cutting_coefficients(moisture_ratio, params: Mapping[str, float], *,
 # ---------------------------------------------------------------------------
 
 
+def _is_plain_number(value) -> bool:
+    return type(value) is float or type(value) is int
+
+
+def _positive(name: str, value) -> None:
+    """``require_positive`` with a fast path for Python numbers (scalar calls)."""
+    if _is_plain_number(value) and 0 < value < np.inf:
+        return
+    require_positive(name, value)
+
+
+def _nonnegative(name: str, value) -> None:
+    """``require_nonnegative`` with a fast path for Python numbers (scalar calls)."""
+    if _is_plain_number(value) and 0 <= value < np.inf:
+        return
+    require_nonnegative(name, value)
+
+
 def _check_axes(axis_parallel, axis_perpendicular) -> None:
-    require_positive("axis_parallel", axis_parallel)
-    require_positive("axis_perpendicular", axis_perpendicular)
+    _positive("axis_parallel", axis_parallel)
+    _positive("axis_perpendicular", axis_perpendicular)
 
 
 def _check_penetration(penetration, axis_parallel) -> None:
-    require_nonnegative("penetration", penetration)
+    _nonnegative("penetration", penetration)
+    if (_is_plain_number(penetration) and _is_plain_number(axis_parallel)
+            and penetration <= axis_parallel * (1.0 + _PENETRATION_RTOL)):
+        return
     if is_symbolic(penetration, axis_parallel):
         return
     p = np.asarray(penetration, dtype=float)
@@ -432,6 +459,8 @@ def _check_penetration(penetration, axis_parallel) -> None:
 
 
 def _check_smoothing(cap_smoothing, knife: KnifeGeometry) -> None:
+    if (_is_plain_number(cap_smoothing) and cap_smoothing == 0):
+        return
     if is_symbolic(cap_smoothing):
         raise ValueError("cap_smoothing must be a number (a model option), not a symbol")
     if np.ndim(cap_smoothing) != 0:
@@ -453,14 +482,15 @@ def _chord(p, a_par, a_perp):
 
 def _segment_shape(x):
     """Shape factor t - sin t cos t of the segment with sin²(t/2) = x, x ∈ [0, 1/2]."""
+    s = sqrt(fmax(x, _TINY))  # guarded: finite CasADi gradient (0) at x = 0
     x_series = fmin(x, _SERIES_SWITCH)
     poly = _SERIES[-1]
     for c in _SERIES[-2::-1]:
         poly = poly * x_series + c
-    series = fmax(x_series, 0.0) ** 1.5 * poly
+    series = x_series * fmin(s, _SQRT_SWITCH) * poly
     x_exact = fmax(x, _SERIES_SWITCH)
-    s = sqrt(x_exact)
-    exact = 2.0 * arcsin(s) - 2.0 * s * sqrt(1.0 - x_exact) * (1.0 - 2.0 * x_exact)
+    s_exact = fmax(s, _SQRT_SWITCH)
+    exact = 2.0 * arcsin(s_exact) - 2.0 * s_exact * sqrt(1.0 - x_exact) * (1.0 - 2.0 * x_exact)
     return where(x < _SERIES_SWITCH, series, exact)
 
 
@@ -513,6 +543,37 @@ def _force(p, a_par, a_perp, knife, coeff, rib_offset, smoothing):
     return (coeff.k_x * _area_x(p, a_par, a_perp)
             + coeff.k_z * _area_z(p, a_par, a_perp, knife, rib_offset, smoothing, L)
             + coeff.k_edge * L)
+
+
+#: Elements per block when a large numpy evaluation is split to stay in cache.
+_CHUNK = 16384
+
+
+def _blocked(kernel, knife, coefficients, *arrays):
+    """Evaluate ``kernel(*arrays)`` on numpy inputs block by block (same formula).
+
+    Large arrays are broadcast, flattened and evaluated in blocks of ``_CHUNK`` so the
+    many temporaries of the closed forms stay in cache (2-3x faster for 1e6 points).
+    Symbolic inputs, small inputs, or knives/coefficients holding arrays are evaluated
+    in one call.
+    """
+    present = [a for a in arrays if a is not None]
+    if is_symbolic(*present) or max(np.size(a) for a in present) <= 2 * _CHUNK:
+        return kernel(*arrays)
+    scalars = [] if knife is None else [getattr(knife, f.name) for f in fields(knife)]
+    if coefficients is not None:
+        scalars += [coefficients.k_x, coefficients.k_z, coefficients.k_edge]
+    if is_symbolic(*scalars) or any(np.ndim(v) for v in scalars):
+        return kernel(*arrays)
+    shape = np.broadcast_shapes(*(np.shape(a) for a in present))
+    size = int(np.prod(shape))
+    flat = [None if a is None else np.broadcast_to(np.asarray(a, dtype=float), shape).ravel()
+            for a in arrays]
+    out = np.empty(size)
+    for start in range(0, size, _CHUNK):
+        block = slice(start, start + _CHUNK)
+        out[block] = kernel(*(None if a is None else a[block] for a in flat))
+    return out.reshape(shape)
 
 
 # ---------------------------------------------------------------------------
@@ -584,7 +645,8 @@ def cut_area_x(penetration, axis_parallel, axis_perpendicular):
     """
     _check_axes(axis_parallel, axis_perpendicular)
     _check_penetration(penetration, axis_parallel)
-    return _area_x(penetration, axis_parallel, axis_perpendicular)
+    return _blocked(lambda p, a, b: _area_x(p, a, b), None, None, penetration,
+                    axis_parallel, axis_perpendicular)
 
 
 def blade_thickness(distance, knife: KnifeGeometry, *, on_rib: bool = False,
@@ -675,8 +737,8 @@ def cut_area_z(penetration, axis_parallel, axis_perpendicular, knife: KnifeGeome
     _check_axes(axis_parallel, axis_perpendicular)
     _check_penetration(penetration, axis_parallel)
     _check_smoothing(cap_smoothing, knife)
-    return _area_z(penetration, axis_parallel, axis_perpendicular, knife, rib_offset,
-                   cap_smoothing)
+    return _blocked(lambda p, a, b, o: _area_z(p, a, b, knife, o, cap_smoothing), knife, None,
+                    penetration, axis_parallel, axis_perpendicular, rib_offset)
 
 
 def cutting_force(penetration, axis_parallel, axis_perpendicular, knife: KnifeGeometry,
@@ -709,8 +771,9 @@ def cutting_force(penetration, axis_parallel, axis_perpendicular, knife: KnifeGe
     _check_axes(axis_parallel, axis_perpendicular)
     _check_penetration(penetration, axis_parallel)
     _check_smoothing(cap_smoothing, knife)
-    return _force(penetration, axis_parallel, axis_perpendicular, knife, coefficients,
-                  rib_offset, cap_smoothing)
+    return _blocked(lambda p, a, b, o: _force(p, a, b, knife, coefficients, o, cap_smoothing),
+                    knife, coefficients, penetration, axis_parallel, axis_perpendicular,
+                    rib_offset)
 
 
 # ---------------------------------------------------------------------------

@@ -103,7 +103,7 @@ def test_segment_area_against_textbook_formula_and_quadrature(a_par, a_perp):
 
 def test_series_branch_joins_closed_form_continuously():
     a_par, a_perp = 0.05, 0.04
-    switch = 0.01 * a_par  # _SERIES_SWITCH in x = q / Φ//
+    switch = 1e-3 * a_par  # _SERIES_SWITCH in x = q / Φ//
     below = float(cut_area_x(switch * (1 - 1e-12), a_par, a_perp))
     above = float(cut_area_x(switch * (1 + 1e-12), a_par, a_perp))
     # the true change over 2e-12 relative of p is ~ 1.5 * 2e-12 relative of the area
@@ -241,7 +241,8 @@ def test_no_nan_at_the_ends_on_both_backends():
                                  cut_area_x(ps, a_par, a_perp)])
     for p in (0.0, a_par):
         grad, val = (float(v) for v in fn(p))
-        assert grad == 0.0 and math.isfinite(val)
+        # true slope 0; the sqrt floor (1e-300 under the root) leaves ~1e-150
+        assert abs(grad) < 1e-100 and math.isfinite(val)
 
 
 def test_vectorised_over_depth_and_branch_sizes():

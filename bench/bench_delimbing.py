@@ -1,0 +1,123 @@
+"""Speed of the delimbing law F(p) (paper Eq. 3): numpy vectorised, Python loop, CasADi.
+
+Run ``python bench/bench_delimbing.py [--quick]``; ``run(quick)`` returns the records.
+Timings are medians of repeats on one core (numpy is single-threaded here); the
+machine's load average is recorded with them because the 2 cores are shared.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+
+import casadi as ca
+import numpy as np
+
+from headopt.laws.delimbing import (
+    CuttingCoefficients,
+    KnifeGeometry,
+    branch_section_axes,
+    cut_energy,
+    cutting_force,
+)
+
+DEG = math.pi / 180
+K_TABLE2 = CuttingCoefficients(7.76e6, 182.09e6, 85.27e3)
+PLAIN = KnifeGeometry(10 * DEG, 30 * DEG, 50 * DEG, thickness=0.008, width=0.06, length=0.12)
+RIBBED = KnifeGeometry(10 * DEG, 30 * DEG, 50 * DEG, thickness=0.004, rib_pitch=0.02,
+                       rib_width=0.006, rib_thickness=0.008, width=0.06, length=0.12)
+
+
+def _median_time(fn, repeats):
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    times.sort()
+    return times[len(times) // 2]
+
+
+def _record(name, value, unit, target, meets, peer=None, **extra):
+    rec = {"name": name, "value": float(value), "unit": unit, "target": target,
+           "meets_target": meets, "peer": peer}
+    rec.update(extra)
+    return rec
+
+
+def run(quick: bool = False) -> list[dict]:
+    """Run the delimbing benchmarks; return records (name, value, unit, target, ...)."""
+    repeats = 3 if quick else 7
+    load = os.getloadavg()[0]
+    rng = np.random.default_rng(20261213)
+    n = 200_000 if quick else 1_000_000
+    d = rng.uniform(0.01, 0.12, n)
+    a_par, a_perp = branch_section_axes(d, rng.uniform(30, 90, n) * DEG)
+    p = rng.uniform(0, 1, n) * a_par
+    records = []
+
+    # 1. vectorised numpy, n branches x depths (plain and ribbed, mean rib model)
+    rates = {}
+    for label, knife in (("plain", PLAIN), ("ribbed", RIBBED)):
+        cutting_force(p[:1000], a_par[:1000], a_perp[:1000], knife, K_TABLE2)
+        t = _median_time(lambda k=knife: cutting_force(p, a_par, a_perp, k, K_TABLE2), repeats)
+        rates[label] = n / t
+        records.append(_record(f"F(p) numpy vectorised, {label} knife, {n:,} points", n / t,
+                               "evaluations/s", 1e7, n / t >= 1e7,
+                               peer="plain-Python loop (record below)", load_average=load))
+
+    # 2. plain-Python loop over scalars (same public function)
+    m = 2_000 if quick else 10_000
+    t = _median_time(lambda: [cutting_force(float(p[i]), float(a_par[i]), float(a_perp[i]),
+                                            PLAIN, K_TABLE2) for i in range(m)], 3)
+    loop_rate = m / t
+    records.append(_record("F(p) plain-Python loop over scalars, plain knife", loop_rate,
+                           "evaluations/s", None, None, peer="numpy vectorised",
+                           speedup_numpy=rates["plain"] / loop_rate, load_average=load))
+
+    # 3. CasADi: one Function of (p, a_par, a_perp), mapped over the points
+    ps, aps, aqs = ca.SX.sym("p"), ca.SX.sym("a"), ca.SX.sym("b")
+    fn = ca.Function("F", [ps, aps, aqs], [cutting_force(ps, aps, aqs, PLAIN, K_TABLE2)])
+    k = 20_000 if quick else 100_000
+    mapped = fn.map(k)
+    args = (p[:k].reshape(1, -1), a_par[:k].reshape(1, -1), a_perp[:k].reshape(1, -1))
+    ref = cutting_force(p[:k], a_par[:k], a_perp[:k], PLAIN, K_TABLE2)
+    got = np.asarray(mapped(*args)).ravel()
+    max_rel = float(np.max(np.abs(got - ref) / np.maximum(np.abs(ref), 1.0)))
+    t = _median_time(lambda: mapped(*args), repeats)
+    records.append(_record(f"F(p) CasADi Function.map, {k:,} points", k / t, "evaluations/s",
+                           None, None, peer="numpy vectorised",
+                           numpy_over_casadi=rates["plain"] / (k / t),
+                           max_relative_difference=max_rel, load_average=load))
+    t_one = _median_time(lambda: [fn(float(p[i]), float(a_par[i]), float(a_perp[i]))
+                                  for i in range(1000)], 3) / 1000
+    records.append(_record("F(p) CasADi Function, one scalar call", 1e6 * t_one, "us/call",
+                           None, None, peer="plain-Python loop",
+                           load_average=load))
+
+    # 4. closed-form cut energy over branches
+    t = _median_time(lambda: cut_energy(a_par, a_perp, RIBBED, K_TABLE2), repeats)
+    records.append(_record(f"cut energy closed form, ribbed knife, {n:,} branches", n / t,
+                           "branches/s", None, None, peer=None, load_average=load))
+    return records
+
+
+def main(argv: list[str]) -> int:
+    """Print the figures."""
+    quick = "--quick" in argv
+    for rec in run(quick):
+        extra = {k: v for k, v in rec.items()
+                 if k not in ("name", "value", "unit", "target", "meets_target", "peer")}
+        status = "" if rec["meets_target"] is None else (
+            "  [meets target]" if rec["meets_target"] else "  [BELOW target]")
+        target = "" if rec["target"] is None else f" (target {rec['target']:.3g})"
+        shown = ", ".join(f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}"
+                          for k, v in extra.items())
+        print(f"{rec['name']}: {rec['value']:.4g} {rec['unit']}{target}{status}  {shown}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
