@@ -107,6 +107,8 @@ __all__ = [
     "spike_frontal_area",
     "spike_transverse_area",
     "spike_transverse_area_slope",
+    "spike_section_areas",
+    "SECTION_NODES",
     "roller_layout",
     "roller_spike_depths",
     "roller_contact_areas",
@@ -677,7 +679,209 @@ def roller_spike_depths(reference_depth, trunk_diameter, roller: RollerGeometry)
                    roller.spike_height, 0.5 * roller.spike_diameter)
 
 
-def roller_contact_areas(reference_depth, trunk_diameter, roller: RollerGeometry):
+# ---------------------------------------------------------------------------
+# exact route for placed, tilted spikes on a curved trunk: integral of sections
+# ---------------------------------------------------------------------------
+
+#: Gauss-Legendre nodes across a spike (in u, y = R sin u) of the section route;
+#: 48 nodes: within 0.15 % of 256-segment meshes over the tested grid
+SECTION_NODES = 48
+_BIG = 1.0e3  # [m] sentinel for empty extents (far beyond any roller dimension)
+
+
+def _outer(col, row):
+    """Broadcast a per-spike column against a per-node row (numpy) -> 2-D arrays."""
+    col = np.asarray(col, dtype=float).reshape(-1, 1)
+    row = np.asarray(row, dtype=float).reshape(1, -1)
+    return col + 0.0 * row, row + 0.0 * col
+
+
+def _section_core(h0, trunk_radius, theta, y_global, u, drum_radius, R, hs, t1, t2):
+    """Frontal and transverse extents of one section of a placed spike (both backends).
+
+    The spike of row angle ``theta`` is cut at its local lateral coordinate
+    ``R·sin u`` (global lateral ``y_global``). Its section is the convex polygon
+    (local x, z) ``(-s, 0), (-s, hs - t1(R - s)), (0, hs - a_f), (x_b, hs - a_f - t2 x_b),
+    (x_b, 0)`` with ``s = R cos u`` and ``x_b = min(s, (hs - a_f)/t2)``. In the roller
+    frame a local point has height ``g = -x sin θ + (z + Rr) cos θ`` along the contact
+    normal and feed coordinate ``e = x cos θ + (z + Rr) sin θ``; the trunk at that
+    lateral position is ``g ≥ g_s`` (the cylinder is straight along the feed). The
+    embedded section is the polygon clipped by that half-plane; its extent along ``g``
+    is the frontal silhouette's height there, its extent along ``e`` the transverse one.
+    """
+    s = R * bk.cos(u)
+    inside = y_global * y_global < trunk_radius * trunk_radius
+    g_s = bk.where(inside, drum_radius + hs - h0 + trunk_radius
+                   - bk.safe_sqrt(trunk_radius * trunk_radius - y_global * y_global),
+                   drum_radius + 10.0 * hs + 0.0 * y_global)
+    sn, cs = bk.sin(theta), bk.cos(theta)
+    a_f = R * t1
+    x_b = bk.fmin(s, (hs - a_f) / t2)
+    zero = 0.0 * s
+    xs = [-s, -s, zero, x_b, x_b]
+    zs = [zero, hs - t1 * (R - s), hs - a_f + zero, hs - a_f - t2 * x_b, zero]
+    g = [-x * sn + (z + drum_radius) * cs for x, z in zip(xs, zs, strict=True)]
+    e = [x * cs + (z + drum_radius) * sn for x, z in zip(xs, zs, strict=True)]
+    g_max, g_min = g[0], g[0]
+    for gk in g[1:]:
+        g_max, g_min = bk.fmax(g_max, gk), bk.fmin(g_min, gk)
+    frontal = bk.fmax(g_max - bk.fmax(g_s, g_min), 0.0)
+    e_max = zero - _BIG
+    e_min = zero + _BIG
+    for k in range(5):
+        a, b = k, (k + 1) % 5
+        ok = g[a] >= g_s
+        e_max = bk.where(ok, bk.fmax(e_max, e[a]), e_max)
+        e_min = bk.where(ok, bk.fmin(e_min, e[a]), e_min)
+        da, db = g[a] - g_s, g[b] - g_s
+        cross = da * db < 0
+        den = bk.where(cross, g[b] - g[a], 1.0 + zero)
+        lam = bk.clip(-da / den, 0.0, 1.0)
+        ec = e[a] + lam * (e[b] - e[a])
+        e_max = bk.where(cross, bk.fmax(e_max, ec), e_max)
+        e_min = bk.where(cross, bk.fmin(e_min, ec), e_min)
+    transverse = bk.fmax(e_max - e_min, 0.0)
+    return frontal, transverse
+
+
+def _nodes():
+    u, w = np.polynomial.legendre.leggauss(SECTION_NODES)
+    return 0.5 * np.pi * u, 0.5 * np.pi * w
+
+
+def _section_sum_np(h0, trunk_radius, theta, y, drum_radius, R, hs, t1, t2):
+    u, w = _nodes()
+    TH, U = _outer(theta, u)
+    Y, W = _outer(y, w)
+    fr, tr = _section_core(h0, trunk_radius, TH, Y + R * np.sin(U), U, drum_radius, R, hs,
+                           t1, t2)
+    weight = W * R * np.cos(U)  # dy = R cos u du
+    return float(np.sum(tr * weight)), float(np.sum(fr * weight))
+
+
+_SECTION_FUNCTIONS: dict[int, Any] = {}
+
+
+def _section_function():
+    """CasADi Function of one placed spike (both areas), built once per node count."""
+    key = SECTION_NODES
+    if key not in _SECTION_FUNCTIONS:
+        names = ("h0", "rt", "th", "y", "Rr", "R", "hs", "t1", "t2")
+        x = [ca.SX.sym(n) for n in names]
+        u, w = _nodes()
+        U = ca.DM(u.reshape(1, -1))
+        W = ca.DM(w.reshape(1, -1))
+        h0, rt, th, y, Rr, R, hs, t1, t2 = x
+        one = ca.DM.ones(1, SECTION_NODES)
+        fr, tr = _section_core(h0 * one, rt * one, th * one, y * one + R * ca.sin(U), U,
+                               Rr * one, R * one, hs * one, t1 * one, t2 * one)
+        weight = W * R * ca.cos(U)
+        _SECTION_FUNCTIONS[key] = ca.Function(
+            "spike_section_areas", x, [ca.sum2(tr * weight), ca.sum2(fr * weight)], names,
+            ["transverse", "frontal"])
+    return _SECTION_FUNCTIONS[key]
+
+
+def spike_section_areas(reference_depth, trunk_diameter, drum_diameter, row_angle,
+                        lateral_offset, spike_diameter, spike_height, front_cut_angle,
+                        back_cut_angle):
+    """Exact areas of one spike placed on a roller against a cylindrical trunk.
+
+    The spike of row angle θ and lateral offset y is tilted with its row and the trunk
+    is a cylinder along the feed direction: no plane or small-tilt approximation. The
+    areas are integrals over the spike's width of the extents of its exact sections
+    (convex polygons clipped by the trunk surface at that lateral position), by
+    Gauss-Legendre quadrature in ``u`` with ``y = R sin u`` (:data:`SECTION_NODES`
+    nodes). ``A_t`` is projected on the plane normal to the contact normal (clamp
+    direction), ``A_f`` on the plane normal to the feed. Numpy or CasADi.
+
+    Parameters
+    ----------
+    reference_depth : float or casadi.SX
+        h0: depth of a tip at ``y = 0`` on the contact normal [m].
+    trunk_diameter : float or casadi.SX
+        Trunk diameter [m].
+    drum_diameter : float or casadi.SX
+        Roller drum diameter at the spike base [m].
+    row_angle : float or casadi.SX
+        Row angle θ from the contact normal [rad]; positive turns the spike's tip edge
+        (its front side, local ``x = -R``) toward the trunk.
+    lateral_offset : float or casadi.SX
+        Lateral position of the spike axis [m].
+    spike_diameter : float or casadi.SX
+        Φs [m].
+    spike_height : float or casadi.SX
+        hs [m].
+    front_cut_angle : float or casadi.SX
+        φ1 [rad].
+    back_cut_angle : float or casadi.SX
+        φ2 [rad].
+
+    Returns
+    -------
+    transverse : float or casadi.SX
+        A_t [m²].
+    frontal : float or casadi.SX
+        A_f [m²].
+    """
+    _check_spike(spike_diameter, spike_height, front_cut_angle, back_cut_angle)
+    bk.require_positive("trunk_diameter", trunk_diameter)
+    bk.require_positive("drum_diameter", drum_diameter)
+    args = (reference_depth, 0.5 * trunk_diameter, row_angle, lateral_offset,
+            0.5 * drum_diameter, 0.5 * spike_diameter, spike_height,
+            bk.tan(front_cut_angle), bk.tan(back_cut_angle))
+    if bk.is_symbolic(*args):
+        out = _section_function()(*args)
+        return out[0], out[1]
+    h0, rt, th, y, Rr, R, hs, t1, t2 = (float(a) for a in args)
+    return _section_sum_np(h0, rt, np.array([th]), np.array([y]), Rr, R, hs, t1, t2)
+
+
+def _roller_sections(reference_depth, trunk_diameter, roller: RollerGeometry):
+    theta, y = roller_layout(roller)
+    R = 0.5 * roller.spike_diameter
+    Rr = 0.5 * roller.diameter
+    hs = roller.spike_height
+    t1 = bk.tan(roller.front_cut_angle)
+    t2 = bk.tan(roller.back_cut_angle)
+    rt = 0.5 * trunk_diameter
+    args = (reference_depth, rt, Rr, R, hs, t1, t2)
+    if bk.is_symbolic(*args, theta, y):
+        # rows facing away (nominal |θ| > 90° + two row pitches) can never touch
+        ks, _ = _layout_constants(roller.rows, roller.spikes_per_row_odd,
+                                  roller.spikes_per_row_even)
+        nominal = 2.0 * np.pi * ks / roller.rows
+        near = np.cos(nominal) > np.cos(0.5 * np.pi + 4.0 * np.pi / roller.rows)
+        idx = [int(i) for i in np.nonzero(near)[0]]
+
+        def row(v):
+            if isinstance(v, (ca.SX, ca.MX, ca.DM)):
+                return ca.vertcat(*[v[i] for i in idx]).T
+            return ca.DM(np.asarray(v, dtype=float)[idx].reshape(1, -1))
+
+        fun = _section_function().map(len(idx))
+        out = fun(reference_depth, rt, row(theta), row(y), Rr, R, hs, t1, t2)
+        return ca.sum2(out[0]), ca.sum2(out[1])
+    # numeric: keep only the spikes that can reach the trunk (conservative bound: every
+    # point of a spike is within |x| <= R, z <= hs; the trunk is at least as far as at
+    # the spike's nearest lateral position)
+    theta = np.asarray(theta, dtype=float)
+    y = np.asarray(y, dtype=float)
+    ymin = np.maximum(np.abs(y) - R, 0.0)
+    lateral = np.where(ymin < rt, rt - np.sqrt(np.maximum(rt * rt - ymin * ymin, 0.0)), np.inf)
+    reach = R * np.abs(np.sin(theta)) + (hs + Rr) * np.cos(theta)
+    keep = reach >= Rr + hs - float(reference_depth) + lateral
+    if not np.any(keep):
+        return 0.0, 0.0
+    return _section_sum_np(float(reference_depth), float(rt), theta[keep], y[keep], float(Rr),
+                           float(R), float(hs), float(t1), float(t2))
+
+
+_MODELS = ("paper", "sections")
+
+
+def roller_contact_areas(reference_depth, trunk_diameter, roller: RollerGeometry, *,
+                         model: str = "paper"):
     """Summed transverse and frontal areas of all spikes in the trunk.
 
     ``ΣA_t = Σ A_t(h_i)·cos θ_i`` (projected on the clamp direction) and
@@ -685,6 +889,14 @@ def roller_contact_areas(reference_depth, trunk_diameter, roller: RollerGeometry
     Accepts a CasADi symbolic ``reference_depth`` and symbolic float fields of
     ``roller`` (e.g. for an equality constraint ``F_s = σ⊥·ΣA_t(h0)`` in an optimiser;
     keep ``0 ≤ h0 ≤ hs`` by variable bounds; beyond ``hs`` the areas saturate).
+
+    ``model="paper"`` (default) is the paper's model: each spike's closed-form areas
+    (Eq. 1-2) at the depth of its tip, times ``cos θ``; it is exact for an upright spike
+    on a plane trunk and approximates the tilt of the rows and the trunk's curvature
+    across a spike (several % on ΣA_f, up to ~25 % on ΣA_t against meshes for shallow
+    penetration on small drums). ``model="sections"`` integrates the exact sections of
+    every tilted spike against the cylindrical trunk (:func:`spike_section_areas`;
+    within 0.15 % of the mesh route), ~20-50× slower.
 
     Parameters
     ----------
@@ -694,6 +906,8 @@ def roller_contact_areas(reference_depth, trunk_diameter, roller: RollerGeometry
         Local trunk diameter [m].
     roller : RollerGeometry
         The roller.
+    model : {"paper", "sections"}
+        Contact model (see above); ``"sections"`` needs elliptical spikes (no ``stud``).
 
     Returns
     -------
@@ -708,11 +922,19 @@ def roller_contact_areas(reference_depth, trunk_diameter, roller: RollerGeometry
         Naming ``reference_depth`` if negative or beyond the spike height (the drum
         would be in the trunk), or ``trunk_diameter`` if not positive.
     """
+    if model not in _MODELS:
+        raise ValueError(f"model must be one of {_MODELS}, got {model!r}")
     bk.require_nonnegative("reference_depth", reference_depth)
     if not bk.is_symbolic(reference_depth, roller.spike_height):
         if np.any(np.asarray(reference_depth) > roller.spike_height * (1 + 1e-12)):
             raise ValueError(f"reference_depth {reference_depth!r} m is beyond spike_height "
                              f"{roller.spike_height!r} m: the roller body would be in the trunk")
+    if model == "sections":
+        if roller.stud is not None:
+            raise ValueError("model='sections' needs elliptical spikes; this roller has a "
+                             f"tabulated stud {roller.stud.name!r} (use model='paper')")
+        bk.require_positive("trunk_diameter", trunk_diameter)
+        return _roller_sections(reference_depth, trunk_diameter, roller)
     h = roller_spike_depths(reference_depth, trunk_diameter, roller)
     theta, _ = roller_layout(roller)
     c = bk.cos(theta)
@@ -729,7 +951,8 @@ def roller_contact_areas(reference_depth, trunk_diameter, roller: RollerGeometry
     return bk.sum_all(at * c), bk.sum_all(af * c)
 
 
-def spike_clamp_capacity(trunk_diameter, roller: RollerGeometry, stress_perpendicular):
+def spike_clamp_capacity(trunk_diameter, roller: RollerGeometry, stress_perpendicular, *,
+                         model: str = "paper"):
     """Largest clamp force the spikes carry before the drum touches the trunk.
 
     Parameters
@@ -740,6 +963,8 @@ def spike_clamp_capacity(trunk_diameter, roller: RollerGeometry, stress_perpendi
         The roller.
     stress_perpendicular : float
         Admissible stress σ⊥ across the fibres [Pa].
+    model : {"paper", "sections"}
+        Contact model of :func:`roller_contact_areas`.
 
     Returns
     -------
@@ -747,7 +972,7 @@ def spike_clamp_capacity(trunk_diameter, roller: RollerGeometry, stress_perpendi
         ``σ⊥·ΣA_t(h0 = hs)`` [N].
     """
     bk.require_positive("stress_perpendicular", stress_perpendicular)
-    at, _ = roller_contact_areas(roller.spike_height, trunk_diameter, roller)
+    at, _ = roller_contact_areas(roller.spike_height, trunk_diameter, roller, model=model)
     return stress_perpendicular * at
 
 
@@ -757,7 +982,8 @@ def _check_overload_mode(on_overload: str) -> None:
 
 
 def reference_depth_for_clamp(clamp_force, trunk_diameter, roller: RollerGeometry,
-                              stress_perpendicular, *, on_overload: str = "raise") -> float:
+                              stress_perpendicular, *, on_overload: str = "raise",
+                              model: str = "paper") -> float:
     """Solve the clamp equilibrium ``F_s = σ⊥·ΣA_t(h0)`` for h0 (numeric, brentq).
 
     ΣA_t is continuous and non-decreasing in h0 on ``[0, hs]``, zero at 0, so a root is
@@ -778,6 +1004,8 @@ def reference_depth_for_clamp(clamp_force, trunk_diameter, roller: RollerGeometr
     on_overload : {"raise", "saturate"}
         What to do when F_s exceeds the spikes' capacity: raise
         :class:`SpikeOverloadError`, or return ``hs`` (drum in contact carries the rest).
+    model : {"paper", "sections"}
+        Contact model of :func:`roller_contact_areas`.
 
     Returns
     -------
@@ -798,7 +1026,7 @@ def reference_depth_for_clamp(clamp_force, trunk_diameter, roller: RollerGeometr
     bk.require_positive("trunk_diameter", trunk_diameter)
     fs = float(clamp_force)
     hs = float(roller.spike_height)
-    cap = float(spike_clamp_capacity(trunk_diameter, roller, stress_perpendicular))
+    cap = float(spike_clamp_capacity(trunk_diameter, roller, stress_perpendicular, model=model))
     if fs > cap:
         if on_overload == "raise":
             raise SpikeOverloadError(
@@ -808,7 +1036,7 @@ def reference_depth_for_clamp(clamp_force, trunk_diameter, roller: RollerGeometr
         return hs
 
     def g(h0: float) -> float:
-        at, _ = roller_contact_areas(h0, trunk_diameter, roller)
+        at, _ = roller_contact_areas(h0, trunk_diameter, roller, model=model)
         return float(stress_perpendicular * at) - fs
 
     if g(hs) == 0.0:
@@ -817,7 +1045,8 @@ def reference_depth_for_clamp(clamp_force, trunk_diameter, roller: RollerGeometr
 
 
 def max_feed_force(clamp_force, trunk_diameter, roller: RollerGeometry, stress_perpendicular,
-                   stress_parallel, *, on_overload: str = "raise") -> float:
+                   stress_parallel, *, on_overload: str = "raise",
+                   model: str = "paper") -> float:
     """Maximum transmissible feed force ``F_e,max = σ//·ΣA_f(h0)`` at a clamp force.
 
     Parameters
@@ -834,6 +1063,8 @@ def max_feed_force(clamp_force, trunk_diameter, roller: RollerGeometry, stress_p
         σ// along the fibres [Pa].
     on_overload : {"raise", "saturate"}
         See :func:`reference_depth_for_clamp`.
+    model : {"paper", "sections"}
+        Contact model of :func:`roller_contact_areas`.
 
     Returns
     -------
@@ -842,14 +1073,14 @@ def max_feed_force(clamp_force, trunk_diameter, roller: RollerGeometry, stress_p
     """
     bk.require_positive("stress_parallel", stress_parallel)
     h0 = reference_depth_for_clamp(clamp_force, trunk_diameter, roller, stress_perpendicular,
-                                   on_overload=on_overload)
-    _, af = roller_contact_areas(h0, trunk_diameter, roller)
+                                   on_overload=on_overload, model=model)
+    _, af = roller_contact_areas(h0, trunk_diameter, roller, model=model)
     return float(stress_parallel * af)
 
 
 def adhesion_coefficient(clamp_force, trunk_diameter, roller: RollerGeometry,
                          stress_perpendicular, stress_parallel, *,
-                         on_overload: str = "raise") -> float:
+                         on_overload: str = "raise", model: str = "paper") -> float:
     """Equivalent adhesion coefficient ``c_adh = F_e,max / F_s`` (paper §2.3, Figs. 10-11).
 
     Parameters
@@ -866,6 +1097,8 @@ def adhesion_coefficient(clamp_force, trunk_diameter, roller: RollerGeometry,
         σ// [Pa].
     on_overload : {"raise", "saturate"}
         See :func:`reference_depth_for_clamp`.
+    model : {"paper", "sections"}
+        Contact model of :func:`roller_contact_areas`.
 
     Returns
     -------
@@ -873,7 +1106,8 @@ def adhesion_coefficient(clamp_force, trunk_diameter, roller: RollerGeometry,
         c_adh [-].
     """
     return max_feed_force(clamp_force, trunk_diameter, roller, stress_perpendicular,
-                          stress_parallel, on_overload=on_overload) / float(clamp_force)
+                          stress_parallel, on_overload=on_overload, model=model) / \
+        float(clamp_force)
 
 
 # ---------------------------------------------------------------------------

@@ -165,3 +165,44 @@ def test_spike_mesh_volume_matches_solid_definition():
     height = np.where(xx**2 + yy**2 <= R * R, np.clip(top, 0, None), 0.0)
     vol = height.sum() * (x[1] - x[0]) ** 2
     assert solid.volume() == pytest.approx(vol, rel=5e-3)  # grid of 800²: ~1e-3
+
+
+@pytest.mark.parametrize("drum_diameter, rows, phase_frac", [(0.15, 24, 0.5), (0.25, 30, 0.0),
+                                                             (0.35, 48, 1.0)])
+@pytest.mark.parametrize("trunk_diameter", [0.1, 0.25, 0.6])
+def test_section_route_matches_mesh_over_trunk_and_roller_diameters(drum_diameter, rows,
+                                                                    phase_frac,
+                                                                    trunk_diameter):
+    """Exact roller contact (tilted spikes, cylindrical trunk) against the meshes: 1 %.
+
+    Quadrature with 48 nodes per spike: measured worst 0.15 % against 256-segment meshes
+    (128-segment spikes, used here for speed, add ~4e-4).
+    """
+    worst = 0.0
+    for spike_diameter, p1, p2 in ((0.016, 25 * DEG, 65 * DEG), (0.022, 30 * DEG, 55 * DEG)):
+        r = roller(diameter=drum_diameter, rows=rows, width=0.2,
+                   phase=phase_frac * 2 * math.pi / rows, spikes_per_row_even=6,
+                   spike_diameter=spike_diameter, front_cut_angle=p1, back_cut_angle=p2)
+        for h0 in (0.003, 0.008, 0.013):
+            mt, mf = sa.mesh_roller_contact_areas(h0, trunk_diameter, r, segments=128,
+                                                  trunk_segments=1024)
+            st, sf = f.roller_contact_areas(h0, trunk_diameter, r, model="sections")
+            worst = max(worst, abs(st / mt - 1), abs(sf / mf - 1))
+    assert worst < 0.01, worst
+
+
+def test_single_placed_spike_matches_mesh_and_upright_closed_form():
+    d, hs, p1, p2 = 0.02, 0.014, 30 * DEG, 60 * DEG
+    solid = meshes.elliptical_spike_solid(d, hs, p1, p2)
+    for theta, y, dt in ((0.2, 0.03, 0.3), (-0.15, 0.0, 0.15), (0.0, 0.05, 0.4)):
+        h0 = 0.012
+        st, sf = f.spike_section_areas(h0, dt, 0.3, theta, y, d, hs, p1, p2)
+        trunk = meshes.trunk_solid(dt, 0.15 + hs - h0)
+        part = meshes.embedded_part(meshes.place_on_roller(solid, 0.15, theta, y), trunk)
+        assert st == pytest.approx(meshes.projected_area(part, "z"), rel=0.01)
+        assert sf == pytest.approx(meshes.projected_area(part, "x"), rel=0.01)
+    # upright spike on a plane trunk: the section route reproduces Eq. 1-2
+    for h in (0.002, 0.006, 0.011):
+        st, sf = f.spike_section_areas(h, 1e9, 0.3, 0.0, 0.0, d, hs, p1, p2)
+        assert st == pytest.approx(f.spike_transverse_area(h, d, hs, p1, p2), rel=2e-3)
+        assert sf == pytest.approx(f.spike_frontal_area(h, d, hs, p1, p2), rel=2e-3)

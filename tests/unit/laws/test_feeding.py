@@ -442,3 +442,62 @@ def test_cadh_paper_trend_bigger_spike_lower_cadh_on_large_trunks():
     c16 = f.adhesion_coefficient(15e3, 0.5, roller(spike_diameter=0.016), SIG_PERP, SIG_PAR)
     c22 = f.adhesion_coefficient(15e3, 0.5, roller(spike_diameter=0.022), SIG_PERP, SIG_PAR)
     assert c16 > c22 > 0
+
+
+# ---------------------------------------------------------------------------
+# the exact section route (tilted spikes, cylindrical trunk)
+# ---------------------------------------------------------------------------
+
+
+def test_sections_numpy_vs_casadi_mx_and_gradient():
+    names = ("h0", "dr", "ds", "p1", "dt")
+    x = {n: ca.MX.sym(n) for n in names}
+    r = f.RollerGeometry(diameter=x["dr"], width=0.2, rows=30, spikes_per_row_odd=5,
+                         spikes_per_row_even=6, phase=0.05, spike_diameter=x["ds"],
+                         spike_height=0.014, front_cut_angle=x["p1"], back_cut_angle=60 * DEG)
+    at, af = f.roller_contact_areas(x["h0"], x["dt"], r, model="sections")
+    xs = ca.vertcat(*x.values())
+    fun = ca.Function("s", [xs], [at, af, ca.jacobian(ca.vertcat(at, af), xs)])
+
+    def numeric(p):
+        rr = roller(diameter=p[1], width=0.2, rows=30, spikes_per_row_even=6, phase=0.05,
+                    spike_diameter=p[2], front_cut_angle=p[3])
+        return np.array(f.roller_contact_areas(p[0], p[4], rr, model="sections"))
+
+    for p in ((0.0091, 0.25, 0.020, 29 * DEG, 0.31), (0.0043, 0.17, 0.016, 26 * DEG, 0.14)):
+        out = fun(ca.DM(p))
+        ref = numeric(p)
+        assert float(out[0]) == pytest.approx(ref[0], rel=1e-12)
+        assert float(out[1]) == pytest.approx(ref[1], rel=1e-12)
+        jac = np.array(out[2])
+        for k in range(len(p)):
+            step = 1e-6 * p[k]
+            up, dn = list(p), list(p)
+            up[k] += step
+            dn[k] -= step
+            fd = (numeric(up) - numeric(dn)) / (2 * step)
+            # piecewise-linear vertex selections: away from a switch the central
+            # difference is exact to O(step²); tolerance 1e-5 relative of the scale
+            assert np.allclose(jac[:, k], fd, rtol=1e-5, atol=1e-6 * np.abs(ref).max() / p[k])
+
+
+def test_sections_clamp_solve_and_cadh():
+    r = roller()
+    for dt in (0.15, 0.4):
+        cap = f.spike_clamp_capacity(dt, r, SIG_PERP, model="sections")
+        h0 = f.reference_depth_for_clamp(0.6 * cap, dt, r, SIG_PERP, model="sections")
+        at, _ = f.roller_contact_areas(h0, dt, r, model="sections")
+        assert SIG_PERP * at == pytest.approx(0.6 * cap, rel=1e-10)
+        c = f.adhesion_coefficient(0.6 * cap, dt, r, SIG_PERP, SIG_PAR, model="sections")
+        assert np.isfinite(c) and c > 0
+    with pytest.raises(ValueError, match="model"):
+        f.roller_contact_areas(0.005, 0.3, r, model="mesh")
+
+
+def test_sections_agree_with_paper_where_the_paper_is_exact():
+    # one upright spike (other rows 90° away), plane-like trunk: both models coincide
+    r = roller(rows=4, spikes_per_row_odd=1, spikes_per_row_even=1, width=0.022)
+    for h0 in (0.002, 0.007, 0.013):
+        paper = np.array(f.roller_contact_areas(h0, 1e9, r))
+        exact = np.array(f.roller_contact_areas(h0, 1e9, r, model="sections"))
+        assert np.allclose(exact, paper, rtol=2e-3)  # quadrature over the kinks
