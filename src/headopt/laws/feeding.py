@@ -73,6 +73,19 @@ row when ``phase = 0``). Spike ``(k, i)`` penetrates ::
 Clamp equilibrium ``F_s = σ⊥·Σ A_t(h_i)·cos θ_k`` (areas projected on the clamp
 direction) fixes ``h0``; ``F_e,max = σ//·Σ A_f(h_i)·cos θ_k``; ``c_adh = F_e,max/F_s``.
 
+Two contact models (``model=`` of :func:`roller_contact_areas` and the clamp functions):
+
+* ``"paper"`` (default, and the batch route): the paper's model above, each spike's
+  closed-form areas at its tip depth times ``cos θ``. It approximates the tilt of the
+  rows against the trunk and the trunk's curvature across a spike: against meshes,
+  a few % on ΣA_f and up to ~25 % on ΣA_t for shallow penetration on small drums.
+* ``"sections"``: exact for the placed, tilted spikes against the cylindrical trunk
+  (:func:`spike_section_areas`: at each lateral position across a spike, the section is
+  a convex polygon clipped by the trunk surface line; its extents along the contact
+  normal and the feed are integrated by Gauss-Legendre quadrature). Within 0.15 % of
+  256-segment meshes; ~20-50× slower than ``"paper"``. With CasADi use MX symbols (the
+  per-spike Function stays one node; SX would expand it).
+
 Roller body contact: at ``h0 = hs`` the drum touches the trunk on the contact normal.
 The spikes alone carry at most ``σ⊥·ΣA_t(hs)`` (:func:`spike_clamp_capacity`). A larger
 clamp force either raises :class:`SpikeOverloadError` (``on_overload="raise"``, the
