@@ -189,7 +189,7 @@ def _check_outputs(outputs: Mapping[str, Any], names: Sequence[str], n: int
         out[:, j] = col
     bad = ~np.isfinite(out)
     for i in np.flatnonzero(bad.any(axis=1)).tolist():
-        which = [f"{names[j]}={out[i, j]!r}" for j in np.flatnonzero(bad[i]).tolist()]
+        which = [f"{names[j]}={float(out[i, j])!r}" for j in np.flatnonzero(bad[i]).tolist()]
         reasons[i] = "non-finite output: " + ", ".join(which)
     if declared is not None:
         for i, why in enumerate(declared):
