@@ -89,9 +89,10 @@ def simulate(head: HarvesterHead | str, trunk: Any, *, feed_speed: float,
     settings = settings or Settings(dt=dt)
     trunk_p = as_trunk(trunk)
     scene = build_scene(head, trunk_p, feed_speed=feed_speed, drive=drive, params=params,
-                        end_margin=settings.end_margin)
+                        end_margin=settings.end_margin, feed_length=settings.feed_length)
     meta = {"head": head.name, "architecture": head.architecture, "trunk": trunk_p.label,
             "trunk_length_m": trunk_p.length, "branches": len(trunk_p.branches),
+            "trunk_mass_kg": trunk_p.mass,
             "feed_speed_m_s": float(feed_speed), "fidelity": fidelity, "drive": drive,
             "dt_s": settings.dt, "sample_rate_Hz": settings.sample_rate,
             "stall_policy": None if stall_policy is None else vars(stall_policy).copy()}

@@ -27,9 +27,15 @@ import pandas as pd
 import pymunk
 from pymunk._chipmunk import lib
 
-from headopt.sim.result import EVENT_COLUMNS, Settings, SimulationResult, StallPolicy, \
-    compute_kpis, failed_result
-from headopt.sim.setup import Scene, arm_angle_for_tip_y, opening_sign, rotate_about
+from headopt.sim.result import (
+    EVENT_COLUMNS,
+    Settings,
+    SimulationResult,
+    StallPolicy,
+    compute_kpis,
+    failed_result,
+)
+from headopt.sim.setup import Scene, arm_angle_for_tip_y, opening_sign, rotate_about, static_clamp
 
 __all__ = ["run_planar", "build_space"]
 
@@ -64,11 +70,12 @@ class _Branch:
 
 class _ArmState:
     __slots__ = ("arm", "body", "parent", "tip_local", "pivot_world", "fa_local", "aa_local",
-                 "cyl_force", "cyl_len", "open_sign", "shape", "roller", "motor", "name",
-                 "side", "kind", "component", "next", "pivot_local", "s_prev", "force", "clamp", "lock_time",
-                 "locked", "lock_start", "biting", "bite_start", "slipping", "slip_start",
-                 "slip_peak", "cadh", "torque", "power", "slip_v", "angle0", "reach_hint",
-                 "lock_peak", "cyl", "omega_prev", "omega_before", "tq_sign", "armed", "tip_off")
+                 "cyl_force", "cyl_len", "open_sign", "shape", "roller", "motor", "name", "side",
+                 "kind", "component", "next", "pivot_local", "s_prev", "force", "clamp",
+                 "lock_time", "locked", "lock_start", "biting", "bite_start", "slipping",
+                 "slip_start", "slip_peak", "cadh", "torque", "power", "slip_v", "angle0",
+                 "reach_hint", "lock_peak", "pen", "traction", "slip_quiet", "cyl", "omega_prev",
+                 "omega_before", "tq_sign", "armed", "tip_off")
 
 
 class _SegmentWindow:
@@ -393,11 +400,14 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     for a in arms:
         if a.kind == "knife":
             cols[f"force_{a.name}_N"] = []
+            cols[f"penetration_{a.name}_m"] = []
         else:
             cols[f"torque_{a.name}_Nm"] = []
             cols[f"power_{a.name}_kW"] = []
             cols[f"slip_{a.name}_m_s"] = []
             cols[f"c_adh_{a.name}"] = []
+            cols[f"traction_{a.name}_N"] = []
+            cols[f"omega_{a.name}_rad_s"] = []
         cols[f"clamp_{a.name}_N"] = []
         cols[f"angle_{a.name}_rad"] = []
     for sf, _, _ in built["subframes"]:
@@ -424,6 +434,8 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     n_steps_max = int(math.ceil(max_time / dt))
     done_reason = "time limit"
     slow_speed = settings.stall_speed_fraction * V
+    n_window = max(1, int(round(settings.stall_time / t_sample)))
+    history: list[float] = [scene.start_s] * (n_window + 1)
     slip_tol = max(settings.slip_speed_fraction * V, settings.slip_speed_floor)
     kin_limit = 50.0 * (0.5 * scene.trunk.mass * (2.0 * V) ** 2 + 1e4)
     for a in rollers:
@@ -432,11 +444,12 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                                            if knives else scene.start_s)[1], a.clamp)
         a.shape.friction = a.cadh
         a.omega_prev = a.omega_before = 0.0
+        a.slip_quiet = 0.0
         a.tq_sign = 1.0
     for a in arms:
         a.armed = True
+        a.pen = 0.0
         a.tip_off = a.arm.tip[0]
-    motor_list = [(a, a.motor, a.roller) for a in rollers]
     arm_omega = {a.name: 0.0 for a in rollers}
     # per-step work goes through Chipmunk's C API directly (the pymunk wrappers cost
     # several microseconds per call); samples use the ordinary pymunk API
@@ -479,6 +492,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                 sp = a.s_prev
                 a.s_prev = s
                 ftot = 0.0
+                a.pen = 0.0
                 n_b = len(blist)
                 i = a.next
                 while i < n_b and (blist[i].severed or blist[i].start + blist[i].a_par < s - 0.05):
@@ -510,6 +524,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                         continue
                     if p > br.pmax:
                         br.pmax = p
+                    a.pen = p
                     f = br.table.force(p)
                     if p < br.pmax - _CUT_RAMP:
                         f = 0.0
@@ -574,6 +589,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
             diss += dj
             normal = jn / dt
             a.clamp = normal
+            a.traction = jt / dt
             if a.kind == "roller":
                 arm_w = a.body.angular_velocity
                 arm_omega[a.name] = arm_w
@@ -599,40 +615,45 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                     slip = 0.0
                 a.slip_v = slip
                 slipping = abs(slip) > slip_tol and abs(v_cmd) > slip_tol
-                if slipping and not a.slipping:
-                    a.slip_start, a.slip_peak = t, 0.0
                 if slipping:
+                    if not a.slipping:
+                        a.slip_start, a.slip_peak = t, 0.0
+                    a.slipping = True
+                    a.slip_quiet = 0.0
                     a.slip_peak = max(a.slip_peak, abs(slip))
-                if not slipping and a.slipping:
-                    event("slip", a.name, -1, a.slip_start, t, math.nan, math.nan,
-                          f"peak slip speed {a.slip_peak:.3f} m/s")
-                a.slipping = slipping
+                elif a.slipping:
+                    a.slip_quiet += t_sample
+                    if a.slip_quiet >= settings.slip_release_time:
+                        event("slip", a.name, -1, a.slip_start, t - a.slip_quiet, math.nan,
+                              math.nan, f"peak slip speed {a.slip_peak:.3f} m/s")
+                        a.slipping = False
                 any_slip = any_slip or slipping
-            # over-centre: moment about the pivot of the limiting contact load
-            moment = 0.0
+            # over-centre: the tangential load's moment about the pivot closes the arm
+            # and has driven its normal force well above the cylinder's own clamp
+            closing = False
             if normal > 1.0 and cx == cx:
                 piv = a.parent.local_to_world(a.pivot_local)
                 rx, ry = cx - piv.x, cy - piv.y
-                nx, ny = -rv.y * a.side, rv.x * a.side  # stem normal towards the arm
                 dirn = 1.0 if v_ax >= 0 else -1.0
                 if a.kind == "roller":
-                    tang = -a.cadh * normal * dirn
+                    tang = -a.traction * dirn
                 else:
                     tang = (mu_knife * normal + a.force) * dirn
-                fx = normal * nx + tang * rv.x
-                fy = normal * ny + tang * rv.y
-                moment = (rx * fy - ry * fx) * a.open_sign
-            closing = moment < 0.0
+                moment = (rx * tang * rv.y - ry * tang * rv.x) * a.open_sign
+                if moment < 0.0:
+                    rel = a.body.angle - a.parent.angle
+                    own = static_clamp(a.arm, rel, R if a.kind == "roller" else 0.0)
+                    closing = normal > settings.lock_factor * max(own, 1.0)
             if closing:
                 a.lock_time += t_sample
-                a.lock_peak = max(a.lock_peak, -moment)
+                a.lock_peak = max(a.lock_peak, normal)
                 if not a.locked and a.lock_time >= settings.lock_time:
                     a.locked = True
                     a.lock_start = t - a.lock_time
             else:
                 if a.locked:
                     event("locking", a.name, -1, a.lock_start, t, math.nan, math.nan,
-                          f"closing moment of the contact load up to {a.lock_peak:.0f} N*m")
+                          f"normal force up to {a.lock_peak:.0f} N driven by the feed load")
                 a.locked = False
                 a.lock_time = 0.0
                 a.lock_peak = 0.0
@@ -674,6 +695,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                 if not arm_it:
                     a.s_prev = math.nan
                     a.force = 0.0
+                    a.pen = 0.0
                 a.armed = arm_it
         if failure:
             break
@@ -701,22 +723,27 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
         for a in arms:
             if a.kind == "knife":
                 cols[f"force_{a.name}_N"].append(a.force)
+                cols[f"penetration_{a.name}_m"].append(a.pen)
             else:
                 cols[f"torque_{a.name}_Nm"].append(a.torque)
                 cols[f"power_{a.name}_kW"].append(a.power / 1e3)
                 cols[f"slip_{a.name}_m_s"].append(a.slip_v)
                 cols[f"c_adh_{a.name}"].append(a.cadh)
+                cols[f"traction_{a.name}_N"].append(a.traction)
+                cols[f"omega_{a.name}_rad_s"].append(a.omega_prev * a.side)
             cols[f"clamp_{a.name}_N"].append(a.clamp)
             cols[f"angle_{a.name}_rad"].append(a.body.angle - a.parent.angle)
         for sf, sb, _ in built["subframes"]:
             cols[f"angle_{sf.name}_rad"].append(sb.angle)
         # ---- stall and the operator policy
         engaged = [b for b in branches if b.knife is not None and not b.severed]
-        if mode == "forward" and v_cmd >= 0.99 * V and v_ax < slow_speed and engaged:
+        history.append(s_upper)
+        if mode == "forward" and v_cmd >= 0.99 * V and engaged:
             stall_timer += t_sample
         else:
             stall_timer = 0.0
-        if stall_timer >= settings.stall_time:
+        if stall_timer >= settings.stall_time and \
+                s_upper - history[-n_window - 1] < slow_speed * settings.stall_time:
             detail = ", ".join(f"branch {b.index} at p = {b.pmax * 1e3:.0f}/"
                                f"{b.a_par * 1e3:.0f} mm" for b in engaged)
             event("stall", engaged[0].knife.name, engaged[0].index, t - stall_timer, t,
@@ -748,7 +775,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                   f"peak slip speed {a.slip_peak:.3f} m/s")
         if a.locked:
             event("locking", a.name, -1, a.lock_start, t_end, math.nan, math.nan,
-                  f"closing moment of the contact load up to {a.lock_peak:.0f} N*m")
+                  f"normal force up to {a.lock_peak:.0f} N driven by the feed load")
         if a.biting:
             event("biting", a.name, -1, a.bite_start, t_end, math.nan, math.nan,
                   "stem surface ahead steeper than the clearance angle")

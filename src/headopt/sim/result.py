@@ -67,16 +67,27 @@ class Settings:
     iterations : int
         Chipmunk solver iterations per step.
     stall_speed_fraction : float
-        Stall: axial speed below this fraction of the feed speed ... [-]
+        Stall: over the last ``stall_time`` the trunk advanced less than this fraction
+        of what the feed speed would give, with a knife in a branch (net progress, so
+        a trunk chattering on a branch is stalled too) [-].
     stall_time : float
-        ... for this long, with a knife in a branch [s].
+        Window of the stall test [s].
     slip_speed_fraction : float
         Slip: roller surface speed minus trunk speed at the contact above this fraction
         of the feed speed (the required feed force exceeded c_adh × clamp force) [-].
     slip_speed_floor : float
         ... and above this absolute speed [m/s].
     lock_time : float
-        Over-centre: closing moment of the limiting contact load held this long [s].
+        Over-centre locking: the moment about the arm's pivot of the tangential load on
+        its contact (knife friction and cutting force, or roller traction) is closing,
+        and has driven the arm's normal force above ``lock_factor`` times the clamp its
+        cylinder alone gives at that pose, for this long [s].
+    lock_factor : float
+        See ``lock_time`` [-].
+    slip_release_time : float
+        A slip episode ends after this long without slip [s].
+    feed_length : float or None
+        Distance to feed [m]; None: until the upper knives pass the last branch.
     bite_contact_gap : float
         Biting is tested when a knife edge is within this gap of the stem [m].
     bite_lookahead : float
@@ -101,6 +112,9 @@ class Settings:
     slip_speed_fraction: float = 0.05
     slip_speed_floor: float = 0.05
     lock_time: float = 0.02
+    lock_factor: float = 3.0
+    slip_release_time: float = 0.02
+    feed_length: float | None = None
     bite_contact_gap: float = 0.003
     bite_lookahead: float = 0.02
     max_penetration: float = 0.03

@@ -47,6 +47,37 @@ def arm_angle_for_tip_y(arm: Arm, y_target: float) -> float | None:
     return min(cands, key=abs)
 
 
+def arm_angles_for_tip_y(arm: Arm, y_target: np.ndarray) -> np.ndarray:
+    """Vectorised :func:`arm_angle_for_tip_y` (NaN where out of reach) [rad]."""
+    dx, dy = arm.tip[0] - arm.pivot[0], arm.tip[1] - arm.pivot[1]
+    rho = math.hypot(dx, dy)
+    q = (np.asarray(y_target, dtype=float) - arm.pivot[1]) / rho
+    ok = np.abs(q) <= 1.0
+    a = np.arcsin(np.clip(q, -1.0, 1.0))
+    phi0 = math.atan2(dy, dx)
+    t1 = (a - phi0 + np.pi) % (2 * np.pi) - np.pi
+    t2 = (np.pi - a - phi0 + np.pi) % (2 * np.pi) - np.pi
+    t = np.where(np.abs(t1) <= np.abs(t2), t1, t2)
+    return np.where(ok, t, np.nan)
+
+
+def static_clamps(arm: Arm, angles: np.ndarray, roller_radius: float = 0.0) -> np.ndarray:
+    """Vectorised :func:`static_clamp` over arm rotations [N]."""
+    ang = np.asarray(angles, dtype=float)
+    c, s = np.cos(ang), np.sin(ang)
+    cyl = arm.cylinder
+    px, py = arm.pivot
+    ax, ay = cyl.arm_anchor[0] - px, cyl.arm_anchor[1] - py
+    bx, by = px + c * ax - s * ay, py + s * ax + c * ay
+    dx, dy = bx - cyl.frame_anchor[0], by - cyl.frame_anchor[1]
+    length = np.hypot(dx, dy)
+    fx, fy = cyl.force * dx / length, cyl.force * dy / length
+    m_cyl = (bx - px) * fy - (by - py) * fx
+    tx, ty = arm.tip[0] - px, arm.tip[1] - py
+    cx = c * tx - s * ty
+    return -m_cyl / (cx * arm.side)
+
+
 def opening_sign(arm: Arm) -> float:
     """+1 if a positive (counter-clockwise) rotation opens the arm, else -1."""
     dx = arm.tip[0] - arm.pivot[0]
@@ -160,7 +191,8 @@ def _roller_contact(roller, clamp0: float, d_ref: float, s_perp: float, s_par: f
 
 
 def build_scene(head: HarvesterHead, trunk: TrunkProfile, *, feed_speed: float, drive: str,
-                params: Mapping[str, float], end_margin: float) -> Scene:
+                params: Mapping[str, float], end_margin: float,
+                feed_length: float | None = None) -> Scene:
     """Resolve parts and laws for a run (shared by the planar and reduced models).
 
     Parameters
@@ -211,6 +243,8 @@ def build_scene(head: HarvesterHead, trunk: TrunkProfile, *, feed_speed: float, 
     x_roll = max(a.tip[0] for a in head.rollers)
     grip_limit = trunk.s[-1] - (x_roll - x_first) - 0.2
     end_s = min(max(last, start_s) + end_margin, grip_limit)
+    if feed_length is not None:
+        end_s = min(start_s + float(feed_length), grip_limit)
     if end_s <= start_s:
         raise ValueError(f"trunk {trunk.label!r} of length {trunk.length:.3g} m is too short "
                          f"for head {head.name!r}: nothing to feed")

@@ -1,0 +1,67 @@
+"""The paper's own check case (§4.2): straight cylinder, one perpendicular branch, ideal
+speed control. Knife force against penetration must be the cutting law, and each roller's
+torque its share of the resisting force times the effective radius plus inertia."""
+
+import numpy as np
+import pytest
+
+from headopt.laws import delimbing
+from headopt.sim import Settings, simulate
+from headopt.sim.api import _parameter_set
+from headopt.sim.contact import cutting_coefficients_from
+
+# 2 %: the issue's tolerance. The interpolated law table alone is good to ~1e-4; the
+# rest of the budget covers the contact dynamics of the rigid-body solver.
+TOL = 0.02
+
+
+@pytest.fixture(scope="module", params=["planar", "reduced"])
+def run(request, check_head, check_trunk):
+    res = simulate(check_head, check_trunk, feed_speed=0.5, drive="ideal",
+                   fidelity=request.param, settings=Settings(sample_rate=1000))
+    assert res.ok, res.failure_reason
+    return request.param, res
+
+
+def _cut_samples(res, lo=0.1, hi=0.9):
+    a_par, _ = delimbing.branch_section_axes(0.03, np.pi / 2)
+    ts = res.timeseries
+    p = ts["penetration_upper_knife_left_m"]
+    return ts[(p > lo * a_par) & (p < hi * a_par)], float(a_par)
+
+
+def test_knife_force_is_the_cutting_law(run, check_head):
+    fidelity, res = run
+    sel, a_par = _cut_samples(res, 0.02, 0.98)
+    assert len(sel) >= 20
+    knife = check_head.knife_geometry("plain_knife")
+    coeff = cutting_coefficients_from(_parameter_set("paper_reference"))
+    law = delimbing.cutting_force(sel["penetration_upper_knife_left_m"].to_numpy(), a_par,
+                                  0.03, knife, coeff)
+    np.testing.assert_allclose(sel["force_upper_knife_left_N"].to_numpy(), law, rtol=TOL)
+
+
+def test_roller_torques_carry_the_cut(run, check_head):
+    fidelity, res = run
+    assert res.kpis["slip_fraction"] == 0.0 and res.kpis["branches_uncut"] == 0
+    sel, _ = _cut_samples(res)
+    assert len(sel) >= 20
+    R = res.meta["roller_radius_m"]
+    J = check_head.drive.roller_inertia
+    dt = 1.0 / 1000
+    ts = res.timeseries
+    force = sel["force_upper_knife_left_N"].to_numpy()
+    # trunk inertia from its measured acceleration (central differences of the speed)
+    acc = np.gradient(ts["trunk_speed_m_s"].to_numpy(), dt)[sel.index]
+    mass = res.meta["trunk_mass_kg"]
+    names = ["roller_left", "roller_right"]
+    torque = {n: sel[f"torque_{n}_Nm"].to_numpy() for n in names}
+    traction = {n: sel[f"traction_{n}_N"].to_numpy() for n in names}
+    alpha = {n: np.gradient(ts[f"omega_{n}_rad_s"].to_numpy(), dt)[sel.index] for n in names}
+    total_traction = traction["roller_left"] + traction["roller_right"]
+    # the rollers together push the cut and accelerate the trunk
+    np.testing.assert_allclose(total_traction, force + mass * acc, rtol=TOL)
+    for n in names:
+        share = traction[n] / total_traction
+        expected = share * (force + mass * acc) * R + J * alpha[n]
+        np.testing.assert_allclose(torque[n], expected, rtol=TOL)
