@@ -30,14 +30,23 @@ RIBBED = KnifeGeometry(10 * DEG, 30 * DEG, 50 * DEG, thickness=0.004, rib_pitch=
                        rib_width=0.006, rib_thickness=0.008, width=0.06, length=0.12)
 
 
-def _median_time(fn, repeats):
+def _median_time(fn, repeats, clock=time.perf_counter):
     times = []
     for _ in range(repeats):
-        t = time.perf_counter()
+        t = clock()
         fn()
-        times.append(time.perf_counter() - t)
+        times.append(clock() - t)
     times.sort()
     return times[len(times) // 2]
+
+
+def _both_times(fn, repeats):
+    """Median wall time and median CPU time of this process (single-threaded numpy).
+
+    On the shared 2-core machine the wall time includes waiting for a core; the CPU
+    time is what one core spends, the figure the targets are about.
+    """
+    return _median_time(fn, repeats), _median_time(fn, repeats, time.process_time)
 
 
 def _record(name, value, unit, target, meets, peer=None, **extra):
@@ -62,20 +71,24 @@ def run(quick: bool = False) -> list[dict]:
     rates = {}
     for label, knife in (("plain", PLAIN), ("ribbed", RIBBED)):
         cutting_force(p[:1000], a_par[:1000], a_perp[:1000], knife, K_TABLE2)
-        t = _median_time(lambda k=knife: cutting_force(p, a_par, a_perp, k, K_TABLE2), repeats)
-        rates[label] = n / t
-        records.append(_record(f"F(p) numpy vectorised, {label} knife, {n:,} points", n / t,
-                               "evaluations/s", 1e7, n / t >= 1e7,
-                               peer="plain-Python loop (record below)", load_average=load))
+        wall, cpu = _both_times(lambda k=knife: cutting_force(p, a_par, a_perp, k, K_TABLE2),
+                                repeats)
+        rates[label] = n / cpu
+        records.append(_record(f"F(p) numpy vectorised, {label} knife, {n:,} points "
+                               "(CPU time of one core)", n / cpu, "evaluations/s", 1e7,
+                               n / cpu >= 1e7, peer="plain-Python loop (record below)",
+                               wall_clock_rate=n / wall, load_average=load))
 
     # 2. plain-Python loop over scalars (same public function)
     m = 2_000 if quick else 10_000
-    t = _median_time(lambda: [cutting_force(float(p[i]), float(a_par[i]), float(a_perp[i]),
-                                            PLAIN, K_TABLE2) for i in range(m)], 3)
-    loop_rate = m / t
-    records.append(_record("F(p) plain-Python loop over scalars, plain knife", loop_rate,
-                           "evaluations/s", None, None, peer="numpy vectorised",
-                           speedup_numpy=rates["plain"] / loop_rate, load_average=load))
+    wall, cpu = _both_times(lambda: [cutting_force(float(p[i]), float(a_par[i]),
+                                                   float(a_perp[i]), PLAIN, K_TABLE2)
+                                     for i in range(m)], 3)
+    loop_rate = m / cpu
+    records.append(_record("F(p) plain-Python loop over scalars, plain knife (CPU time)",
+                           loop_rate, "evaluations/s", None, None, peer="numpy vectorised",
+                           speedup_numpy=rates["plain"] / loop_rate, wall_clock_rate=m / wall,
+                           load_average=load))
 
     # 3. CasADi: one Function of (p, a_par, a_perp), mapped over the points
     ps, aps, aqs = ca.SX.sym("p"), ca.SX.sym("a"), ca.SX.sym("b")
@@ -86,21 +99,23 @@ def run(quick: bool = False) -> list[dict]:
     ref = cutting_force(p[:k], a_par[:k], a_perp[:k], PLAIN, K_TABLE2)
     got = np.asarray(mapped(*args)).ravel()
     max_rel = float(np.max(np.abs(got - ref) / np.maximum(np.abs(ref), 1.0)))
-    t = _median_time(lambda: mapped(*args), repeats)
-    records.append(_record(f"F(p) CasADi Function.map, {k:,} points", k / t, "evaluations/s",
-                           None, None, peer="numpy vectorised",
-                           numpy_over_casadi=rates["plain"] / (k / t),
-                           max_relative_difference=max_rel, load_average=load))
-    t_one = _median_time(lambda: [fn(float(p[i]), float(a_par[i]), float(a_perp[i]))
-                                  for i in range(1000)], 3) / 1000
-    records.append(_record("F(p) CasADi Function, one scalar call", 1e6 * t_one, "us/call",
-                           None, None, peer="plain-Python loop",
+    wall, cpu = _both_times(lambda: mapped(*args), repeats)
+    records.append(_record(f"F(p) CasADi Function.map, {k:,} points (CPU time)", k / cpu,
+                           "evaluations/s", None, None, peer="numpy vectorised",
+                           numpy_over_casadi=rates["plain"] / (k / cpu),
+                           max_relative_difference=max_rel, wall_clock_rate=k / wall,
                            load_average=load))
+    wall, cpu = _both_times(lambda: [fn(float(p[i]), float(a_par[i]), float(a_perp[i]))
+                                     for i in range(1000)], 3)
+    records.append(_record("F(p) CasADi Function, one scalar call (CPU time)", 1e3 * cpu,
+                           "us/call", None, None, peer="plain-Python loop",
+                           loop_us_per_call=1e6 / loop_rate, load_average=load))
 
     # 4. closed-form cut energy over branches
-    t = _median_time(lambda: cut_energy(a_par, a_perp, RIBBED, K_TABLE2), repeats)
-    records.append(_record(f"cut energy closed form, ribbed knife, {n:,} branches", n / t,
-                           "branches/s", None, None, peer=None, load_average=load))
+    wall, cpu = _both_times(lambda: cut_energy(a_par, a_perp, RIBBED, K_TABLE2), repeats)
+    records.append(_record(f"cut energy closed form, ribbed knife, {n:,} branches (CPU time)",
+                           n / cpu, "branches/s", None, None, peer=None,
+                           wall_clock_rate=n / wall, load_average=load))
     return records
 
 
