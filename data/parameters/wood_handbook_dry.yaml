@@ -42,7 +42,7 @@ parameters:
       shear_parallel: {value: 16.1 MPa, unit: Pa, citation: wh_5_3a_dry}
     white_ash:
       specific_gravity: {value: 0.60, unit: '1', citation: wh_5_3a_dry}
-      modulus_of_rupture: {value: 103 MPa, unit: Pa, citation: wh_5_3a_dry}
+      modulus_of_rupture: {value: 106 MPa, unit: Pa, citation: wh_5_3a_dry}
       modulus_of_elasticity: {value: 12.0 GPa, unit: Pa, citation: wh_5_3a_dry}
       compression_parallel: {value: 51.1 MPa, unit: Pa, citation: wh_5_3a_dry}
       compression_perpendicular: {value: 8.0 MPa, unit: Pa, citation: wh_5_3a_dry, description: proportional limit}
