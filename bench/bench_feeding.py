@@ -1,7 +1,7 @@
 """Benchmarks of the feeding laws: batch c_adh, closed form vs mesh, numpy vs loop/CasADi.
 
 Run ``python bench/bench_feeding.py [--quick]``; ``run(quick)`` returns the records.
-Timings are the median of repeats on one core (numpy is single-threaded here).
+Timings are median CPU times of repeats (one process; numpy single-threaded here).
 """
 
 from __future__ import annotations
@@ -20,13 +20,25 @@ DEG = math.pi / 180
 SIG_PERP, SIG_PAR = 22.14e6, 24.14e6
 
 
+_WALL: list[float] = []
+
+
 def _median_time(fn, repeats):
-    times = []
+    """Median CPU time of ``fn`` (this process, all threads) and its interquartile range.
+
+    CPU time, not wall time: the machine is shared, and wall time then counts the other
+    tenants' work; the median wall time of the same repeats is kept in ``_WALL[-1]``.
+    """
+    times, walls = [], []
     for _ in range(repeats):
-        t = time.perf_counter()
+        w = time.perf_counter()
+        t = time.process_time()
         fn()
-        times.append(time.perf_counter() - t)
+        times.append(time.process_time() - t)
+        walls.append(time.perf_counter() - w)
     times.sort()
+    walls.sort()
+    _WALL.append(walls[len(walls) // 2])
     q1, q3 = times[len(times) // 4], times[(3 * len(times)) // 4]
     return times[len(times) // 2], q3 - q1
 
@@ -67,7 +79,8 @@ def run(quick: bool = False) -> list[dict]:
     t_batch, spread = _median_time(
         lambda: f.adhesion_coefficient_batch(fs, dt, des, SIG_PERP, SIG_PAR), repeats)
     records.append(_record("c_adh batch, 10,000 designs (36-48 rows, 5/4-5/6 spikes)", t_batch,
-                           "s", "< 0.5", t_batch < 0.5, spread=spread, repeats=repeats))
+                           "s (CPU)", "< 0.5", t_batch < 0.5, spread=spread, repeats=repeats,
+                           peer=f"wall {_WALL[-1]:.3f} s on the shared machine"))
 
     # 2. closed form vs mesh route, one spike, both areas
     args = (0.007, 0.022, 0.014, 30 * DEG, 60 * DEG)
@@ -122,6 +135,12 @@ def run(quick: bool = False) -> list[dict]:
     t_ca, _ = _median_time(lambda: [fun(0.008) for _ in range(k)], repeats)
     t_np, _ = _median_time(lambda: [f.roller_contact_areas(0.008, 0.3, r) for _ in range(k)],
                            repeats)
+    t_sec, _ = _median_time(lambda: f.roller_contact_areas(0.008, 0.3, r, model="sections"),
+                            repeats)
+    records.append(_record("exact section route, roller areas of one design (numpy)", t_sec,
+                           "s", None, None,
+                           peer=f"paper model {t_np / k * 1e6:.0f} us: "
+                                f"{t_sec / (t_np / k):.0f}x slower"))
     records.append(_record("CasADi Function vs numpy, roller areas of one design",
                            t_np / t_ca, "x (numpy time / CasADi time)", None, None,
                            peer=f"CasADi {t_ca / k * 1e6:.1f} us, numpy {t_np / k * 1e6:.1f} us"))

@@ -1196,19 +1196,22 @@ def _batch_layout(D, W, rows, n_odd, n_even, phase, phi_s, hs, trunk_r):
     # half <= (rows - 1) // 2, so the 2*half + 1 rows kept per design are distinct
     theta = phase[:, None] + 2 * np.pi * k / rows[:, None]
     theta = theta - 2 * np.pi * np.rint(theta / (2 * np.pi))
-    nk = np.where(k % 2 == 0, n_odd[:, None], n_even[:, None]).astype(np.int64)
+    # rows whose tip point is already hs from the trunk line cannot touch (lateral >= 0)
+    rot = -_depths(0.0, 1.0, theta, 0.0, Rr[:, None], hs[:, None], 0.5 * phi_s[:, None])
+    d_r, k_r = np.nonzero(row_ok & (rot < hs[:, None]))
+    th_r = theta[d_r, k_r]
+    nk = np.where(k[d_r, k_r] % 2 == 0, n_odd[d_r], n_even[d_r]).astype(np.int64)
     S = int(max(n_odd.max(), n_even.max()))
-    i = np.arange(S)[None, None, :]
-    spike_ok = row_ok[:, :, None] & (i < nk[:, :, None])
+    i = np.arange(S)[None, :]
+    spike_ok = i < nk[:, None]
     n_max = np.maximum(n_odd, n_even)
-    pitch = (W - phi_s) / np.maximum(n_max - 1, 1)
-    y = (i - 0.5 * (nk[:, :, None] - 1)) * pitch[:, None, None]
-    clearance = -_depths(0.0, trunk_r[:, None, None], theta[:, :, None], y, Rr[:, None, None],
-                         hs[:, None, None], 0.5 * phi_s[:, None, None])
-    keep = spike_ok & (clearance < hs[:, None, None])
-    idx = np.nonzero(keep)
-    design = idx[0]
-    return design, clearance[idx], np.cos(theta)[idx[0], idx[1]], n
+    pitch = ((W - phi_s) / np.maximum(n_max - 1, 1))[d_r]
+    y = (i - 0.5 * (nk[:, None] - 1)) * pitch[:, None]
+    clearance = -_depths(0.0, trunk_r[d_r][:, None], th_r[:, None], y, Rr[d_r][:, None],
+                         hs[d_r][:, None], 0.5 * phi_s[d_r][:, None])
+    keep = spike_ok & (clearance < hs[d_r][:, None])
+    r_idx, s_idx = np.nonzero(keep)
+    return d_r[r_idx], clearance[r_idx, s_idx], np.cos(th_r)[r_idx], n
 
 
 def adhesion_coefficient_batch(clamp_force, trunk_diameter, design, stress_perpendicular,
@@ -1306,24 +1309,35 @@ def adhesion_coefficient_batch(clamp_force, trunk_diameter, design, stress_perpe
             "use on_overload='saturate'")
     lo = np.zeros(n)
     hi = hs.copy()
-    h0 = 0.5 * hs
-    done = over.copy()
-    h0 = np.where(over, hs, h0)
+    h0 = np.where(over, hs, 0.5 * hs)
+    active = np.nonzero(~over)[0]  # designs still iterating
+    ent = np.nonzero(~over[owner])[0]  # their spikes (owner is sorted: contiguous blocks)
     for _ in range(max_iterations):
-        g, s = g_and_slope(h0)
-        conv = np.abs(g) <= tolerance * fs
-        done |= conv
-        if np.all(done):
+        if active.size == 0:
             break
+        o = owner[ent]
+        h = h0[o] - clearance[ent]
+        w = _chord_depth(h, Ro[ent], hso[ent], t1o[ent], t2o[ent])
+        at = _transverse_from_w(h, w, Ro[ent])
+        sl = _transverse_slope_np(h, Ro[ent], hso[ent], t1o[ent], t2o[ent], w)
+        g = np.bincount(o, weights=w_t[ent] * at, minlength=n)[active] - fs[active]
+        sv = np.bincount(o, weights=w_t[ent] * sl, minlength=n)[active]
+        h_a, lo_a, hi_a = h0[active], lo[active], hi[active]
+        conv = np.abs(g) <= tolerance * fs[active]
         pos = g > 0
-        hi = np.where(pos & ~done, h0, hi)
-        lo = np.where(~pos & ~done, h0, lo)
+        hi_a = np.where(pos, h_a, hi_a)
+        lo_a = np.where(pos, lo_a, h_a)
         with np.errstate(divide="ignore", invalid="ignore"):
-            step = h0 - g / s
-        ok = (s > 0) & (step > lo) & (step < hi)
-        new = np.where(ok, step, 0.5 * (lo + hi))
-        done |= (hi - lo) <= 4 * np.finfo(float).eps * hs
-        h0 = np.where(done, h0, new)
+            step = h_a - g / sv
+        ok = (sv > 0) & (step > lo_a) & (step < hi_a)
+        new = np.where(ok, step, 0.5 * (lo_a + hi_a))
+        stop = conv | ((hi_a - lo_a) <= 4 * np.finfo(float).eps * hs[active])
+        h0[active] = np.where(stop, h_a, new)
+        lo[active], hi[active] = lo_a, hi_a
+        active = active[~stop]
+        still = np.zeros(n, dtype=bool)
+        still[active] = True
+        ent = ent[still[owner[ent]]]
     h = h0[owner] - clearance
     sum_at = np.bincount(owner, weights=cos_t * _transverse_core(h, Ro, hso, t1o, t2o),
                          minlength=n)
