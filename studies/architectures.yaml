@@ -11,5 +11,5 @@ trees: {species: oak, count: 3, sweep_class: "2-4"}
 comparison:
   feed_speed: 4 m/s
   cases:
-    one_piece: {head: {set: kesla_25rh}, drive: torque_limited}
-    articulated: {head: {set: kesla_25rh_articulated}, drive: torque_limited}
+    one_piece: {head: {set: kesla25rh_like}, drive: torque_limited}
+    articulated: {head: {set: articulated}, drive: torque_limited}

@@ -6,7 +6,7 @@ description: >
   4 m/s: ideal speed control against torque-limited roller motors.
 kind: simulation
 seed: 20261213
-head: {set: kesla_25rh}
+head: {set: kesla25rh_like}
 parameters: {set: paper_reference}
 fidelity: planar
 trees: {species: oak, count: 1, sweep_class: "2-4"}
