@@ -910,10 +910,13 @@ def cut_energy(axis_parallel, axis_perpendicular, knife: KnifeGeometry,
                               fmax(knife.rib_thickness, knife.thickness), cap_smoothing)
         e_z = (1.0 - phi) * e_web + phi * e_rib
     else:
-        if is_symbolic(a_par, a_perp, rib_offset) or any(
-                is_symbolic(getattr(knife, f.name)) for f in fields(knife)):
+        knife_values = [getattr(knife, f.name) for f in fields(knife)]
+        if is_symbolic(a_par, a_perp, rib_offset, *knife_values):
             raise ValueError("cut_energy with a given rib_offset is numpy-only; use "
                              "rib_offset=None (closed form) with CasADi symbols")
+        if any(np.ndim(v) for v in knife_values):
+            raise ValueError("cut_energy with a given rib_offset takes a knife with scalar "
+                             "fields; loop over knife designs or use rib_offset=None")
         shape = np.broadcast_shapes(np.shape(a_par), np.shape(a_perp), np.shape(rib_offset))
         ap = np.broadcast_to(a_par, shape).ravel()
         aq = np.broadcast_to(a_perp, shape).ravel()

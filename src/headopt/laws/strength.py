@@ -39,7 +39,15 @@ from collections.abc import Callable
 
 import numpy as np
 
-from headopt.laws.backend import PI, fmax, is_symbolic, require_nonnegative, require_positive, where
+from headopt.laws.backend import (
+    PI,
+    fmax,
+    fmin,
+    is_symbolic,
+    require_nonnegative,
+    require_positive,
+    where,
+)
 from headopt.laws.delimbing import KnifeGeometry
 
 __all__ = [
@@ -161,17 +169,26 @@ def spike_root_bending_stress(force, spike_diameter, lever_arm):
     return force * lever_arm / spike_section_modulus(spike_diameter)
 
 
-_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(16)
+def _gauss_legendre(nodes: int):
+    x, w = np.polynomial.legendre.leggauss(nodes)
+    return [float(v) for v in 0.5 * (1.0 + x)], [float(v) for v in 0.5 * w]
 
 
-def frontal_area_lever_arm(depth, spike_height, frontal_area: Callable, nodes: int = 16):
+def frontal_area_lever_arm(depth, spike_height, frontal_area: Callable, nodes: int = 16,
+                           breakpoint=None):
     """Distance from the spike root to the centroid of the embedded frontal area.
 
     With ``A_f(y)`` the frontal area of the part within ``y`` of the tip, the strip at
     ``y`` has width ``dA_f/dy``; its centroid lies ``ȳ = h - ∫_0^h A_f dy / A_f(h)``
     below the tip (integration by parts), so the arm from the root is
-    ``spike_height - h + ∫_0^h A_f(y) dy / A_f(h)``. The integral is Gauss-Legendre with
-    ``nodes`` points (exact for polynomial A_f of degree < 2·nodes).
+    ``spike_height - h + ∫_0^h A_f(y) dy / A_f(h)``.
+
+    The integral is Gauss-Legendre with ``nodes`` points after the substitution
+    ``y = y1·u²`` on ``[0, y1]`` (which makes a tip area growing like ``y^(k/2)`` smooth,
+    e.g. an elliptical cap), and plain Gauss-Legendre on ``[y1, h]``, where
+    ``y1 = min(breakpoint, h)`` is the depth at which ``A_f`` changes form (e.g. where
+    the shank rectangle starts). Each piece is then smooth and the rule converges
+    to round-off.
 
     Parameters
     ----------
@@ -183,7 +200,9 @@ def frontal_area_lever_arm(depth, spike_height, frontal_area: Callable, nodes: i
         ``frontal_area(y) -> A_f`` [m²] for a depth y [m] (e.g. a closure over
         ``headopt.laws.feeding.spike_frontal_area``), backend-neutral.
     nodes : int
-        Gauss-Legendre points.
+        Gauss-Legendre points per piece.
+    breakpoint : array_like or casadi.SX, optional
+        Depth where ``A_f`` changes form [m]; None for a single piece.
 
     Returns
     -------
@@ -196,9 +215,13 @@ def frontal_area_lever_arm(depth, spike_height, frontal_area: Callable, nodes: i
             np.asarray(depth, dtype=float) > np.asarray(spike_height, dtype=float)):
         raise ValueError(f"depth must be <= spike_height, got depth={depth!r}, "
                          f"spike_height={spike_height!r}")
-    x, w = (_GL_NODES, _GL_WEIGHTS) if nodes == 16 else np.polynomial.legendre.leggauss(nodes)
+    u, w = _gauss_legendre(nodes)
+    y1 = depth if breakpoint is None else fmin(fmax(breakpoint, 0.0), depth)
     integral = 0.0
-    for xi, wi in zip(x, w, strict=True):
-        integral = integral + float(wi) * frontal_area(0.5 * depth * (1.0 + float(xi)))
-    integral = 0.5 * depth * integral
+    for ui, wi in zip(u, w, strict=True):
+        integral = integral + wi * frontal_area(y1 * ui * ui) * 2.0 * ui * y1
+    if breakpoint is not None:
+        rest = depth - y1
+        for ui, wi in zip(u, w, strict=True):
+            integral = integral + wi * frontal_area(y1 + rest * ui) * rest
     return spike_height - depth + integral / frontal_area(depth)

@@ -125,6 +125,32 @@ def test_lever_arm_to_frontal_area_centroid():
     assert float(f(h)) == pytest.approx(hs - 2 * h / 3, rel=1e-13)
 
 
+def test_lever_arm_of_an_elliptical_spike_against_quadrature():
+    # the feeding law's A_f (cap ~ y^1.5 near the tip, rectangle beyond a_f = R tan φ1):
+    # with the breakpoint the split rule is exact to round-off; scipy quad (1e-13) is the
+    # independent route, so 1e-12 relative
+    from scipy.integrate import quad
+
+    from headopt.laws.feeding import spike_frontal_area
+
+    hs, d, phi1 = 0.014, 0.022, 30 * DEG
+    a_f = d / 2 * math.tan(phi1)
+
+    def area(y):
+        return spike_frontal_area(y, d, hs, phi1, 60 * DEG)
+
+    for h in (0.003, 0.009, 0.014):
+        integral, _ = quad(lambda y: float(area(y)), 0, h, points=[a_f] if a_f < h else None,
+                           epsabs=0, epsrel=1e-13, limit=200)
+        ref = hs - h + integral / float(area(h))
+        got = frontal_area_lever_arm(h, hs, area, breakpoint=a_f)
+        assert got == pytest.approx(ref, rel=1e-12)
+        assert hs - h < got < hs
+    # without the breakpoint the kink costs accuracy but stays within 1e-5 (16 nodes)
+    assert frontal_area_lever_arm(0.014, hs, area) == pytest.approx(
+        frontal_area_lever_arm(0.014, hs, area, breakpoint=a_f), rel=1e-5)
+
+
 def test_numpy_casadi_and_gradients():
     x = ca.SX.sym("x", 5)  # force, web, rib, rib width, spike diameter
     k_sym = KnifeGeometry(10 * DEG, 30 * DEG, 50 * DEG, thickness=x[1], rib_pitch=0.02,
