@@ -1,0 +1,76 @@
+"""Reference head on a generated crooked oak (paper Fig. 17 setting) and the two frame
+architectures on the same trunks. The numbers are reported in docs/simulator.md; the
+assertions here are the model's qualitative claims, not tuned targets."""
+
+import numpy as np
+import pytest
+
+from headopt.sim import BranchSpec, TrunkProfile, simulate
+
+OAK_SEED = 7
+PAPER = {"peak_roller_torque_Nm": 5000.0, "peak_power_kW": 130.0, "mean_power_kW": 41.0}
+
+
+@pytest.fixture(scope="module")
+def oak():
+    from headopt.trees import generate_tree
+
+    tree = generate_tree("oak", seed=OAK_SEED, levels=2)
+    return TrunkProfile.from_planar(tree.planar(), label=f"oak seed {OAK_SEED}")
+
+
+@pytest.fixture(scope="module")
+def oak_runs(oak):
+    return {drive: simulate("kesla25rh_like", oak, feed_speed=4.0, drive=drive)
+            for drive in ("ideal", "torque_limited")}
+
+
+def test_oak_is_crooked_and_branchy(oak):
+    assert len(oak.branches) >= 20
+    assert np.ptp(oak.offset) > 0.05  # crooked: the centreline wanders > 5 cm
+
+
+def test_reference_head_on_the_crooked_oak(oak_runs):
+    ideal, limited = oak_runs["ideal"], oak_runs["torque_limited"]
+    assert ideal.ok and limited.ok
+    rows = [(k, PAPER[k], ideal.kpis[k], limited.kpis[k]) for k in PAPER]
+    print("\nKPI | paper (ideal control) | ideal | 2500 N*m limit")
+    for k, paper, a, b in rows:
+        print(f"{k} | {paper:g} | {a:.4g} | {b:.4g}")
+    # like the paper: ideal speed control asks for more than the motors can give
+    assert ideal.kpis["peak_roller_torque_Nm"] > 2500.0
+    # the limited drive never exceeds its limit (SimpleMotor's max_force)
+    assert limited.kpis["peak_roller_torque_Nm"] <= 2500.0 * (1 + 1e-12)
+    assert ideal.kpis["peak_power_kW"] >= limited.kpis["peak_power_kW"]
+    for res in (ideal, limited):
+        assert res.kpis["mean_power_kW"] > 0
+
+
+def _swept_trunk():
+    rng = np.random.default_rng(3)
+    s = np.linspace(0.0, 12.0, 241)
+    offset = 0.04 * np.sin(2 * np.pi * s / 4.0) + 0.02 * np.sin(2 * np.pi * s / 1.7 + 1.0)
+    radius = 0.2 - 0.008 * s
+    branches = [BranchSpec(float(p), float(side), float(d), float(a)) for p, side, d, a in
+                zip(np.linspace(2.5, 10.0, 24), np.tile([1.0, -1.0], 12),
+                    rng.uniform(0.015, 0.035, 24), rng.uniform(0.6, 1.4, 24), strict=True)]
+    return TrunkProfile.from_arrays(s, offset, radius, branches, density=1080.0,
+                                    label="swept test trunk")
+
+
+def test_one_piece_against_articulated_frame():
+    trunk = _swept_trunk()
+    one = simulate("kesla25rh_like", trunk, feed_speed=4.0, drive="torque_limited")
+    art = simulate("articulated", trunk, feed_speed=4.0, drive="torque_limited")
+    assert one.ok and art.ok
+    assert one.kpis["branches_uncut"] == art.kpis["branches_uncut"] == 0
+    # the articulated sub-frames swing to follow the sweep ...
+    sub = [c for c in art.timeseries.columns if c.startswith("angle_upper_knives")]
+    assert art.timeseries[sub[0]].abs().max() > 1e-3
+    assert art.energy["damper_losses_J"] > 0 and one.energy["damper_losses_J"] == 0
+    # ... so the trunk is pushed sideways less (stated difference: about -13 %) ...
+    lat_one = one.timeseries["trunk_y_m"].std()
+    lat_art = art.timeseries["trunk_y_m"].std()
+    assert lat_art < 0.95 * lat_one
+    # ... and the hinge damping costs energy: more energy per metre (about +9 %)
+    assert art.kpis["energy_per_metre_kJ_m"] > one.kpis["energy_per_metre_kJ_m"]
