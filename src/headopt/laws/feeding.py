@@ -83,8 +83,8 @@ Two contact models (``model=`` of :func:`roller_contact_areas` and the clamp fun
   (:func:`spike_section_areas`: at each lateral position across a spike, the section is
   a convex polygon clipped by the trunk surface line; its extents along the contact
   normal and the feed are integrated by Gauss-Legendre quadrature). Within 0.15 % of
-  256-segment meshes; ~20-50× slower than ``"paper"``. With CasADi use MX symbols (the
-  per-spike Function stays one node; SX would expand it).
+  256-segment meshes; ~5× slower than ``"paper"`` (numpy, one roller). With CasADi use
+  MX symbols (the per-spike Function stays one node; SX would expand it).
 
 Roller body contact: at ``h0 = hs`` the drum touches the trunk on the contact normal.
 The spikes alone carry at most ``σ⊥·ΣA_t(hs)`` (:func:`spike_clamp_capacity`). A larger
@@ -909,7 +909,7 @@ def roller_contact_areas(reference_depth, trunk_diameter, roller: RollerGeometry
     across a spike (several % on ΣA_f, up to ~25 % on ΣA_t against meshes for shallow
     penetration on small drums). ``model="sections"`` integrates the exact sections of
     every tilted spike against the cylindrical trunk (:func:`spike_section_areas`;
-    within 0.15 % of the mesh route), ~20-50× slower.
+    within 0.15 % of the mesh route), ~5× slower (numpy).
 
     Parameters
     ----------

@@ -501,3 +501,14 @@ def test_sections_agree_with_paper_where_the_paper_is_exact():
         paper = np.array(f.roller_contact_areas(h0, 1e9, r))
         exact = np.array(f.roller_contact_areas(h0, 1e9, r, model="sections"))
         assert np.allclose(exact, paper, rtol=2e-3)  # quadrature over the kinks
+
+
+@settings(max_examples=15, deadline=None)
+@given(design_st, st.floats(0.08, 0.7), st.floats(0.0, 0.95), st.floats(0.01, 0.05))
+def test_sections_areas_grow_with_depth(dd, dt, frac, dfrac):
+    r = _roller_from(dd)
+    h1 = frac * r.spike_height
+    h2 = h1 + dfrac * r.spike_height
+    a1 = np.array(f.roller_contact_areas(h1, dt, r, model="sections"))
+    a2 = np.array(f.roller_contact_areas(h2, dt, r, model="sections"))
+    assert np.all(np.isfinite(a1)) and np.all(a1 >= 0) and np.all(a2 >= a1 * (1 - 1e-12))
