@@ -27,7 +27,7 @@ of the ellipse. With ``a = Φ// / 2`` and ``b = Φ⊥ / 2``:
 Ribbed knife (the paper's design rule: lower ``A_zeq``)
 -------------------------------------------------------
 A ribbed blade is a thin web of thickness ``e`` (``KnifeGeometry.thickness``) carrying
-straight ribs that run back from the edge, across it: rib ``j`` covers the edge
+straight ribs that run back from the edge, perpendicular to it: rib ``j`` covers the edge
 coordinate ``u ∈ [jλ - w/2, jλ + w/2]`` (pitch ``λ``, width ``w``), and across a rib
 the blade is ``e_rib`` thick (``KnifeGeometry.rib_thickness >= thickness``, the total
 thickness at a rib, not the rib height). Both web and ribs are ground to the same wedge
@@ -68,8 +68,9 @@ Breakpoints and guards (both backends)
   inside ``(0, Φ//)`` with variable bounds.
 * ``A_xeq`` near the ends uses an exact power series in ``x = p/Φ//`` (``x^1.5`` times a
   polynomial to ``x^6``, remainder < 1e-20 relative) instead of ``t - sin t cos t``,
-  which would cancel; the switch at ``x = 0.001`` is continuous to round-off and the
-  CasADi gradient at ``p = 0`` is the true value 0.
+  which would cancel; the switch at ``x = 0.001`` is continuous to round-off, and a
+  floor of 1e-300 under its square root keeps the CasADi gradient at ``p = 0`` at the
+  true value 0 (to ~1e-150) instead of ``0·inf = NaN``.
 * The wedge cap ``min(d tan β, e)`` is a kink (continuous, slope jump). With
   ``cap_smoothing = w > 0`` it is replaced by the C¹ quadratic blend
   ``u - (u - e + w)^2 / (4w)`` on ``|u - e| <= w`` (below the cap by at most ``w/4``,
