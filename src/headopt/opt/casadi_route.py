@@ -41,7 +41,10 @@ IPOPT_OPTIONS: dict[str, Any] = {
     "ipopt.sb": "yes",
     "ipopt.tol": 1e-10,
     "ipopt.constr_viol_tol": 1e-9,
-    "ipopt.max_iter": 500,
+    "ipopt.max_iter": 1000,
+    # the adaptive barrier update was measured to converge on the head problem from
+    # starts where the monotone default cycles between the kinks of the spike areas
+    "ipopt.mu_strategy": "adaptive",
 }
 
 _WARM_OPTIONS = {
@@ -111,7 +114,7 @@ def get_solver(problem: DesignProblem, integers: Mapping[str, float] | None = No
                options: Mapping[str, Any] | None = None) -> CasadiSolver:
     """The cached compiled solver of a problem for fixed integer values."""
     integers = {k: float(v) for k, v in (integers or {}).items()}
-    key = _key(problem, integers) + (tuple(sorted((options or {}).items())),)
+    key = _key(problem, integers) + (repr(sorted((options or {}).items())),)
     if key not in _CACHE:
         _CACHE[key] = CasadiSolver(NLPLayout(problem, integers), options)
     return _CACHE[key]
@@ -139,7 +142,7 @@ def kkt_residuals(layout: NLPLayout, w: np.ndarray, weights: np.ndarray, lam_g: 
     -------
     KKTResiduals
     """
-    sym = layout.symbolic()
+    sym = layout.derivatives()
     grad = np.array(sym["grad_f"](w, weights)).ravel()
     jac = np.array(sym["jac_g"](w))
     g = np.array(sym["g_fun"](w)).ravel()
@@ -169,10 +172,17 @@ def finish_result(layout: NLPLayout, method: str, w: np.ndarray, solver_ok: bool
                   lam_g: np.ndarray | None, raw: dict[str, Any]) -> OptimisationResult:
     """Re-evaluate a solver's point in numpy and assemble the result."""
     problem = layout.problem
-    design, _aux = layout.unscale(np.asarray(w, dtype=float))
+    # IPOPT relaxes bounds by ~1e-8 (bound_relax_factor): clip back into the box so the
+    # numpy laws see a design inside the variable bounds
+    w = np.clip(np.asarray(w, dtype=float), 0.0, 1.0)
+    design, _aux = layout.unscale(w)
     design = {k: float(v) for k, v in design.items()}
     ordered = {name: design[name] for name in problem.variables}
-    outputs = layout.model.numeric_outputs(ordered, problem.parameters)
+    try:
+        outputs = layout.model.numeric_outputs(ordered, problem.parameters)
+    except ValueError as exc:  # the laws reject the design (e.g. spikes overloaded)
+        outputs = {name: float("nan") for name in layout.model.outputs}
+        message = f"{message}; numpy re-evaluation rejected the design: {exc}"
     mults = None
     if lam_g is not None:
         mults = {r.name: float(lam_g[i]) for i, r in enumerate(layout.rows)

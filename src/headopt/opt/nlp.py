@@ -189,9 +189,16 @@ class NLPLayout:
                 "w": w, "p": p, "g": g, "f": f,
                 "g_fun": ca.Function("g", [w], [g]),
                 "f_fun": ca.Function("f", [w, p], [f]),
-                "grad_f": ca.Function("grad_f", [w, p], [ca.gradient(f, w)]),
-                "jac_g": ca.Function("jac_g", [w], [ca.jacobian(g, w)]),
             }
+        return self._symbolic
+
+    def derivatives(self) -> dict[str, Any]:
+        """Gradient of f and Jacobian of g as CasADi functions (built on first use)."""
+        sym = self.symbolic()
+        if "grad_f" not in sym:
+            w, p, f, g = sym["w"], sym["p"], sym["f"], sym["g"]
+            sym["grad_f"] = ca.Function("grad_f", [w, p], [ca.gradient(f, w)])
+            sym["jac_g"] = ca.Function("jac_g", [w], [ca.jacobian(g, w)])
         return self._symbolic
 
 

@@ -15,6 +15,7 @@ A design problem lives in ``data/design/<name>.yaml``::
     constraints:
       volume_match: {output: volume, equal: 1 L, unit: m^3, citation: key}
       torque: {output: roller_torque, upper: 2500 N*m, unit: N*m}
+      blade: {output: blade_stress, upper: $knife.allowable_stress, unit: Pa}  # a parameter
     objectives:
       area: {output: surface_area, sense: minimize, scale: 0.05 m^2}
 
@@ -437,14 +438,25 @@ def problem_from_dict(doc: Any, where: str = "<dict>") -> DesignProblem:
         if model is not None and out in outputs and unit != outputs[out]:
             problems.append(f"{w}.unit: {unit!r} but output {out!r} is in {outputs[out]!r}")
         lo, hi = -np.inf, np.inf
+
+        def bound(key: str, node=node, w=w, unit=unit) -> float:
+            raw = node[key]
+            if isinstance(raw, str) and raw.startswith("$"):
+                name = raw[1:]
+                if name not in params:
+                    problems.append(f"{w}.{key}: " + _unknown("parameter", name, params))
+                    return float("nan")
+                return float(params[name])
+            return _quantity(raw, unit, f"{w}.{key}", problems)
+
         if "equal" in node:
             if "lower" in node or "upper" in node:
                 problems.append(f"{w}: give either 'equal' or 'lower'/'upper'")
-            lo = hi = _quantity(node["equal"], unit, f"{w}.equal", problems)
+            lo = hi = bound("equal")
         if "lower" in node:
-            lo = _quantity(node["lower"], unit, f"{w}.lower", problems)
+            lo = bound("lower")
         if "upper" in node:
-            hi = _quantity(node["upper"], unit, f"{w}.upper", problems)
+            hi = bound("upper")
         if not ("equal" in node or "lower" in node or "upper" in node):
             problems.append(f"{w}: needs 'upper', 'lower' or 'equal'")
         if lo > hi:

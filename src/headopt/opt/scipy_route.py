@@ -33,7 +33,7 @@ def _kkt_least_squares(layout: NLPLayout, w: np.ndarray, weights: np.ndarray,
                        lbg: np.ndarray, ubg: np.ndarray, tol: float = 1e-6
                        ) -> tuple[KKTResiduals, np.ndarray]:
     """KKT residuals at a point from least-squares multipliers of the active set."""
-    sym = layout.symbolic()
+    sym = layout.derivatives()
     grad = np.array(sym["grad_f"](w, weights)).ravel()
     jac = np.array(sym["jac_g"](w))
     g = np.array(sym["g_fun"](w)).ravel()
@@ -115,7 +115,7 @@ def _solve_scipy_one(problem: DesignProblem, integers: Mapping[str, float], meth
     jac_f: Callable | str | None = None
     jac_ineq = jac_eq = None
     if jac == "exact":
-        sym = layout.symbolic()
+        sym = layout.derivatives()
 
         def jac_f(w):
             return np.array(sym["grad_f"](w, weights)).ravel()

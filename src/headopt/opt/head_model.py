@@ -1,0 +1,385 @@
+"""The harvester-head design model: feed roller + spikes + delimbing knife.
+
+Every quantity is computed by the laws of :mod:`headopt.laws` (feeding, delimbing,
+strength), called here on CasADi symbols inside the NLP and on floats for the numpy
+re-evaluation: one definition, two backends.
+
+Design variables (SI)
+---------------------
+``spike_diameter`` Φs, ``spike_height`` hs, ``front_cut_angle`` φ1, ``back_cut_angle``
+φ2, ``rows`` N_r (integer), ``spikes_per_row`` n_b (integer; the staggered pattern is
+(n_b − 1)/n_b, e.g. 4/5 or 5/6), ``roller_diameter`` D_r, ``clamp_pressure`` p_c,
+``sharpness_angle`` β, ``blade_thickness`` e (web), ``rib_pitch`` λ, ``rib_width`` w,
+``rib_height`` (rib thickness e_rib = e + rib_height; 0 is a plain knife). The rib
+height, not the rib thickness, is the variable so that ``e_rib >= e`` holds by bounds.
+
+Auxiliary variables
+-------------------
+``depth_fraction`` u = h0/hs ∈ [u_min, 1] (the reference spike depth, bounded so that
+the drum never enters the trunk), closed by the clamp equilibrium
+``σ⊥·ΣA_t(h0) = F_s`` as an equality row; ``peak_j`` the peak cutting force of branch
+j, closed by epigraph rows ``F_j(p_k) <= peak_j`` over a fixed grid of penetrations
+``p_k = s_k·Φ//_j``, s_k ∈ [0.5, 0.99] (F(p) peaks beyond Φ// / 2 because A_xeq and the
+wedge thickness grow with p while L_eq is symmetric about Φ// / 2). The grid is fixed
+data, so no square root or arcsine of the cutting law ever depends on a variable.
+
+Outputs
+-------
+``adhesion_coefficient`` c_adh = F_e,max/F_s; ``max_feed_force`` F_e,max per roller;
+``traction_margin`` = n_rollers·F_e,max − mean cutting load; ``clamp_force`` F_s =
+p_c·A_piston·lever ratio; ``reference_depth`` h0 (the stud-mark depth);
+``roller_torque`` = mean cutting load / n_rollers × (D_r/2 + arm), the arm from the
+drum to the centroid of the embedded frontal area (the paper's lever arm for F_e,max);
+``spike_stress`` of the reference spike under its share σ//·A_f(h0) of the feed force;
+``blade_stress`` under the stall load (the rollers pushing with their full traction
+n_rollers·F_e,max against a branch that does not cut) times sin(ε), its component
+normal to the blade face (implantation angle ε: the feed direction lies in the plane of
+a blade with ε = 0); ``outer_diameter`` D_r + 2hs; ``row_gap`` π D_r/N_r − Φs and
+``lateral_gap`` (W − Φs)/(n_b − 1) − Φs, the clear gaps between spikes;
+``front_face_margin`` hs − (Φs/2) tan φ1; ``cut_force_mean`` the expectation over the
+branch population of each branch's peak force (Gauss-Hermite quadrature in the
+log-diameter and the insertion angle); ``cut_force_peak`` the peak force of the design
+branch (the largest branch the head must cut); ``cut_energy_mean`` the expectation of
+∫F dp.
+
+The trade-off is real: a larger roller and a harder clamp raise c_adh but also the
+roller torque and the stall load the blade must carry; a thinner web or a sharper
+wedge lowers A_zeq (the paper's rule) but weakens the blade.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from headopt.laws import backend as B
+from headopt.laws.delimbing import (
+    CuttingCoefficients,
+    KnifeGeometry,
+    branch_section_axes,
+    cut_energy,
+    cutting_force,
+)
+from headopt.laws.feeding import (
+    RollerGeometry,
+    SpikeOverloadError,
+    reference_depth_for_clamp,
+    roller_contact_areas,
+    spike_clamp_capacity,
+    spike_frontal_area,
+)
+from headopt.laws.strength import (
+    blade_bending_stress,
+    frontal_area_lever_arm,
+    spike_root_bending_stress,
+)
+from headopt.opt.models import AuxiliaryVariable, Model, ModelEvaluation
+
+__all__ = ["HarvesterHeadModel", "branch_quadrature", "PENETRATION_GRID"]
+
+#: fractions s_k of Φ// at which the peak cutting force is sought (see module doc).
+PENETRATION_GRID = np.linspace(0.5, 0.95, 28)
+#: lower bound of the depth fraction h0/hs (keeps the clamp equilibrium away from h0 = 0).
+DEPTH_FRACTION_MIN = 0.02
+#: Gauss-Legendre nodes in θ for the cut energy ∫F dp with p = (Φ///2)(1 - cos θ).
+ENERGY_NODES = 16
+#: distance kept below full embedding of the reference spike's disc [m] (see evaluate).
+EMBEDDING_MARGIN = 2.5e-4
+#: force scale of the model's residual rows [N].
+FORCE_SCALE = 1e4
+#: upper bound of a branch's peak-force variable [N] (far above any design here).
+PEAK_FORCE_MAX = 5e5
+
+
+def branch_quadrature(params: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray,
+                                                            np.ndarray]:
+    """Gauss-Hermite nodes of the branch population: diameters, insertion angles, weights.
+
+    The branch diameter is lognormal (median ``branch_diameter_median`` [m], log
+    standard deviation ``branch_diameter_log_sd`` [-]) and the insertion angle normal
+    (``branch_angle_mean``, ``branch_angle_sd`` [rad]), independent; nodes are clipped
+    to ``[branch_angle_min, π/2]``. ``branch_quadrature_nodes`` nodes per dimension.
+
+    Parameters
+    ----------
+    params : Mapping[str, float]
+        The design problem's parameters.
+
+    Returns
+    -------
+    diameters : ndarray
+        Branch diameters at the nodes [m].
+    angles : ndarray
+        Insertion angles at the nodes [rad].
+    weights : ndarray
+        Quadrature weights [-], summing to 1.
+    """
+    n = int(params["branch_quadrature_nodes"])
+    x, w = np.polynomial.hermite_e.hermegauss(n)
+    w = w / w.sum()
+    d = params["branch_diameter_median"] * np.exp(params["branch_diameter_log_sd"] * x)
+    a = np.clip(params["branch_angle_mean"] + params["branch_angle_sd"] * x,
+                params["branch_angle_min"], np.pi / 2 - 1e-6)
+    dd, aa = np.meshgrid(d, a, indexing="ij")
+    ww = np.outer(w, w)
+    return dd.ravel(), aa.ravel(), ww.ravel()
+
+
+@lru_cache(maxsize=64)
+def _branches(key: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    params = dict(key)
+    d, a, w = branch_quadrature(params)
+    d = np.append(d, params["design_branch_diameter"])
+    a = np.append(a, params["design_branch_angle"])
+    ap, aq = branch_section_axes(d, a)
+    return np.asarray(ap, dtype=float), np.asarray(aq, dtype=float), w
+
+
+_BRANCH_KEYS = ("branch_quadrature_nodes", "branch_diameter_median", "branch_diameter_log_sd",
+                "branch_angle_mean", "branch_angle_sd", "branch_angle_min",
+                "design_branch_diameter", "design_branch_angle")
+
+
+class HarvesterHeadModel(Model):
+    """Feed roller, spikes and delimbing knife of a harvester head (see module doc)."""
+
+    name = "harvester_head"
+    design_names = ("spike_diameter", "spike_height", "front_cut_angle", "back_cut_angle",
+                    "rows", "spikes_per_row", "roller_diameter", "clamp_pressure",
+                    "sharpness_angle", "blade_thickness", "rib_pitch", "rib_width",
+                    "rib_height")
+    integer_names = ("rows", "spikes_per_row")
+    parameter_names = ("trunk_diameter", "roller_width", "roller_phase", "feed_rollers",
+                       "clamp_piston_area", "clamp_lever_ratio", "stress_perpendicular",
+                       "stress_parallel", "cutting_coefficient_x", "cutting_coefficient_z",
+                       "cutting_coefficient_edge", "clearance_angle", "implantation_angle",
+                       "knife_width", "knife_length", "cap_smoothing") + _BRANCH_KEYS
+    outputs = {
+        "adhesion_coefficient": "1", "max_feed_force": "N", "traction_margin": "N",
+        "clamp_force": "N", "reference_depth": "m", "roller_torque": "N*m",
+        "spike_stress": "Pa", "blade_stress": "Pa", "outer_diameter": "m",
+        "row_gap": "m", "lateral_gap": "m", "front_face_margin": "m",
+        "cut_force_mean": "N", "cut_force_peak": "N", "cut_energy_mean": "J",
+    }
+
+    # -- pieces ---------------------------------------------------------------------------
+    @staticmethod
+    def roller(design: Mapping[str, Any], params: Mapping[str, float]) -> RollerGeometry:
+        """The roller of a design (fields may be CasADi symbols)."""
+        n = int(round(float(design["spikes_per_row"])))
+        return RollerGeometry(diameter=design["roller_diameter"], width=params["roller_width"],
+                              rows=int(round(float(design["rows"]))),
+                              spikes_per_row_odd=n - 1, spikes_per_row_even=n,
+                              phase=params["roller_phase"],
+                              spike_diameter=design["spike_diameter"],
+                              spike_height=design["spike_height"],
+                              front_cut_angle=design["front_cut_angle"],
+                              back_cut_angle=design["back_cut_angle"])
+
+    @staticmethod
+    def knife(design: Mapping[str, Any], params: Mapping[str, float]) -> KnifeGeometry:
+        """The knife of a design (fields may be CasADi symbols)."""
+        alpha = params["clearance_angle"]
+        beta = design["sharpness_angle"]
+        return KnifeGeometry(clearance_angle=alpha, sharpness_angle=beta,
+                             rake_angle=B.PI / 2 - alpha - beta,
+                             implantation_angle=params["implantation_angle"],
+                             thickness=design["blade_thickness"],
+                             rib_pitch=design["rib_pitch"], rib_width=design["rib_width"],
+                             rib_thickness=design["blade_thickness"] + design["rib_height"],
+                             width=params["knife_width"], length=params["knife_length"])
+
+    @staticmethod
+    def coefficients(params: Mapping[str, float]) -> CuttingCoefficients:
+        """Cutting coefficients of Eq. 3 from the parameters."""
+        return CuttingCoefficients.from_params(params)
+
+    @staticmethod
+    def branches(params: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Section axes (Φ//, Φ⊥) of the quadrature branches plus the design branch (last),
+        and the quadrature weights of the population branches.
+        """
+        return _branches(tuple((k, float(params[k])) for k in _BRANCH_KEYS))
+
+    @staticmethod
+    def full_embedding_depth(design: Mapping[str, Any]):
+        """Depth at which a spike's whole disc is embedded, R (tan φ1 + tan φ2) [m]."""
+        return 0.5 * design["spike_diameter"] * (B.tan(design["front_cut_angle"])
+                                                 + B.tan(design["back_cut_angle"]))
+
+    def clamp_force(self, design: Mapping[str, Any], params: Mapping[str, float]):
+        """Clamp force F_s = pressure × piston area × lever ratio [N]."""
+        return design["clamp_pressure"] * params["clamp_piston_area"] * \
+            params["clamp_lever_ratio"]
+
+    # -- model interface --------------------------------------------------------------------
+    def auxiliaries(self, design, params):  # noqa: D102 - see module docstring
+        ap, _, _ = self.branches(params)
+        aux = [AuxiliaryVariable("depth_fraction", DEPTH_FRACTION_MIN, 1.0, 0.6)]
+        aux += [AuxiliaryVariable(f"peak_{j}", 0.0, PEAK_FORCE_MAX, 3e4) for j in range(len(ap))]
+        return aux
+
+    def initial_auxiliaries(self, design, params):  # noqa: D102 - numeric start values
+        try:
+            h0 = self._depth(design, params)
+            u = float(np.clip(h0 / design["spike_height"], DEPTH_FRACTION_MIN, 1.0))
+        except ValueError:
+            u = 0.6
+        peaks = self._peaks(design, params)
+        out = {"depth_fraction": u}
+        out.update({f"peak_{j}": float(min(v, PEAK_FORCE_MAX)) for j, v in enumerate(peaks)})
+        return out
+
+    def _depth(self, design, params) -> float:
+        roller = self.roller(design, params)
+        fs = float(self.clamp_force(design, params))
+        try:
+            return reference_depth_for_clamp(fs, params["trunk_diameter"], roller,
+                                             params["stress_perpendicular"])
+        except SpikeOverloadError:
+            cap = float(spike_clamp_capacity(params["trunk_diameter"], roller,
+                                             params["stress_perpendicular"]))
+            if fs <= cap * (1.0 + 1e-9):  # at the capacity to round-off: h0 = hs
+                return float(roller.spike_height)
+            raise
+
+    def _forces(self, design, params):
+        """Cutting force on the penetration grid of every branch: list of arrays/SX."""
+        ap, aq, _ = self.branches(params)
+        knife = self.knife(design, params)
+        coeff = self.coefficients(params)
+        symbolic = B.is_symbolic(*design.values())
+        out = []
+        for j in range(len(ap)):
+            p = PENETRATION_GRID * ap[j]
+            if symbolic:
+                import casadi as ca
+
+                p = ca.DM(p)
+            out.append(cutting_force(p, float(ap[j]), float(aq[j]), knife, coeff,
+                                     cap_smoothing=params["cap_smoothing"]))
+        return out
+
+    def _energies(self, design, params) -> list:
+        """Cut energy ∫F dp of each population branch, by quadrature of the cutting law.
+
+        Gauss-Legendre in θ with p = (Φ///2)(1 - cos θ), which removes the square root
+        of L_eq at both ends.
+
+        It agrees with the closed form :func:`headopt.laws.delimbing.cut_energy` to
+        ~1e-4 relative (the integrand is C¹ with ``cap_smoothing`` > 0; the closed form
+        is reported beside it by :meth:`numeric_outputs` as
+        ``cut_energy_mean_closed_form``). The quadrature is used in the NLP because the
+        closed form's CasADi Hessian is NaN (IPOPT stops with Invalid_Number_Detected).
+        """
+        ap, aq, w = self.branches(params)
+        knife = self.knife(design, params)
+        coeff = self.coefficients(params)
+        symbolic = B.is_symbolic(*design.values())
+        x, wt = np.polynomial.legendre.leggauss(ENERGY_NODES)
+        theta = 0.5 * np.pi * (x + 1.0)
+        out = []
+        for j in range(len(w)):
+            half = 0.5 * ap[j]
+            p = half * (1.0 - np.cos(theta))
+            jac = 0.5 * np.pi * wt * half * np.sin(theta)
+            if symbolic:
+                import casadi as ca
+
+                f = cutting_force(ca.DM(p), float(ap[j]), float(aq[j]), knife, coeff,
+                                  cap_smoothing=params["cap_smoothing"])
+                out.append(ca.dot(ca.DM(jac), f))
+            else:
+                f = cutting_force(p, float(ap[j]), float(aq[j]), knife, coeff,
+                                  cap_smoothing=params["cap_smoothing"])
+                out.append(float(np.sum(jac * f)))
+        return out
+
+    def _peaks(self, design, params) -> np.ndarray:
+        return np.array([float(np.max(f)) for f in self._forces(design, params)])
+
+    def _outputs(self, design, params, h0, peaks):
+        roller = self.roller(design, params)
+        knife = self.knife(design, params)
+        ap, aq, w = self.branches(params)
+        fs = self.clamp_force(design, params)
+        n_rollers = params["feed_rollers"]
+        sum_at, sum_af = roller_contact_areas(h0, params["trunk_diameter"], roller)
+        fe = params["stress_parallel"] * sum_af
+        d_s, h_s = design["spike_diameter"], design["spike_height"]
+        phi1, phi2 = design["front_cut_angle"], design["back_cut_angle"]
+
+        def frontal(depth):
+            return spike_frontal_area(depth, d_s, h_s, phi1, phi2)
+
+        arm = frontal_area_lever_arm(h0, h_s, frontal)
+        n_pop = len(w)
+        mean_force = 0.0
+        for j in range(n_pop):
+            mean_force = mean_force + float(w[j]) * peaks[j]
+        mean_energy = 0.0
+        for j, e in enumerate(self._energies(design, params)):
+            mean_energy = mean_energy + float(w[j]) * e
+        radius = 0.5 * design["roller_diameter"] + arm
+        stall_load = n_rollers * fe
+        n_b = float(design["spikes_per_row"])
+        outputs = {
+            "adhesion_coefficient": fe / fs,
+            "max_feed_force": fe,
+            "traction_margin": n_rollers * fe - mean_force,
+            "clamp_force": fs,
+            "reference_depth": h0,
+            "roller_torque": mean_force / n_rollers * radius,
+            "spike_stress": spike_root_bending_stress(params["stress_parallel"] * frontal(h0),
+                                                      d_s, arm),
+            "blade_stress": blade_bending_stress(
+                stall_load * B.sin(params["implantation_angle"]), knife),
+            "outer_diameter": design["roller_diameter"] + 2.0 * h_s,
+            "row_gap": B.PI * design["roller_diameter"] / float(design["rows"]) - d_s,
+            "lateral_gap": (params["roller_width"] - d_s) / (n_b - 1.0) - d_s,
+            "front_face_margin": h_s - 0.5 * d_s * B.tan(phi1),
+            "cut_force_mean": mean_force,
+            "cut_force_peak": peaks[len(ap) - 1],
+            "cut_energy_mean": mean_energy,
+        }
+        return outputs, sum_at
+
+    def evaluate(self, design, aux, params):  # noqa: D102 - see module docstring
+        h0 = aux["depth_fraction"] * design["spike_height"]
+        ap, _, _ = self.branches(params)
+        peaks = [aux[f"peak_{j}"] for j in range(len(ap))]
+        outputs, sum_at = self._outputs(design, params, h0, peaks)
+        fs = outputs["clamp_force"]
+        equalities = [(params["stress_perpendicular"] * sum_at - fs) / FORCE_SCALE]
+        # uniqueness of the clamp equilibrium: ΣA_t(h0) is strictly increasing while the
+        # reference (deepest) spike's disc is not fully embedded, h0 < R (tan φ1 + tan φ2);
+        # beyond it the projected-area model gives a flat ΣA_t and h0 is undetermined.
+        inequalities = [(h0 - self.full_embedding_depth(design) + EMBEDDING_MARGIN)
+                        / EMBEDDING_MARGIN]
+        for j, f in enumerate(self._forces(design, params)):
+            rows = (f - peaks[j]) / FORCE_SCALE
+            if B.is_symbolic(rows):
+                inequalities += [rows[i] for i in range(rows.shape[0])]
+            else:
+                inequalities += list(np.ravel(rows))
+        return ModelEvaluation(outputs, equalities, inequalities)
+
+    def numeric_outputs(self, design, params):  # noqa: D102 - authoritative numpy route
+        design = {k: float(v) for k, v in design.items()}
+        h0 = self._depth(design, params)
+        peaks = self._peaks(design, params)
+        outputs, _ = self._outputs(design, params, h0, list(peaks))
+        result = {k: float(v) for k, v in outputs.items()}
+        ap, aq, w = self.branches(params)
+        n = len(w)
+        closed = cut_energy(ap[:n], aq[:n], self.knife(design, params),
+                            self.coefficients(params), cap_smoothing=params["cap_smoothing"])
+        result["cut_energy_mean_closed_form"] = float(np.sum(w * closed))
+        dense = np.linspace(0.0, 1.0, 2001)[1:-1] * ap[-1]
+        result["cut_force_peak_dense"] = float(np.max(cutting_force(
+            dense, float(ap[-1]), float(aq[-1]), self.knife(design, params),
+            self.coefficients(params), cap_smoothing=params["cap_smoothing"])))
+        return result
