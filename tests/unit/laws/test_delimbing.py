@@ -277,6 +277,28 @@ def test_mean_rib_model_is_the_average_over_offsets():
     assert np.allclose(exact.mean(axis=1), mean, rtol=1e-6)
 
 
+@pytest.mark.parametrize("offset", [0.0, 0.0037, -0.0123, 0.05])
+def test_exact_rib_integral_against_a_fine_sum_along_the_edge(offset):
+    # independent route: midpoint sum of the thickness profile T(u, p) over the chord
+    # |u - offset| <= L/2, ribs centred on multiples of λ. The sum of a step function errs
+    # by at most (number of rib edges in the chord)·h·(T_rib - T_web), h = L / n.
+    knife = ribbed_knife()
+    a_par, a_perp = branch_section_axes(0.06, 55 * DEG)
+    n = 400_000
+    for p in (0.004, 0.013, 0.03, 0.05, 0.07):
+        length = float(equivalent_edge_length(p, a_par, a_perp))
+        u = offset - length / 2 + (np.arange(n) + 0.5) / n * length
+        phase = np.mod(u + knife.rib_width / 2, knife.rib_pitch)
+        on_rib = phase < knife.rib_width
+        wedge = p * math.tan(knife.sharpness_angle)
+        t = np.where(on_rib, min(wedge, knife.rib_thickness), min(wedge, knife.thickness))
+        summed = float(np.sum(t) * length / n)
+        edges = 2 * (length / knife.rib_pitch + 2)
+        bound = edges * (length / n) * (knife.rib_thickness - knife.thickness)
+        got = float(cut_area_z(p, a_par, a_perp, knife, rib_offset=offset))
+        assert abs(got - summed) <= bound
+
+
 def test_cap_smoothing_is_c1_and_bounded():
     knife = plain_knife(0.006)
     w = 0.001
@@ -373,6 +395,22 @@ def test_cut_energy_against_scipy_quad(name, offset, smoothing, diameter, angle)
     points = _breakpoints(a_par, a_perp, knife, smoothing, offset) or None
     ref, _ = quad(force, 0.0, a_par, points=points, epsabs=0, epsrel=1e-11, limit=1000)
     assert energy == pytest.approx(ref, rel=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(diameter=st.floats(0.005, 0.15), grow=st.floats(1.01, 2.0), angle=st.floats(15.0, 90.0),
+       web=st.floats(0.001, 0.006), extra=st.floats(0.0005, 0.008),
+       frac=st.floats(0.05, 0.95))
+def test_property_cut_energy(diameter, grow, angle, web, extra, frac):
+    knife = ribbed_knife(web=web, rib=web + extra, width=frac * 0.02)
+    a1 = branch_section_axes(diameter, angle * DEG)
+    a2 = branch_section_axes(diameter * grow, angle * DEG)
+    e1 = float(cut_energy(*a1, knife, K_TABLE2))
+    e2 = float(cut_energy(*a2, knife, K_TABLE2))
+    assert 0 < e1 < e2                                      # bigger branch, more energy
+    full = float(cut_energy(*a1, knife.plain_equivalent(), K_TABLE2))
+    thin = float(cut_energy(*a1, plain_knife(web), K_TABLE2))
+    assert thin * (1 - 1e-12) <= e1 <= full * (1 + 1e-12)  # ribbed between web and full
 
 
 def test_cut_energy_closed_form_parts():
