@@ -10,7 +10,8 @@ re-implemented here, only called):
   relative error below 1e-4 against the exact route (see the tests);
 - :func:`cutting_load_model` — peak and mean cutting force and cut energy of a branch
   (``cutting_force``, ``cut_energy``; the peak by a 17-point grid refined by a parabola,
-  relative error below 1e-4 against a 4001-point search);
+  the peak by a 9-point grid and 20 golden-section steps, which find kinked peaks
+  too: never more than 1e-6 below an 8001-point search);
 - :func:`stall_model` — both, and the stall margin of the feed: the rollers' feed
   capacity (traction ``c_adh·F_s`` per roller, capped by the motor torque over the roller
   radius, the paper's torque = force × radius reasoning) against the branch's peak force.
@@ -34,7 +35,7 @@ __all__ = ["adhesion_model", "cutting_load_model", "stall_model", "simulator_mod
            "ADHESION_OUTPUTS", "CUTTING_OUTPUTS", "STALL_OUTPUTS", "SIMULATOR_OUTPUTS"]
 
 ADHESION_OUTPUTS = ("c_adh", "max_feed_force_N", "reference_depth_m", "body_contact")
-CUTTING_OUTPUTS = ("peak_force_N", "mean_force_N", "cut_energy_J")
+CUTTING_OUTPUTS = ("peak_force_N", "peak_penetration_m", "mean_force_N", "cut_energy_J")
 STALL_OUTPUTS = ("c_adh", "peak_force_N", "feed_capacity_N", "stall_margin_N", "stall")
 SIMULATOR_OUTPUTS = ("delimbing_time_s", "mean_speed_m_s", "peak_power_kW", "mean_power_kW",
                      "peak_roller_torque_Nm", "energy_per_metre_kJ_m", "stalls",
@@ -230,11 +231,13 @@ class _CuttingFunction:
     """Picklable vectorised cutting load of a branch."""
 
     def __init__(self, knife, defaults: Mapping[str, Any],
-                 moisture: Mapping[str, float] | None, peak_points: int) -> None:
+                 moisture: Mapping[str, float] | None, peak_points: int,
+                 peak_iterations: int) -> None:
         self.knife = knife
         self.defaults = dict(defaults)
         self.moisture = dict(moisture) if moisture else None
         self.peak_points = peak_points
+        self.peak_iterations = peak_iterations
 
     def coefficients(self, inputs, n):
         from headopt.laws.delimbing import CuttingCoefficients, cutting_coefficients
@@ -270,20 +273,37 @@ class _CuttingFunction:
         a_par, a_perp = branch_section_axes(inputs["branch_diameter"], inputs["insertion_angle"])
         a_par = np.asarray(a_par, dtype=float)
         a_perp = np.asarray(a_perp, dtype=float)
+        def force(fraction):
+            return np.asarray(cutting_force(fraction * a_par, a_par, a_perp, self.knife, coeff))
+
         g = self.peak_points
-        frac = np.linspace(0.0, 1.0, g)[:, None]
-        force = np.asarray(cutting_force(frac * a_par, a_par, a_perp, self.knife, coeff))
-        i = np.clip(force.argmax(axis=0), 1, g - 2)
-        cols = np.arange(n)
-        f0, f1, f2 = force[i - 1, cols], force[i, cols], force[i + 1, cols]
-        curv = f0 - 2.0 * f1 + f2
-        with np.errstate(divide="ignore", invalid="ignore"):
-            shift = np.where(curv < 0, 0.5 * (f0 - f2) / curv, 0.0)
-        x = np.clip((i + shift) / (g - 1), 0.0, 1.0)
-        refined = np.asarray(cutting_force(x * a_par, a_par, a_perp, self.knife, coeff))
-        peak = np.maximum(refined, force.max(axis=0))
+        grid = force(np.linspace(0.0, 1.0, g)[:, None])
+        i = grid.argmax(axis=0)
+        # golden-section search on the grid cell pair around the best point: F is
+        # unimodal there but may peak at a kink (wedge caps), where a parabola would not do
+        lo = np.maximum(i - 1, 0) / (g - 1)
+        hi = np.minimum(i + 1, g - 1) / (g - 1)
+        r = (np.sqrt(5.0) - 1.0) / 2.0
+        c, d = hi - r * (hi - lo), lo + r * (hi - lo)
+        fc, fd = force(c), force(d)
+        for _ in range(self.peak_iterations):
+            left = fc > fd
+            hi = np.where(left, d, hi)
+            lo = np.where(left, lo, c)
+            new_c = np.where(left, hi - r * (hi - lo), d)
+            new_d = np.where(left, c, lo + r * (hi - lo))
+            f_new = force(np.where(left, new_c, new_d))
+            fc, fd = np.where(left, f_new, fd), np.where(left, fc, f_new)
+            c, d = new_c, new_d
+        best_x = np.where(fc >= fd, c, d)
+        best_f = np.maximum(fc, fd)
+        grid_best = grid.max(axis=0)
+        use_grid = grid_best > best_f
+        peak = np.where(use_grid, grid_best, best_f)
+        x_peak = np.where(use_grid, i / (g - 1), best_x)
         energy = np.asarray(cut_energy(a_par, a_perp, self.knife, coeff), dtype=float)
-        return {"peak_force_N": peak, "mean_force_N": energy / a_par, "cut_energy_J": energy}
+        return {"peak_force_N": peak, "peak_penetration_m": x_peak * a_par,
+                "mean_force_N": energy / a_par, "cut_energy_J": energy}
 
     def __call__(self, inputs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         return self.loads(inputs)
@@ -305,7 +325,7 @@ def _knife_params(knife) -> dict[str, Any]:
 
 def cutting_load_model(knife, *, defaults: Mapping[str, float] | None = None,
                        moisture: Mapping[str, float] | None = None,
-                       peak_points: int = 17) -> VectorModel:
+                       peak_points: int = 9, peak_iterations: int = 20) -> VectorModel:
     """Cutting load of a branch (paper Eq. 3-4) as a vectorised UQ model.
 
     Inputs (sampled, or fixed in ``defaults``): ``cutting_coefficient_x`` [Pa],
@@ -325,23 +345,29 @@ def cutting_load_model(knife, *, defaults: Mapping[str, float] | None = None,
         ``fibre_saturation_moisture`` for ``headopt.laws.delimbing.cutting_coefficients``.
     peak_points : int
         Grid points over the penetration for the peak search [-] (≥ 5).
+    peak_iterations : int
+        Golden-section steps refining the peak between the grid points around the best
+        one [-] (20 shrink the bracket 1.5e4 times).
 
     Returns
     -------
     VectorModel
-        Outputs ``peak_force_N`` [N], ``mean_force_N`` (energy / Φ//) [N],
+        Outputs ``peak_force_N`` [N] (the law evaluated at ``peak_penetration_m``),
+        ``peak_penetration_m`` [m], ``mean_force_N`` (energy / Φ//) [N],
         ``cut_energy_J`` [J].
     """
     defaults = dict(defaults or {})
     _check_defaults(defaults, _CUT_NAMES, "cutting-load")
     if peak_points < 5:
         raise ValueError(f"peak_points must be >= 5, got {peak_points!r}")
-    function = _CuttingFunction(knife, defaults, moisture, int(peak_points))
+    function = _CuttingFunction(knife, defaults, moisture, int(peak_points),
+                                int(peak_iterations))
     required = tuple(k for k in _CUT_NAMES[:5] if k not in defaults)
     return VectorModel(function, CUTTING_OUTPUTS, name="headopt.uq.models.cutting_load",
                        parameters={"knife": _knife_params(knife), "defaults": defaults,
                                    "moisture": dict(moisture or {}),
-                                   "peak_points": int(peak_points)},
+                                   "peak_points": int(peak_points),
+                                   "peak_iterations": int(peak_iterations)},
                        required=required, validate=function.validate)
 
 
@@ -376,7 +402,7 @@ class _StallFunction:
 def stall_model(roller, knife, *, max_torque_per_roller: float, rollers: int = 2,
                 defaults: Mapping[str, float] | None = None,
                 moisture: Mapping[str, float] | None = None, method: str = "law",
-                peak_points: int = 17) -> VectorModel:
+                peak_points: int = 9) -> VectorModel:
     """Stall of the feed in one branch: roller feed capacity against the peak cutting load.
 
     Per roller the feed force is limited by traction, ``F_e,max = c_adh·F_s`` (the law),
