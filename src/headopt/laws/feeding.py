@@ -1177,8 +1177,12 @@ def _design_arrays(design, n_hint: int):
     return arrs
 
 
-def _batch_layout(D, W, rows, n_odd, n_even, phase, phi_s, hs, trunk_r):
-    """Flat arrays of the spikes that can touch (clearance < hs) over all designs."""
+def _batch_layout(D, W, rows, n_odd, n_even, phase, phi_s, hs, trunk_r, exact=False):
+    """Flat arrays of the spikes that can touch (clearance < hs) over all designs.
+
+    With ``exact`` the test is the conservative one of the section route (any point of
+    the tilted spike, the trunk at the spike's nearest lateral edge).
+    """
     n = D.shape[0]
     Rr = 0.5 * D
     # rows that may touch: (Rr + hs)(1 - cos θ) < hs
@@ -1198,6 +1202,9 @@ def _batch_layout(D, W, rows, n_odd, n_even, phase, phi_s, hs, trunk_r):
     theta = theta - 2 * np.pi * np.rint(theta / (2 * np.pi))
     # rows whose tip point is already hs from the trunk line cannot touch (lateral >= 0)
     rot = -_depths(0.0, 1.0, theta, 0.0, Rr[:, None], hs[:, None], 0.5 * phi_s[:, None])
+    if exact:  # highest point of the spike along the normal: R|sin θ| + (Rr + hs) cos θ
+        rot = (Rr + hs)[:, None] * (1.0 - np.cos(theta)) - 0.5 * phi_s[:, None] * \
+            np.abs(np.sin(theta))
     d_r, k_r = np.nonzero(row_ok & (rot < hs[:, None]))
     th_r = theta[d_r, k_r]
     nk = np.where(k[d_r, k_r] % 2 == 0, n_odd[d_r], n_even[d_r]).astype(np.int64)
@@ -1209,21 +1216,31 @@ def _batch_layout(D, W, rows, n_odd, n_even, phase, phi_s, hs, trunk_r):
     y = (i - 0.5 * (nk[:, None] - 1)) * pitch[:, None]
     clearance = -_depths(0.0, trunk_r[d_r][:, None], th_r[:, None], y, Rr[d_r][:, None],
                          hs[d_r][:, None], 0.5 * phi_s[d_r][:, None])
-    keep = spike_ok & (clearance < hs[d_r][:, None])
+    if exact:
+        y_in = np.maximum(np.abs(y) - 0.5 * phi_s[d_r][:, None], 0.0)
+        rt = trunk_r[d_r][:, None]
+        lateral = np.where(y_in < rt, rt - np.sqrt(np.maximum(rt * rt - y_in * y_in, 0.0)),
+                           np.inf)
+        keep = spike_ok & (rot[d_r, k_r][:, None] + lateral < hs[d_r][:, None])
+    else:
+        keep = spike_ok & (clearance < hs[d_r][:, None])
     r_idx, s_idx = np.nonzero(keep)
-    return d_r[r_idx], clearance[r_idx, s_idx], np.cos(th_r)[r_idx], n
+    return (d_r[r_idx], clearance[r_idx, s_idx], np.cos(th_r)[r_idx], n, th_r[r_idx],
+            y[r_idx, s_idx])
 
 
 def adhesion_coefficient_batch(clamp_force, trunk_diameter, design, stress_perpendicular,
                                stress_parallel, *, on_overload: str = "saturate",
-                               tolerance: float = 1e-12, max_iterations: int = 100
-                               ) -> FeedingBatch:
+                               model: str = "paper", tolerance: float = 1e-12,
+                               max_iterations: int = 100) -> FeedingBatch:
     """c_adh of many designs at once (vectorised numpy; all inputs broadcast together).
 
     Only spikes whose clearance is below the spike height (the ones that can touch for
     ``h0 ≤ hs``) are kept, flattened over all designs; the clamp equilibrium is solved
     for every design together by safeguarded Newton steps (bisection whenever a Newton
     step leaves the bracket) on ``g(h0) = σ⊥·ΣA_t(h0) − F_s`` over ``[0, hs]``.
+    ``model="sections"`` uses the exact section route instead (Illinois regula falsi;
+    every kept spike is integrated over :data:`SECTION_NODES` nodes: ~50-100× the cost).
 
     Parameters
     ----------
@@ -1244,6 +1261,8 @@ def adhesion_coefficient_batch(clamp_force, trunk_diameter, design, stress_perpe
     on_overload : {"saturate", "raise"}
         Overloaded designs get ``h0 = hs`` and ``body_contact = True`` (default), or
         raise :class:`SpikeOverloadError` listing how many and the first index.
+    model : {"paper", "sections"}
+        Contact model of :func:`roller_contact_areas`.
     tolerance : float
         Relative tolerance on the clamp equilibrium [-].
     max_iterations : int
@@ -1255,6 +1274,8 @@ def adhesion_coefficient_batch(clamp_force, trunk_diameter, design, stress_perpe
         Arrays of shape ``(n,)``.
     """
     _check_overload_mode(on_overload)
+    if model not in _MODELS:
+        raise ValueError(f"model must be one of {_MODELS}, got {model!r}")
     d = _design_arrays(design, 0)
     bk.require_positive("clamp_force", clamp_force)
     bk.require_positive("trunk_diameter", trunk_diameter)
@@ -1284,7 +1305,10 @@ def adhesion_coefficient_batch(clamp_force, trunk_diameter, design, stress_perpe
     hs = dd["spike_height"]
     t1 = np.tan(dd["front_cut_angle"])
     t2 = np.tan(dd["back_cut_angle"])
-    owner, clearance, cos_t, n = _batch_layout(
+    if model == "sections":
+        return _batch_sections(fs, dt, s_perp, s_par, dd, on_overload, tolerance,
+                               max_iterations)
+    owner, clearance, cos_t, n, _, _ = _batch_layout(
         dd["diameter"], dd["width"], dd["rows"], dd["spikes_per_row_odd"],
         dd["spikes_per_row_even"], dd["phase"], dd["spike_diameter"], hs, 0.5 * dt)
     Ro, hso, t1o, t2o = R[owner], hs[owner], t1[owner], t2[owner]
@@ -1354,4 +1378,94 @@ def adhesion_coefficient_batch(clamp_force, trunk_diameter, design, stress_perpe
         capacity=capacity,
         body_contact=over,
         spikes_in_contact=touching.astype(np.int64),
+    )
+
+
+def _batch_sections(fs, dt, s_perp, s_par, dd, on_overload, tolerance, max_iterations):
+    """The batch route with the exact section model (see adhesion_coefficient_batch)."""
+    R = 0.5 * dd["spike_diameter"]
+    hs = dd["spike_height"]
+    t1 = np.tan(dd["front_cut_angle"])
+    t2 = np.tan(dd["back_cut_angle"])
+    Rr = 0.5 * dd["diameter"]
+    owner, _, _, n, theta, y = _batch_layout(
+        dd["diameter"], dd["width"], dd["rows"], dd["spikes_per_row_odd"],
+        dd["spikes_per_row_even"], dd["phase"], dd["spike_diameter"], hs, 0.5 * dt,
+        exact=True)
+    u, w = _nodes()
+    U = u[None, :]
+    weight = w[None, :] * R[owner][:, None] * np.cos(U)
+    y_nodes = y[:, None] + R[owner][:, None] * np.sin(U)
+
+    def per_spike(h0, ent):
+        o = owner[ent]
+
+        def col(a):
+            return a[o][:, None]
+
+        fr, tr = _section_core(col(h0), col(0.5 * dt), theta[ent][:, None], y_nodes[ent], U,
+                               col(Rr), col(R), col(hs), col(t1), col(t2))
+        wt = weight[ent]
+        return np.sum(tr * wt, axis=1), np.sum(fr * wt, axis=1)
+
+    def sum_transverse(h0, ent):
+        at, _ = per_spike(h0, ent)
+        return np.bincount(owner[ent], weights=at, minlength=n)
+
+    every = np.arange(owner.size)
+    capacity = s_perp * sum_transverse(hs, every)
+    over = capacity < fs
+    if np.any(over) and on_overload == "raise":
+        first = int(np.argmax(over))
+        raise SpikeOverloadError(
+            f"clamp_force exceeds the spikes' capacity for {int(over.sum())} design(s) "
+            f"(first index {first}: {fs[first]:.6g} N > {capacity[first]:.6g} N); "
+            "use on_overload='saturate'")
+    # Illinois regula falsi on g(h0) = σ⊥ΣA_t(h0) - F_s, bracket [0, hs]
+    lo = np.zeros(n)
+    hi = hs.copy()
+    g_lo = -fs
+    g_hi = capacity - fs
+    h0 = hs.copy()  # overloaded designs, and F_s equal to the capacity, stay at hs
+    side = np.zeros(n)  # +1 when hi moved last, -1 when lo moved last
+    active = np.nonzero(~over & (g_hi > 0))[0]
+    still = np.zeros(n, dtype=bool)
+    still[active] = True
+    ent = np.nonzero(still[owner])[0]
+    for _ in range(max_iterations):
+        if active.size == 0:
+            break
+        a = active
+        x = hi[a] - g_hi[a] * (hi[a] - lo[a]) / (g_hi[a] - g_lo[a])
+        x = np.where((x > lo[a]) & (x < hi[a]), x, 0.5 * (lo[a] + hi[a]))
+        h0[a] = x
+        g = s_perp[a] * sum_transverse(h0, ent)[a] - fs[a]
+        pos = g > 0
+        # the end of g's sign moves to x; the other end's g is halved if it stayed twice
+        g_hi_a = np.where(pos, g, np.where(side[a] == -1, 0.5 * g_hi[a], g_hi[a]))
+        g_lo_a = np.where(pos, np.where(side[a] == 1, 0.5 * g_lo[a], g_lo[a]), g)
+        hi[a] = np.where(pos, x, hi[a])
+        lo[a] = np.where(pos, lo[a], x)
+        g_hi[a], g_lo[a] = g_hi_a, g_lo_a
+        side[a] = np.where(pos, 1.0, -1.0)
+        stop = (np.abs(g) <= tolerance * fs[a]) | \
+            ((hi[a] - lo[a]) <= 4 * np.finfo(float).eps * hs[a])
+        active = a[~stop]
+        still[:] = False
+        still[active] = True
+        ent = ent[still[owner[ent]]]
+    at, af = per_spike(h0, every)
+    sum_at = np.bincount(owner, weights=at, minlength=n)
+    sum_af = np.bincount(owner, weights=af, minlength=n)
+    fe = s_par * sum_af
+    return FeedingBatch(
+        adhesion_coefficient=fe / fs,
+        reference_depth=h0,
+        max_feed_force=fe,
+        sum_transverse_area=sum_at,
+        sum_frontal_area=sum_af,
+        capacity=capacity,
+        body_contact=over,
+        spikes_in_contact=np.bincount(owner, weights=(at > 0).astype(float),
+                                      minlength=n).astype(np.int64),
     )

@@ -3,9 +3,11 @@
 For every spike type and roller of the shipped parameter sets (``spikes``, ``rollers``)
 and a sweep of trunk diameters, the clamp equilibrium is solved at one clamp force with
 the mean admissible stresses of ``paper_reference`` and ``c_adh = F_e,max / F_s`` is
-plotted (PNG) and tabulated (CSV). Points where the clamp force exceeds what the spikes
-carry (the drum touching the trunk; ``h0 = hs``) are drawn with open markers and flagged
-in the CSV (``body_contact``).
+plotted (PNG) and tabulated (CSV), with the paper's contact model (solid lines) and the
+exact section model of tilted spikes on the curved trunk (dashed; see
+:func:`headopt.laws.feeding.roller_contact_areas`). Points where the clamp force exceeds
+what the spikes carry (the drum touching the trunk; ``h0 = hs``) are drawn with open
+markers and flagged in the CSV (``body_contact``).
 """
 
 from __future__ import annotations
@@ -37,7 +39,8 @@ def _groups(pset, names: Sequence[str], kind: str) -> dict[str, dict[str, float]
 def cadh_table(clamp_force: float = 20e3, trunk_diameters: Sequence[float] | None = None, *,
                rollers: Sequence[str] = DEFAULT_ROLLERS,
                spikes: Sequence[str] = DEFAULT_SPIKES,
-               material: str = "paper_reference") -> pd.DataFrame:
+               material: str = "paper_reference",
+               models: Sequence[str] = ("paper", "sections")) -> pd.DataFrame:
     """Tabulate c_adh for every roller × spike type × trunk diameter.
 
     Parameters
@@ -52,11 +55,13 @@ def cadh_table(clamp_force: float = 20e3, trunk_diameters: Sequence[float] | Non
         Spike names of the ``spikes`` parameter set.
     material : str
         Parameter set holding ``stress_perpendicular`` and ``stress_parallel``.
+    models : sequence of {"paper", "sections"}
+        Contact models to evaluate.
 
     Returns
     -------
     pandas.DataFrame
-        One row per point: ``roller``, ``roller_diameter_m``, ``spike_type``,
+        One row per point: ``model``, ``roller``, ``roller_diameter_m``, ``spike_type``,
         ``spike_diameter_m``, ``spike_height_m``, ``trunk_diameter_m``, ``clamp_force_N``,
         ``reference_depth_m``, ``max_feed_force_N``, ``c_adh``, ``body_contact``,
         ``spikes_in_contact``.
@@ -77,26 +82,32 @@ def cadh_table(clamp_force: float = 20e3, trunk_diameters: Sequence[float] | Non
     for rname, rgroup in _groups(roller_set, rollers, "roller").items():
         for sname, sgroup in _groups(spike_set, spikes, "spike type").items():
             roller = RollerGeometry.from_params(rgroup, sgroup)
-            res = adhesion_coefficient_batch(clamp_force, trunks, roller, s_perp, s_par,
-                                             on_overload="saturate")
-            frames.append(pd.DataFrame({
-                "roller": rname,
-                "roller_diameter_m": roller.diameter,
-                "spike_type": sname,
-                "spike_diameter_m": roller.spike_diameter,
-                "spike_height_m": roller.spike_height,
-                "trunk_diameter_m": trunks,
-                "clamp_force_N": float(clamp_force),
-                "reference_depth_m": res.reference_depth,
-                "max_feed_force_N": res.max_feed_force,
-                "c_adh": res.adhesion_coefficient,
-                "body_contact": res.body_contact,
-                "spikes_in_contact": res.spikes_in_contact,
-            }))
+            for model in models:
+                res = adhesion_coefficient_batch(clamp_force, trunks, roller, s_perp, s_par,
+                                                 on_overload="saturate", model=model)
+                frames.append(_frame(model, rname, sname, roller, trunks, clamp_force, res))
     table = pd.concat(frames, ignore_index=True)
     if not np.all(np.isfinite(table["c_adh"].to_numpy())):
         raise ValueError("c_adh map produced a non-finite value")
     return table
+
+
+def _frame(model, rname, sname, roller, trunks, clamp_force, res) -> pd.DataFrame:
+    return pd.DataFrame({
+        "model": model,
+        "roller": rname,
+        "roller_diameter_m": roller.diameter,
+        "spike_type": sname,
+        "spike_diameter_m": roller.spike_diameter,
+        "spike_height_m": roller.spike_height,
+        "trunk_diameter_m": trunks,
+        "clamp_force_N": float(clamp_force),
+        "reference_depth_m": res.reference_depth,
+        "max_feed_force_N": res.max_feed_force,
+        "c_adh": res.adhesion_coefficient,
+        "body_contact": res.body_contact,
+        "spikes_in_contact": res.spikes_in_contact,
+    })
 
 
 def _label(spike: str) -> str:
@@ -107,7 +118,8 @@ def plot_cadh_map(out_dir: str | Path, clamp_force: float = 20e3,
                   trunk_diameters: Sequence[float] | None = None, *,
                   rollers: Sequence[str] = DEFAULT_ROLLERS,
                   spikes: Sequence[str] = DEFAULT_SPIKES,
-                  material: str = "paper_reference") -> dict[str, Path]:
+                  material: str = "paper_reference",
+                  models: Sequence[str] = ("paper", "sections")) -> dict[str, Path]:
     """Write ``cadh_map.png`` and ``cadh_map.csv`` into ``out_dir``.
 
     Parameters
@@ -124,6 +136,8 @@ def plot_cadh_map(out_dir: str | Path, clamp_force: float = 20e3,
         Spike type names (one line each).
     material : str
         Parameter set of the admissible stresses.
+    models : sequence of {"paper", "sections"}
+        Contact models drawn (paper: solid lines, sections: dashed).
 
     Returns
     -------
@@ -138,41 +152,50 @@ def plot_cadh_map(out_dir: str | Path, clamp_force: float = 20e3,
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     table = cadh_table(clamp_force, trunk_diameters, rollers=rollers, spikes=spikes,
-                       material=material)
+                       material=material, models=models)
     csv = out / "cadh_map.csv"
     table.to_csv(csv, index=False, float_format="%.6g")
 
-    fig, axes = plt.subplots(1, len(rollers), figsize=(4.6 * len(rollers), 4.4),
+    fig, axes = plt.subplots(1, len(rollers), figsize=(4.6 * len(rollers), 5.0),
                              squeeze=False, sharey=True)
     colours = plt.get_cmap("viridis")(np.linspace(0.0, 0.8, len(spikes)))
     for ax, rname in zip(axes[0], rollers, strict=True):
         sub = table[table["roller"] == rname]
         for colour, sname in zip(colours, spikes, strict=True):
-            g = sub[sub["spike_type"] == sname]
-            d = g["trunk_diameter_m"].to_numpy() * 1e3
-            c = g["c_adh"].to_numpy()
-            body = g["body_contact"].to_numpy(bool)
-            ax.plot(d, c, color=colour, lw=1.8, label=f"spike {_label(sname)}")
-            if body.any():
-                ax.plot(d[body], c[body], ls="none", marker="o", ms=4, mfc="white",
-                        mec=colour)
+            for model in models:
+                g = sub[(sub["spike_type"] == sname) & (sub["model"] == model)]
+                d = g["trunk_diameter_m"].to_numpy() * 1e3
+                c = g["c_adh"].to_numpy()
+                body = g["body_contact"].to_numpy(bool)
+                paper = model == "paper"
+                ax.plot(d, c, color=colour, lw=1.8 if paper else 1.2, ls="-" if paper else "--",
+                        label=f"spike {_label(sname)}" if model == models[0] else None)
+                if body.any():
+                    ax.plot(d[body], c[body], ls="none", marker="o", ms=4 if paper else 3,
+                            mfc="white", mec=colour)
         dr = float(sub["roller_diameter_m"].iloc[0])
         ax.set_title(f"roller Ø {dr * 1e3:g} mm ({rname})", fontsize=10)
         ax.set_xlabel("trunk diameter [mm]")
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("equivalent adhesion coefficient $c_{adh}$ [-]")
     handles, labels = axes[0][0].get_legend_handles_labels()
-    if table["body_contact"].any():
-        from matplotlib.lines import Line2D
+    from matplotlib.lines import Line2D
 
+    style = {"paper": ("-", "paper model (Eq. 1-2 at tip depths)"),
+             "sections": ("--", "exact sections (tilt, curvature)")}
+    if len(models) > 1:
+        for model in models:
+            handles.append(Line2D([], [], color="k", ls=style[model][0], lw=1.2))
+            labels.append(style[model][1])
+    if table["body_contact"].any():
         handles.append(Line2D([], [], ls="none", marker="o", mfc="white", mec="k"))
         labels.append("drum touches trunk (h0 = hs)")
-    axes[0][-1].legend(handles, labels, fontsize=8, loc="lower right")
+    fig.legend(handles, labels, fontsize=8.5, loc="lower center", ncol=3, frameon=False)
     mat = load_parameter_set(material)
     fig.suptitle(f"$c_{{adh}} = F_{{e,max}}/F_s$ at clamp force {clamp_force / 1e3:g} kN "
                  f"(σ⊥ = {mat['stress_perpendicular'] / 1e6:.2f} MPa, "
                  f"σ// = {mat['stress_parallel'] / 1e6:.2f} MPa)", fontsize=11)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, 0.13, 1.0, 1.0))
     png = out / "cadh_map.png"
     fig.savefig(png, dpi=130)
     plt.close(fig)

@@ -512,3 +512,26 @@ def test_sections_areas_grow_with_depth(dd, dt, frac, dfrac):
     a1 = np.array(f.roller_contact_areas(h1, dt, r, model="sections"))
     a2 = np.array(f.roller_contact_areas(h2, dt, r, model="sections"))
     assert np.all(np.isfinite(a1)) and np.all(a1 >= 0) and np.all(a2 >= a1 * (1 - 1e-12))
+
+
+def test_batch_sections_matches_single_design_sections():
+    n = 25
+    des = _design(n, 5)
+    rng = np.random.default_rng(3)
+    dt = rng.uniform(0.08, 0.7, n)
+    fs = rng.uniform(2e3, 40e3, n)
+    res = f.adhesion_coefficient_batch(fs, dt, des, SIG_PERP, SIG_PAR, model="sections")
+    assert np.all(np.isfinite(res.adhesion_coefficient)) and np.all(res.adhesion_coefficient > 0)
+    for i in range(n):
+        r = f.RollerGeometry(**{k: v[i] for k, v in des.items()})
+        cap = f.spike_clamp_capacity(dt[i], r, SIG_PERP, model="sections")
+        assert res.capacity[i] == pytest.approx(cap, rel=1e-12)  # same spikes, same sums
+        if res.body_contact[i]:
+            assert fs[i] > cap
+            continue
+        at, _ = f.roller_contact_areas(res.reference_depth[i], dt[i], r, model="sections")
+        assert SIG_PERP * at == pytest.approx(fs[i], rel=1e-11)
+        c = f.adhesion_coefficient(fs[i], dt[i], r, SIG_PERP, SIG_PAR, model="sections")
+        assert res.adhesion_coefficient[i] == pytest.approx(c, rel=1e-8)
+    with pytest.raises(ValueError, match="model"):
+        f.adhesion_coefficient_batch(fs, dt, des, SIG_PERP, SIG_PAR, model="exact")

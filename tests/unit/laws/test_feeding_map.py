@@ -30,14 +30,14 @@ def test_parameter_sets_build_valid_rollers():
 
 def test_table_matches_single_design_route():
     table = cadh_table(12e3, [0.15, 0.3, 0.55], rollers=("kesla_350",), spikes=("s20x14",))
-    assert len(table) == 3 and np.all(np.isfinite(table["c_adh"]))
+    assert len(table) == 6 and np.all(np.isfinite(table["c_adh"]))
     ref = load_parameter_set("paper_reference")
     r = f.RollerGeometry.from_params(load_parameter_set("rollers").group("kesla_350"),
                                      load_parameter_set("spikes").group("s20x14"))
     for _, row in table.iterrows():
         c = f.adhesion_coefficient(12e3, row["trunk_diameter_m"], r,
                                    ref["stress_perpendicular"], ref["stress_parallel"],
-                                   on_overload="saturate")
+                                   on_overload="saturate", model=row["model"])
         assert row["c_adh"] == pytest.approx(c, rel=1e-8)
 
 
@@ -55,8 +55,9 @@ def test_command_writes_png_and_csv(tmp_path, capsys):
     png = tmp_path / "cadh_map.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
     table = pd.read_csv(tmp_path / "cadh_map.csv")
-    assert len(table) == 3 * 3 * 51
+    assert len(table) == 2 * 3 * 3 * 51
     assert set(table["spike_type"]) == {"s16x14", "s20x14", "s22x14"}
+    assert set(table["model"]) == {"paper", "sections"}
     assert np.all(table["clamp_force_N"] == 15e3)
     assert np.all(np.isfinite(table["c_adh"])) and np.all(table["c_adh"] > 0)
     assert "cadh_map.png" in capsys.readouterr().out
@@ -69,5 +70,6 @@ def test_command_rejects_bad_force(tmp_path, capsys):
 
 def test_plot_returns_paths(tmp_path):
     paths = plot_cadh_map(tmp_path / "sub", 10e3, [0.2, 0.4], rollers=("r150",),
-                          spikes=("s16x14", "s22x14"))
+                          spikes=("s16x14", "s22x14"), models=("paper",))
     assert paths["png"].exists() and paths["csv"].exists()
+    assert set(pd.read_csv(paths["csv"])["model"]) == {"paper"}
