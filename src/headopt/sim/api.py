@@ -23,8 +23,9 @@ def as_trunk(tree_or_trunk: Any) -> TrunkProfile:
     if isinstance(tree_or_trunk, TrunkProfile):
         return tree_or_trunk
     if hasattr(tree_or_trunk, "planar") and callable(tree_or_trunk.planar):
-        return TrunkProfile.from_planar(tree_or_trunk.planar(),
-                                        label=getattr(tree_or_trunk, "label", "tree"))
+        label = f"{getattr(tree_or_trunk, 'species', 'tree')} " \
+                f"{getattr(tree_or_trunk, 'height_m', float('nan')):.1f} m"
+        return TrunkProfile.from_planar(tree_or_trunk.planar(), label=label)
     if hasattr(tree_or_trunk, "s") and hasattr(tree_or_trunk, "radius"):
         return TrunkProfile.from_planar(tree_or_trunk)
     raise TypeError(f"trunk: expected a TrunkProfile, PlanarTrunk or Tree, got "

@@ -190,6 +190,31 @@ def _roller_contact(roller, clamp0: float, d_ref: float, s_perp: float, s_par: f
     return radius, AdhesionTable(roller, s_perp, s_par, diam, forces)
 
 
+def arm_reach(arm: Arm, roller_radius: float = 0.0) -> float:
+    """Largest stem radius an arm can reach at its opening stop [m]."""
+    lim = arm.open_limit * opening_sign(arm)
+    tip = rotate_about(arm.tip, arm.pivot, lim)
+    return abs(tip[1]) - roller_radius
+
+
+def _first_fitting_station(head: HarvesterHead, trunk: TrunkProfile, s0: float,
+                           roller_radius: float) -> float:
+    """First position of the upper knives, from the felling cut up, where every arm fits.
+
+    The butt flare of a big tree may be thicker than the head opens: feeding starts
+    where the stem under every arm is within its reach (2 mm margin).
+    """
+    x_first = min(a.tip[0] for a in head.knives)
+    reach = [(a.tip[0] - x_first, arm_reach(a, roller_radius if a.kind == "roller" else 0.0))
+             for a in head.arms]
+    for s in np.arange(s0, trunk.s[-1], 0.05):
+        if all(float(trunk.radius_at(s - dx)) + 0.002 <= rmax for dx, rmax in reach):
+            return float(s)
+    raise ValueError(f"trunk {trunk.label!r}: its diameter exceeds what head {head.name!r} "
+                     f"opens to (largest stem radius {max(r for _, r in reach):.3f} m) "
+                     "everywhere along it")
+
+
 def build_scene(head: HarvesterHead, trunk: TrunkProfile, *, feed_speed: float, drive: str,
                 params: Mapping[str, float], end_margin: float,
                 feed_length: float | None = None) -> Scene:
@@ -236,7 +261,7 @@ def build_scene(head: HarvesterHead, trunk: TrunkProfile, *, feed_speed: float, 
     # delimbing: from the upper knives at the start pose to past the last branch
     knives_x = [a.tip[0] for a in head.knives]
     x_first = min(knives_x)
-    start_s = head.saw[0] - x_first  # butt at the saw after felling
+    start_s = _first_fitting_station(head, trunk, head.saw[0] - x_first, radius)
     last = max((b.position + 0.5 * b.diameter / math.sin(b.insertion_angle)
                 for b in trunk.branches), default=start_s)
     # keep the trunk gripped: the last roller must stay on it

@@ -1,0 +1,108 @@
+"""``headopt simulate``: feed a generated tree through a head and write the results."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+__all__ = ["register", "run_simulate", "write_outputs"]
+
+
+def register(subparsers) -> None:
+    """Add the ``simulate`` command to the ``headopt`` parser."""
+    p = subparsers.add_parser(
+        "simulate", help="simulate a head feeding and delimbing a generated tree",
+        description="Generate a tree (species, seed), feed it butt first through a head and "
+                    "write DIR/kpis.json, DIR/timeseries.csv and .parquet, DIR/events.csv, "
+                    "DIR/figure.png (force, power, torque vs time) and DIR/animation.gif.")
+    p.add_argument("--head", default="kesla25rh_like", help="head name under data/heads or a "
+                                                            "YAML path")
+    p.add_argument("--species", default="oak", help="species preset of the tree generator")
+    p.add_argument("--seed", type=int, required=True, help="seed of the tree")
+    p.add_argument("--speed", default="4 m/s", help="feed speed with unit, e.g. '4 m/s'")
+    p.add_argument("--drive", choices=("torque_limited", "ideal"), default="torque_limited")
+    p.add_argument("--fidelity", choices=("planar", "reduced"), default="planar")
+    p.add_argument("--stall-retries", type=int, default=0,
+                   help="operator policy: back off 0.3 m and attack again up to N times")
+    p.add_argument("--no-animation", action="store_true", help="skip the GIF")
+    p.add_argument("--out", required=True, help="output folder")
+    p.set_defaults(handler=run_simulate)
+
+
+def write_outputs(result, out: Path, *, animation: bool = True, extra_meta=None,
+                  animation_frames: int = 50) -> list[Path]:
+    """Write KPIs (JSON), time series (CSV, parquet), events (CSV), figure and animation.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    out : Path
+        Output folder (created).
+    animation : bool
+        Also write the GIF.
+    extra_meta : dict, optional
+        Added to the JSON's ``meta``.
+    animation_frames : int
+        Frames of the GIF.
+
+    Returns
+    -------
+    list of Path
+        Files written.
+    """
+    from headopt.sim.plots import animate, plot_time_histories
+
+    out.mkdir(parents=True, exist_ok=True)
+
+    def clean(v):
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        return v
+
+    meta = {k: v for k, v in result.meta.items() if isinstance(v, (str, int, float, bool,
+                                                                    type(None), dict))}
+    meta.update(extra_meta or {})
+    doc = {"ok": result.ok, "failure_reason": result.failure_reason,
+           "kpis": {k: clean(v) for k, v in result.kpis.items()},
+           "energy_J": {k: clean(v) for k, v in result.energy.items()}, "meta": meta}
+    files = [out / "kpis.json", out / "timeseries.csv", out / "timeseries.parquet",
+             out / "events.csv", out / "figure.png"]
+    files[0].write_text(json.dumps(doc, indent=2, default=str))
+    result.timeseries.to_csv(files[1], index=False)
+    result.timeseries.to_parquet(files[2], index=False)
+    result.events.to_csv(files[3], index=False)
+    limit = meta.get("torque_limit_Nm")
+    plot_time_histories(result, files[4], torque_limit=limit)
+    if animation and len(result.timeseries):
+        files.append(out / "animation.gif")
+        animate(result, files[-1], max_frames=animation_frames)
+    return files
+
+
+def run_simulate(args: argparse.Namespace) -> int:
+    """Handler of ``headopt simulate``; returns the exit code."""
+    from headopt.head import load_head
+    from headopt.params import parse_quantity
+    from headopt.sim.api import simulate
+    from headopt.sim.result import StallPolicy
+    from headopt.trees import generate_tree
+
+    speed = parse_quantity(args.speed, "m/s", where="--speed")
+    head = load_head(args.head)
+    tree = generate_tree(args.species, args.seed, levels=2)
+    policy = StallPolicy(0.3, args.stall_retries) if args.stall_retries > 0 else None
+    res = simulate(head, tree, feed_speed=speed, fidelity=args.fidelity, drive=args.drive,
+                   stall_policy=policy)
+    files = write_outputs(res, Path(args.out), animation=not args.no_animation, extra_meta={
+        "species": args.species, "seed": args.seed,
+        "torque_limit_Nm": head.drive.max_torque_per_roller})
+    k = res.kpis
+    status = "ok" if res.ok else f"FAILED ({res.failure_reason})"
+    print(f"{head.name} on {args.species} seed {args.seed} at {speed:g} m/s ({args.drive}, "
+          f"{args.fidelity}): {status}; time {k['delimbing_time_s']:.2f} s, peak torque "
+          f"{k['peak_roller_torque_Nm']:.0f} N*m, peak/mean power {k['peak_power_kW']:.0f}/"
+          f"{k['mean_power_kW']:.1f} kW, stalls {k['stalls']:.0f}, uncut "
+          f"{k['branches_uncut']:.0f} -> {', '.join(str(f) for f in files)}")
+    return 0 if res.ok else 1

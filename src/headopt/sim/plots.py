@@ -1,0 +1,157 @@
+"""Figures of a simulation.
+
+Force, power and torque against time (the kind of the paper's Fig. 17) and an animation
+of the head and the trunk in the clamping plane.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from headopt.sim.result import SimulationResult
+from headopt.sim.setup import rotate_about
+
+__all__ = ["plot_time_histories", "animate"]
+
+
+def _title(res: SimulationResult) -> str:
+    m = res.meta
+    return (f"{m.get('head', '')} ({m.get('architecture', '')}), {m.get('trunk', '')}, "
+            f"{m.get('feed_speed_m_s', float('nan')):g} m/s, {m.get('drive', '')}, "
+            f"{m.get('fidelity', '')}")
+
+
+def plot_time_histories(res: SimulationResult, path: str | os.PathLike,
+                        torque_limit: float | None = 2500.0) -> None:
+    """Write the Fig. 17-like figure: knife forces, power and roller torques vs time.
+
+    Parameters
+    ----------
+    res : SimulationResult
+    path : path-like
+        PNG file to write.
+    torque_limit : float, optional
+        Motor limit drawn on the torque panel [N·m].
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ts = res.timeseries
+    fig, axes = plt.subplots(3, 1, figsize=(9, 8.5), sharex=True)
+    t = ts["time_s"].to_numpy() if len(ts) else np.zeros(0)
+    ax = axes[0]
+    for col in [c for c in ts.columns if c.startswith("force_")]:
+        ax.plot(t, ts[col].to_numpy() / 1e3, lw=0.9,
+                label=col[len("force_"):-len("_N")].replace("_", " "))
+    ax.set_ylabel("knife force [kN]")
+    ax.set_title("(a) force at the knife/branch contacts", fontsize=10, loc="left")
+    ax.legend(fontsize=7, ncol=2)
+    ax = axes[1]
+    ax.plot(t, ts["total_power_kW"].to_numpy() if len(ts) else t, color="k", lw=1.0,
+            label="total")
+    for col in [c for c in ts.columns if c.startswith("power_")]:
+        ax.plot(t, ts[col].to_numpy(), lw=0.7, alpha=0.7,
+                label=col[len("power_"):-len("_kW")].replace("_", " "))
+    ax.set_ylabel("power [kW]")
+    ax.set_title("(b) power of the roller motors", fontsize=10, loc="left")
+    ax.legend(fontsize=7)
+    ax = axes[2]
+    for col in [c for c in ts.columns if c.startswith("torque_")]:
+        ax.plot(t, ts[col].to_numpy(), lw=0.9,
+                label=col[len("torque_"):-len("_Nm")].replace("_", " "))
+    if torque_limit:
+        ax.axhline(torque_limit, color="r", ls="--", lw=0.8, label=f"{torque_limit:g} N·m")
+    ax.set_ylabel("roller torque [N·m]")
+    ax.set_xlabel("time [s]")
+    ax.set_title("(c) torque at the rollers", fontsize=10, loc="left")
+    ax.legend(fontsize=7)
+    for kind, colour in (("stall", "r"), ("locking", "m"), ("biting", "orange")):
+        ev = res.events[res.events["kind"] == kind] if len(res.events) else []
+        for _, row in (ev.iterrows() if len(ev) else []):
+            for a in axes:
+                a.axvspan(row["start_s"], row["end_s"] if math.isfinite(row["end_s"])
+                          else row["start_s"], color=colour, alpha=0.15)
+    k = res.kpis
+    fig.suptitle(_title(res) + "\n" + (
+        f"peak torque {k['peak_roller_torque_Nm']:.0f} N·m, peak power "
+        f"{k['peak_power_kW']:.0f} kW, mean power {k['mean_power_kW']:.1f} kW, stalls "
+        f"{k['stalls']:.0f}, uncut {k['branches_uncut']:.0f}" if res.ok else
+        f"FAILED: {res.failure_reason}"), fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def animate(res: SimulationResult, path: str | os.PathLike, *, max_frames: int = 50,
+            fps: int = 15) -> None:
+    """Write a GIF of the head and the trunk (clamping plane).
+
+    Parameters
+    ----------
+    res : SimulationResult
+    path : path-like
+        GIF file to write.
+    max_frames : int
+        Frames drawn (evenly spread over the run).
+    fps : int
+        Frames per second of the GIF.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    ts = res.timeseries
+    geo = res.geometry
+    if not len(ts) or not geo:
+        raise ValueError("animate: the result has no time series or geometry to draw")
+    s_g, off_g, r_g = (np.asarray(v) for v in geo["outline"])
+    R = geo["roller_radius"]
+    hinges = dict(geo.get("subframes", []))
+    idx = np.unique(np.linspace(0, len(ts) - 1, min(max_frames, len(ts))).astype(int))
+    fig, ax = plt.subplots(figsize=(7, 3.7), dpi=72)
+
+    def draw(i):
+        ax.clear()
+        row = ts.iloc[i]
+        x0, y0, th = row["trunk_x_m"], row["trunk_y_m"], row["trunk_angle_rad"]
+        c, s = math.cos(th), math.sin(th)
+        for sign in (1.0, -1.0):
+            lx, ly = -s_g, off_g + sign * r_g
+            ax.plot(x0 + c * lx - s * ly, y0 + s * lx + c * ly, color="saddlebrown", lw=1.2)
+        for arm in geo["arms"]:
+            sub = f"angle_{arm['station']}_rad"
+            sub_angle = float(row[sub]) if sub in ts.columns else 0.0
+            pivot = arm["pivot"]
+            rel = float(row[f"angle_{arm['name']}_rad"])
+            tip = rotate_about(arm["tip"], pivot, rel)
+            if arm["station"] in hinges and sub_angle:
+                pivot = rotate_about(pivot, hinges[arm["station"]], sub_angle)
+                tip = rotate_about(tip, hinges[arm["station"]], sub_angle)
+            ax.plot([pivot[0], tip[0]], [pivot[1], tip[1]], color="0.35", lw=2.5)
+            ax.plot(*pivot, "o", color="k", ms=4)
+            if arm["kind"] == "roller":
+                ax.add_patch(plt.Circle(tip, R, fill=False, color="tab:blue", lw=1.5))
+            else:
+                force = row.get(f"force_{arm['name']}_N", 0.0)
+                ax.plot(*tip, "v" if arm["side"] > 0 else "^",
+                        color="r" if force > 0 else "k", ms=7)
+        ax.axvline(geo["saw"][0], color="0.6", ls=":", lw=1)
+        ax.set_xlim(-1.3, 1.3)
+        ax.set_ylim(-0.75, 0.75)
+        ax.set_aspect("equal")
+        ax.set_title(f"{_title(res)}\nt = {row['time_s']:.2f} s, v = "
+                     f"{row['trunk_speed_m_s']:.2f} m/s, P = {row['total_power_kW']:.0f} kW",
+                     fontsize=8)
+        ax.set_xlabel("feed direction x [m]")
+        ax.set_ylabel("clamping y [m]")
+
+    anim = FuncAnimation(fig, draw, frames=list(idx), interval=1000 / fps)
+    anim.save(str(path), writer=PillowWriter(fps=fps))
+    plt.close(fig)
