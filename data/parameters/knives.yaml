@@ -7,6 +7,12 @@ description: >
   plausible for a harvester delimbing knife; change them per design. Rib fields: pitch
   and width along the edge, rib_thickness = total blade thickness across a rib (web
   thickness is "thickness"). A plain knife has no rib fields (they default to 0).
+  Bending (headopt.laws.strength): the blade is the thin lip of the knife, a cantilever
+  of free length "length" and width "width" from the stiff knife body to the edge. With
+  the whole cutting force taken normal to the lip (conservative) a 40 mm branch at 45 deg
+  (peak F about 69 kN plain, 49 kN ribbed, Table 2 k's) stresses the plain lip to about
+  650 MPa and the ribbed one to about 1150 MPa: the shipped ribbed knife cuts with less
+  force but is the weaker blade, the trade-off of the paper's design rule.
 citations:
   paper: >
     Modelling and simulation of an harvester head mechanism (ECOMEF project), §3,
@@ -25,8 +31,8 @@ parameters:
     implantation_angle: {value: 0 deg, unit: rad, citation: assumption}
     oblique_angle: {value: 0 deg, unit: rad, citation: assumption}
     thickness: {value: 8 mm, unit: m, citation: assumption}
-    width: {value: 60 mm, unit: m, citation: assumption, description: root section width along the edge (bending)}
-    length: {value: 120 mm, unit: m, citation: assumption, description: lever arm root section to edge (bending)}
+    width: {value: 200 mm, unit: m, citation: assumption, description: width of the blade lip along the edge that carries the load (bending)}
+    length: {value: 20 mm, unit: m, citation: assumption, description: free length of the thin blade lip from the stiff knife body to the edge (bending lever arm)}
   ribbed_knife:
     clearance_angle: {value: 10 deg, unit: rad, citation: assumption}
     sharpness_angle: {value: 30 deg, unit: rad, citation: assumption}
@@ -37,5 +43,5 @@ parameters:
     rib_pitch: {value: 20 mm, unit: m, citation: assumption}
     rib_width: {value: 6 mm, unit: m, citation: assumption}
     rib_thickness: {value: 8 mm, unit: m, citation: assumption, description: total thickness across a rib}
-    width: {value: 60 mm, unit: m, citation: assumption}
-    length: {value: 120 mm, unit: m, citation: assumption}
+    width: {value: 200 mm, unit: m, citation: assumption, description: as plain_knife}
+    length: {value: 20 mm, unit: m, citation: assumption, description: as plain_knife}
