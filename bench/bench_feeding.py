@@ -82,6 +82,15 @@ def run(quick: bool = False) -> list[dict]:
                            "s (CPU)", "< 0.5", t_batch < 0.5, spread=spread, repeats=repeats,
                            peer=f"wall {_WALL[-1]:.3f} s on the shared machine"))
 
+    n_s = 200 if quick else 1000
+    sub_s = {kk: v[:n_s] for kk, v in des.items()}
+    t_sec_b, _ = _median_time(lambda: f.adhesion_coefficient_batch(
+        fs[:n_s], dt[:n_s], sub_s, SIG_PERP, SIG_PAR, model="sections"), 1 if quick else 3)
+    records.append(_record(f"c_adh batch, exact section model, {n_s:,} designs",
+                           t_sec_b, "s (CPU)", None, None,
+                           peer=f"{t_sec_b / n_s / (t_batch / n):.0f}x the paper model "
+                                "per design"))
+
     # 2. closed form vs mesh route, one spike, both areas
     args = (0.007, 0.022, 0.014, 30 * DEG, 60 * DEG)
     m_rep = 3 if quick else 10

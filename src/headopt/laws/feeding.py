@@ -1240,7 +1240,7 @@ def adhesion_coefficient_batch(clamp_force, trunk_diameter, design, stress_perpe
     for every design together by safeguarded Newton steps (bisection whenever a Newton
     step leaves the bracket) on ``g(h0) = σ⊥·ΣA_t(h0) − F_s`` over ``[0, hs]``.
     ``model="sections"`` uses the exact section route instead (Illinois regula falsi;
-    every kept spike is integrated over :data:`SECTION_NODES` nodes: ~50-100× the cost).
+    every kept spike is integrated over :data:`SECTION_NODES` nodes: ~200× the cost).
 
     Parameters
     ----------
