@@ -2,8 +2,10 @@
 
 Blade (section model)
 ---------------------
-The blade is a cantilever of length ``knife.length`` (root section to the edge) loaded
-at the edge by the component of the cutting force normal to the blade face; the root
+The blade (the thin lip of the knife, from the stiff knife body to the edge) is a
+cantilever of length ``knife.length`` (root section to the edge) loaded at the edge by
+the component of the cutting force normal to the blade face (pass the whole cutting
+force for a conservative check, or its projection); the root
 moment is ``M = F · arm`` and the largest bending stress is ``σ = M / Z``. The root
 section is ``knife.width`` wide (along the edge):
 
