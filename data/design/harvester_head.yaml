@@ -60,7 +60,7 @@ variables:
   blade_thickness: {lower: 3 mm, upper: 12 mm, reference: 8 mm, unit: m, citation: knives}
   rib_pitch: {lower: 15 mm, upper: 60 mm, reference: 20 mm, unit: m, citation: knives}
   rib_width: {lower: 4 mm, upper: 15 mm, reference: 6 mm, unit: m, citation: knives}
-  rib_height: {lower: 0 mm, upper: 10 mm, reference: 0 mm, unit: m, citation: knives, description: "rib thickness = blade_thickness + rib_height; 0 = plain knife"}
+  rib_height: {lower: 0 mm, upper: 6 mm, reference: 0 mm, unit: m, citation: knives, description: "rib thickness = blade_thickness + rib_height; 0 = plain knife"}
 constraints:
   motor_torque: {output: roller_torque, upper: $motor_torque_limit, unit: N*m, citation: paper}
   clamp_hydraulics: {output: clamp_force, upper: $clamp_force_limit, unit: N, citation: assumption}
@@ -70,11 +70,11 @@ constraints:
   head_envelope: {output: outer_diameter, upper: 480 mm, unit: m, citation: assumption}
   row_spacing: {output: row_gap, lower: 8 mm, unit: m, citation: assumption}
   lateral_spacing: {output: lateral_gap, lower: 10 mm, unit: m, citation: assumption}
-  front_face: {output: front_face_margin, lower: 0 mm, unit: m, description: the front cut must not reach the drum}
-  traction: {output: traction_margin, lower: 0 N, unit: N, description: the rollers can push the mean branch load}
+  front_face: {output: front_face_margin, lower: 0 mm, unit: m, scale: 1 mm, description: the front cut must not reach the drum}
+  traction: {output: traction_margin, lower: 0 N, unit: N, scale: 10 kN, description: the rollers can push the mean branch load}
 objectives:
-  c_adh: {output: adhesion_coefficient, sense: maximize, scale: 0.1}
+  traction_margin: {output: traction_margin, sense: maximize, scale: 10 kN, description: available feed force minus the mean cutting load}
   cutting_load: {output: cut_force_mean, sense: minimize, scale: 10 kN}
-  traction_margin: {output: traction_margin, sense: maximize, scale: 10 kN}
+  c_adh: {output: adhesion_coefficient, sense: maximize, scale: 0.1}
   peak_cutting_load: {output: cut_force_peak, sense: minimize, scale: 10 kN}
   cut_energy: {output: cut_energy_mean, sense: minimize, scale: 1 kJ}

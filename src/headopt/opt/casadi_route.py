@@ -245,7 +245,8 @@ def solve_ipopt(problem: DesignProblem, *, objective: str | Mapping[str, float] 
                 integers: Mapping[str, float] | None = None,
                 warm: Mapping[str, Any] | None = None,
                 options: Mapping[str, Any] | None = None,
-                diagnose_infeasible: bool = True) -> OptimisationResult:
+                diagnose_infeasible: bool = True, starts: int = 0,
+                seed: int = 20261213) -> OptimisationResult:
     """Solve a design problem with IPOPT (exact derivatives), enumerating integers.
 
     Parameters
@@ -266,6 +267,12 @@ def solve_ipopt(problem: DesignProblem, *, objective: str | Mapping[str, float] 
         Extra IPOPT/CasADi options.
     diagnose_infeasible : bool
         Run the least-violation diagnosis when IPOPT reports infeasibility.
+    starts : int
+        Extra start points drawn uniformly within the bounds (the problem is not
+        convex: the spike areas have kinks where spikes enter the wood or their chord
+        changes face); the best optimum over all starts is kept.
+    seed : int
+        Root seed of the extra starts (``SeedSequence(seed)``).
 
     Returns
     -------
@@ -276,10 +283,14 @@ def solve_ipopt(problem: DesignProblem, *, objective: str | Mapping[str, float] 
     combos = [dict(integers)] if integers is not None else problem.integer_combinations()
     t0 = time.perf_counter()
     results = []
+    extra = random_starts(problem, starts, seed)
     for combo in combos:
         w = warm if (warm is not None and warm.get("integers") == combo) else None
-        results.append(_solve_one(problem, combo, objective, eps, start, w, options,
-                                  diagnose_infeasible and len(combos) == 1))
+        tries = [_solve_one(problem, combo, objective, eps, start, w, options,
+                            diagnose_infeasible and len(combos) == 1 and not extra)]
+        for s in extra:
+            tries.append(_solve_one(problem, combo, objective, eps, s, None, options, False))
+        results.append(_pick_best(problem, tries, objective))
     best = _pick_best(problem, results, objective)
     if best.status == "infeasible" and best.infeasibility is None and diagnose_infeasible:
         best.infeasibility = diagnose(get_solver(problem, best.raw["integers"], options).layout,
@@ -289,6 +300,31 @@ def solve_ipopt(problem: DesignProblem, *, objective: str | Mapping[str, float] 
                              "objective": _score(problem, r, objective)} for r in results]
         best.wall_time_s = time.perf_counter() - t0
     return best
+
+
+def random_starts(problem: DesignProblem, n: int, seed: int) -> list[dict[str, float]]:
+    """``n`` designs drawn uniformly within the continuous bounds (integers at reference).
+
+    Parameters
+    ----------
+    problem : DesignProblem
+        The problem.
+    n : int
+        Number of starts.
+    seed : int
+        Root seed; start ``i`` uses ``SeedSequence(seed).spawn(n)[i]``.
+
+    Returns
+    -------
+    list of dict
+        Start designs [SI].
+    """
+    out = []
+    for child in np.random.SeedSequence(seed).spawn(int(n)):
+        rng = np.random.default_rng(child)
+        out.append({v.name: (v.reference if v.integer else float(rng.uniform(v.lower, v.upper)))
+                    for v in problem.variables.values()})
+    return out
 
 
 def _score(problem: DesignProblem, res: OptimisationResult, objective) -> float:

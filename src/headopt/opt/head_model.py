@@ -199,8 +199,9 @@ class HarvesterHeadModel(Model):
 
     @staticmethod
     def branches(params: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Section axes (Φ//, Φ⊥) of the quadrature branches plus the design branch (last),
-        and the quadrature weights of the population branches.
+        """Section axes (Φ//, Φ⊥) of the branches and the population weights.
+
+        The quadrature branches come first, the design branch last.
         """
         return _branches(tuple((k, float(params[k])) for k in _BRANCH_KEYS))
 

@@ -104,6 +104,7 @@ class DesignConstraint:
     unit: str = "1"
     citation: str = ""
     description: str = ""
+    scale_value: float = 0.0
 
     @property
     def is_equality(self) -> bool:
@@ -112,7 +113,12 @@ class DesignConstraint:
 
     @property
     def scale(self) -> float:
-        """A positive scale [SI] for normalising the constraint (its largest finite bound)."""
+        """A positive scale [SI] for normalising the constraint.
+
+        The file's ``scale`` if given, else the largest finite non-zero bound, else 1.
+        """
+        if self.scale_value > 0:
+            return self.scale_value
         finite = [abs(b) for b in (self.lower, self.upper) if np.isfinite(b) and b != 0]
         return max(finite) if finite else 1.0
 
@@ -231,7 +237,7 @@ class DesignProblem:
         cons[name] = DesignConstraint(c.name, c.output,
                                       c.lower if lower is None else float(lower),
                                       c.upper if upper is None else float(upper),
-                                      c.unit, c.citation, c.description)
+                                      c.unit, c.citation, c.description, c.scale_value)
         return DesignProblem(self.name, self.model, dict(self.variables), cons,
                              dict(self.objectives), dict(self.parameters),
                              dict(self.citations), self.description, self.source,
@@ -248,7 +254,7 @@ _TOP_KEYS = {"name", "description", "model", "citations", "parameter_sets", "par
              "variables", "constraints", "objectives", "extra"}
 _VAR_KEYS = {"lower", "upper", "reference", "unit", "integer", "values", "description",
              "citation"}
-_CON_KEYS = {"output", "lower", "upper", "equal", "unit", "citation", "description"}
+_CON_KEYS = {"output", "lower", "upper", "equal", "unit", "citation", "description", "scale"}
 _OBJ_KEYS = {"output", "sense", "scale", "unit", "description"}
 _PAR_KEYS = {"value", "unit", "citation", "description"}
 
@@ -464,8 +470,13 @@ def problem_from_dict(doc: Any, where: str = "<dict>") -> DesignProblem:
         cit = str(node.get("citation", ""))
         if cit and cit not in citations:
             problems.append(f"{w}.citation: " + _unknown("citation key", cit, citations))
+        cscale = 0.0
+        if "scale" in node:
+            cscale = _quantity(node["scale"], unit, f"{w}.scale", problems)
+            if np.isfinite(cscale) and cscale <= 0:
+                problems.append(f"{w}.scale: must be > 0")
         constraints[str(key)] = DesignConstraint(str(key), out, lo, hi, unit, cit,
-                                                 str(node.get("description", "")))
+                                                 str(node.get("description", "")), cscale)
 
     objectives: dict[str, DesignObjective] = {}
     for key, node in (doc.get("objectives") or {}).items():
