@@ -398,7 +398,7 @@ def spike_transverse_area_slope(depth, spike_diameter, spike_height, front_cut_a
 # ---------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
 class StudAreaTable:
     """Areas of a stud shape tabulated against depth (numeric route, numpy only).
 
@@ -914,9 +914,10 @@ def roller_contact_areas(reference_depth, trunk_diameter, roller: RollerGeometry
     Parameters
     ----------
     reference_depth : float or casadi.SX
-        h0 [m], in ``[0, spike_height]`` (numeric values outside raise).
+        h0 [m], a scalar in ``[0, spike_height]`` (numeric values outside raise); for
+        many depths or designs use :func:`adhesion_coefficient_batch`.
     trunk_diameter : float or casadi.SX
-        Local trunk diameter [m].
+        Local trunk diameter [m], a scalar.
     roller : RollerGeometry
         The roller.
     model : {"paper", "sections"}
@@ -937,6 +938,10 @@ def roller_contact_areas(reference_depth, trunk_diameter, roller: RollerGeometry
     """
     if model not in _MODELS:
         raise ValueError(f"model must be one of {_MODELS}, got {model!r}")
+    for name, value in (("reference_depth", reference_depth), ("trunk_diameter", trunk_diameter)):
+        if not bk.is_symbolic(value) and np.ndim(value) != 0:
+            raise ValueError(f"{name} must be a scalar, got shape {np.shape(value)}; use "
+                             "adhesion_coefficient_batch for many values")
     bk.require_nonnegative("reference_depth", reference_depth)
     if not bk.is_symbolic(reference_depth, roller.spike_height):
         if np.any(np.asarray(reference_depth) > roller.spike_height * (1 + 1e-12)):
@@ -1162,7 +1167,7 @@ class FeedingBatch:
     spikes_in_contact: np.ndarray
 
 
-def _design_arrays(design, n_hint: int):
+def _design_arrays(design):
     if isinstance(design, RollerGeometry):
         if design.stud is not None:
             raise ValueError("design: the batch route needs elliptical spikes (stud is set)")
@@ -1276,7 +1281,7 @@ def adhesion_coefficient_batch(clamp_force, trunk_diameter, design, stress_perpe
     _check_overload_mode(on_overload)
     if model not in _MODELS:
         raise ValueError(f"model must be one of {_MODELS}, got {model!r}")
-    d = _design_arrays(design, 0)
+    d = _design_arrays(design)
     bk.require_positive("clamp_force", clamp_force)
     bk.require_positive("trunk_diameter", trunk_diameter)
     bk.require_positive("stress_perpendicular", stress_perpendicular)

@@ -128,6 +128,8 @@ def test_reference_depth_beyond_spike_raises():
         f.roller_contact_areas(-1e-3, 0.3, roller())
     with pytest.raises(ValueError, match="trunk_diameter"):
         f.roller_contact_areas(0.005, 0.0, roller())
+    with pytest.raises(ValueError, match="reference_depth must be a scalar"):
+        f.roller_contact_areas(np.array([0.001, 0.002]), 0.3, roller())
 
 
 def test_overload_raises_or_saturates():
