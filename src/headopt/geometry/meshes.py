@@ -202,7 +202,20 @@ def half_space_trunk(surface_height: float, *, extent: float = 1.0) -> m3d.Manif
 
 
 def embedded_part(stud: m3d.Manifold, trunk: m3d.Manifold) -> m3d.Manifold:
-    """Boolean intersection of a (placed) stud with the trunk."""
+    """Boolean intersection of a (placed) stud with the trunk.
+
+    Parameters
+    ----------
+    stud : manifold3d.Manifold
+        The stud, placed in the roller frame [m].
+    trunk : manifold3d.Manifold
+        The trunk solid in the same frame [m].
+
+    Returns
+    -------
+    manifold3d.Manifold
+        The part of the stud inside the trunk (empty if they do not meet).
+    """
     return stud ^ trunk
 
 
