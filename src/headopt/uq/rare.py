@@ -198,6 +198,12 @@ class FormResult:
     auxiliary: dict[str, float]
     n_iterations: int
     status: str
+    constraint_violation: float
+
+    @property
+    def converged(self) -> bool:
+        """IPOPT converged and the design point lies on the limit state (to 1e-6)."""
+        return self.status == "Solve_Succeeded" and self.constraint_violation <= 1e-6
 
 
 def form(limit_state: Callable, inputs: InputSpace | list[UncertainInput], *,
@@ -226,7 +232,10 @@ def form(limit_state: Callable, inputs: InputSpace | list[UncertainInput], *,
     -------
     FormResult
         ``beta`` (negative if the median point fails), ``probability = Φ(-β)``, design
-        point in z and x, importance factors ``α_i² = (z_i*/β)²`` per design column.
+        point in z and x, importance factors ``α_i² = (z_i*/β)²`` per design column,
+        IPOPT status and the constraint violation at the returned point (``converged``
+        tells both). A kinked limit state (piecewise spike areas, wedge caps) can make
+        IPOPT cycle near the design point: check ``converged``.
     """
     import casadi as ca
 
@@ -261,6 +270,7 @@ def form(limit_state: Callable, inputs: InputSpace | list[UncertainInput], *,
     res = solver(x0=start, lbx=[-np.inf] * d + lba, ubx=[np.inf] * d + uba, lbg=0, ubg=0)
     stats = solver.stats()
     w_opt = np.asarray(res["x"]).ravel()
+    violation = float(np.max(np.abs(np.asarray(res["g"]).ravel())))
     z_star = w_opt[:d]
     norm = float(np.linalg.norm(z_star))
     beta = norm if g_median > 0 else -norm
@@ -272,4 +282,5 @@ def form(limit_state: Callable, inputs: InputSpace | list[UncertainInput], *,
     return FormResult(beta, float(scipy.stats.norm.cdf(-beta)), z_star,
                       dict(zip(x, x_star.tolist(), strict=True)), importance,
                       dict(zip(aux, w_opt[d:].tolist(), strict=True)),
-                      int(stats.get("iter_count", -1)), str(stats.get("return_status")))
+                      int(stats.get("iter_count", -1)), str(stats.get("return_status")),
+                      violation)
