@@ -267,37 +267,42 @@ def build_space(scene: Scene, settings: Settings) -> dict[str, Any]:
             "window": window}
 
 
-def _contact(body) -> tuple[float, ...]:
-    """Contact measures of a body over its arbiters (impulses of the last step).
+def _contact(body, other) -> tuple[float, ...]:
+    """Contact measures of a body against ``other`` (impulses of the last step).
 
     Returns ``(normal_impulse, tangential_impulse, dissipated_energy, x, y,
     min_distance, angular_impulse)``: the dissipated energy is the impulse times the
     relative velocity at the contact points, the angular impulse is about the body's
-    centre of gravity, x and y the mean contact point (NaN without contact).
+    centre of gravity, x and y the mean contact point (NaN without contact). The
+    arbiters are read through Chipmunk's C accessors (the pymunk wrappers build several
+    Python objects per arbiter).
     """
     acc = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-    centre = body.local_to_world(body.center_of_gravity)
+    bc = body._body
+    oc = other._body
+    centre = lib.cpBodyLocalToWorld(bc, lib.cpBodyGetCenterOfGravity(bc))
 
     def cb(arb):
-        pts = arb.contact_point_set.points
-        if not pts:
+        ptr = arb._arbiter
+        count = lib.cpArbiterGetCount(ptr)
+        if not count:
             return
-        j = arb.total_impulse  # impulse applied to this body (its shape comes first)
-        n = arb.normal
+        j = lib.cpArbiterTotalImpulse(ptr)  # applied to this body (its shape comes first)
+        n = lib.cpArbiterGetNormal(ptr)
         jn = j.x * n.x + j.y * n.y
         jt = math.hypot(j.x - jn * n.x, j.y - jn * n.y)
-        ba, bb = arb.bodies
-        diss = 0.0
-        mxs = mys = 0.0
-        for p in pts:
-            mx = 0.5 * (p.point_a.x + p.point_b.x)
-            my = 0.5 * (p.point_a.y + p.point_b.y)
-            va = ba.velocity_at_world_point((mx, my))
-            vb = bb.velocity_at_world_point((mx, my))
-            diss -= (j.x * (va.x - vb.x) + j.y * (va.y - vb.y)) / len(pts)
-            mxs += mx / len(pts)
-            mys += my / len(pts)
-            acc[5] = min(acc[5], p.distance)
+        diss = mxs = mys = 0.0
+        for k in range(count):
+            pa = lib.cpArbiterGetPointA(ptr, k)
+            pb = lib.cpArbiterGetPointB(ptr, k)
+            mx = 0.5 * (pa.x + pb.x)
+            my = 0.5 * (pa.y + pb.y)
+            va = lib.cpBodyGetVelocityAtWorldPoint(bc, (mx, my))
+            vb = lib.cpBodyGetVelocityAtWorldPoint(oc, (mx, my))
+            diss -= (j.x * (va.x - vb.x) + j.y * (va.y - vb.y)) / count
+            mxs += mx / count
+            mys += my / count
+            acc[5] = min(acc[5], lib.cpArbiterGetDepth(ptr, k))
         acc[0] += abs(jn)
         acc[1] += jt
         acc[2] += diss
@@ -464,6 +469,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     space_c = space._space
     trunk_c = trunk._body
     motor_c = [(a, a.motor._constraint, a.roller._body) for a in rollers]
+    body_ptrs = [b._body for b in space.bodies]
 
     def armed_list():
         return [(a, a.body._body, (a.tip_local.x, a.tip_local.y), side_lists[a.side])
@@ -561,11 +567,11 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
         if step % k_sample:
             continue
         # ================= sample: measure, detect, check health =================
-        vel = trunk.velocity
-        rv = trunk.rotation_vector
+        vel = lib.cpBodyGetVelocity(trunk_c)
+        rv = get_rot(trunk_c)
         v_ax = vel.x * rv.x + vel.y * rv.y
-        pos = trunk.position
-        ang = trunk.angle
+        pos = lib.cpBodyGetPosition(trunk_c)
+        ang = lib.cpBodyGetAngle(trunk_c)
         if not (math.isfinite(pos.x) and math.isfinite(pos.y) and math.isfinite(ang)
                 and math.isfinite(v_ax)):
             failure = f"numerical blow-up: non-finite trunk state at t = {t:.4f} s"
@@ -580,7 +586,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
         s_min, s_max = math.inf, -math.inf
         for a in arms:
             body = a.roller if a.kind == "roller" else a.body
-            jn, jt, dj, cx, cy, dist, jang = _contact(body)
+            jn, jt, dj, cx, cy, dist, jang = _contact(body, trunk)
             if -dist > settings.max_penetration:
                 failure = (f"numerical blow-up: {a.name} penetrates the stem by "
                            f"{-dist * 1e3:.1f} mm (> {settings.max_penetration * 1e3:.0f} mm) "
@@ -591,10 +597,10 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
             a.clamp = normal
             a.traction = jt / dt
             if a.kind == "roller":
-                arm_w = a.body.angular_velocity
+                arm_w = get_w(a.body._body)
                 arm_omega[a.name] = arm_w
-                j = a.motor.impulse
-                w_now = a.roller.angular_velocity
+                j = get_imp(a.motor._constraint)
+                w_now = get_w(a.roller._body)
                 tau_motor = J_r * (w_now - a.omega_before) / dt - jang / dt
                 if abs(tau_motor) > 1e-9:
                     a.tq_sign = 1.0 if tau_motor > 0 else -1.0
@@ -603,10 +609,10 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                 a.power = j / dt * a.tq_sign * omega_rel
                 total_power += a.power
                 if cx == cx:
-                    vr = a.roller.velocity_at_world_point((cx, cy))
-                    vt = trunk.velocity_at_world_point((cx, cy))
+                    vr = lib.cpBodyGetVelocityAtWorldPoint(a.roller._body, (cx, cy))
+                    vt = lib.cpBodyGetVelocityAtWorldPoint(trunk_c, (cx, cy))
                     slip = (vr.x - vt.x) * rv.x + (vr.y - vt.y) * rv.y
-                    loc_r = trunk.world_to_local((cx, cy))
+                    loc_r = w2l(trunk_c, (cx, cy))
                     off, r = geom(-loc_r.x)
                     if normal > 1.0:
                         a.cadh = scene.adhesion(2.0 * r, normal)
@@ -632,7 +638,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
             # and has driven its normal force well above the cylinder's own clamp
             closing = False
             if normal > 1.0 and cx == cx:
-                piv = a.parent.local_to_world(a.pivot_local)
+                piv = l2w(a.parent._body, (a.pivot_local.x, a.pivot_local.y))
                 rx, ry = cx - piv.x, cy - piv.y
                 dirn = 1.0 if v_ax >= 0 else -1.0
                 if a.kind == "roller":
@@ -641,7 +647,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                     tang = (mu_knife * normal + a.force) * dirn
                 moment = (rx * tang * rv.y - ry * tang * rv.x) * a.open_sign
                 if moment < 0.0:
-                    rel = a.body.angle - a.parent.angle
+                    rel = lib.cpBodyGetAngle(a.body._body) - lib.cpBodyGetAngle(a.parent._body)
                     own = static_clamp(a.arm, rel, R if a.kind == "roller" else 0.0)
                     closing = normal > settings.lock_factor * max(own, 1.0)
             if closing:
@@ -658,8 +664,8 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                 a.lock_time = 0.0
                 a.lock_peak = 0.0
             if a.kind == "knife":
-                ew = a.body.local_to_world(a.tip_local)
-                loc = trunk.world_to_local(ew)
+                ew = l2w(a.body._body, (a.tip_local.x, a.tip_local.y))
+                loc = w2l(trunk_c, ew)
                 s = -loc.x
                 if a is first_knife:
                     s_upper = s
@@ -704,8 +710,8 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
             use_pymunk_step = window.update(s_min - 2 * _WINDOW, s_max + _WINDOW)
         w_loss += diss * k_sample
         for _, sb, sp in built["subframes"]:
-            w_damp += sp.damping * (sb.angular_velocity ** 2) * t_sample
-        ke = 0.5 * sum(b.kinetic_energy for b in space.bodies)
+            w_damp += sp.damping * (get_w(sb._body) ** 2) * t_sample
+        ke = 0.5 * sum(lib.cpBodyKineticEnergy(b) for b in body_ptrs)
         if ke > kin_limit:
             failure = (f"numerical blow-up: kinetic energy {ke:.3g} J grew beyond "
                        f"{kin_limit:.3g} J without input at t = {t:.4f} s")
@@ -732,7 +738,8 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                 cols[f"traction_{a.name}_N"].append(a.traction)
                 cols[f"omega_{a.name}_rad_s"].append(a.omega_prev * a.side)
             cols[f"clamp_{a.name}_N"].append(a.clamp)
-            cols[f"angle_{a.name}_rad"].append(a.body.angle - a.parent.angle)
+            cols[f"angle_{a.name}_rad"].append(lib.cpBodyGetAngle(a.body._body)
+                                                - lib.cpBodyGetAngle(a.parent._body))
         for sf, sb, _ in built["subframes"]:
             cols[f"angle_{sf.name}_rad"].append(sb.angle)
         # ---- stall and the operator policy

@@ -103,7 +103,7 @@ class Settings:
     """
 
     dt: float = 1e-3
-    sample_rate: float = 200.0
+    sample_rate: float = 100.0
     ramp_time: float = 0.25
     max_time: float | None = None
     iterations: int = 10

@@ -1,0 +1,142 @@
+"""Speed of the simulator against the targets of issue 5.
+
+Run: ``python bench/bench_sim.py`` (``--quick`` for fewer repetitions).
+
+Scene: a 15 m crooked, tapered oak-like trunk with 40 branches (deterministic, seed 5;
+built directly as a TrunkProfile so the run delimbs it whole; labelled synthetic), fed
+at 4 m/s by the reference head with its 2500 N*m drive. Real-time factor = simulated
+time / wall time of ``simulate`` (set-up included, after one warm-up run that fills the
+caches of head files, parameter sets and law tables). The Chipmunk comparison steps the
+same pymunk space with nothing in Python but the step call.
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+
+import numpy as np
+
+from headopt.head import load_head
+from headopt.sim import BranchSpec, Settings, TrunkProfile, simulate
+from headopt.sim.api import _parameter_set
+from headopt.sim.planar import build_space, run_planar
+from headopt.sim.setup import build_scene
+
+
+def bench_trunk(length: float = 15.0, n_branches: int = 40, seed: int = 5) -> TrunkProfile:
+    """Synthetic crooked oak-like trunk: taper, two-wave sweep, branches 15-45 mm."""
+    rng = np.random.default_rng(seed)
+    s = np.linspace(0.0, length, int(length / 0.05) + 1)
+    offset = (0.03 * np.sin(2 * np.pi * s / 5.0 + rng.uniform(0, 6))
+              + 0.012 * np.sin(2 * np.pi * s / 1.9 + rng.uniform(0, 6)))
+    radius = 0.22 - (0.22 - 0.07) * s / length
+    pos = np.sort(rng.uniform(2.0, length - 1.5, n_branches))
+    branches = [BranchSpec(float(p), float(rng.choice([-1.0, 1.0])),
+                           float(rng.uniform(0.015, 0.045)), float(rng.uniform(0.7, 1.4)))
+                for p in pos]
+    return TrunkProfile.from_arrays(s, offset, radius, branches, density=1080.0,
+                                    label=f"synthetic crooked oak {length:g} m, "
+                                          f"{n_branches} branches")
+
+
+def _median_wall(fn, repeats: int) -> tuple[float, list[float], object]:
+    out = fn()  # warm-up
+    walls = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        walls.append(time.perf_counter() - t0)
+    return statistics.median(walls), walls, out
+
+
+def _rt(fidelity: str, trunk: TrunkProfile, repeats: int):
+    med, walls, res = _median_wall(
+        lambda: simulate("kesla25rh_like", trunk, feed_speed=4.0, fidelity=fidelity), repeats)
+    sim_t = res.kpis["delimbing_time_s"]
+    return sim_t / med, [sim_t / w for w in walls], res
+
+
+def _step_costs(trunk: TrunkProfile, repeats: int) -> tuple[float, float]:
+    head = load_head("kesla25rh_like")
+    scene = build_scene(head, trunk, feed_speed=4.0, drive="torque_limited",
+                        params=_parameter_set("paper_reference"), end_margin=0.1)
+    settings = Settings()
+    # full headopt step: run_planar's wall per step (samples included), set-up excluded
+    fulls, bares = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        built = build_space(scene, settings)
+        t_build = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        res = run_planar(scene, settings, None, {})
+        wall = time.perf_counter() - t0 - t_build  # run_planar builds its own space
+        n = round(res.kpis["delimbing_time_s"] / settings.dt)
+        fulls.append(wall / n)
+        # bare: the same space, motors at the feed rate, nothing but the step call
+        space = built["space"]
+        for a in built["arms"]:
+            if a.motor is not None:
+                a.motor.rate = -a.side * 4.0 / scene.roller_radius
+        t0 = time.perf_counter()
+        for _ in range(n):
+            space.step(settings.dt)
+        bares.append((time.perf_counter() - t0) / n)
+    return statistics.median(fulls), statistics.median(bares)
+
+
+def run(quick: bool = False) -> list[dict]:
+    reps = 3
+    trunk = bench_trunk()
+    rt_p, rts_p, res_p = _rt("planar", trunk, reps)
+    rt_r, rts_r, res_r = _rt("reduced", trunk, reps)
+    full, bare = _step_costs(trunk, reps)
+    records = [
+        {"name": "planar model, 15 m crooked oak, 40 branches, 4 m/s: real-time factor",
+         "value": rt_p, "unit": "x", "target": 50.0, "meets_target": rt_p >= 50.0,
+         "spread": [min(rts_p), max(rts_p)], "repeats": reps,
+         "peer": f"simulated {res_p.kpis['delimbing_time_s']:.2f} s, "
+                 f"{res_p.kpis['branches_uncut']:.0f} branches uncut"},
+        {"name": "reduced model, same case: real-time factor", "value": rt_r, "unit": "x",
+         "target": 1000.0, "meets_target": rt_r >= 1000.0,
+         "spread": [min(rts_r), max(rts_r)], "repeats": reps,
+         "peer": f"planar model {rt_p:.3g}x on the same case"},
+        {"name": "full headopt step / bare Chipmunk step of the same scene",
+         "value": full / bare, "unit": "x", "target": 3.0, "meets_target": full / bare <= 3.0,
+         "repeats": reps,
+         "peer": f"bare pymunk step {bare * 1e6:.1f} us, full step {full * 1e6:.1f} us"},
+    ]
+    lengths = [6.0, 10.0, 15.0] if quick else [6.0, 10.0, 15.0, 20.0]
+    walls = []
+    for length in lengths:
+        tr = bench_trunk(length, int(round(40 * length / 15.0)))
+        med, _, _ = _median_wall(lambda tr=tr: simulate("kesla25rh_like", tr, feed_speed=4.0),
+                                 1 if quick else 2)
+        walls.append(med)
+    records.append({"name": "planar wall time vs trunk length (branches ~ length)",
+                    "value": walls[-1], "unit": "s", "target": None, "meets_target": True,
+                    "peer": None, "series": {"x": lengths, "y": walls,
+                                             "x_name": "trunk length [m]",
+                                             "y_name": "wall time [s]"}})
+    counts = [0, 20, 40] if quick else [0, 20, 40, 80]
+    walls = []
+    for nb in counts:
+        tr = bench_trunk(15.0, nb)
+        med, _, _ = _median_wall(lambda tr=tr: simulate("kesla25rh_like", tr, feed_speed=4.0),
+                                 1 if quick else 2)
+        walls.append(med)
+    records.append({"name": "planar wall time vs branch count (15 m)", "value": walls[-1],
+                    "unit": "s", "target": None, "meets_target": True, "peer": None,
+                    "series": {"x": counts, "y": walls, "x_name": "branches",
+                               "y_name": "wall time [s]"}})
+    return records
+
+
+if __name__ == "__main__":
+    for rec in run(quick="--quick" in sys.argv):
+        flag = "OK " if rec["meets_target"] else "MISS"
+        target = "" if rec["target"] is None else f" (target {rec['target']} {rec['unit']})"
+        extra = f"; {rec['peer']}" if rec.get("peer") else ""
+        series = f"; series {rec['series']['y']}" if "series" in rec else ""
+        print(f"[{flag}] {rec['name']}: {rec['value']:.3g} {rec['unit']}{target}{extra}{series}")
