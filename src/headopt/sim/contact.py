@@ -25,6 +25,7 @@ from headopt.laws import delimbing, feeding
 __all__ = ["CuttingTable", "AdhesionTable", "cutting_coefficients_from"]
 
 _N_THETA = 513
+_THETA_GRID = np.linspace(0.0, np.pi, _N_THETA)
 
 
 def cutting_coefficients_from(params: Mapping[str, float]) -> delimbing.CuttingCoefficients:
@@ -110,8 +111,16 @@ class CuttingTable:
         a = self.axis_parallel
         c = np.clip(1.0 - 2.0 * np.asarray(penetration, dtype=float) / a, -1.0, 1.0)
         theta = np.arccos(c)
-        grid = np.linspace(0.0, np.pi, _N_THETA)
-        return np.interp(theta, grid, np.asarray(self.values))
+        return np.interp(theta, _THETA_GRID, self.values_array)
+
+    @property
+    def values_array(self) -> np.ndarray:
+        """The tabulated forces as an array [N]."""
+        arr = self.__dict__.get("_values_array")
+        if arr is None:
+            arr = np.asarray(self.values, dtype=float)
+            self.__dict__["_values_array"] = arr
+        return arr
 
 
 class AdhesionTable:

@@ -261,7 +261,112 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
         return [c for c in range(n_cuts) if not state["severed"][c]
                 and state["t0"][c] == state["t0"][c]]
 
+    x_grid_l = x_grid
+    fast = settings.vectorised_reduced
+    chunk = 25 * k_sample  # steps per vectorised stretch (a whole number of samples)
+
     while step < n_steps_max:
+        t = step * dt
+        if (fast and not slipping and mode == "forward" and v_cmd == target == V_feed
+                and V == v_cmd and step % k_sample == 0 and V > 0.0):
+            # ---- tracking stretch: V = command exactly while the limits hold
+            n_try = min(chunk, n_steps_max - step)
+            k = np.arange(n_try, dtype=float)
+            x_start = X + V * dt * k  # feed at the start of each step
+            x_after = x_start + V * dt
+            f_cut_v = np.zeros(n_try)
+            pen_v = np.zeros((len(knives), n_try))
+            force_k = np.zeros((len(knives), n_try))
+            live = []
+            for c in range(ptr[0], n_cuts):
+                x0 = cut_x0[c]
+                if x0 >= x_after[-1]:
+                    break
+                if state["severed"][c]:
+                    continue
+                a_par = cuts[c][3]
+                p = x_start - x0
+                inside = (p > 0.0) & (p < a_par)
+                if not inside.any() and not (x_after > x0).any():
+                    continue
+                fc = np.where(inside, cuts[c][4].force_array(np.clip(p, 0.0, a_par)), 0.0)
+                f_cut_v += fc
+                kk = knife_index[cuts[c][1].name]
+                force_k[kk] += fc
+                pen_v[kk] = np.where(inside, p, pen_v[kk])
+                live.append((c, fc))
+            f_fr_v = np.interp(x_start, x_grid_l, fric)
+            f_adh_v = np.interp(x_start, x_grid_l, adh)
+            fwd_v = f_cut_v + f_fr_v
+            t_v = fwd_v * R / n
+            bad = (t_v > t_max_torque) | (t_v / R > f_adh_v) | (x_start >= x_end)
+            n_ok = int(np.argmax(bad)) if bad.any() else n_try
+            n_ok -= n_ok % k_sample
+            if n_ok > 0:
+                sl = slice(0, n_ok)
+                x_new_v = x_after[sl]
+                w_motor += float(np.sum(n * t_v[sl] * (V / R) * dt))
+                w_fric += float(np.sum(f_fr_v[sl] * V * dt))
+                w_cut += float(np.sum(f_cut_v[sl] * V * dt))
+                peak_torque = max(peak_torque, float(np.max(np.abs(t_v[sl]))))
+                t_end_step = (step + 1 + np.arange(n_ok)) * dt
+                for c, fc in live:
+                    x0, a_par = cut_x0[c], cuts[c][3]
+                    fcs = fc[sl]
+                    state["peak"][c] = max(state["peak"][c], float(np.max(fcs)))
+                    state["energy"][c] += float(np.sum(fcs * V * dt))
+                    started = x_new_v > x0
+                    if state["t0"][c] != state["t0"][c] and started.any():
+                        state["t0"][c] = float(t_end_step[int(np.argmax(started))])
+                    if started.any():
+                        state["pmax"][c] = max(state["pmax"][c], float(x_new_v[-1] - x0))
+                    done_c = x_new_v - x0 >= a_par
+                    if done_c.any():
+                        state["severed"][c] = True
+                        state["t1"][c] = float(t_end_step[int(np.argmax(done_c))])
+                        event("branch", cuts[c][1].name, cuts[c][0], state["t0"][c],
+                              state["t1"][c], state["peak"][c], state["energy"][c],
+                              f"diameter {trunk.branches[cuts[c][0]].diameter * 1e3:.0f} mm")
+                while ptr[0] < n_cuts and state["severed"][ptr[0]]:
+                    ptr[0] += 1
+                # samples at the ends of steps k_sample, 2 k_sample, ...
+                idx = np.arange(k_sample - 1, n_ok, k_sample)
+                xs = x_new_v[idx]
+                ix = np.clip(np.round(xs / h).astype(int), 0, len(x_grid) - 1)
+                ns = len(idx)
+                cols["time_s"].extend(t_end_step[idx].tolist())
+                cols["trunk_position_m"].extend(xs.tolist())
+                cols["trunk_speed_m_s"].extend([V] * ns)
+                cols["command_speed_m_s"].extend([v_cmd] * ns)
+                cols["trunk_x_m"].extend((head.saw[0] + xs).tolist())
+                cols["trunk_y_m"].extend([0.0] * ns)
+                cols["trunk_angle_rad"].extend([0.0] * ns)
+                cols["total_power_kW"].extend((n * t_v[idx] * (V / R) / 1e3).tolist())
+                cols["slipping"].extend([False] * ns)
+                for kk, a in enumerate(knives):
+                    cols[f"force_{a.name}_N"].extend(force_k[kk][idx].tolist())
+                    cols[f"penetration_{a.name}_m"].extend(pen_v[kk][idx].tolist())
+                for a in head.arms:
+                    clamp, angle, _ = poses[a.name]
+                    cols[f"clamp_{a.name}_N"].extend(clamp[ix].tolist())
+                    cols[f"angle_{a.name}_rad"].extend(angle[ix].tolist())
+                    if a.kind == "roller":
+                        cols[f"torque_{a.name}_Nm"].extend(t_v[idx].tolist())
+                        cols[f"power_{a.name}_kW"].extend((t_v[idx] * (V / R) / 1e3).tolist())
+                        cols[f"slip_{a.name}_m_s"].extend([0.0] * ns)
+                        cols[f"c_adh_{a.name}"].extend(cadh_grid[ix].tolist())
+                        cols[f"traction_{a.name}_N"].extend((t_v[idx] / R).tolist())
+                        cols[f"omega_{a.name}_rad_s"].extend([V / R] * ns)
+                history.extend(xs.tolist())
+                stall_timer = 0.0  # tracking at full speed: progress rules a stall out
+                X = float(x_new_v[-1])
+                w = V / R
+                T = float(t_v[n_ok - 1])
+                step += n_ok
+                if X >= x_end:
+                    done_reason = "delimbed"
+                    break
+                continue
         t = step * dt
         if v_cmd != target:
             v_cmd = min(target, v_cmd + accel * dt) if v_cmd < target else \

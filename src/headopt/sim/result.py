@@ -88,6 +88,9 @@ class Settings:
         A slip episode ends after this long without slip [s].
     feed_length : float or None
         Distance to feed [m]; None: until the upper knives pass the last branch.
+    vectorised_reduced : bool
+        Reduced model: evaluate stretches where the trunk tracks a constant command
+        below every limit at once with numpy (same equations; False: step by step).
     bite_contact_gap : float
         Biting is tested when a knife edge is within this gap of the stem [m].
     bite_lookahead : float
@@ -115,6 +118,7 @@ class Settings:
     lock_factor: float = 3.0
     slip_release_time: float = 0.02
     feed_length: float | None = None
+    vectorised_reduced: bool = True
     bite_contact_gap: float = 0.003
     bite_lookahead: float = 0.02
     max_penetration: float = 0.03

@@ -90,3 +90,14 @@ def test_bad_inputs_raise_clear_errors(head, two_branch_trunk):
         simulate(head, two_branch_trunk, feed_speed=4.0, fidelity="planer")
     with pytest.raises(ValueError, match="feed_speed"):
         simulate(head, two_branch_trunk, feed_speed=-1.0)
+
+
+def test_reduced_vectorised_stretches_match_step_by_step(head, two_branch_trunk):
+    """The numpy stretches solve the same equations as the step loop (ideal drive: the
+    trunk tracks the command, so both routes give the same numbers to round-off)."""
+    kw = dict(feed_speed=4.0, fidelity="reduced", drive="ideal")
+    fast = simulate(head, two_branch_trunk, **kw)
+    slow = simulate(head, two_branch_trunk, settings=Settings(vectorised_reduced=False), **kw)
+    for k in fast.kpis:
+        assert fast.kpis[k] == pytest.approx(slow.kpis[k], rel=1e-9, abs=1e-9)
+    pd.testing.assert_frame_equal(fast.timeseries, slow.timeseries, rtol=1e-9, atol=1e-6)
