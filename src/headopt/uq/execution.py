@@ -445,6 +445,7 @@ def evaluate(model: Model, samples: SampleSet, *, store: str | os.PathLike | Non
     db: ResultStore | None = None
     pids: set[int] = set()
     n_written = 0
+    t_store = 0.0
     try:
         if store is not None:
             db = ResultStore(store)
@@ -473,10 +474,12 @@ def evaluate(model: Model, samples: SampleSet, *, store: str | os.PathLike | Non
                 for j, i in enumerate(idx.tolist()):
                     reasons[i] = why[j]
                 if db is not None:
+                    t_w = time.perf_counter()
                     n_written += db.write(
                         (keys[i], i, "ok" if why[j] is None else "failed", why[j],
                          dict(zip(names, out[j].tolist(), strict=True)), float(el[j]))
                         for j, i in enumerate(idx.tolist()))
+                    t_store += time.perf_counter() - t_w
                 advance(len(idx))
         t_end = time.perf_counter()
     finally:
@@ -506,7 +509,8 @@ def evaluate(model: Model, samples: SampleSet, *, store: str | os.PathLike | Non
                       "chunk_size": int(chunk_size), "tasks": len(tasks),
                       "processes": len(pids), "store": None if store is None else str(store)},
         "timings_s": {"total": t_end - t_start, "evaluation": t_end - t_eval,
-                      "model_time_sum": float(elapsed[~reused].sum())},
+                      "model_time_sum": float(elapsed[~reused].sum()),
+                      "store_writes": t_store},
         "versions": _versions(),
     }
     return StudyResults(frame, metadata, samples)

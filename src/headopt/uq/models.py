@@ -456,12 +456,16 @@ def stall_model(roller, knife, *, max_torque_per_roller: float, rollers: int = 2
                        required=ad.required + cut.required, validate=cut.validate)
 
 
+_TREE_INPUTS = ("species", "sweep_class", "tree_seed")
+
+
 class _SimulatorFunction:
     """Picklable per-sample simulation: tree from the sample's inputs, then simulate."""
 
     def __init__(self, head, fidelity: str, drive: str, defaults: Mapping[str, Any],
                  outputs: tuple[str, ...], simulate: Callable | None,
-                 make_tree: Callable | None, options: Mapping[str, Any]) -> None:
+                 make_tree: Callable | None, params: Any, tree_options: Mapping[str, Any],
+                 options: Mapping[str, Any]) -> None:
         self.head = head
         self.fidelity = fidelity
         self.drive = drive
@@ -469,7 +473,26 @@ class _SimulatorFunction:
         self.outputs = outputs
         self.simulate = simulate
         self.make_tree = make_tree
+        self.params = params
+        self.tree_options = dict(tree_options)
         self.options = dict(options)
+        self._cache: dict[str, Any] = {}
+
+    def _resolved(self):
+        if "head" not in self._cache:
+            head = self.head
+            if isinstance(head, str):
+                from headopt.sim import load_head
+
+                head = load_head(head)
+            params = self.params
+            if isinstance(params, str):
+                from headopt.params import load_parameter_set
+
+                params = load_parameter_set(params)
+            self._cache["head"] = head
+            self._cache["params"] = dict(params) if params is not None else {}
+        return self._cache["head"], self._cache["params"]
 
     def __call__(self, inputs: Mapping[str, Any]) -> dict[str, float]:
         values = self.defaults | dict(inputs)
@@ -479,13 +502,14 @@ class _SimulatorFunction:
         make_tree = self.make_tree
         if make_tree is None:
             from headopt.trees import generate_tree as make_tree
-        tree_kwargs = {}
+        head, base = self._resolved()
+        tree_kwargs = dict(self.tree_options)
         if "sweep_class" in values:
             tree_kwargs["sweep_class"] = values["sweep_class"]
         tree = make_tree(values.get("species", "oak"), int(values["tree_seed"]), **tree_kwargs)
-        params = {k: v for k, v in values.items()
-                  if k not in ("species", "sweep_class", "tree_seed", "feed_speed")}
-        result = simulate(self.head, tree, feed_speed=float(values["feed_speed"]),
+        params = base | {k: float(v) for k, v in values.items()
+                         if k not in _TREE_INPUTS and k != "feed_speed"}
+        result = simulate(head, tree, feed_speed=float(values["feed_speed"]),
                           fidelity=self.fidelity, drive=self.drive, params=params,
                           **self.options)
         if not getattr(result, "ok", False):
@@ -500,18 +524,21 @@ class _SimulatorFunction:
 def simulator_model(head, *, fidelity: str = "reduced", drive: str = "torque_limited",
                     outputs: tuple[str, ...] = SIMULATOR_OUTPUTS,
                     defaults: Mapping[str, Any] | None = None,
+                    params: Any = "paper_reference",
+                    tree_options: Mapping[str, Any] | None = None,
                     simulate: Callable | None = None, make_tree: Callable | None = None,
                     **options: Any) -> PointModel:
     """The reduced or planar simulator as a per-sample UQ model.
 
     Each sample's inputs give the tree (``species``, ``sweep_class``, ``tree_seed`` — see
-    :func:`headopt.uq.tree_population`), the ``feed_speed`` [m/s] and any material value
-    the simulator takes in ``params`` (``stress_perpendicular`` [Pa], the k's ...).
+    :func:`headopt.uq.tree_population`), the ``feed_speed`` [m/s], and material values
+    that replace those of ``params`` for that sample (``stress_perpendicular`` [Pa],
+    ``stress_parallel`` [Pa], the k's [Pa, Pa, N/m] ...).
 
     Parameters
     ----------
-    head : HarvesterHead
-        The head (``headopt.sim.load_head``).
+    head : HarvesterHead or str
+        The head or its name (``headopt.sim.load_head``; loaded once per worker).
     fidelity : {"reduced", "planar"}
         Simulator level.
     drive : {"torque_limited", "ideal"}
@@ -520,11 +547,16 @@ def simulator_model(head, *, fidelity: str = "reduced", drive: str = "torque_lim
         KPIs to return.
     defaults : mapping, optional
         Fixed inputs (SI), e.g. ``{"feed_speed": 4.0, "species": "oak"}``.
+    params : str or mapping
+        Base wood and cutting parameters (a parameter-set name or a mapping, SI).
+    tree_options : mapping, optional
+        Keyword arguments of the tree generator (e.g. ``{"levels": 2}``, the simulator's
+        fast path).
     simulate, make_tree : callable, optional
         Replacements of ``headopt.sim.simulate`` and ``headopt.trees.generate_tree``
         (same signatures), e.g. a faster surrogate.
     **options
-        Passed to ``simulate`` (``dt`` ...).
+        Passed to ``simulate`` (``dt``, ``settings``, ``stall_policy``).
 
     Returns
     -------
@@ -533,13 +565,17 @@ def simulator_model(head, *, fidelity: str = "reduced", drive: str = "torque_lim
         with its reason.
     """
     defaults = dict(defaults or {})
+    tree_options = dict(tree_options or {})
     function = _SimulatorFunction(head, fidelity, drive, defaults, tuple(outputs), simulate,
-                                  make_tree, options)
+                                  make_tree, params, tree_options, options)
     required = tuple(k for k in ("tree_seed", "feed_speed") if k not in defaults)
-    params = {"head": getattr(head, "name", repr(head)),
-              "head_source": getattr(head, "source", ""), "fidelity": fidelity,
-              "drive": drive, "defaults": defaults, "options": dict(options),
-              "simulate": getattr(simulate, "__qualname__", "headopt.sim.simulate"),
-              "make_tree": getattr(make_tree, "__qualname__", "headopt.trees.generate_tree")}
+    described = {"head": head if isinstance(head, str) else getattr(head, "name", repr(head)),
+                 "head_source": getattr(head, "source", ""), "fidelity": fidelity,
+                 "drive": drive, "defaults": defaults,
+                 "params": params if isinstance(params, str) else dict(params),
+                 "tree_options": tree_options,
+                 "options": {k: repr(v) for k, v in options.items()},
+                 "simulate": getattr(simulate, "__qualname__", "headopt.sim.simulate"),
+                 "make_tree": getattr(make_tree, "__qualname__", "headopt.trees.generate_tree")}
     return PointModel(function, tuple(outputs), name=f"headopt.sim.{fidelity}",
-                      parameters=params, required=required)
+                      parameters=described, required=required)

@@ -173,9 +173,10 @@ def _fake_simulate(head, tree, *, feed_speed, fidelity, drive, params, **options
 
 
 def test_simulator_adapter_records_failures_and_passes_inputs():
-    model = models.simulator_model("head", outputs=("delimbing_time_s", "stalls",
-                                                    "peak_power_kW"),
-                                   defaults={"feed_speed": 4.0},
+    head = SimpleNamespace(name="stand-in head")
+    model = models.simulator_model(head, outputs=("delimbing_time_s", "stalls",
+                                                  "peak_power_kW"),
+                                   defaults={"feed_speed": 4.0}, params={"k": 1.0},
                                    simulate=_fake_simulate, make_tree=_fake_tree)
     space = uq.InputSpace([*uq.tree_population({"oak": 0.5, "beech": 0.5}),
                            uq.Marginal("stress_parallel", "norm", {"loc": 24e6, "scale": 1e6})])
@@ -190,3 +191,21 @@ def test_simulator_adapter_records_failures_and_passes_inputs():
     assert (f.loc[ok, "delimbing_time_s"] == 2.5).all()
     assert np.array_equal(f.loc[ok, "stalls"], (f.loc[ok, "species"] == "oak").astype(float))
     assert np.array_equal(f.loc[ok, "peak_power_kW"], f.loc[ok, "stress_parallel"] / 1e6)
+
+
+def test_simulator_adapter_on_the_reduced_model():
+    sim = pytest.importorskip("headopt.sim")
+    trees = pytest.importorskip("headopt.trees")
+    if not hasattr(sim, "simulate") or not hasattr(trees, "generate_tree"):
+        pytest.skip("simulator or tree generator not available")
+    model = models.simulator_model("kesla25rh_like", fidelity="reduced",
+                                   outputs=("delimbing_time_s", "stalls", "peak_power_kW"),
+                                   defaults={"feed_speed": 4.0, "species": "oak"},
+                                   tree_options={"levels": 2})
+    space = uq.InputSpace([uq.StreamSeed("tree_seed"),
+                           uq.Marginal("stress_parallel", "norm", {"loc": 24e6, "scale": 2e6})])
+    res = uq.run_monte_carlo(model, space, 3, 2, progress=False)
+    assert res.n_failed == 0, res.failures()
+    again = uq.run_monte_carlo(model, space, 3, 2, progress=False)
+    assert np.array_equal(res.frame["peak_power_kW"], again.frame["peak_power_kW"])
+    assert (res.frame["delimbing_time_s"] > 0).all()

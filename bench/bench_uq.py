@@ -1,0 +1,214 @@
+"""Speed of the UQ layer (headopt.uq): python bench/bench_uq.py [--quick].
+
+Figures (targets from issue 6):
+- analytic models: Monte Carlo evaluations per second per core (>= 1e5), vectorised;
+- parallel efficiency with 2 loky workers on simulator-like runs (>= 85 %);
+- 10,000 reduced-model simulations on 2 cores (< 120 s), extrapolated from a sample;
+- store overhead against evaluation time for simulator-like runs (< 5 %);
+- headopt's Sobol pipeline against calling SALib directly on the same function.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from headopt import uq
+from headopt.uq import models
+from headopt.uq.testfunctions import ishigami, ishigami_model, ishigami_space
+
+
+def _record(name, value, unit, target, meets, peer=""):
+    return {"name": name, "value": float(value), "unit": unit, "target": target,
+            "meets_target": bool(meets), "peer": peer}
+
+
+def _roller_knife():
+    from headopt.laws import delimbing as dl
+    from headopt.laws import feeding as fd
+    from headopt.params import load_parameter_set
+
+    roller = fd.RollerGeometry(diameter=0.35, width=0.2, rows=24, spikes_per_row_odd=4,
+                               spikes_per_row_even=5, phase=0.0, spike_diameter=0.022,
+                               spike_height=0.014, front_cut_angle=np.radians(30),
+                               back_cut_angle=np.radians(45))
+    knife = dl.KnifeGeometry.from_params(load_parameter_set("knives").group("ribbed_knife"))
+    return roller, knife
+
+
+def simulator_like(inputs):
+    """A CPU-bound stand-in for a simulation (~20 ms of numpy stepping)."""
+    x = np.full(64, float(inputs["x1"]))
+    for _ in range(1500):
+        x = np.sin(x) + 0.5 * np.cos(3.0 * x)
+    return {"y": float(x.sum())}
+
+
+def bench_analytic(quick: bool) -> list[dict]:
+    from headopt.uq.calibrated import reference_inputs
+
+    roller, knife = _roller_knife()
+    space = reference_inputs(family="lognorm").select(
+        ["stress_perpendicular", "stress_parallel", "cutting_coefficient_x"])
+    n = 20_000 if quick else 200_000
+    fixed = {"clamp_force": 19e3, "trunk_diameter": 0.3, "branch_diameter": 0.03,
+             "insertion_angle": np.radians(60)}
+    cases = {
+        "adhesion (table)": models.adhesion_model(roller, defaults={
+            k: fixed[k] for k in ("clamp_force", "trunk_diameter")}, method="table"),
+        "adhesion (law)": models.adhesion_model(roller, defaults={
+            k: fixed[k] for k in ("clamp_force", "trunk_diameter")}),
+        "cutting load": models.cutting_load_model(knife, defaults={
+            k: fixed[k] for k in ("branch_diameter", "insertion_angle")}),
+        "stall (table)": models.stall_model(roller, knife, max_torque_per_roller=2500.0,
+                                            defaults=fixed, method="table"),
+        "ishigami": ishigami_model(),
+    }
+    out = []
+    for name, model in cases.items():
+        sp = ishigami_space() if name == "ishigami" else space
+        uq.run_monte_carlo(model, sp, 1000, 1, progress=False)  # warm (tables, imports)
+        res = uq.run_monte_carlo(model, sp, n, 2, progress=False)
+        rate = n / res.metadata["timings_s"]["model_time_sum"]
+        whole = n / res.metadata["timings_s"]["total"]
+        print(f"  {name:18s} {rate:12.3g} evaluations/s (model)   {whole:10.3g}/s "
+              f"(whole study: sampling, model, frame), failed {res.n_failed}")
+        out.append(_record(f"analytic MC rate, {name}", rate, "evaluations/s/core",
+                           ">= 1e5", rate >= 1e5, "whole study incl. sampling: "
+                           f"{whole:.3g}/s"))
+    return out
+
+
+def bench_parallel(quick: bool) -> list[dict]:
+    n = 40 if quick else 120
+    model = uq.PointModel(simulator_like, ("y",), name="bench.simulator_like")
+    space = ishigami_space()
+    uq.run_monte_carlo(model, space, 4, 0, workers=2, progress=False)  # start the workers
+    t0 = time.perf_counter()
+    serial = uq.run_monte_carlo(model, space, n, 1, workers=1, progress=False)
+    t_serial = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    par = uq.run_monte_carlo(model, space, n, 1, workers=2, progress=False)
+    t_par = time.perf_counter() - t0
+    assert np.array_equal(serial.frame["y"], par.frame["y"])
+    eff = t_serial / (2 * t_par)
+    busy = par.metadata["timings_s"]["model_time_sum"] / (2 * t_par)
+    per = serial.metadata["timings_s"]["model_time_sum"] / n
+    # peer: the same runs through joblib directly, same moment, same machine
+    from joblib import Parallel, delayed
+
+    xs = [{"x1": float(v)} for v in serial.frame["x1"]]
+    t0 = time.perf_counter()
+    for x in xs:
+        simulator_like(x)
+    t_raw1 = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    Parallel(n_jobs=2)(delayed(simulator_like)(x) for x in xs)
+    t_raw2 = time.perf_counter() - t0
+    peer = t_raw1 / (2 * t_raw2)
+    load = os.getloadavg()[0]
+    print(f"  {n} simulator-like runs of {per * 1e3:.1f} ms: serial {t_serial:.2f} s, "
+          f"2 loky workers {t_par:.2f} s, speed-up efficiency {eff:.0%}; workers busy "
+          f"{busy:.0%} of the time; plain joblib on the same runs {peer:.0%} (load average "
+          f"{load:.1f} on {os.cpu_count()} cores)")
+    out = [_record("parallel efficiency, 2 loky workers, simulator-like runs", 100 * eff, "%",
+                   ">= 85", eff >= 0.85, f"plain joblib {100 * peer:.0f} %, workers busy "
+                   f"{100 * busy:.0f} %, load average {load:.1f}")]
+    # store overhead on the same runs
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        stored = uq.run_monte_carlo(model, space, n, 3, workers=1, progress=False,
+                                    store=Path(tmp) / "s.sqlite")
+        t_store = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        uq.run_monte_carlo(model, space, n, 3, workers=1, progress=False)
+        t_bare = time.perf_counter() - t0
+    writes = stored.metadata["timings_s"]["store_writes"]
+    model_time = stored.metadata["timings_s"]["model_time_sum"]
+    ratio = writes / model_time
+    wall = (t_store - t_bare) / t_bare
+    print(f"  store: writes {writes * 1e3:.1f} ms for {n} rows = {ratio:.2%} of evaluation "
+          f"time; wall-clock with store {t_store:.2f} s vs {t_bare:.2f} s ({wall:+.1%})")
+    out.append(_record("store overhead, simulator-like runs (writes / evaluation time)",
+                       100 * ratio, "%", "< 5", ratio < 0.05,
+                       f"wall-clock difference {wall:+.1%}"))
+    return out
+
+
+def bench_reduced(quick: bool) -> list[dict]:
+    try:
+        from headopt.sim import simulate  # noqa: F401
+        from headopt.trees import generate_tree  # noqa: F401
+    except ImportError as exc:
+        print(f"  reduced model not available ({exc})")
+        return []
+    n = 8 if quick else 40
+    model = models.simulator_model("kesla25rh_like", fidelity="reduced",
+                                   defaults={"feed_speed": 4.0, "species": "oak"},
+                                   tree_options={"levels": 2})
+    space = uq.InputSpace([uq.StreamSeed("tree_seed")])
+    uq.run_monte_carlo(model, space, 2, 99, workers=2, progress=False)  # warm workers
+    t0 = time.perf_counter()
+    res = uq.run_monte_carlo(model, space, n, 5, workers=2, progress=False)
+    wall = time.perf_counter() - t0
+    per_run = res.metadata["timings_s"]["model_time_sum"] / n
+    projected = wall / n * 10_000
+    print(f"  {n} reduced-model simulations (tree + simulate) on 2 workers: {wall:.1f} s, "
+          f"{per_run:.3f} s per run; 10,000 would take {projected:.0f} s "
+          f"(failed {res.n_failed})")
+    return [_record("10,000 reduced-model simulations on 2 cores (projected)", projected, "s",
+                    "< 120", projected < 120, f"{per_run:.3f} s per simulation incl. tree")]
+
+
+def bench_sobol(quick: bool) -> list[dict]:
+    from SALib.analyze import sobol as salib_analyze
+    from SALib.sample import sobol as salib_sample
+
+    n_base = 1024 if quick else 4096
+    resamples = 200 if quick else 1000
+    problem = {"num_vars": 3, "names": ["x1", "x2", "x3"], "bounds": [[-np.pi, np.pi]] * 3}
+    uq.run_sobol(ishigami_model(), ishigami_space(), 64, 1, num_resamples=10, progress=False)
+    t0 = time.perf_counter()
+    x = salib_sample.sample(problem, n_base, calc_second_order=True, seed=1)
+    y = ishigami({"x1": x[:, 0], "x2": x[:, 1], "x3": x[:, 2]})["y"]
+    salib_analyze.analyze(problem, y, calc_second_order=True, num_resamples=resamples, seed=1)
+    t_salib = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    uq.run_sobol(ishigami_model(), ishigami_space(), n_base, 1, num_resamples=resamples,
+                 progress=False)
+    t_ours = time.perf_counter() - t0
+    ratio = t_ours / t_salib
+    print(f"  Sobol, Ishigami, N = {n_base} ({n_base * 8} runs), {resamples} bootstraps: "
+          f"SALib direct {t_salib:.3f} s, headopt.uq.run_sobol {t_ours:.3f} s "
+          f"(x{ratio:.2f})")
+    return [_record("Sobol pipeline / SALib direct, same function", ratio, "x", "report",
+                    True, f"SALib {t_salib:.3f} s, headopt {t_ours:.3f} s")]
+
+
+def run(quick: bool) -> list[dict]:
+    """Run the UQ benchmarks; returns the records (also printed)."""
+    records = []
+    print("analytic models (1 core):")
+    records += bench_analytic(quick)
+    print("parallel execution and store:")
+    records += bench_parallel(quick)
+    print("reduced simulator:")
+    records += bench_reduced(quick)
+    print("Sobol pipeline:")
+    records += bench_sobol(quick)
+    print()
+    for r in records:
+        flag = "ok " if r["meets_target"] else "MISS"
+        print(f"[{flag}] {r['name']}: {r['value']:.4g} {r['unit']} (target {r['target']})")
+    return records
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--quick", action="store_true")
+    run(parser.parse_args().quick)
