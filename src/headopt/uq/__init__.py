@@ -20,6 +20,7 @@ from headopt.uq.analysis import (
     sobol_indices,
     summarize,
 )
+from headopt.uq.calibrated import load_calibrated_inputs, reference_inputs
 from headopt.uq.execution import (
     EvaluationFailure,
     PointModel,
@@ -44,6 +45,7 @@ from headopt.uq.inputs import (
     tolerance,
     tree_population,
 )
+from headopt.uq.rare import form, subset_simulation
 from headopt.uq.samplers import SampleSet, morris_sample, saltelli_sample, sample
 from headopt.uq.store import ResultStore, StoreCorruptedError
 
@@ -71,8 +73,11 @@ __all__ = [
     "convergence",
     "evaluate",
     "exceedance_probability",
+    "form",
+    "load_calibrated_inputs",
     "morris_indices",
     "morris_sample",
+    "reference_inputs",
     "run_monte_carlo",
     "run_morris",
     "run_sobol",
@@ -80,6 +85,7 @@ __all__ = [
     "sample",
     "sample_seed_sequence",
     "sobol_indices",
+    "subset_simulation",
     "summarize",
     "tolerance",
     "tree_population",
