@@ -165,6 +165,7 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
         return vals[i] + (u - i) * (vals[i + 1] - vals[i])
 
     per_pen = [0.0] * len(knives)
+    live_f: list = []
 
     def cut_force(x, per_knife):
         """Total cutting force at feed X [m] (forward, beyond the deepest point)."""
@@ -180,6 +181,7 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
             if p >= a_par:
                 continue
             f = tab.force(p) if p >= state["pmax"][c] - 1e-3 else 0.0
+            live_f.append((c, f))
             total += f
             per_knife[knife_index[knife.name]] += f
             per_pen[knife_index[knife.name]] = p
@@ -374,6 +376,7 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
         w_cmd = v_cmd / R
         per_knife = [0.0] * len(knives)
         per_pen = [0.0] * len(knives)
+        live_f = []
         f_cut = cut_force(X, per_knife)
         f_fr = interp(fric_l, X)
         f_adh = interp(adh_l, X)
@@ -423,14 +426,10 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
         w_slip += (n * f_adh * abs(w_mid * R - v_mid) * dt) if slipping else 0.0
         dcut = f_cut * max(v_mid, 0.0) * dt
         w_cut += dcut
-        if f_cut > 0:
-            for c in range(ptr[0], n_cuts):
-                if cut_x0[c] >= X:
-                    break
-                if not state["severed"][c] and X - cut_x0[c] < cuts[c][3]:
-                    f = cuts[c][4].force(X - cut_x0[c])
-                    state["peak"][c] = max(state["peak"][c], f)
-                    state["energy"][c] += f * max(v_mid, 0.0) * dt
+        for c, f in live_f:
+            if f > state["peak"][c]:
+                state["peak"][c] = f
+            state["energy"][c] += f * max(v_mid, 0.0) * dt
         advance_cuts(x_new, t + dt, f_cut)
         peak_torque = max(peak_torque, abs(T))
         X, V, w = x_new, v_new, w_new
