@@ -74,3 +74,22 @@ def test_one_piece_against_articulated_frame():
     assert lat_art < 0.95 * lat_one
     # ... and the hinge damping costs energy: more energy per metre (about +9 %)
     assert art.kpis["energy_per_metre_kJ_m"] > one.kpis["energy_per_metre_kJ_m"]
+
+
+@pytest.mark.parametrize("drive", ["torque_limited", "ideal"])
+def test_fidelity_levels_agree_where_docs_say(drive):
+    """Stated agreement (docs/simulator.md): feed time within 3 %, mean power within
+    35 % (the reduced model has no arm dynamics and static clamps), and with the
+    2500 N*m drive the power peaks within 5 %; the ideal drive's peaks are not comparable
+    (rigid contacts give the planar model impulsive peaks)."""
+    trunk = _swept_trunk()
+    planar = simulate("kesla25rh_like", trunk, feed_speed=4.0, drive=drive)
+    reduced = simulate("kesla25rh_like", trunk, feed_speed=4.0, drive=drive,
+                       fidelity="reduced")
+    kp, kr = planar.kpis, reduced.kpis
+    assert kr["delimbing_time_s"] == pytest.approx(kp["delimbing_time_s"], rel=0.03)
+    assert kr["mean_power_kW"] == pytest.approx(kp["mean_power_kW"], rel=0.35)
+    assert kr["branches_uncut"] == kp["branches_uncut"] == 0
+    if drive == "torque_limited":
+        assert kr["peak_power_kW"] == pytest.approx(kp["peak_power_kW"], rel=0.05)
+        assert kr["peak_roller_torque_Nm"] == kp["peak_roller_torque_Nm"] == 2500.0
