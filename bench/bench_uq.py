@@ -190,6 +190,58 @@ def bench_sobol(quick: bool) -> list[dict]:
                     True, f"SALib {t_salib:.3f} s, headopt {t_ours:.3f} s")]
 
 
+def bench_rare(quick: bool) -> list[dict]:
+    import casadi as ca
+
+    from headopt.laws import delimbing as dl
+    from headopt.laws import feeding as fd
+    from headopt.uq.calibrated import reference_inputs
+    from headopt.uq.rare import form, subset_simulation
+
+    roller, _ = _roller_knife()
+    from headopt.params import load_parameter_set
+
+    knife = dl.KnifeGeometry.from_params(load_parameter_set("knives").group("plain_knife"))
+    space = reference_inputs(family="lognorm").select(
+        ["stress_perpendicular", "stress_parallel", "cutting_coefficient_x"])
+    fs, trunk, bd, ang, torque = 19e3, 0.3, 0.009, np.radians(60), 2500.0
+    stall = models.stall_model(roller, knife, max_torque_per_roller=torque, method="table",
+                               defaults={"clamp_force": fs, "trunk_diameter": trunk,
+                                         "branch_diameter": bd, "insertion_angle": ang})
+    n = 200_000 if quick else 1_000_000
+    t0 = time.perf_counter()
+    mc = uq.run_monte_carlo(stall, space, n, 1, progress=False)
+    t_mc = time.perf_counter() - t0
+    p_mc = float(mc.values("stall").mean())
+    se_mc = np.sqrt(p_mc * (1 - p_mc) / n)
+    t0 = time.perf_counter()
+    ss = subset_simulation(lambda x: stall.function(x)["stall_margin_N"], space, 5,
+                           n_per_level=2000)
+    t_ss = time.perf_counter() - t0
+    a_par, a_perp = dl.branch_section_axes(bd, ang)
+
+    def limit(x, a):
+        sat, saf = fd.roller_contact_areas(a["q"] * roller.spike_height, trunk, roller)
+        cap = 2 * ca.fmin(x["stress_parallel"] * saf, torque / (0.5 * roller.diameter))
+        k = dl.CuttingCoefficients(x["cutting_coefficient_x"], x["cutting_coefficient_z"],
+                                   x["cutting_coefficient_edge"])
+        force = dl.cutting_force(a["s"] * a_par, a_par, a_perp, knife, k)
+        return (cap - force) / 1e4, [(x["stress_perpendicular"] * sat - fs) / fs]
+
+    t0 = time.perf_counter()
+    fo = form(limit, space, auxiliary={"q": (0.0, 1.0, 0.5), "s": (0.01, 0.99, 0.5)})
+    t_form = time.perf_counter() - t0
+    print(f"  P(stall), 9 mm branch at 60 deg, 19 kN clamp: MC {p_mc:.3g} ± {se_mc:.2g} "
+          f"({n} evaluations, {t_mc:.1f} s); subset simulation {ss.probability:.3g} "
+          f"(cov {ss.cov:.2f}, {ss.n_evaluations} evaluations, {t_ss:.2f} s); FORM "
+          f"{fo.probability:.3g} (beta {fo.beta:.3f}, {fo.status}, {t_form:.2f} s)")
+    agree = abs(ss.probability - p_mc) <= 3 * np.hypot(ss.standard_error, se_mc)
+    return [_record("rare event P(stall): subset simulation evaluations / MC evaluations",
+                    ss.n_evaluations / n, "-", "agree within 3 sd", agree,
+                    f"SS {ss.probability:.3g} (cov {ss.cov:.2f}) vs MC {p_mc:.3g}; FORM "
+                    f"{fo.probability:.3g} ({fo.status})")]
+
+
 def run(quick: bool) -> list[dict]:
     """Run the UQ benchmarks; returns the records (also printed)."""
     records = []
@@ -201,6 +253,8 @@ def run(quick: bool) -> list[dict]:
     records += bench_reduced(quick)
     print("Sobol pipeline:")
     records += bench_sobol(quick)
+    print("rare events:")
+    records += bench_rare(quick)
     print()
     for r in records:
         flag = "ok " if r["meets_target"] else "MISS"

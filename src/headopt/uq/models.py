@@ -457,6 +457,7 @@ def stall_model(roller, knife, *, max_torque_per_roller: float, rollers: int = 2
 
 
 _TREE_INPUTS = ("species", "sweep_class", "tree_seed")
+_PRESSURE_PREFIX = "clamp_pressure."
 
 
 class _SimulatorFunction:
@@ -507,8 +508,11 @@ class _SimulatorFunction:
         if "sweep_class" in values:
             tree_kwargs["sweep_class"] = values["sweep_class"]
         tree = make_tree(values.get("species", "oak"), int(values["tree_seed"]), **tree_kwargs)
+        for key in [k for k in values if k.startswith(_PRESSURE_PREFIX)]:
+            head = head.with_cylinder_pressure(key[len(_PRESSURE_PREFIX):], float(values[key]))
         params = base | {k: float(v) for k, v in values.items()
-                         if k not in _TREE_INPUTS and k != "feed_speed"}
+                         if k not in _TREE_INPUTS and k != "feed_speed"
+                         and not k.startswith(_PRESSURE_PREFIX)}
         result = simulate(head, tree, feed_speed=float(values["feed_speed"]),
                           fidelity=self.fidelity, drive=self.drive, params=params,
                           **self.options)
@@ -531,9 +535,12 @@ def simulator_model(head, *, fidelity: str = "reduced", drive: str = "torque_lim
     """The reduced or planar simulator as a per-sample UQ model.
 
     Each sample's inputs give the tree (``species``, ``sweep_class``, ``tree_seed`` — see
-    :func:`headopt.uq.tree_population`), the ``feed_speed`` [m/s], and material values
-    that replace those of ``params`` for that sample (``stress_perpendicular`` [Pa],
-    ``stress_parallel`` [Pa], the k's [Pa, Pa, N/m] ...).
+    :func:`headopt.uq.tree_population`), the operating conditions ``feed_speed`` [m/s]
+    and ``clamp_pressure.<arm kind>`` [Pa] (``clamp_pressure.roller``,
+    ``clamp_pressure.knife``: the cylinder pressure of every arm of that kind, through
+    ``HarvesterHead.with_cylinder_pressure``), and material values that replace those of
+    ``params`` for that sample (``stress_perpendicular`` [Pa], ``stress_parallel`` [Pa],
+    the k's [Pa, Pa, N/m] ...).
 
     Parameters
     ----------

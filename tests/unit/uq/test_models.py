@@ -203,9 +203,18 @@ def test_simulator_adapter_on_the_reduced_model():
                                    defaults={"feed_speed": 4.0, "species": "oak"},
                                    tree_options={"levels": 2})
     space = uq.InputSpace([uq.StreamSeed("tree_seed"),
-                           uq.Marginal("stress_parallel", "norm", {"loc": 24e6, "scale": 2e6})])
+                           uq.Marginal("stress_parallel", "norm", {"loc": 24e6, "scale": 2e6}),
+                           uq.tolerance("clamp_pressure.roller", 16e6, 2e6)])
     res = uq.run_monte_carlo(model, space, 3, 2, progress=False)
     assert res.n_failed == 0, res.failures()
+    # the clamp pressure reaches the head: a much lower pressure changes the run
+    low = uq.run_monte_carlo(model, [uq.StreamSeed("tree_seed"),
+                                     uq.Fixed("clamp_pressure.roller", 4e6)], 1, 2,
+                             progress=False)
+    high = uq.run_monte_carlo(model, [uq.StreamSeed("tree_seed"),
+                                      uq.Fixed("clamp_pressure.roller", 20e6)], 1, 2,
+                              progress=False)
+    assert low.frame["peak_power_kW"][0] != high.frame["peak_power_kW"][0]
     again = uq.run_monte_carlo(model, space, 3, 2, progress=False)
     assert np.array_equal(res.frame["peak_power_kW"], again.frame["peak_power_kW"])
     assert (res.frame["delimbing_time_s"] > 0).all()
