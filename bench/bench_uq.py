@@ -216,7 +216,7 @@ def bench_rare(quick: bool) -> list[dict]:
     se_mc = np.sqrt(p_mc * (1 - p_mc) / n)
     t0 = time.perf_counter()
     ss = subset_simulation(lambda x: stall.function(x)["stall_margin_N"], space, 5,
-                           n_per_level=2000)
+                           n_per_level=2000, repeats=4)
     t_ss = time.perf_counter() - t0
     a_par, a_perp = dl.branch_section_axes(bd, ang)
 
@@ -233,7 +233,8 @@ def bench_rare(quick: bool) -> list[dict]:
     t_form = time.perf_counter() - t0
     print(f"  P(stall), 9 mm branch at 60 deg, 19 kN clamp: MC {p_mc:.3g} ± {se_mc:.2g} "
           f"({n} evaluations, {t_mc:.1f} s); subset simulation {ss.probability:.3g} "
-          f"(cov {ss.cov:.2f}, {ss.n_evaluations} evaluations, {t_ss:.2f} s); FORM "
+          f"(4 runs, measured cov {ss.cov:.2f}, {ss.n_evaluations} evaluations, "
+          f"{t_ss:.2f} s); FORM "
           f"{fo.probability:.3g} (beta {fo.beta:.3f}, {fo.status}, {t_form:.2f} s)")
     agree = abs(ss.probability - p_mc) <= 3 * np.hypot(ss.standard_error, se_mc)
     return [_record("rare event P(stall): subset simulation evaluations / MC evaluations",

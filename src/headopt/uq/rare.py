@@ -91,8 +91,16 @@ def _gamma(indicator: np.ndarray, p: float) -> float:
 def subset_simulation(limit_state: Callable[[dict[str, np.ndarray]], np.ndarray],
                       inputs: InputSpace | list[UncertainInput], seed: int, *,
                       n_per_level: int = 1000, p0: float = 0.1, max_levels: int = 12,
-                      proposal_sd: float = 1.0, conf_level: float = 0.95) -> RareEventEstimate:
+                      proposal_sd: float = 1.0, conf_level: float = 0.95,
+                      repeats: int = 1) -> RareEventEstimate:
     """Subset simulation of P(g(X) ≤ 0).
+
+    The stated coefficient of variation of one run is Au & Beck's, which neglects the
+    correlation between levels: it matched the observed spread on a linear limit state
+    at N = 2000 (ratio 1.01) but understated it by ~1.3x at N = 1000 and ~1.5x on the
+    five-input stall model. With ``repeats = R > 1`` the estimate is the mean of R
+    independent runs and its cov is measured from their spread (``std / (mean √R)``),
+    which needs no such approximation.
 
     Parameters
     ----------
@@ -102,7 +110,8 @@ def subset_simulation(limit_state: Callable[[dict[str, np.ndarray]], np.ndarray]
     inputs : InputSpace or list of UncertainInput
         Continuous inputs (marginals, joint normal groups, fixed values).
     seed : int
-        Root seed [-] (draws from ``SeedSequence(seed, spawn_key=(3,))``).
+        Root seed [-] (draws from ``SeedSequence(seed, spawn_key=(3,))``, or
+        ``(3, r)`` for repeat ``r``).
     n_per_level : int
         Samples per level N [-]; ``p0·N`` must be a whole number ≥ 2.
     p0 : float
@@ -113,13 +122,38 @@ def subset_simulation(limit_state: Callable[[dict[str, np.ndarray]], np.ndarray]
         Standard deviation of the component-wise Gaussian proposal [-].
     conf_level : float
         Level of the interval ``p·exp(±z·cov)`` (lognormal approximation) [-].
+    repeats : int
+        Independent runs (streams ``spawn_key=(3, r)``) whose spread gives the cov [-].
 
     Returns
     -------
     RareEventEstimate
         Probability, stated coefficient of variation, interval, evaluation count and
-        the intermediate thresholds.
+        the intermediate thresholds (of the first run).
     """
+    if repeats < 1:
+        raise ValueError(f"repeats must be >= 1, got {repeats!r}")
+    if repeats > 1:
+        runs = [_subset_once(limit_state, inputs, seed, (3, r), n_per_level, p0, max_levels,
+                             proposal_sd, conf_level) for r in range(repeats)]
+        p = np.array([r.probability for r in runs])
+        mean = float(p.mean())
+        cov = float(p.std(ddof=1) / (mean * np.sqrt(repeats))) if mean > 0 else np.inf
+        zq = scipy.stats.norm.isf((1 - conf_level) / 2)
+        return RareEventEstimate(mean, cov, mean * float(np.exp(-zq * cov)),
+                                 mean * float(np.exp(zq * cov)),
+                                 int(sum(r.n_evaluations for r in runs)), "subset_simulation",
+                                 runs[0].levels,
+                                 {"repeats": repeats, "run_probabilities": p.tolist(),
+                                  "au_beck_cov_of_mean": float(np.mean([r.cov for r in runs])
+                                                               / np.sqrt(repeats)),
+                                  "seed": int(seed), "p0": p0, "n_per_level": n_per_level})
+    return _subset_once(limit_state, inputs, seed, (3,), n_per_level, p0, max_levels,
+                        proposal_sd, conf_level)
+
+
+def _subset_once(limit_state, inputs, seed, spawn_key, n_per_level, p0, max_levels,
+                 proposal_sd, conf_level) -> RareEventEstimate:
     space = _space(inputs)
     d = space.dim
     n_seeds = int(round(p0 * n_per_level))
@@ -127,7 +161,7 @@ def subset_simulation(limit_state: Callable[[dict[str, np.ndarray]], np.ndarray]
         raise ValueError(f"need 0 < p0 < 1 and p0·n_per_level a whole number >= 2, got "
                          f"p0={p0}, n_per_level={n_per_level}")
     steps = n_per_level // n_seeds
-    rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(3,)))
+    rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=spawn_key))
     z = rng.standard_normal((n_per_level, d))
     g = _evaluate(limit_state, space, z)
     n_eval = n_per_level

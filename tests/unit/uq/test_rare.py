@@ -89,10 +89,13 @@ def test_subset_simulation_on_the_stall_model_matches_monte_carlo():
     p_mc = float(mc.values("stall").mean())
     se_mc = np.sqrt(p_mc * (1 - p_mc) / n)
     assert p_mc < 1e-3 and mc.n_failed == 0
+    # four independent runs: the cov is measured from their spread (no level-correlation
+    # approximation)
     est = subset_simulation(lambda x: stall.function(x)["stall_margin_N"], space, 5,
-                            n_per_level=2000)
+                            n_per_level=2000, repeats=4)
     assert _agree(est.probability, est.standard_error, p_mc, se_mc)
-    assert est.n_evaluations < n / 30
+    assert est.details["repeats"] == 4 and len(est.details["run_probabilities"]) == 4
+    assert est.n_evaluations < n / 8
 
 
 def test_form_is_exact_for_a_product_of_lognormals():
