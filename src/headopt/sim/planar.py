@@ -135,7 +135,7 @@ def build_space(scene: Scene, settings: Settings) -> dict[str, Any]:
     body.center_of_gravity = (-s_cm, o_cm)
     knives_x = sorted(a.tip[0] for a in head.knives)
     x_up, x_lo = knives_x[0], knives_x[-1]
-    s_butt_x = head.saw[0]
+    s_butt_x = scene.start_s + x_up  # butt position when the upper knives are at start_s
     s_up, s_lo = s_butt_x - x_up, s_butt_x - x_lo
     o_up, o_lo = float(trunk.offset_at(s_up)), float(trunk.offset_at(s_lo))
     phi = math.atan2(o_lo - o_up, s_up - s_lo)

@@ -264,6 +264,7 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
                 and state["t0"][c] == state["t0"][c]]
 
     x_grid_l = x_grid
+    x_butt0 = scene.start_s + knives[0].tip[0]  # butt x when the upper knives are at start
     fast = settings.vectorised_reduced
     chunk = 25 * k_sample  # steps per vectorised stretch (a whole number of samples)
 
@@ -340,7 +341,7 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
                 cols["trunk_position_m"].extend(xs.tolist())
                 cols["trunk_speed_m_s"].extend([V] * ns)
                 cols["command_speed_m_s"].extend([v_cmd] * ns)
-                cols["trunk_x_m"].extend((head.saw[0] + xs).tolist())
+                cols["trunk_x_m"].extend((x_butt0 + xs).tolist())
                 cols["trunk_y_m"].extend([0.0] * ns)
                 cols["trunk_angle_rad"].extend([0.0] * ns)
                 cols["total_power_kW"].extend((n * t_v[idx] * (V / R) / 1e3).tolist())
@@ -447,7 +448,7 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
         cols["trunk_position_m"].append(X)
         cols["trunk_speed_m_s"].append(V)
         cols["command_speed_m_s"].append(v_cmd)
-        cols["trunk_x_m"].append(head.saw[0] + X)
+        cols["trunk_x_m"].append(x_butt0 + X)
         cols["trunk_y_m"].append(0.0)
         cols["trunk_angle_rad"].append(0.0)
         cols["total_power_kW"].append(n * T * w / 1e3)
@@ -530,6 +531,6 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
     geometry = {"outline": (trunk.s, trunk.offset, trunk.radius), "arms": [
         {"name": a.name, "kind": a.kind, "pivot": a.pivot, "tip": a.tip, "side": a.side,
          "station": a.station} for a in head.arms], "roller_radius": R, "saw": head.saw,
-        "placement": ((head.saw[0], 0.0), 0.0), "subframes": []}
+        "placement": ((x_butt0, 0.0), 0.0), "subframes": []}
     return SimulationResult(ok=True, failure_reason=None, kpis=kpis, timeseries=ts, events=ev,
                             energy=energy, meta=meta, geometry=geometry)
