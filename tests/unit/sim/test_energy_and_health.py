@@ -101,3 +101,20 @@ def test_reduced_vectorised_stretches_match_step_by_step(head, two_branch_trunk)
     for k in fast.kpis:
         assert fast.kpis[k] == pytest.approx(slow.kpis[k], rel=1e-9, abs=1e-9)
     pd.testing.assert_frame_equal(fast.timeseries, slow.timeseries, rtol=1e-9, atol=1e-6)
+
+
+def test_feeding_starts_where_the_head_fits_the_butt(head):
+    from headopt.sim import BranchSpec, TrunkProfile
+
+    s = np.linspace(0.0, 6.0, 121)
+    radius = np.where(s < 1.5, 0.40, 0.15)  # a butt flare the arms cannot open around
+    flared = TrunkProfile.from_arrays(s, 0.0 * s, radius, [BranchSpec(3.5, 1.0, 0.02, 1.2)],
+                                      density=1080.0)
+    res = simulate(head, flared, feed_speed=4.0)
+    assert res.ok and res.kpis["branches_uncut"] == 0
+    first = res.timeseries.iloc[0]
+    for arm in ("upper_knife_left", "lower_knife_right", "roller_left"):
+        assert first[f"clamp_{arm}_N"] > 100.0  # every arm starts on the stem
+    too_thick = TrunkProfile.straight_cylinder(6.0, 0.9)
+    with pytest.raises(ValueError, match="exceeds what head"):
+        simulate(head, too_thick, feed_speed=4.0)
