@@ -174,6 +174,22 @@ class AdhesionTable:
                 hi = mid
         return lo, (x - grid[lo]) / (grid[lo + 1] - grid[lo])
 
+    def evaluate(self, trunk_diameter, clamp_force) -> np.ndarray:
+        """Vectorised bilinear c_adh [-] (arrays broadcast; clamped to the grid)."""
+        d = np.clip(np.asarray(trunk_diameter, dtype=float), self.diameters[0],
+                    self.diameters[-1])
+        f = np.clip(np.asarray(clamp_force, dtype=float), self.clamp_forces[0],
+                    self.clamp_forces[-1])
+        i = np.clip(np.searchsorted(self.diameters, d, side="right") - 1, 0,
+                    len(self.diameters) - 2)
+        j = np.clip(np.searchsorted(self.clamp_forces, f, side="right") - 1, 0,
+                    len(self.clamp_forces) - 2)
+        u = (d - self.diameters[i]) / (self.diameters[i + 1] - self.diameters[i])
+        v = (f - self.clamp_forces[j]) / (self.clamp_forces[j + 1] - self.clamp_forces[j])
+        c = self.values
+        return ((1 - u) * (1 - v) * c[i, j] + u * (1 - v) * c[i + 1, j]
+                + (1 - u) * v * c[i, j + 1] + u * v * c[i + 1, j + 1])
+
     def __call__(self, trunk_diameter: float, clamp_force: float) -> float:
         """c_adh [-] at a trunk diameter [m] and clamp force [N] (clamped to the grid)."""
         i, u = self._locate(self._d, trunk_diameter)

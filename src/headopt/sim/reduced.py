@@ -125,10 +125,8 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
     fric = mu * sum(poses[a.name][0] for a in knives)
     roll_clamp = poses[rollers[0].name][0]
     roll_d = poses[rollers[0].name][2]
-    adh = np.array([scene.adhesion(d, c) * c if c > 0 else 0.0
-                    for d, c in zip(roll_d, roll_clamp, strict=True)])
-    cadh_grid = np.array([scene.adhesion(d, max(c, 1.0))
-                          for d, c in zip(roll_d, roll_clamp, strict=True)])
+    cadh_grid = scene.adhesion.evaluate(roll_d, np.maximum(roll_clamp, 1.0))
+    adh = np.where(roll_clamp > 0, cadh_grid * roll_clamp, 0.0)
 
     # ---- branches: cut by the first knife of their side
     first = {}

@@ -65,3 +65,32 @@ def test_roller_torques_carry_the_cut(run, check_head):
         share = traction[n] / total_traction
         expected = share * (force + mass * acc) * R + J * alpha[n]
         np.testing.assert_allclose(torque[n], expected, rtol=TOL)
+
+
+def test_adhesion_table_matches_the_feeding_law(head):
+    """The simulator's c_adh table against the law itself, off the grid nodes: bilinear
+    interpolation on a 25 x 16 grid, within 3 % (c_adh is smooth in d and F_s)."""
+    from headopt.laws import feeding
+    from headopt.sim.setup import _roller_contact
+
+    params = _parameter_set("paper_reference")
+    roller = head.roller_geometry()
+    _, table = _roller_contact(roller, 19000.0, 0.3, params["stress_perpendicular"],
+                               params["stress_parallel"])
+    for d, f in ((0.21, 7300.0), (0.33, 18100.0), (0.47, 26500.0)):
+        law = feeding.adhesion_coefficient(f, d, roller, params["stress_perpendicular"],
+                                           params["stress_parallel"], on_overload="saturate")
+        assert table(d, f) == pytest.approx(law, rel=0.03)
+        assert float(table.evaluate(d, f)) == pytest.approx(table(d, f), rel=1e-12)
+
+
+def test_cutting_table_matches_the_law(check_head):
+    from headopt.sim.contact import CuttingTable
+
+    knife = check_head.knife_geometry("plain_knife")
+    coeff = cutting_coefficients_from(_parameter_set("paper_reference"))
+    tab = CuttingTable.build(0.05, 0.9, knife, coeff)
+    p = np.linspace(1e-4, tab.axis_parallel - 1e-4, 997)
+    law = delimbing.cutting_force(p, tab.axis_parallel, tab.axis_perpendicular, knife, coeff)
+    np.testing.assert_allclose(tab.force_array(p), law, rtol=1e-3)
+    np.testing.assert_allclose([tab.force(x) for x in p[::50]], law[::50], rtol=1e-3)
