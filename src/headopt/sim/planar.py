@@ -74,8 +74,8 @@ class _ArmState:
                  "kind", "component", "next", "pivot_local", "s_prev", "force", "clamp",
                  "lock_time", "locked", "lock_start", "biting", "bite_start", "slipping",
                  "slip_start", "slip_peak", "cadh", "torque", "power", "slip_v", "angle0",
-                 "reach_hint", "lock_peak", "pen", "traction", "slip_quiet", "cyl", "omega_prev",
-                 "omega_before", "tq_sign", "armed", "tip_off")
+                 "lock_peak", "pen", "traction", "slip_quiet", "cyl", "omega_prev",
+                 "omega_before", "tq_sign", "armed")
 
 
 class _SegmentWindow:
@@ -454,7 +454,6 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     for a in arms:
         a.armed = True
         a.pen = 0.0
-        a.tip_off = a.arm.tip[0]
     arm_omega = {a.name: 0.0 for a in rollers}
     # per-step work goes through Chipmunk's C API directly (the pymunk wrappers cost
     # several microseconds per call); samples use the ordinary pymunk API
