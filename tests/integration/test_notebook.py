@@ -26,9 +26,6 @@ print(json.dumps({"outputs": outs, "text": text}))
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="under pytest the kernel run did not finish within the timeout on "
-                   "the shared 2-core machine, while the same script run directly executed "
-                   "the notebook cleanly in 14 s; under investigation", strict=False)
 def test_notebook_runs_from_a_clean_kernel(tmp_path):
     pytest.importorskip("nbclient")
     pytest.importorskip("ipykernel")
