@@ -1,0 +1,425 @@
+"""Robust design: objectives and a chance constraint over sampled uncertain inputs.
+
+Scenarios (one row each): σ⊥, σ// and the cutting coefficients (k_x, k_z, k_L) of the
+wood, the trunk diameter at the rollers, and one branch (diameter, insertion angle)
+met by the knife. At a design every scenario goes through the same laws in numpy,
+vectorised (:func:`scenario_outputs`): the clamp equilibrium of all scenarios by the
+feeding law's batch route, the branch's peak force by the cutting law on the
+penetration grid.
+
+Sample average approximation (:func:`robust_solve`, scipy SLSQP): maximise the sample
+mean, or mean − k·sd, of the traction margin n_rollers·F_e,max − F_peak, under the
+nominal constraints and the chance constraint P(stall) <= α. A stall is the rollers
+failing to push the branch: grip (F_e,max) or motor torque exceeded, i.e.
+g = max(F_peak − n_rollers·F_e,max, F_peak·R/n_rollers − T_max) > 0 (normalised by
+10 kN and T_max). The indicator is replaced by the smooth surrogate
+mean(sigmoid(g_i/τ)) <= α; the exact empirical probability and the sample CVaR are
+reported, and :func:`check_chance_constraint` re-checks the design on a fresh sample
+with a Clopper-Pearson interval.
+
+A scenario-NLP route through IPOPT (one clamp-equilibrium equality and one epigraph per
+scenario) was built and measured first: 32 scenarios took 230 s to build and 99 s to
+solve on this machine (each scenario copies the whole symbolic roller), so the robust
+problem uses the vectorised numpy route instead.
+
+Uncertain inputs come from the calibrated parameter set when present
+(``data/parameters/calibrated_oak.yaml``, a generated stand-in for the paper's test
+campaign: normal σ⊥, σ//, joint normal k's) and otherwise from the means of
+``paper_reference`` with Wood Handbook Table 5-6 coefficients of variation
+(compression ⊥ 28 %, compression ∥ 18 %, shear 14 % for the k's, an assumption). The
+trunk diameter is normal with a 10 % coefficient of variation around the design value
+(an assumption); branches follow the design problem's population.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+from headopt.laws.delimbing import CuttingCoefficients, branch_section_axes, cutting_force
+from headopt.laws.feeding import adhesion_coefficient_batch, spike_frontal_area
+from headopt.laws.strength import frontal_area_lever_arm
+from headopt.opt.head_model import FORCE_SCALE, HarvesterHeadModel
+from headopt.opt.problem import DesignProblem
+
+__all__ = ["Scenarios", "sample_scenarios", "scenario_outputs", "robust_statistics",
+           "RobustResult", "robust_solve", "check_chance_constraint", "SCENARIO_GRID"]
+
+#: penetration fractions for the scenario peak force (coarser than the nominal grid).
+SCENARIO_GRID = np.linspace(0.5, 0.95, 10)
+#: lower clip of sampled strengths as a fraction of their mean (a normal law has a tail
+#: below zero; 3.5 standard deviations at the calibrated spread).
+STRENGTH_FLOOR = 0.1
+
+
+@dataclass(frozen=True)
+class Scenarios:
+    """Sampled uncertain inputs (SI), one entry per scenario, and their provenance."""
+
+    stress_perpendicular: np.ndarray
+    stress_parallel: np.ndarray
+    k_x: np.ndarray
+    k_z: np.ndarray
+    k_edge: np.ndarray
+    trunk_diameter: np.ndarray
+    branch_diameter: np.ndarray
+    branch_angle: np.ndarray
+    seed: int
+    source: str
+
+    @property
+    def n(self) -> int:
+        """Number of scenarios."""
+        return int(self.stress_perpendicular.size)
+
+    def key(self) -> str:
+        """A hash of the values (names the derived model)."""
+        h = hashlib.sha1()
+        for f in ("stress_perpendicular", "stress_parallel", "k_x", "k_z", "k_edge",
+                  "trunk_diameter", "branch_diameter", "branch_angle"):
+            h.update(np.ascontiguousarray(getattr(self, f)).tobytes())
+        return h.hexdigest()[:12]
+
+
+def sample_scenarios(problem: DesignProblem, n: int, seed: int,
+                     calibrated: str | None = "calibrated_oak") -> Scenarios:
+    """Draw ``n`` scenarios of the uncertain inputs, reproducibly.
+
+    Parameters
+    ----------
+    problem : DesignProblem
+        The nominal problem (means, branch population, design trunk diameter).
+    n : int
+        Number of scenarios.
+    seed : int
+        Root seed; each input family uses its own child of ``SeedSequence(seed)``.
+    calibrated : str or None
+        Calibrated parameter set to take the strength distributions from; ``None`` (or
+        a set that is missing) uses the paper's means with Wood Handbook CoVs.
+
+    Returns
+    -------
+    Scenarios
+    """
+    if int(n) < 1:
+        raise ValueError(f"n must be >= 1, got {n!r}")
+    par = problem.parameters
+    children = np.random.SeedSequence(int(seed)).spawn(5)
+    rng = [np.random.default_rng(c) for c in children]
+    source = "paper_reference means with Wood Handbook Table 5-6 CoVs"
+    dist = None
+    if calibrated is not None:
+        from headopt.params import load_parameter_set
+
+        try:
+            dist = load_parameter_set(calibrated).extra
+            source = f"{calibrated} (generated calibration stand-in)"
+        except (KeyError, ValueError, FileNotFoundError):
+            dist = None
+    if dist is not None and "distributions" in dist:
+        d = dist["distributions"]
+        sp = getattr(stats, d["stress_perpendicular"]["family"])(
+            **d["stress_perpendicular"]["parameters"]).rvs(n, random_state=rng[0])
+        sl = getattr(stats, d["stress_parallel"]["family"])(
+            **d["stress_parallel"]["parameters"]).rvs(n, random_state=rng[1])
+        cc = dist["cutting_coefficients"]
+        ks = rng[2].multivariate_normal(np.asarray(cc["mean"], dtype=float),
+                                        np.asarray(cc["covariance"], dtype=float), size=n)
+    else:
+        sp = par["stress_perpendicular"] * (1 + 0.28 * rng[0].standard_normal(n))
+        sl = par["stress_parallel"] * (1 + 0.18 * rng[1].standard_normal(n))
+        factor = 1 + 0.14 * rng[2].standard_normal(n)
+        ks = np.column_stack([par["cutting_coefficient_x"] * factor,
+                              par["cutting_coefficient_z"] * factor,
+                              par["cutting_coefficient_edge"] * factor])
+    sp = np.maximum(sp, STRENGTH_FLOOR * par["stress_perpendicular"])
+    sl = np.maximum(sl, STRENGTH_FLOOR * par["stress_parallel"])
+    ks = np.maximum(ks, STRENGTH_FLOOR * np.array([par["cutting_coefficient_x"],
+                                                   par["cutting_coefficient_z"],
+                                                   par["cutting_coefficient_edge"]]))
+    trunk = par["trunk_diameter"] * np.clip(1 + 0.10 * rng[3].standard_normal(n), 0.6, 1.4)
+    bd = par["branch_diameter_median"] * np.exp(par["branch_diameter_log_sd"]
+                                                * rng[4].standard_normal(n))
+    ba = np.clip(par["branch_angle_mean"] + par["branch_angle_sd"] * rng[4].standard_normal(n),
+                 par["branch_angle_min"], np.pi / 2 - 1e-6)
+    return Scenarios(np.asarray(sp, float), np.asarray(sl, float), ks[:, 0].copy(),
+                     ks[:, 1].copy(), ks[:, 2].copy(), trunk, bd, ba, int(seed), source)
+
+
+def _cvar(g: np.ndarray, alpha: float) -> float:
+    """Sample CVaR_{1-α} = min_t t + mean(max(g - t, 0)) / α (exact, piecewise linear)."""
+    cands = np.sort(g)
+    vals = cands + np.array([np.mean(np.maximum(g - t, 0.0)) for t in cands]) / alpha
+    return float(np.min(vals))
+
+
+def scenario_outputs(problem: DesignProblem, design: Mapping[str, float],
+                     scenarios: Scenarios) -> dict[str, np.ndarray]:
+    """Every scenario through the laws at one design (vectorised numpy).
+
+    The clamp equilibrium of all scenarios is solved together by the feeding law's
+    batch route (:func:`headopt.laws.feeding.adhesion_coefficient_batch`, which lets the
+    drum carry any excess once the spikes are fully in); the cutting law gives each
+    scenario branch's force on the penetration grid.
+
+    Parameters
+    ----------
+    problem : DesignProblem
+        The nominal head problem (fixed parameters).
+    design : dict
+        The design [SI].
+    scenarios : Scenarios
+        The sampled inputs.
+
+    Returns
+    -------
+    dict of ndarray
+        ``depth`` h0 [m], ``feed_force`` F_e,max per roller [N], ``peak`` branch peak
+        force [N], ``margin`` traction margin [N], ``g`` normalised stall margin [-]
+        (> 0 is a stall: grip or motor torque exceeded).
+    """
+    model = HarvesterHeadModel()
+    par = problem.parameters
+    d = {k: float(v) for k, v in design.items()}
+    roller = model.roller(d, par)
+    knife = model.knife(d, par)
+    fs = float(model.clamp_force(d, par))
+    batch = adhesion_coefficient_batch(np.full(scenarios.n, fs), scenarios.trunk_diameter,
+                                       roller, scenarios.stress_perpendicular,
+                                       scenarios.stress_parallel)
+    h0 = np.minimum(np.asarray(batch.reference_depth, dtype=float), roller.spike_height)
+    fe = np.asarray(batch.max_feed_force, dtype=float)
+
+    def frontal(depth):
+        return spike_frontal_area(depth, d["spike_diameter"], d["spike_height"],
+                                  d["front_cut_angle"], d["back_cut_angle"])
+
+    arm = frontal_area_lever_arm(np.maximum(h0, 1e-9), d["spike_height"], frontal)
+    radius = 0.5 * d["roller_diameter"] + arm
+    ap, aq = branch_section_axes(scenarios.branch_diameter, scenarios.branch_angle)
+    ap = np.asarray(ap, dtype=float)[:, None]
+    aq = np.asarray(aq, dtype=float)[:, None]
+    coeff = CuttingCoefficients(scenarios.k_x[:, None], scenarios.k_z[:, None],
+                                scenarios.k_edge[:, None])
+    forces = cutting_force(SCENARIO_GRID[None, :] * ap, ap, aq, knife, coeff,
+                           cap_smoothing=par["cap_smoothing"])
+    peak = np.max(forces, axis=1)
+    n_r = par["feed_rollers"]
+    t_max = par["motor_torque_limit"]
+    g = np.maximum((peak - n_r * fe) / FORCE_SCALE, (peak * radius / n_r - t_max) / t_max)
+    return {"depth": h0, "feed_force": fe, "peak": peak, "margin": n_r * fe - peak, "g": g}
+
+
+def robust_statistics(out: Mapping[str, np.ndarray], *, alpha: float, k_sd: float,
+                      smoothing: float) -> dict[str, float]:
+    """Sample statistics of the scenario outputs.
+
+    Returns the traction margin's mean, sd, mean − k·sd and α-quantile, the mean
+    peak force, the empirical stall probability, its smooth surrogate
+    mean(sigmoid(g/τ)) and the CVaR of the stall margin.
+    """
+    m, g = out["margin"], out["g"]
+    sd = float(np.std(m, ddof=1)) if m.size > 1 else 0.0
+    smooth = float(np.mean(0.5 * (1.0 + np.tanh(0.5 * g / smoothing))))
+    return {"traction_margin_mean": float(np.mean(m)), "traction_margin_sd": sd,
+            "traction_margin_robust": float(np.mean(m)) - k_sd * sd,
+            "traction_margin_quantile": float(np.quantile(m, alpha)),
+            "cut_force_scenario_mean": float(np.mean(out["peak"])),
+            "stall_probability": float(np.mean(g > 0)),
+            "stall_probability_smooth": smooth, "stall_cvar": _cvar(g, alpha)}
+
+
+@dataclass
+class RobustResult:
+    """Outcome of :func:`robust_solve`."""
+
+    status: str
+    message: str
+    design: dict[str, float]
+    statistics: dict[str, float]
+    nominal: dict[str, float]
+    constraints: list
+    alpha: float
+    k_sd: float
+    statistic: str
+    n: int
+    seed: int
+    source: str
+    evaluations: int
+    wall_time_s: float
+    history: list
+
+    @property
+    def success(self) -> bool:
+        """True when SLSQP converged and every constraint holds in numpy."""
+        return self.status == "optimal"
+
+
+_STATISTICS = ("mean", "mean_minus_ksd")
+
+
+def robust_solve(problem: DesignProblem, *, n: int = 256, seed: int = 20261213,
+                 alpha: float = 0.05, k_sd: float = 1.0, statistic: str = "mean_minus_ksd",
+                 smoothing: float = 0.02, chance: bool = True,
+                 scenarios: Scenarios | None = None, start: Mapping[str, float] | None = None,
+                 integers: Mapping[str, float] | None = None, maxiter: int = 200
+                 ) -> RobustResult:
+    """Robust design by sample average approximation (scipy SLSQP on numpy scenarios).
+
+    Maximises a statistic of the traction margin over ``n`` scenarios subject to the
+    nominal constraints of ``problem`` and the chance constraint P(stall) <= α, written
+    with the smooth surrogate mean(sigmoid(g/τ)) <= α (τ = ``smoothing``). Gradients
+    are finite differences: every function value is the laws in numpy.
+
+    Parameters
+    ----------
+    problem : DesignProblem
+        The nominal head problem.
+    n, seed : int
+        Number of scenarios and their root seed (ignored if ``scenarios`` is given).
+    alpha : float
+        Stall probability allowed [-].
+    k_sd : float
+        k of the mean − k·sd statistic [-].
+    statistic : {"mean", "mean_minus_ksd"}
+        Objective statistic of the traction margin.
+    smoothing : float
+        τ of the sigmoid surrogate, in units of the normalised stall margin [-].
+    chance : bool
+        Impose the chance constraint.
+    scenarios : Scenarios, optional
+        Pre-drawn scenarios.
+    start : dict, optional
+        Start design [SI] (default: the reference design).
+    integers : dict, optional
+        Integer values (default: the reference head's).
+    maxiter : int
+        SLSQP iteration limit.
+
+    Returns
+    -------
+    RobustResult
+    """
+    import time
+
+    from scipy import optimize
+
+    from headopt.opt.models import get_model
+    from headopt.opt.result import constraint_reports
+
+    if statistic not in _STATISTICS:
+        from headopt.opt.problem import DesignProblemError, _unknown
+
+        raise DesignProblemError("statistic: " + _unknown("statistic", statistic, _STATISTICS))
+    sc = scenarios if scenarios is not None else sample_scenarios(problem, n, seed)
+    ints = dict(integers) if integers is not None else {v.name: v.reference
+                                                         for v in problem.integers}
+    cont = problem.continuous
+    lo = np.array([v.lower for v in cont])
+    hi = np.array([v.upper for v in cont])
+    model = get_model(problem.model)
+    cons = list(problem.constraints.values())
+    start = dict(start or problem.reference_design())
+    z0 = np.clip((np.array([start[v.name] for v in cont]) - lo) / (hi - lo), 0.0, 1.0)
+    cache: dict[bytes, tuple] = {}
+    count = {"n": 0}
+
+    def design_of(z):
+        d = dict(ints)
+        d.update({v.name: float(lo[i] + (hi[i] - lo[i]) * z[i]) for i, v in enumerate(cont)})
+        return d
+
+    def evaluate(z):
+        key = np.asarray(z, dtype=float).tobytes()
+        if key not in cache:
+            count["n"] += 1
+            d = design_of(np.clip(z, 0.0, 1.0))
+            try:
+                nominal = model.numeric_outputs(d, problem.parameters)
+                st = robust_statistics(scenario_outputs(problem, d, sc), alpha=alpha,
+                                       k_sd=k_sd, smoothing=smoothing)
+            except ValueError:
+                nominal, st = None, None
+            if len(cache) > 128:
+                cache.clear()
+            cache[key] = (nominal, st)
+        return cache[key]
+
+    key_stat = "traction_margin_mean" if statistic == "mean" else "traction_margin_robust"
+
+    def fun(z):
+        _, st = evaluate(z)
+        return 1e6 if st is None else -st[key_stat] / FORCE_SCALE
+
+    def ineq(z):
+        nominal, st = evaluate(z)
+        if nominal is None:
+            return -np.ones(2 * len(cons) + 1)
+        rows = []
+        for c in cons:
+            v = nominal[c.output]
+            rows.append((v - c.lower) / c.scale if np.isfinite(c.lower) else 1.0)
+            rows.append((c.upper - v) / c.scale if np.isfinite(c.upper) else 1.0)
+        rows.append((alpha - st["stall_probability_smooth"]) / alpha if chance else 1.0)
+        return np.array(rows)
+
+    history: list[dict[str, float]] = []
+    t0 = time.perf_counter()
+    res = optimize.minimize(fun, z0, method="SLSQP", bounds=[(0.0, 1.0)] * len(cont),
+                            constraints=[{"type": "ineq", "fun": ineq}], tol=1e-8,
+                            options={"maxiter": maxiter},
+                            callback=lambda zk: history.append(
+                                {"iteration": len(history), "objective": float(fun(zk))}))
+    wall = time.perf_counter() - t0
+    z = np.clip(res.x, 0.0, 1.0)
+    design = {name: design_of(z)[name] for name in problem.variables}
+    nominal, st = evaluate(z)
+    if nominal is None:
+        return RobustResult("failed", f"{res.message}; the laws reject the design", design,
+                            {}, {}, [], alpha, k_sd, statistic, sc.n, sc.seed, sc.source,
+                            count["n"], wall, history)
+    reports = constraint_reports(problem, nominal)
+    ok_nominal = all(c.satisfied for c in reports)
+    ok_chance = (not chance) or st["stall_probability_smooth"] <= alpha * (1 + 1e-6)
+    status = "optimal" if (res.success and ok_nominal and ok_chance) else (
+        "infeasible" if (not ok_chance or not ok_nominal) else "failed")
+    return RobustResult(status, str(res.message), design, st, nominal, reports, alpha, k_sd,
+                        statistic, sc.n, sc.seed, sc.source, count["n"], wall, history)
+
+
+def check_chance_constraint(problem: DesignProblem, design: Mapping[str, float], *,
+                            n: int = 4096, seed: int = 777, alpha: float = 0.01,
+                            conf_level: float = 0.95) -> dict[str, float]:
+    """Stall probability of a design on a fresh Monte Carlo sample, with its CI.
+
+    Parameters
+    ----------
+    problem : DesignProblem
+        The nominal problem.
+    design : dict
+        The design [SI].
+    n, seed : int
+        Size and root seed of the fresh sample (use a seed not used in the solve).
+    alpha : float
+        The allowed probability [-].
+    conf_level : float
+        Confidence level of the Clopper-Pearson interval [-].
+
+    Returns
+    -------
+    dict
+        ``stalls``, ``n``, ``probability``, ``ci_low``, ``ci_high``, ``alpha`` and
+        ``holds`` (True when the interval's lower end is <= α, i.e. the sample does not
+        show the constraint violated).
+    """
+    sc = sample_scenarios(problem, n, seed)
+    g = scenario_outputs(problem, design, sc)["g"]
+    k = int(np.sum(g > 0))
+    lo = 0.0 if k == 0 else float(stats.beta.ppf((1 - conf_level) / 2, k, n - k + 1))
+    hi = 1.0 if k == n else float(stats.beta.ppf(1 - (1 - conf_level) / 2, k + 1, n - k))
+    return {"stalls": k, "n": n, "probability": k / n, "ci_low": lo, "ci_high": hi,
+            "alpha": alpha, "holds": bool(lo <= alpha), "seed": seed}
