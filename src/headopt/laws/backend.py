@@ -35,6 +35,8 @@ __all__ = [
     "exp",
     "log",
     "fabs",
+    "floor",
+    "as_constant",
     "fmin",
     "fmax",
     "clip",
@@ -56,9 +58,23 @@ PI = np.pi
 _SYMBOLIC_TYPES = (ca.SX, ca.MX, ca.DM)
 
 
+_NUMERIC_TYPES = frozenset((float, int, np.float64, np.ndarray, bool, np.bool_))
+_SYMBOLIC_TYPE_SET = frozenset(_SYMBOLIC_TYPES)
+
+
 def is_symbolic(*values: Any) -> bool:
-    """Return True if any value is a CasADi SX, MX or DM object."""
-    return any(isinstance(v, _SYMBOLIC_TYPES) for v in values)
+    """Return True if any value is a CasADi SX, MX or DM object.
+
+    Exact-type checks go first: they are a few times cheaper than ``isinstance`` against
+    CasADi's classes, which dominates the cost of a scalar law call.
+    """
+    for v in values:
+        t = type(v)
+        if t in _NUMERIC_TYPES:
+            continue
+        if t in _SYMBOLIC_TYPE_SET or isinstance(v, _SYMBOLIC_TYPES):
+            return True
+    return False
 
 
 def _unary(np_fn, ca_fn):
@@ -82,6 +98,17 @@ arctan = _unary(np.arctan, ca.atan)
 exp = _unary(np.exp, ca.exp)
 log = _unary(np.log, ca.log)
 fabs = _unary(np.abs, ca.fabs)
+floor = _unary(np.floor, ca.floor)
+
+
+def as_constant(values, *like):
+    """Return a numeric constant array in the backend of ``like``.
+
+    A ``casadi.DM`` column if any of ``like`` is symbolic, else a float numpy array.
+    """
+    if is_symbolic(*like):
+        return ca.DM(np.asarray(values, dtype=float).reshape(-1, 1))
+    return np.asarray(values, dtype=float)
 
 
 def arctan2(y, x):

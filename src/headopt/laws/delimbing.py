@@ -90,13 +90,13 @@ import difflib
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 
-import casadi as ca
 import numpy as np
 
 from headopt.laws.backend import (
     PI,
     arcsin,
     clip,
+    floor,
     fmax,
     fmin,
     is_symbolic,
@@ -152,13 +152,6 @@ def _sqrt_one_minus_coefficients(n: int) -> np.ndarray:
 # f(s) = t - sin t cos t with s = sin(t/2) equals 16 ∫_0^s σ² sqrt(1-σ²) dσ
 #      = s³ · Σ_k 16 c_k x^k / (2k + 3),  x = s².
 _SERIES = tuple(16.0 * c / (2 * k + 3) for k, c in enumerate(_sqrt_one_minus_coefficients(7)))
-
-
-def _floor(x):
-    """Backend-neutral floor (not in :mod:`headopt.laws.backend`)."""
-    if is_symbolic(x):
-        return ca.floor(x)
-    return np.floor(x)
 
 
 # ---------------------------------------------------------------------------
@@ -514,7 +507,7 @@ def _capped_wedge(depth, slope, cap, smoothing: float):
 def _cumulative_rib_length(x, pitch, width):
     """Length of rib (centred on multiples of pitch) in [0, x], up to a constant."""
     y = x + 0.5 * width
-    n = _floor(y / pitch)
+    n = floor(y / pitch)
     return n * width + fmin(y - n * pitch, width)
 
 

@@ -613,13 +613,6 @@ class RollerGeometry:
         return cls(**values)
 
 
-def _like(const, *refs):
-    """A numeric constant array as the backend of ``refs`` (casadi.DM column if symbolic)."""
-    if bk.is_symbolic(*refs):
-        return ca.DM(np.asarray(const, dtype=float).reshape(-1, 1))
-    return np.asarray(const, dtype=float)
-
-
 def _layout_constants(rows: int, n_odd: int, n_even: int):
     ks, us = [], []
     for k in range(rows):
@@ -650,8 +643,8 @@ def roller_layout(roller: RollerGeometry):
     n_max = max(roller.spikes_per_row_odd, roller.spikes_per_row_even)
     pitch = (roller.width - roller.spike_diameter) / max(n_max - 1, 1)
     refs = (roller.width, roller.spike_diameter, roller.phase)
-    theta = roller.phase + _like(2.0 * np.pi * ks / roller.rows, *refs)
-    y = _like(us, *refs) * pitch
+    theta = roller.phase + bk.as_constant(2.0 * np.pi * ks / roller.rows, *refs)
+    y = bk.as_constant(us, *refs) * pitch
     return theta, y
 
 
