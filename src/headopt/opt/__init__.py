@@ -7,9 +7,10 @@ Public API (see the "Optimisation" section of ``docs/ARCHITECTURE.md``)::
     front = pareto_front(problem, n=20)
 """
 
-from headopt.opt.api import solve
+from headopt.opt.api import run_design_study, solve
 from headopt.opt.casadi_route import diagnose, kkt_residuals, solve_ipopt
 from headopt.opt.models import Model, get_model, model_names, register_model
+from headopt.opt.pareto import ParetoFront, pareto_front
 from headopt.opt.problem import (
     DesignConstraint,
     DesignObjective,
@@ -26,7 +27,16 @@ from headopt.opt.result import (
     KKTResiduals,
     OptimisationResult,
 )
+from headopt.opt.robust import (
+    RobustResult,
+    Scenarios,
+    check_chance_constraint,
+    robust_solve,
+    sample_scenarios,
+    scenario_outputs,
+)
 from headopt.opt.scipy_route import solve_differential_evolution, solve_scipy
+from headopt.opt.verify import Verification, design_head, verify
 
 __all__ = [
     "ConstraintReport",
@@ -39,6 +49,18 @@ __all__ = [
     "KKTResiduals",
     "Model",
     "OptimisationResult",
+    "ParetoFront",
+    "RobustResult",
+    "Scenarios",
+    "Verification",
+    "check_chance_constraint",
+    "design_head",
+    "pareto_front",
+    "robust_solve",
+    "run_design_study",
+    "sample_scenarios",
+    "scenario_outputs",
+    "verify",
     "available_design_problems",
     "diagnose",
     "get_model",

@@ -351,9 +351,14 @@ def robust_solve(problem: DesignProblem, *, n: int = 256, seed: int = 20261213,
 
     key_stat = "traction_margin_mean" if statistic == "mean" else "traction_margin_robust"
 
+    best = {"z": None, "f": np.inf}
+
     def fun(z):
         _, st = evaluate(z)
-        return 1e6 if st is None else -st[key_stat] / FORCE_SCALE
+        val = 1e6 if st is None else -st[key_stat] / FORCE_SCALE
+        if st is not None and val < best["f"] and np.all(ineq(z) >= -1e-9):
+            best.update(z=np.array(z, dtype=float), f=val)
+        return val
 
     def ineq(z):
         nominal, st = evaluate(z)
@@ -376,10 +381,16 @@ def robust_solve(problem: DesignProblem, *, n: int = 256, seed: int = 20261213,
                                 {"iteration": len(history), "objective": float(fun(zk))}))
     wall = time.perf_counter() - t0
     z = np.clip(res.x, 0.0, 1.0)
+    message = str(res.message)
+    if best["z"] is not None and fun(z) > best["f"] + 1e-9:
+        # SLSQP on a finite-difference, sample-based objective may end off its best
+        # feasible iterate: return the best feasible point it evaluated, and say so
+        z = best["z"]
+        message += "; returned the best feasible point evaluated"
     design = {name: design_of(z)[name] for name in problem.variables}
     nominal, st = evaluate(z)
     if nominal is None:
-        return RobustResult("failed", f"{res.message}; the laws reject the design", design,
+        return RobustResult("failed", f"{message}; the laws reject the design", design,
                             {}, {}, [], alpha, k_sd, statistic, sc.n, sc.seed, sc.source,
                             count["n"], wall, history)
     reports = constraint_reports(problem, nominal)
@@ -387,7 +398,7 @@ def robust_solve(problem: DesignProblem, *, n: int = 256, seed: int = 20261213,
     ok_chance = (not chance) or st["stall_probability_smooth"] <= alpha * (1 + 1e-6)
     status = "optimal" if (res.success and ok_nominal and ok_chance) else (
         "infeasible" if (not ok_chance or not ok_nominal) else "failed")
-    return RobustResult(status, str(res.message), design, st, nominal, reports, alpha, k_sd,
+    return RobustResult(status, message, design, st, nominal, reports, alpha, k_sd,
                         statistic, sc.n, sc.seed, sc.source, count["n"], wall, history)
 
 

@@ -1,0 +1,202 @@
+"""Figures and tables of the optimisation layer (matplotlib figures, pandas tables).
+
+* :func:`pareto_figure` - the ε-constraint front with the reference head's point;
+* :func:`convergence_figure` - objective and infeasibility per iteration;
+* :func:`design_table` - designs side by side with their objectives;
+* :func:`sweep` / :func:`sweep_figure` - one-at-a-time sweeps around a design, the
+  kind of the paper's Fig. 11 (c_adh against spike size, trunk and roller diameter).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from headopt.opt.models import get_model
+from headopt.opt.pareto import ParetoFront
+from headopt.opt.problem import DesignProblem
+from headopt.opt.result import OptimisationResult
+
+__all__ = ["pareto_figure", "convergence_figure", "design_table", "sweep", "sweep_figure"]
+
+
+def _figure(ncols: int = 1):
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5.5 * ncols, 4.0))
+    axes = [fig.add_subplot(1, ncols, i + 1) for i in range(ncols)]
+    return fig, axes
+
+
+def pareto_figure(front: ParetoFront, problem: DesignProblem):
+    """The front (secondary on x, primary on y) with the reference head's point.
+
+    Parameters
+    ----------
+    front : ParetoFront
+        From :func:`headopt.opt.pareto.pareto_front`.
+    problem : DesignProblem
+        The problem (units).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, (ax,) = _figure()
+    x, y = front.arrays()
+    ax.plot(x, y, "o-", label="ε-constraint front")
+    ref = front.reference["objectives"]
+    label = f"reference head ({front.reference['relation'].replace('_', ' ')}"
+    if front.reference["violated_constraints"]:
+        label += "; violates " + ", ".join(front.reference["violated_constraints"])
+    ax.plot([ref[front.secondary]], [ref[front.primary]], "s", color="C3", label=label + ")")
+    ax.set_xlabel(f"{front.secondary} [{problem.objectives[front.secondary].unit}]")
+    ax.set_ylabel(f"{front.primary} [{problem.objectives[front.primary].unit}]")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def convergence_figure(results: Mapping[str, OptimisationResult]):
+    """Objective and primal infeasibility per iteration of one or several solves.
+
+    Parameters
+    ----------
+    results : mapping of label to OptimisationResult
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, (a1, a2) = _figure(2)
+    for label, res in results.items():
+        it = [h["iteration"] for h in res.history]
+        a1.plot(it, [h["objective"] for h in res.history], label=f"{label} ({res.method})")
+        inf = [max(h.get("primary_infeasibility", h.get("primal_infeasibility", 0.0)), 1e-16)
+               for h in res.history]
+        a2.semilogy(it, inf, label=label)
+    a1.set_xlabel("iteration")
+    a1.set_ylabel("scaled objective [-]")
+    a2.set_xlabel("iteration")
+    a2.set_ylabel("primal infeasibility [-]")
+    a1.legend(fontsize=7)
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+    return fig
+
+
+def design_table(problem: DesignProblem, designs: Mapping[str, Mapping[str, float]]
+                 ) -> pd.DataFrame:
+    """Designs side by side: variables, objectives and constraint outputs (numpy).
+
+    Parameters
+    ----------
+    problem : DesignProblem
+        The problem.
+    designs : mapping of label to design [SI]
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per quantity (with its SI unit), one column per design.
+    """
+    model = get_model(problem.model)
+    rows: dict[str, dict[str, float]] = {}
+    units: dict[str, str] = {}
+    for label, d in designs.items():
+        out = model.numeric_outputs(d, problem.parameters)
+        for v in problem.variables.values():
+            rows.setdefault(v.name, {})[label] = float(d[v.name])
+            units[v.name] = v.unit
+        for name, unit in model.outputs.items():
+            rows.setdefault(name, {})[label] = out[name]
+            units[name] = unit
+    df = pd.DataFrame(rows).T
+    df.insert(0, "unit", [units[k] for k in df.index])
+    return df
+
+
+def sweep(problem: DesignProblem, design: Mapping[str, float], name: str,
+          values: Sequence[float], outputs: Sequence[str] = ("adhesion_coefficient",)
+          ) -> pd.DataFrame:
+    """One-at-a-time sweep of a variable or fixed parameter around a design.
+
+    Parameters
+    ----------
+    problem : DesignProblem
+        The problem.
+    design : dict
+        The design [SI].
+    name : str
+        A design variable or a fixed parameter (e.g. ``trunk_diameter``).
+    values : sequence of float
+        Values of ``name`` [SI].
+    outputs : sequence of str
+        Model outputs to record.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``name`` and each output (NaN where the laws reject the point).
+    """
+    model = get_model(problem.model)
+    rows = []
+    for v in values:
+        d = dict(design)
+        params = problem.parameters
+        if name in d:
+            d[name] = float(v)
+        elif name in params:
+            params = dict(params) | {name: float(v)}
+        else:
+            from headopt.opt.problem import DesignProblemError, _unknown
+
+            raise DesignProblemError(_unknown("variable or parameter", name,
+                                              list(d) + list(params)))
+        try:
+            out = model.numeric_outputs(d, params)
+            rows.append({name: float(v), **{o: out[o] for o in outputs}})
+        except ValueError:
+            rows.append({name: float(v), **{o: np.nan for o in outputs}})
+    return pd.DataFrame(rows)
+
+
+def sweep_figure(problem: DesignProblem, designs: Mapping[str, Mapping[str, float]],
+                 names: Sequence[str] = ("spike_diameter", "roller_diameter", "trunk_diameter"),
+                 output: str = "adhesion_coefficient", n: int = 21):
+    """Sweeps of ``output`` around each design, one panel per swept quantity (Fig. 11).
+
+    Parameters
+    ----------
+    problem : DesignProblem
+        The problem.
+    designs : mapping of label to design [SI]
+    names : sequence of str
+        Variables or parameters to sweep (over their bounds; parameters ±40 %).
+    output : str
+        Model output on the y axis.
+    n : int
+        Points per sweep.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, axes = _figure(len(names))
+    for ax, name in zip(axes, names, strict=True):
+        if name in problem.variables:
+            v = problem.variables[name]
+            values = np.linspace(v.lower, v.upper, n)
+        else:
+            c = problem.parameters[name]
+            values = np.linspace(0.6 * c, 1.4 * c, n)
+        for label, d in designs.items():
+            df = sweep(problem, d, name, values, (output,))
+            ax.plot(df[name], df[output], label=label)
+        ax.set_xlabel(name)
+        ax.set_ylabel(output)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    return fig
