@@ -233,6 +233,7 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
     n_window = max(1, int(round(settings.stall_time / t_sample)))
     history: list[float] = [0.0] * (n_window + 1)
     T = 0.0
+    merged = False
     per_knife = [0.0] * len(knives)
 
     def advance_cuts(x_new, t_now, f_tot_at):
@@ -410,25 +411,46 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
                 # surfaces meet: stick with the momentum of both
                 v_common = (m * v_new + n * J / R * w_new) / m_eff
                 v_new, w_new = v_common, v_common / R
+                merged = True
                 slipping = False
                 event("slip", "rollers", -1, slip_start, t + dt, math.nan, math.nan,
                       f"peak slip speed {slip_peak:.3f} m/s")
             else:
                 slip_peak = max(slip_peak, abs(w_new * R - v_new))
         traction_now = f_adh * sgn if slipping else T / R - J * a_tr / R**2
-        # ---- books with the mid-step speeds (exact in discrete time)
+        # ---- books with the mid-step speeds. Semi-implicit Euler makes them close
+        # exactly in discrete time, except in a step where the resistances stop the
+        # trunk (they then do only the work that stops it) or where slipping surfaces
+        # lock together (the inelastic loss of the lock is a slip loss): those steps
+        # attribute the difference explicitly.
         v_mid = 0.5 * (V + v_new)
         w_mid = 0.5 * (w + w_new)
         x_new = X + v_new * dt
-        w_motor += n * T * w_mid * dt
-        w_fric += f_fr * abs(v_mid) * dt
-        w_slip += (n * f_adh * abs(w_mid * R - v_mid) * dt) if slipping else 0.0
+        motor_step = n * T * w_mid * dt
+        fric_step = f_fr * abs(v_mid) * dt
+        cut_scale = 1.0
         dcut = f_cut * max(v_mid, 0.0) * dt
+        slip_step = (n * f_adh * abs(w_mid * R - v_mid) * dt) if (slipping or merged) else 0.0
+        ke_step = 0.5 * m * (v_new**2 - V**2) + 0.5 * n * J * (w_new**2 - w**2)
+        rest = motor_step - ke_step - slip_step - fric_step - dcut
+        if abs(rest) > 1e-12 * (abs(motor_step) + abs(ke_step) + 1.0):
+            if merged:
+                slip_step += rest
+            elif fric_step + dcut > 0.0:
+                cut_scale = (fric_step + dcut + rest) / (fric_step + dcut)
+                fric_step *= cut_scale
+                dcut *= cut_scale
+            else:
+                slip_step += rest
+        merged = False
+        w_motor += motor_step
+        w_fric += fric_step
+        w_slip += slip_step
         w_cut += dcut
         for c, f in live_f:
             if f > state["peak"][c]:
                 state["peak"][c] = f
-            state["energy"][c] += f * max(v_mid, 0.0) * dt
+            state["energy"][c] += f * max(v_mid, 0.0) * dt * cut_scale
         advance_cuts(x_new, t + dt, f_cut)
         peak_torque = max(peak_torque, abs(T))
         X, V, w = x_new, v_new, w_new
