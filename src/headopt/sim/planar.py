@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import pymunk
-from pymunk._chipmunk import lib
+from pymunk._chipmunk import ffi, lib
 
 from headopt.sim.result import (
     EVENT_COLUMNS,
@@ -267,51 +267,67 @@ def build_space(scene: Scene, settings: Settings) -> dict[str, Any]:
             "window": window}
 
 
-def _contact(body, other) -> tuple[float, ...]:
+_ACC = [0.0] * 8  # accumulator of the arbiter callback (one contact read at a time)
+
+
+@ffi.callback("void(cpBody *, cpArbiter *, void *)")
+def _arbiter_cb(body, arb, data):  # pragma: no cover - called from C
+    ps = lib.cpArbiterGetContactPointSet(arb)
+    count = ps.count
+    if not count:
+        return
+    j = lib.cpArbiterTotalImpulse(arb)  # applied to this body (its shape comes first)
+    n = ps.normal
+    jn = j.x * n.x + j.y * n.y
+    jt = math.hypot(j.x - jn * n.x, j.y - jn * n.y)
+    acc = _ACC
+    vax, vay, wa, cax, cay, vbx, vby, wb, cbx, cby = _KIN
+    diss = mxs = mys = 0.0
+    for k in range(count):
+        pt = ps.points[k]
+        mx = 0.5 * (pt.pointA.x + pt.pointB.x)
+        my = 0.5 * (pt.pointA.y + pt.pointB.y)
+        # rigid-body velocities at the point: v + w x r
+        rvx = (vax - wa * (my - cay)) - (vbx - wb * (my - cby))
+        rvy = (vay + wa * (mx - cax)) - (vby + wb * (mx - cbx))
+        diss -= (j.x * rvx + j.y * rvy) / count
+        mxs += mx / count
+        mys += my / count
+        acc[5] = min(acc[5], pt.distance)
+    acc[0] += abs(jn)
+    acc[1] += jt
+    acc[2] += diss
+    acc[3] += mxs
+    acc[4] += mys
+    acc[6] += 1.0
+    acc[7] += (mxs - cax) * j.y - (mys - cay) * j.x
+
+
+_KIN = [0.0] * 10
+
+
+def _kinematics(bc) -> tuple[float, float, float, float, float]:
+    v = lib.cpBodyGetVelocity(bc)
+    c = lib.cpBodyLocalToWorld(bc, lib.cpBodyGetCenterOfGravity(bc))
+    return v.x, v.y, lib.cpBodyGetAngularVelocity(bc), c.x, c.y
+
+
+def _contact(body, other, other_kin=None) -> tuple[float, ...]:
     """Contact measures of a body against ``other`` (impulses of the last step).
 
     Returns ``(normal_impulse, tangential_impulse, dissipated_energy, x, y,
     min_distance, angular_impulse)``: the dissipated energy is the impulse times the
     relative velocity at the contact points, the angular impulse is about the body's
     centre of gravity, x and y the mean contact point (NaN without contact). The
-    arbiters are read through Chipmunk's C accessors (the pymunk wrappers build several
-    Python objects per arbiter).
+    arbiters are read through Chipmunk's C API (an ffi callback and the contact point
+    set struct): pymunk's wrappers build several Python objects per arbiter.
     """
-    acc = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     bc = body._body
-    oc = other._body
-    centre = lib.cpBodyLocalToWorld(bc, lib.cpBodyGetCenterOfGravity(bc))
-
-    def cb(arb):
-        ptr = arb._arbiter
-        count = lib.cpArbiterGetCount(ptr)
-        if not count:
-            return
-        j = lib.cpArbiterTotalImpulse(ptr)  # applied to this body (its shape comes first)
-        n = lib.cpArbiterGetNormal(ptr)
-        jn = j.x * n.x + j.y * n.y
-        jt = math.hypot(j.x - jn * n.x, j.y - jn * n.y)
-        diss = mxs = mys = 0.0
-        for k in range(count):
-            pa = lib.cpArbiterGetPointA(ptr, k)
-            pb = lib.cpArbiterGetPointB(ptr, k)
-            mx = 0.5 * (pa.x + pb.x)
-            my = 0.5 * (pa.y + pb.y)
-            va = lib.cpBodyGetVelocityAtWorldPoint(bc, (mx, my))
-            vb = lib.cpBodyGetVelocityAtWorldPoint(oc, (mx, my))
-            diss -= (j.x * (va.x - vb.x) + j.y * (va.y - vb.y)) / count
-            mxs += mx / count
-            mys += my / count
-            acc[5] = min(acc[5], lib.cpArbiterGetDepth(ptr, k))
-        acc[0] += abs(jn)
-        acc[1] += jt
-        acc[2] += diss
-        acc[3] += mxs
-        acc[4] += mys
-        acc[6] += 1.0
-        acc[7] += (mxs - centre.x) * j.y - (mys - centre.y) * j.x
-
-    body.each_arbiter(cb)
+    _KIN[0:5] = _kinematics(bc)
+    _KIN[5:10] = other_kin if other_kin is not None else _kinematics(other._body)
+    _ACC[:] = [0.0] * 8
+    lib.cpBodyEachArbiter(bc, _arbiter_cb, ffi.NULL)
+    acc = _ACC
     k = acc[6]
     if k:
         return acc[0], acc[1], acc[2], acc[3] / k, acc[4] / k, acc[5], acc[7]
@@ -582,10 +598,11 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
         total_power = 0.0
         diss = 0.0
         any_slip = False
+        trunk_kin = _kinematics(trunk_c)
         s_min, s_max = math.inf, -math.inf
         for a in arms:
             body = a.roller if a.kind == "roller" else a.body
-            jn, jt, dj, cx, cy, dist, jang = _contact(body, trunk)
+            jn, jt, dj, cx, cy, dist, jang = _contact(body, trunk, trunk_kin)
             if -dist > settings.max_penetration:
                 failure = (f"numerical blow-up: {a.name} penetrates the stem by "
                            f"{-dist * 1e3:.1f} mm (> {settings.max_penetration * 1e3:.0f} mm) "
@@ -615,7 +632,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                     off, r = geom(-loc_r.x)
                     if normal > 1.0:
                         a.cadh = scene.adhesion(2.0 * r, normal)
-                        a.shape.friction = a.cadh
+                        lib.cpShapeSetFriction(a.shape._shape, a.cadh)
                 else:
                     slip = 0.0
                 a.slip_v = slip
