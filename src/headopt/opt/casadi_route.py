@@ -41,7 +41,7 @@ IPOPT_OPTIONS: dict[str, Any] = {
     "ipopt.sb": "yes",
     "ipopt.tol": 1e-10,
     "ipopt.constr_viol_tol": 1e-9,
-    "ipopt.max_iter": 1000,
+    "ipopt.max_iter": 400,
     # the adaptive barrier update was measured to converge on the head problem from
     # starts where the monotone default cycles between the kinks of the spike areas
     "ipopt.mu_strategy": "adaptive",
@@ -229,13 +229,18 @@ def _solve_one(problem: DesignProblem, integers: Mapping[str, float], objective,
                         evals, out["wall"], _history(stats), kkt, out["lam_g"],
                         {"w": out["w"], "lam_g": out["lam_g"], "lam_x": out["lam_x"],
                          "integers": dict(layout.integers), "return_status": status})
-    if not ok and status in _INFEASIBLE_STATUSES:
-        res.status = "infeasible"
+    primal_bad = kkt.primal > 1e-6
+    if not ok and (status in _INFEASIBLE_STATUSES or primal_bad):
+        if status in _INFEASIBLE_STATUSES:
+            res.status = "infeasible"
         if diagnose_infeasible:
-            res.infeasibility = diagnose(layout, eps=eps)
-            res.message = f"{status}: " + "; ".join(
-                f"{b['name']} misses by {b['shortfall']:.4g} {b['unit']}"
-                for b in res.infeasibility.binding)
+            report = diagnose(layout, eps=eps)
+            if report.least_violation > 1e-6:  # no design meets every constraint
+                res.status = "infeasible"
+                res.infeasibility = report
+                res.message = f"{status}: infeasible: " + "; ".join(
+                    f"{b['name']} misses by {b['shortfall']:.4g} {b['unit']}"
+                    for b in report.binding)
     return res
 
 
@@ -396,7 +401,7 @@ def diagnose(layout: NLPLayout, eps: Mapping[str, tuple[float, float]] | None = 
     ubx = np.concatenate([np.ones(layout.n), np.full(2 * m, np.inf)])
     sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=np.array(lo), ubg=np.array(hi))
     xs = np.array(sol["x"]).ravel()
-    wopt, slo, shi = xs[:layout.n], xs[layout.n:layout.n + m], xs[layout.n + m:]
+    wopt, slo, shi = np.clip(xs[:layout.n], 0, 1), xs[layout.n:layout.n + m], xs[layout.n + m:]
     gval = np.array(sym["g_fun"](wopt)).ravel()
     binding = []
     for j, i in enumerate(soft):

@@ -85,7 +85,7 @@ PENETRATION_GRID = np.linspace(0.5, 0.95, 28)
 #: lower bound of the depth fraction h0/hs (keeps the clamp equilibrium away from h0 = 0).
 DEPTH_FRACTION_MIN = 0.02
 #: Gauss-Legendre nodes in θ for the cut energy ∫F dp with p = (Φ///2)(1 - cos θ).
-ENERGY_NODES = 16
+ENERGY_NODES = 24
 #: distance kept below full embedding of the reference spike's disc [m] (see evaluate).
 EMBEDDING_MARGIN = 2.5e-4
 #: force scale of the model's residual rows [N].
@@ -271,7 +271,7 @@ class HarvesterHeadModel(Model):
         of L_eq at both ends.
 
         It agrees with the closed form :func:`headopt.laws.delimbing.cut_energy` to
-        ~1e-4 relative (the integrand is C¹ with ``cap_smoothing`` > 0; the closed form
+        < 1e-3 relative (the integrand is C¹ with ``cap_smoothing`` > 0; the closed form
         is reported beside it by :meth:`numeric_outputs` as
         ``cut_energy_mean_closed_form``). The quadrature is used in the NLP because the
         closed form's CasADi Hessian is NaN (IPOPT stops with Invalid_Number_Detected).
