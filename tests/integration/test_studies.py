@@ -6,11 +6,11 @@ import sqlite3
 import subprocess
 import sys
 import time
-from html.parser import HTMLParser
 from pathlib import Path
 
 import pandas as pd
 import pytest
+from reportcheck import check_report
 
 from headopt.cli import main
 from headopt.study import StudyValidationError, validate_study
@@ -38,36 +38,6 @@ def test_example_validates(path):
     assert vs.name == path.stem
 
 
-class _Page(HTMLParser):
-    def __init__(self):
-        super().__init__()
-        self.imgs, self.links = [], []
-
-    def handle_starttag(self, tag, attrs):
-        attrs = dict(attrs)
-        if tag == "img":
-            self.imgs.append(attrs["src"])
-        if tag == "a":
-            self.links.append(attrs["href"])
-
-
-def _check_report(folder: Path):
-    for name in ("report.html", "summary.json", "manifest.json", "study.yaml", "report.json"):
-        assert (folder / name).is_file(), name
-    meta = json.loads((folder / "report.json").read_text())
-    assert meta["figures"] and meta["tables"]
-    for files in [*meta["figures"].values(), *meta["tables"].values()]:
-        for f in files:
-            assert (folder / f).is_file(), f
-    page = _Page()
-    page.feed((folder / "report.html").read_text())
-    assert len(page.imgs) == len(meta["figures"])
-    assert all(src.startswith("data:image/png;base64,") for src in page.imgs)
-    for href in page.links:
-        assert (folder / href).is_file(), href
-    return json.loads((folder / "summary.json").read_text())
-
-
 # reduced sizes so the suite stays fast; the full sizes run in minutes on 2 cores
 REDUCED = {
     "quickstart": [],
@@ -90,7 +60,7 @@ def test_example_runs_end_to_end(name, tmp_path, capsys):
     rc = main(["run", str(ROOT / "studies" / f"{name}.yaml"), "--reports-dir", str(tmp_path),
                "-q", *REDUCED[name]])
     assert rc == 0, capsys.readouterr().err
-    summary = _check_report(tmp_path / name)
+    summary = check_report(tmp_path / name)
     if name in ("quickstart", "cadh_map"):
         table = pd.read_parquet(tmp_path / name / "results" / "cadh_map.parquet")
         # c_adh = F_e,max / F_s is a physical ratio: positive, finite, of order one
@@ -138,7 +108,7 @@ def test_killed_run_resumes_through_the_command_line(tmp_path):
     assert stored >= 30
     done = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
-    summary = _check_report(tmp_path / "r" / "morris")
+    summary = check_report(tmp_path / "r" / "morris")
     assert summary["evaluations"] == 150 * 5
     assert summary["reused_from_store"] >= 30
     manifest = json.loads((tmp_path / "r" / "morris" / "manifest.json").read_text())

@@ -1,0 +1,90 @@
+"""The simulation examples end to end: the paper's Fig. 17 study and the frame comparison.
+
+Both run through the command line with the planar model (reduced sizes where noted) and
+must produce every report file; the checks are on real behaviour of the simulator as the
+study wires it (the drive each case asks for, the same trees for every case, the paired
+differences recomputed from the stored table).
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from reportcheck import check_report
+from scipy import stats
+
+from headopt.cli import main
+from headopt.sim import KPI_NAMES
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _run(name, tmp_path, capsys, *sets):
+    args = [a for s in sets for a in ("--set", s)]
+    rc = main(["run", str(ROOT / "studies" / f"{name}.yaml"), "--reports-dir", str(tmp_path),
+               "-q", *args])
+    assert rc == 0, capsys.readouterr().err
+    return check_report(tmp_path / name)
+
+
+def test_reference_delimbing_maps_both_cases_to_the_kpis(tmp_path, capsys):
+    summary = _run("reference_delimbing", tmp_path, capsys)
+    folder = tmp_path / "reference_delimbing"
+    for case in ("ideal_speed_control", "torque_limited"):
+        assert set(summary[case]) == set(KPI_NAMES)
+        assert all(v is not None for v in summary[case].values()), summary[case]
+        assert (folder / "figures" / f"time_histories_{case}.png").is_file()
+        ts = pd.read_parquet(folder / "results" / f"timeseries_{case}_tree0.parquet")
+        for col in ("time_s", "trunk_speed_m_s", "total_power_kW", "torque_roller_left_Nm",
+                    "force_upper_knife_left_N"):
+            assert col in ts.columns
+    limited, ideal = summary["torque_limited"], summary["ideal_speed_control"]
+    # the torque-limited motors never exceed the head's 2500 N·m per roller (the motor's
+    # max_force clips the torque; 1e-6 relative for float round-off)
+    assert limited["peak_roller_torque_Nm"] <= 2500.0 * (1 + 1e-6)
+    # the ideal drive has no limit: the paper's finding that it asks for more than the
+    # motors have (> 5000 N·m there) must show as a peak above the 2500 N·m limit
+    assert ideal["peak_roller_torque_Nm"] > 2500.0
+    table = pd.read_parquet(folder / "results" / "paper_comparison.parquet")
+    assert list(table["kpi"]) == ["peak_roller_torque_Nm", "peak_power_kW", "mean_power_kW"]
+    row = table.set_index("kpi").loc["mean_power_kW"]
+    assert row["torque_limited"] == pytest.approx(limited["mean_power_kW"], rel=1e-12)
+    # the summary is what the KPI table holds (one tree: the mean is that tree's value)
+    kpis = pd.read_parquet(folder / "results" / "kpis.parquet")
+    assert len(kpis) == 2 and kpis["ok"].all()
+    one = kpis.set_index("case").loc["ideal_speed_control"]
+    for k in KPI_NAMES:
+        assert summary["ideal_speed_control"][k] == pytest.approx(one[k], rel=1e-12)
+    page = (folder / "report.html").read_text()
+    assert "130 kW" in page and "5000" in page
+
+
+def test_architectures_paired_differences_with_intervals(tmp_path, capsys):
+    # reduced: 3 trees, one worker (the full study has 4 trees on 2 workers)
+    summary = _run("architectures", tmp_path, capsys, "trees.count=3", "execution.workers=1")
+    folder = tmp_path / "architectures"
+    kpis = pd.read_parquet(folder / "results" / "kpis.parquet")
+    assert sorted(set(kpis["case"])) == ["articulated", "one_piece"]
+    # the same trees for both designs (same generated population)
+    a = kpis[kpis["case"] == "one_piece"].set_index("tree")
+    b = kpis[kpis["case"] == "articulated"].set_index("tree")
+    np.testing.assert_array_equal(a["tree_dbh_m"], b["tree_dbh_m"])
+    assert summary["baseline"] == "one_piece"
+    ok = a["ok"] & b["ok"]
+    assert ok.sum() >= 2
+    for kpi in ("mean_power_kW", "energy_per_metre_kJ_m", "delimbing_time_s"):
+        d = (b.loc[ok, kpi] - a.loc[ok, kpi]).to_numpy()
+        got = summary["differences"]["articulated"][kpi]
+        assert got["n_pairs"] == ok.sum()
+        assert got["mean_difference"] == pytest.approx(d.mean(), rel=1e-12, abs=1e-12)
+        # independent route: scipy's paired t-test interval
+        ci = stats.ttest_rel(b.loc[ok, kpi], a.loc[ok, kpi]).confidence_interval(0.95)
+        if np.isfinite(ci.low):
+            assert got["ci95"] == pytest.approx([ci.low, ci.high], rel=1e-9, abs=1e-12)
+    # the frames differ (articulated sub-frames move): the runs are not identical
+    assert not np.allclose(a.loc[ok, "mean_power_kW"], b.loc[ok, "mean_power_kW"])
+    assert (folder / "figures" / "differences.png").is_file()
+    meta = json.loads((folder / "report.json").read_text())
+    assert any("paired by tree" in n for n in meta["notes"])
