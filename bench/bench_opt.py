@@ -1,0 +1,144 @@
+"""Speed of the optimisation layer (headopt.opt) on the harvester-head design problem.
+
+Run ``python bench/bench_opt.py [--quick]``; ``run(quick)`` returns the records.
+
+Figures:
+
+* one IPOPT solve of the full design NLP after the first build: warm-started from the
+  previous optimum, and cold from a random start (target < 0.1 s);
+* a 20-point ε-constraint Pareto front (target < 2 s): the warm-started sweep, and the
+  total with the two multi-start anchor solves;
+* the robust problem with 256 scenarios (target < 30 s);
+* IPOPT with exact derivatives against scipy SLSQP with finite differences, from the
+  same start to the same optimum (0.1 %): wall time and function evaluations;
+* solve time against the number of free design variables (a cost-growth series).
+
+Timings are medians of repeats (wall clock; the 2 cores are shared, so the load
+average is printed with them).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import numpy as np
+
+from headopt.opt import load_design_problem, pareto_front, robust_solve, solve_ipopt, solve_scipy
+from headopt.opt.casadi_route import get_solver
+
+INTS = {"rows": 36, "spikes_per_row": 5}
+
+
+def _start(problem, seed):
+    rng = np.random.default_rng(seed)
+    return {v.name: (v.reference if v.integer else float(rng.uniform(v.lower, v.upper)))
+            for v in problem.variables.values()}
+
+
+def _median(values):
+    v = sorted(values)
+    return v[len(v) // 2]
+
+
+def _record(name, value, unit, target, peer=None, **extra):
+    rec = {"name": name, "value": float(value), "unit": unit, "target": target,
+           "meets_target": (None if target is None else bool(value < target)), "peer": peer}
+    rec.update(extra)
+    return rec
+
+
+def run(quick: bool = False) -> list[dict]:
+    """Measure the optimisation layer; returns bench records (see module docstring)."""
+    repeats = 3 if quick else 5
+    problem = load_design_problem("harvester_head")
+    records = []
+
+    t = time.perf_counter()
+    get_solver(problem, INTS)
+    build = time.perf_counter() - t
+    records.append(_record("ipopt_first_build", build, "s", None))
+
+    start = _start(problem, 14)
+    first = solve_ipopt(problem, objective="cutting_load", start=start, integers=INTS)
+    cold = [solve_ipopt(problem, objective="cutting_load", start=start,
+                        integers=INTS).wall_time_s for _ in range(repeats)]
+    warm = []
+    for _ in range(repeats):
+        res = solve_ipopt(problem, objective="cutting_load", integers=INTS, warm=first.raw)
+        warm.append(res.wall_time_s)
+    records.append(_record("ipopt_solve_warm", _median(warm), "s", 0.1, repeats=repeats,
+                           spread=[min(warm), max(warm)], iterations=res.iterations))
+    records.append(_record("ipopt_solve_cold_random_start", _median(cold), "s", 0.1,
+                           repeats=repeats, spread=[min(cold), max(cold)],
+                           iterations=first.iterations))
+
+    n_front = 20
+    t = time.perf_counter()
+    front = pareto_front(problem, n=n_front, primary="traction_margin",
+                         secondary="cutting_load", integers=INTS, starts=2)
+    total = time.perf_counter() - t
+    sweep = sum(p["wall_time_s"] for p in front.points)
+    records.append(_record("pareto_20_sweep", sweep, "s", 2.0, monotone=front.monotone,
+                           reference=front.reference["relation"]))
+    records.append(_record("pareto_20_total_with_anchors", total, "s", 2.0))
+
+    light = problem.with_parameters(branch_diameter_median=0.012, branch_diameter_log_sd=0.25)
+    nominal = solve_ipopt(light, objective="traction_margin", integers=INTS, starts=2)
+    t = time.perf_counter()
+    rob = robust_solve(light, n=256, alpha=0.01, start=nominal.design, integers=INTS)
+    records.append(_record("robust_256_scenarios", time.perf_counter() - t, "s", 30.0,
+                           status=rob.status, evaluations=rob.evaluations))
+
+    t = time.perf_counter()
+    a = solve_ipopt(problem, objective="cutting_load", start=start, integers=INTS)
+    t_ipopt = time.perf_counter() - t
+    t = time.perf_counter()
+    b = solve_scipy(problem, objective="cutting_load", start=start, integers=INTS, tol=1e-9)
+    t_slsqp = time.perf_counter() - t
+    agree = abs(a.objectives["cutting_load"] / b.objectives["cutting_load"] - 1)
+    records.append(_record("ipopt_exact_derivatives", t_ipopt, "s", None, peer=t_slsqp,
+                           evaluations=a.evaluations, relative_difference=agree))
+    records.append(_record("slsqp_finite_differences", t_slsqp, "s", None, peer=t_ipopt,
+                           evaluations=b.evaluations))
+    records.append(_record("ipopt_model_evaluations", sum(
+        v for k, v in a.evaluations.items() if k.startswith("nlp")), "calls", None,
+        peer=b.evaluations["nlp_g"]))
+
+    names = [v.name for v in problem.continuous]
+    opt = a.design
+    xs, ys = [], []
+    for k in ((2, 5, 8, 11) if not quick else (2, 11)):
+        free = set(names[-k:]) if k < len(names) else set(names)
+        bounds = {nm: (opt[nm] * (1 - 1e-6) - 1e-12, opt[nm] * (1 + 1e-6) + 1e-12)
+                  for nm in names if nm not in free}
+        q = problem.with_bounds(**bounds)
+        solve_ipopt(q, objective="cutting_load", start=start, integers=INTS)  # build
+        times = [solve_ipopt(q, objective="cutting_load", start=start, integers=INTS).wall_time_s
+                 for _ in range(2)]
+        xs.append(k)
+        ys.append(_median(times))
+    records.append(_record("ipopt_time_vs_design_variables", ys[-1], "s", None,
+                           series={"x": xs, "y": ys, "x_name": "free design variables",
+                                   "y_name": "IPOPT wall time [s]"}))
+    return records
+
+
+def main() -> int:
+    """Print the figures."""
+    quick = "--quick" in sys.argv
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"bench_opt (quick={quick}); load average {load:.2f}")
+    for r in run(quick):
+        target = "" if r["target"] is None else f" (target < {r['target']} {r['unit']}: " \
+                                                 f"{'met' if r['meets_target'] else 'NOT met'})"
+        peer = "" if r["peer"] is None else f" [peer {r['peer']}]"
+        extra = {k: v for k, v in r.items() if k not in ("name", "value", "unit", "target",
+                                                         "meets_target", "peer")}
+        print(f"{r['name']}: {r['value']:.4g} {r['unit']}{target}{peer} {extra}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
