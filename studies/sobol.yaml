@@ -1,23 +1,34 @@
 # Which uncertain inputs drive c_adh and the stalls? Sobol indices with bootstrap CIs.
+#   headopt run studies/sobol.yaml   ->  reports/sobol/
 name: sobol
 description: >
-  Sobol first and total indices of c_adh and of the maximum feed force (analytic model) with respect to the admissible
-  stresses and the clamp force, with bootstrap confidence intervals.
+  Sobol first-order and total indices, with bootstrap confidence intervals, of the
+  adhesion coefficient c_adh of the reference head's 350 mm roller, of the stall margin
+  of the feed (two rollers' traction, capped by the 2500 N·m motors, against the peak
+  cutting load of one branch of 10-25 mm at 60 deg) and of the stall indicator. sigma_par
+  and the jointly sampled cutting coefficients come from the calibrated oak set (fitted
+  to GENERATED stand-in records), sigma_perp is lognormal with the calibrated mean and
+  sd; clamp force, trunk and branch diameters vary uniformly. (Branches above ~20 mm
+  already need more than the 2 x 2500 N·m / 0.175 m = 28.6 kN the motors give.)
 kind: sobol
 seed: 20261213
+head: {set: kesla25rh_like}
 parameters: {set: paper_reference}
 fidelity: analytic
 uncertain:
-  stress_perpendicular: {distribution: norm, mean: 22.14 MPa, sd: 6.2 MPa}
-  stress_parallel: {distribution: norm, mean: 24.14 MPa, sd: 4.35 MPa}
-  clamp_force: {distribution: uniform, low: 4 kN, high: 9 kN}
+  # the calibrated normal fit of sigma_perp (22.12 MPa, sd 6.30 MPa) is below zero with
+  # probability 2e-4, which a 4096-run Saltelli design reaches (the Sobol estimator needs
+  # every run): a lognormal of the same mean and sd keeps it positive
+  stress_perpendicular: {distribution: lognorm, mean: 22.12 MPa, sd: 6.30 MPa}
+  stress_parallel: {distribution: calibrated, parameter_set: calibrated_oak}
+  cutting_coefficients: {distribution: calibrated, parameter_set: calibrated_oak}
+  clamp_force: {distribution: uniform, low: 8 kN, high: 20 kN}
   trunk_diameter: {distribution: uniform, low: 250 mm, high: 450 mm}
-sampler: {method: saltelli, n: 256, bootstrap: 200}
+  branch_diameter: {distribution: uniform, low: 10 mm, high: 25 mm}
+sampler: {method: saltelli, n: 512, bootstrap: 200}
 sensitivity:
-  model: adhesion
-  roller: {width: 200 mm, rows: 24, spikes_per_row_odd: 4, spikes_per_row_even: 5,
-           phase: 0 deg, front_cut_angle: 30 deg, back_cut_angle: 60 deg}
-  roller_diameter: 350 mm
-  spike: {name: 20x14, diameter: 20 mm, height: 14 mm}
-outputs: [c_adh, max_feed_force_N]
+  model: stall
+  knife: plain_knife
+  insertion_angle: 60 deg
+outputs: [c_adh, stall_margin_N, stall]
 execution: {workers: 2}

@@ -67,8 +67,19 @@ def test_example_runs_end_to_end(name, tmp_path, capsys):
         assert (table["c_adh"] > 0).all() and (table["c_adh"] < 5).all()
         assert summary["c_adh_max"] == pytest.approx(table["c_adh"].max(), rel=1e-12)
     if name == "sobol":
-        assert set(summary["sobol_c_adh"]) == {"stress_perpendicular", "stress_parallel",
-                                               "clamp_force", "trunk_diameter"}
+        # the k's are one group (sampled jointly from the calibrated set)
+        for out in ("c_adh", "stall_margin_N", "stall"):
+            assert set(summary[f"sobol_{out}"]) == {
+                "stress_perpendicular", "stress_parallel", "cutting_coefficients",
+                "clamp_force", "trunk_diameter", "branch_diameter"}
+        # c_adh does not depend on the branch or the k's: zero indices (SALib's estimator
+        # gives exactly 0 for an input that does not change the output)
+        assert summary["sobol_c_adh"]["branch_diameter"]["ST"] == 0.0
+        assert summary["sobol_c_adh"]["cutting_coefficients"]["ST"] == 0.0
+        # the stall indicator is a probability: mean in [0, 1], and the branch size drives it
+        stall = summary["sobol_stall"]
+        assert max(stall, key=lambda k: stall[k]["ST"]) == "branch_diameter"
+        assert 0.0 < summary["statistics"]["stall"]["mean"] < 1.0
     if name == "morris":
         assert summary["evaluations"] == 8 * (4 + 1)  # 4 inputs: n trajectories of k + 1 points
 

@@ -88,6 +88,8 @@ def _non_negative(value: float) -> float:
 
 PositiveLength = Annotated[float, BeforeValidator(_quantity("m")), AfterValidator(_positive)]
 PositiveForce = Annotated[float, BeforeValidator(_quantity("N")), AfterValidator(_positive)]
+PositiveTorque = Annotated[float, BeforeValidator(_quantity("N*m")),
+                          AfterValidator(_positive)]
 PositiveSpeed = Annotated[float, BeforeValidator(_quantity("m/s")), AfterValidator(_positive)]
 PositiveTime = Annotated[float, BeforeValidator(_quantity("s")), AfterValidator(_positive)]
 NonNegativeLength = Annotated[float, BeforeValidator(_quantity("m")),
@@ -254,16 +256,23 @@ class ComparisonSpec(SimulationSpec):
 
 
 class SensitivitySpec(_Strict):
-    """Which model a Monte Carlo / Sobol / Morris study evaluates, at which fixed point.
+    """Which UQ model a Monte Carlo / Sobol / Morris study evaluates, at which fixed point.
 
-    ``model: adhesion`` evaluates c_adh of the roller (``roller``, ``roller_diameter``,
-    ``spike``) at a clamp force and trunk diameter; ``model: cutting_load`` the cutting
-    force of one branch (``branch_diameter``, ``insertion_angle``) by a knife of the
-    ``knife`` group of the ``knives`` parameter set. Inputs listed under ``uncertain``
-    replace the fixed values given here or in the material parameter set.
+    The models are the UQ layer's adapters of :mod:`headopt.uq.models`:
+
+    - ``adhesion``: c_adh of a roller (``roller`` + ``roller_diameter`` + ``spike``, or the
+      roller of the study's ``head``) at a ``clamp_force`` and ``trunk_diameter``;
+    - ``cutting_load``: the cutting load of one branch (``branch_diameter``,
+      ``insertion_angle``) by the ``knife`` of ``data/parameters/knives.yaml``;
+    - ``stall``: both, and the stall margin of the feed: ``rollers`` times the feed
+      capacity per roller (traction, capped by ``max_torque_per_roller`` over the roller
+      radius; default the head's motor limit) against the branch's peak cutting load.
+
+    Inputs listed under ``uncertain`` replace the fixed values given here or in the
+    material parameter set.
     """
 
-    model: Literal["adhesion", "cutting_load"]
+    model: Literal["adhesion", "cutting_load", "stall"]
     roller: RollerSpec | None = None
     roller_diameter: PositiveLength | None = None
     spike: SpikeType | None = None
@@ -272,6 +281,10 @@ class SensitivitySpec(_Strict):
     knife: str = "plain_knife"
     branch_diameter: PositiveLength | None = None
     insertion_angle: Angle | None = None
+    max_torque_per_roller: PositiveTorque | None = None
+    rollers: int = Field(default=2, ge=1, le=8)
+    #: c_adh route of the UQ adapter: the law for every sample, or its tabulated equilibrium
+    method: Literal["law", "table"] = "law"
     threshold: float | None = None
 
 

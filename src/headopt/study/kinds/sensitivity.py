@@ -2,14 +2,18 @@
 
 The sampling, evaluation (joblib / dask), results store (resume) and the analyses are
 :mod:`headopt.uq`'s (:func:`~headopt.uq.run_monte_carlo`, :func:`~headopt.uq.run_sobol`,
-:func:`~headopt.uq.run_morris`). The models are the force laws of :mod:`headopt.laws`
-(c_adh of a roller, the cutting force of a branch) wrapped as vectorised UQ models;
-this module maps the study onto those calls and their results onto report tables.
+:func:`~headopt.uq.run_morris`), and so are the models: the UQ adapters of the force laws
+(:func:`headopt.uq.models.adhesion_model`, :func:`~headopt.uq.models.cutting_load_model`,
+:func:`~headopt.uq.models.stall_model`). This module maps the study onto those calls and
+their results onto report tables. Inputs given as ``distribution: calibrated`` come from
+:func:`headopt.uq.load_calibrated_inputs` (the fitted families of the calibrated set,
+and its jointly sampled cutting coefficients as one group ``cutting_coefficients``).
 """
 
 from __future__ import annotations
 
 import math
+from collections import defaultdict
 from typing import Any
 
 import numpy as np
@@ -22,29 +26,38 @@ from headopt.study.schema import SensitivitySpec, Study, UncertainInput
 from headopt.study.yamlio import YamlDocument
 
 __all__ = ["requires", "check", "run", "MODEL_INPUTS", "MODEL_OUTPUTS", "build_model",
-           "build_inputs"]
+           "build_inputs", "CALIBRATED_GROUP"]
 
+_ADHESION_INPUTS = {"stress_perpendicular": "Pa", "stress_parallel": "Pa", "clamp_force": "N",
+                    "trunk_diameter": "m"}
+_CUTTING_INPUTS = {"cutting_coefficient_x": "Pa", "cutting_coefficient_z": "Pa",
+                   "cutting_coefficient_edge": "N/m", "branch_diameter": "m",
+                   "insertion_angle": "rad", "moisture_ratio": "1"}
 #: inputs of each model and their SI units
-MODEL_INPUTS = {
-    "adhesion": {"stress_perpendicular": "Pa", "stress_parallel": "Pa", "clamp_force": "N",
-                 "trunk_diameter": "m"},
-    "cutting_load": {"cutting_coefficient_x": "Pa", "cutting_coefficient_z": "Pa",
-                     "cutting_coefficient_edge": "N/m", "branch_diameter": "m",
-                     "insertion_angle": "rad"},
-}
+MODEL_INPUTS = {"adhesion": _ADHESION_INPUTS, "cutting_load": _CUTTING_INPUTS,
+                "stall": _ADHESION_INPUTS | _CUTTING_INPUTS}
+#: outputs of each model (those of the UQ adapters)
 MODEL_OUTPUTS = {
-    "adhesion": ("c_adh", "max_feed_force_N", "body_contact"),
-    "cutting_load": ("peak_force_N", "mean_force_N"),
+    "adhesion": ("c_adh", "max_feed_force_N", "reference_depth_m", "body_contact"),
+    "cutting_load": ("peak_force_N", "peak_penetration_m", "mean_force_N", "cut_energy_J"),
+    "stall": ("c_adh", "peak_force_N", "feed_capacity_N", "stall_margin_N", "stall"),
 }
-_PENETRATION_POINTS = 201
+#: the name under ``uncertain`` of the jointly sampled k's of a calibrated set
+CALIBRATED_GROUP = "cutting_coefficients"
+_K_NAMES = ("cutting_coefficient_x", "cutting_coefficient_z", "cutting_coefficient_edge")
+_MOISTURE_KEYS = ("reference_moisture_ratio", "dry_to_green_ratio", "fibre_saturation_moisture")
+_FIXED = {"adhesion": ("clamp_force", "trunk_diameter"),
+          "cutting_load": ("branch_diameter", "insertion_angle"),
+          "stall": ("clamp_force", "trunk_diameter", "branch_diameter", "insertion_angle")}
 
 
 def requires(study: Study | None) -> list[str]:
     """Layer API this kind calls."""
     return ["headopt.uq:run_monte_carlo", "headopt.uq:run_sobol", "headopt.uq:run_morris",
-            "headopt.uq:VectorModel", "headopt.uq:Marginal",
-            "headopt.laws.feeding:adhesion_coefficient_batch",
-            "headopt.laws.delimbing:cutting_force"]
+            "headopt.uq:Marginal", "headopt.uq:InputSpace",
+            "headopt.uq:load_calibrated_inputs",
+            "headopt.uq.models:adhesion_model", "headopt.uq.models:cutting_load_model",
+            "headopt.uq.models:stall_model"]
 
 
 def _marginal_parameters(spec: UncertainInput, unit: str) -> tuple[str, dict[str, float]]:
@@ -63,13 +76,26 @@ def _marginal_parameters(spec: UncertainInput, unit: str) -> tuple[str, dict[str
         mean, sd = q("mean"), q("sd")
         s2 = math.log1p((sd / mean) ** 2)
         return "lognorm", {"s": math.sqrt(s2), "scale": mean / math.sqrt(1 + (sd / mean) ** 2)}
-    if family == "triang":
-        lo, mode, hi = q("low"), q("mode"), q("high")
-        return "triang", {"c": (mode - lo) / (hi - lo), "loc": lo, "scale": hi - lo}
-    from headopt.params import load_parameter_set
+    lo, mode, hi = q("low"), q("mode"), q("high")
+    return "triang", {"c": (mode - lo) / (hi - lo), "loc": lo, "scale": hi - lo}
 
-    dist = load_parameter_set(spec.parameter_set).extra["distributions"]
-    return dist[spec._name]["family"], dict(dist[spec._name]["parameters"])  # type: ignore
+
+def _calibrated_names(study: Study) -> dict[str, list[str]]:
+    """Calibrated set -> the names to take from it (``cutting_coefficients`` for the k's)."""
+    out: dict[str, list[str]] = defaultdict(list)
+    for name, dist in study.uncertain.items():
+        if dist.distribution == "calibrated":
+            from headopt.uq.calibrated import CALIBRATED_SET
+
+            out[dist.parameter_set or CALIBRATED_SET].append(name)
+    return dict(out)
+
+
+def _sampled_names(study: Study) -> set[str]:
+    names = set(study.uncertain)
+    if CALIBRATED_GROUP in names:
+        names = (names - {CALIBRATED_GROUP}) | set(_K_NAMES)
+    return names
 
 
 def _input_problems(study: Study, doc: YamlDocument) -> list[Problem]:
@@ -78,18 +104,30 @@ def _input_problems(study: Study, doc: YamlDocument) -> list[Problem]:
     spec: SensitivitySpec = study.sensitivity  # type: ignore[assignment]
     units = MODEL_INPUTS[spec.model]
     problems = []
+    cutting = any(k in units for k in _K_NAMES)
     for name, dist in study.uncertain.items():
         where = ("uncertain", name)
+        if name == CALIBRATED_GROUP and cutting:
+            if dist.distribution != "calibrated":
+                problems.append(Problem((*where, "distribution"), "the cutting coefficients "
+                                        "are sampled jointly from a calibrated set",
+                                        "distribution: calibrated",
+                                        doc.line_of((*where, "distribution"))))
+            continue
         if name not in units:
+            valid = list(units) + ([CALIBRATED_GROUP] if cutting else [])
             problems.append(Problem(where, str(UnknownNameError(
-                f"input of model {spec.model!r}", name, units)), "one of: " + ", ".join(units),
+                f"input of model {spec.model!r}", name, valid)), "one of: " + ", ".join(valid),
                 doc.line_of(where)))
             continue
         if dist.distribution == "calibrated":
-            problems.append(Problem((*where, "distribution"), "'calibrated' inputs are read "
-                                    "by the UQ layer from a calibrated set; give the family "
-                                    "here", "norm, lognorm, uniform or triang",
-                                    doc.line_of((*where, "distribution"))))
+            if name in _K_NAMES:
+                problems.append(Problem((*where, "distribution"), "the calibrated cutting "
+                                        "coefficients are sampled jointly (their covariance): "
+                                        f"list '{CALIBRATED_GROUP}: {{distribution: "
+                                        "calibrated}' instead of each k",
+                                        f"{CALIBRATED_GROUP}: {{distribution: calibrated}}",
+                                        doc.line_of((*where, "distribution"))))
             continue
         values = {}
         for field in ("mean", "sd", "low", "high", "mode"):
@@ -108,10 +146,69 @@ def _input_problems(study: Study, doc: YamlDocument) -> list[Problem]:
         if "low" in values and "high" in values and not values["low"] < values["high"]:
             problems.append(Problem((*where, "high"), "must be above low", "low < high",
                                     doc.line_of((*where, "high"))))
+        if dist.distribution == "lognorm" and "mean" in values and not values["mean"] > 0:
+            problems.append(Problem((*where, "mean"), "must be positive for a lognormal",
+                                    "mean > 0", doc.line_of((*where, "mean"))))
+    for set_name, names in _calibrated_names(study).items():
+        try:
+            _calibrated_space(set_name, names)
+        except (ValueError, FileNotFoundError) as exc:
+            where = ("uncertain", names[0], "parameter_set")
+            problems.append(Problem(where, str(exc), "a calibrated parameter set with those "
+                                    "quantities (headopt calibrate)", doc.line_of(where)))
     if not study.uncertain:
         problems.append(Problem(("uncertain",), "no uncertain inputs given",
                                 "one or more of: " + ", ".join(units), doc.line_of(())))
     return problems
+
+
+def _calibrated_space(set_name: str, names: list[str]):
+    from headopt.uq import load_calibrated_inputs
+
+    return load_calibrated_inputs(set_name, include=names)
+
+
+def _moisture(study: Study) -> dict[str, float] | None:
+    """Moisture parameters of the k's when ``moisture_ratio`` is sampled, else None."""
+    if "moisture_ratio" not in study.uncertain:
+        return None
+    from headopt.params import load_parameter_set
+
+    dist = study.uncertain["moisture_ratio"]
+    source = (load_parameter_set(dist.parameter_set or "calibrated_oak")
+              if dist.distribution == "calibrated" else material_parameters(study))
+    return {k: float(source[k]) for k in _MOISTURE_KEYS if k in source.data}
+
+
+def _roller(study: Study):
+    from headopt.laws.feeding import RollerGeometry
+
+    spec: SensitivitySpec = study.sensitivity  # type: ignore[assignment]
+    if spec.roller is not None:
+        r, spike = spec.roller, spec.spike
+        assert spike is not None and spec.roller_diameter is not None
+        return RollerGeometry(diameter=spec.roller_diameter, width=r.width, rows=r.rows,
+                              spikes_per_row_odd=r.spikes_per_row_odd,
+                              spikes_per_row_even=r.spikes_per_row_even, phase=r.phase,
+                              spike_diameter=spike.diameter, spike_height=spike.height,
+                              front_cut_angle=r.front_cut_angle,
+                              back_cut_angle=r.back_cut_angle)
+    return _study_head(study).roller_geometry()
+
+
+def _study_head(study: Study):
+    from headopt.study.kinds.simulation import build_head
+
+    assert study.head is not None
+    return build_head(study.head.set, {})
+
+
+def _knife(study: Study):
+    from headopt.laws.delimbing import KnifeGeometry
+    from headopt.params import load_parameter_set
+
+    spec: SensitivitySpec = study.sensitivity  # type: ignore[assignment]
+    return KnifeGeometry.from_params(load_parameter_set("knives").group(spec.knife))
 
 
 def check(study: Study, doc: YamlDocument) -> list[Problem]:
@@ -139,113 +236,116 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
         problems.append(Problem(("sampler", "method"), f"{study.sampler.method!r} does not "
                                 f"fit a {study.kind} study", " or ".join(wanted),
                                 doc.line_of(("sampler", "method"))))
-    need = (("roller", "roller_diameter", "spike") if spec.model == "adhesion" else ())
-    fixed = {"adhesion": ("clamp_force", "trunk_diameter"),
-             "cutting_load": ("branch_diameter", "insertion_angle")}[spec.model]
-    for field in need + tuple(f for f in fixed if f not in study.uncertain):
-        if getattr(spec, field) is None:
+    if spec.model in ("adhesion", "stall"):
+        if spec.roller is None and study.head is None:
+            problems.append(Problem(("sensitivity", "roller"), f"model {spec.model!r} needs "
+                                    "a roller", "sensitivity.roller (+ roller_diameter, "
+                                    "spike) or a top-level head", doc.line_of(("sensitivity",))))
+        if spec.roller is not None:
+            for field in ("roller_diameter", "spike"):
+                if getattr(spec, field) is None:
+                    problems.append(Problem(("sensitivity", field), f"a roller pattern needs "
+                                            f"{field!r}", "a value",
+                                            doc.line_of(("sensitivity",))))
+        if study.head is not None and spec.roller is None:
+            try:
+                _study_head(study).roller_geometry()
+            except (KeyError, ValueError, FileNotFoundError) as exc:
+                msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+                problems.append(Problem(("head", "set"), str(msg), "a head in data/heads",
+                                        doc.line_of(("head", "set"))))
+    if spec.model == "stall" and spec.max_torque_per_roller is None and study.head is None:
+        problems.append(Problem(("sensitivity", "max_torque_per_roller"), "model 'stall' "
+                                "needs the motor torque limit", "a torque (2500 N*m) or a "
+                                "top-level head", doc.line_of(("sensitivity",))))
+    sampled = _sampled_names(study)
+    for field in _FIXED[spec.model]:
+        if field not in sampled and getattr(spec, field) is None:
             problems.append(Problem(("sensitivity", field), f"model {spec.model!r} needs "
                                     f"{field!r} (fixed, or listed under 'uncertain')",
                                     "a value", doc.line_of(("sensitivity",))))
-    if spec.model == "cutting_load":
+    if spec.model in ("cutting_load", "stall"):
         try:
-            from headopt.params import load_parameter_set
-
-            load_parameter_set("knives").group(spec.knife)
+            _knife(study)
         except KeyError as exc:
             problems.append(Problem(("sensitivity", "knife"), str(exc.args[0]),
                                     "a knife of data/parameters/knives.yaml",
                                     doc.line_of(("sensitivity", "knife"))))
+        if "moisture_ratio" in study.uncertain and not problems:
+            got = _moisture(study) or {}
+            missing = [k for k in _MOISTURE_KEYS if k not in got]
+            if missing:
+                problems.append(Problem(("uncertain", "moisture_ratio"), "a sampled moisture "
+                                        f"ratio needs the moisture law's {missing} in the "
+                                        "parameter set", "a parameter set with "
+                                        + ", ".join(_MOISTURE_KEYS),
+                                        doc.line_of(("uncertain", "moisture_ratio"))))
     return problems
 
 
-def build_inputs(study: Study) -> list[Any]:
-    """The UQ layer's inputs (:class:`headopt.uq.Marginal`) of a study."""
-    from headopt.uq import Marginal
+def build_inputs(study: Study):
+    """The UQ layer's input space (:class:`headopt.uq.InputSpace`) of a study.
+
+    Explicit families become :class:`headopt.uq.Marginal` inputs; ``calibrated`` ones come from
+    :func:`headopt.uq.load_calibrated_inputs` (the k's as their joint normal group).
+    """
+    from headopt.uq import InputSpace, Marginal
 
     spec: SensitivitySpec = study.sensitivity  # type: ignore[assignment]
     units = MODEL_INPUTS[spec.model]
-    out = []
+    calibrated = {name: set_name for set_name, names in _calibrated_names(study).items()
+                  for name in names}
+    spaces = {set_name: _calibrated_space(set_name, names)
+              for set_name, names in _calibrated_names(study).items()}
+    out: list[Any] = []
+    meta: dict[str, Any] = {}
     for name, dist in study.uncertain.items():
+        if name in calibrated:
+            space = spaces[calibrated[name]]
+            meta[name] = dict(space.metadata)
+            if name == CALIBRATED_GROUP:
+                item = space[_K_NAMES[0]]
+            else:
+                item = space[name]
+            if item not in out:
+                out.append(item)
+            continue
         family, params = _marginal_parameters(dist, units[name])
         out.append(Marginal(name, family, params, unit=units[name]))
-    return out
+    return InputSpace(out, {"calibrated": meta} if meta else None)
 
 
-def _adhesion(study: Study):
-    from headopt.laws.feeding import adhesion_coefficient_batch
-
+def _defaults(study: Study) -> dict[str, float]:
     spec: SensitivitySpec = study.sensitivity  # type: ignore[assignment]
     mat = material_parameters(study)
-    r, spike = spec.roller, spec.spike
-    assert r is not None and spike is not None
-    design = {"diameter": spec.roller_diameter, "width": r.width, "rows": r.rows,
-              "spikes_per_row_odd": r.spikes_per_row_odd,
-              "spikes_per_row_even": r.spikes_per_row_even, "phase": r.phase,
-              "spike_diameter": spike.diameter, "spike_height": spike.height,
-              "front_cut_angle": r.front_cut_angle, "back_cut_angle": r.back_cut_angle}
-    fixed = {"stress_perpendicular": mat["stress_perpendicular"],
-             "stress_parallel": mat["stress_parallel"], "clamp_force": spec.clamp_force,
-             "trunk_diameter": spec.trunk_diameter}
-
-    def model(inputs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        n = len(next(iter(inputs.values())))
-        v = {k: np.broadcast_to(np.asarray(inputs.get(k, fixed[k]), dtype=float), (n,))
-             for k in fixed}
-        res = adhesion_coefficient_batch(v["clamp_force"], v["trunk_diameter"], design,
-                                         v["stress_perpendicular"], v["stress_parallel"])
-        return {"c_adh": res.adhesion_coefficient, "max_feed_force_N": res.max_feed_force,
-                "body_contact": res.body_contact.astype(float)}
-
-    params = {**{k: v for k, v in fixed.items() if v is not None}, **design}
-    return model, params
-
-
-def _cutting(study: Study):
-    from headopt.laws.delimbing import (
-        CuttingCoefficients,
-        KnifeGeometry,
-        branch_section_axes,
-        cutting_force,
-    )
-    from headopt.params import load_parameter_set
-
-    spec: SensitivitySpec = study.sensitivity  # type: ignore[assignment]
-    mat = material_parameters(study)
-    knife = KnifeGeometry.from_params(load_parameter_set("knives").group(spec.knife))
-    fixed = {"cutting_coefficient_x": mat["cutting_coefficient_x"],
-             "cutting_coefficient_z": mat["cutting_coefficient_z"],
-             "cutting_coefficient_edge": mat["cutting_coefficient_edge"],
-             "branch_diameter": spec.branch_diameter, "insertion_angle": spec.insertion_angle}
-    fraction = np.linspace(0.0, 1.0, _PENETRATION_POINTS)
-
-    def model(inputs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        n = len(next(iter(inputs.values())))
-        v = {k: np.broadcast_to(np.asarray(inputs.get(k, fixed[k]), dtype=float), (n,))
-             for k in fixed}
-        peak, mean = np.empty(n), np.empty(n)
-        for i in range(n):
-            a_par, a_perp = branch_section_axes(v["branch_diameter"][i],
-                                                v["insertion_angle"][i])
-            coeff = CuttingCoefficients(v["cutting_coefficient_x"][i],
-                                        v["cutting_coefficient_z"][i],
-                                        v["cutting_coefficient_edge"][i])
-            force = np.asarray(cutting_force(fraction * a_par, a_par, a_perp, knife, coeff))
-            peak[i] = force.max()
-            mean[i] = force.mean()
-        return {"peak_force_N": peak, "mean_force_N": mean}
-
-    return model, {k: v for k, v in fixed.items() if v is not None} | {"knife": spec.knife}
+    fixed: dict[str, float] = {}
+    names = MODEL_INPUTS[spec.model]
+    for key in ("stress_perpendicular", "stress_parallel", *_K_NAMES):
+        if key in names:
+            fixed[key] = float(mat[key])
+    for key in _FIXED[spec.model]:
+        if getattr(spec, key) is not None:
+            fixed[key] = float(getattr(spec, key))
+    sampled = _sampled_names(study)
+    return {k: v for k, v in fixed.items() if k not in sampled}
 
 
 def build_model(study: Study):
-    """The UQ model (:class:`headopt.uq.VectorModel`) of a sensitivity study."""
-    from headopt.uq import VectorModel
+    """The UQ model of a sensitivity study: one of the adapters of :mod:`headopt.uq.models`."""
+    from headopt.uq.models import adhesion_model, cutting_load_model, stall_model
 
     spec: SensitivitySpec = study.sensitivity  # type: ignore[assignment]
-    function, params = (_adhesion if spec.model == "adhesion" else _cutting)(study)
-    return VectorModel(function, outputs=MODEL_OUTPUTS[spec.model],
-                       name=f"headopt.study.{spec.model}", parameters=params)
+    defaults = _defaults(study)
+    if spec.model == "adhesion":
+        return adhesion_model(_roller(study), defaults=defaults, method=spec.method)
+    if spec.model == "cutting_load":
+        return cutting_load_model(_knife(study), defaults=defaults, moisture=_moisture(study))
+    torque = spec.max_torque_per_roller
+    if torque is None:
+        torque = _study_head(study).drive.max_torque_per_roller
+    return stall_model(_roller(study), _knife(study), max_torque_per_roller=torque,
+                       rollers=spec.rollers, defaults=defaults, moisture=_moisture(study),
+                       method=spec.method)
 
 
 def _bar_figure(frame: pd.DataFrame, cols: list[tuple[str, str]], title: str):
@@ -280,7 +380,7 @@ def run(study: Study, ctx: RunContext) -> KindResult:
                               "workers": ex.workers, "scheduler": ex.scheduler,
                               "chunk_size": ex.chunk_size,
                               "progress": False}
-    ctx.progress(f"{study.kind}: model {spec.model}, {len(inputs)} inputs, n = {sampler.n}")
+    ctx.progress(f"{study.kind}: model {spec.model}, {inputs.dim} inputs, n = {sampler.n}")
     tables: dict[str, pd.DataFrame] = {}
     figures: dict[str, Any] = {}
     summary: dict[str, Any] = {"model": spec.model, "seed": study.seed,
