@@ -1,13 +1,14 @@
-# Robust design: the same problem, objectives as mean - k sd over the uncertain inputs.
+# Robust design: the same problem, the objective as mean - k sd over uncertain scenarios.
+#   headopt run studies/robust.yaml   ->  reports/robust/
 name: robust
 description: >
-  Robust variant of the design optimisation: c_adh as mean - 1 sd over the spread of the
-  admissible stresses (Wood Handbook coefficients of variation), 32 samples.
+  Robust variant of the harvester-head design optimisation: the traction margin as
+  mean - 1 sd over 64 scenarios of the admissible stresses and cutting coefficients
+  (drawn from the calibrated oak set, itself fitted to GENERATED stand-in records), the
+  design trunk diameter and the branch population (sample average approximation), with
+  the chance constraint checked on a fresh sample.
 kind: robust_optimisation
 seed: 20261213
 parameters: {set: paper_reference}
-uncertain:
-  stress_perpendicular: {distribution: norm, mean: 22.14 MPa, sd: 6.2 MPa}
-  stress_parallel: {distribution: norm, mean: 24.14 MPa, sd: 4.35 MPa}
-optimisation: {problem: reference, method: ipopt, robust_measure: mean_minus_k_sd,
-               robust_k: 1.0, robust_samples: 32}
+optimisation: {problem: harvester_head, method: ipopt, robust_measure: mean_minus_k_sd,
+               robust_k: 1.0, robust_samples: 64}
