@@ -280,7 +280,10 @@ def solve_differential_evolution(problem: DesignProblem, *,
             count["n"] += 1
             if len(cache) > 256:
                 cache.clear()
-            cache[key] = model.numeric_outputs(design_of(z), problem.parameters)
+            try:
+                cache[key] = model.numeric_outputs(design_of(z), problem.parameters)
+            except ValueError:  # the laws reject this design: it counts as infeasible
+                cache[key] = {name: float("nan") for name in model.outputs}
         return cache[key]
 
     def fun(z):
@@ -292,7 +295,9 @@ def solve_differential_evolution(problem: DesignProblem, *,
 
     def cvec(z):
         out = outputs_of(z)
-        return np.array([out[c.output] / c.scale for c in cons])
+        vals = np.array([out[c.output] / c.scale for c in cons])
+        # a rejected design violates every constraint by far
+        return np.where(np.isfinite(vals), vals, 1e30)
 
     constraints = []
     if cons:
