@@ -39,3 +39,9 @@ def test_notebook_runs_from_a_clean_kernel(tmp_path):
     # the sensitivity cell produced the Sobol table of the four inputs
     assert "stress_perpendicular" in result["text"][5]
     assert "trunk_diameter" in result["text"][5]
+    # the simulation cell: KPIs printed, the Fig. 17-like figure drawn with its torque panel
+    assert "peak_roller_torque_Nm" in result["text"][7]
+    assert "roller torque [N·m]" in result["text"][7]
+    # the Pareto cell: the front's points solved to optimality, the figure drawn
+    assert "optimal" in result["text"][9] and "traction_margin" in result["text"][9]
+    assert "figure axes:" in result["text"][9]
