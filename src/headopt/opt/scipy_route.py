@@ -15,6 +15,7 @@ Differential evolution handles the mixed-integer problem directly (scipy's
 from __future__ import annotations
 
 import time
+import warnings
 from collections.abc import Callable, Mapping
 
 import numpy as np
@@ -159,10 +160,16 @@ def _solve_scipy_one(problem: DesignProblem, integers: Mapping[str, float], meth
                                                      jac=jac_ineq or "2-point"))
         if eq_idx:
             cons.append(optimize.NonlinearConstraint(eq, 0.0, 0.0, jac=jac_eq or "2-point"))
-        res = optimize.minimize(fun, w0, method="trust-constr", jac=jac_f or "2-point",
-                                hess=optimize.BFGS(), bounds=bounds, constraints=cons,
-                                options={"maxiter": maxiter, "gtol": tol, "xtol": tol * 1e-2},
-                                callback=lambda xk, state: callback(xk))
+        with warnings.catch_warnings():
+            # BFGS updates on linear rows and rank-deficient active sets are expected
+            # here (bounds as rows, degenerate vertices); scipy says so by a UserWarning
+            warnings.filterwarnings("ignore", message="delta_grad == 0.0")
+            warnings.filterwarnings("ignore", message="Singular Jacobian matrix")
+            res = optimize.minimize(fun, w0, method="trust-constr", jac=jac_f or "2-point",
+                                    hess=optimize.BFGS(), bounds=bounds, constraints=cons,
+                                    options={"maxiter": maxiter, "gtol": tol,
+                                             "xtol": tol * 1e-2},
+                                    callback=lambda xk, state: callback(xk))
     else:
         raise ValueError(f"method: unknown scipy method {method!r}; expected 'slsqp' or "
                          "'trust-constr'")
