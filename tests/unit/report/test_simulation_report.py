@@ -1,0 +1,86 @@
+"""Report helpers of simulation studies: paired differences, the paper table, the figure."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from headopt.report.simulation import (
+    PAPER_FIG17,
+    difference_figure,
+    paired_differences,
+    paper_comparison_table,
+    time_history_figure,
+)
+
+
+def _table(rng, n=6):
+    base = rng.normal(20.0, 3.0, n)
+    other = base + rng.normal(1.5, 0.5, n)
+    rows = [{"case": "a", "tree": i, "ok": True, "kpi": base[i]} for i in range(n)]
+    rows += [{"case": "b", "tree": i, "ok": True, "kpi": other[i]} for i in range(n)]
+    return pd.DataFrame(rows), base, other
+
+
+def test_paired_difference_matches_scipy_paired_t_interval():
+    table, base, other = _table(np.random.default_rng(3))
+    diff = paired_differences(table, "a", ["kpi"]).iloc[0]
+    ci = stats.ttest_rel(other, base).confidence_interval(0.95)
+    # independent route (scipy's paired t-test): same formula, float round-off only
+    assert diff.mean_difference == pytest.approx(np.mean(other - base), rel=1e-12)
+    assert (diff.ci_low, diff.ci_high) == pytest.approx((ci.low, ci.high), rel=1e-10)
+    assert diff.n_pairs == 6
+    assert diff.relative == pytest.approx(np.mean(other - base) / np.mean(base), rel=1e-12)
+
+
+def test_failed_runs_drop_the_pair_and_one_pair_gives_no_interval():
+    table, base, other = _table(np.random.default_rng(4), n=3)
+    table.loc[(table["case"] == "b") & (table["tree"] > 0), "ok"] = False
+    diff = paired_differences(table, "a", ["kpi"]).iloc[0]
+    assert diff.n_pairs == 1
+    assert diff.mean_difference == pytest.approx(other[0] - base[0], rel=1e-12)
+    assert np.isnan(diff.ci_low) and np.isnan(diff.ci_high)
+    difference_figure(paired_differences(table, "a", ["kpi"]), "a")  # draws without error
+
+
+def test_paper_table_sets_the_paper_beside_each_case():
+    summary = {"ideal": {"peak_roller_torque_Nm": 7000.0, "peak_power_kW": 150.0,
+                         "mean_power_kW": 40.0},
+               "limited": {"peak_roller_torque_Nm": 2500.0, "peak_power_kW": 100.0}}
+    t = paper_comparison_table(summary, ["ideal", "limited"]).set_index("kpi")
+    assert t.loc["peak_power_kW", "paper"] == PAPER_FIG17["peak_power_kW"][2]
+    assert t.loc["peak_roller_torque_Nm", "ideal"] == 7000.0
+    assert np.isnan(t.loc["mean_power_kW", "limited"])  # missing: NaN, not invented
+
+
+class _Result:
+    ok = True
+    failure_reason = None
+
+    def __init__(self):
+        t = np.linspace(0, 2, 201)
+        self.timeseries = pd.DataFrame({
+            "time_s": t, "force_upper_knife_left_N": 1e4 * np.sin(t) ** 2,
+            "total_power_kW": 50 + 0 * t, "power_roller_left_kW": 25 + 0 * t,
+            "torque_roller_left_Nm": 2000 + 0 * t})
+        self.events = pd.DataFrame({"kind": ["stall"], "start_s": [1.0], "end_s": [np.inf]})
+        self.kpis = {"peak_roller_torque_Nm": 2000.0, "peak_power_kW": 50.0,
+                     "mean_power_kW": 50.0, "stalls": 1.0, "branches_uncut": 0.0}
+
+
+def test_time_history_figure_draws_every_column_in_its_panel():
+    import matplotlib.pyplot as plt
+
+    fig = time_history_figure(_Result(), title="t", torque_limit=2500.0)
+    force, power, torque = fig.axes
+    t = np.linspace(0, 2, 201)
+    assert force.get_lines()[0].get_ydata().max() == pytest.approx(
+        np.max(1e4 * np.sin(t) ** 2) / 1e3, rel=1e-12)  # drawn in kN
+    assert {ln.get_label() for ln in torque.get_lines()} >= {"roller left",
+                                                            "motor limit 2500 N·m"}
+    assert len(power.get_lines()) == 4  # total, one roller, paper peak and mean
+    plt.close(fig)
