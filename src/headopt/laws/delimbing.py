@@ -791,7 +791,11 @@ def _chord_weighted_integral(lo, hi, a_par, a_perp, c0, c1, c2):
 
     def primitives(p):
         area = _area_x(p, a_par, a_perp)  # = (2b/a) S0
-        r3 = fmax(p * (a_par - p), 0.0) ** 1.5
+        u = fmax(p * (a_par - p), 0.0)
+        # u**1.5 with second derivatives that stay finite where u = 0 (an end of the
+        # ellipse): there the value and slope are 0, and the branch selected is 0
+        tiny = 1e-30 * a_par * a_par
+        r3 = where(u > tiny, u * sqrt(fmax(u, tiny)), 0.0)
         return area, -ratio * r3 / 3.0, 0.25 * a * a * area - 0.25 * ratio * (p - a) * r3
 
     h0, h1, h2 = primitives(hi)

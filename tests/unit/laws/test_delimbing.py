@@ -656,3 +656,29 @@ def test_bad_input_names_the_argument(call, name):
 def test_penetration_at_the_end_is_accepted():
     a_par, a_perp = branch_section_axes(0.04, 45 * DEG)
     assert np.isfinite(cutting_force(a_par, a_par, a_perp, plain_knife(), K_TABLE2))
+
+
+@pytest.mark.parametrize("thickness", [0.002, 0.008, 0.1])
+@pytest.mark.parametrize("diameter", [0.005, 0.02, 0.1])
+def test_cut_energy_hessian_is_finite_and_matches_differences(thickness, diameter):
+    """IPOPT needs second derivatives of ∫F dp, also where the wedge never caps inside
+    the branch (p_cap >= Φ//, the chord integral then ends exactly at the ellipse end).
+    Hessian against central differences of the exact CasADi gradient: relative 1e-6
+    (differences with a step of 1e-6 of each variable lose about half the digits)."""
+    import dataclasses
+
+    knife = KnifeGeometry.from_params(load_parameter_set("knives").group("plain_knife"))
+    coefficients = CuttingCoefficients(7.76e6, 182.09e6, 85.27e3)
+    x = ca.SX.sym("x", 3)
+    ap, aq = branch_section_axes(x[1], x[2])
+    energy = cut_energy(ap, aq, dataclasses.replace(knife, thickness=x[0]), coefficients)
+    grad = ca.Function("g", [x], [ca.gradient(energy, x)])
+    hess = ca.Function("h", [x], [ca.hessian(energy, x)[0]])
+    x0 = np.array([thickness, diameter, np.pi / 3])
+    H = np.array(hess(x0))
+    assert np.all(np.isfinite(H))
+    step = 1e-6 * np.abs(x0)
+    H_fd = np.column_stack([
+        (np.array(grad(x0 + step[i] * np.eye(3)[i])) - np.array(grad(x0 - step[i] * np.eye(3)[i])))
+        .ravel() / (2 * step[i]) for i in range(3)])
+    assert np.max(np.abs(H - H_fd)) <= 1e-6 * max(np.max(np.abs(H)), 1.0)
