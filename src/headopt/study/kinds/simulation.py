@@ -241,9 +241,14 @@ def run(study: Study, ctx: RunContext) -> KindResult:
     jobs = [(name, i) for name in spec.cases for i in range(len(trees))]
     ctx.progress(f"{len(jobs)} simulations ({len(spec.cases)} cases x {len(trees)} trees, "
                  f"{study.execution.workers} worker(s))")
-    results = Parallel(n_jobs=min(study.execution.workers, len(jobs)))(
+    results = []
+    stream = Parallel(n_jobs=min(study.execution.workers, len(jobs)), return_as="generator")(
         delayed(_one)(heads[name], trees[i], spec.cases[name], spec, study.fidelity, params)
         for name, i in jobs)
+    for (name, i), res in zip(jobs, stream, strict=True):
+        results.append(res)
+        ctx.progress(f"simulation {len(results)}/{len(jobs)} done: case {name}, tree {i}, "
+                     + ("ok" if res.ok else f"failed ({res.failure_reason})"))
     rows, warnings = [], []
     first: dict[str, Any] = {}
     for (name, i), res in zip(jobs, results, strict=True):
