@@ -6,6 +6,7 @@ the stored Pareto front is a front (each point within its epsilon bound, no poin
 dominated by another, the trade-off monotone).
 """
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -59,3 +60,27 @@ def test_optimisation_block_is_checked_against_headopt_opt():
     assert "harvester_head" in problems[("optimisation", "problem")]  # the closest name
     assert "ipopt" in problems[("optimisation", "method")]
     assert ("uncertain",) in problems
+
+
+@pytest.mark.slow
+def test_robust_runs_and_reports_its_fresh_sample_check(tmp_path, capsys):
+    # the example as shipped (64 scenarios): ~30 s alone on 2 cores
+    rc = main(["run", str(ROOT / "studies" / "robust.yaml"), "--reports-dir", str(tmp_path),
+               "-q"])
+    assert rc == 0, capsys.readouterr().err
+    folder = tmp_path / "robust"
+    summary = check_report(folder)
+    robust = summary["robust"]
+    assert "calibrated_oak" in robust["scenario_source"]
+    check = robust["fresh_sample_check"]
+    # independent route: the exact (Clopper-Pearson) interval of the stall count
+    from scipy import stats
+
+    ci = stats.binomtest(check["stalls"], check["n"]).proportion_ci(0.95, method="exact")
+    assert (check["ci_low"], check["ci_high"]) == pytest.approx((ci.low, ci.high), rel=1e-9)
+    assert check["probability"] == check["stalls"] / check["n"]
+    warnings = json.loads((folder / "report.json").read_text())["warnings"]
+    # the study layer turns a non-optimal robust solve / failed chance check into warnings
+    assert (robust["status"] == "optimal") != any("robust design ended" in w
+                                                  for w in warnings)
+    assert check["holds"] != any("does not hold on a fresh sample" in w for w in warnings)
