@@ -25,7 +25,7 @@ uncertain:
   clamp_force: {distribution: uniform, low: 8 kN, high: 20 kN}
   trunk_diameter: {distribution: uniform, low: 250 mm, high: 450 mm}
   branch_diameter: {distribution: uniform, low: 10 mm, high: 25 mm}
-sampler: {method: saltelli, n: 512, bootstrap: 200}
+sampler: {method: saltelli, n: 1024, bootstrap: 200}
 sensitivity:
   model: stall
   knife: plain_knife
