@@ -91,6 +91,53 @@ class CuttingTable:
         energy = float(delimbing.cut_energy(a_par, a_perp, knife, coefficients))
         return cls(a_par, a_perp, [float(v) for v in force], energy, float(force.max()))
 
+    @classmethod
+    def build_many(cls, branch_diameters, insertion_angles, knife, coefficients
+                   ) -> list[CuttingTable]:
+        """Tabulate the law for many branches in one vectorised evaluation.
+
+        Same tables as :meth:`build` one by one (the law is evaluated elementwise on a
+        branches × 513 grid), at a fraction of the cost for a whole tree.
+
+        Parameters
+        ----------
+        branch_diameters : array_like
+            Φ of each branch [m].
+        insertion_angles : array_like
+            θ_b of each branch [rad].
+        knife : KnifeGeometry
+            The knife that cuts them.
+        coefficients : CuttingCoefficients
+            k's of Eq. 3.
+
+        Returns
+        -------
+        list of CuttingTable
+        """
+        d = np.asarray(branch_diameters, dtype=float).reshape(-1)
+        ang = np.asarray(insertion_angles, dtype=float).reshape(-1)
+        if d.size == 0:
+            return []
+        a_par, a_perp = delimbing.branch_section_axes(d, ang)
+        a_par = np.asarray(a_par, dtype=float).reshape(-1)
+        a_perp = np.asarray(a_perp, dtype=float).reshape(-1)
+        ap, aq = a_par[:, None], a_perp[:, None]
+        p = np.clip(0.5 * ap * (1.0 - np.cos(_THETA_GRID)[None, :]), 0.0, ap)
+        force = np.asarray(delimbing.cutting_force(p, ap, aq, knife, coefficients), dtype=float)
+        force = np.broadcast_to(force, p.shape)
+        energy = np.asarray(delimbing.cut_energy(a_par, a_perp, knife, coefficients),
+                            dtype=float).reshape(-1)
+        energy = np.broadcast_to(energy, a_par.shape)
+        peaks = force.max(axis=1)
+        rows = force.tolist()
+        out = []
+        for k in range(d.size):
+            tab = cls(float(a_par[k]), float(a_perp[k]), rows[k], float(energy[k]),
+                      float(peaks[k]))
+            tab.__dict__["_values_array"] = force[k]
+            out.append(tab)
+        return out
+
     def force(self, penetration: float) -> float:
         """Interpolated F(p) [N] for a penetration [m] in [0, Φ//]."""
         a = self.axis_parallel

@@ -21,6 +21,12 @@ they close exactly in discrete time. While the trunk tracks a constant command w
 the rollers sticking below their limits, the state is known in closed form (``V`` =
 command), and whole stretches are evaluated at once with numpy, the laws included;
 the step-by-step loop runs only through ramps, saturations, slips and stalls.
+
+For speed (large Monte Carlo runs) the hot loop uses plain Python floats and lists
+(no numpy scalars, no per-step allocations), each branch's cutting table is a list
+interpolated in the ellipse angle, and the output columns that follow from the
+position (clamps, arm angles, ``c_adh``) are looked up from the quasi-static tables
+once at the end, for all samples together.
 """
 
 from __future__ import annotations
@@ -108,6 +114,7 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
     rollers = head.rollers
     knives = head.knives
     n = len(rollers)
+    n_k = len(knives)
     m = trunk.mass
     m_eff = m + n * J / R**2
     t_max_torque = scene.max_torque
@@ -132,58 +139,43 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
     first = {}
     for a in knives:
         first.setdefault(a.side, a)
-    cuts = []  # (branch index, knife arm, start X, a_par, table)
-    for i, b in enumerate(trunk.branches):
-        a_par, _ = branch_section_axes(b.diameter, b.insertion_angle)
-        a_par = float(a_par)
-        knife = first.get(b.side)
-        if knife is None:
-            continue
-        x0 = b.position - 0.5 * a_par - scene.start_s
-        cuts.append([i, knife, x0, a_par, scene.table(i, knife.component)])
-    cuts.sort(key=lambda c: c[2])
-    cut_x0 = [c[2] for c in cuts]
-    ptr = [0]  # first cut not yet severed (cuts in order of their start)
-    n_cuts = len(cuts)
-    state = {"pmax": [0.0] * n_cuts, "severed": [False] * n_cuts, "t0": [math.nan] * n_cuts,
-             "t1": [math.nan] * n_cuts, "peak": [0.0] * n_cuts, "energy": [0.0] * n_cuts}
     knife_index = {a.name: k for k, a in enumerate(knives)}
+    cut_specs = []  # (start X, branch index, knife, a_par)
+    if trunk.branches:
+        b_all = trunk.branches
+        a_par_all = np.asarray(branch_section_axes(
+            np.array([b.diameter for b in b_all]), np.array([b.insertion_angle for b in b_all])
+        )[0], dtype=float).reshape(-1)
+        a_par_all = np.broadcast_to(a_par_all, (len(b_all),)).tolist()
+        for i, b in enumerate(b_all):
+            knife = first.get(b.side)
+            if knife is None:
+                continue
+            a_par = a_par_all[i]
+            cut_specs.append((b.position - 0.5 * a_par - scene.start_s, i, knife, a_par))
+    cut_specs.sort(key=lambda c: c[0])
+    scene.prepare_tables([(c[1], c[2].component) for c in cut_specs])
+    n_cuts = len(cut_specs)
+    c_x0 = [c[0] for c in cut_specs]
+    c_branch = [c[1] for c in cut_specs]
+    c_knife = [c[2] for c in cut_specs]
+    c_kk = [knife_index[c[2].name] for c in cut_specs]
+    c_apar = [c[3] for c in cut_specs]
+    c_tab = [scene.table(c[1], c[2].component) for c in cut_specs]
+    c_force = [t.force for t in c_tab]
+    pmax = [0.0] * n_cuts
+    severed = [False] * n_cuts
+    c_t0 = [math.nan] * n_cuts
+    c_t1 = [math.nan] * n_cuts
+    c_peak = [0.0] * n_cuts
+    c_energy = [0.0] * n_cuts
+    ptr = 0  # first cut not yet severed (cuts in order of their start)
+    n_eng = 0  # cuts started and not severed
 
-    fric_l = [float(v) for v in fric]
-    adh_l = [float(v) for v in adh]
+    fric_l = fric.tolist()
+    adh_l = adh.tolist()
     n_x = len(x_grid)
-
-    def interp(vals, x):
-        u = x / h
-        if u <= 0.0:
-            return vals[0]
-        i = int(u)
-        if i >= n_x - 1:
-            return vals[-1]
-        return vals[i] + (u - i) * (vals[i + 1] - vals[i])
-
-    per_pen = [0.0] * len(knives)
-    live_f: list = []
-
-    def cut_force(x, per_knife):
-        """Total cutting force at feed X [m] (forward, beyond the deepest point)."""
-        total = 0.0
-        for c in range(ptr[0], n_cuts):
-            x0 = cut_x0[c]
-            if x0 >= x:
-                break
-            if state["severed"][c]:
-                continue
-            _, knife, _, a_par, tab = cuts[c]
-            p = x - x0
-            if p >= a_par:
-                continue
-            f = tab.force(p) if p >= state["pmax"][c] - 1e-3 else 0.0
-            live_f.append((c, f))
-            total += f
-            per_knife[knife_index[knife.name]] += f
-            per_pen[knife_index[knife.name]] = p
-        return total
+    inv_h = 1.0 / h
 
     events: list[dict] = []
 
@@ -191,23 +183,23 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
         events.append(dict(zip(EVENT_COLUMNS, (kind, subject, branch, start, end, peak,
                                                energy, detail), strict=True)))
 
-    # ---- records
-    cols: dict[str, list] = {k: [] for k in (
-        "time_s", "trunk_position_m", "trunk_speed_m_s", "command_speed_m_s", "trunk_x_m",
-        "trunk_y_m", "trunk_angle_rad", "total_power_kW", "slipping")}
-    for a in head.arms:
-        if a.kind == "knife":
-            cols[f"force_{a.name}_N"] = []
-            cols[f"penetration_{a.name}_m"] = []
-        else:
-            cols[f"torque_{a.name}_Nm"] = []
-            cols[f"power_{a.name}_kW"] = []
-            cols[f"slip_{a.name}_m_s"] = []
-            cols[f"c_adh_{a.name}"] = []
-            cols[f"traction_{a.name}_N"] = []
-            cols[f"omega_{a.name}_rad_s"] = []
-        cols[f"clamp_{a.name}_N"] = []
-        cols[f"angle_{a.name}_rad"] = []
+    def branch_event(c):
+        event("branch", c_knife[c].name, c_branch[c], c_t0[c], c_t1[c], c_peak[c],
+              c_energy[c], f"diameter {trunk.branches[c_branch[c]].diameter * 1e3:.0f} mm")
+
+    # ---- samples: the state only; columns that follow from X are looked up at the end
+    r_t: list[float] = []
+    r_x: list[float] = []
+    r_v: list[float] = []
+    r_vc: list[float] = []
+    r_T: list[float] = []
+    r_w: list[float] = []
+    r_sv: list[float] = []
+    r_tr: list[float] = []
+    r_slip: list[bool] = []
+    r_fk: list[list[float]] = [[] for _ in knives]
+    r_pk: list[list[float]] = [[] for _ in knives]
+    zeros_k = [0.0] * n_k
 
     X = 0.0
     V = 0.0
@@ -230,140 +222,145 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
     x_end = scene.end_s - scene.start_s
     slip_tol = max(settings.slip_speed_fraction * V_feed, settings.slip_speed_floor)
     slow_speed = settings.stall_speed_fraction * V_feed
+    stall_dist = slow_speed * settings.stall_time
     n_window = max(1, int(round(settings.stall_time / t_sample)))
     history: list[float] = [0.0] * (n_window + 1)
     T = 0.0
+    sgn = 1.0
+    a_tr = 0.0
     merged = False
-    per_knife = [0.0] * len(knives)
-
-    def advance_cuts(x_new, t_now, f_tot_at):
-        # start, deepen and finish cuts as X passes them
-        while ptr[0] < n_cuts and state["severed"][ptr[0]]:
-            ptr[0] += 1
-        for c in range(ptr[0], n_cuts):
-            x0 = cut_x0[c]
-            if x0 >= x_new:
-                break
-            if state["severed"][c]:
-                continue
-            p = x_new - x0
-            if state["t0"][c] != state["t0"][c]:
-                state["t0"][c] = t_now
-            if p > state["pmax"][c]:
-                state["pmax"][c] = p
-            if p >= cuts[c][3]:
-                state["severed"][c] = True
-                state["t1"][c] = t_now
-                event("branch", cuts[c][1].name, cuts[c][0], state["t0"][c], t_now,
-                      state["peak"][c], state["energy"][c],
-                      f"diameter {trunk.branches[cuts[c][0]].diameter * 1e3:.0f} mm")
-
-    def engaged():
-        return [c for c in range(n_cuts) if not state["severed"][c]
-                and state["t0"][c] == state["t0"][c]]
-
-    x_grid_l = x_grid
+    per_knife = zeros_k
+    per_pen = zeros_k
+    live_c: list[int] = []
+    live_f: list[float] = []
     x_butt0 = scene.start_s + knives[0].tip[0]  # butt x when the upper knives are at start
     fast = settings.vectorised_reduced
     chunk = 25 * k_sample  # steps per vectorised stretch (a whole number of samples)
+    ramp_cut = 1e-3
+    nJ_R = n * J / R
+    tmax = t_max_torque
 
     while step < n_steps_max:
-        t = step * dt
         if (fast and not slipping and mode == "forward" and v_cmd == target == V_feed
                 and V == v_cmd and step % k_sample == 0 and V > 0.0):
             # ---- tracking stretch: V = command exactly while the limits hold
             n_try = min(chunk, n_steps_max - step)
+            # cuts the stretch would reach: if the largest force they can give (their
+            # tables' peaks plus the knife friction) may break a limit, the stretch stops
+            # before the first of them and the step loop takes the cut
+            x_reach = X + V * dt * (n_try + 1)
+            c = ptr
+            f_bound = 0.0
+            x_first_cut = math.inf
+            while c < n_cuts and c_x0[c] < x_reach:
+                if not severed[c]:
+                    f_bound += c_tab[c].peak
+                    if x_first_cut == math.inf:
+                        x_first_cut = c_x0[c]
+                c += 1
+            if x_first_cut < math.inf:
+                i_lo = min(max(int(X * inv_h), 0), n_x - 1)
+                i_hi = min(max(int(x_reach * inv_h) + 2, i_lo + 1), n_x)
+                f_bound += max(fric_l[i_lo:i_hi])
+                if f_bound * R / n > tmax or f_bound > min(adh_l[i_lo:i_hi]):
+                    n_free = int((x_first_cut - X) / (V * dt)) - 1
+                    n_try = min(n_try, max(n_free, 0))
+                    n_try -= n_try % k_sample
+            if n_try < k_sample:
+                vector_ok = False
+            else:
+                vector_ok = True
+        else:
+            vector_ok = False
+        if vector_ok:
             k = np.arange(n_try, dtype=float)
             x_start = X + V * dt * k  # feed at the start of each step
             x_after = x_start + V * dt
-            f_cut_v = np.zeros(n_try)
-            pen_v = np.zeros((len(knives), n_try))
-            force_k = np.zeros((len(knives), n_try))
+            x_last = float(x_after[-1])
+            f_fr_v = np.interp(x_start, x_grid, fric)
+            f_cut_v = None
             live = []
-            for c in range(ptr[0], n_cuts):
-                x0 = cut_x0[c]
-                if x0 >= x_after[-1]:
-                    break
-                if state["severed"][c]:
+            force_k = pen_v = None
+            c = ptr
+            while c < n_cuts and c_x0[c] < x_last:
+                if severed[c]:
+                    c += 1
                     continue
-                a_par = cuts[c][3]
+                x0 = c_x0[c]
+                a_par = c_apar[c]
                 p = x_start - x0
                 inside = (p > 0.0) & (p < a_par)
-                if not inside.any() and not (x_after > x0).any():
-                    continue
-                fc = np.where(inside, cuts[c][4].force_array(np.clip(p, 0.0, a_par)), 0.0)
+                fc = np.where(inside, c_tab[c].force_array(np.clip(p, 0.0, a_par)), 0.0)
+                if force_k is None:
+                    force_k = np.zeros((n_k, n_try))
+                    pen_v = np.zeros((n_k, n_try))
+                    f_cut_v = np.zeros(n_try)
                 f_cut_v += fc
-                kk = knife_index[cuts[c][1].name]
+                kk = c_kk[c]
                 force_k[kk] += fc
                 pen_v[kk] = np.where(inside, p, pen_v[kk])
                 live.append((c, fc))
-            f_fr_v = np.interp(x_start, x_grid_l, fric)
-            f_adh_v = np.interp(x_start, x_grid_l, adh)
-            fwd_v = f_cut_v + f_fr_v
+                c += 1
+            fwd_v = f_fr_v if f_cut_v is None else f_cut_v + f_fr_v
             t_v = fwd_v * R / n
-            bad = (t_v > t_max_torque) | (t_v / R > f_adh_v) | (x_start >= x_end)
+            bad = (t_v > tmax) | (t_v / R > np.interp(x_start, x_grid, adh)) | (x_start >= x_end)
             n_ok = int(np.argmax(bad)) if bad.any() else n_try
             n_ok -= n_ok % k_sample
             if n_ok > 0:
                 sl = slice(0, n_ok)
                 x_new_v = x_after[sl]
-                w_motor += float(np.sum(n * t_v[sl] * (V / R) * dt))
+                t_ok = t_v[sl]
+                w_motor += float(np.sum(n * t_ok * (V / R) * dt))
                 w_fric += float(np.sum(f_fr_v[sl] * V * dt))
-                w_cut += float(np.sum(f_cut_v[sl] * V * dt))
-                peak_torque = max(peak_torque, float(np.max(np.abs(t_v[sl]))))
+                if live:
+                    w_cut += float(np.sum(f_cut_v[sl] * V * dt))
+                peak_torque = max(peak_torque, float(np.max(np.abs(t_ok))))
                 t_end_step = (step + 1 + np.arange(n_ok)) * dt
                 for c, fc in live:
-                    x0, a_par = cut_x0[c], cuts[c][3]
+                    x0, a_par = c_x0[c], c_apar[c]
                     fcs = fc[sl]
-                    state["peak"][c] = max(state["peak"][c], float(np.max(fcs)))
-                    state["energy"][c] += float(np.sum(fcs * V * dt))
+                    c_peak[c] = max(c_peak[c], float(np.max(fcs)))
+                    c_energy[c] += float(np.sum(fcs * V * dt))
                     started = x_new_v > x0
-                    if state["t0"][c] != state["t0"][c] and started.any():
-                        state["t0"][c] = float(t_end_step[int(np.argmax(started))])
                     if started.any():
-                        state["pmax"][c] = max(state["pmax"][c], float(x_new_v[-1] - x0))
+                        if c_t0[c] != c_t0[c]:
+                            c_t0[c] = float(t_end_step[int(np.argmax(started))])
+                            n_eng += 1
+                        pmax[c] = max(pmax[c], float(x_new_v[-1] - x0))
                     done_c = x_new_v - x0 >= a_par
                     if done_c.any():
-                        state["severed"][c] = True
-                        state["t1"][c] = float(t_end_step[int(np.argmax(done_c))])
-                        event("branch", cuts[c][1].name, cuts[c][0], state["t0"][c],
-                              state["t1"][c], state["peak"][c], state["energy"][c],
-                              f"diameter {trunk.branches[cuts[c][0]].diameter * 1e3:.0f} mm")
-                while ptr[0] < n_cuts and state["severed"][ptr[0]]:
-                    ptr[0] += 1
+                        severed[c] = True
+                        n_eng -= 1
+                        c_t1[c] = float(t_end_step[int(np.argmax(done_c))])
+                        branch_event(c)
+                while ptr < n_cuts and severed[ptr]:
+                    ptr += 1
                 # samples at the ends of steps k_sample, 2 k_sample, ...
-                idx = np.arange(k_sample - 1, n_ok, k_sample)
-                xs = x_new_v[idx]
-                ix = np.clip(np.round(xs / h).astype(int), 0, len(x_grid) - 1)
-                ns = len(idx)
-                cols["time_s"].extend(t_end_step[idx].tolist())
-                cols["trunk_position_m"].extend(xs.tolist())
-                cols["trunk_speed_m_s"].extend([V] * ns)
-                cols["command_speed_m_s"].extend([v_cmd] * ns)
-                cols["trunk_x_m"].extend((x_butt0 + xs).tolist())
-                cols["trunk_y_m"].extend([0.0] * ns)
-                cols["trunk_angle_rad"].extend([0.0] * ns)
-                cols["total_power_kW"].extend((n * t_v[idx] * (V / R) / 1e3).tolist())
-                cols["slipping"].extend([False] * ns)
-                for kk, a in enumerate(knives):
-                    cols[f"force_{a.name}_N"].extend(force_k[kk][idx].tolist())
-                    cols[f"penetration_{a.name}_m"].extend(pen_v[kk][idx].tolist())
-                for a in head.arms:
-                    clamp, angle, _ = poses[a.name]
-                    cols[f"clamp_{a.name}_N"].extend(clamp[ix].tolist())
-                    cols[f"angle_{a.name}_rad"].extend(angle[ix].tolist())
-                    if a.kind == "roller":
-                        cols[f"torque_{a.name}_Nm"].extend(t_v[idx].tolist())
-                        cols[f"power_{a.name}_kW"].extend((t_v[idx] * (V / R) / 1e3).tolist())
-                        cols[f"slip_{a.name}_m_s"].extend([0.0] * ns)
-                        cols[f"c_adh_{a.name}"].extend(cadh_grid[ix].tolist())
-                        cols[f"traction_{a.name}_N"].extend((t_v[idx] / R).tolist())
-                        cols[f"omega_{a.name}_rad_s"].extend([V / R] * ns)
-                history.extend(xs.tolist())
+                idx = slice(k_sample - 1, n_ok, k_sample)
+                xs = x_new_v[idx].tolist()
+                ns = len(xs)
+                r_t.extend(t_end_step[idx].tolist())
+                r_x.extend(xs)
+                r_v.extend([V] * ns)
+                r_vc.extend([v_cmd] * ns)
+                ts_T = t_ok[idx]
+                r_T.extend(ts_T.tolist())
+                r_w.extend([V / R] * ns)
+                r_sv.extend([0.0] * ns)
+                r_tr.extend((ts_T / R).tolist())
+                r_slip.extend([False] * ns)
+                for kk in range(n_k):
+                    if force_k is None:
+                        r_fk[kk].extend([0.0] * ns)
+                        r_pk[kk].extend([0.0] * ns)
+                    else:
+                        r_fk[kk].extend(force_k[kk][idx].tolist())
+                        r_pk[kk].extend(pen_v[kk][idx].tolist())
+                history.extend(xs)
                 stall_timer = 0.0  # tracking at full speed: progress rules a stall out
                 X = float(x_new_v[-1])
                 w = V / R
-                T = float(t_v[n_ok - 1])
+                T = float(t_ok[-1])
                 step += n_ok
                 if X >= x_end:
                     done_reason = "delimbed"
@@ -374,12 +371,40 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
             v_cmd = min(target, v_cmd + accel * dt) if v_cmd < target else \
                 max(target, v_cmd - accel * dt)
         w_cmd = v_cmd / R
-        per_knife = [0.0] * len(knives)
-        per_pen = [0.0] * len(knives)
-        live_f = []
-        f_cut = cut_force(X, per_knife)
-        f_fr = interp(fric_l, X)
-        f_adh = interp(adh_l, X)
+        # ---- cutting force at X (forward, beyond the deepest point)
+        f_cut = 0.0
+        if live_c:
+            live_c = []
+            live_f = []
+        per_knife = per_pen = zeros_k
+        c = ptr
+        while c < n_cuts and c_x0[c] < X:
+            if not severed[c]:
+                p = X - c_x0[c]
+                if p < c_apar[c]:
+                    f = c_force[c](p) if p >= pmax[c] - ramp_cut else 0.0
+                    if per_knife is zeros_k:
+                        per_knife = [0.0] * n_k
+                        per_pen = [0.0] * n_k
+                    live_c.append(c)
+                    live_f.append(f)
+                    f_cut += f
+                    kk = c_kk[c]
+                    per_knife[kk] += f
+                    per_pen[kk] = p
+            c += 1
+        # ---- quasi-static friction and adhesion limit at X (linear in the 2 cm table)
+        u = X * inv_h
+        if u <= 0.0:
+            f_fr, f_adh = fric_l[0], adh_l[0]
+        else:
+            i = int(u)
+            if i >= n_x - 1:
+                f_fr, f_adh = fric_l[-1], adh_l[-1]
+            else:
+                f = u - i
+                f_fr = fric_l[i] + f * (fric_l[i + 1] - fric_l[i])
+                f_adh = adh_l[i] + f * (adh_l[i + 1] - adh_l[i])
         # the knives resist like Coulomb friction: the cut (forward only) and the knife
         # friction oppose motion and hold a stopped trunk up to their value
         fwd = f_cut + f_fr
@@ -390,8 +415,11 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
                 d_need = m_eff * (v_cmd - V) / dt - f_fr
             else:
                 d_need = m_eff * (0.0 - V) / dt
-            T = max(-t_max_torque, min(t_max_torque, d_need * R / n))
-            a_tr, fr_sign = _acceleration(n * T / R, V, fwd, f_fr, m_eff, dt)
+            T = max(-tmax, min(tmax, d_need * R / n))
+            if V == v_cmd and v_cmd > 0.0 and -tmax < T < tmax:
+                a_tr = 0.0  # tracking the command within the limit: exactly, as stretches
+            else:
+                a_tr, _ = _acceleration(n * T / R, V, fwd, f_fr, m_eff, dt)
             traction = T / R - J * a_tr / R**2
             if abs(traction) > f_adh:
                 slipping = True
@@ -403,20 +431,22 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
             rel = w * R - V
             sgn = 1.0 if rel > 0 else (-1.0 if rel < 0 else (1.0 if T >= 0 else -1.0))
             t_need = J * (w_cmd - w) / dt + f_adh * R * sgn
-            T = max(-t_max_torque, min(t_max_torque, t_need))
+            T = max(-tmax, min(tmax, t_need))
             w_new = w + dt * (T - f_adh * R * sgn) / J
-            a_tr, fr_sign = _acceleration(n * f_adh * sgn, V, fwd, f_fr, m, dt)
+            a_tr, _ = _acceleration(n * f_adh * sgn, V, fwd, f_fr, m, dt)
             v_new = V + a_tr * dt
             if (w_new * R - v_new) * sgn <= 0.0:
                 # surfaces meet: stick with the momentum of both
-                v_common = (m * v_new + n * J / R * w_new) / m_eff
+                v_common = (m * v_new + nJ_R * w_new) / m_eff
                 v_new, w_new = v_common, v_common / R
                 merged = True
                 slipping = False
                 event("slip", "rollers", -1, slip_start, t + dt, math.nan, math.nan,
                       f"peak slip speed {slip_peak:.3f} m/s")
             else:
-                slip_peak = max(slip_peak, abs(w_new * R - v_new))
+                d_slip = abs(w_new * R - v_new)
+                if d_slip > slip_peak:
+                    slip_peak = d_slip
         traction_now = f_adh * sgn if slipping else T / R - J * a_tr / R**2
         # ---- books with the mid-step speeds. Semi-implicit Euler makes them close
         # exactly in discrete time, except in a step where the resistances stop the
@@ -429,7 +459,8 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
         motor_step = n * T * w_mid * dt
         fric_step = f_fr * abs(v_mid) * dt
         cut_scale = 1.0
-        dcut = f_cut * max(v_mid, 0.0) * dt
+        v_fwd = v_mid if v_mid > 0.0 else 0.0
+        dcut = f_cut * v_fwd * dt
         slip_step = (n * f_adh * abs(w_mid * R - v_mid) * dt) if (slipping or merged) else 0.0
         ke_step = 0.5 * m * (v_new**2 - V**2) + 0.5 * n * J * (w_new**2 - w**2)
         rest = motor_step - ke_step - slip_step - fric_step - dcut
@@ -447,12 +478,34 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
         w_fric += fric_step
         w_slip += slip_step
         w_cut += dcut
-        for c, f in live_f:
-            if f > state["peak"][c]:
-                state["peak"][c] = f
-            state["energy"][c] += f * max(v_mid, 0.0) * dt * cut_scale
-        advance_cuts(x_new, t + dt, f_cut)
-        peak_torque = max(peak_torque, abs(T))
+        if live_c:
+            for c, f in zip(live_c, live_f, strict=True):
+                if f > c_peak[c]:
+                    c_peak[c] = f
+                c_energy[c] += f * v_fwd * dt * cut_scale
+        # ---- start, deepen and finish cuts as X passes them
+        if ptr < n_cuts and c_x0[ptr] < x_new:
+            t_now = t + dt
+            c = ptr
+            while c < n_cuts and c_x0[c] < x_new:
+                if not severed[c]:
+                    p = x_new - c_x0[c]
+                    if c_t0[c] != c_t0[c]:
+                        c_t0[c] = t_now
+                        n_eng += 1
+                    if p > pmax[c]:
+                        pmax[c] = p
+                    if p >= c_apar[c]:
+                        severed[c] = True
+                        n_eng -= 1
+                        c_t1[c] = t_now
+                        branch_event(c)
+                c += 1
+            while ptr < n_cuts and severed[ptr]:
+                ptr += 1
+        aT = T if T >= 0.0 else -T
+        if aT > peak_torque:
+            peak_torque = aT
         X, V, w = x_new, v_new, w_new
         step += 1
         if not (math.isfinite(X) and math.isfinite(V) and math.isfinite(w)):
@@ -463,43 +516,29 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
             continue
         # ---- sample
         t_now = step * dt
-        ix = min(max(int(round(X / h)), 0), len(x_grid) - 1)
-        cols["time_s"].append(t_now)
-        cols["trunk_position_m"].append(X)
-        cols["trunk_speed_m_s"].append(V)
-        cols["command_speed_m_s"].append(v_cmd)
-        cols["trunk_x_m"].append(x_butt0 + X)
-        cols["trunk_y_m"].append(0.0)
-        cols["trunk_angle_rad"].append(0.0)
-        cols["total_power_kW"].append(n * T * w / 1e3)
-        is_slip = slipping and abs(w * R - V) > slip_tol
-        cols["slipping"].append(is_slip)
-        for k, a in enumerate(knives):
-            cols[f"force_{a.name}_N"].append(per_knife[k])
-            cols[f"penetration_{a.name}_m"].append(per_pen[k])
-        for a in head.arms:
-            clamp, angle, _ = poses[a.name]
-            cols[f"clamp_{a.name}_N"].append(float(clamp[ix]))
-            cols[f"angle_{a.name}_rad"].append(float(angle[ix]))
-            if a.kind == "roller":
-                cols[f"torque_{a.name}_Nm"].append(T)
-                cols[f"power_{a.name}_kW"].append(T * w / 1e3)
-                cols[f"slip_{a.name}_m_s"].append(w * R - V)
-                cols[f"c_adh_{a.name}"].append(float(cadh_grid[ix]))
-                cols[f"traction_{a.name}_N"].append(traction_now)
-                cols[f"omega_{a.name}_rad_s"].append(w)
-        eng = engaged()
+        r_t.append(t_now)
+        r_x.append(X)
+        r_v.append(V)
+        r_vc.append(v_cmd)
+        r_T.append(T)
+        r_w.append(w)
+        r_sv.append(w * R - V)
+        r_tr.append(traction_now)
+        r_slip.append(slipping and abs(w * R - V) > slip_tol)
+        for kk in range(n_k):
+            r_fk[kk].append(per_knife[kk])
+            r_pk[kk].append(per_pen[kk])
         history.append(X)
-        if mode == "forward" and v_cmd >= 0.99 * V_feed and eng:
+        if mode == "forward" and v_cmd >= 0.99 * V_feed and n_eng:
             stall_timer += t_sample
         else:
             stall_timer = 0.0
-        if stall_timer >= settings.stall_time and \
-                X - history[-n_window - 1] < slow_speed * settings.stall_time:
-            detail = ", ".join(f"branch {cuts[c][0]} at p = {state['pmax'][c] * 1e3:.0f}/"
-                               f"{cuts[c][3] * 1e3:.0f} mm" for c in eng)
-            event("stall", cuts[eng[0]][1].name, cuts[eng[0]][0], t_now - stall_timer, t_now,
-                  max(state["peak"][c] for c in eng), math.nan, detail)
+        if stall_timer >= settings.stall_time and X - history[-n_window - 1] < stall_dist:
+            eng = [c for c in range(n_cuts) if not severed[c] and c_t0[c] == c_t0[c]]
+            detail = ", ".join(f"branch {c_branch[c]} at p = {pmax[c] * 1e3:.0f}/"
+                               f"{c_apar[c] * 1e3:.0f} mm" for c in eng)
+            event("stall", c_knife[eng[0]].name, c_branch[eng[0]], t_now - stall_timer, t_now,
+                  max(c_peak[c] for c in eng), math.nan, detail)
             stall_timer = 0.0
             if stall_policy is not None and attempts < stall_policy.max_attempts:
                 attempts += 1
@@ -525,17 +564,18 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
               f"peak slip speed {slip_peak:.3f} m/s")
     n_cut = 0
     for c in range(n_cuts):
-        if state["severed"][c]:
+        if severed[c]:
             n_cut += 1
         else:
-            event("branch_uncut", cuts[c][1].name if state["t0"][c] == state["t0"][c] else "",
-                  cuts[c][0], state["t0"][c], math.nan, state["peak"][c], state["energy"][c],
-                  f"reached p = {state['pmax'][c] * 1e3:.0f} of {cuts[c][3] * 1e3:.0f} mm")
+            event("branch_uncut", c_knife[c].name if c_t0[c] == c_t0[c] else "",
+                  c_branch[c], c_t0[c], math.nan, c_peak[c], c_energy[c],
+                  f"reached p = {pmax[c] * 1e3:.0f} of {c_apar[c] * 1e3:.0f} mm")
     for i, b in enumerate(trunk.branches):
         if b.side not in first:
             event("branch_uncut", "", i, math.nan, math.nan, 0.0, 0.0, "no knife on its side")
     event("end", "run", -1, t_end, t_end, math.nan, math.nan, done_reason)
-    ts = pd.DataFrame(cols)
+    ts = _timeseries(head, poses, cadh_grid, h, n, R, x_butt0, r_t, r_x, r_v, r_vc, r_T, r_w,
+                     r_sv, r_tr, r_slip, r_fk, r_pk)
     ev = pd.DataFrame(events, columns=list(EVENT_COLUMNS))
     ke = 0.5 * m * V**2 + 0.5 * n * J * w**2
     energy = {"motor_J": w_motor, "cylinders_J": 0.0, "cutting_J": w_cut,
@@ -554,3 +594,43 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
         "placement": ((x_butt0, 0.0), 0.0), "subframes": []}
     return SimulationResult(ok=True, failure_reason=None, kpis=kpis, timeseries=ts, events=ev,
                             energy=energy, meta=meta, geometry=geometry)
+
+
+def _timeseries(head, poses, cadh_grid, h, n, R, x_butt0, r_t, r_x, r_v, r_vc, r_T, r_w,
+                r_sv, r_tr, r_slip, r_fk, r_pk) -> pd.DataFrame:
+    """The sampled state as the documented columns (position-derived ones looked up)."""
+    x = np.array(r_x, dtype=float)
+    ns = x.size
+    ix = np.clip(np.round(x / h).astype(int), 0, len(cadh_grid) - 1) if ns else \
+        np.zeros(0, dtype=int)
+    torque = np.array(r_T, dtype=float)
+    omega = np.array(r_w, dtype=float)
+    zeros = np.zeros(ns)
+    cols: dict[str, Any] = {
+        "time_s": np.array(r_t, dtype=float), "trunk_position_m": x,
+        "trunk_speed_m_s": np.array(r_v, dtype=float),
+        "command_speed_m_s": np.array(r_vc, dtype=float), "trunk_x_m": x_butt0 + x,
+        "trunk_y_m": zeros, "trunk_angle_rad": zeros,
+        "total_power_kW": n * torque * omega / 1e3,
+        "slipping": np.array(r_slip, dtype=bool)}
+    power = torque * omega / 1e3
+    slip = np.array(r_sv, dtype=float)
+    traction = np.array(r_tr, dtype=float)
+    cadh = cadh_grid[ix]
+    k = 0
+    for a in head.arms:
+        if a.kind == "knife":
+            cols[f"force_{a.name}_N"] = np.array(r_fk[k], dtype=float)
+            cols[f"penetration_{a.name}_m"] = np.array(r_pk[k], dtype=float)
+            k += 1
+        else:
+            cols[f"torque_{a.name}_Nm"] = torque
+            cols[f"power_{a.name}_kW"] = power
+            cols[f"slip_{a.name}_m_s"] = slip
+            cols[f"c_adh_{a.name}"] = cadh
+            cols[f"traction_{a.name}_N"] = traction
+            cols[f"omega_{a.name}_rad_s"] = omega
+        clamp, angle, _ = poses[a.name]
+        cols[f"clamp_{a.name}_N"] = clamp[ix]
+        cols[f"angle_{a.name}_rad"] = angle[ix]
+    return pd.DataFrame(cols)

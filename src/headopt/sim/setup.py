@@ -163,11 +163,39 @@ class Scene:
         key = (branch_index, component)
         tab = self.tables.get(key)
         if tab is None:
-            b: BranchSpec = self.trunk.branches[branch_index]
-            tab = _cutting_table(b.diameter, b.insertion_angle, self.knives[component],
-                                 self.coefficients)
-            self.tables[key] = tab
+            self.prepare_tables([key])
+            tab = self.tables[key]
         return tab
+
+    def prepare_tables(self, pairs) -> None:
+        """Build the cutting tables of many (branch index, knife component) pairs at once.
+
+        The ones already built (or cached for the same branch, knife and coefficients)
+        are reused; the others are tabulated in one vectorised law evaluation per knife
+        component (:meth:`CuttingTable.build_many`).
+        """
+        todo: dict[str, list[int]] = {}
+        for i, comp in pairs:
+            if (i, comp) in self.tables:
+                continue
+            b: BranchSpec = self.trunk.branches[i]
+            key = (float(b.diameter), float(b.insertion_angle), self.knives[comp],
+                   self.coefficients)
+            tab = _TABLE_CACHE.get(key)
+            if tab is not None:
+                self.tables[(i, comp)] = tab
+            else:
+                todo.setdefault(comp, []).append(i)
+        for comp, idx in todo.items():
+            idx = sorted(set(idx))
+            bs = [self.trunk.branches[i] for i in idx]
+            tabs = CuttingTable.build_many([b.diameter for b in bs],
+                                           [b.insertion_angle for b in bs],
+                                           self.knives[comp], self.coefficients)
+            for i, b, tab in zip(idx, bs, tabs, strict=True):
+                self.tables[(i, comp)] = tab
+                _cache_table((float(b.diameter), float(b.insertion_angle), self.knives[comp],
+                              self.coefficients), tab)
 
     @property
     def max_torque(self) -> float:
@@ -175,9 +203,16 @@ class Scene:
         return math.inf if self.drive == "ideal" else self.head.drive.max_torque_per_roller
 
 
-@functools.lru_cache(maxsize=4096)
-def _cutting_table(diameter: float, angle: float, knife, coefficients) -> CuttingTable:
-    return CuttingTable.build(diameter, angle, knife, coefficients)
+#: Cutting tables already built, by (diameter, angle, knife, coefficients); bounded
+#: (oldest dropped first) so long Monte Carlo runs with a new tree per sample stay small.
+_TABLE_CACHE: dict = {}
+_TABLE_CACHE_SIZE = 4096
+
+
+def _cache_table(key, tab: CuttingTable) -> None:
+    if len(_TABLE_CACHE) >= _TABLE_CACHE_SIZE:
+        del _TABLE_CACHE[next(iter(_TABLE_CACHE))]
+    _TABLE_CACHE[key] = tab
 
 
 @functools.lru_cache(maxsize=32)
