@@ -88,3 +88,60 @@ def test_architectures_paired_differences_with_intervals(tmp_path, capsys):
     assert (folder / "figures" / "differences.png").is_file()
     meta = json.loads((folder / "report.json").read_text())
     assert any("paired by tree" in n for n in meta["notes"])
+
+
+MC_SIM = """\
+name: mc_sim
+kind: monte_carlo
+seed: 5
+head: {set: kesla25rh_like}
+fidelity: reduced
+trees: {species: oak, sweep_class: "2-4"}
+uncertain:
+  stress_perpendicular: {distribution: calibrated}
+  cutting_coefficients: {distribution: calibrated}
+  feed_speed: {distribution: uniform, low: 3 m/s, high: 5 m/s}
+sampler: {method: mc, n: 4}
+sensitivity: {model: simulator, drive: torque_limited}
+outputs: [stalls, mean_power_kW, delimbing_time_s]
+"""
+
+
+def test_monte_carlo_of_the_simulator_matches_a_direct_simulation(tmp_path, capsys):
+    from headopt.params import load_parameter_set
+    from headopt.sim import simulate
+    from headopt.trees import generate_tree
+
+    study = tmp_path / "mc_sim.yaml"
+    study.write_text(MC_SIM)
+    rc = main(["run", str(study), "--reports-dir", str(tmp_path / "r"), "-q"])
+    assert rc == 0, capsys.readouterr().err
+    summary = check_report(tmp_path / "r" / "mc_sim")
+    samples = pd.read_parquet(tmp_path / "r" / "mc_sim" / "results" / "samples.parquet")
+    assert len(samples) == 4 and (samples["status"] == "ok").all()
+    assert samples["tree_seed"].nunique() == 4  # a new tree per sample
+    # independent route: sample 0 rebuilt by hand (its tree, its material values)
+    row = samples.iloc[0]
+    params = dict(load_parameter_set("paper_reference"))
+    for k in ("stress_perpendicular", "cutting_coefficient_x", "cutting_coefficient_z",
+              "cutting_coefficient_edge"):
+        params[k] = float(row[k])
+    tree = generate_tree("oak", int(row["tree_seed"]), sweep_class="2-4", levels=2)
+    res = simulate("kesla25rh_like", tree, feed_speed=float(row["feed_speed"]),
+                   fidelity="reduced", drive="torque_limited", params=params)
+    for k in ("stalls", "mean_power_kW", "delimbing_time_s"):
+        assert row[k] == res.kpis[k]  # same calls, same seed: bit-identical
+    est = summary["exceedance"]["stalls"]
+    assert est["count"] == int((samples["stalls"] > 0.5).sum()) and est["n"] == 4
+    assert est["lower"] <= est["probability"] <= est["upper"]
+
+
+def test_simulator_model_is_refused_for_sobol():
+    from headopt.study import StudyValidationError, validate_text
+
+    text = (MC_SIM.replace("kind: monte_carlo", "kind: sobol")
+            .replace("sampler: {method: mc, n: 4}", "sampler: {method: saltelli, n: 4}"))
+    with pytest.raises(StudyValidationError) as info:
+        validate_text(text)
+    msgs = {p.path: p.message for p in info.value.problems}
+    assert "deterministic" in msgs[("sensitivity", "model")]

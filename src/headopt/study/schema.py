@@ -266,13 +266,17 @@ class SensitivitySpec(_Strict):
       ``insertion_angle``) by the ``knife`` of ``data/parameters/knives.yaml``;
     - ``stall``: both, and the stall margin of the feed: ``rollers`` times the feed
       capacity per roller (traction, capped by ``max_torque_per_roller`` over the roller
-      radius; default the head's motor limit) against the branch's peak cutting load.
+      radius; default the head's motor limit) against the branch's peak cutting load;
+    - ``simulator`` (``monte_carlo`` only): the study's ``head`` simulated at its
+      ``fidelity`` with ``drive`` on one generated tree per sample (the ``trees`` block's
+      species and sweep class, the tree seed from the sample's own stream), through
+      :func:`headopt.uq.models.simulator_model`; outputs are the simulator's KPIs.
 
     Inputs listed under ``uncertain`` replace the fixed values given here or in the
     material parameter set.
     """
 
-    model: Literal["adhesion", "cutting_load", "stall"]
+    model: Literal["adhesion", "cutting_load", "stall", "simulator"]
     roller: RollerSpec | None = None
     roller_diameter: PositiveLength | None = None
     spike: SpikeType | None = None
@@ -285,6 +289,10 @@ class SensitivitySpec(_Strict):
     rollers: int = Field(default=2, ge=1, le=8)
     #: c_adh route of the UQ adapter: the law for every sample, or its tabulated equilibrium
     method: Literal["law", "table"] = "law"
+    #: simulator model: the roller drive and the feed speed (unless sampled)
+    drive: Literal["ideal", "torque_limited"] = "torque_limited"
+    feed_speed: PositiveSpeed | None = None
+    #: report P(output > threshold) of every output, with a Wilson interval
     threshold: float | None = None
 
 

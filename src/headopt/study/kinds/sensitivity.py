@@ -34,13 +34,20 @@ _CUTTING_INPUTS = {"cutting_coefficient_x": "Pa", "cutting_coefficient_z": "Pa",
                    "cutting_coefficient_edge": "N/m", "branch_diameter": "m",
                    "insertion_angle": "rad", "moisture_ratio": "1"}
 #: inputs of each model and their SI units
+_SIMULATOR_INPUTS = {"stress_perpendicular": "Pa", "stress_parallel": "Pa",
+                     "cutting_coefficient_x": "Pa", "cutting_coefficient_z": "Pa",
+                     "cutting_coefficient_edge": "N/m", "feed_speed": "m/s",
+                     "clamp_pressure.roller": "Pa", "clamp_pressure.knife": "Pa"}
 MODEL_INPUTS = {"adhesion": _ADHESION_INPUTS, "cutting_load": _CUTTING_INPUTS,
-                "stall": _ADHESION_INPUTS | _CUTTING_INPUTS}
+                "stall": _ADHESION_INPUTS | _CUTTING_INPUTS, "simulator": _SIMULATOR_INPUTS}
 #: outputs of each model (those of the UQ adapters)
 MODEL_OUTPUTS = {
     "adhesion": ("c_adh", "max_feed_force_N", "reference_depth_m", "body_contact"),
     "cutting_load": ("peak_force_N", "peak_penetration_m", "mean_force_N", "cut_energy_J"),
     "stall": ("c_adh", "peak_force_N", "feed_capacity_N", "stall_margin_N", "stall"),
+    "simulator": ("delimbing_time_s", "mean_speed_m_s", "peak_power_kW", "mean_power_kW",
+                  "peak_roller_torque_Nm", "energy_per_metre_kJ_m", "stalls",
+                  "slip_fraction", "branches_uncut"),
 }
 #: the name under ``uncertain`` of the jointly sampled k's of a calibrated set
 CALIBRATED_GROUP = "cutting_coefficients"
@@ -48,7 +55,8 @@ _K_NAMES = ("cutting_coefficient_x", "cutting_coefficient_z", "cutting_coefficie
 _MOISTURE_KEYS = ("reference_moisture_ratio", "dry_to_green_ratio", "fibre_saturation_moisture")
 _FIXED = {"adhesion": ("clamp_force", "trunk_diameter"),
           "cutting_load": ("branch_diameter", "insertion_angle"),
-          "stall": ("clamp_force", "trunk_diameter", "branch_diameter", "insertion_angle")}
+          "stall": ("clamp_force", "trunk_diameter", "branch_diameter", "insertion_angle"),
+          "simulator": ("feed_speed",)}
 
 
 def requires(study: Study | None) -> list[str]:
@@ -57,7 +65,8 @@ def requires(study: Study | None) -> list[str]:
             "headopt.uq:Marginal", "headopt.uq:InputSpace",
             "headopt.uq:load_calibrated_inputs",
             "headopt.uq.models:adhesion_model", "headopt.uq.models:cutting_load_model",
-            "headopt.uq.models:stall_model"]
+            "headopt.uq.models:stall_model", "headopt.uq.models:simulator_model",
+            "headopt.uq:StreamSeed"]
 
 
 def _marginal_parameters(spec: UncertainInput, unit: str) -> tuple[str, dict[str, float]]:
@@ -264,6 +273,8 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
             problems.append(Problem(("sensitivity", field), f"model {spec.model!r} needs "
                                     f"{field!r} (fixed, or listed under 'uncertain')",
                                     "a value", doc.line_of(("sensitivity",))))
+    if spec.model == "simulator":
+        problems += _simulator_problems(study, doc)
     if spec.model in ("cutting_load", "stall"):
         try:
             _knife(study)
@@ -280,6 +291,41 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
                                         "parameter set", "a parameter set with "
                                         + ", ".join(_MOISTURE_KEYS),
                                         doc.line_of(("uncertain", "moisture_ratio"))))
+    return problems
+
+
+def _simulator_problems(study: Study, doc: YamlDocument) -> list[Problem]:
+    problems = []
+    if study.kind != "monte_carlo":
+        problems.append(Problem(("sensitivity", "model"), "the simulator model draws a new "
+                                "tree per sample (its seed from the sample's own stream): "
+                                f"a {study.kind} design needs a deterministic model",
+                                "kind: monte_carlo, or model adhesion / cutting_load / stall",
+                                doc.line_of(("sensitivity", "model"))))
+    if study.fidelity not in ("reduced", "planar"):
+        problems.append(Problem(("fidelity",), "the simulator model needs a simulator "
+                                "fidelity", "'reduced' or 'planar'", doc.line_of(("fidelity",))))
+    if study.trees is None:
+        problems.append(Problem(("trees",), "the simulator model needs a tree population",
+                                "a 'trees:' mapping (species, sweep_class, levels)",
+                                doc.line_of(())))
+    if study.head is None:
+        problems.append(Problem(("head",), "the simulator model needs a head",
+                                "head: {set: kesla25rh_like}", doc.line_of(())))
+    else:
+        from headopt.study.kinds.simulation import _override_values
+
+        n_before = len(problems)
+        values = _override_values(study.head, ("head",), doc, problems)
+        if len(problems) == n_before:
+            try:
+                from headopt.study.kinds.simulation import build_head
+
+                build_head(study.head.set, values)
+            except (KeyError, ValueError, FileNotFoundError) as exc:
+                msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+                problems.append(Problem(("head", "set"), str(msg), "a head in data/heads",
+                                        doc.line_of(("head", "set"))))
     return problems
 
 
@@ -312,6 +358,10 @@ def build_inputs(study: Study):
             continue
         family, params = _marginal_parameters(dist, units[name])
         out.append(Marginal(name, family, params, unit=units[name]))
+    if spec.model == "simulator":
+        from headopt.uq import StreamSeed
+
+        out.append(StreamSeed("tree_seed"))
     return InputSpace(out, {"calibrated": meta} if meta else None)
 
 
@@ -332,9 +382,16 @@ def _defaults(study: Study) -> dict[str, float]:
 
 def build_model(study: Study):
     """The UQ model of a sensitivity study: one of the adapters of :mod:`headopt.uq.models`."""
-    from headopt.uq.models import adhesion_model, cutting_load_model, stall_model
+    from headopt.uq.models import (
+        adhesion_model,
+        cutting_load_model,
+        simulator_model,
+        stall_model,
+    )
 
     spec: SensitivitySpec = study.sensitivity  # type: ignore[assignment]
+    if spec.model == "simulator":
+        return _simulator(study, simulator_model)
     defaults = _defaults(study)
     if spec.model == "adhesion":
         return adhesion_model(_roller(study), defaults=defaults, method=spec.method)
@@ -346,6 +403,27 @@ def build_model(study: Study):
     return stall_model(_roller(study), _knife(study), max_torque_per_roller=torque,
                        rollers=spec.rollers, defaults=defaults, moisture=_moisture(study),
                        method=spec.method)
+
+
+def _simulator(study: Study, simulator_model):
+    """The simulator adapter: the study's head, fidelity, drive, trees and material set."""
+    from headopt.params import parse_quantity
+    from headopt.study.kinds.simulation import HEAD_OVERRIDES, build_head
+
+    spec: SensitivitySpec = study.sensitivity  # type: ignore[assignment]
+    assert study.head is not None and study.trees is not None
+    overrides = {k: parse_quantity(v, HEAD_OVERRIDES[k], where=k,
+                                   allow_bare=HEAD_OVERRIDES[k] == "1")
+                 for k, v in study.head.overrides.items()}
+    head = build_head(study.head.set, overrides)
+    defaults: dict[str, Any] = {"species": study.trees.species}
+    if study.trees.sweep_class is not None:
+        defaults["sweep_class"] = study.trees.sweep_class
+    if "feed_speed" not in study.uncertain:
+        defaults["feed_speed"] = float(spec.feed_speed)  # type: ignore[arg-type]
+    return simulator_model(head, fidelity=study.fidelity, drive=spec.drive, defaults=defaults,
+                           params={k: float(v) for k, v in material_parameters(study).items()},
+                           tree_options={"levels": study.trees.levels})
 
 
 def _bar_figure(frame: pd.DataFrame, cols: list[tuple[str, str]], title: str):
@@ -368,6 +446,7 @@ def run(study: Study, ctx: RunContext) -> KindResult:
     import matplotlib.pyplot as plt
 
     from headopt.uq import run_monte_carlo, run_morris, run_sobol, summarize
+    from headopt.uq.analysis import exceedance_probability
 
     spec: SensitivitySpec = study.sensitivity  # type: ignore[assignment]
     sampler = study.sampler
@@ -442,6 +521,14 @@ def run(study: Study, ctx: RunContext) -> KindResult:
         warnings.append(f"{res.n_failed} of {len(res.frame)} samples failed: "
                         + "; ".join(f"{r} ({c})" for r, c in reasons.items()))
     ok = res.ok
+    thresholds: dict[str, float] = {}
+    if spec.threshold is not None:
+        thresholds = {out: spec.threshold for out in outputs}
+    elif spec.model == "simulator" and "stalls" in outputs:
+        thresholds = {"stalls": 0.5}  # P(at least one stall)
+    for out, limit in thresholds.items():
+        est = exceedance_probability(ok[out].to_numpy(dtype=float), limit)
+        summary.setdefault("exceedance", {})[out] = {"threshold": limit, **est.as_dict()}
     fig, axes = plt.subplots(1, len(outputs), figsize=(4 * len(outputs), 3), squeeze=False)
     for ax, out in zip(axes[0], outputs, strict=True):
         ax.hist(ok[out].to_numpy(dtype=float), bins=30)
