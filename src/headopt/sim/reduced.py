@@ -61,6 +61,10 @@ def _pose_tables(scene: Scene, s_grid: np.ndarray):
     return out
 
 
+#: Shortest tracking stretch evaluated at once [steps]; shorter ones are stepped.
+_MIN_STRETCH = 4
+
+
 def _acceleration(drive: float, v: float, forward_resist: float, friction: float,
                   mass: float, dt: float) -> tuple[float, float]:
     """Acceleration under a drive force against Coulomb-like resistances.
@@ -235,14 +239,14 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
     live_f: list[float] = []
     x_butt0 = scene.start_s + knives[0].tip[0]  # butt x when the upper knives are at start
     fast = settings.vectorised_reduced
-    chunk = 25 * k_sample  # steps per vectorised stretch (a whole number of samples)
+    chunk = 25 * k_sample  # steps per vectorised stretch at most
     ramp_cut = 1e-3
     nJ_R = n * J / R
     tmax = t_max_torque
 
     while step < n_steps_max:
         if (fast and not slipping and mode == "forward" and v_cmd == target == V_feed
-                and V == v_cmd and step % k_sample == 0 and V > 0.0):
+                and V == v_cmd and V > 0.0):
             # ---- tracking stretch: V = command exactly while the limits hold
             n_try = min(chunk, n_steps_max - step)
             # cuts the stretch would reach: if the largest force they can give (their
@@ -262,11 +266,10 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
                 i_lo = min(max(int(X * inv_h), 0), n_x - 1)
                 i_hi = min(max(int(x_reach * inv_h) + 2, i_lo + 1), n_x)
                 f_bound += max(fric_l[i_lo:i_hi])
-                if f_bound * R / n > tmax or f_bound > min(adh_l[i_lo:i_hi]):
+                if f_bound * R / n > tmax or f_bound / n > min(adh_l[i_lo:i_hi]):
                     n_free = int((x_first_cut - X) / (V * dt)) - 1
                     n_try = min(n_try, max(n_free, 0))
-                    n_try -= n_try % k_sample
-            if n_try < k_sample:
+            if n_try < _MIN_STRETCH:
                 vector_ok = False
             else:
                 vector_ok = True
@@ -305,7 +308,6 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
             t_v = fwd_v * R / n
             bad = (t_v > tmax) | (t_v / R > np.interp(x_start, x_grid, adh)) | (x_start >= x_end)
             n_ok = int(np.argmax(bad)) if bad.any() else n_try
-            n_ok -= n_ok % k_sample
             if n_ok > 0:
                 sl = slice(0, n_ok)
                 x_new_v = x_after[sl]
@@ -335,8 +337,8 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
                         branch_event(c)
                 while ptr < n_cuts and severed[ptr]:
                     ptr += 1
-                # samples at the ends of steps k_sample, 2 k_sample, ...
-                idx = slice(k_sample - 1, n_ok, k_sample)
+                # samples at the ends of steps k_sample, 2 k_sample, ... of the run
+                idx = slice((-(step + 1)) % k_sample, n_ok, k_sample)
                 xs = x_new_v[idx].tolist()
                 ns = len(xs)
                 r_t.extend(t_end_step[idx].tolist())
@@ -362,7 +364,7 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
                 w = V / R
                 T = float(t_ok[-1])
                 step += n_ok
-                if X >= x_end:
+                if X >= x_end and step % k_sample == 0:
                     done_reason = "delimbed"
                     break
                 continue
@@ -418,6 +420,10 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
             T = max(-tmax, min(tmax, d_need * R / n))
             if V == v_cmd and v_cmd > 0.0 and -tmax < T < tmax:
                 a_tr = 0.0  # tracking the command within the limit: exactly, as stretches
+            elif V > 1e-9:  # moving forward: _acceleration's first case, inlined
+                a_tr = (n * T / R - fwd) / m_eff
+                if V + a_tr * dt < 0.0:
+                    a_tr = -V / dt
             else:
                 a_tr, _ = _acceleration(n * T / R, V, fwd, f_fr, m_eff, dt)
             traction = T / R - J * a_tr / R**2
@@ -462,7 +468,7 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
         v_fwd = v_mid if v_mid > 0.0 else 0.0
         dcut = f_cut * v_fwd * dt
         slip_step = (n * f_adh * abs(w_mid * R - v_mid) * dt) if (slipping or merged) else 0.0
-        ke_step = 0.5 * m * (v_new**2 - V**2) + 0.5 * n * J * (w_new**2 - w**2)
+        ke_step = 0.5 * m * (v_new * v_new - V * V) + 0.5 * n * J * (w_new * w_new - w * w)
         rest = motor_step - ke_step - slip_step - fric_step - dcut
         if abs(rest) > 1e-12 * (abs(motor_step) + abs(ke_step) + 1.0):
             if merged:
@@ -508,7 +514,7 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
             peak_torque = aT
         X, V, w = x_new, v_new, w_new
         step += 1
-        if not (math.isfinite(X) and math.isfinite(V) and math.isfinite(w)):
+        if (X + V + w) * 0.0 != 0.0:  # NaN or infinity in the state
             from headopt.sim.result import failed_result
 
             return failed_result(f"numerical blow-up: non-finite state at t = {t:.4f} s", meta)
