@@ -79,24 +79,35 @@ class _ArmState:
 
 
 class _SegmentWindow:
-    """Keeps in the space only the outline segments near the head (cheap steps)."""
+    """Keeps in the space only the outline segments near the head (cheap steps).
 
-    def __init__(self, space, pairs, s0, h):
-        self.space, self.pairs, self.s0, self.h = space, pairs, s0, h
+    The segment pairs are created when the window first reaches them (``make(i)``), so
+    the set-up does not pay for the whole outline of a long trunk.
+    """
+
+    def __init__(self, space, make, n, s0, h):
+        self.space, self.make, self.n, self.s0, self.h = space, make, n, s0, h
+        self.pairs: dict[int, list] = {}
         self.lo = self.hi = 0  # active segment indices [lo, hi)
 
+    def _pair(self, i: int) -> list:
+        pair = self.pairs.get(i)
+        if pair is None:
+            pair = self.pairs[i] = self.make(i)
+        return pair
+
     def update(self, s_min: float, s_max: float) -> bool:
-        n = len(self.pairs)
+        n = self.n
         lo = min(max(int((s_min - self.s0) / self.h), 0), n)
         hi = min(max(int((s_max - self.s0) / self.h) + 1, lo), n)
         if lo == self.lo and hi == self.hi:
             return False
-        old = set(range(self.lo, self.hi))
-        new = set(range(lo, hi))
-        for i in sorted(old - new):
-            self.space.remove(*self.pairs[i])
-        for i in sorted(new - old):
-            self.space.add(*self.pairs[i])
+        for i in range(self.lo, self.hi):
+            if not lo <= i < hi:
+                self.space.remove(*self.pairs[i])
+        for i in range(lo, hi):
+            if not self.lo <= i < self.hi:
+                self.space.add(*self._pair(i))
         self.lo, self.hi = lo, hi
         return True
 
@@ -148,21 +159,24 @@ def build_space(scene: Scene, settings: Settings) -> dict[str, Any]:
     body.position = (0.0 - wx, 0.0 - wy)
     space.add(body)
     filt = pymunk.ShapeFilter(categories=_CAT_TRUNK, mask=_CAT_ROLLER | _CAT_KNIFE)
-    seg_pairs: list[list] = [[] for _ in range(len(s_g) - 1)]
+    sides = []
     for sign in (1.0, -1.0):
-        pts = [(-float(s_g[i]), float(off_g[i] + sign * r_g[i])) for i in range(len(s_g))]
-        segs = []
-        for i in range(len(pts) - 1):
+        sides.append([(-float(s_g[i]), float(off_g[i] + sign * r_g[i])) for i in range(len(s_g))])
+
+    def make_pair(i: int) -> list:
+        pair = []
+        for pts in sides:
             seg = pymunk.Segment(body, pts[i], pts[i + 1], 0.0)
             seg.friction = 1.0
             seg.filter = filt
-            segs.append(seg)
-        for i, seg in enumerate(segs):
             prev = pts[i - 1] if i > 0 else pts[i]
             nxt = pts[i + 2] if i + 2 < len(pts) else pts[i + 1]
             seg.set_neighbors(prev, nxt)
-            seg_pairs[i].append(seg)
-    window = _SegmentWindow(space, seg_pairs, float(s_g[0]), float(s_g[1] - s_g[0]))
+            pair.append(seg)
+        return pair
+
+    window = _SegmentWindow(space, make_pair, len(s_g) - 1, float(s_g[0]),
+                            float(s_g[1] - s_g[0]))
     window.update(s_lo - _WINDOW - 0.5, s_up + _WINDOW)
 
     def surface_y(x_world: float, side: float) -> float:
