@@ -15,6 +15,7 @@ of the simulator low, each law is evaluated once at set-up on a grid and interpo
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -207,18 +208,11 @@ class AdhesionTable:
 
     @staticmethod
     def _locate(grid: list, x: float) -> tuple[int, float]:
-        n = len(grid)
         if x <= grid[0]:
             return 0, 0.0
         if x >= grid[-1]:
-            return n - 2, 1.0
-        lo, hi = 0, n - 1
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            if grid[mid] <= x:
-                lo = mid
-            else:
-                hi = mid
+            return len(grid) - 2, 1.0
+        lo = bisect_right(grid, x) - 1  # grid[lo] <= x < grid[lo + 1]
         return lo, (x - grid[lo]) / (grid[lo + 1] - grid[lo])
 
     def evaluate(self, trunk_diameter, clamp_force) -> np.ndarray:

@@ -399,6 +399,9 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                   -1.0: [b for b in branches if b.spec.side < 0]}
     for lst in side_lists.values():
         lst.sort(key=lambda b: b.start)
+    n_engaged = 0  # branches assigned to a knife and not severed
+    scene.prepare_tables([(b.index, comp) for b in branches
+                          for comp in sorted({a.component for a in knives})])
 
     def geom(s):
         u = (s - s0_g) / h_g
@@ -548,11 +551,13 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                         br.knife = a
                         br.table = scene.table(br.index, a.component)
                         br.t_start = t
+                        n_engaged += 1
                     elif br.knife is not a:
                         continue
                     p = s - br.start
                     if p >= br.a_par:
                         br.severed = True
+                        n_engaged -= 1
                         br.t_end = t
                         event("branch", a.name, br.index, br.t_start, t, br.peak, br.energy,
                               f"diameter {br.spec.diameter * 1e3:.0f} mm")
@@ -773,14 +778,14 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
         for sf, sb, _ in built["subframes"]:
             cols[f"angle_{sf.name}_rad"].append(sb.angle)
         # ---- stall and the operator policy
-        engaged = [b for b in branches if b.knife is not None and not b.severed]
         history.append(s_upper)
-        if mode == "forward" and v_cmd >= 0.99 * V and engaged:
+        if mode == "forward" and v_cmd >= 0.99 * V and n_engaged:
             stall_timer += t_sample
         else:
             stall_timer = 0.0
         if stall_timer >= settings.stall_time and \
                 s_upper - history[-n_window - 1] < slow_speed * settings.stall_time:
+            engaged = [b for b in branches if b.knife is not None and not b.severed]
             detail = ", ".join(f"branch {b.index} at p = {b.pmax * 1e3:.0f}/"
                                f"{b.a_par * 1e3:.0f} mm" for b in engaged)
             event("stall", engaged[0].knife.name, engaged[0].index, t - stall_timer, t,
