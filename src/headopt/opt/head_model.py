@@ -19,9 +19,13 @@ Auxiliary variables
 the drum never enters the trunk), closed by the clamp equilibrium
 ``σ⊥·ΣA_t(h0) = F_s`` as an equality row; ``peak_j`` the peak cutting force of branch
 j, closed by epigraph rows ``F_j(p_k) <= peak_j`` over a fixed grid of penetrations
-``p_k = s_k·Φ//_j``, s_k ∈ [0.5, 0.99] (F(p) peaks beyond Φ// / 2 because A_xeq and the
+``p_k = s_k·Φ//_j``, s_k ∈ [0.5, 0.95] (F(p) peaks beyond Φ// / 2 because A_xeq and the
 wedge thickness grow with p while L_eq is symmetric about Φ// / 2). The grid is fixed
 data, so no square root or arcsine of the cutting law ever depends on a variable.
+``feed_force`` F_e,max = σ//·ΣA_f(h0) is lifted into a variable closed by a second
+equality row: the roller sum is then differentiated once, not once per output that
+uses it (traction, c_adh, blade stress), which shrinks the exact Hessian. The numpy
+re-evaluation computes F_e,max from h0 directly.
 
 Outputs
 -------
@@ -40,7 +44,9 @@ a blade with ε = 0); ``outer_diameter`` D_r + 2hs; ``row_gap`` π D_r/N_r − �
 branch population of each branch's peak force (Gauss-Hermite quadrature in the
 log-diameter and the insertion angle); ``cut_force_peak`` the peak force of the design
 branch (the largest branch the head must cut); ``cut_energy_mean`` the expectation of
-∫F dp.
+∫F dp by the law's closed form :func:`headopt.laws.delimbing.cut_energy` (agrees with
+an adaptive quadrature of ``cutting_force`` to ~1e-12; ``cut_energy_mean_closed_form``
+of :meth:`numeric_outputs` is kept for earlier callers and is the same number).
 
 The trade-off is real: a larger roller and a harder clamp raise c_adh but also the
 roller torque and the stall load the blade must carry; a thinner web or a sharper
@@ -84,8 +90,6 @@ __all__ = ["HarvesterHeadModel", "branch_quadrature", "PENETRATION_GRID"]
 PENETRATION_GRID = np.linspace(0.5, 0.95, 28)
 #: lower bound of the depth fraction h0/hs (keeps the clamp equilibrium away from h0 = 0).
 DEPTH_FRACTION_MIN = 0.02
-#: Gauss-Legendre nodes in θ for the cut energy ∫F dp with p = (Φ///2)(1 - cos θ).
-ENERGY_NODES = 24
 #: distance kept below full embedding of the reference spike's disc [m] (see evaluate).
 EMBEDDING_MARGIN = 2.5e-4
 #: force scale of the model's residual rows [N].
@@ -219,7 +223,8 @@ class HarvesterHeadModel(Model):
     # -- model interface --------------------------------------------------------------------
     def auxiliaries(self, design, params):  # noqa: D102 - see module docstring
         ap, _, _ = self.branches(params)
-        aux = [AuxiliaryVariable("depth_fraction", DEPTH_FRACTION_MIN, 1.0, 0.6)]
+        aux = [AuxiliaryVariable("depth_fraction", DEPTH_FRACTION_MIN, 1.0, 0.6),
+               AuxiliaryVariable("feed_force", 0.0, PEAK_FORCE_MAX, 3e4)]
         aux += [AuxiliaryVariable(f"peak_{j}", 0.0, PEAK_FORCE_MAX, 3e4) for j in range(len(ap))]
         return aux
 
@@ -231,6 +236,14 @@ class HarvesterHeadModel(Model):
             u = 0.6
         peaks = self._peaks(design, params)
         out = {"depth_fraction": u}
+        try:
+            _, sum_af = roller_contact_areas(u * design["spike_height"],
+                                             params["trunk_diameter"],
+                                             self.roller(design, params))
+            out["feed_force"] = float(min(params["stress_parallel"] * sum_af,
+                                          PEAK_FORCE_MAX))
+        except ValueError:
+            out["feed_force"] = 3e4
         out.update({f"peak_{j}": float(min(v, PEAK_FORCE_MAX)) for j, v in enumerate(peaks)})
         return out
 
@@ -264,52 +277,43 @@ class HarvesterHeadModel(Model):
                                      cap_smoothing=params["cap_smoothing"]))
         return out
 
-    def _energies(self, design, params) -> list:
-        """Cut energy ∫F dp of each population branch, by quadrature of the cutting law.
+    def _energy_mean(self, design, params):
+        """Population mean of the cut energy ∫F dp [J], by the law's closed form.
 
-        Gauss-Legendre in θ with p = (Φ///2)(1 - cos θ), which removes the square root
-        of L_eq at both ends.
-
-        It agrees with the closed form :func:`headopt.laws.delimbing.cut_energy` to
-        < 1e-3 relative (the integrand is C¹ with ``cap_smoothing`` > 0; the closed form
-        is reported beside it by :meth:`numeric_outputs` as
-        ``cut_energy_mean_closed_form``). The quadrature is used in the NLP because the
-        closed form's CasADi Hessian is NaN (IPOPT stops with Invalid_Number_Detected).
+        :func:`headopt.laws.delimbing.cut_energy` (the one definition of the quantity,
+        both backends; its CasADi Hessian is finite everywhere since commit 086c9e3).
+        The unit tests check it against an adaptive quadrature of
+        :func:`headopt.laws.delimbing.cutting_force`.
         """
         ap, aq, w = self.branches(params)
+        n = len(w)
         knife = self.knife(design, params)
         coeff = self.coefficients(params)
-        symbolic = B.is_symbolic(*design.values())
-        x, wt = np.polynomial.legendre.leggauss(ENERGY_NODES)
-        theta = 0.5 * np.pi * (x + 1.0)
-        out = []
-        for j in range(len(w)):
-            half = 0.5 * ap[j]
-            p = half * (1.0 - np.cos(theta))
-            jac = 0.5 * np.pi * wt * half * np.sin(theta)
-            if symbolic:
-                import casadi as ca
+        if B.is_symbolic(*design.values()):
+            import casadi as ca
 
-                f = cutting_force(ca.DM(p), float(ap[j]), float(aq[j]), knife, coeff,
-                                  cap_smoothing=params["cap_smoothing"])
-                out.append(ca.dot(ca.DM(jac), f))
-            else:
-                f = cutting_force(p, float(ap[j]), float(aq[j]), knife, coeff,
-                                  cap_smoothing=params["cap_smoothing"])
-                out.append(float(np.sum(jac * f)))
-        return out
+            e = cut_energy(ca.DM(ap[:n]), ca.DM(aq[:n]), knife, coeff,
+                           cap_smoothing=params["cap_smoothing"])
+            return ca.dot(ca.DM(w), e)
+        e = cut_energy(ap[:n], aq[:n], knife, coeff, cap_smoothing=params["cap_smoothing"])
+        return float(np.sum(w * np.asarray(e, dtype=float)))
 
     def _peaks(self, design, params) -> np.ndarray:
         return np.array([float(np.max(f)) for f in self._forces(design, params)])
 
-    def _outputs(self, design, params, h0, peaks):
+    def _outputs(self, design, params, h0, peaks, feed_force=None):
+        """Outputs at depth ``h0``; ``feed_force`` is the lifted F_e,max (NLP) or None.
+
+        Returns the outputs, ΣA_t(h0) and the law's F_e,max = σ//·ΣA_f(h0).
+        """
         roller = self.roller(design, params)
         knife = self.knife(design, params)
         ap, aq, w = self.branches(params)
         fs = self.clamp_force(design, params)
         n_rollers = params["feed_rollers"]
         sum_at, sum_af = roller_contact_areas(h0, params["trunk_diameter"], roller)
-        fe = params["stress_parallel"] * sum_af
+        fe_law = params["stress_parallel"] * sum_af
+        fe = fe_law if feed_force is None else feed_force
         d_s, h_s = design["spike_diameter"], design["spike_height"]
         phi1, phi2 = design["front_cut_angle"], design["back_cut_angle"]
 
@@ -321,9 +325,7 @@ class HarvesterHeadModel(Model):
         mean_force = 0.0
         for j in range(n_pop):
             mean_force = mean_force + float(w[j]) * peaks[j]
-        mean_energy = 0.0
-        for j, e in enumerate(self._energies(design, params)):
-            mean_energy = mean_energy + float(w[j]) * e
+        mean_energy = self._energy_mean(design, params)
         radius = 0.5 * design["roller_diameter"] + arm
         stall_load = n_rollers * fe
         n_b = float(design["spikes_per_row"])
@@ -346,15 +348,17 @@ class HarvesterHeadModel(Model):
             "cut_force_peak": peaks[len(ap) - 1],
             "cut_energy_mean": mean_energy,
         }
-        return outputs, sum_at
+        return outputs, sum_at, fe_law
 
     def evaluate(self, design, aux, params):  # noqa: D102 - see module docstring
         h0 = aux["depth_fraction"] * design["spike_height"]
         ap, _, _ = self.branches(params)
         peaks = [aux[f"peak_{j}"] for j in range(len(ap))]
-        outputs, sum_at = self._outputs(design, params, h0, peaks)
+        outputs, sum_at, fe_law = self._outputs(design, params, h0, peaks,
+                                                aux["feed_force"])
         fs = outputs["clamp_force"]
-        equalities = [(params["stress_perpendicular"] * sum_at - fs) / FORCE_SCALE]
+        equalities = [(params["stress_perpendicular"] * sum_at - fs) / FORCE_SCALE,
+                      (aux["feed_force"] - fe_law) / FORCE_SCALE]
         # uniqueness of the clamp equilibrium: ΣA_t(h0) is strictly increasing while the
         # reference (deepest) spike's disc is not fully embedded, h0 < R (tan φ1 + tan φ2);
         # beyond it the projected-area model gives a flat ΣA_t and h0 is undetermined.
@@ -372,13 +376,12 @@ class HarvesterHeadModel(Model):
         design = {k: float(v) for k, v in design.items()}
         h0 = self._depth(design, params)
         peaks = self._peaks(design, params)
-        outputs, _ = self._outputs(design, params, h0, list(peaks))
+        outputs, _, _ = self._outputs(design, params, h0, list(peaks))
         result = {k: float(v) for k, v in outputs.items()}
-        ap, aq, w = self.branches(params)
-        n = len(w)
-        closed = cut_energy(ap[:n], aq[:n], self.knife(design, params),
-                            self.coefficients(params), cap_smoothing=params["cap_smoothing"])
-        result["cut_energy_mean_closed_form"] = float(np.sum(w * closed))
+        ap, aq, _ = self.branches(params)
+        # kept for callers of the earlier quadrature model: the NLP now uses this closed
+        # form itself, so the two are equal
+        result["cut_energy_mean_closed_form"] = result["cut_energy_mean"]
         dense = np.linspace(0.0, 1.0, 2001)[1:-1] * ap[-1]
         result["cut_force_peak_dense"] = float(np.max(cutting_force(
             dense, float(ap[-1]), float(aq[-1]), self.knife(design, params),

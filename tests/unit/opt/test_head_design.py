@@ -2,7 +2,9 @@
 
 import numpy as np
 import pytest
+from scipy import integrate
 
+from headopt.laws.delimbing import cutting_force
 from headopt.laws.feeding import adhesion_coefficient
 from headopt.opt import get_model, solve_ipopt, solve_scipy
 from headopt.opt.casadi_route import get_solver
@@ -26,12 +28,51 @@ def test_numeric_outputs_match_the_feeding_law(head_problem):
     c = adhesion_coefficient(m.clamp_force(d, par), par["trunk_diameter"], m.roller(d, par),
                              par["stress_perpendicular"], par["stress_parallel"])
     assert out["adhesion_coefficient"] == pytest.approx(c, rel=1e-12)
-    # quadrature of the cutting law vs the law's closed-form cut energy (docstring: < 1e-3)
-    assert out["cut_energy_mean"] == pytest.approx(out["cut_energy_mean_closed_form"],
-                                                   rel=1e-3)
     # the 28-point penetration grid against a 2000-point one: within 0.1 %
     assert out["cut_force_peak"] == pytest.approx(out["cut_force_peak_dense"], rel=1e-3)
     assert out["cut_force_peak"] <= out["cut_force_peak_dense"] * (1 + 1e-12)
+
+
+@pytest.mark.parametrize("knife", [{}, {"rib_height": 0.003, "sharpness_angle": 0.4,
+                                            "blade_thickness": 0.005}])
+def test_closed_form_cut_energy_matches_integral_of_cutting_force(head_problem, knife):
+    # the model's cut_energy_mean is the law's closed form; an independent route is the
+    # adaptive quadrature of the cutting law itself, with p = (Φ///2)(1 - cos t) to take
+    # the square roots of L_eq out of both ends (quad's own error estimate is ~1e-11
+    # relative; 1e-8 leaves room for it). The plain reference knife and a ribbed one.
+    d = head_problem.reference_design() | knife
+    par = head_problem.parameters
+    m = HarvesterHeadModel()
+    ap, aq, w = m.branches(par)
+    kn, co = m.knife(d, par), m.coefficients(par)
+    energies = []
+    for j in range(len(w)):
+        def integrand(t, j=j):
+            p = 0.5 * ap[j] * (1.0 - np.cos(t))
+            f = cutting_force(p, ap[j], aq[j], kn, co, cap_smoothing=par["cap_smoothing"])
+            return f * 0.5 * ap[j] * np.sin(t)
+
+        value, err = integrate.quad(integrand, 0.0, np.pi, epsabs=0.0, epsrel=1e-11,
+                                    limit=400)
+        assert err < 1e-9 * value
+        energies.append(value)
+    out = get_model("harvester_head").numeric_outputs(d, par)
+    assert out["cut_energy_mean"] == pytest.approx(float(np.dot(w, energies)), rel=1e-8)
+    # the symbolic NLP row of the same objective (closed form on SX) agrees to round-off
+    layout = get_solver(head_problem, REFERENCE_INTEGERS).layout
+    i = layout.row_index("objective", "cut_energy")
+    g = np.array(layout.symbolic()["g_fun"](layout.scale(d))).ravel()
+    assert g[i] * layout.rows[i].scale == pytest.approx(out["cut_energy_mean"], rel=1e-10)
+
+
+def test_cut_energy_objective_solves(head_problem):
+    # the closed form's exact Hessian is finite (IPOPT used to stop on a NaN there)
+    res = solve_ipopt(head_problem, objective="cut_energy", integers=REFERENCE_INTEGERS)
+    assert res.status == "optimal", res.message
+    ref = get_model("harvester_head").numeric_outputs(head_problem.reference_design(),
+                                                      head_problem.parameters)
+    assert res.objectives["cut_energy"] < ref["cut_energy_mean"]
+    assert res.kkt.stationarity < 1e-6 and res.kkt.primal < 1e-8
 
 
 def test_casadi_rows_equal_numpy_rows(head_problem):
