@@ -86,6 +86,41 @@ def _step_costs(trunk: TrunkProfile, repeats: int) -> tuple[float, float]:
     return statistics.median(fulls), statistics.median(bares)
 
 
+def _uq_like(n: int) -> dict:
+    """Per-sample cost of the reduced model as the UQ layer uses it.
+
+    Each sample generates its own oak (a new tree seed) and perturbs sigma_perp by
+    +-20 %, so the cutting tables and the roller's c_adh table are rebuilt every sample
+    (nothing cached). Tree generation (trees layer) is timed separately.
+    """
+    from headopt.trees import generate_tree
+
+    head = load_head("kesla25rh_like")
+    base = dict(_parameter_set("paper_reference"))
+    rng = np.random.default_rng(11)
+    t_tree, t_sim, sim_time = [], [], []
+    for k in range(n + 1):
+        t0 = time.perf_counter()
+        tree = generate_tree("oak", 1000 + k, levels=2)
+        t1 = time.perf_counter()
+        params = dict(base)
+        params["stress_perpendicular"] = base["stress_perpendicular"] * rng.uniform(0.8, 1.2)
+        res = simulate(head, tree, feed_speed=4.0, fidelity="reduced", params=params)
+        t2 = time.perf_counter()
+        if k:  # the first one warms the imports
+            t_tree.append(t1 - t0)
+            t_sim.append(t2 - t1)
+            sim_time.append(res.kpis["delimbing_time_s"])
+    per_sim = statistics.median(t_sim)
+    per_tree = statistics.median(t_tree)
+    total = per_sim + per_tree
+    return {"name": "reduced model per UQ sample (new oak, perturbed stresses): tree + simulate",
+            "value": total * 1e3, "unit": "ms", "target": 24.0, "meets_target": total < 0.024,
+            "repeats": n,
+            "peer": f"simulate {per_sim * 1e3:.1f} ms + tree generation {per_tree * 1e3:.1f} ms "
+                    f"(trees layer); median simulated time {statistics.median(sim_time):.2f} s"}
+
+
 def run(quick: bool = False) -> list[dict]:
     reps = 3
     trunk = bench_trunk()
@@ -107,6 +142,7 @@ def run(quick: bool = False) -> list[dict]:
          "repeats": reps,
          "peer": f"bare pymunk step {bare * 1e6:.1f} us, full step {full * 1e6:.1f} us"},
     ]
+    records.append(_uq_like(4 if quick else 12))
     lengths = [6.0, 10.0, 15.0] if quick else [6.0, 10.0, 15.0, 20.0]
     walls = []
     for length in lengths:

@@ -94,3 +94,24 @@ def test_cutting_table_matches_the_law(check_head):
     law = delimbing.cutting_force(p, tab.axis_parallel, tab.axis_perpendicular, knife, coeff)
     np.testing.assert_allclose(tab.force_array(p), law, rtol=1e-3)
     np.testing.assert_allclose([tab.force(x) for x in p[::50]], law[::50], rtol=1e-3)
+
+
+def test_batched_cutting_tables_equal_one_by_one(check_head):
+    """``CuttingTable.build_many`` evaluates the same law elementwise on a branches × 513
+    grid, so each table equals the one built alone (bit for bit: the law has no
+    reductions across branches)."""
+    from headopt.sim.contact import CuttingTable
+
+    knife = check_head.knife_geometry("plain_knife")
+    coeff = cutting_coefficients_from(_parameter_set("paper_reference"))
+    diam = [0.012, 0.03, 0.05, 0.11]
+    angle = [np.pi / 2, 0.9, 0.7, 1.3]
+    many = CuttingTable.build_many(diam, angle, knife, coeff)
+    assert len(many) == 4 and CuttingTable.build_many([], [], knife, coeff) == []
+    for d, a, tab in zip(diam, angle, many, strict=True):
+        one = CuttingTable.build(d, a, knife, coeff)
+        assert tab.values == one.values
+        assert (tab.axis_parallel, tab.axis_perpendicular, tab.energy, tab.peak) == \
+            (one.axis_parallel, one.axis_perpendicular, one.energy, one.peak)
+        np.testing.assert_array_equal(tab.force_array(np.linspace(0, tab.axis_parallel, 7)),
+                                      one.force_array(np.linspace(0, tab.axis_parallel, 7)))
