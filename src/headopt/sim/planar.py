@@ -295,6 +295,8 @@ def _arbiter_cb(body, arb, data):  # pragma: no cover - called from C
     jn = j.x * n.x + j.y * n.y
     jt = math.hypot(j.x - jn * n.x, j.y - jn * n.y)
     acc = _ACC
+    if not acc[6]:  # first contact of this body: its kinematics (bodies without a
+        _KIN[0:5] = _kinematics(body)  # contact skip them)
     vax, vay, wa, cax, cay, vbx, vby, wb, cbx, cby = _KIN
     diss = mxs = mys = 0.0
     for k in range(count):
@@ -337,7 +339,6 @@ def _contact(body, other, other_kin=None) -> tuple[float, ...]:
     set struct): pymunk's wrappers build several Python objects per arbiter.
     """
     bc = body._body
-    _KIN[0:5] = _kinematics(bc)
     _KIN[5:10] = other_kin if other_kin is not None else _kinematics(other._body)
     _ACC[:] = [0.0] * 8
     lib.cpBodyEachArbiter(bc, _arbiter_cb, ffi.NULL)
