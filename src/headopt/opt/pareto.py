@@ -107,7 +107,8 @@ def _is_monotone(points, problem, primary, secondary) -> list[int]:
 def pareto_front(problem: DesignProblem, n: int = 20, *, primary: str | None = None,
                  secondary: str | None = None, integers: Mapping[str, float] | None = None,
                  starts: int = 4, seed: int = 20261213,
-                 options: Mapping[str, Any] | None = None) -> ParetoFront:
+                 options: Mapping[str, Any] | None = None,
+                 primary_starts: int = 0) -> ParetoFront:
     """ε-constraint Pareto front of two objectives, warm-started.
 
     Parameters
@@ -121,11 +122,17 @@ def pareto_front(problem: DesignProblem, n: int = 20, *, primary: str | None = N
     integers : dict, optional
         Fixed values of the integer variables (default: the reference head's).
     starts : int
-        Extra random starts for the two anchor solves (the problem is not convex).
+        Extra random starts for the secondary's anchor (the problem is not convex: the
+        head problem has two knife optima); also used for the primary's anchor if its
+        warm start fails.
     seed : int
         Root seed of those starts.
     options : dict, optional
         Extra IPOPT options.
+    primary_starts : int
+        Extra random starts for the primary's anchor as well (default 0: the anchor is
+        warm-started from the secondary's, which reached the multi-start optimum on
+        every problem measured; the better of the two is kept when > 0).
 
     Returns
     -------
@@ -137,23 +144,39 @@ def pareto_front(problem: DesignProblem, n: int = 20, *, primary: str | None = N
     if integers is None:
         integers = {v.name: v.reference for v in problem.integers}
     t0 = time.perf_counter()
-    a_prim = solve_ipopt(problem, objective=primary, integers=integers, starts=starts,
-                         seed=seed, options=options)
+    so = problem.objectives[secondary]
     a_sec = solve_ipopt(problem, objective=secondary, integers=integers, starts=starts,
                         seed=seed + 1, options=options)
-    so = problem.objectives[secondary]
-    if not (a_prim.success and a_sec.success):
-        raise RuntimeError(f"pareto_front: anchor solves failed ({a_prim.status}: "
-                           f"{a_prim.message}; {a_sec.status}: {a_sec.message})")
+    if not a_sec.success:
+        raise RuntimeError(f"pareto_front: the {secondary!r} anchor solve failed "
+                           f"({a_sec.status}: {a_sec.message})")
+    # the primary's anchor (no ε) is the last point of the sweep: warm-started from the
+    # secondary's anchor, its neighbour along the front. Multi-starts are kept only when
+    # asked for with primary_starts (measured on the head problem: the warm start reaches
+    # the multi-start optimum, see tests/unit/opt)
+    a_prim = solve_ipopt(problem, objective=primary, integers=integers, warm=a_sec.raw,
+                         options=options, diagnose_infeasible=False)
+    if primary_starts:
+        multi = solve_ipopt(problem, objective=primary, integers=integers,
+                            starts=primary_starts, seed=seed, options=options)
+        if multi.success and (not a_prim.success or _better(problem, primary, multi, a_prim)):
+            a_prim = multi
+    if not a_prim.success:
+        a_prim = solve_ipopt(problem, objective=primary, integers=integers, starts=starts,
+                             seed=seed, options=options)
+    if not a_prim.success:
+        raise RuntimeError(f"pareto_front: the {primary!r} anchor solve failed "
+                           f"({a_prim.status}: {a_prim.message})")
     best_sec = a_sec.objectives[secondary]
     worst_sec = a_prim.objectives[secondary]
     eps_values = np.linspace(best_sec, worst_sec, n)
     results: list[OptimisationResult] = []
     warm = a_sec.raw
     for k, eps in enumerate(eps_values):
+        if k == n - 1:  # the primary's own anchor: no ε needed, already solved
+            results.append(a_prim)
+            break
         bound = (-np.inf, eps) if so.sense == "minimize" else (eps, np.inf)
-        if k == n - 1:
-            bound = (-np.inf, np.inf)  # the primary's own anchor: no ε needed
         res = solve_ipopt(problem, objective=primary, eps={secondary: bound},
                           integers=integers, warm=warm, options=options,
                           diagnose_infeasible=False)

@@ -36,6 +36,18 @@ def test_front_is_monotone_and_respects_eps(front, head_problem):
         assert r.status == "optimal" and all(c.satisfied for c in r.constraints)
 
 
+def test_warm_started_primary_anchor_is_the_multistart_optimum(front, traction_optimum):
+    # pareto_front no longer multi-starts the primary's anchor: it warm-starts it from
+    # the secondary's anchor. On the head problem that reaches the same optimum as three
+    # cold starts (a cold start from the reference head alone ends in a worse local
+    # optimum, ~9.7 kN against ~13.7 kN); 1e-6 relative is the solves' agreement
+    a = front.results[-1]
+    assert a.status == "optimal"
+    assert a.objectives["traction_margin"] == pytest.approx(
+        traction_optimum.objectives["traction_margin"], rel=1e-6)
+    assert front.points[-1]["traction_margin"] == a.objectives["traction_margin"]
+
+
 def test_reference_head_is_dominated_or_on_front(front, head_problem):
     assert front.reference["relation"] in ("dominated", "on_front")
     ref = front.reference["objectives"]
