@@ -101,7 +101,7 @@ def run(study: Study, ctx: RunContext) -> KindResult:
         warnings.append(f"{int(bad.sum())} of {len(table)} map points gave no finite c_adh")
     fig, axes = plt.subplots(1, len(spec.roller_diameters),
                              figsize=(4.2 * len(spec.roller_diameters), 3.6), squeeze=False,
-                             sharey=True)
+                             sharey=True, layout="constrained")
     for ax, dr in zip(axes[0], spec.roller_diameters, strict=True):
         sub = table[table["roller_diameter_m"] == dr]
         for name, grp in sub.groupby("spike_type", sort=False):
