@@ -243,6 +243,35 @@ def bench_rare(quick: bool) -> list[dict]:
                     f"{fo.probability:.3g} ({fo.status})")]
 
 
+def bench_growth(quick: bool) -> list[dict]:
+    """Monte Carlo wall time against sample count (analytic adhesion model, 1 worker)."""
+    import statistics
+
+    from headopt.uq.calibrated import reference_inputs
+
+    roller, _ = _roller_knife()
+    model = models.adhesion_model(roller, defaults={"clamp_force": 19e3, "trunk_diameter": 0.3})
+    space = reference_inputs(family="lognorm").select(["stress_perpendicular",
+                                                         "stress_parallel"])
+    sizes = [1_000, 4_000, 16_000] if quick else [1_000, 4_000, 16_000, 64_000, 256_000]
+    times = []
+    for n in sizes:
+        reps = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            uq.run_monte_carlo(model, space, n, 11, workers=1, progress=False)
+            reps.append(time.perf_counter() - t0)
+        times.append(statistics.median(reps))
+    slope = float(np.polyfit(np.log(sizes), np.log(times), 1)[0])
+    print(f"  Monte Carlo wall time vs sample count: {dict(zip(sizes, times, strict=True))}, "
+          f"log-log slope {slope:.2f}")
+    rec = _record("Monte Carlo wall time vs sample count (adhesion model)", times[-1], "s",
+                  None, True, f"log-log slope {slope:.2f} (1 = linear)")
+    rec["meets_target"] = None
+    rec["series"] = {"x": sizes, "y": times, "x_name": "samples", "y_name": "wall time [s]"}
+    return [rec]
+
+
 def run(quick: bool) -> list[dict]:
     """Run the UQ benchmarks; returns the records (also printed)."""
     records = []
@@ -256,9 +285,11 @@ def run(quick: bool) -> list[dict]:
     records += bench_sobol(quick)
     print("rare events:")
     records += bench_rare(quick)
+    print("cost growth:")
+    records += bench_growth(quick)
     print()
     for r in records:
-        flag = "ok " if r["meets_target"] else "MISS"
+        flag = {True: "ok ", False: "MISS", None: "   "}[r["meets_target"]]
         print(f"[{flag}] {r['name']}: {r['value']:.4g} {r['unit']} (target {r['target']})")
     return records
 
