@@ -72,6 +72,7 @@ from headopt.laws.delimbing import (
 from headopt.laws.feeding import (
     RollerGeometry,
     SpikeOverloadError,
+    adhesion_coefficient_batch,
     reference_depth_for_clamp,
     roller_contact_areas,
     spike_clamp_capacity,
@@ -85,6 +86,11 @@ from headopt.laws.strength import (
 from headopt.opt.models import AuxiliaryVariable, Model, ModelEvaluation
 
 __all__ = ["HarvesterHeadModel", "branch_quadrature", "PENETRATION_GRID"]
+
+#: outputs of :meth:`HarvesterHeadModel.batch_outputs` (those of the model).
+_BATCH_NAMES = ("spike_diameter", "spike_height", "front_cut_angle", "back_cut_angle",
+                "rows", "spikes_per_row", "roller_diameter", "clamp_pressure",
+                "sharpness_angle", "blade_thickness", "rib_pitch", "rib_width", "rib_height")
 
 #: fractions s_k of Φ// at which the peak cutting force is sought (see module doc).
 PENETRATION_GRID = np.linspace(0.5, 0.95, 28)
@@ -299,7 +305,16 @@ class HarvesterHeadModel(Model):
         return float(np.sum(w * np.asarray(e, dtype=float)))
 
     def _peaks(self, design, params) -> np.ndarray:
-        return np.array([float(np.max(f)) for f in self._forces(design, params)])
+        """Peak force of every branch on the penetration grid [N] (numpy).
+
+        All branches in one broadcast call of the cutting law: the same numbers as the
+        maxima of :meth:`_forces`, ~9x faster.
+        """
+        ap, aq, _ = self.branches(params)
+        f = cutting_force(PENETRATION_GRID[None, :] * ap[:, None], ap[:, None], aq[:, None],
+                          self.knife(design, params), self.coefficients(params),
+                          cap_smoothing=params["cap_smoothing"])
+        return np.max(np.asarray(f, dtype=float), axis=1)
 
     def _outputs(self, design, params, h0, peaks, feed_force=None):
         """Outputs at depth ``h0``; ``feed_force`` is the lifted F_e,max (NLP) or None.
@@ -387,3 +402,94 @@ class HarvesterHeadModel(Model):
             dense, float(ap[-1]), float(aq[-1]), self.knife(design, params),
             self.coefficients(params), cap_smoothing=params["cap_smoothing"])))
         return result
+
+    def batch_outputs(self, designs: Mapping[str, Any], params: Mapping[str, float]
+                      ) -> dict[str, np.ndarray]:
+        """Every output of many designs at once (vectorised numpy, the same laws).
+
+        The clamp equilibrium of all designs is solved together by
+        :func:`headopt.laws.feeding.adhesion_coefficient_batch` (rows and spikes per row
+        may differ between designs); the cutting law and its closed-form energy take the
+        knives as arrays. A design whose clamp force overloads the spikes (the drum
+        would touch the trunk, which :meth:`numeric_outputs` rejects) gets NaN outputs.
+        Agrees with :meth:`numeric_outputs` design by design to ~1e-9 relative (the
+        batch equilibrium solve stops at 1e-12 relative; see tests/unit/opt).
+
+        Parameters
+        ----------
+        designs : Mapping[str, array_like]
+            Each design variable as an array over designs [SI] (same length).
+        params : Mapping[str, float]
+            The problem's parameters [SI].
+
+        Returns
+        -------
+        dict of ndarray
+            Each output of :attr:`outputs` over the designs [SI].
+        """
+        missing = [k for k in _BATCH_NAMES if k not in designs]
+        if missing:
+            raise ValueError(f"designs: missing design variables {missing}")
+        d = {k: np.asarray(designs[k], dtype=float).ravel() for k in _BATCH_NAMES}
+        n = {v.size for v in d.values()}
+        if len(n) != 1:
+            raise ValueError(f"designs: every variable needs the same length, got {sorted(n)}")
+        n_b = np.rint(d["spikes_per_row"])
+        fs = self.clamp_force(d, params)
+        roller = {"diameter": d["roller_diameter"], "width": params["roller_width"],
+                  "rows": np.rint(d["rows"]), "spikes_per_row_odd": n_b - 1.0,
+                  "spikes_per_row_even": n_b, "phase": params["roller_phase"],
+                  "spike_diameter": d["spike_diameter"], "spike_height": d["spike_height"],
+                  "front_cut_angle": d["front_cut_angle"],
+                  "back_cut_angle": d["back_cut_angle"]}
+        batch = adhesion_coefficient_batch(fs, params["trunk_diameter"], roller,
+                                           params["stress_perpendicular"],
+                                           params["stress_parallel"], on_overload="saturate")
+        ok = ~np.asarray(batch.body_contact, dtype=bool)
+        h_s = d["spike_height"]
+        h0 = np.minimum(np.asarray(batch.reference_depth, dtype=float), h_s)
+        h0 = np.where(ok, h0, h_s)
+        fe = np.asarray(batch.max_feed_force, dtype=float)
+        d_s, phi1, phi2 = d["spike_diameter"], d["front_cut_angle"], d["back_cut_angle"]
+
+        def frontal(depth):
+            return spike_frontal_area(depth, d_s, h_s, phi1, phi2)
+
+        arm = frontal_area_lever_arm(np.maximum(h0, 1e-12), h_s, frontal)
+        knife1 = self.knife({k: v[:, None, None] for k, v in d.items()}, params)
+        ap, aq, w = self.branches(params)
+        coeff = self.coefficients(params)
+        forces = cutting_force(PENETRATION_GRID[None, None, :] * ap[None, :, None],
+                               ap[None, :, None], aq[None, :, None], knife1, coeff,
+                               cap_smoothing=params["cap_smoothing"])
+        peaks = np.max(np.asarray(forces, dtype=float), axis=2)
+        m = len(w)
+        mean_force = peaks[:, :m] @ w
+        knife2 = self.knife({k: v[:, None] for k, v in d.items()}, params)
+        energy = cut_energy(ap[None, :m], aq[None, :m], knife2, coeff,
+                            cap_smoothing=params["cap_smoothing"])
+        mean_energy = np.asarray(energy, dtype=float) @ w
+        knife0 = self.knife(d, params)
+        n_rollers = params["feed_rollers"]
+        radius = 0.5 * d["roller_diameter"] + arm
+        out = {
+            "adhesion_coefficient": fe / fs,
+            "max_feed_force": fe,
+            "traction_margin": n_rollers * fe - mean_force,
+            "clamp_force": fs,
+            "reference_depth": h0,
+            "roller_torque": mean_force / n_rollers * radius,
+            "spike_stress": spike_root_bending_stress(params["stress_parallel"] * frontal(h0),
+                                                      d_s, arm),
+            "blade_stress": blade_bending_stress(
+                n_rollers * fe * np.sin(params["implantation_angle"]), knife0),
+            "outer_diameter": d["roller_diameter"] + 2.0 * h_s,
+            "row_gap": np.pi * d["roller_diameter"] / np.rint(d["rows"]) - d_s,
+            "lateral_gap": (params["roller_width"] - d_s) / (n_b - 1.0) - d_s,
+            "front_face_margin": h_s - 0.5 * d_s * np.tan(phi1),
+            "cut_force_mean": mean_force,
+            "cut_force_peak": peaks[:, len(ap) - 1],
+            "cut_energy_mean": mean_energy,
+        }
+        return {k: np.where(ok, np.asarray(v, dtype=float) + 0.0 * fs, np.nan)
+                for k, v in out.items()}

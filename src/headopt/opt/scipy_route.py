@@ -241,6 +241,10 @@ def solve_differential_evolution(problem: DesignProblem, *,
 
     Integer variables are handled by scipy's ``integrality`` over the index of their
     allowed values; constraints by ``NonlinearConstraint`` on numpy re-evaluations.
+    A model with a ``batch_outputs(designs, params)`` method (the harvester head) is
+    evaluated a whole generation at a time (scipy's ``vectorized=True`` with deferred
+    updating): 40 generations of the head problem took 1.3 s against 165 s one design
+    at a time.
 
     Parameters
     ----------
@@ -253,7 +257,9 @@ def solve_differential_evolution(problem: DesignProblem, *,
     maxiter, popsize, tol : int, int, float
         Differential-evolution settings.
     polish : bool
-        Polish the best member with a local solver (scipy's trust-constr).
+        Polish the best member with a local solver: SLSQP on the NLP with the chosen
+        integers fixed (batch models; kept if it improves on the best member), else
+        scipy's own trust-constr polish.
     statistic : callable, optional
         A replacement objective ``statistic(design) -> float`` (minimised), for
         objectives that are not smooth such as a quantile over scenarios.
@@ -274,6 +280,8 @@ def solve_differential_evolution(problem: DesignProblem, *,
     cons = list(problem.constraints.values())
     count = {"n": 0}
     cache: dict[bytes, dict[str, float]] = {}
+    batch = getattr(model, "batch_outputs", None) if statistic is None else None
+    choices = [np.asarray(v.choices(), dtype=float) if v.integer else None for v in vars_]
 
     def design_of(z):
         d = {}
@@ -293,14 +301,60 @@ def solve_differential_evolution(problem: DesignProblem, *,
                 cache[key] = {name: float("nan") for name in model.outputs}
         return cache[key]
 
+    last: dict[str, object] = {"key": None, "out": None}
+
+    def batch_of(z):
+        """Outputs of the columns of z (N, S) in one vectorised model call."""
+        key = (z.shape, z.tobytes())
+        if last["key"] != key:
+            count["n"] += z.shape[1]
+            designs = {}
+            for i, v in enumerate(vars_):
+                if v.integer:
+                    idx = np.clip(np.rint(z[i]).astype(int), 0, len(choices[i]) - 1)
+                    designs[v.name] = choices[i][idx]
+                else:
+                    designs[v.name] = z[i]
+            try:
+                out = batch(designs, problem.parameters)
+            except ValueError:  # a design the laws reject (e.g. polish steps out of
+                # bounds): evaluate one by one, the rejected ones count as infeasible
+                cols = []
+                for j in range(z.shape[1]):
+                    try:
+                        cols.append(batch({k: v[j:j + 1] for k, v in designs.items()},
+                                          problem.parameters))
+                    except ValueError:
+                        cols.append({name: np.full(1, np.nan) for name in model.outputs})
+                out = {name: np.concatenate([c[name] for c in cols])
+                       for name in model.outputs}
+            last["key"], last["out"] = key, out
+        return last["out"]
+
     def fun(z):
         if statistic is not None:
             return float(statistic(design_of(z)))
+        if batch is not None:
+            z2 = np.asarray(z, dtype=float).reshape(len(vars_), -1)
+            if z2.shape[1] == 0:  # scipy evaluates only the feasible members
+                return np.zeros(0)
+            out = batch_of(z2)
+            val = sum(weights[k] * o.sign * out[o.output] / o.scale for k, o in enumerate(objs))
+            val = np.where(np.isfinite(val), val, 1e30)
+            return float(val[0]) if np.ndim(z) == 1 else val
         out = outputs_of(z)
         val = sum(weights[k] * o.sign * out[o.output] / o.scale for k, o in enumerate(objs))
         return float(val) if np.isfinite(val) else 1e30
 
     def cvec(z):
+        if batch is not None:
+            z2 = np.asarray(z, dtype=float).reshape(len(vars_), -1)
+            if z2.shape[1] == 0:
+                return np.zeros((len(cons), 0))
+            out = batch_of(z2)
+            vals = np.array([out[c.output] / c.scale for c in cons])
+            vals = np.where(np.isfinite(vals), vals, 1e30)
+            return vals[:, 0] if np.ndim(z) == 1 else vals
         out = outputs_of(z)
         vals = np.array([out[c.output] / c.scale for c in cons])
         # a rejected design violates every constraint by far
@@ -313,10 +367,15 @@ def solve_differential_evolution(problem: DesignProblem, *,
             np.array([c.upper / c.scale for c in cons])))
     t0 = time.perf_counter()
     rng = np.random.default_rng(np.random.SeedSequence(seed))
+    vector = {"vectorized": True, "updating": "deferred"} if batch is not None else {}
+    # with a batch model, polish by SLSQP on the NLP with the integers DE chose (numpy
+    # evaluations and finite differences, like solve_scipy): scipy's trust-constr
+    # polish on the 13-variable head problem ran out of its 1000 iterations (~270 s)
+    slsqp_polish = polish and batch is not None
     res = optimize.differential_evolution(fun, list(zip(lower, upper, strict=True)),
                                           constraints=constraints, integrality=integrality,
                                           seed=rng, maxiter=maxiter, popsize=popsize, tol=tol,
-                                          polish=polish)
+                                          polish=polish and not slsqp_polish, **vector)
     wall = time.perf_counter() - t0
     design = design_of(res.x)
     ints = {v.name: design[v.name] for v in problem.integers}
@@ -325,4 +384,22 @@ def solve_differential_evolution(problem: DesignProblem, *,
     out = finish_result(layout, "differential_evolution", w, bool(res.success),
                         str(res.message), int(res.nit), {"model": count["n"]}, wall, [],
                         None, None, {"seed": seed, "integers": ints})
+    if slsqp_polish:
+        from headopt.opt.casadi_route import _score
+
+        local = solve_scipy(problem, method="slsqp", objective=objective,
+                            start={k: design[k] for k in names}, integers=ints)
+        if local.status == "optimal" and (
+                out.status != "optimal"
+                or _score(problem, local, objective) <= _score(problem, out, objective)):
+            local.method = "differential_evolution"
+            local.message = f"differential evolution ({res.message}) polished by SLSQP: " \
+                            f"{local.message}"
+            local.evaluations = {"model": count["n"],
+                                 **{f"polish_{k}": v for k, v in local.evaluations.items()}}
+            local.raw = dict(local.raw) | {"seed": seed, "unpolished_design": design,
+                                           "unpolished_objectives": dict(out.objectives)}
+            local.iterations = int(res.nit)
+            out = local
+        out.wall_time_s = time.perf_counter() - t0
     return out

@@ -9,6 +9,7 @@ from headopt.laws.feeding import adhesion_coefficient
 from headopt.opt import get_model, solve_ipopt, solve_scipy
 from headopt.opt.casadi_route import get_solver
 from headopt.opt.head_model import HarvesterHeadModel
+from headopt.opt.scipy_route import solve_differential_evolution
 
 REFERENCE_INTEGERS = {"rows": 36, "spikes_per_row": 5}
 
@@ -144,3 +145,52 @@ def test_infeasible_bounds_named(head_problem):
     assert "motor_torque" in res.message
     limiting = {v["name"] for v in res.infeasibility.limiting_bounds}
     assert "roller_diameter" in limiting or "blade_thickness" in limiting
+
+
+def test_batch_outputs_match_numeric_outputs(head_problem):
+    # the vectorised model (differential evolution's objective) against the one-design
+    # numpy route, mixed integers included; the batch clamp equilibrium stops at 1e-12
+    # relative against brentq's round-off, hence 1e-9. Overloaded designs (the drum
+    # would touch the trunk) are rejected by both: NaN in the batch, ValueError one by one
+    rng = np.random.default_rng(3)
+    designs = [{v.name: (float(rng.choice(v.choices())) if v.integer
+                         else float(rng.uniform(v.lower, v.upper)))
+                for v in head_problem.variables.values()} for _ in range(24)]
+    model = get_model("harvester_head")
+    batch = model.batch_outputs({k: np.array([d[k] for d in designs]) for k in designs[0]},
+                                head_problem.parameters)
+    rejected = 0
+    for i, d in enumerate(designs):
+        try:
+            one = model.numeric_outputs(d, head_problem.parameters)
+        except ValueError:
+            rejected += 1
+            assert all(np.isnan(batch[k][i]) for k in model.outputs)
+            continue
+        for k in model.outputs:
+            assert batch[k][i] == pytest.approx(one[k], rel=1e-9, abs=1e-15), k
+    assert 0 < rejected < len(designs)  # both kinds occur in this sample
+
+
+def test_differential_evolution_mixed_integer_cross_check(head_problem):
+    # DE on the full mixed-integer head problem (rows and spikes per row free), vectorised
+    # over each generation and polished by SLSQP with its integers fixed. Cross-check:
+    # IPOPT with the same integers from DE's design reaches the same optimum (0.1 %, the
+    # issue's agreement), every constraint holds in numpy, and the polish only improves
+    res = solve_differential_evolution(head_problem, objective="traction_margin",
+                                       maxiter=300, popsize=15, seed=5)
+    assert res.status == "optimal", res.message
+    assert all(c.satisfied for c in res.constraints)
+    ints = res.raw["integers"]
+    assert ints["rows"] in (24, 30, 36, 42, 48) and ints["spikes_per_row"] in (5, 6)
+    assert res.objectives["traction_margin"] >= \
+        res.raw["unpolished_objectives"]["traction_margin"]
+    a = solve_ipopt(head_problem, objective="traction_margin", integers=ints,
+                    start=res.design)
+    assert a.status == "optimal", a.message
+    assert res.objectives["traction_margin"] == pytest.approx(
+        a.objectives["traction_margin"], rel=1e-3)
+    # and the design improves on the reference head's traction margin
+    ref = get_model("harvester_head").numeric_outputs(head_problem.reference_design(),
+                                                      head_problem.parameters)
+    assert res.objectives["traction_margin"] > ref["traction_margin"]
