@@ -11,7 +11,9 @@ Figures:
 * the robust problem with 256 scenarios (target < 30 s);
 * IPOPT with exact derivatives against scipy SLSQP with finite differences, from the
   same start to the same optimum (0.1 %): wall time and function evaluations;
-* solve time against the number of free design variables (a cost-growth series).
+* solve time against the number of free design variables (a cost-growth series);
+* differential evolution on the mixed-integer head problem, 40 generations of 20 × 13
+  members, vectorised per generation (no polish; 165 s one design at a time before).
 
 Timings are medians of repeats (wall clock; the 2 cores are shared, so the load
 average is printed with them).
@@ -27,6 +29,7 @@ import numpy as np
 
 from headopt.opt import load_design_problem, pareto_front, robust_solve, solve_ipopt, solve_scipy
 from headopt.opt.casadi_route import get_solver
+from headopt.opt.scipy_route import solve_differential_evolution
 
 INTS = {"rows": 36, "spikes_per_row": 5}
 
@@ -62,8 +65,12 @@ def run(quick: bool = False) -> list[dict]:
 
     start = _start(problem, 14)
     first = solve_ipopt(problem, objective="cutting_load", start=start, integers=INTS)
-    cold = [solve_ipopt(problem, objective="cutting_load", start=start,
-                        integers=INTS).wall_time_s for _ in range(repeats)]
+    cold, cold_cpu = [], []
+    for _ in range(repeats):
+        c0 = time.process_time()
+        cold.append(solve_ipopt(problem, objective="cutting_load", start=start,
+                                integers=INTS).wall_time_s)
+        cold_cpu.append(time.process_time() - c0)  # whole call: solve + numpy re-check
     warm = []
     for _ in range(repeats):
         res = solve_ipopt(problem, objective="cutting_load", integers=INTS, warm=first.raw)
@@ -72,17 +79,21 @@ def run(quick: bool = False) -> list[dict]:
                            spread=[min(warm), max(warm)], iterations=res.iterations))
     records.append(_record("ipopt_solve_cold_random_start", _median(cold), "s", 0.1,
                            repeats=repeats, spread=[min(cold), max(cold)],
-                           iterations=first.iterations))
+                           iterations=first.iterations,
+                           cpu_s_whole_call=_median(cold_cpu)))
 
     n_front = 20
     t = time.perf_counter()
+    c0 = time.process_time()
     front = pareto_front(problem, n=n_front, primary="traction_margin",
                          secondary="cutting_load", integers=INTS, starts=2)
     total = time.perf_counter() - t
+    total_cpu = time.process_time() - c0
     sweep = sum(p["wall_time_s"] for p in front.points)
     records.append(_record("pareto_20_sweep", sweep, "s", 2.0, monotone=front.monotone,
                            reference=front.reference["relation"]))
-    records.append(_record("pareto_20_total_with_anchors", total, "s", 2.0))
+    records.append(_record("pareto_20_total_with_anchors", total, "s", 2.0,
+                           cpu_s=total_cpu, solves=len(front.results) + 3))
 
     light = problem.with_parameters(branch_diameter_median=0.012, branch_diameter_log_sd=0.25)
     nominal = solve_ipopt(light, objective="traction_margin", integers=INTS, starts=2)
@@ -119,6 +130,13 @@ def run(quick: bool = False) -> list[dict]:
                  for _ in range(2)]
         xs.append(k)
         ys.append(_median(times))
+    t = time.perf_counter()
+    de = solve_differential_evolution(problem, objective="traction_margin", maxiter=40,
+                                      popsize=20, seed=5, polish=False)
+    records.append(_record("differential_evolution_40_generations",
+                           time.perf_counter() - t, "s", None, peer=165.0,
+                           evaluations=de.evaluations["model"],
+                           traction_margin=de.objectives["traction_margin"]))
     records.append(_record("ipopt_time_vs_design_variables", ys[-1], "s", None,
                            series={"x": xs, "y": ys, "x_name": "free design variables",
                                    "y_name": "IPOPT wall time [s]"}))
