@@ -387,9 +387,16 @@ def solve_differential_evolution(problem: DesignProblem, *,
     if slsqp_polish:
         from headopt.opt.casadi_route import _score
 
+        # tol 1e-9: below it SLSQP's finite-difference line search tends to stop with
+        # "positive directional derivative" at an already converged point
         local = solve_scipy(problem, method="slsqp", objective=objective,
-                            start={k: design[k] for k in names}, integers=ints)
-        if local.status == "optimal" and (
+                            start={k: design[k] for k in names}, integers=ints, tol=1e-9,
+                            maxiter=200)
+        feasible = all(np.isfinite(v) for v in local.outputs.values()) and all(
+            c.satisfied for c in local.constraints)
+        # kept if SLSQP certified it, or if it is feasible and better than DE's best
+        # member (then the result keeps SLSQP's status and message)
+        if feasible and (
                 out.status != "optimal"
                 or _score(problem, local, objective) <= _score(problem, out, objective)):
             local.method = "differential_evolution"
