@@ -101,6 +101,7 @@ References
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
@@ -613,6 +614,7 @@ class RollerGeometry:
         return cls(**values)
 
 
+@functools.lru_cache(maxsize=256)
 def _layout_constants(rows: int, n_odd: int, n_even: int):
     ks, us = [], []
     for k in range(rows):
@@ -620,7 +622,19 @@ def _layout_constants(rows: int, n_odd: int, n_even: int):
         for i in range(n):
             ks.append(k)
             us.append(i - 0.5 * (n - 1))
-    return np.asarray(ks, dtype=float), np.asarray(us, dtype=float)
+    ks, us = np.asarray(ks, dtype=float), np.asarray(us, dtype=float)
+    ks.setflags(write=False)
+    us.setflags(write=False)
+    return ks, us
+
+
+def _near_rows(roller: RollerGeometry) -> list[int]:
+    """Indices of the spikes whose row is within 90° + two row pitches of the normal."""
+    ks, _ = _layout_constants(roller.rows, roller.spikes_per_row_odd,
+                              roller.spikes_per_row_even)
+    nominal = 2.0 * np.pi * ks / roller.rows
+    near = np.cos(nominal) > np.cos(0.5 * np.pi + 4.0 * np.pi / roller.rows)
+    return [int(i) for i in np.nonzero(near)[0]]
 
 
 def roller_layout(roller: RollerGeometry):
@@ -854,11 +868,7 @@ def _roller_sections(reference_depth, trunk_diameter, roller: RollerGeometry):
     args = (reference_depth, rt, Rr, R, hs, t1, t2)
     if bk.is_symbolic(*args, theta, y):
         # rows facing away (nominal |θ| > 90° + two row pitches) can never touch
-        ks, _ = _layout_constants(roller.rows, roller.spikes_per_row_odd,
-                                  roller.spikes_per_row_even)
-        nominal = 2.0 * np.pi * ks / roller.rows
-        near = np.cos(nominal) > np.cos(0.5 * np.pi + 4.0 * np.pi / roller.rows)
-        idx = [int(i) for i in np.nonzero(near)[0]]
+        idx = _near_rows(roller)
 
         def row(v):
             if isinstance(v, (ca.SX, ca.MX, ca.DM)):
@@ -946,8 +956,24 @@ def roller_contact_areas(reference_depth, trunk_diameter, roller: RollerGeometry
                              f"tabulated stud {roller.stud.name!r} (use model='paper')")
         bk.require_positive("trunk_diameter", trunk_diameter)
         return _roller_sections(reference_depth, trunk_diameter, roller)
-    h = roller_spike_depths(reference_depth, trunk_diameter, roller)
-    theta, _ = roller_layout(roller)
+    bk.require_positive("trunk_diameter", trunk_diameter)
+    theta, y = roller_layout(roller)
+    if bk.is_symbolic(reference_depth, trunk_diameter, theta, y):
+        # Leave out of the expression graph the rows that can never touch: a tip at
+        # |θ| >= 90° is at least Rr + hs - R > hs from the trunk (drum radius Rr > spike
+        # radius R), so its depth is negative for any h0 <= hs. With a numeric phase the
+        # cut is exact at 90°; with a symbolic phase (kept within one or two row pitches
+        # by its bounds) a margin of two row pitches is kept. The sums are unchanged; the
+        # graph, and an optimiser's Hessian, is about half as large.
+        if isinstance(theta, (ca.SX, ca.MX)):
+            idx = _near_rows(roller)
+        else:  # numeric angles (a casadi.DM when other roller fields are symbolic)
+            angles = np.asarray(ca.DM(theta) if isinstance(theta, ca.DM) else theta,
+                                dtype=float).ravel()
+            idx = [int(i) for i in np.nonzero(np.cos(angles) > 0.0)[0]]
+        theta, y = theta[idx], y[idx]
+    h = _depths(reference_depth, 0.5 * trunk_diameter, theta, y, 0.5 * roller.diameter,
+                roller.spike_height, 0.5 * roller.spike_diameter)
     c = bk.cos(theta)
     hs = roller.spike_height
     if roller.stud is not None:
