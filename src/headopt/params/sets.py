@@ -20,10 +20,14 @@ Asking for an unknown name raises :class:`UnknownNameError` naming the closest o
 
 from __future__ import annotations
 
+import copy
+import dataclasses
+import functools
 import os
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import yaml
@@ -66,6 +70,11 @@ def data_dir() -> Path:
     env = os.environ.get("HEADOPT_DATA")
     if env:
         return Path(env)
+    return _source_data_dir()
+
+
+@functools.lru_cache(maxsize=1)
+def _source_data_dir() -> Path:
     here = Path(__file__).resolve()
     for parent in here.parents:
         candidate = parent / "data"
@@ -88,7 +97,7 @@ class ParameterSet(Mapping[str, float]):
     """A flat, read-only map of parameter name to SI value, with units and citations."""
 
     name: str
-    data: dict[str, float]
+    data: Mapping[str, float]
     units: dict[str, str]
     citation_keys: dict[str, str]
     citations: dict[str, str]
@@ -190,6 +199,22 @@ def load_parameter_set(name_or_path: str | os.PathLike) -> ParameterSet:
         if str(name_or_path) not in names:
             raise UnknownNameError("parameter set", str(name_or_path), names)
         path = _parameters_dir() / f"{name_or_path}.yaml"
+    # a set is read once per file version: Monte Carlo and tree populations ask for the
+    # same sets thousands of times, and parsing YAML costs milliseconds
+    key = (str(path.resolve()), path.stat().st_mtime_ns)
+    cached = _CACHE.get(key)
+    if cached is None:
+        cached = _parse_parameter_set(path)
+        _CACHE[key] = cached
+    if cached.extra:  # nested data (calibrated distributions): each caller gets its own copy
+        return dataclasses.replace(cached, extra=copy.deepcopy(cached.extra))
+    return cached
+
+
+_CACHE: dict[tuple[str, int], ParameterSet] = {}
+
+
+def _parse_parameter_set(path: Path) -> ParameterSet:
     with open(path, encoding="utf-8") as fh:
         doc = yaml.safe_load(fh)
     where = str(path)
@@ -215,7 +240,7 @@ def load_parameter_set(name_or_path: str | os.PathLike) -> ParameterSet:
         raise ParameterSetError("\n".join(problems))
     return ParameterSet(
         name=str(doc.get("name", path.stem)),
-        data={k: v[0] for k, v in flat.items()},
+        data=MappingProxyType({k: v[0] for k, v in flat.items()}),
         units={k: v[1] for k, v in flat.items()},
         citation_keys={k: v[2] for k, v in flat.items()},
         citations={str(k): str(v) for k, v in citations.items()},

@@ -161,6 +161,19 @@ def load_species(name_or_path: str | os.PathLike) -> SpeciesPreset:
         if str(name_or_path) not in names:
             raise UnknownNameError("species", str(name_or_path), names)
         path = species_dir() / f"{name_or_path}.yaml"
+    # read once per file version: populations ask for the same preset for every tree
+    key = (str(path.resolve()), path.stat().st_mtime_ns)
+    cached = _CACHE.get(key)
+    if cached is None:
+        cached = _parse_species(path)
+        _CACHE[key] = cached
+    return cached
+
+
+_CACHE: dict[tuple[str, int], SpeciesPreset] = {}
+
+
+def _parse_species(path: Path) -> SpeciesPreset:
     with open(path, encoding="utf-8") as fh:
         doc = yaml.safe_load(fh)
     where = str(path)
