@@ -42,6 +42,7 @@ __all__ = [
     "available_parameter_sets",
     "load_parameter_set",
     "lookup",
+    "read_once_per_version",
 ]
 
 
@@ -199,19 +200,28 @@ def load_parameter_set(name_or_path: str | os.PathLike) -> ParameterSet:
         if str(name_or_path) not in names:
             raise UnknownNameError("parameter set", str(name_or_path), names)
         path = _parameters_dir() / f"{name_or_path}.yaml"
-    # a set is read once per file version: Monte Carlo and tree populations ask for the
-    # same sets thousands of times, and parsing YAML costs milliseconds
-    key = (str(path.resolve()), path.stat().st_mtime_ns)
-    cached = _CACHE.get(key)
-    if cached is None:
-        cached = _parse_parameter_set(path)
-        _CACHE[key] = cached
+    cached = read_once_per_version(path, _parse_parameter_set)
     if cached.extra:  # nested data (calibrated distributions): each caller gets its own copy
         return dataclasses.replace(cached, extra=copy.deepcopy(cached.extra))
     return cached
 
 
-_CACHE: dict[tuple[str, int], ParameterSet] = {}
+_FILE_CACHE: dict[tuple[str, int, Any], Any] = {}
+
+
+def read_once_per_version(path: Path, parse):
+    """``parse(path)``, cached per file and modification time.
+
+    Monte Carlo runs and tree populations ask for the same parameter sets, presets and
+    heads thousands of times, and parsing YAML costs milliseconds; an edited file is
+    read again. The parsed object is shared: treat it as read-only.
+    """
+    key = (str(Path(path).resolve()), Path(path).stat().st_mtime_ns, parse)
+    hit = _FILE_CACHE.get(key)
+    if hit is None:
+        hit = parse(Path(path))
+        _FILE_CACHE[key] = hit
+    return hit
 
 
 def _parse_parameter_set(path: Path) -> ParameterSet:

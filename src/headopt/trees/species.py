@@ -33,7 +33,13 @@ import numpy as np
 import yaml
 
 from headopt.laws.wood import green_density
-from headopt.params import UnknownNameError, closest_name, data_dir, load_parameter_set
+from headopt.params.sets import (
+    UnknownNameError,
+    data_dir,
+    load_parameter_set,
+    read_once_per_version,
+)
+from headopt.params.units import closest_name
 from headopt.trees import rules
 from headopt.trees.flexuosity import Flexuosity
 from headopt.trees.parameters import WeberPennParameters, parameters_from_mapping
@@ -162,15 +168,7 @@ def load_species(name_or_path: str | os.PathLike) -> SpeciesPreset:
             raise UnknownNameError("species", str(name_or_path), names)
         path = species_dir() / f"{name_or_path}.yaml"
     # read once per file version: populations ask for the same preset for every tree
-    key = (str(path.resolve()), path.stat().st_mtime_ns)
-    cached = _CACHE.get(key)
-    if cached is None:
-        cached = _parse_species(path)
-        _CACHE[key] = cached
-    return cached
-
-
-_CACHE: dict[tuple[str, int], SpeciesPreset] = {}
+    return read_once_per_version(path, _parse_species)
 
 
 def _parse_species(path: Path) -> SpeciesPreset:
