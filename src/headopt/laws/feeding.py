@@ -126,6 +126,7 @@ __all__ = [
     "roller_layout",
     "roller_spike_depths",
     "roller_contact_areas",
+    "row_reach_angle",
     "spike_clamp_capacity",
     "reference_depth_for_clamp",
     "max_feed_force",
@@ -896,8 +897,47 @@ def _roller_sections(reference_depth, trunk_diameter, roller: RollerGeometry):
 _MODELS = ("paper", "sections")
 
 
+def row_reach_angle(drum_radius, spike_height, spike_radius) -> float:
+    """Largest row angle |θ| [rad] at which a spike tip can still reach a trunk.
+
+    A tip at row angle θ stands ``(Rr + hs)(1 − cos θ) − R·|sin θ|`` back from the
+    contact normal's tip height (the rotational clearance), and no spike enters deeper
+    than ``h0 <= hs``; it can touch only while ``Rr(1 − cos θ) − hs·cos θ − R·sin θ < 0``.
+    That function is convex on [0, π/2], negative at 0 and positive at π/2 (Rr > R), so
+    its root is the reach. The root grows as Rr falls and as hs and R grow: pass the
+    smallest drum radius and the largest spike height and radius of a design box to get
+    an angle valid for every design in it.
+
+    Parameters
+    ----------
+    drum_radius : float
+        Rr, roller radius at the spike base [m] (the smallest of a box).
+    spike_height : float
+        hs [m] (the largest of a box).
+    spike_radius : float
+        R = Φs/2 [m] (the largest of a box).
+
+    Returns
+    -------
+    float
+        The reach angle [rad], in (0, π/2).
+    """
+    from scipy.optimize import brentq
+
+    Rr, hs, R = float(drum_radius), float(spike_height), float(spike_radius)
+    for name, v in (("drum_radius", Rr), ("spike_height", hs), ("spike_radius", R)):
+        bk.require_positive(name, v)
+    if Rr <= R:
+        raise ValueError(f"drum_radius {Rr!r} m must exceed spike_radius {R!r} m")
+
+    def gap(theta):
+        return Rr * (1.0 - math.cos(theta)) - hs * math.cos(theta) - R * math.sin(theta)
+
+    return float(brentq(gap, 0.0, 0.5 * math.pi, xtol=1e-12))
+
+
 def roller_contact_areas(reference_depth, trunk_diameter, roller: RollerGeometry, *,
-                         model: str = "paper"):
+                         model: str = "paper", max_row_angle: float | None = None):
     """Summed transverse and frontal areas of all spikes in the trunk.
 
     ``ΣA_t = Σ A_t(h_i)·cos θ_i`` (projected on the clamp direction) and
@@ -925,6 +965,11 @@ def roller_contact_areas(reference_depth, trunk_diameter, roller: RollerGeometry
         The roller.
     model : {"paper", "sections"}
         Contact model (see above); ``"sections"`` needs elliptical spikes (no ``stud``).
+    max_row_angle : float, optional
+        Symbolic evaluations only (``model="paper"``): rows whose angle from the contact
+        normal exceeds it [rad] are left out of the expression graph. Exact when no spike
+        beyond it can touch, e.g. :func:`row_reach_angle` of the worst corner of the
+        optimiser's variable bounds; without it only rows at |θ| >= 90° are left out.
 
     Returns
     -------
@@ -970,7 +1015,10 @@ def roller_contact_areas(reference_depth, trunk_diameter, roller: RollerGeometry
         else:  # numeric angles (a casadi.DM when other roller fields are symbolic)
             angles = np.asarray(ca.DM(theta) if isinstance(theta, ca.DM) else theta,
                                 dtype=float).ravel()
-            idx = [int(i) for i in np.nonzero(np.cos(angles) > 0.0)[0]]
+            keep = np.cos(angles) > 0.0
+            if max_row_angle is not None:
+                keep &= np.cos(angles) >= np.cos(min(float(max_row_angle), 0.5 * np.pi))
+            idx = [int(i) for i in np.nonzero(keep)[0]]
         theta, y = theta[idx], y[idx]
     h = _depths(reference_depth, 0.5 * trunk_diameter, theta, y, 0.5 * roller.diameter,
                 roller.spike_height, 0.5 * roller.spike_diameter)

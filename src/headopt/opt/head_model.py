@@ -75,6 +75,7 @@ from headopt.laws.feeding import (
     adhesion_coefficient_batch,
     reference_depth_for_clamp,
     roller_contact_areas,
+    row_reach_angle,
     spike_clamp_capacity,
     spike_frontal_area,
 )
@@ -174,6 +175,28 @@ class HarvesterHeadModel(Model):
         "row_gap": "m", "lateral_gap": "m", "front_face_margin": "m",
         "cut_force_mean": "N", "cut_force_peak": "N", "cut_energy_mean": "J",
     }
+
+    def symbolic_parameters(self, problem, integers):
+        """The problem's parameters plus ``row_reach_angle`` over its variable bounds.
+
+        Rows beyond :func:`~headopt.laws.feeding.row_reach_angle` of the worst corner of
+        the box (smallest drum, tallest and thickest spike) cannot touch the trunk for any
+        design inside the bounds, which IPOPT never leaves; the law leaves them out of
+        the graph, which roughly halves the exact Hessian. Numeric evaluations keep
+        every spike.
+        """
+        box = {v.name: (v.lower, v.upper) for v in problem.continuous}
+        ref = problem.reference_design() | dict(integers)
+
+        def low(name):
+            return box[name][0] if name in box else float(ref[name])
+
+        def high(name):
+            return box[name][1] if name in box else float(ref[name])
+
+        reach = row_reach_angle(0.5 * low("roller_diameter"), high("spike_height"),
+                                0.5 * high("spike_diameter"))
+        return {**problem.parameters, "row_reach_angle": reach}
 
     # -- pieces ---------------------------------------------------------------------------
     @staticmethod
@@ -326,7 +349,8 @@ class HarvesterHeadModel(Model):
         ap, aq, w = self.branches(params)
         fs = self.clamp_force(design, params)
         n_rollers = params["feed_rollers"]
-        sum_at, sum_af = roller_contact_areas(h0, params["trunk_diameter"], roller)
+        sum_at, sum_af = roller_contact_areas(h0, params["trunk_diameter"], roller,
+                                              max_row_angle=params.get("row_reach_angle"))
         fe_law = params["stress_parallel"] * sum_af
         fe = fe_law if feed_force is None else feed_force
         d_s, h_s = design["spike_diameter"], design["spike_height"]

@@ -88,6 +88,16 @@ class Model(abc.ABC):
                  params: Mapping[str, float]) -> ModelEvaluation:
         """Outputs and closing residuals; numpy or CasADi, by the type of ``design``."""
 
+    def symbolic_parameters(self, problem: Any, integers: Mapping[str, float]
+                            ) -> Mapping[str, Any]:
+        """Parameters for the symbolic (CasADi) build of ``problem``.
+
+        By default the problem's own. A model may add values derived from the variable
+        bounds that keep its expression graph small without changing its values inside
+        the bounds (IPOPT never leaves them).
+        """
+        return problem.parameters
+
     def numeric_outputs(self, design: Mapping[str, float],
                         params: Mapping[str, float]) -> dict[str, float]:
         """Outputs in numpy with auxiliaries solved numerically (none here)."""

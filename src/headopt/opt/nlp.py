@@ -181,7 +181,8 @@ class NLPLayout:
             w = ca.SX.sym("w", self.n)
             p = ca.SX.sym("weights", len(self.objective_names))
             design, aux = self.unscale(w)
-            ev = self.model.evaluate(design, aux, self.problem.parameters)
+            params = self.model.symbolic_parameters(self.problem, self.integers)
+            ev = self.model.evaluate(design, aux, params)
             # common subexpressions merged (the laws recompute e.g. the knife's
             # wedge terms for every branch and penetration): measured -25 % nodes and
             # time in the exact Hessian and -30 % in the Jacobian, values unchanged

@@ -537,3 +537,47 @@ def test_batch_sections_matches_single_design_sections():
         assert res.adhesion_coefficient[i] == pytest.approx(c, rel=1e-8)
     with pytest.raises(ValueError, match="model"):
         f.adhesion_coefficient_batch(fs, dt, des, SIG_PERP, SIG_PAR, model="exact")
+
+
+@settings(max_examples=40, deadline=None)
+@given(drum=st.floats(0.05, 0.25), hs=st.floats(0.008, 0.03), radius=st.floats(0.006, 0.015))
+def test_row_reach_angle_separates_rows_that_can_touch(drum, hs, radius):
+    """Beyond the reach a tip at h0 = hs on the trunk's mid-line is out of the wood, inside
+    it is in: the depth h0 - rotational clearance changes sign at the reach (1e-9 rad)."""
+    reach = f.row_reach_angle(drum, hs, radius)
+    assert 0.0 < reach < 0.5 * math.pi
+
+    def tip_depth(theta):
+        return hs - ((drum + hs) * (1 - math.cos(theta)) - radius * math.sin(theta))
+
+    assert tip_depth(reach + 1e-9) < 0.0 < tip_depth(reach - 1e-9)
+    # a smaller drum or a taller or thicker spike reaches further (the box's worst corner)
+    assert f.row_reach_angle(0.9 * drum, hs, radius) > reach
+    assert f.row_reach_angle(drum, 1.1 * hs, radius) > reach
+    assert f.row_reach_angle(drum, hs, 1.1 * radius) > reach
+
+
+def test_pruned_symbolic_sums_equal_the_full_numeric_sums():
+    """Within a design box, leaving out the rows beyond the box's reach changes no sum:
+    symbolic (pruned) against numpy (every spike), relative 1e-12, at designs spread over
+    the box; the pruned graph keeps far fewer spikes."""
+    lo_d, hi_d, hi_hs, hi_ds = 0.15, 0.45, 0.020, 0.026
+    reach = f.row_reach_angle(0.5 * lo_d, hi_hs, 0.5 * hi_ds)
+    h, d, hs, ds = (ca.SX.sym(n) for n in ("h", "d", "hs", "ds"))
+    def roller(diameter, height, spike):
+        return f.RollerGeometry(diameter=diameter, width=0.2, rows=36, spikes_per_row_odd=5,
+                                spikes_per_row_even=4, phase=0.05, spike_diameter=spike,
+                                spike_height=height, front_cut_angle=math.radians(30),
+                                back_cut_angle=math.radians(60))
+    sym = f.roller_contact_areas(h, 0.3, roller(d, hs, ds), max_row_angle=reach)
+    fun = ca.Function("areas", [h, d, hs, ds], list(sym))
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        diameter, height = rng.uniform(lo_d, hi_d), rng.uniform(0.010, hi_hs)
+        spike = rng.uniform(0.014, hi_ds)
+        depth = rng.uniform(0.0, 1.0) * height
+        full = f.roller_contact_areas(depth, 0.3, roller(diameter, height, spike))
+        got = [float(v) for v in fun(depth, diameter, height, spike)]
+        assert got == pytest.approx(list(full), rel=1e-12, abs=1e-18)
+    kept = np.cos(2 * np.pi * np.arange(36) / 36 + 0.05) >= np.cos(reach)
+    assert kept.sum() <= 12  # of 36 rows
