@@ -348,7 +348,6 @@ class HarvesterHeadModel(Model):
         knife = self.knife(design, params)
         ap, aq, w = self.branches(params)
         fs = self.clamp_force(design, params)
-        n_rollers = params["feed_rollers"]
         sum_at, sum_af = roller_contact_areas(h0, params["trunk_diameter"], roller,
                                               max_row_angle=params.get("row_reach_angle"))
         fe_law = params["stress_parallel"] * sum_af
@@ -365,28 +364,9 @@ class HarvesterHeadModel(Model):
         for j in range(n_pop):
             mean_force = mean_force + float(w[j]) * peaks[j]
         mean_energy = self._energy_mean(design, params)
-        radius = 0.5 * design["roller_diameter"] + arm
-        stall_load = n_rollers * fe
-        n_b = float(design["spikes_per_row"])
-        outputs = {
-            "adhesion_coefficient": fe / fs,
-            "max_feed_force": fe,
-            "traction_margin": n_rollers * fe - mean_force,
-            "clamp_force": fs,
-            "reference_depth": h0,
-            "roller_torque": mean_force / n_rollers * radius,
-            "spike_stress": spike_root_bending_stress(params["stress_parallel"] * frontal(h0),
-                                                      d_s, arm),
-            "blade_stress": blade_bending_stress(
-                stall_load * B.sin(params["implantation_angle"]), knife),
-            "outer_diameter": design["roller_diameter"] + 2.0 * h_s,
-            "row_gap": B.PI * design["roller_diameter"] / float(design["rows"]) - d_s,
-            "lateral_gap": (params["roller_width"] - d_s) / (n_b - 1.0) - d_s,
-            "front_face_margin": h_s - 0.5 * d_s * B.tan(phi1),
-            "cut_force_mean": mean_force,
-            "cut_force_peak": peaks[len(ap) - 1],
-            "cut_energy_mean": mean_energy,
-        }
+        outputs = _design_outputs(design, params, fe, fs, h0, arm, frontal(h0), knife,
+                                  mean_force, peaks[len(ap) - 1], mean_energy,
+                                  rows=float(design["rows"]))
         return outputs, sum_at, fe_law
 
     def evaluate(self, design, aux, params):  # noqa: D102 - see module docstring
@@ -493,27 +473,40 @@ class HarvesterHeadModel(Model):
         energy = cut_energy(ap[None, :m], aq[None, :m], knife2, coeff,
                             cap_smoothing=params["cap_smoothing"])
         mean_energy = np.asarray(energy, dtype=float) @ w
-        knife0 = self.knife(d, params)
-        n_rollers = params["feed_rollers"]
-        radius = 0.5 * d["roller_diameter"] + arm
-        out = {
-            "adhesion_coefficient": fe / fs,
-            "max_feed_force": fe,
-            "traction_margin": n_rollers * fe - mean_force,
-            "clamp_force": fs,
-            "reference_depth": h0,
-            "roller_torque": mean_force / n_rollers * radius,
-            "spike_stress": spike_root_bending_stress(params["stress_parallel"] * frontal(h0),
-                                                      d_s, arm),
-            "blade_stress": blade_bending_stress(
-                n_rollers * fe * np.sin(params["implantation_angle"]), knife0),
-            "outer_diameter": d["roller_diameter"] + 2.0 * h_s,
-            "row_gap": np.pi * d["roller_diameter"] / np.rint(d["rows"]) - d_s,
-            "lateral_gap": (params["roller_width"] - d_s) / (n_b - 1.0) - d_s,
-            "front_face_margin": h_s - 0.5 * d_s * np.tan(phi1),
-            "cut_force_mean": mean_force,
-            "cut_force_peak": peaks[:, len(ap) - 1],
-            "cut_energy_mean": mean_energy,
-        }
+        out = _design_outputs(d, params, fe, fs, h0, arm, frontal(h0), self.knife(d, params),
+                              mean_force, peaks[:, len(ap) - 1], mean_energy,
+                              rows=np.rint(d["rows"]), spikes_per_row=n_b)
         return {k: np.where(ok, np.asarray(v, dtype=float) + 0.0 * fs, np.nan)
                 for k, v in out.items()}
+
+
+def _design_outputs(design, params, fe, fs, h0, arm, frontal_area, knife, mean_force,
+                    peak_force, mean_energy, *, rows, spikes_per_row=None):
+    """Return the model's named outputs from its pieces.
+
+    One definition for the NLP, the numeric re-check and the vectorised batch (numpy
+    arrays or CasADi symbols).
+    """
+    d_s, h_s = design["spike_diameter"], design["spike_height"]
+    n_b = float(design["spikes_per_row"]) if spikes_per_row is None else spikes_per_row
+    n_rollers = params["feed_rollers"]
+    radius = 0.5 * design["roller_diameter"] + arm
+    return {
+        "adhesion_coefficient": fe / fs,
+        "max_feed_force": fe,
+        "traction_margin": n_rollers * fe - mean_force,
+        "clamp_force": fs,
+        "reference_depth": h0,
+        "roller_torque": mean_force / n_rollers * radius,
+        "spike_stress": spike_root_bending_stress(params["stress_parallel"] * frontal_area,
+                                                  d_s, arm),
+        "blade_stress": blade_bending_stress(
+            n_rollers * fe * B.sin(params["implantation_angle"]), knife),
+        "outer_diameter": design["roller_diameter"] + 2.0 * h_s,
+        "row_gap": B.PI * design["roller_diameter"] / rows - d_s,
+        "lateral_gap": (params["roller_width"] - d_s) / (n_b - 1.0) - d_s,
+        "front_face_margin": h_s - 0.5 * d_s * B.tan(design["front_cut_angle"]),
+        "cut_force_mean": mean_force,
+        "cut_force_peak": peak_force,
+        "cut_energy_mean": mean_energy,
+    }
