@@ -187,16 +187,110 @@ def _lateral_coordinates(points: np.ndarray, step: float) -> tuple[np.ndarray, n
     rel = p - p[0]
     zc = rel @ axis
     lateral = rel - np.outer(zc, axis)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    e1 = np.cross(axis, helper)
+    # e1 = axis x helper, e2 = axis x e1, written out (as numpy.cross computes them)
+    ax, ay, az = axis.tolist()
+    if abs(ax) < 0.9:  # helper (1, 0, 0)
+        e1 = np.array([0.0 * ay - 0.0 * az, az * 1.0 - ax * 0.0, ax * 0.0 - ay * 1.0])
+    else:  # helper (0, 1, 0)
+        e1 = np.array([ay * 0.0 - az * 1.0, az * 0.0 - ax * 0.0, ax * 1.0 - ay * 0.0])
     e1 /= np.linalg.norm(e1)
-    e2 = np.cross(axis, e1)
+    bx, by, bz = e1.tolist()
+    e2 = np.array([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx])
     order = np.argsort(zc, kind="stable")
     zs = zc[order]
     n = max(int(np.ceil(length / step)) + 1, 3)
     grid = np.linspace(0.0, length, n)
     w = np.column_stack([np.interp(grid, zs, (lateral @ e)[order]) for e in (e1, e2)])
     return grid, w
+
+
+def _smoothed(w: np.ndarray, win: int) -> np.ndarray:
+    """Moving average of each column of ``w`` over ``win`` samples, edges held.
+
+    The window's terms are added one after another in index order, each times ``1/win``:
+    the same operations, in the same order, as ``numpy.convolve`` of the edge-padded
+    column with ``numpy.ones(win) / win`` for windows shorter than 16 samples (the
+    regression tests check bit-identity), for every column at once.
+    """
+    n = w.shape[0]
+    before, after = win // 2, win - 1 - win // 2
+    pad = np.concatenate([np.repeat(w[:1], before, axis=0), w,
+                          np.repeat(w[-1:], after, axis=0)])
+    weight = (np.ones(win) / win)[0]
+    out = pad[:n] * weight
+    for i in range(1, win):
+        out = out + pad[i:i + n] * weight
+    return out
+
+
+def _split_candidates(ws: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inflection candidates of every column: (column, node index) pairs, in order."""
+    d2 = np.diff(ws, 2, axis=0)
+    if d2.shape[0] == 0:
+        return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
+    mag = np.abs(d2)
+    scale = mag.max(axis=0)
+    sig = np.where((mag > 1e-6 * scale) & (scale > 0), np.sign(d2), 0.0).T
+    col, idx = np.nonzero(sig)
+    s = sig[col, idx]
+    turn = (col[1:] == col[:-1]) & (s[1:] != s[:-1])
+    return col[1:][turn], (idx[:-1][turn] + idx[1:][turn]) // 2 + 1
+
+
+def _sweep_columns(z: np.ndarray, w: np.ndarray, min_bend_m: float, smoothing_m: float,
+                   *, want_bends: bool = False):
+    """Sweep of every column of ``w`` [cm/m]: the core of :func:`sweep_of_lateral`."""
+    n, ncol = w.shape
+    h = z[1] - z[0]
+    win = max(int(round(smoothing_m / h)), 1)
+    if win > 1 and n > win:
+        if win < 16:
+            ws = _smoothed(w, win)
+        else:  # long windows: numpy.convolve itself (BLAS sums long windows blockwise)
+            kernel = np.ones(win) / win
+            ws = np.column_stack([
+                np.convolve(np.pad(w[:, j], (win // 2, win - 1 - win // 2), mode="edge"),
+                            kernel, mode="valid") for j in range(ncol)])
+    else:
+        ws = w
+    last = n - 1
+    cols, ks = _split_candidates(ws)
+    room = (z[last] - z[ks]) >= min_bend_m  # a split must leave a whole bend above it
+    cols, ks = cols[room], ks[room]
+    zk = z[ks].tolist()
+    z0 = float(z[0])
+    zc = [z0] * ncol  # position of each column's last split
+    chosen = np.zeros(ks.size, dtype=bool)
+    for i, (col, zi) in enumerate(zip(cols.tolist(), zk, strict=True)):
+        if zi - zc[col] >= min_bend_m:
+            chosen[i] = True
+            zc[col] = zi
+    # split points of every column, column by column: 0, the chosen inflections, last
+    pcol = np.concatenate([np.arange(ncol), cols[chosen], np.arange(ncol)])
+    pidx = np.concatenate([np.zeros(ncol, dtype=int), ks[chosen], np.full(ncol, last)])
+    order = np.lexsort((pidx, pcol))
+    pcol, pidx = pcol[order], pidx[order]
+    same = pcol[1:] == pcol[:-1]
+    a, b, c = pidx[:-1][same], pidx[1:][same], pcol[1:][same]
+    keep = (z[b] - z[a]) > 0
+    a, b, c = a[keep], b[keep], c[keep]
+    best = np.zeros(ncol)
+    if a.size:
+        length = z[b] - z[a]
+        count = b - a + 1
+        starts = np.cumsum(count) - count
+        bend = np.repeat(np.arange(a.size), count)
+        node = np.arange(int(count.sum())) - starts[bend] + a[bend]
+        wa, wb = w[a, c], w[b, c]
+        chord = wa[bend] + (wb - wa)[bend] * (z[node] - z[a][bend]) / length[bend]
+        dev = np.maximum.reduceat(np.abs(w[node, c[bend]] - chord), starts)
+        np.maximum.at(best, c, 100.0 * dev / length)
+    if not want_bends:
+        return best, None
+    bends: list[list[tuple[float, float]]] = [[] for _ in range(ncol)]
+    for za, zb, ci in zip(z[a].tolist(), z[b].tolist(), c.tolist(), strict=True):
+        bends[ci].append((za, zb))
+    return best, bends
 
 
 def sweep_of_lateral(z: np.ndarray, w: np.ndarray, *, min_bend_m: float = 1.0,
@@ -211,9 +305,9 @@ def sweep_of_lateral(z: np.ndarray, w: np.ndarray, *, min_bend_m: float = 1.0,
     Parameters
     ----------
     z : numpy.ndarray
-        Uniformly spaced positions along the chord [m].
+        Uniformly spaced positions along the chord [m], at least 3, increasing.
     w : numpy.ndarray
-        Lateral offsets [m].
+        Lateral offsets [m], one per position, finite.
     min_bend_m : float
         Shortest bend counted [m].
     smoothing_m : float
@@ -228,40 +322,16 @@ def sweep_of_lateral(z: np.ndarray, w: np.ndarray, *, min_bend_m: float = 1.0,
     """
     z = np.asarray(z, float)
     w = np.asarray(w, float)
-    h = z[1] - z[0]
-    win = max(int(round(smoothing_m / h)), 1)
-    if win > 1 and w.size > win:
-        kernel = np.ones(win) / win
-        pad = np.pad(w, (win // 2, win - 1 - win // 2), mode="edge")
-        ws = np.convolve(pad, kernel, mode="valid")
-    else:
-        ws = w
-    d2 = np.diff(ws, 2)
-    scale = np.max(np.abs(d2)) if d2.size else 0.0
-    splits = [0]
-    if scale > 0:
-        sig = np.where(np.abs(d2) > 1e-6 * scale, np.sign(d2), 0.0)
-        nz = np.nonzero(sig)[0]
-        if nz.size > 1:
-            change = nz[1:][sig[nz[1:]] != sig[nz[:-1]]]
-            prev = nz[:-1][sig[nz[1:]] != sig[nz[:-1]]]
-            for a, b in zip(prev, change, strict=True):
-                k = int((a + b) // 2) + 1
-                if z[k] - z[splits[-1]] >= min_bend_m and z[-1] - z[k] >= min_bend_m:
-                    splits.append(k)
-    splits.append(z.size - 1)
-    best = 0.0
-    bends = []
-    for a, b in zip(splits[:-1], splits[1:], strict=True):
-        length = z[b] - z[a]
-        if length <= 0:
-            continue
-        seg_z = z[a:b + 1]
-        chord = w[a] + (w[b] - w[a]) * (seg_z - z[a]) / length
-        dev = float(np.max(np.abs(w[a:b + 1] - chord)))
-        best = max(best, 100.0 * dev / length)
-        bends.append((float(z[a]), float(z[b])))
-    return best, bends
+    if z.ndim != 1 or z.size < 3 or w.shape != z.shape:
+        raise ValueError(f"sweep_of_lateral: expected z and w of the same length >= 3 "
+                         f"[m], got shapes {z.shape} and {w.shape}")
+    if not (np.all(np.isfinite(z)) and np.all(np.isfinite(w))):
+        raise ValueError("sweep_of_lateral: z or w contains NaN or inf")
+    if not z[1] > z[0]:
+        raise ValueError(f"sweep_of_lateral: z must increase, got z[0]={z[0]!r}, "
+                         f"z[1]={z[1]!r}")
+    best, bends = _sweep_columns(z, w[:, None], min_bend_m, smoothing_m, want_bends=True)
+    return float(best[0]), bends[0]
 
 
 def sweep_cm_per_m(points: np.ndarray, *, step_m: float = 0.05, directions: int = 18,
@@ -294,8 +364,10 @@ def sweep_cm_per_m(points: np.ndarray, *, step_m: float = 0.05, directions: int 
     float
         Sweep [cm/m].
     """
+    if isinstance(directions, bool) or int(directions) != directions or directions < 1:
+        raise ValueError(f"directions: expected a positive integer, got {directions!r}")
     z, w = _lateral_coordinates(points, step_m)
     phi = np.pi * np.arange(directions) / directions
     proj = w @ np.vstack([np.cos(phi), np.sin(phi)])
-    return max(sweep_of_lateral(z, proj[:, j], min_bend_m=min_bend_m,
-                                smoothing_m=smoothing_m)[0] for j in range(directions))
+    best, _ = _sweep_columns(z, proj, min_bend_m, smoothing_m)
+    return float(best.max())

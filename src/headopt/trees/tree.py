@@ -454,57 +454,77 @@ def build_tree(grown: GrownTree, *, density_kg_m3: float, seed: Any, species: st
     arc = [np.concatenate([np.zeros((lv.count, 1)),
                            np.cumsum(np.linalg.norm(np.diff(lv.points, axis=1), axis=2), axis=1)],
                           axis=1) for lv in grown.levels]
-    ids = [np.arange(lv.count) + lv.id0 for lv in grown.levels]
-    where = {}  # global id -> (level index, row)
+    id0 = np.array([lv.id0 for lv in grown.levels])
+    cols: dict[str, list[np.ndarray]] = {k: [] for k in (
+        "gid", "parent", "level", "pos", "az", "ins", "diam", "length", "fork", "height",
+        "dir", "vol")}
     for li, lv in enumerate(grown.levels):
-        for r in range(lv.count):
-            where[lv.id0 + r] = (li, r)
-    records: list[tuple] = []
-    for li, lv in enumerate(grown.levels):
-        for r in range(lv.count):
-            gid = int(ids[li][r])
-            if gid == 0:
-                continue
-            f = int(lv.first[r])
-            base = lv.points[r, f]
-            direction = lv.base_dir[r]
-            if lv.clone_of[r] >= 0:  # fork: parent is the stem it split from
-                prow = int(lv.clone_of[r])
-                pli = li
-                pos = float(arc[li][prow, f])
-                # direction of the parent before the split
-                pdir = lv.points[prow, f] - lv.points[prow, max(f - 1, 0)]
-                parent_gid = int(ids[li][prow])
-                fork = True
-            else:
-                parent_gid = int(lv.parent[r])
-                pli, prow = where[parent_gid]
+        rows = np.arange(1 if li == 0 else 0, lv.count)  # every stem but the main trunk
+        if rows.size == 0:
+            continue
+        f = lv.first[rows]
+        fork = lv.clone_of[rows] >= 0
+        pos = np.zeros(rows.size)
+        pdir = np.zeros((rows.size, 3))
+        parent_gid = np.zeros(rows.size, dtype=int)
+        # a fork's parent is the stem it split from, at the split node
+        c = np.nonzero(fork)[0]
+        if c.size:
+            prow, fc = lv.clone_of[rows[c]], f[c]
+            pos[c] = arc[li][prow, fc]
+            pdir[c] = lv.points[prow, fc] - lv.points[prow, np.maximum(fc - 1, 0)]
+            parent_gid[c] = prow + lv.id0
+        # a branch's parent is at its offset, on the parent's polyline
+        nf = np.nonzero(~fork)[0]
+        if nf.size:
+            gid_p = lv.parent[rows[nf]]
+            pli_all = np.searchsorted(id0, gid_p, side="right") - 1
+            for pli in np.unique(pli_all).tolist():
+                sel = nf[pli_all == pli]
                 plv = grown.levels[pli]
-                fidx = lv.offset[r] / (plv.length[prow] / plv.segments) * plv.sub
-                i0 = int(np.clip(np.floor(fidx), 0, plv.points.shape[1] - 2))
+                prow = lv.parent[rows[sel]] - plv.id0
+                fidx = lv.offset[rows[sel]] / (plv.length[prow] / plv.segments) * plv.sub
+                i0 = np.clip(np.floor(fidx), 0, plv.points.shape[1] - 2).astype(int)
                 fr = fidx - i0
-                pos = float(arc[pli][prow, i0] * (1 - fr) + arc[pli][prow, i0 + 1] * fr)
-                pdir = plv.points[prow, i0 + 1] - plv.points[prow, i0]
-                fork = False
-            pdir = pdir / max(np.linalg.norm(pdir), 1e-12)
-            dn = direction / max(np.linalg.norm(direction), 1e-12)
-            ins = float(np.arccos(np.clip(dn @ pdir, -1.0, 1.0)))
-            radial = dn - (dn @ pdir) * pdir
-            az = float(np.arctan2(radial[1], radial[0]))
-            records.append((gid, parent_gid, lv.level, pos, az, ins,
-                            2.0 * float(lv.radius[r, f]),
-                            float(arc[li][r, -1] - arc[li][r, f]), fork,
-                            float(base[2] - p[0, 2]), dn, float(vol_levels[li][r])))
-    if records:
-        diam = np.array([rec[6] for rec in records])
-        ins = np.array([rec[5] for rec in records])
-        par, perp = branch_axes(diam, ins)
-    branches = [TreeBranch(rec[0], rec[1], rec[2], rec[3], rec[4], rec[5], rec[6], rec[7],
-                           float(par[i]), float(perp[i]), rec[8], rec[9])
-                for i, rec in enumerate(records)]
+                pos[sel] = arc[pli][prow, i0] * (1 - fr) + arc[pli][prow, i0 + 1] * fr
+                pdir[sel] = plv.points[prow, i0 + 1] - plv.points[prow, i0]
+                parent_gid[sel] = lv.parent[rows[sel]]
+        # the sums below are those of numpy.linalg.norm and of ``@`` on 3-vectors
+        pdir = pdir / np.maximum(np.sqrt((pdir * pdir).sum(axis=1)), 1e-12)[:, None]
+        direction = lv.base_dir[rows]
+        dn = direction / np.maximum(np.sqrt((direction * direction).sum(axis=1)),
+                                    1e-12)[:, None]
+        cos_ins = (dn * pdir).sum(axis=1)
+        radial = dn - cos_ins[:, None] * pdir
+        cols["gid"].append(rows + lv.id0)
+        cols["parent"].append(parent_gid)
+        cols["level"].append(np.full(rows.size, lv.level))
+        cols["pos"].append(pos)
+        cols["az"].append(np.arctan2(radial[:, 1], radial[:, 0]))
+        cols["ins"].append(np.arccos(np.clip(cos_ins, -1.0, 1.0)))
+        cols["diam"].append(2.0 * lv.radius[rows, f])
+        cols["length"].append(arc[li][rows, -1] - arc[li][rows, f])
+        cols["fork"].append(fork)
+        cols["height"].append(lv.points[rows, f, 2] - p[0, 2])
+        cols["dir"].append(dn)
+        cols["vol"].append(vol_levels[li][rows])
+    branches: list[TreeBranch] = []
+    dirs: list[np.ndarray] = []
+    own: dict[int, float] = {}
+    if cols["gid"]:
+        col = {k: np.concatenate(v) for k, v in cols.items()}
+        par, perp = branch_axes(col["diam"], col["ins"])
+        gids = col["gid"].tolist()
+        branches = [TreeBranch(*rec) for rec in zip(
+            gids, col["parent"].tolist(), col["level"].tolist(), col["pos"].tolist(),
+            col["az"].tolist(), col["ins"].tolist(), col["diam"].tolist(),
+            col["length"].tolist(), par.tolist(), perp.tolist(), col["fork"].tolist(),
+            col["height"].tolist(), strict=True)]
+        dirs = list(col["dir"])
+        own = dict(zip(gids, col["vol"].tolist(), strict=True))
     extra = dict(info or {})
-    extra["_branch_dirs"] = [rec[10] for rec in records]
-    extra["_branch_own_volume"] = {rec[0]: rec[11] for rec in records}
+    extra["_branch_dirs"] = dirs
+    extra["_branch_own_volume"] = own
     extra.setdefault("section_axes_from", "headopt.laws.delimbing.branch_section_axes")
     return Tree(height, dbh, trunk_volume, trunk_volume * density_kg_m3, grown.sweep_cm_per_m,
                 s, p.copy(), radius.copy(), branches, branch_volume, float(density_kg_m3),
