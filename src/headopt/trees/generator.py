@@ -162,32 +162,9 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
         return pts, xseg, first, clone_of, src, tangent0
     det = np.deg2rad(rules.segment_curve_angles(curve, curve_back, S))
     seg_len = length / S
-    for k in range(S):
-        n = x.shape[0]
-        angle = det[k] + np.deg2rad(_uniform(rng, curve_v, n)) / S
-        step = seg_len[src] / sub
-        if sub > 1 and attraction == 0.0:  # uniform turn about a fixed x axis: closed form
-            th = np.arange(1, sub + 1)[None, :] * (angle / sub)[:, None]
-            c = np.cos(th)[..., None]
-            sn = np.sin(th)[..., None]
-            zs = c * z[:, None, :] + sn * y[:, None, :]
-            j0 = k * sub
-            pts[:, j0 + 1:j0 + sub + 1] = pts[:, j0][:, None, :] + np.cumsum(
-                zs * step[:, None, None], axis=1)
-            y = c[:, -1] * y - sn[:, -1] * z
-            z = zs[:, -1]
-        for i in range(sub if (sub == 1 or attraction != 0.0) else 0):
-            x, y, z = _rotate_about_x(x, y, z, angle / sub)
-            if attraction != 0.0:
-                decl = np.arccos(np.clip(z[:, 2], -1, 1))
-                orient = np.arccos(np.clip(y[:, 2], -1, 1))
-                up = attraction * decl * np.cos(orient) / S / sub
-                x, y, z = _rotate_about_x(x, y, z, up)
-            j = k * sub + i
-            pts[:, j + 1] = pts[:, j] + z * step[:, None]
-        xseg[:, k] = x
-        if k == S - 1:
-            break
+
+    def split_counts(k: int, n: int, err: np.ndarray):
+        """Clones made by each stem at the end of segment ``k`` (no random draw)."""
         if level == 0 and k == 0 and base_splits > 0:
             nsplit = np.full(n, base_splits)
         else:
@@ -196,10 +173,13 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
             err = wanted - nsplit
         if level == 0 and k == fork_segment:
             nsplit[0] = max(nsplit[0], 1)
-        nsplit = np.minimum(nsplit, MAX_CLONES)
+        return np.minimum(nsplit, MAX_CLONES), err
+
+    def split(k: int, nsplit: np.ndarray):
+        """Split the stems at the end of segment ``k`` (draws in the documented order)."""
+        nonlocal x, y, z, pts, xseg, first, clone_of, src, err, base_dir
+        n = x.shape[0]
         rows = np.nonzero(nsplit > 0)[0]
-        if rows.size == 0:
-            continue
         members = nsplit[rows] + 1
         mrow = np.repeat(rows, members)  # one entry per member (original first)
         starts = np.cumsum(members) - members
@@ -225,6 +205,64 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
         src = np.concatenate([src, src[idx]])
         err = np.concatenate([err, err[idx]])
         base_dir = np.vstack([base_dir, z[n:]])
+
+    if attraction != 0.0:  # the frame turns up step by step: one node at a time
+        for k in range(S):
+            n = x.shape[0]
+            angle = det[k] + np.deg2rad(_uniform(rng, curve_v, n)) / S
+            step = seg_len[src] / sub
+            for i in range(sub):
+                x, y, z = _rotate_about_x(x, y, z, angle / sub)
+                decl = np.arccos(np.clip(z[:, 2], -1, 1))
+                orient = np.arccos(np.clip(y[:, 2], -1, 1))
+                up = attraction * decl * np.cos(orient) / S / sub
+                x, y, z = _rotate_about_x(x, y, z, up)
+                j = k * sub + i
+                pts[:, j + 1] = pts[:, j] + z * step[:, None]
+            xseg[:, k] = x
+            if k == S - 1:
+                break
+            nsplit, err = split_counts(k, n, err)
+            if np.any(nsplit > 0):
+                split(k, nsplit)
+        return pts, xseg, first, clone_of, src, base_dir
+    # Without attraction every segment turns about a fixed x axis, a uniform turn spread
+    # over its ``sub`` nodes. The segments between two splits grow together: their
+    # angle draws are taken at once (the same numbers, in the same order, as one draw
+    # per segment), the frame is carried from segment to segment, and the nodes follow
+    # by the same sums, in the same order, as node by node.
+    k = 0
+    while k < S:
+        n = x.shape[0]
+        e, nsplit = k, None
+        while e < S - 1:  # the split schedule depends on no random draw
+            nsplit, err = split_counts(e, n, err)
+            if np.any(nsplit > 0):
+                break
+            nsplit = None
+            e += 1
+        run = e - k + 1
+        angle = det[k:e + 1, None] + np.deg2rad(_uniform(rng, curve_v, (run, n))) / S
+        th = np.arange(1, sub + 1)[None, None, :] * (angle / sub)[:, :, None]
+        c = np.cos(th)
+        sn = np.sin(th)
+        ys = np.empty((run, n, 3))
+        zs0 = np.empty((run, n, 3))
+        for i in range(run):
+            ys[i], zs0[i] = y, z
+            ce, se = c[i, :, -1, None], sn[i, :, -1, None]
+            y, z = ce * y - se * z, ce * z + se * y
+        zs = c[..., None] * zs0[:, :, None, :] + sn[..., None] * ys[:, :, None, :]
+        step = seg_len[src] / sub
+        walk = np.cumsum(zs * step[None, :, None, None], axis=2)
+        starts = np.cumsum(np.concatenate([pts[None, :, k * sub], walk[:-1, :, -1]]), axis=0)
+        nodes = starts[:, :, None, :] + walk
+        pts[:, k * sub + 1:(e + 1) * sub + 1] = nodes.transpose(1, 0, 2, 3).reshape(
+            n, run * sub, 3)
+        xseg[:, k:e + 1] = x[:, None, :]
+        if nsplit is not None:
+            split(e, nsplit)
+        k = e + 1
     return pts, xseg, first, clone_of, src, base_dir
 
 
