@@ -17,6 +17,7 @@ above ``0.05 * Scale``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,8 +39,15 @@ TOP_DIAMETER_M = 0.07  # sweep is measured on the trunk down to this diameter [m
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    n = np.sqrt((v * v).sum(axis=-1, keepdims=True))  # numpy.linalg.norm's own sum
     return v / np.where(n > 0, n, 1.0)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise ``a x b`` of (m, 3) arrays, the products and differences of numpy.cross."""
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=1)
 
 
 def _rotate_about_x(x, y, z, angle):
@@ -139,14 +147,13 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
     K = S * sub + 1
     x = _unit(x0.astype(float))
     z = _unit(z0.astype(float))
-    y = np.cross(z, x)
+    y = _cross(z, x)
     pts = np.zeros((m, K, 3))
     pts[:, 0] = p0
     xseg = np.zeros((m, S, 3))
     first = np.zeros(m, dtype=int)
     clone_of = np.full(m, -1, dtype=int)
     src = np.arange(m)  # which input stem each row belongs to
-    err = np.zeros(m)
     base_dir = z.copy()  # direction at the stem's own base (insertion direction)
     if curve_v < 0:  # helix: no curve rule, no splits
         radius_h = rules.helix_radius(length, S, curve_v)
@@ -163,21 +170,37 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
     det = np.deg2rad(rules.segment_curve_angles(curve, curve_back, S))
     seg_len = length / S
 
-    def split_counts(k: int, n: int, err: np.ndarray):
-        """Clones made by each stem at the end of segment ``k`` (no random draw)."""
+    # Clones made by each stem at the end of each segment. The carried rounding error is
+    # the same for every stem of the level (all start at 0, clones copy it), so the
+    # schedule is one whole number per segment (plus the forced fork of the trunk) and
+    # depends on no random draw.
+    clones: list[int] = []
+    carried = 0.0
+    for k in range(S - 1):
         if level == 0 and k == 0 and base_splits > 0:
-            nsplit = np.full(n, base_splits)
+            clones.append(base_splits)
         else:
-            wanted = seg_splits + err
-            nsplit = np.floor(wanted + 0.5).astype(int)
-            err = wanted - nsplit
-        if level == 0 and k == fork_segment:
+            wanted = seg_splits + carried
+            whole = math.floor(wanted + 0.5)
+            carried = wanted - whole
+            clones.append(whole)
+
+    def split_counts(k: int, n: int) -> np.ndarray | None:
+        """Clones of each of the ``n`` stems at the end of segment ``k``; None if none."""
+        if k >= S - 1:
+            return None
+        forced = level == 0 and k == fork_segment
+        if clones[k] <= 0 and not forced:
+            return None
+        nsplit = np.full(n, clones[k])
+        if forced:
             nsplit[0] = max(nsplit[0], 1)
-        return np.minimum(nsplit, MAX_CLONES), err
+        nsplit = np.minimum(nsplit, MAX_CLONES)
+        return nsplit if np.any(nsplit > 0) else None
 
     def split(k: int, nsplit: np.ndarray):
         """Split the stems at the end of segment ``k`` (draws in the documented order)."""
-        nonlocal x, y, z, pts, xseg, first, clone_of, src, err, base_dir
+        nonlocal x, y, z, pts, xseg, first, clone_of, src, base_dir
         n = x.shape[0]
         rows = np.nonzero(nsplit > 0)[0]
         members = nsplit[rows] + 1
@@ -203,7 +226,6 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
         first = np.concatenate([first, np.full(idx.size, (k + 1) * sub)])
         clone_of = np.concatenate([clone_of, idx])
         src = np.concatenate([src, src[idx]])
-        err = np.concatenate([err, err[idx]])
         base_dir = np.vstack([base_dir, z[n:]])
 
     if attraction != 0.0:  # the frame turns up step by step: one node at a time
@@ -222,8 +244,8 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
             xseg[:, k] = x
             if k == S - 1:
                 break
-            nsplit, err = split_counts(k, n, err)
-            if np.any(nsplit > 0):
+            nsplit = split_counts(k, n)
+            if nsplit is not None:
                 split(k, nsplit)
         return pts, xseg, first, clone_of, src, base_dir
     # Without attraction every segment turns about a fixed x axis, a uniform turn spread
@@ -234,13 +256,11 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
     k = 0
     while k < S:
         n = x.shape[0]
-        e, nsplit = k, None
-        while e < S - 1:  # the split schedule depends on no random draw
-            nsplit, err = split_counts(e, n, err)
-            if np.any(nsplit > 0):
-                break
-            nsplit = None
+        e = k
+        nsplit = split_counts(e, n)
+        while nsplit is None and e < S - 1:
             e += 1
+            nsplit = split_counts(e, n)
         run = e - k + 1
         angle = det[k:e + 1, None] + np.deg2rad(_uniform(rng, curve_v, (run, n))) / S
         th = np.arange(1, sub + 1)[None, None, :] * (angle / sub)[:, :, None]
@@ -378,7 +398,7 @@ def _children(params: WeberPennParameters, parent: StemLevel, grandparent: StemL
     rad_at = parent.radius[row, i0] * (1 - frac[:, 0]) + parent.radius[row, i0 + 1] * frac[:, 0]
     xax = parent.xaxis[row, np.minimum(seg, S - 1)]
     xax = _unit(xax - (xax * tangent).sum(axis=1, keepdims=True) * tangent)
-    yax = np.cross(tangent, xax)
+    yax = _cross(tangent, xax)
     # rotation about the parent, running along each parent
     rot = params.level(child_level, "Rotate")
     rot_v = params.level(child_level, "RotateV")
@@ -403,7 +423,7 @@ def _children(params: WeberPennParameters, parent: StemLevel, grandparent: StemL
     down = np.deg2rad(down)
     normal = np.cos(azim)[:, None] * xax + np.sin(azim)[:, None] * yax
     zc = np.cos(down)[:, None] * tangent + np.sin(down)[:, None] * normal
-    xc = _unit(np.cross(tangent, normal))
+    xc = _unit(_cross(tangent, normal))
     # length and radius
     lmax = params.level(child_level, "Length") + _uniform(
         rng, params.level(child_level, "LengthV"), n_total)
