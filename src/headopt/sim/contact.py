@@ -20,13 +20,38 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from headopt.laws import delimbing, feeding
 
-__all__ = ["CuttingTable", "AdhesionTable", "cutting_coefficients_from"]
+__all__ = ["CuttingTable", "AdhesionTable", "cutting_coefficients_from", "table_force"]
 
 _N_THETA = 513
 _THETA_GRID = np.linspace(0.0, np.pi, _N_THETA)
+
+
+@njit(cache=True)
+def table_force(values, axis_parallel, penetration):
+    """F(p) [N] interpolated in a cutting table at a penetration [m] in [0, Φ//].
+
+    ``values`` holds the law on the grid uniform in the ellipse angle
+    (:class:`CuttingTable`); linear in that angle. Compiled for the reduced model's step
+    loop; ``table_force.py_func`` is the same function for the interpreter.
+    """
+    n = len(values)
+    c = 1.0 - 2.0 * penetration / axis_parallel
+    if c >= 1.0:
+        return values[0]
+    if c <= -1.0:
+        return values[n - 1]
+    u = math.acos(c) * ((n - 1) / math.pi)
+    i = int(u)
+    if i >= n - 1:
+        return values[n - 1]
+    return values[i] + (u - i) * (values[i + 1] - values[i])
+
+
+_table_force_interpreted = table_force.py_func
 
 
 def cutting_coefficients_from(params: Mapping[str, float]) -> delimbing.CuttingCoefficients:
@@ -141,18 +166,7 @@ class CuttingTable:
 
     def force(self, penetration: float) -> float:
         """Interpolated F(p) [N] for a penetration [m] in [0, Φ//]."""
-        a = self.axis_parallel
-        c = 1.0 - 2.0 * penetration / a
-        if c >= 1.0:
-            return self.values[0]
-        if c <= -1.0:
-            return self.values[-1]
-        u = math.acos(c) * ((_N_THETA - 1) / math.pi)
-        i = int(u)
-        if i >= _N_THETA - 1:
-            return self.values[-1]
-        v = self.values
-        return v[i] + (u - i) * (v[i + 1] - v[i])
+        return _table_force_interpreted(self.values, self.axis_parallel, penetration)
 
     def force_array(self, penetration: np.ndarray) -> np.ndarray:
         """Vectorised interpolated F(p) [N]."""

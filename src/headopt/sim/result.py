@@ -88,9 +88,9 @@ class Settings:
         A slip episode ends after this long without slip [s].
     feed_length : float or None
         Distance to feed [m]; None: until the upper knives pass the last branch.
-    vectorised_reduced : bool
-        Reduced model: evaluate stretches where the trunk tracks a constant command
-        below every limit at once with numpy (same equations; False: step by step).
+    compiled_reduced : bool
+        Reduced model: run the step loop compiled with numba (False: the same source in
+        the Python interpreter, slow; an independent execution route for checks).
     bite_contact_gap : float
         Biting is tested when a knife edge is within this gap of the stem [m].
     bite_lookahead : float
@@ -118,7 +118,7 @@ class Settings:
     lock_factor: float = 3.0
     slip_release_time: float = 0.02
     feed_length: float | None = None
-    vectorised_reduced: bool = True
+    compiled_reduced: bool = True
     bite_contact_gap: float = 0.003
     bite_lookahead: float = 0.02
     max_penetration: float = 0.03
@@ -210,6 +210,36 @@ def compute_kpis(ts: pd.DataFrame, events: pd.DataFrame, *, motor_work: float,
     stalls = int((events["kind"] == "stall").sum()) if len(events) else 0
     power = ts["total_power_kW"].to_numpy() if len(ts) else np.zeros(1)
     slip = ts["slipping"].to_numpy(dtype=bool) if len(ts) else np.zeros(1, dtype=bool)
+    return kpis_from_arrays(power, slip, stalls, motor_work=motor_work, duration=duration,
+                            distance=distance, peak_torque=peak_torque,
+                            n_branches=n_branches, n_cut=n_cut)
+
+
+def kpis_from_arrays(total_power_kW: np.ndarray, slipping: np.ndarray, stalls: int, *,
+                     motor_work: float, duration: float, distance: float,
+                     peak_torque: float, n_branches: int, n_cut: int) -> dict[str, float]:
+    """KPIs of a run from its sampled total power and slip flags and its books.
+
+    The one definition behind :func:`compute_kpis` (which reads the arrays from the
+    tables); a model that holds the arrays already calls it directly.
+
+    Parameters
+    ----------
+    total_power_kW : ndarray
+        Sampled total roller power [kW] (at least one sample).
+    slipping : ndarray of bool
+        Sampled slip flags.
+    stalls : int
+        Stall events.
+    motor_work, duration, distance, peak_torque, n_branches, n_cut
+        As for :func:`compute_kpis` [J, s, m, N·m, -, -].
+
+    Returns
+    -------
+    dict
+        KPI name → value (:data:`KPI_NAMES`).
+    """
+    power = total_power_kW if len(total_power_kW) else np.zeros(1)
     dist = max(distance, 1e-9)
     dur = max(duration, 1e-9)
     return {
@@ -220,7 +250,7 @@ def compute_kpis(ts: pd.DataFrame, events: pd.DataFrame, *, motor_work: float,
         "peak_roller_torque_Nm": float(peak_torque),
         "energy_per_metre_kJ_m": float(motor_work / dist / 1e3),
         "stalls": float(stalls),
-        "slip_fraction": float(np.mean(slip)) if slip.size else 0.0,
+        "slip_fraction": float(np.mean(slipping)) if len(slipping) else 0.0,
         "branches_uncut": float(n_branches - n_cut),
     }
 

@@ -6,6 +6,7 @@ import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -48,21 +49,61 @@ def arm_angle_for_tip_y(arm: Arm, y_target: float) -> float | None:
 
 
 def arm_angles_for_tip_y(arm: Arm, y_target: np.ndarray) -> np.ndarray:
-    """Vectorised :func:`arm_angle_for_tip_y` (NaN where out of reach) [rad]."""
+    """Vectorised :func:`arm_angle_for_tip_y` (NaN where out of reach) [rad].
+
+    The arm's coordinates may be arrays too (e.g. one column per arm of a head, as
+    :func:`stack_arms` makes), broadcast against ``y_target``.
+    """
     dx, dy = arm.tip[0] - arm.pivot[0], arm.tip[1] - arm.pivot[1]
-    rho = math.hypot(dx, dy)
+    rho = np.hypot(dx, dy)
     q = (np.asarray(y_target, dtype=float) - arm.pivot[1]) / rho
     ok = np.abs(q) <= 1.0
     a = np.arcsin(np.clip(q, -1.0, 1.0))
-    phi0 = math.atan2(dy, dx)
+    phi0 = np.arctan2(dy, dx)
     t1 = (a - phi0 + np.pi) % (2 * np.pi) - np.pi
     t2 = (np.pi - a - phi0 + np.pi) % (2 * np.pi) - np.pi
     t = np.where(np.abs(t1) <= np.abs(t2), t1, t2)
     return np.where(ok, t, np.nan)
 
 
+def stack_arms(arms) -> SimpleNamespace:
+    """The linkage coordinates of many arms as columns (shape ``(n_arms, 1)``).
+
+    The result has the attributes :func:`arm_angles_for_tip_y` and
+    :func:`static_clamps` read (``pivot``, ``tip``, ``side``, ``cylinder.frame_anchor``,
+    ``cylinder.arm_anchor``, ``cylinder.force``), so one call of each evaluates every
+    arm of a head over a grid of stations at once.
+
+    Parameters
+    ----------
+    arms : sequence of Arm
+
+    Returns
+    -------
+    types.SimpleNamespace
+    """
+    def col(values):
+        return np.asarray(values, dtype=float).reshape(-1, 1)
+
+    cyls = [a.cylinder for a in arms]
+    return SimpleNamespace(
+        pivot=(col([a.pivot[0] for a in arms]), col([a.pivot[1] for a in arms])),
+        tip=(col([a.tip[0] for a in arms]), col([a.tip[1] for a in arms])),
+        side=col([a.side for a in arms]),
+        cylinder=SimpleNamespace(
+            frame_anchor=(col([c.frame_anchor[0] for c in cyls]),
+                          col([c.frame_anchor[1] for c in cyls])),
+            arm_anchor=(col([c.arm_anchor[0] for c in cyls]),
+                        col([c.arm_anchor[1] for c in cyls])),
+            force=col([c.force for c in cyls])))
+
+
 def static_clamps(arm: Arm, angles: np.ndarray, roller_radius: float = 0.0) -> np.ndarray:
-    """Vectorised :func:`static_clamp` over arm rotations [N]."""
+    """Vectorised :func:`static_clamp` over arm rotations [N].
+
+    The arm's coordinates may be arrays broadcast against ``angles``, as for
+    :func:`arm_angles_for_tip_y`.
+    """
     ang = np.asarray(angles, dtype=float)
     c, s = np.cos(ang), np.sin(ang)
     cyl = arm.cylinder

@@ -92,17 +92,6 @@ def test_bad_inputs_raise_clear_errors(head, two_branch_trunk):
         simulate(head, two_branch_trunk, feed_speed=-1.0)
 
 
-def test_reduced_vectorised_stretches_match_step_by_step(head, two_branch_trunk):
-    """The numpy stretches solve the same equations as the step loop (ideal drive: the
-    trunk tracks the command, so both routes give the same numbers to round-off)."""
-    kw = dict(feed_speed=4.0, fidelity="reduced", drive="ideal")
-    fast = simulate(head, two_branch_trunk, **kw)
-    slow = simulate(head, two_branch_trunk, settings=Settings(vectorised_reduced=False), **kw)
-    for k in fast.kpis:
-        assert fast.kpis[k] == pytest.approx(slow.kpis[k], rel=1e-9, abs=1e-9)
-    pd.testing.assert_frame_equal(fast.timeseries, slow.timeseries, rtol=1e-9, atol=1e-6)
-
-
 def test_feeding_starts_where_the_head_fits_the_butt(head):
     from headopt.sim import BranchSpec, TrunkProfile
 
@@ -118,30 +107,3 @@ def test_feeding_starts_where_the_head_fits_the_butt(head):
     too_thick = TrunkProfile.straight_cylinder(6.0, 0.9)
     with pytest.raises(ValueError, match="exceeds what head"):
         simulate(head, too_thick, feed_speed=4.0)
-
-
-def test_reduced_stretches_match_step_by_step_with_the_torque_limit(head):
-    """Torque-limited drive on branches that saturate it: stretches start and stop at any
-    step around the stepped cuts. Equations are the same, but the step where a roller
-    starts to slip can be tipped by round-off (the books of a stretch are sums, the loop's
-    are running totals), so KPIs agree to 1e-3 and the events list the same cuts; the
-    books close on both routes."""
-    from headopt.sim import BranchSpec, TrunkProfile
-
-    trunk = TrunkProfile.straight_cylinder(
-        7.0, 0.3, branches=[BranchSpec(1.7, 1.0, 0.035, 1.2), BranchSpec(2.43, -1.0, 0.04, 1.0),
-                            BranchSpec(3.1, 1.0, 0.02, np.pi / 2)])
-    kw = dict(feed_speed=4.0, fidelity="reduced", drive="torque_limited")
-    fast = simulate(head, trunk, **kw)
-    slow = simulate(head, trunk, settings=Settings(vectorised_reduced=False), **kw)
-    assert fast.ok and slow.ok and fast.kpis["branches_uncut"] == 0
-    assert fast.kpis["peak_roller_torque_Nm"] == pytest.approx(2500.0)  # saturated
-    for k in fast.kpis:
-        assert fast.kpis[k] == pytest.approx(slow.kpis[k], rel=1e-3, abs=1e-3)
-    cuts = [ev[ev["kind"] == "branch"][["branch", "subject"]].to_numpy().tolist()
-            for ev in (fast.events, slow.events)]
-    assert cuts[0] == cuts[1] and len(cuts[0]) == 3
-    for res in (fast, slow):
-        e = res.energy
-        assert e["residual_J"] == pytest.approx(0.0, abs=1e-9 * e["motor_J"])
-    assert len(fast.timeseries) == len(slow.timeseries)

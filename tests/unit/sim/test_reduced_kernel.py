@@ -1,0 +1,125 @@
+"""The reduced model's compiled step loop and its set-up, against independent routes."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from headopt.sim import BranchSpec, Settings, StallPolicy, TrunkProfile, simulate
+from headopt.sim.api import _parameter_set
+from headopt.sim.contact import CuttingTable, table_force
+from headopt.sim.reduced import _pose_tables
+from headopt.sim.setup import arm_angle_for_tip_y, build_scene, static_clamp
+
+
+def _same(fast, slow):
+    """Every output of two runs equal to 1e-12 (compiled and interpreted floats are the
+    same IEEE operations in the same order; the margin covers a libm that differs in the
+    last ulp of acos)."""
+    assert fast.ok and slow.ok
+    for k in fast.kpis:
+        assert fast.kpis[k] == pytest.approx(slow.kpis[k], rel=1e-12, abs=1e-12), k
+    pd.testing.assert_frame_equal(fast.timeseries, slow.timeseries, rtol=1e-12, atol=1e-9)
+    pd.testing.assert_frame_equal(fast.events, slow.events, rtol=1e-12, atol=1e-9)
+    for k in fast.energy:
+        assert fast.energy[k] == pytest.approx(slow.energy[k], rel=1e-12, abs=1e-9), k
+
+
+def test_compiled_loop_matches_the_interpreted_source(head, two_branch_trunk):
+    """Ideal drive, two branches: numba's machine code and the interpreter running the
+    same source (``step_loop.py_func``) agree on every output."""
+    kw = dict(feed_speed=4.0, fidelity="reduced", drive="ideal")
+    fast = simulate(head, two_branch_trunk, **kw)
+    slow = simulate(head, two_branch_trunk, settings=Settings(compiled_reduced=False), **kw)
+    _same(fast, slow)
+    assert fast.kpis["branches_uncut"] == 0
+
+
+def test_compiled_loop_matches_with_torque_limit_slip_and_stalls(head):
+    """Torque-limited drive on branches that saturate it, roller slip, and a branch far
+    beyond the limit with an operator policy (stall, back off, attack again): every kind
+    of event goes through the compiled loop's log, and both routes agree; the books close
+    on both."""
+    trunk = TrunkProfile.straight_cylinder(
+        7.0, 0.3, branches=[BranchSpec(1.7, 1.0, 0.035, 1.2), BranchSpec(2.43, -1.0, 0.04, 1.0),
+                            BranchSpec(3.1, 1.0, 0.02, np.pi / 2),
+                            BranchSpec(4.0, 1.0, 0.16, np.pi / 2)])
+    kw = dict(feed_speed=4.0, fidelity="reduced", drive="torque_limited",
+              stall_policy=StallPolicy(back_distance=0.2, max_attempts=2))
+    fast = simulate(head, trunk, **kw)
+    slow = simulate(head, trunk, settings=Settings(compiled_reduced=False), **kw)
+    _same(fast, slow)
+    ev = fast.events
+    assert fast.kpis["peak_roller_torque_Nm"] == pytest.approx(2500.0)  # saturated
+    assert fast.kpis["stalls"] == 3 and fast.kpis["branches_uncut"] == 1
+    assert (ev["kind"] == "backoff").sum() == 2
+    assert list(ev.loc[ev["kind"] == "backoff", "detail"]) == ["attempt 1 of 2",
+                                                               "attempt 2 of 2"]
+    stall = ev[ev["kind"] == "stall"].iloc[0]
+    assert stall["branch"] == 3 and "branch 3 at p = " in stall["detail"]
+    assert ev.iloc[-1]["kind"] == "end" and ev.iloc[-1]["detail"] == "stalled"
+    assert set(ev.loc[ev["kind"] == "branch", "branch"]) == {0, 1, 2}
+    # events are logged in time order (end times of the timed kinds never go back)
+    timed = ev[ev["kind"].isin(["branch", "stall", "backoff"])]
+    assert np.all(np.diff(timed["start_s"].to_numpy()) >= -1e-12)
+    for res in (fast, slow):
+        e = res.energy
+        assert e["residual_J"] == pytest.approx(0.0, abs=1e-9 * e["motor_J"])
+
+
+def test_stalled_run_without_policy_ends_at_the_first_stall(head):
+    trunk = TrunkProfile.straight_cylinder(5.0, 0.3, branches=[BranchSpec(2.0, 1.0, 0.16,
+                                                                          np.pi / 2)])
+    res = simulate(head, trunk, feed_speed=4.0, fidelity="reduced")
+    assert res.ok and res.meta["stalled"] and res.kpis["stalls"] == 1
+    assert res.events.iloc[-1]["detail"] == "stalled"
+    uncut = res.events[res.events["kind"] == "branch_uncut"]
+    assert len(uncut) == 1 and uncut.iloc[0]["subject"] != ""
+
+
+def test_pose_tables_match_the_scalar_linkage_route(head):
+    """All arms evaluated at once (stacked columns) equal the scalar route arm by arm:
+    the tip's angle for the local stem radius, then the quasi-static clamp."""
+    rng = np.random.default_rng(3)
+    s = np.linspace(0.0, 8.0, 161)
+    radius = 0.2 - 0.012 * s + 0.01 * np.sin(s)
+    trunk = TrunkProfile.from_arrays(s, 0.0 * s, radius, [BranchSpec(4.0, 1.0, 0.03, 1.2)],
+                                     density=1080.0)
+    scene = build_scene(head, trunk, feed_speed=4.0, drive="torque_limited",
+                        params=_parameter_set("paper_reference"), end_margin=0.1)
+    s_grid = scene.start_s + np.sort(rng.uniform(0.0, 4.0, 25))
+    tables = _pose_tables(scene, s_grid)
+    x_first = head.knives[0].tip[0]
+    R = scene.roller_radius
+    for arm in head.arms:
+        clamp, angle, diameter = tables[arm.name]
+        rr = R if arm.kind == "roller" else 0.0
+        lim = max(arm.open_limit, arm.close_limit)
+        for k, sk in enumerate(s_grid):
+            r = float(np.interp(sk - (arm.tip[0] - x_first), trunk.s, trunk.radius))
+            assert diameter[k] == pytest.approx(2 * r, rel=1e-15)
+            a = arm_angle_for_tip_y(arm, arm.side * (r + rr))
+            if a is None or not math.isfinite(a) or abs(a) > lim:
+                assert clamp[k] == 0.0
+                continue
+            assert angle[k] == pytest.approx(a, abs=1e-12)
+            assert clamp[k] == pytest.approx(max(static_clamp(arm, a, rr), 0.0), rel=1e-9)
+
+
+def test_compiled_table_force_is_the_interpreted_one(head):
+    """The compiled interpolation used by the step loop and the interpreted one behind
+    CuttingTable.force are one function; both follow the table's ends and the law."""
+    from headopt.laws import delimbing
+
+    knife = head.knife_geometry(head.knives[0].component)
+    coeff = delimbing.CuttingCoefficients.from_params(_parameter_set("paper_reference"))
+    tab = CuttingTable.build(0.04, 1.1, knife, coeff)
+    vals = tab.values_array
+    for p in np.linspace(-0.01, tab.axis_parallel + 0.01, 97):
+        compiled = table_force(vals, tab.axis_parallel, float(p))
+        assert compiled == tab.force(float(p))  # same arithmetic, bit for bit
+        if 0.0 <= p <= tab.axis_parallel:
+            law = float(delimbing.cutting_force(p, tab.axis_parallel, tab.axis_perpendicular,
+                                                knife, coeff))
+            assert compiled == pytest.approx(law, rel=2e-3, abs=1e-6 * tab.peak)
