@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import pymunk
+from pymunk import batch
 from pymunk._chipmunk import ffi, lib
 
 from headopt.sim.result import (
@@ -51,7 +52,7 @@ _WINDOW = 0.35  # trunk outline kept in the space this far beyond the outer stat
 
 class _Branch:
     __slots__ = ("index", "spec", "start", "a_par", "knife", "table", "pmax", "severed",
-                 "t_start", "t_end", "peak", "energy")
+                 "t_start", "t_end", "peak", "energy", "row")
 
     def __init__(self, index, spec, a_par):
         self.index = index
@@ -66,6 +67,7 @@ class _Branch:
         self.t_end = math.nan
         self.peak = 0.0
         self.energy = 0.0
+        self.row = None
 
 
 class _ArmState:
@@ -75,14 +77,17 @@ class _ArmState:
                  "lock_time", "locked", "lock_start", "biting", "bite_start", "slipping",
                  "slip_start", "slip_peak", "cadh", "torque", "power", "slip_v", "angle0",
                  "lock_peak", "pen", "traction", "slip_quiet", "cyl", "omega_prev",
-                 "omega_before", "tq_sign", "armed")
+                 "omega_before", "tq_sign", "armed", "bidx", "order")
 
 
 class _SegmentWindow:
     """Keeps in the space only the outline segments near the head (cheap steps).
 
     The segment pairs are created when the window first reaches them (``make(i)``), so
-    the set-up does not pay for the whole outline of a long trunk.
+    the set-up does not pay for the whole outline of a long trunk. Segments are Chipmunk
+    shapes made and added through its C API (a pymunk ``Segment`` costs tens of
+    microseconds of Python bookkeeping); each one is freed, out of its space first, when
+    the window is collected, and holds the space and the trunk body alive until then.
     """
 
     def __init__(self, space, make, n, s0, h):
@@ -102,14 +107,31 @@ class _SegmentWindow:
         hi = min(max(int((s_max - self.s0) / self.h) + 1, lo), n)
         if lo == self.lo and hi == self.hi:
             return False
+        space_c = self.space._space
         for i in range(self.lo, self.hi):
             if not lo <= i < hi:
-                self.space.remove(*self.pairs[i])
+                for seg in self.pairs[i]:
+                    lib.cpSpaceRemoveShape(space_c, seg)
         for i in range(lo, hi):
             if not self.lo <= i < self.hi:
-                self.space.add(*self._pair(i))
+                for seg in self._pair(i):
+                    lib.cpSpaceAddShape(space_c, seg)
         self.lo, self.hi = lo, hi
         return True
+
+
+def _segment_finaliser(space: pymunk.Space, body: pymunk.Body):
+    """Free function of a C segment: out of its space, then freed (keeps both alive)."""
+    keep = (space, body)
+
+    def free(shape) -> None:
+        if keep is not None:
+            owner = lib.cpShapeGetSpace(shape)
+            if owner != ffi.NULL:
+                lib.cpSpaceRemoveShape(owner, shape)
+        lib.cpShapeFree(shape)
+
+    return free
 
 
 def _outline(trunk, step):
@@ -158,21 +180,25 @@ def build_space(scene: Scene, settings: Settings) -> dict[str, Any]:
     wx, wy = c * lx - s_ * ly, s_ * lx + c * ly
     body.position = (0.0 - wx, 0.0 - wy)
     space.add(body)
-    filt = pymunk.ShapeFilter(categories=_CAT_TRUNK, mask=_CAT_ROLLER | _CAT_KNIFE)
     sides = []
     for sign in (1.0, -1.0):
         sides.append([(-float(s_g[i]), float(off_g[i] + sign * r_g[i])) for i in range(len(s_g))])
 
+    filt_c = ffi.new("cpShapeFilter *", {"group": 0, "categories": _CAT_TRUNK,
+                                         "mask": _CAT_ROLLER | _CAT_KNIFE})[0]
+    body_c = body._body
+    free_seg = _segment_finaliser(space, body)
+
     def make_pair(i: int) -> list:
         pair = []
         for pts in sides:
-            seg = pymunk.Segment(body, pts[i], pts[i + 1], 0.0)
-            seg.friction = 1.0
-            seg.filter = filt
+            seg = lib.cpSegmentShapeNew(body_c, pts[i], pts[i + 1], 0.0)
+            lib.cpShapeSetFriction(seg, 1.0)
+            lib.cpShapeSetFilter(seg, filt_c)
             prev = pts[i - 1] if i > 0 else pts[i]
             nxt = pts[i + 2] if i + 2 < len(pts) else pts[i + 1]
-            seg.set_neighbors(prev, nxt)
-            pair.append(seg)
+            lib.cpSegmentShapeSetNeighbors(seg, prev, nxt)
+            pair.append(ffi.gc(seg, free_seg))
         return pair
 
     window = _SegmentWindow(space, make_pair, len(s_g) - 1, float(s_g[0]),
@@ -268,6 +294,7 @@ def build_space(scene: Scene, settings: Settings) -> dict[str, Any]:
             space.add(edge)
             st.shape = edge
         st.next = 0
+        st.order = len(arms)
         st.s_prev = math.nan
         st.force = st.clamp = st.torque = st.power = st.slip_v = 0.0
         st.cadh = 1.0
@@ -281,72 +308,247 @@ def build_space(scene: Scene, settings: Settings) -> dict[str, Any]:
             "window": window}
 
 
-_ACC = [0.0] * 8  # accumulator of the arbiter callback (one contact read at a time)
+_BODY_FIELDS = (batch.BodyFields.ANGLE | batch.BodyFields.POSITION | batch.BodyFields.VELOCITY
+                | batch.BodyFields.ANGULAR_VELOCITY).value  # float record: a, x, y, vx, vy, w
+_ARB_FIELDS = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
+               | batch.ArbiterFields.TOTAL_IMPULSE | batch.ArbiterFields.NORMAL
+               | batch.ArbiterFields.CONTACT_COUNT | batch.ArbiterFields.POINT_A_1
+               | batch.ArbiterFields.POINT_B_1 | batch.ArbiterFields.DISTANCE_1).value
+_BF, _AI, _AF = 6, 3, 9  # strides: body floats; arbiter ints (a, b, count), floats
+_CHUNK = 2048  # steps of records reduced to work figures at once
 
 
-@ffi.callback("void(cpBody *, cpArbiter *, void *)")
-def _arbiter_cb(body, arb, data):  # pragma: no cover - called from C
-    ps = lib.cpArbiterGetContactPointSet(arb)
-    count = ps.count
-    if not count:
-        return
-    j = lib.cpArbiterTotalImpulse(arb)  # applied to this body (its shape comes first)
-    n = ps.normal
-    jn = j.x * n.x + j.y * n.y
-    jt = math.hypot(j.x - jn * n.x, j.y - jn * n.y)
-    acc = _ACC
-    if not acc[6]:  # first contact of this body: its kinematics (bodies without a
-        _KIN[0:5] = _kinematics(body)  # contact skip them)
-    vax, vay, wa, cax, cay, vbx, vby, wb, cbx, cby = _KIN
-    diss = mxs = mys = 0.0
-    for k in range(count):
-        pt = ps.points[k]
-        mx = 0.5 * (pt.pointA.x + pt.pointB.x)
-        my = 0.5 * (pt.pointA.y + pt.pointB.y)
-        # rigid-body velocities at the point: v + w x r
-        rvx = (vax - wa * (my - cay)) - (vbx - wb * (my - cby))
-        rvy = (vay + wa * (mx - cax)) - (vby + wb * (mx - cbx))
-        diss -= (j.x * rvx + j.y * rvy) / count
-        mxs += mx / count
-        mys += my / count
-        acc[5] = min(acc[5], pt.distance)
-    acc[0] += abs(jn)
-    acc[1] += jt
-    acc[2] += diss
-    acc[3] += mxs
-    acc[4] += mys
-    acc[6] += 1.0
-    acc[7] += (mxs - cax) * j.y - (mys - cay) * j.x
+class _StepRecorder:
+    """Per-step state of every body and every contact, recorded in C, reduced in numpy.
 
+    After each step two Chipmunk iterations (pymunk's batch functions, no Python per
+    body or contact) append every body's angle, position, velocity and angular velocity
+    and every contact's bodies, total impulse, normal, points and distance to C arrays;
+    the rotation stops' impulses are read per step. Every ``_CHUNK`` steps and at the
+    end the records are reduced with numpy to the exact discrete work of each impulse:
+    over a step a body's change of kinetic energy equals the impulses applied to it
+    times its mid-step velocity (the mean of its velocities before and after the step)
+    at their points, so summing ``J · v_mid`` per impulse splits the kinetic energy
+    change among its causes with no sampling error:
 
-_KIN = [0.0] * 10
-
-
-def _kinematics(bc) -> tuple[float, float, float, float, float]:
-    v = lib.cpBodyGetVelocity(bc)
-    c = lib.cpBodyLocalToWorld(bc, lib.cpBodyGetCenterOfGravity(bc))
-    return v.x, v.y, lib.cpBodyGetAngularVelocity(bc), c.x, c.y
-
-
-def _contact(body, other, other_kin=None) -> tuple[float, ...]:
-    """Contact measures of a body against ``other`` (impulses of the last step).
-
-    Returns ``(normal_impulse, tangential_impulse, dissipated_energy, x, y,
-    min_distance, angular_impulse)``: the dissipated energy is the impulse times the
-    relative velocity at the contact points, the angular impulse is about the body's
-    centre of gravity, x and y the mean contact point (NaN without contact). The
-    arbiters are read through Chipmunk's C API (an ffi callback and the contact point
-    set struct): pymunk's wrappers build several Python objects per arbiter.
+    * contacts (rollers and knife edges on the trunk): work of the arbiter's impulse on
+      each of its two bodies at its own contact point (the loss is minus the sum);
+    * motors: the roller's signed motor impulse is the change of its angular momentum
+      minus the moments of its contacts (its pivot is at its centre; Chipmunk reports the
+      motor impulse only as a magnitude), working on the roller's speed relative to its
+      arm;
+    * rotation stops of the arms: impulse (signed by the stop it bears on) times the
+      relative angular velocity (arms hitting their stops dissipate energy);
+    * the cutting force pairs applied at the knife edges (recorded by the caller).
     """
-    bc = body._body
-    _KIN[5:10] = other_kin if other_kin is not None else _kinematics(other._body)
-    _ACC[:] = [0.0] * 8
-    lib.cpBodyEachArbiter(bc, _arbiter_cb, ffi.NULL)
-    acc = _ACC
-    k = acc[6]
-    if k:
-        return acc[0], acc[1], acc[2], acc[3] / k, acc[4] / k, acc[5], acc[7]
-    return 0.0, 0.0, 0.0, math.nan, math.nan, 0.0, 0.0
+
+    def __init__(self, space: pymunk.Space, trunk: pymunk.Body, arms, roller_inertia: float,
+                 dt: float) -> None:
+        self.space_c = space._space
+        self.dt = dt
+        self.j_r = roller_inertia
+        self.bbuf, self.abuf = batch.Buffer(), batch.Buffer()
+        ids_buf = batch.Buffer()
+        batch.get_space_bodies(space, batch.BodyFields.BODY_ID, ids_buf)
+        ids = list(memoryview(ids_buf.int_buf()).cast("P"))
+        self.n = len(ids)
+        index = {bid: k for k, bid in enumerate(ids)}
+        self.index = index
+        order = np.argsort(np.asarray(ids, dtype=np.uint64))
+        self.sorted_ids = np.asarray(ids, dtype=np.uint64)[order]
+        self.sorted_index = order
+        self.cog = np.zeros((self.n, 2))
+        self.i_trunk = index[trunk.id]
+        self.cog[self.i_trunk] = tuple(trunk.center_of_gravity)
+        self.bdata = ffi.new("pmBatchedData *")
+        self.bdata.fields = _BODY_FIELDS
+        self.bdata.floatArray = self.bbuf._float_arr
+        self.bdata.intArray = self.bbuf._int_arr
+        self.adata = ffi.new("pmBatchedData *")
+        self.adata.fields = _ARB_FIELDS
+        self.adata.floatArray = self.abuf._float_arr
+        self.adata.intArray = self.abuf._int_arr
+        self.fb = ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched")
+        self.fa = ffi.addressof(lib, "pmSpaceArbiterIteratorFuncBatched")
+        self.bf, self.ai, self.af = self.bbuf._float_arr, self.abuf._int_arr, self.abuf._float_arr
+        self.rollers = [(index[a.roller.id], index[a.body.id]) for a in arms
+                        if a.roller is not None]
+        self.stops = []
+        for a in arms:
+            lim = next(c for c in a.body.constraints if isinstance(c, pymunk.RotaryLimitJoint))
+            pa = index.get(a.parent.id, -1) if a.parent.body_type == pymunk.Body.DYNAMIC else -1
+            self.stops.append((lim._constraint, pa, index[a.body.id],
+                               0.5 * (lim.min + lim.max)))
+        # per step: the stops' impulses, then the motors' (magnitudes, for the peak torque)
+        self.stop_ptrs = [s[0] for s in self.stops] + [a.motor._constraint for a in arms
+                                                        if a.roller is not None]
+        self.arm_of_index = {}
+        for a in arms:
+            self.arm_of_index[index[(a.roller or a.body).id]] = a
+        self.id_of_arm = {(a.roller or a.body).id: a for a in arms}
+        self.ends: list[int] = []  # arbiter records after each step (in ints)
+        self.stop_j: list[float] = []
+        self.cuts: list[tuple] = []  # (step in chunk, knife body, fx, fy, px, py, parts, ftot)
+        self.pending: list[tuple] = []  # cutting forces applied before the coming step
+        # the state before the first step
+        lib.cpSpaceEachBody(self.space_c, self.fb, self.bdata)
+        self.last = self._bodies()
+        self.bf.num = 0
+        self.steps = 0  # steps in the current chunk
+        self.books = {"contact_roller": 0.0, "contact_knife": 0.0, "motor": 0.0, "stops": 0.0,
+                      "cut": 0.0}
+        self.peak_motor = 0.0
+        self.branch_energy: dict[int, float] = {}
+
+    def _bodies(self) -> np.ndarray:
+        arr = np.frombuffer(ffi.buffer(self.bf.arr, self.bf.num * 8), dtype=np.float64)
+        return arr.reshape(-1, self.n, _BF).copy()
+
+    def record(self) -> None:
+        """Append the state after a step (call right after each step)."""
+        if self.steps >= _CHUNK:
+            self.reduce()
+        lib.cpSpaceEachBody(self.space_c, self.fb, self.bdata)
+        lib.cpSpaceEachCachedArbiter(self.space_c, self.fa, self.adata)
+        self.ends.append(self.ai.num)
+        gi = lib.cpConstraintGetImpulse
+        self.stop_j.extend([gi(c) for c in self.stop_ptrs])
+        if self.pending:
+            k = self.steps
+            self.cuts.extend([(k, *row) for row in self.pending])
+            self.pending.clear()
+        self.steps += 1
+
+    def last_contacts(self) -> list[tuple]:
+        """Contacts of the last step, one tuple per touching arbiter.
+
+        Each is (arm, impulse on the arm x, y, normal x, y, point on the arm x, y, point
+        on the trunk x, y, distance).
+        """
+        ends = self.ends
+        n1 = ends[-1] if ends else 0
+        n0 = ends[-2] if len(ends) > 1 else 0
+        if n1 == n0:
+            return []
+        ints = ffi.unpack(self.ai.arr + n0, n1 - n0)
+        fl = ffi.unpack(self.af.arr + n0 // _AI * _AF, (n1 - n0) // _AI * _AF)
+        out = []
+        arm_of = self.id_of_arm
+        for r in range((n1 - n0) // _AI):
+            ida, idb, count = ints[_AI * r:_AI * r + 3]
+            if not count:
+                continue
+            f = fl[_AF * r:_AF * r + _AF]
+            a = arm_of.get(ida)
+            if a is not None:  # the arm is body A: the impulse is the one on it
+                out.append((a, f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8]))
+            else:
+                a = arm_of.get(idb)
+                if a is not None:
+                    out.append((a, -f[0], -f[1], -f[2], -f[3], f[6], f[7], f[4], f[5], f[8]))
+        if len(out) > 1:  # an order independent of the shapes' addresses (see reduce)
+            out.sort(key=lambda c: (c[0].order, c[5], c[6]))
+        return out
+
+    def previous_state(self, body_index: int) -> tuple[float, ...]:
+        """State (angle, x, y, vx, vy, w) of a body one step before the last."""
+        k = self.steps - 2
+        if k < 0:
+            return tuple(self.last[-1, body_index])
+        off = (k * self.n + body_index) * _BF
+        return tuple(ffi.unpack(self.bf.arr + off, _BF))
+
+    def reduce(self) -> None:
+        """Turn the records of the current chunk into work figures and clear them."""
+        m = self.steps
+        if m == 0:
+            return
+        dt = self.dt
+        st = np.concatenate([self.last[-1:], self._bodies()], axis=0)  # (m + 1, n, 6)
+        ang, pos = st[:, :, 0], st[:, :, 1:3]
+        vel, w = st[:, :, 3:5], st[:, :, 5]
+        c, s = np.cos(ang), np.sin(ang)
+        cog = pos + np.stack([c * self.cog[:, 0] - s * self.cog[:, 1],
+                              s * self.cog[:, 0] + c * self.cog[:, 1]], axis=-1)
+        v_mid = 0.5 * (vel[1:] + vel[:-1])  # (m, n, 2)
+        w_mid = 0.5 * (w[1:] + w[:-1])
+        cg = cog[1:]  # centres of gravity during each step (positions move first)
+        # ---- contacts
+        ends = np.asarray(self.ends, dtype=np.int64) // _AI
+        n_rec = int(ends[-1]) if m else 0
+        roller_moment = np.zeros((m, self.n))
+        if n_rec:
+            ints = np.frombuffer(ffi.buffer(self.ai.arr, n_rec * _AI * 8),
+                                 dtype=np.uintp).reshape(-1, _AI)
+            fl = np.frombuffer(ffi.buffer(self.af.arr, n_rec * _AF * 8),
+                               dtype=np.float64).reshape(-1, _AF)
+            k = np.repeat(np.arange(m), np.diff(np.concatenate([[0], ends])))
+            ia = self.sorted_index[np.searchsorted(self.sorted_ids, ints[:, 0].astype(np.uint64))]
+            ib = self.sorted_index[np.searchsorted(self.sorted_ids, ints[:, 1].astype(np.uint64))]
+            # Chipmunk's arbiter set is hashed on shape addresses: put the records in an
+            # order that does not depend on them, so that the sums are bit-identical
+            lo, hi = np.minimum(ia, ib), np.maximum(ia, ib)
+            order = np.lexsort((fl[:, 5], fl[:, 4], hi, lo, k))
+            ints, fl, k, ia, ib = ints[order], fl[order], k[order], ia[order], ib[order]
+            jx, jy = fl[:, 0], fl[:, 1]
+            live = ints[:, 2] > 0
+            jx, jy = np.where(live, jx, 0.0), np.where(live, jy, 0.0)
+            ra = fl[:, 4:6] - cg[k, ia]
+            rb = fl[:, 6:8] - cg[k, ib]
+            va = v_mid[k, ia] + w_mid[k, ia][:, None] * np.stack([-ra[:, 1], ra[:, 0]], -1)
+            vb = v_mid[k, ib] + w_mid[k, ib][:, None] * np.stack([-rb[:, 1], rb[:, 0]], -1)
+            work = jx * (va[:, 0] - vb[:, 0]) + jy * (va[:, 1] - vb[:, 1])
+            roller_ids = {r for r, _ in self.rollers}
+            is_roller = np.isin(ia, list(roller_ids)) | np.isin(ib, list(roller_ids))
+            self.books["contact_roller"] -= float(work[is_roller].sum())
+            self.books["contact_knife"] -= float(work[~is_roller].sum())
+            # moments of the contact impulses on each body about its centre of gravity
+            np.add.at(roller_moment, (k, ia), ra[:, 0] * jy - ra[:, 1] * jx)
+            np.add.at(roller_moment, (k, ib), -(rb[:, 0] * jy - rb[:, 1] * jx))
+        # ---- motors: signed impulse from the roller's angular momentum balance
+        sj = np.asarray(self.stop_j, dtype=np.float64).reshape(m, len(self.stop_ptrs))
+        for ir, iarm in self.rollers:
+            j = self.j_r * (w[1:, ir] - w[:-1, ir]) - roller_moment[:, ir]
+            self.books["motor"] += float(np.dot(j, w_mid[:, ir] - w_mid[:, iarm]))
+        if len(self.stop_ptrs) > len(self.stops):
+            self.peak_motor = max(self.peak_motor, float(sj[:, len(self.stops):].max()) / dt)
+        # ---- rotation stops
+        for col, (_, pa, pb, mid) in enumerate(self.stops):
+            jab = sj[:, col]
+            if not jab.any():
+                continue
+            rel = ang[1:, pb] - (ang[1:, pa] if pa >= 0 else 0.0)
+            wrel = w_mid[:, pb] - (w_mid[:, pa] if pa >= 0 else 0.0)
+            self.books["stops"] -= float(np.dot(np.where(rel > mid, -jab, jab), wrel))
+        # ---- cutting force pairs: +F on the knife arm, -F on the trunk, at the edge,
+        # with lever arms about the centres of gravity at the time they were applied
+        if self.cuts:
+            rows = self.cuts
+            kk = np.fromiter((r[0] for r in rows), dtype=np.int64, count=len(rows))
+            ik = np.fromiter((r[1] for r in rows), dtype=np.int64, count=len(rows))
+            f = np.array([r[2:6] for r in rows], dtype=np.float64)
+            it = self.i_trunk
+            c_old = cog[:-1]
+            rk = f[:, 2:4] - c_old[kk, ik]
+            rt = f[:, 2:4] - c_old[kk, it]
+            vk = v_mid[kk, ik] + w_mid[kk, ik][:, None] * np.stack([-rk[:, 1], rk[:, 0]], -1)
+            vt = v_mid[kk, it] + w_mid[kk, it][:, None] * np.stack([-rt[:, 1], rt[:, 0]], -1)
+            work = dt * (f[:, 0] * (vt[:, 0] - vk[:, 0]) + f[:, 1] * (vt[:, 1] - vk[:, 1]))
+            self.books["cut"] += float(work.sum())
+            be = self.branch_energy
+            for r, wk in zip(rows, work.tolist(), strict=True):
+                parts, ftot = r[6], r[7]
+                for idx, fb in parts:
+                    be[idx] = be.get(idx, 0.0) + wk * fb / ftot
+        # ---- keep the last state, clear the records
+        self.last = st[-1:].copy()
+        self.bf.num = 0
+        self.ai.num = 0
+        self.af.num = 0
+        self.ends = []
+        self.stop_j = []
+        self.cuts = []
+        self.steps = 0
 
 
 def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | None,
@@ -453,10 +655,9 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
         cols[f"angle_{sf.name}_rad"] = []
 
     # ---- books and state
-    w_motor = w_cut = w_loss = w_damp = 0.0
+    w_damp = 0.0
     ke0 = 0.5 * sum(b.kinetic_energy for b in space.bodies)  # chipmunk omits the 1/2
     pe_cyl0, pe_spr0 = cylinder_energy(), spring_energy()
-    peak_torque = 0.0
     v_cmd = 0.0
     mode = "forward"
     target = V
@@ -503,13 +704,19 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     trunk_c = trunk._body
     motor_c = [(a, a.motor._constraint, a.roller._body) for a in rollers]
     body_ptrs = [b._body for b in space.bodies]
+    rec = _StepRecorder(space, trunk, arms, J_r, dt)
+    for a in knives:
+        a.bidx = rec.index[a.body.id]
+    for a in rollers:
+        a.bidx = rec.index[a.roller.id]
 
     def armed_list():
         return [(a, a.body._body, (a.tip_local.x, a.tip_local.y), side_lists[a.side])
                 for a in knives if a.armed]
 
     armed = armed_list()
-    use_pymunk_step = True
+    pending = rec.pending
+    record = rec.record
 
     while step < n_steps_max:
         # ---- speed command (slew-limited); motor rates only change with it
@@ -528,9 +735,9 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                 ew = l2w(ab, tip_local)
                 loc = w2l(trunk_c, ew)
                 s = -loc.x
-                sp = a.s_prev
                 a.s_prev = s
                 ftot = 0.0
+                parts = []
                 a.pen = 0.0
                 n_b = len(blist)
                 i = a.next
@@ -560,7 +767,8 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                         br.severed = True
                         n_engaged -= 1
                         br.t_end = t
-                        event("branch", a.name, br.index, br.t_start, t, br.peak, br.energy,
+                        br.row = len(events)  # its energy is filled in from the books
+                        event("branch", a.name, br.index, br.t_start, t, br.peak, math.nan,
                               f"diameter {br.spec.diameter * 1e3:.0f} mm")
                         continue
                     if p > br.pmax:
@@ -573,32 +781,20 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                         f *= (p - br.pmax + _CUT_RAMP) / _CUT_RAMP
                     if f > br.peak:
                         br.peak = f
-                    if sp == sp:
-                        de = f * (s - sp)
-                        br.energy += de
-                        w_cut += de
+                    if f > 0.0:
+                        parts.append((br.index, f))
                     ftot += f
                 a.force = ftot
                 if ftot > 0.0:
                     fx, fy = ftot * rv.x, ftot * rv.y
                     apply_f(trunk_c, (-fx, -fy), ew)
                     apply_f(ab, (fx, fy), ew)
-        # ---- step
-        if use_pymunk_step:
-            space.step(dt)  # flushes pymunk's bookkeeping after shapes were added/removed
-            use_pymunk_step = False
-        else:
-            step_c(space_c, dt)
+                    pending.append((a.bidx, fx, fy, ew.x, ew.y, parts, ftot))
+        # ---- step, then record every body and contact (in C) for the books
+        step_c(space_c, dt)
+        record()
         step += 1
         t = step * dt
-        for a, mc, rb in motor_c:
-            j = get_imp(mc)  # Chipmunk reports |impulse|; the sign is found at samples
-            w = get_w(rb)
-            w_motor += j * a.tq_sign * (w - arm_omega[a.name])
-            if j > peak_torque * dt:
-                peak_torque = j / dt
-            a.omega_before = a.omega_prev
-            a.omega_prev = w
         if step % k_sample:
             continue
         # ================= sample: measure, detect, check health =================
@@ -616,19 +812,43 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                        f"{settings.max_trunk_angle} rad) at t = {t:.4f} s")
             break
         total_power = 0.0
-        diss = 0.0
         any_slip = False
-        trunk_kin = _kinematics(trunk_c)
         s_min, s_max = math.inf, -math.inf
+        # contact measures of each arm over the last step (impulses on the arm)
+        agg: dict = {}
+        for (a, jx, jy, nx, ny, pax, pay, pbx, pby, dist) in rec.last_contacts():
+            jn = jx * nx + jy * ny
+            jt = math.hypot(jx - jn * nx, jy - jn * ny)
+            mx, my = 0.5 * (pax + pbx), 0.5 * (pay + pby)
+            g = agg.get(a)
+            if g is None:
+                agg[a] = g = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+            g[0] += abs(jn)
+            g[1] += jt
+            g[2] += mx
+            g[3] += my
+            g[4] = min(g[4], dist)
+            g[5] += 1.0
+            g[6] += jx
+            g[7] += jy
         for a in arms:
-            body = a.roller if a.kind == "roller" else a.body
-            jn, jt, dj, cx, cy, dist, jang = _contact(body, trunk, trunk_kin)
+            g = agg.get(a)
+            if g is None:
+                jn = jt = dist = jang = 0.0
+                cx = cy = math.nan
+            else:
+                jn, jt, dist = g[0], g[1], g[4]
+                cx, cy = g[2] / g[5], g[3] / g[5]
+                if a.kind == "roller":
+                    c = lib.cpBodyGetPosition(a.roller._body)  # its centre of gravity
+                    jang = (cx - c.x) * g[7] - (cy - c.y) * g[6]
+                else:
+                    jang = 0.0
             if -dist > settings.max_penetration:
                 failure = (f"numerical blow-up: {a.name} penetrates the stem by "
                            f"{-dist * 1e3:.1f} mm (> {settings.max_penetration * 1e3:.0f} mm) "
                            f"at t = {t:.4f} s")
                 break
-            diss += dj
             normal = jn / dt
             a.clamp = normal
             a.traction = jt / dt
@@ -637,6 +857,8 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                 arm_omega[a.name] = arm_w
                 j = get_imp(a.motor._constraint)
                 w_now = get_w(a.roller._body)
+                a.omega_prev = w_now
+                a.omega_before = rec.previous_state(a.bidx)[5]
                 tau_motor = J_r * (w_now - a.omega_before) / dt - jang / dt
                 if abs(tau_motor) > 1e-9:
                     a.tq_sign = 1.0 if tau_motor > 0 else -1.0
@@ -743,8 +965,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
             break
         armed = armed_list()
         if s_min < math.inf:
-            use_pymunk_step = window.update(s_min - 2 * _WINDOW, s_max + _WINDOW)
-        w_loss += diss * k_sample
+            window.update(s_min - 2 * _WINDOW, s_max + _WINDOW)
         for _, sb, sp in built["subframes"]:
             w_damp += sp.damping * (get_w(sb._body) ** 2) * t_sample
         ke = 0.5 * sum(lib.cpBodyKineticEnergy(b) for b in body_ptrs)
@@ -810,6 +1031,15 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
         if s_upper >= scene.end_s:
             done_reason = "delimbed"
             break
+    # ---- the books: exact work of every impulse over every step
+    rec.reduce()
+    books = rec.books
+    w_motor, w_cut, peak_torque = books["motor"], books["cut"], rec.peak_motor
+    w_loss = books["contact_roller"] + books["contact_knife"] + books["stops"]
+    branch_energy = rec.branch_energy
+    for b in branches:
+        if b.row is not None:
+            events[b.row]["energy_J"] = branch_energy.get(b.index, 0.0)
     # ---- close open episodes
     t_end = step * dt
     for a in arms:
@@ -825,7 +1055,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     for b in branches:
         if not b.severed:
             event("branch_uncut", b.knife.name if b.knife is not None else "", b.index,
-                  b.t_start, math.nan, b.peak, b.energy,
+                  b.t_start, math.nan, b.peak, branch_energy.get(b.index, 0.0),
                   f"reached p = {b.pmax * 1e3:.0f} of {b.a_par * 1e3:.0f} mm")
     event("end", "run", -1, t_end, t_end, math.nan, math.nan, done_reason)
     ts = pd.DataFrame(cols)
@@ -845,7 +1075,9 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     ke1 = 0.5 * sum(b.kinetic_energy for b in space.bodies)
     pe_cyl1, pe_spr1 = cylinder_energy(), spring_energy()
     energy = {"motor_J": w_motor, "cylinders_J": pe_cyl0 - pe_cyl1, "cutting_J": w_cut,
-              "contact_losses_J": w_loss, "damper_losses_J": w_damp,
+              "contact_losses_J": w_loss, "roller_contact_losses_J": books["contact_roller"],
+              "knife_contact_losses_J": books["contact_knife"],
+              "stop_losses_J": books["stops"], "damper_losses_J": w_damp,
               "kinetic_change_J": ke1 - ke0, "spring_change_J": pe_spr1 - pe_spr0}
     energy["residual_J"] = (energy["motor_J"] + energy["cylinders_J"] - w_cut - w_loss - w_damp
                             - energy["kinetic_change_J"] - energy["spring_change_J"])

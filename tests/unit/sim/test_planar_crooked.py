@@ -1,0 +1,71 @@
+"""Energy books of the planar model on crooked trunks (issue 5: 2 % over a whole run)."""
+
+import numpy as np
+import pytest
+
+from headopt.sim import BranchSpec, TrunkProfile, simulate
+
+
+@pytest.fixture(scope="module")
+def crooked_trunk():
+    """A generated crooked, tapered oak-like trunk (synthetic, seed 5): two-wave sweep of
+    ±3 cm and ±1.2 cm (periods 5 m and 1.9 m), taper 0.22 -> 0.11 m radius over 8 m,
+    16 branches of 15-45 mm at 40-80° on both sides (the recipe of bench/bench_sim.py's
+    15 m benchmark trunk, shortened to keep the test fast)."""
+    rng = np.random.default_rng(5)
+    length = 8.0
+    s = np.linspace(0.0, length, int(length / 0.05) + 1)
+    offset = (0.03 * np.sin(2 * np.pi * s / 5.0 + rng.uniform(0, 6))
+              + 0.012 * np.sin(2 * np.pi * s / 1.9 + rng.uniform(0, 6)))
+    radius = 0.22 - 0.11 * s / length
+    pos = np.sort(rng.uniform(2.0, length - 1.5, 16))
+    branches = [BranchSpec(float(p), float(rng.choice([-1.0, 1.0])),
+                           float(rng.uniform(0.015, 0.045)), float(rng.uniform(0.7, 1.4)))
+                for p in pos]
+    return TrunkProfile.from_arrays(s, offset, radius, branches, density=1080.0,
+                                    label="synthetic crooked oak 8 m (test)")
+
+
+@pytest.fixture(scope="module")
+def runs(head, crooked_trunk):
+    return {drive: simulate(head, crooked_trunk, feed_speed=4.0, drive=drive)
+            for drive in ("ideal", "torque_limited")}
+
+
+@pytest.mark.parametrize("drive", ["ideal", "torque_limited"])
+def test_energy_balance_on_a_crooked_trunk(runs, drive):
+    """Motor + cylinder work = cutting + contact losses + change of kinetic energy, 2 %.
+
+    The issue's tolerance. Each term is measured on its own: motor work from the roller's
+    momentum balance, contact losses from each contact impulse at its point, stop losses
+    from the stops' impulses, cutting work from the applied force pairs, all at mid-step
+    velocities every step; the cylinders' work from their stored energy. What is left
+    is the work of the pivots' position correction (about 0.2-0.4 % measured here).
+    """
+    res = runs[drive]
+    assert res.ok, res.failure_reason
+    assert res.kpis["branches_uncut"] == 0
+    e = res.energy
+    assert np.ptp(res.timeseries["trunk_angle_rad"]) > 0.01  # the trunk does rock
+    inputs = e["motor_J"] + e["cylinders_J"]
+    outputs = (e["cutting_J"] + e["contact_losses_J"] + e["damper_losses_J"]
+               + e["kinetic_change_J"] + e["spring_change_J"])
+    assert outputs == pytest.approx(inputs, rel=0.02)
+    assert abs(e["residual_J"]) < 0.02 * e["motor_J"]
+    # the contact losses are the sum of their parts, each a loss
+    parts = (e["roller_contact_losses_J"], e["knife_contact_losses_J"], e["stop_losses_J"])
+    assert sum(parts) == pytest.approx(e["contact_losses_J"], rel=1e-12)
+    assert e["knife_contact_losses_J"] > 0 and e["stop_losses_J"] > 0
+    cut = res.events[res.events["kind"] == "branch"]
+    assert cut["energy_J"].sum() == pytest.approx(e["cutting_J"], rel=1e-9)
+
+
+def test_books_close_at_another_sample_rate(head, crooked_trunk):
+    """The books are kept every step, not at samples: at 50 Hz (the roller friction is
+    refreshed from c_adh at each sample, so the run itself differs) they close as well."""
+    from headopt.sim import Settings
+
+    a = simulate(head, crooked_trunk, feed_speed=4.0, settings=Settings(sample_rate=50.0))
+    assert a.ok
+    e = a.energy
+    assert abs(e["residual_J"]) < 0.02 * e["motor_J"]
