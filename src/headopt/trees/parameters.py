@@ -27,6 +27,7 @@ of the trunk length, 0 = none) forces one codominant split of the trunk there.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import xml.etree.ElementTree as ET
@@ -189,11 +190,7 @@ class WeberPennParameters:
 
     def with_values(self, **changes: float) -> WeberPennParameters:
         """Copy with some values replaced (names are checked, ranges are checked)."""
-        merged = dict(self.values)
-        merged.update(changes)
-        new = parameters_from_mapping(merged, name=self.name, where=self.source or "override")
-        kept = tuple(k for k in self.defaults_used if k not in changes)
-        return WeberPennParameters(self.name, new.values, kept, new.source)
+        return _replaced(self, changes, where=self.source or "override")
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready record of the values and the defaults used."""
@@ -237,14 +234,37 @@ def parameters_from_mapping(mapping: Mapping[str, Any], *, name: str = "tree",
         Listing every unknown name (with the closest valid one), non-numeric value and
         out-of-range value together.
     """
+    values, problems = _checked(mapping.items())
+    if problems:
+        raise TreeParameterError(where, problems)
+    used = []
+    for key in _valid_names():
+        if key not in values:
+            values[key] = float(_spec(key)[0])
+            used.append(key)
+    return WeberPennParameters(name=name, values=values, defaults_used=tuple(used),
+                               source=where)
+
+
+@functools.cache
+def _valid_names() -> tuple[str, ...]:
+    return tuple(valid_names())
+
+
+@functools.cache
+def _cached_spec(key: str) -> tuple[float, float | None, float | None, bool] | None:
+    return _spec(key)
+
+
+def _checked(items) -> tuple[dict[str, float], list[str]]:
+    """Validate ``(name, value)`` pairs: the values as floats, and every problem found."""
     problems: list[str] = []
     values: dict[str, float] = {}
-    valid = valid_names()
-    for key, raw in mapping.items():
+    for key, raw in items:
         key = str(key)
-        spec = _spec(key)
+        spec = _cached_spec(key)
         if spec is None:
-            best = closest_name(key, valid)
+            best = closest_name(key, _valid_names())
             hint = f"; did you mean {best!r}?" if best else ""
             problems.append(f"{key}: unknown parameter name{hint}")
             continue
@@ -261,15 +281,28 @@ def parameters_from_mapping(mapping: Mapping[str, Any], *, name: str = "tree",
             problems.append(f"{key}: value {value:g} out of range {rng}")
             continue
         values[key] = value
+    return values, problems
+
+
+def _replaced(params: WeberPennParameters, changes: Mapping[str, Any], *, where: str,
+              defaults_used: tuple[str, ...] | None = None) -> WeberPennParameters:
+    """Copy of validated parameters with some values replaced, checking only those.
+
+    The same result, and the same errors in the same order, as
+    :func:`parameters_from_mapping` of the merged values (the others are valid already,
+    and every valid name is among them), for per-tree draws that change a dozen names.
+    """
+    index = {k: i for i, k in enumerate(params.values)}
+    items = sorted(((str(k), v) for k, v in changes.items()),
+                   key=lambda kv: index.get(kv[0], len(index)))
+    new, problems = _checked(items)
     if problems:
         raise TreeParameterError(where, problems)
-    used = []
-    for key in valid:
-        if key not in values:
-            values[key] = float(_spec(key)[0])
-            used.append(key)
-    return WeberPennParameters(name=name, values=values, defaults_used=tuple(used),
-                               source=where)
+    values = dict(params.values)
+    values.update(new)
+    if defaults_used is None:
+        defaults_used = tuple(k for k in params.defaults_used if k not in new)
+    return WeberPennParameters(params.name, values, defaults_used, where)
 
 
 def _read_xml(path: Path) -> tuple[str, dict[str, str]]:

@@ -42,7 +42,7 @@ from headopt.params.sets import (
 from headopt.params.units import closest_name
 from headopt.trees import rules
 from headopt.trees.flexuosity import Flexuosity
-from headopt.trees.parameters import WeberPennParameters, parameters_from_mapping
+from headopt.trees.parameters import WeberPennParameters, _replaced, parameters_from_mapping
 
 __all__ = ["SpeciesPreset", "available_species", "load_species", "species_dir"]
 
@@ -117,13 +117,15 @@ class SpeciesPreset:
         z = min(1.3 / h, 1.0)
         r0 = 0.5 * dbh / ((1.0 - taper * z) * float(rules.flare_factor(z, self.base["Flare"])))
         ratio = r0 / (h * self.base["0Scale"])
-        values = dict(self.base.values)
-        values.update({"Scale": h, "ScaleV": 0.0, "0Length": 1.0, "0LengthV": 0.0,
-                       "0ScaleV": 0.0, "Ratio": ratio, "0Taper": taper, "BaseSize": base,
-                       "1Branches": n_branches, "1DiameterRatio": bd["mean"],
-                       "1DiameterRatioV": bd["spread"], "1DownAngle": ia["mean"],
-                       "1DownAngleV": ia["spread"], "ForkHeight": fork})
-        params = parameters_from_mapping(values, name=self.name, where=self.source)
+        changes = {"Scale": h, "ScaleV": 0.0, "0Length": 1.0, "0LengthV": 0.0,
+                   "0ScaleV": 0.0, "Ratio": ratio, "0Taper": taper, "BaseSize": base,
+                   "1Branches": n_branches, "1DiameterRatio": bd["mean"],
+                   "1DiameterRatioV": bd["spread"], "1DownAngle": ia["mean"],
+                   "1DownAngleV": ia["spread"], "ForkHeight": fork}
+        # validates the drawn values only (the base is valid): parameters_from_mapping's
+        # checks and messages, a tenth of its cost
+        params = _replaced(self.base, changes, where=self.source,
+                           defaults_used=self.base.defaults_used)
         params = WeberPennParameters(self.name, params.values, self.base.defaults_used,
                                      self.source)
         drawn = {"height_m": h, "dbh_m": dbh, "taper": taper, "crown_base_ratio": base,
