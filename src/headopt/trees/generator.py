@@ -367,13 +367,18 @@ def _children(params: WeberPennParameters, parent: StemLevel, grandparent: StemL
         per_seg = total / S
     own_seg = parent.first // sub
     weights = np.where(kk[None, :] >= own_seg[:, None], weights, 0.0)
-    counts = np.zeros((m, S), dtype=int)
-    err = np.zeros(m)
-    for k in range(S):
-        wanted = per_seg * weights[:, k] + err
-        c = np.where(weights[:, k] > 0, np.floor(wanted + 0.5), 0).astype(int)
-        counts[:, k] = np.maximum(c, 0)
-        err = np.where(weights[:, k] > 0, wanted - counts[:, k], err)
+    per_seg = np.broadcast_to(per_seg, (m,))
+    if m <= 4:  # a few parents (the trunk and its forks): the rule, stem by stem
+        counts = np.array([rules.branch_counts_per_segment(per_seg[r], S, weights[r])[0]
+                           for r in range(m)], dtype=int).reshape(m, S)
+    else:  # the same rule for every parent at once
+        counts = np.zeros((m, S), dtype=int)
+        err = np.zeros(m)
+        for k in range(S):
+            wanted = per_seg * weights[:, k] + err
+            c = np.where(weights[:, k] > 0, np.floor(wanted + 0.5), 0).astype(int)
+            counts[:, k] = np.maximum(c, 0)
+            err = np.where(weights[:, k] > 0, wanted - counts[:, k], err)
     n_total = int(counts.sum())
     if n_total == 0:
         return None
@@ -391,7 +396,7 @@ def _children(params: WeberPennParameters, parent: StemLevel, grandparent: StemL
     offset = seg_lo + (seg_hi - seg_lo) * (within + 0.5) / nseg
     # geometry of the parent at the offset
     fidx = offset / seg_nominal[row] * sub
-    i0 = np.clip(np.floor(fidx).astype(int), 0, parent.points.shape[1] - 2)
+    i0 = np.minimum(np.maximum(np.floor(fidx).astype(int), 0), parent.points.shape[1] - 2)
     frac = (fidx - i0)[:, None]
     pos = parent.points[row, i0] * (1 - frac) + parent.points[row, i0 + 1] * frac
     tangent = _unit(parent.points[row, i0 + 1] - parent.points[row, i0])
@@ -405,7 +410,7 @@ def _children(params: WeberPennParameters, parent: StemLevel, grandparent: StemL
     order = np.lexsort((offset, row))
     row, seg, offset, pos, tangent, rad_at, xax, yax = (
         a[order] for a in (row, seg, offset, pos, tangent, rad_at, xax, yax))
-    first_of_row = np.r_[True, row[1:] != row[:-1]]
+    first_of_row = np.concatenate(([True], row[1:] != row[:-1]))
     grp_start = np.maximum.accumulate(np.where(first_of_row, np.arange(n_total), 0))
     idx_in = np.arange(n_total) - grp_start
     if rot >= 0:
@@ -415,7 +420,7 @@ def _children(params: WeberPennParameters, parent: StemLevel, grandparent: StemL
     start_rot = rng.uniform(0.0, 360.0, m)
     inc = np.where(first_of_row, start_rot[row], inc)
     csum = np.cumsum(inc)
-    azim = np.deg2rad(csum - np.r_[0.0, csum][grp_start])
+    azim = np.deg2rad(csum - np.concatenate(([0.0], csum))[grp_start])
     down = rules.down_angle(params.level(child_level, "DownAngle"),
                             params.level(child_level, "DownAngleV"), L[row], offset,
                             base_length if parent.level == 0 else 0.0,

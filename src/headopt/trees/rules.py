@@ -12,6 +12,8 @@ SIGGRAPH '95, 119-128. doi:10.1145/218380.218427.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = [
@@ -282,15 +284,16 @@ def branch_counts_per_segment(per_segment: float, n_segments: int,
     error : float
         Error left after the last segment.
     """
-    w = np.ones(n_segments) if weights is None else np.asarray(weights, dtype=float)
-    counts = np.zeros(n_segments, dtype=int)
+    w = [1.0] * n_segments if weights is None else np.asarray(weights, dtype=float).tolist()
+    per_segment, error = float(per_segment), float(error)
+    counts = [0] * n_segments
     for k in range(n_segments):
         if w[k] <= 0.0:
             continue
         wanted = per_segment * w[k] + error
-        counts[k] = max(int(np.floor(wanted + 0.5)), 0)
+        counts[k] = max(math.floor(wanted + 0.5), 0)
         error = wanted - counts[k]
-    return counts, float(error)
+    return np.array(counts, dtype=int), float(error)
 
 
 def substem_total(child_level: int, branches: float, parent_length=None,
