@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -144,14 +144,14 @@ class PlanarTrunk:
     azimuth_rad: float
 
 
-def _frustum_volumes(points: np.ndarray, radius: np.ndarray) -> np.ndarray:
-    h = np.linalg.norm(np.diff(points, axis=-2), axis=-1)
+def _frustum_volumes(h: np.ndarray, radius: np.ndarray) -> np.ndarray:
+    """Volumes of the frusta between nodes [m³]: lengths ``h`` [m], node radii [m]."""
     r1, r2 = radius[..., :-1], radius[..., 1:]
     return np.pi * h * (r1 * r1 + r1 * r2 + r2 * r2) / 3.0
 
 
-def _stem_volumes(level: StemLevel) -> np.ndarray:
-    vol = _frustum_volumes(level.points, level.radius)
+def _stem_volumes(level: StemLevel, h: np.ndarray) -> np.ndarray:
+    vol = _frustum_volumes(h, level.radius)
     k = np.arange(vol.shape[1])[None, :]
     return np.where(k >= level.first[:, None], vol, 0.0).sum(axis=1)
 
@@ -423,6 +423,25 @@ class Tree:
         return path
 
 
+_BRANCH_FIELDS = tuple(f.name for f in fields(TreeBranch))
+
+
+def _branches(*columns: list) -> list[TreeBranch]:
+    """TreeBranch records from field columns (in field order), without the per-field cost.
+
+    A frozen dataclass's ``__init__`` sets each field through ``object.__setattr__``;
+    filling the instance dictionary at once gives equal objects (same fields, equality,
+    hash, pickling) in half the time. TreeBranch has no ``__post_init__`` to skip.
+    """
+    new = object.__new__
+    out = []
+    for rec in zip(*columns, strict=True):
+        b = new(TreeBranch)
+        b.__dict__.update(zip(_BRANCH_FIELDS, rec, strict=True))
+        out.append(b)
+    return out
+
+
 def build_tree(grown: GrownTree, *, density_kg_m3: float, seed: Any, species: str,
                info: dict | None = None) -> Tree:
     """Assemble a :class:`Tree` from the grown stems.
@@ -442,18 +461,18 @@ def build_tree(grown: GrownTree, *, density_kg_m3: float, seed: Any, species: st
     """
     trunk = grown.levels[0]
     p = trunk.points[0]
-    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))]
+    # node-to-node lengths of every stem: arc lengths and frustum volumes share them
+    h_levels = [np.linalg.norm(np.diff(lv.points, axis=1), axis=2) for lv in grown.levels]
+    arc = [np.concatenate([np.zeros((lv.count, 1)), np.cumsum(h, axis=1)], axis=1)
+           for lv, h in zip(grown.levels, h_levels, strict=True)]
+    s = arc[0][0]
     radius = trunk.radius[0]
     lobe = rules.lobed_area_factor(int(grown.params["Lobes"]), grown.params["LobeDepth"])
-    vol_levels = [_stem_volumes(lv) for lv in grown.levels]
+    vol_levels = [_stem_volumes(lv, h) for lv, h in zip(grown.levels, h_levels, strict=True)]
     trunk_volume = float(vol_levels[0].sum() * lobe)
     branch_volume = float(sum(v.sum() for v in vol_levels[1:]))
-    height = float(max(lv.points[..., 2].max() for lv in grown.levels[:1]) - p[0, 2])
+    height = float(trunk.points[..., 2].max() - p[0, 2])
     dbh = 2.0 * float(np.interp(min(BREAST_HEIGHT_M, s[-1]), s, radius))
-    # arc length of every stem's nodes, to report positions along parents
-    arc = [np.concatenate([np.zeros((lv.count, 1)),
-                           np.cumsum(np.linalg.norm(np.diff(lv.points, axis=1), axis=2), axis=1)],
-                          axis=1) for lv in grown.levels]
     id0 = np.array([lv.id0 for lv in grown.levels])
     cols: dict[str, list[np.ndarray]] = {k: [] for k in (
         "gid", "parent", "level", "pos", "az", "ins", "diam", "length", "fork", "height",
@@ -515,11 +534,11 @@ def build_tree(grown: GrownTree, *, density_kg_m3: float, seed: Any, species: st
         col = {k: np.concatenate(v) for k, v in cols.items()}
         par, perp = branch_axes(col["diam"], col["ins"])
         gids = col["gid"].tolist()
-        branches = [TreeBranch(*rec) for rec in zip(
+        branches = _branches(
             gids, col["parent"].tolist(), col["level"].tolist(), col["pos"].tolist(),
             col["az"].tolist(), col["ins"].tolist(), col["diam"].tolist(),
             col["length"].tolist(), par.tolist(), perp.tolist(), col["fork"].tolist(),
-            col["height"].tolist(), strict=True)]
+            col["height"].tolist())
         dirs = list(col["dir"])
         own = dict(zip(gids, col["vol"].tolist(), strict=True))
     extra = dict(info or {})
