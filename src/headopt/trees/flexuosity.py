@@ -157,19 +157,24 @@ def flexuosity_displacement(z: np.ndarray, height: float, flex: Flexuosity,
     modes = int(flex.sweep_modes)
     amp = rng.standard_normal((modes, 2))
     phase = rng.uniform(0.0, 2.0 * np.pi, (modes, 2))
-    for m in range(1, modes + 1):
-        half = height / m
-        a = 0.5 * scale * half * amp[m - 1]
-        arg = np.pi * m * z[:, None] / height + phase[m - 1]
-        out += a * (np.sin(arg) - np.sin(phase[m - 1]))
+    if modes:  # every mode's term at once, added mode after mode
+        m = np.arange(1, modes + 1)
+        a = 0.5 * scale * (height / m)[:, None] * amp  # (modes, 2)
+        arg = (np.pi * m)[None, :, None] * z[:, None, None] / height + phase[None]
+        terms = a[None] * (np.sin(arg) - np.sin(phase)[None])
+        for k in range(modes):
+            out += terms[:, k]
     n_crook = int(rng.poisson(flex.crook_rate_per_m * height))
     where = rng.uniform(0.1 * height, 0.9 * height, n_crook)
     azim = rng.uniform(0.0, 2.0 * np.pi, n_crook)
     size = 2.0 * scale * flex.crook_length_m * rng.standard_normal(n_crook)
-    for zc, az, dz in zip(where, azim, size, strict=True):
-        t = np.clip((z - zc) / flex.crook_length_m + 0.5, 0.0, 1.0)
+    if n_crook:  # every crook's smooth step at once, added crook after crook
+        t = np.minimum(np.maximum((z[None, :] - where[:, None]) / flex.crook_length_m + 0.5,
+                                  0.0), 1.0)
         step = t * t * (3.0 - 2.0 * t)
-        out += dz * step[:, None] * np.array([np.cos(az), np.sin(az)])
+        unit = np.stack([np.cos(azim), np.sin(azim)], axis=1)
+        for k in range(n_crook):
+            out += size[k] * step[k][:, None] * unit[k]
     return out
 
 
@@ -205,42 +210,47 @@ def _lateral_coordinates(points: np.ndarray, step: float) -> tuple[np.ndarray, n
 
 
 def _smoothed(w: np.ndarray, win: int) -> np.ndarray:
-    """Moving average of each column of ``w`` over ``win`` samples, edges held.
+    """Moving average of each row of ``w`` over ``win`` samples, edges held.
 
     The window's terms are added one after another in index order, each times ``1/win``:
     the same operations, in the same order, as ``numpy.convolve`` of the edge-padded
-    column with ``numpy.ones(win) / win`` for windows shorter than 16 samples (the
-    regression tests check bit-identity), for every column at once.
+    row with ``numpy.ones(win) / win`` for windows shorter than 16 samples (the
+    regression tests check bit-identity), for every row at once.
     """
-    n = w.shape[0]
+    n = w.shape[1]
     before, after = win // 2, win - 1 - win // 2
-    pad = np.concatenate([np.repeat(w[:1], before, axis=0), w,
-                          np.repeat(w[-1:], after, axis=0)])
+    pad = np.concatenate([np.repeat(w[:, :1], before, axis=1), w,
+                          np.repeat(w[:, -1:], after, axis=1)], axis=1)
     weight = (np.ones(win) / win)[0]
-    out = pad[:n] * weight
+    out = pad[:, :n] * weight
     for i in range(1, win):
-        out = out + pad[i:i + n] * weight
+        out = out + pad[:, i:i + n] * weight
     return out
 
 
 def _split_candidates(ws: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Inflection candidates of every column: (column, node index) pairs, in order."""
-    d2 = np.diff(ws, 2, axis=0)
-    if d2.shape[0] == 0:
+    """Inflection candidates of every row: (row, node index) pairs, in order.
+
+    A candidate lies between two successive second differences of opposite signs,
+    ignoring second differences below 1e-6 of the row's largest.
+    """
+    d1 = ws[:, 1:] - ws[:, :-1]
+    d2 = d1[:, 1:] - d1[:, :-1]  # numpy.diff(ws, 2)
+    if d2.shape[1] == 0:
         return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
     mag = np.abs(d2)
-    scale = mag.max(axis=0)
-    sig = np.where((mag > 1e-6 * scale) & (scale > 0), np.sign(d2), 0.0).T
-    col, idx = np.nonzero(sig)
-    s = sig[col, idx]
-    turn = (col[1:] == col[:-1]) & (s[1:] != s[:-1])
-    return col[1:][turn], (idx[:-1][turn] + idx[1:][turn]) // 2 + 1
+    scale = mag.max(axis=1, keepdims=True)
+    row, idx = np.nonzero((mag > 1e-6 * scale) & (scale > 0))
+    up = d2[row, idx] > 0
+    turn = (row[1:] == row[:-1]) & (up[1:] != up[:-1])
+    return row[1:][turn], (idx[:-1][turn] + idx[1:][turn]) // 2 + 1
 
 
 def _sweep_columns(z: np.ndarray, w: np.ndarray, min_bend_m: float, smoothing_m: float,
                    *, want_bends: bool = False):
     """Sweep of every column of ``w`` [cm/m]: the core of :func:`sweep_of_lateral`."""
     n, ncol = w.shape
+    w = np.ascontiguousarray(w.T)  # one row per direction
     h = z[1] - z[0]
     win = max(int(round(smoothing_m / h)), 1)
     if win > 1 and n > win:
@@ -248,8 +258,8 @@ def _sweep_columns(z: np.ndarray, w: np.ndarray, min_bend_m: float, smoothing_m:
             ws = _smoothed(w, win)
         else:  # long windows: numpy.convolve itself (BLAS sums long windows blockwise)
             kernel = np.ones(win) / win
-            ws = np.column_stack([
-                np.convolve(np.pad(w[:, j], (win // 2, win - 1 - win // 2), mode="edge"),
+            ws = np.vstack([
+                np.convolve(np.pad(w[j], (win // 2, win - 1 - win // 2), mode="edge"),
                             kernel, mode="valid") for j in range(ncol)])
     else:
         ws = w
@@ -258,14 +268,13 @@ def _sweep_columns(z: np.ndarray, w: np.ndarray, min_bend_m: float, smoothing_m:
     room = (z[last] - z[ks]) >= min_bend_m  # a split must leave a whole bend above it
     cols, ks = cols[room], ks[room]
     zk = z[ks].tolist()
-    z0 = float(z[0])
-    zc = [z0] * ncol  # position of each column's last split
+    zc = [float(z[0])] * ncol  # position of each row's last split
     chosen = np.zeros(ks.size, dtype=bool)
     for i, (col, zi) in enumerate(zip(cols.tolist(), zk, strict=True)):
         if zi - zc[col] >= min_bend_m:
             chosen[i] = True
             zc[col] = zi
-    # split points of every column, column by column: 0, the chosen inflections, last
+    # split points of every row, row by row: 0, the chosen inflections, last
     pcol = np.concatenate([np.arange(ncol), cols[chosen], np.arange(ncol)])
     pidx = np.concatenate([np.zeros(ncol, dtype=int), ks[chosen], np.full(ncol, last)])
     order = np.lexsort((pidx, pcol))
@@ -276,14 +285,15 @@ def _sweep_columns(z: np.ndarray, w: np.ndarray, min_bend_m: float, smoothing_m:
     a, b, c = a[keep], b[keep], c[keep]
     best = np.zeros(ncol)
     if a.size:
+        # every node of every bend, bend after bend; its deviation from the bend's chord
         length = z[b] - z[a]
         count = b - a + 1
         starts = np.cumsum(count) - count
         bend = np.repeat(np.arange(a.size), count)
         node = np.arange(int(count.sum())) - starts[bend] + a[bend]
-        wa, wb = w[a, c], w[b, c]
+        wa, wb = w[c, a], w[c, b]
         chord = wa[bend] + (wb - wa)[bend] * (z[node] - z[a][bend]) / length[bend]
-        dev = np.maximum.reduceat(np.abs(w[node, c[bend]] - chord), starts)
+        dev = np.maximum.reduceat(np.abs(w[c[bend], node] - chord), starts)
         np.maximum.at(best, c, 100.0 * dev / length)
     if not want_bends:
         return best, None

@@ -165,10 +165,11 @@ def load_species(name_or_path: str | os.PathLike) -> SpeciesPreset:
     """
     path = Path(name_or_path)
     if path.suffix not in (".yaml", ".yml"):
-        names = available_species()
-        if str(name_or_path) not in names:
-            raise UnknownNameError("species", str(name_or_path), names)
-        path = species_dir() / f"{name_or_path}.yaml"
+        name = str(name_or_path)
+        path = species_dir() / f"{name}.yaml"
+        # a shipped name is a file of the folder (one stat, not a listing per tree)
+        if not name or "/" in name or os.sep in name or not path.is_file():
+            raise UnknownNameError("species", name, available_species())
     # read once per file version: populations ask for the same preset for every tree
     return read_once_per_version(path, _parse_species)
 
