@@ -141,28 +141,46 @@ def bench_parallel(quick: bool) -> list[dict]:
 
 
 def bench_reduced(quick: bool) -> list[dict]:
+    """10,000 reduced-model simulations on 2 loky workers, projected from a sample.
+
+    Two input spaces: the tree alone (a new generated oak per sample), and the design
+    card's full set (a new oak, and sigma_perp, sigma_par and the k's drawn jointly from the
+    reference fallback distributions), where every sample also rebuilds the roller's c_adh
+    table and the cutting tables for its stresses.
+    """
     try:
         from headopt.sim import simulate  # noqa: F401
         from headopt.trees import generate_tree  # noqa: F401
     except ImportError as exc:
         print(f"  reduced model not available ({exc})")
         return []
-    n = 8 if quick else 40
+    from headopt.uq.calibrated import reference_inputs
+
+    n = 16 if quick else 64
     model = models.simulator_model("kesla25rh_like", fidelity="reduced",
                                    defaults={"feed_speed": 4.0, "species": "oak"},
                                    tree_options={"levels": 2})
-    space = uq.InputSpace([uq.StreamSeed("tree_seed")])
-    uq.run_monte_carlo(model, space, 2, 99, workers=2, progress=False)  # warm workers
-    t0 = time.perf_counter()
-    res = uq.run_monte_carlo(model, space, n, 5, workers=2, progress=False)
-    wall = time.perf_counter() - t0
-    per_run = res.metadata["timings_s"]["model_time_sum"] / n
-    projected = wall / n * 10_000
-    print(f"  {n} reduced-model simulations (tree + simulate) on 2 workers: {wall:.1f} s, "
-          f"{per_run:.3f} s per run; 10,000 would take {projected:.0f} s "
-          f"(failed {res.n_failed})")
-    return [_record("10,000 reduced-model simulations on 2 cores (projected)", projected, "s",
-                    "< 120", projected < 120, f"{per_run:.3f} s per simulation incl. tree")]
+    spaces = {
+        "new oak per sample": uq.InputSpace([uq.StreamSeed("tree_seed")]),
+        "new oak + sigma_perp, sigma_par, k's sampled": uq.InputSpace(
+            [*reference_inputs().inputs, uq.StreamSeed("tree_seed")]),
+    }
+    records = []
+    for label, space in spaces.items():
+        uq.run_monte_carlo(model, space, 4, 99, workers=2, progress=False)  # warm workers
+        t0 = time.perf_counter()
+        res = uq.run_monte_carlo(model, space, n, 5, workers=2, progress=False)
+        wall = time.perf_counter() - t0
+        per_run = res.metadata["timings_s"]["model_time_sum"] / n
+        projected = wall / n * 10_000
+        print(f"  {n} reduced-model simulations ({label}) on 2 workers: {wall:.2f} s, "
+              f"{per_run * 1e3:.1f} ms per run; 10,000 would take {projected:.0f} s "
+              f"(failed {res.n_failed})")
+        records.append(_record(f"10,000 reduced-model simulations on 2 cores, {label} "
+                               "(projected)", projected, "s", "< 120", projected < 120,
+                               f"{per_run * 1e3:.1f} ms per simulation incl. tree, "
+                               f"{res.n_failed} failed"))
+    return records
 
 
 def bench_sobol(quick: bool) -> list[dict]:

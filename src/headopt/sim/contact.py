@@ -212,13 +212,48 @@ class AdhesionTable:
         if not np.all(np.isfinite(c)):
             raise ValueError("adhesion table: the feeding law returned non-finite c_adh on the "
                              f"grid d in [{d.min()}, {d.max()}] m, F in [{f.min()}, {f.max()}] N")
+        self._set(roller, float(stress_perpendicular), float(stress_parallel), d, f, c)
+
+    def _set(self, roller, s_perp: float, s_par: float, d, f, c) -> None:
         self.diameters = d
         self.clamp_forces = f
         self.values = c
+        self.stress_perpendicular = s_perp
+        self.stress_parallel = s_par
         self._d = [float(x) for x in d]
         self._f = [float(x) for x in f]
         self._c = [[float(x) for x in row] for row in c]
         self.roller = roller
+
+    def scaled(self, stress_perpendicular: float, stress_parallel: float) -> AdhesionTable:
+        """The same roller's table for other wood stresses, without evaluating the law.
+
+        The feeding law's clamp equilibrium ``F_s = σ⊥·ΣA_t(h0)`` fixes the spike depth
+        by ``F_s/σ⊥`` alone, and ``c_adh = σ//·ΣA_f(h0) / F_s``; hence
+        ``c_adh(d, F; σ⊥', σ//') = (σ//'/σ⊥')/(σ///σ⊥) · c_adh(d, F σ⊥/σ⊥'; σ⊥, σ//)``
+        exactly (checked against the law in the tests). The returned table has the same
+        diameters, its clamp forces scaled by ``σ⊥'/σ⊥`` and its values by the ratio.
+
+        Parameters
+        ----------
+        stress_perpendicular, stress_parallel : float
+            σ⊥', σ//' [Pa], > 0.
+
+        Returns
+        -------
+        AdhesionTable
+        """
+        sp, sl = float(stress_perpendicular), float(stress_parallel)
+        if not (sp > 0 and sl > 0 and math.isfinite(sp) and math.isfinite(sl)):
+            raise ValueError(f"adhesion table: stresses must be finite and > 0, got "
+                             f"stress_perpendicular={stress_perpendicular!r}, "
+                             f"stress_parallel={stress_parallel!r}")
+        k = sp / self.stress_perpendicular
+        ratio = (sl / sp) / (self.stress_parallel / self.stress_perpendicular)
+        out = AdhesionTable.__new__(AdhesionTable)
+        out._set(self.roller, sp, sl, self.diameters, self.clamp_forces * k,
+                 self.values * ratio)
+        return out
 
     @staticmethod
     def _locate(grid: list, x: float) -> tuple[int, float]:

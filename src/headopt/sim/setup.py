@@ -256,14 +256,41 @@ def _cache_table(key, tab: CuttingTable) -> None:
     _TABLE_CACHE[key] = tab
 
 
-@functools.lru_cache(maxsize=32)
+#: Grid of the roller's c_adh table in normalised load ``F_s/σ⊥`` [m²] (the spike depth
+#: is a function of it alone): 3.9 decades, ratio 1.10 between nodes, covering clamp
+#: forces from ~90 N to ~660 kN at σ⊥ = 22 MPa.
+_NORMALISED_LOADS = np.geomspace(4e-6, 3e-2, 96)
+#: Stresses at which the normalised table is built [Pa] (any positive pair gives the same
+#: tables after scaling, to round-off).
+_TABLE_STRESS = 1e6
+
+
+@functools.lru_cache(maxsize=16)
+def _normalised_adhesion(roller) -> AdhesionTable:
+    """A roller's c_adh table at σ⊥ = σ// = 1 MPa over the normalised load grid.
+
+    Diameters every 1 cm from 40 mm to 1 m: c_adh has kinks in d where spike rows start
+    to touch and in the load where the spikes bottom out, which a coarser grid smooths by
+    several per cent (25 x 16 nodes: up to ~10 %). Built once per roller (~80 ms) and
+    shared by every stress pair.
+    """
+    diam = np.linspace(0.04, 1.0, 97)
+    return AdhesionTable(roller, _TABLE_STRESS, _TABLE_STRESS, diam,
+                         _NORMALISED_LOADS * _TABLE_STRESS)
+
+
+@functools.lru_cache(maxsize=256)
 def _roller_contact(roller, clamp0: float, d_ref: float, s_perp: float, s_par: float):
-    """Effective roller radius and the c_adh table (cached per roller and stresses)."""
-    h0 = feeding.reference_depth_for_clamp(clamp0, d_ref, roller, s_perp, on_overload="saturate")
+    """Effective roller radius and the c_adh table for a roller and wood stresses.
+
+    The table is the roller's normalised one scaled to the stresses
+    (:meth:`AdhesionTable.scaled`, exact); the spike depth at the nominal clamp is the
+    law's clamp equilibrium (:func:`feeding.adhesion_coefficient_batch`, one point).
+    """
+    h0 = feeding.adhesion_coefficient_batch(clamp0, d_ref, roller, s_perp, s_par,
+                                            on_overload="saturate").reference_depth[0]
     radius = float(roller.diameter) / 2.0 + float(roller.spike_height) - float(h0)
-    diam = np.linspace(0.04, 1.0, 25)
-    forces = np.geomspace(200.0, clamp0 * 4.0, 16)
-    return radius, AdhesionTable(roller, s_perp, s_par, diam, forces)
+    return radius, _normalised_adhesion(roller).scaled(s_perp, s_par)
 
 
 def arm_reach(arm: Arm, roller_radius: float = 0.0) -> float:

@@ -49,11 +49,21 @@ def test_operator_policy_backs_off_and_attacks_again(head, big):
     backoffs = res.events[res.events["kind"] == "backoff"]
     assert len(backoffs) <= 2 and len(backoffs) >= 1
     assert res.kpis["stalls"] >= 1
-    # feeding back shows as negative trunk speed after each back-off
+    # after each back-off the command reverses (slewing from +4 to -2 m/s at 16 m/s^2
+    # takes 0.375 s) and the trunk feeds back, unless the last millimetres of the stalled
+    # branch give way while the command is still slewing down (the trunk then goes on
+    # forward, and here reaches the end of the feed)
     ts = res.timeseries
+    cut_at = res.events.loc[res.events["kind"] == "branch", "end_s"].to_numpy()
+    moved_back = 0
     for t0 in backoffs["start_s"]:
-        after = ts[(ts["time_s"] > t0) & (ts["time_s"] < t0 + 0.3)]
+        after = ts[(ts["time_s"] > t0) & (ts["time_s"] < t0 + 0.5)]
+        if np.any((cut_at > t0) & (cut_at < t0 + 0.5)):
+            continue
+        assert after["command_speed_m_s"].min() < -0.5
         assert after["trunk_speed_m_s"].min() < -0.1
+        moved_back += 1
+    assert moved_back >= 1
 
 
 @pytest.mark.parametrize("fidelity", ["planar", "reduced"])
