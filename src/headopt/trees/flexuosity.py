@@ -221,10 +221,10 @@ def _smoothed(w: np.ndarray, win: int) -> np.ndarray:
     before, after = win // 2, win - 1 - win // 2
     pad = np.concatenate([np.repeat(w[:, :1], before, axis=1), w,
                           np.repeat(w[:, -1:], after, axis=1)], axis=1)
-    weight = (np.ones(win) / win)[0]
-    out = pad[:, :n] * weight
+    weighted = pad * (np.ones(win) / win)[0]
+    out = weighted[:, :n].copy()
     for i in range(1, win):
-        out = out + pad[:, i:i + n] * weight
+        out += weighted[:, i:i + n]
     return out
 
 
@@ -239,11 +239,12 @@ def _split_candidates(ws: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if d2.shape[1] == 0:
         return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
     mag = np.abs(d2)
-    scale = mag.max(axis=1, keepdims=True)
-    row, idx = np.nonzero((mag > 1e-6 * scale) & (scale > 0))
-    up = d2[row, idx] > 0
-    turn = (row[1:] == row[:-1]) & (up[1:] != up[:-1])
-    return row[1:][turn], (idx[:-1][turn] + idx[1:][turn]) // 2 + 1
+    m = d2.shape[1]
+    flat = np.flatnonzero(mag > 1e-6 * mag.max(axis=1, keepdims=True))  # none in a 0 row
+    row = flat // m
+    up = d2.ravel()[flat] > 0
+    turn = np.nonzero((row[1:] == row[:-1]) & (up[1:] != up[:-1]))[0]
+    return row[turn + 1], (flat[turn] + flat[turn + 1]) // 2 + 1 - row[turn + 1] * m
 
 
 def _sweep_columns(z: np.ndarray, w: np.ndarray, min_bend_m: float, smoothing_m: float,
@@ -289,11 +290,12 @@ def _sweep_columns(z: np.ndarray, w: np.ndarray, min_bend_m: float, smoothing_m:
         length = z[b] - z[a]
         count = b - a + 1
         starts = np.cumsum(count) - count
-        bend = np.repeat(np.arange(a.size), count)
-        node = np.arange(int(count.sum())) - starts[bend] + a[bend]
+        node = np.arange(int(starts[-1] + count[-1])) - np.repeat(starts - a, count)
         wa, wb = w[c, a], w[c, b]
-        chord = wa[bend] + (wb - wa)[bend] * (z[node] - z[a][bend]) / length[bend]
-        dev = np.maximum.reduceat(np.abs(w[c[bend], node] - chord), starts)
+        chord = (np.repeat(wa, count) + np.repeat(wb - wa, count)
+                 * (z[node] - np.repeat(z[a], count)) / np.repeat(length, count))
+        here = w.ravel()[np.repeat(c * n, count) + node]
+        dev = np.maximum.reduceat(np.abs(here - chord), starts)
         np.maximum.at(best, c, 100.0 * dev / length)
     if not want_bends:
         return best, None
