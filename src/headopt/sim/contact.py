@@ -220,9 +220,9 @@ class AdhesionTable:
         self.values = c
         self.stress_perpendicular = s_perp
         self.stress_parallel = s_par
-        self._d = [float(x) for x in d]
-        self._f = [float(x) for x in f]
-        self._c = [[float(x) for x in row] for row in c]
+        self._d = np.asarray(d, dtype=float).tolist()
+        self._f = np.asarray(f, dtype=float).tolist()
+        self._c = np.asarray(c, dtype=float).tolist()
         self.roller = roller
 
     def scaled(self, stress_perpendicular: float, stress_parallel: float) -> AdhesionTable:

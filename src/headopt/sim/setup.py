@@ -279,17 +279,39 @@ def _normalised_adhesion(roller) -> AdhesionTable:
                          _NORMALISED_LOADS * _TABLE_STRESS)
 
 
+@functools.lru_cache(maxsize=32)
+def _depth_curve(roller, d_ref: float) -> tuple[np.ndarray, np.ndarray]:
+    """Spike depth h0 of the clamp equilibrium at a trunk diameter over normalised load.
+
+    The law's batch solve on 1025 loads F/σ⊥ (log-spaced over the table's range, ratio
+    1.0066), for :func:`_roller_contact` to interpolate in log load: h0 grows smoothly
+    (about as the square root of the load until the spikes bottom out), so the
+    interpolation error is below 1 µm of depth (0.5 µm measured, at the kink where the
+    spikes bottom out; tested against the scalar root find).
+    """
+    q = np.geomspace(_NORMALISED_LOADS[0], _NORMALISED_LOADS[-1], 1025)
+    batch = feeding.adhesion_coefficient_batch(q * _TABLE_STRESS, d_ref, roller, _TABLE_STRESS,
+                                               _TABLE_STRESS, on_overload="saturate")
+    return np.log(q), np.asarray(batch.reference_depth, dtype=float)
+
+
 @functools.lru_cache(maxsize=256)
 def _roller_contact(roller, clamp0: float, d_ref: float, s_perp: float, s_par: float):
     """Effective roller radius and the c_adh table for a roller and wood stresses.
 
     The table is the roller's normalised one scaled to the stresses
-    (:meth:`AdhesionTable.scaled`, exact); the spike depth at the nominal clamp is the
-    law's clamp equilibrium (:func:`feeding.adhesion_coefficient_batch`, one point).
+    (:meth:`AdhesionTable.scaled`, exact); the spike depth at the nominal clamp is read
+    from the roller's depth curve at ``clamp0/σ⊥`` (:func:`_depth_curve`), or solved
+    directly when that load lies outside it.
     """
-    h0 = feeding.adhesion_coefficient_batch(clamp0, d_ref, roller, s_perp, s_par,
-                                            on_overload="saturate").reference_depth[0]
-    radius = float(roller.diameter) / 2.0 + float(roller.spike_height) - float(h0)
+    q0 = clamp0 / s_perp
+    log_q, depth = _depth_curve(roller, d_ref)
+    if log_q[0] <= math.log(q0) <= log_q[-1]:
+        h0 = float(np.interp(math.log(q0), log_q, depth))
+    else:
+        h0 = float(feeding.adhesion_coefficient_batch(
+            clamp0, d_ref, roller, s_perp, s_par, on_overload="saturate").reference_depth[0])
+    radius = float(roller.diameter) / 2.0 + float(roller.spike_height) - h0
     return radius, _normalised_adhesion(roller).scaled(s_perp, s_par)
 
 

@@ -54,15 +54,27 @@ def test_scaled_table_follows_the_law_off_the_nodes(roller):
     assert np.quantile(err, 0.99) < 0.02
 
 
-@pytest.mark.parametrize("k_perp", [0.5, 1.0, 1.7])
-def test_effective_radius_from_the_clamp_equilibrium(roller, k_perp):
-    """Drum radius + spike height - h0 at the nominal clamp, h0 from the batch solver,
-    equal to the scalar root find (brentq) of the same equilibrium."""
-    sp = S_PERP * k_perp
+@pytest.mark.parametrize("clamp", [5000.0, 19000.0, 60000.0])
+def test_effective_radius_from_the_clamp_equilibrium(roller, clamp):
+    """Drum radius + spike height - h0 at the nominal clamp, h0 read from the roller's
+    depth curve (the law's batch solve on 1025 loads, interpolated in log load), against
+    the scalar root find (brentq) of the same equilibrium: within 1 µm (0.5 µm measured)
+    over σ⊥ from 0.2x to 5x the paper's."""
+    for k_perp in np.geomspace(0.2, 5.0, 15):
+        sp = S_PERP * k_perp
+        radius, _ = _roller_contact(roller, clamp, 0.3, sp, S_PAR)
+        h0 = feeding.reference_depth_for_clamp(clamp, 0.3, roller, sp, on_overload="saturate")
+        expected = float(roller.diameter) / 2 + float(roller.spike_height) - h0
+        assert radius == pytest.approx(expected, abs=1e-6)
+
+
+def test_effective_radius_outside_the_depth_curve_is_solved(roller):
+    """A load beyond the curve's range (a very soft wood) falls back to the direct solve."""
+    sp = 1e5  # 0.1 MPa: F/σ⊥ = 0.19 m², beyond the tabulated 3e-2 m²
     radius, _ = _roller_contact(roller, 19000.0, 0.3, sp, S_PAR)
     h0 = feeding.reference_depth_for_clamp(19000.0, 0.3, roller, sp, on_overload="saturate")
-    expected = float(roller.diameter) / 2 + float(roller.spike_height) - h0
-    assert radius == pytest.approx(expected, rel=1e-9)
+    assert radius == pytest.approx(float(roller.diameter) / 2 + float(roller.spike_height) - h0,
+                                   rel=1e-9)
 
 
 def test_scaling_rejects_bad_stresses(roller):
