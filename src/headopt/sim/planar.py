@@ -36,7 +36,14 @@ from headopt.sim.result import (
     compute_kpis,
     failed_result,
 )
-from headopt.sim.setup import Scene, arm_angle_for_tip_y, opening_sign, rotate_about, static_clamp
+from headopt.sim.setup import (
+    Scene,
+    arm_angle_for_tip_y,
+    opening_sign,
+    rotate_about,
+    static_clamp,
+    static_clamps,
+)
 
 __all__ = ["run_planar", "build_space"]
 
@@ -77,7 +84,9 @@ class _ArmState:
                  "lock_time", "locked", "lock_start", "biting", "bite_start", "slipping",
                  "slip_start", "slip_peak", "cadh", "torque", "power", "slip_v", "angle0",
                  "lock_peak", "pen", "traction", "slip_quiet", "cyl", "omega_prev",
-                 "omega_before", "tq_sign", "armed", "bidx", "order")
+                 "omega_before", "tq_sign", "armed", "bidx", "order", "is_roller", "body_c",
+                 "parent_c", "roller_c", "motor_c", "shape_c", "tip_t", "pivot_t", "pivot_w",
+                 "lock_floor")
 
 
 class _SegmentWindow:
@@ -373,6 +382,9 @@ class _StepRecorder:
         self.bf, self.ai, self.af = self.bbuf._float_arr, self.abuf._int_arr, self.abuf._float_arr
         self.rollers = [(index[a.roller.id], index[a.body.id]) for a in arms
                         if a.roller is not None]
+        self.roller_body = np.zeros(self.n, dtype=bool)
+        for ir, _ in self.rollers:
+            self.roller_body[ir] = True
         self.stops = []
         for a in arms:
             lim = next(c for c in a.body.constraints if isinstance(c, pymunk.RotaryLimitJoint))
@@ -450,6 +462,61 @@ class _StepRecorder:
             out.sort(key=lambda c: (c[0].order, c[5], c[6]))
         return out
 
+    def contact_sums(self) -> dict:
+        """Contact measures of each arm over the last step, summed over its contacts.
+
+        Arm → [|normal impulse|, |tangential impulse|, Σ x, Σ y of the mean contact
+        points, least distance, contacts, impulse x, y] (impulses on the arm).
+        """
+        ends = self.ends
+        n1 = ends[-1] if ends else 0
+        n0 = ends[-2] if len(ends) > 1 else 0
+        sums: dict = {}
+        if n1 == n0:
+            return sums
+        ints = ffi.unpack(self.ai.arr + n0, n1 - n0)
+        fl = ffi.unpack(self.af.arr + n0 // _AI * _AF, (n1 - n0) // _AI * _AF)
+        arm_of = self.id_of_arm
+        rows = []
+        for r in range((n1 - n0) // _AI):
+            if not ints[_AI * r + 2]:
+                continue
+            o = _AF * r
+            a = arm_of.get(ints[_AI * r])
+            if a is not None:  # the arm is body A: the impulse is the one on it
+                jx, jy, px, py = fl[o], fl[o + 1], fl[o + 4], fl[o + 5]
+            else:
+                a = arm_of.get(ints[_AI * r + 1])
+                if a is None:
+                    continue
+                jx, jy, px, py = -fl[o], -fl[o + 1], fl[o + 6], fl[o + 7]
+            rows.append((a.order, px, py, a, jx, jy, o))
+        if len(rows) > 1:  # an order independent of the shapes' addresses (see reduce)
+            rows.sort(key=lambda c: c[:3])
+        for _, _, _, a, jx, jy, o in rows:
+            nx, ny = fl[o + 2], fl[o + 3]
+            jn = jx * nx + jy * ny
+            jt = math.hypot(jx - jn * nx, jy - jn * ny)
+            g = sums.get(a)
+            if g is None:
+                sums[a] = g = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+            g[0] += abs(jn)
+            g[1] += jt
+            g[2] += 0.5 * (fl[o + 4] + fl[o + 6])
+            g[3] += 0.5 * (fl[o + 5] + fl[o + 7])
+            g[4] = min(g[4], fl[o + 8])
+            g[5] += 1.0
+            g[6] += jx
+            g[7] += jy
+        return sums
+
+    def previous_w(self, body_index: int) -> float:
+        """Angular velocity of a body one step before the last [rad/s]."""
+        k = self.steps - 2
+        if k < 0:
+            return float(self.last[-1, body_index, 5])
+        return self.bf.arr[(k * self.n + body_index) * _BF + 5]
+
     def previous_state(self, body_index: int) -> tuple[float, ...]:
         """State (angle, x, y, vx, vy, w) of a body one step before the last."""
         k = self.steps - 2
@@ -487,24 +554,28 @@ class _StepRecorder:
             ib = self.sorted_index[np.searchsorted(self.sorted_ids, ints[:, 1].astype(np.uint64))]
             # Chipmunk's arbiter set is hashed on shape addresses: put the records in an
             # order that does not depend on them, so that the sums are bit-identical
-            lo, hi = np.minimum(ia, ib), np.maximum(ia, ib)
-            order = np.lexsort((fl[:, 5], fl[:, 4], hi, lo, k))
-            ints, fl, k, ia, ib = ints[order], fl[order], k[order], ia[order], ib[order]
-            jx, jy = fl[:, 0], fl[:, 1]
-            live = ints[:, 2] > 0
-            jx, jy = np.where(live, jx, 0.0), np.where(live, jy, 0.0)
-            ra = fl[:, 4:6] - cg[k, ia]
-            rb = fl[:, 6:8] - cg[k, ib]
-            va = v_mid[k, ia] + w_mid[k, ia][:, None] * np.stack([-ra[:, 1], ra[:, 0]], -1)
-            vb = v_mid[k, ib] + w_mid[k, ib][:, None] * np.stack([-rb[:, 1], rb[:, 0]], -1)
-            work = jx * (va[:, 0] - vb[:, 0]) + jy * (va[:, 1] - vb[:, 1])
-            roller_ids = {r for r, _ in self.rollers}
-            is_roller = np.isin(ia, list(roller_ids)) | np.isin(ib, list(roller_ids))
+            n = self.n
+            pair = (k * n + np.minimum(ia, ib)) * n + np.maximum(ia, ib)
+            order = np.lexsort((fl[:, 4], pair))
+            fl, k, ia, ib = fl[order], k[order], ia[order], ib[order]
+            live = ints[order, 2] > 0
+            jx = np.where(live, fl[:, 0], 0.0)
+            jy = np.where(live, fl[:, 1], 0.0)
+            ka, kb = k * n + ia, k * n + ib
+            cg_f = cg.reshape(-1, 2)
+            vm_f = v_mid.reshape(-1, 2)
+            wm_f = w_mid.reshape(-1)
+            rax, ray = fl[:, 4] - cg_f[ka, 0], fl[:, 5] - cg_f[ka, 1]
+            rbx, rby = fl[:, 6] - cg_f[kb, 0], fl[:, 7] - cg_f[kb, 1]
+            wa, wb = wm_f[ka], wm_f[kb]
+            work = (jx * (vm_f[ka, 0] - wa * ray - vm_f[kb, 0] + wb * rby)
+                    + jy * (vm_f[ka, 1] + wa * rax - vm_f[kb, 1] - wb * rbx))
+            is_roller = self.roller_body[ia] | self.roller_body[ib]
             self.books["contact_roller"] -= float(work[is_roller].sum())
             self.books["contact_knife"] -= float(work[~is_roller].sum())
             # moments of the contact impulses on each body about its centre of gravity
-            np.add.at(roller_moment, (k, ia), ra[:, 0] * jy - ra[:, 1] * jx)
-            np.add.at(roller_moment, (k, ib), -(rb[:, 0] * jy - rb[:, 1] * jx))
+            roller_moment = (np.bincount(ka, rax * jy - ray * jx, m * n)
+                             - np.bincount(kb, rbx * jy - rby * jx, m * n)).reshape(m, n)
         # ---- motors: signed impulse from the roller's angular momentum balance
         sj = np.asarray(self.stop_j, dtype=np.float64).reshape(m, len(self.stop_ptrs))
         for ir, iarm in self.rollers:
@@ -549,6 +620,25 @@ class _StepRecorder:
         self.stop_j = []
         self.cuts = []
         self.steps = 0
+
+
+def _least_clamp(arm, roller_radius: float) -> float:
+    """Lower bound of the clamp an arm's cylinder alone gives over its range [N].
+
+    :func:`headopt.sim.setup.static_clamps` on a fine grid of the arm's rotation between
+    its stops (and 0.05 rad beyond, for the stops' compliance), less 1 % and 1 N for the
+    grid; minus infinity if the clamp changes sign, is singular or varies by more than
+    10^3 in the range (then no pose is excluded from the over-centre test).
+    """
+    s = opening_sign(arm)
+    lo = -arm.close_limit if s > 0 else -arm.open_limit
+    hi = arm.open_limit if s > 0 else arm.close_limit
+    grid = np.linspace(lo - 0.05, hi + 0.05, 4001)
+    own = static_clamps(arm, grid, roller_radius)
+    if not np.all(np.isfinite(own)) or own.min() <= 0.0 or own.max() > 1e3 * own.min():
+        return -math.inf
+    m = float(own.min())
+    return m - 0.01 * m - 1.0
 
 
 def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | None,
@@ -715,7 +805,35 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                 for a in knives if a.armed]
 
     armed = armed_list()
+    armed_changed = False
     pending = rec.pending
+    get_pos = lib.cpBodyGetPosition
+    get_angle = lib.cpBodyGetAngle
+    vel_at = lib.cpBodyGetVelocityAtWorldPoint
+    set_friction = lib.cpShapeSetFriction
+    body_ke = lib.cpBodyKineticEnergy
+    adhesion = scene.adhesion
+    max_pen = settings.max_penetration
+    lock_factor = settings.lock_factor
+    bite_gap, bite_la = settings.bite_contact_gap, settings.bite_lookahead
+    arm_cols = []
+    for a in arms:
+        a.is_roller = a.kind == "roller"
+        a.body_c, a.parent_c = a.body._body, a.parent._body
+        a.roller_c = a.roller._body if a.is_roller else None
+        a.motor_c = a.motor._constraint if a.is_roller else None
+        a.shape_c = a.shape._shape
+        a.tip_t = (a.tip_local.x, a.tip_local.y)
+        a.pivot_t = (a.pivot_local.x, a.pivot_local.y)
+        a.pivot_w = (tuple(a.parent.local_to_world(a.pivot_local))
+                     if a.parent.body_type == pymunk.Body.STATIC else None)
+        a.lock_floor = max(1.0, lock_factor * max(_least_clamp(a.arm, R if a.is_roller
+                                                               else 0.0), 1.0))
+        names = ([f"torque_{a.name}_Nm", f"power_{a.name}_kW", f"slip_{a.name}_m_s",
+                  f"c_adh_{a.name}", f"traction_{a.name}_N", f"omega_{a.name}_rad_s"]
+                 if a.is_roller else [f"force_{a.name}_N", f"penetration_{a.name}_m"])
+        names += [f"clamp_{a.name}_N", f"angle_{a.name}_rad"]
+        arm_cols.append((a, [cols[n] for n in names]))
     record = rec.record
 
     while step < n_steps_max:
@@ -814,51 +932,36 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
         total_power = 0.0
         any_slip = False
         s_min, s_max = math.inf, -math.inf
-        # contact measures of each arm over the last step (impulses on the arm)
-        agg: dict = {}
-        for (a, jx, jy, nx, ny, pax, pay, pbx, pby, dist) in rec.last_contacts():
-            jn = jx * nx + jy * ny
-            jt = math.hypot(jx - jn * nx, jy - jn * ny)
-            mx, my = 0.5 * (pax + pbx), 0.5 * (pay + pby)
-            g = agg.get(a)
-            if g is None:
-                agg[a] = g = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-            g[0] += abs(jn)
-            g[1] += jt
-            g[2] += mx
-            g[3] += my
-            g[4] = min(g[4], dist)
-            g[5] += 1.0
-            g[6] += jx
-            g[7] += jy
+        sums = rec.contact_sums()
+        dirn = 1.0 if v_ax >= 0 else -1.0
         for a in arms:
-            g = agg.get(a)
+            g = sums.get(a)
             if g is None:
                 jn = jt = dist = jang = 0.0
                 cx = cy = math.nan
             else:
                 jn, jt, dist = g[0], g[1], g[4]
                 cx, cy = g[2] / g[5], g[3] / g[5]
-                if a.kind == "roller":
-                    c = lib.cpBodyGetPosition(a.roller._body)  # its centre of gravity
+                if a.is_roller:
+                    c = get_pos(a.roller_c)  # its centre of gravity
                     jang = (cx - c.x) * g[7] - (cy - c.y) * g[6]
                 else:
                     jang = 0.0
-            if -dist > settings.max_penetration:
+            if -dist > max_pen:
                 failure = (f"numerical blow-up: {a.name} penetrates the stem by "
-                           f"{-dist * 1e3:.1f} mm (> {settings.max_penetration * 1e3:.0f} mm) "
+                           f"{-dist * 1e3:.1f} mm (> {max_pen * 1e3:.0f} mm) "
                            f"at t = {t:.4f} s")
                 break
             normal = jn / dt
             a.clamp = normal
             a.traction = jt / dt
-            if a.kind == "roller":
-                arm_w = get_w(a.body._body)
+            if a.is_roller:
+                arm_w = get_w(a.body_c)
                 arm_omega[a.name] = arm_w
-                j = get_imp(a.motor._constraint)
-                w_now = get_w(a.roller._body)
+                j = get_imp(a.motor_c)
+                w_now = get_w(a.roller_c)
                 a.omega_prev = w_now
-                a.omega_before = rec.previous_state(a.bidx)[5]
+                a.omega_before = rec.previous_w(a.bidx)
                 tau_motor = J_r * (w_now - a.omega_before) / dt - jang / dt
                 if abs(tau_motor) > 1e-9:
                     a.tq_sign = 1.0 if tau_motor > 0 else -1.0
@@ -867,14 +970,14 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                 a.power = j / dt * a.tq_sign * omega_rel
                 total_power += a.power
                 if cx == cx:
-                    vr = lib.cpBodyGetVelocityAtWorldPoint(a.roller._body, (cx, cy))
-                    vt = lib.cpBodyGetVelocityAtWorldPoint(trunk_c, (cx, cy))
+                    vr = vel_at(a.roller_c, (cx, cy))
+                    vt = vel_at(trunk_c, (cx, cy))
                     slip = (vr.x - vt.x) * rv.x + (vr.y - vt.y) * rv.y
                     loc_r = w2l(trunk_c, (cx, cy))
                     off, r = geom(-loc_r.x)
                     if normal > 1.0:
-                        a.cadh = scene.adhesion(2.0 * r, normal)
-                        lib.cpShapeSetFriction(a.shape._shape, a.cadh)
+                        a.cadh = adhesion(2.0 * r, normal)
+                        set_friction(a.shape_c, a.cadh)
                 else:
                     slip = 0.0
                 a.slip_v = slip
@@ -893,50 +996,55 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                         a.slipping = False
                 any_slip = any_slip or slipping
             # over-centre: the tangential load's moment about the pivot closes the arm
-            # and has driven its normal force well above the cylinder's own clamp
+            # and has driven its normal force well above the cylinder's own clamp (never
+            # possible below lock_factor x the least clamp the cylinder gives: skipped)
             closing = False
-            if normal > 1.0 and cx == cx:
-                piv = l2w(a.parent._body, (a.pivot_local.x, a.pivot_local.y))
-                rx, ry = cx - piv.x, cy - piv.y
-                dirn = 1.0 if v_ax >= 0 else -1.0
-                if a.kind == "roller":
+            if normal > a.lock_floor and cx == cx:
+                if a.pivot_w is not None:
+                    rx, ry = cx - a.pivot_w[0], cy - a.pivot_w[1]
+                else:
+                    piv = l2w(a.parent_c, a.pivot_t)
+                    rx, ry = cx - piv.x, cy - piv.y
+                if a.is_roller:
                     tang = -a.traction * dirn
                 else:
                     tang = (mu_knife * normal + a.force) * dirn
                 moment = (rx * tang * rv.y - ry * tang * rv.x) * a.open_sign
                 if moment < 0.0:
-                    rel = lib.cpBodyGetAngle(a.body._body) - lib.cpBodyGetAngle(a.parent._body)
-                    own = static_clamp(a.arm, rel, R if a.kind == "roller" else 0.0)
-                    closing = normal > settings.lock_factor * max(own, 1.0)
+                    rel = get_angle(a.body_c) - get_angle(a.parent_c)
+                    own = static_clamp(a.arm, rel, R if a.is_roller else 0.0)
+                    closing = normal > lock_factor * max(own, 1.0)
             if closing:
                 a.lock_time += t_sample
                 a.lock_peak = max(a.lock_peak, normal)
                 if not a.locked and a.lock_time >= settings.lock_time:
                     a.locked = True
                     a.lock_start = t - a.lock_time
-            else:
+            elif a.locked or a.lock_time:
                 if a.locked:
                     event("locking", a.name, -1, a.lock_start, t, math.nan, math.nan,
                           f"normal force up to {a.lock_peak:.0f} N driven by the feed load")
                 a.locked = False
                 a.lock_time = 0.0
                 a.lock_peak = 0.0
-            if a.kind == "knife":
-                ew = l2w(a.body._body, (a.tip_local.x, a.tip_local.y))
+            if not a.is_roller:
+                ew = l2w(a.body_c, a.tip_t)
                 loc = w2l(trunk_c, ew)
                 s = -loc.x
                 if a is first_knife:
                     s_upper = s
-                s_min, s_max = min(s_min, s), max(s_max, s)
+                if s < s_min:
+                    s_min = s
+                if s > s_max:
+                    s_max = s
                 off, r = geom(s)
                 gap = a.side * (loc.y - off) - r - _EDGE_RADIUS
                 bite = False
-                if gap < settings.bite_contact_gap and normal > 1.0:
-                    la = settings.bite_lookahead
-                    off2, r2 = geom(min(s + la, trunk_len))
+                if gap < bite_gap and normal > 1.0:
+                    off2, r2 = geom(min(s + bite_la, trunk_len))
                     rise = a.side * (off2 - off) + (r2 - r)
                     # the edge's own path in the trunk frame is tilted by the trunk angle
-                    slope = rise / la + a.side * math.tan(ang)
+                    slope = rise / bite_la + a.side * math.tan(ang)
                     bite = math.atan(slope) > alpha[a.component]
                 if bite and not a.biting:
                     a.bite_start = t
@@ -945,30 +1053,37 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                           "stem surface ahead steeper than the clearance angle")
                 a.biting = bite
                 # arm the knife if a branch it may cut is near
-                look = 2.0 * max(abs(v_ax), V) * t_sample + 0.01
-                blist = side_lists[a.side]
                 arm_it = a.force > 0.0
-                i = a.next
-                while not arm_it and i < len(blist) and blist[i].start < s + look:
-                    br = blist[i]
-                    i += 1
-                    if br.severed or (br.knife is not None and br.knife is not a):
-                        continue
-                    if br.start + br.a_par > s - 0.01:
-                        arm_it = True
+                if not arm_it:
+                    look = 2.0 * max(abs(v_ax), V) * t_sample + 0.01
+                    blist = side_lists[a.side]
+                    i = a.next
+                    n_b = len(blist)
+                    while i < n_b and blist[i].start < s + look:
+                        br = blist[i]
+                        i += 1
+                        if br.severed or (br.knife is not None and br.knife is not a):
+                            continue
+                        if br.start + br.a_par > s - 0.01:
+                            arm_it = True
+                            break
                 if not arm_it:
                     a.s_prev = math.nan
                     a.force = 0.0
                     a.pen = 0.0
-                a.armed = arm_it
+                if arm_it != a.armed:
+                    a.armed = arm_it
+                    armed_changed = True
         if failure:
             break
-        armed = armed_list()
+        if armed_changed:
+            armed = armed_list()
+            armed_changed = False
         if s_min < math.inf:
             window.update(s_min - 2 * _WINDOW, s_max + _WINDOW)
         for _, sb, sp in built["subframes"]:
             w_damp += sp.damping * (get_w(sb._body) ** 2) * t_sample
-        ke = 0.5 * sum(lib.cpBodyKineticEnergy(b) for b in body_ptrs)
+        ke = 0.5 * sum(map(body_ke, body_ptrs))
         if ke > kin_limit:
             failure = (f"numerical blow-up: kinetic energy {ke:.3g} J grew beyond "
                        f"{kin_limit:.3g} J without input at t = {t:.4f} s")
@@ -983,20 +1098,19 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
         cols["trunk_angle_rad"].append(ang)
         cols["total_power_kW"].append(total_power / 1e3)
         cols["slipping"].append(any_slip)
-        for a in arms:
-            if a.kind == "knife":
-                cols[f"force_{a.name}_N"].append(a.force)
-                cols[f"penetration_{a.name}_m"].append(a.pen)
+        for a, c in arm_cols:
+            if a.is_roller:
+                c[0].append(a.torque)
+                c[1].append(a.power / 1e3)
+                c[2].append(a.slip_v)
+                c[3].append(a.cadh)
+                c[4].append(a.traction)
+                c[5].append(a.omega_prev * a.side)
             else:
-                cols[f"torque_{a.name}_Nm"].append(a.torque)
-                cols[f"power_{a.name}_kW"].append(a.power / 1e3)
-                cols[f"slip_{a.name}_m_s"].append(a.slip_v)
-                cols[f"c_adh_{a.name}"].append(a.cadh)
-                cols[f"traction_{a.name}_N"].append(a.traction)
-                cols[f"omega_{a.name}_rad_s"].append(a.omega_prev * a.side)
-            cols[f"clamp_{a.name}_N"].append(a.clamp)
-            cols[f"angle_{a.name}_rad"].append(lib.cpBodyGetAngle(a.body._body)
-                                                - lib.cpBodyGetAngle(a.parent._body))
+                c[0].append(a.force)
+                c[1].append(a.pen)
+            c[-2].append(a.clamp)
+            c[-1].append(get_angle(a.body_c) - get_angle(a.parent_c))
         for sf, sb, _ in built["subframes"]:
             cols[f"angle_{sf.name}_rad"].append(sb.angle)
         # ---- stall and the operator policy
