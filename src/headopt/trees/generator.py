@@ -47,7 +47,16 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Row-wise ``a x b`` of (m, 3) arrays, the products and differences of numpy.cross."""
     a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
     b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=1)
+    out = np.empty((a.shape[0], 3))
+    out[:, 0] = a1 * b2 - a2 * b1
+    out[:, 1] = a2 * b0 - a0 * b2
+    out[:, 2] = a0 * b1 - a1 * b0
+    return out
+
+
+def _clip(v, low, high):
+    """``numpy.clip`` (the same values) without its call overhead."""
+    return np.minimum(np.maximum(v, low), high)
 
 
 def _rotate_about_x(x, y, z, angle):
@@ -207,7 +216,7 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
         mrow = np.repeat(rows, members)  # one entry per member (original first)
         starts = np.cumsum(members) - members
         j = np.arange(mrow.size) - np.repeat(starts, members)
-        decl = np.rad2deg(np.arccos(np.clip(z[mrow, 2], -1, 1)))
+        decl = np.rad2deg(np.arccos(_clip(z[mrow, 2], -1, 1)))
         spread0 = np.repeat(rng.uniform(0.0, 360.0, rows.size), members)
         psi = np.deg2rad(spread0 + 360.0 * j / np.repeat(members, members)
                          + _uniform(rng, 20.0, mrow.size))
@@ -235,8 +244,8 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
             step = seg_len[src] / sub
             for i in range(sub):
                 x, y, z = _rotate_about_x(x, y, z, angle / sub)
-                decl = np.arccos(np.clip(z[:, 2], -1, 1))
-                orient = np.arccos(np.clip(y[:, 2], -1, 1))
+                decl = np.arccos(_clip(z[:, 2], -1, 1))
+                orient = np.arccos(_clip(y[:, 2], -1, 1))
                 up = attraction * decl * np.cos(orient) / S / sub
                 x, y, z = _rotate_about_x(x, y, z, up)
                 j = k * sub + i
@@ -268,10 +277,19 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
         sn = np.sin(th)
         ys = np.empty((run, n, 3))
         zs0 = np.empty((run, n, 3))
-        for i in range(run):
-            ys[i], zs0[i] = y, z
-            ce, se = c[i, :, -1, None], sn[i, :, -1, None]
-            y, z = ce * y - se * z, ce * z + se * y
+        if n == 1:  # one stem (a trunk): the same products in Python floats
+            yl, zl = y[0].tolist(), z[0].tolist()
+            for i, (ce, se) in enumerate(zip(c[:, 0, -1].tolist(), sn[:, 0, -1].tolist(),
+                                             strict=True)):
+                ys[i, 0], zs0[i, 0] = yl, zl
+                yl, zl = ([ce * a - se * b for a, b in zip(yl, zl, strict=True)],
+                          [ce * b + se * a for a, b in zip(yl, zl, strict=True)])
+            y, z = np.array([yl]), np.array([zl])
+        else:
+            for i in range(run):
+                ys[i], zs0[i] = y, z
+                ce, se = c[i, :, -1, None], sn[i, :, -1, None]
+                y, z = ce * y - se * z, ce * z + se * y
         zs = c[..., None] * zs0[:, :, None, :] + sn[..., None] * ys[:, :, None, :]
         step = seg_len[src] / sub
         walk = np.cumsum(zs * step[None, :, None, None], axis=2)
@@ -358,7 +376,7 @@ def _children(params: WeberPennParameters, parent: StemLevel, grandparent: StemL
     kk = np.arange(S)
     if parent.level == 0:
         lo = kk[None, :] * seg_nominal[:, None]
-        weights = np.clip((lo + seg_nominal[:, None] - base_length) / seg_nominal[:, None],
+        weights = _clip((lo + seg_nominal[:, None] - base_length) / seg_nominal[:, None],
                           0.0, 1.0)
         denom = np.maximum(weights.sum(axis=1), 1e-12)
         per_seg = total / denom
@@ -367,7 +385,7 @@ def _children(params: WeberPennParameters, parent: StemLevel, grandparent: StemL
         per_seg = total / S
     own_seg = parent.first // sub
     weights = np.where(kk[None, :] >= own_seg[:, None], weights, 0.0)
-    per_seg = np.broadcast_to(per_seg, (m,))
+    per_seg = np.full(m, per_seg) if np.ndim(per_seg) == 0 else per_seg
     if m <= 4:  # a few parents (the trunk and its forks): the rule, stem by stem
         counts = np.array([rules.branch_counts_per_segment(per_seg[r], S, weights[r])[0]
                            for r in range(m)], dtype=int).reshape(m, S)
@@ -437,7 +455,7 @@ def _children(params: WeberPennParameters, parent: StemLevel, grandparent: StemL
     ratio = params.level(child_level, "DiameterRatio")
     if ratio > 0:
         draw = ratio + _uniform(rng, params.level(child_level, "DiameterRatioV"), n_total)
-        rchild = np.clip(draw, 0.0, 1.0) * rad_at
+        rchild = _clip(draw, 0.0, 1.0) * rad_at
     else:
         rchild = rules.child_radius(parent.base_radius[row], lchild, L[row],
                                     params["RatioPower"], rad_at)

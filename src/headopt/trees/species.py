@@ -97,15 +97,15 @@ class SpeciesPreset:
         """Draw one tree's Weber-Penn parameters; returns them and the drawn targets."""
         c = self.correlated
         hs = c["height_m"]
-        h = float(np.clip(rng.normal(hs["mean"], hs["sd"]), hs["min"], hs["max"]))
+        h = _clip(rng.normal(hs["mean"], hs["sd"]), hs["min"], hs["max"])
         al = c["dbh_allometry"]
         dbh = float(al["dbh_ref_m"] * (h / al["height_ref_m"]) ** al["exponent"]
                     * np.exp(rng.normal(0.0, al["sd_log"])))
         tp = c["taper"]
-        taper = float(np.clip(rng.normal(tp["mean"], tp["sd"]), 0.0, 1.0))
+        taper = _clip(rng.normal(tp["mean"], tp["sd"]), 0.0, 1.0)
         cb = c["crown_base_ratio"]
-        base = float(np.clip(cb["mean"] + cb["height_slope_per_m"] * (h - al["height_ref_m"])
-                             + rng.normal(0.0, cb["sd"]), 0.05, 0.9))
+        base = _clip(cb["mean"] + cb["height_slope_per_m"] * (h - al["height_ref_m"])
+                     + rng.normal(0.0, cb["sd"]), 0.05, 0.9)
         bp = c["branches_per_m"]
         per_m = max(float(rng.normal(bp["mean"], bp["sd"])), 0.2)
         n_branches = max(int(round(per_m * h * (1.0 - base))), 1)
@@ -131,6 +131,11 @@ class SpeciesPreset:
         drawn = {"height_m": h, "dbh_m": dbh, "taper": taper, "crown_base_ratio": base,
                  "branches_per_m": per_m, "fork_height_ratio": fork}
         return params, drawn
+
+
+def _clip(value: float, low: float, high: float) -> float:
+    """``float(numpy.clip(value, low, high))`` of one number (NaN stays NaN)."""
+    return float(min(max(float(value), low), high))
 
 
 def _need(problems: list, where: str, node: Mapping, key: str, kind=float):

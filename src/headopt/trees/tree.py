@@ -503,7 +503,7 @@ def build_tree(grown: GrownTree, *, density_kg_m3: float, seed: Any, species: st
                 plv = grown.levels[pli]
                 prow = lv.parent[rows[sel]] - plv.id0
                 fidx = lv.offset[rows[sel]] / (plv.length[prow] / plv.segments) * plv.sub
-                i0 = np.clip(np.floor(fidx), 0, plv.points.shape[1] - 2).astype(int)
+                i0 = np.minimum(np.maximum(np.floor(fidx), 0), plv.points.shape[1] - 2).astype(int)
                 fr = fidx - i0
                 pos[sel] = arc[pli][prow, i0] * (1 - fr) + arc[pli][prow, i0 + 1] * fr
                 pdir[sel] = plv.points[prow, i0 + 1] - plv.points[prow, i0]
@@ -520,7 +520,7 @@ def build_tree(grown: GrownTree, *, density_kg_m3: float, seed: Any, species: st
         cols["level"].append(np.full(rows.size, lv.level))
         cols["pos"].append(pos)
         cols["az"].append(np.arctan2(radial[:, 1], radial[:, 0]))
-        cols["ins"].append(np.arccos(np.clip(cos_ins, -1.0, 1.0)))
+        cols["ins"].append(np.arccos(np.minimum(np.maximum(cos_ins, -1.0), 1.0)))
         cols["diam"].append(2.0 * lv.radius[rows, f])
         cols["length"].append(arc[li][rows, -1] - arc[li][rows, f])
         cols["fork"].append(fork)
