@@ -58,26 +58,56 @@ from headopt.sim.setup import Scene, arm_angles_for_tip_y, stack_arms, static_cl
 __all__ = ["run_reduced"]
 
 
+def _mirror_key(arm, roller_radius: float) -> tuple:
+    """The arm's linkage with y mirrored to its +y side.
+
+    Arms with equal keys are mirror images: the clamp is the same, the rotation opposite.
+    """
+    def m(p):
+        return (float(p[0]), float(p[1]) * arm.side)
+
+    c = arm.cylinder
+    return (arm.kind, m(arm.pivot), m(arm.tip), m(c.frame_anchor), m(c.arm_anchor),
+            float(c.force), max(arm.open_limit, arm.close_limit),
+            roller_radius if arm.kind == "roller" else 0.0)
+
+
 def _pose_tables(scene: Scene, s_grid: np.ndarray):
     """Clamp force and arm angle of every arm at each station of the trunk (quasi-static).
 
-    All arms at once: one row per arm (:func:`headopt.sim.setup.stack_arms`).
+    The trunk's axis is straight in this model, so an arm that is the mirror image of
+    another one at the same station sees the same stem: its clamp is the same and its
+    rotation the opposite (the tests check this against the scalar linkage route arm by
+    arm). The distinct arms are evaluated at once, one row each
+    (:func:`headopt.sim.setup.stack_arms`).
     """
     trunk = scene.trunk
     arms = scene.head.arms
     R = scene.roller_radius
     x_first = scene.head.knives[0].tip[0]
-    stack = stack_arms(arms)
-    lead = np.array([[a.tip[0] - x_first] for a in arms])
-    rr = np.array([[R if a.kind == "roller" else 0.0] for a in arms])
-    lim = np.array([[max(a.open_limit, a.close_limit)] for a in arms])
+    rows: dict[tuple, int] = {}
+    unique = []
+    for a in arms:
+        key = _mirror_key(a, R)
+        if key not in rows:
+            rows[key] = len(unique)
+            unique.append(a)
+    stack = stack_arms(unique)
+    lead = np.array([[a.tip[0] - x_first] for a in unique])
+    rr = np.array([[R if a.kind == "roller" else 0.0] for a in unique])
+    lim = np.array([[max(a.open_limit, a.close_limit)] for a in unique])
     r = trunk.radius_at(s_grid[None, :] - lead)  # the stem under each arm
     ang = arm_angles_for_tip_y(stack, stack.side * (r + rr))
     inside = np.abs(np.nan_to_num(ang, nan=10.0)) <= lim
     ang_c = np.clip(np.nan_to_num(ang, nan=0.0), -lim, lim)
     clamp = np.where(inside, np.maximum(static_clamps(stack, ang_c, rr), 0.0), 0.0)
     d = 2.0 * r
-    return {a.name: (clamp[k], ang_c[k], d[k]) for k, a in enumerate(arms)}
+    out = {}
+    for a in arms:
+        k = rows[_mirror_key(a, R)]
+        sign = 1.0 if a.side == unique[k].side else -1.0
+        out[a.name] = (clamp[k], ang_c[k] if sign > 0 else -ang_c[k], d[k])
+    return out
 
 
 def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | None,

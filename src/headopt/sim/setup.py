@@ -370,7 +370,7 @@ def build_scene(head: HarvesterHead, trunk: TrunkProfile, *, feed_speed: float, 
     if not (np.isfinite(feed_speed) and feed_speed > 0):
         raise ValueError(f"feed_speed must be > 0 m/s, got {feed_speed!r}")
     roller = head.roller_geometry()
-    knives = {a.component: head.knife_geometry(a.component) for a in head.knives}
+    knives = {c: head.knife_geometry(c) for c in dict.fromkeys(a.component for a in head.knives)}
     coeff = cutting_coefficients_from(params)
     s_perp = float(params["stress_perpendicular"])
     s_par = float(params["stress_parallel"])

@@ -78,9 +78,19 @@ def test_stalled_run_without_policy_ends_at_the_first_stall(head):
     assert len(uncut) == 1 and uncut.iloc[0]["subject"] != ""
 
 
-def test_pose_tables_match_the_scalar_linkage_route(head):
-    """All arms evaluated at once (stacked columns) equal the scalar route arm by arm:
-    the tip's angle for the local stem radius, then the quasi-static clamp."""
+@pytest.mark.parametrize("head_name,variant", [("kesla25rh_like", None),
+                                               ("articulated", None),
+                                               ("kesla25rh_like", "asymmetric")])
+def test_pose_tables_match_the_scalar_linkage_route(head_name, variant):
+    """The distinct arms evaluated at once (stacked columns, mirror images shared) equal
+    the scalar route arm by arm: the tip's angle for the local stem radius, then the
+    quasi-static clamp; also when one arm is no longer its partner's mirror image."""
+    from headopt.head import load_head
+
+    head = load_head(head_name)
+    if variant == "asymmetric":
+        arm = head.arms[0]
+        head = head.with_arm(arm.name, pivot=(arm.pivot[0] - 0.03, arm.pivot[1]))
     rng = np.random.default_rng(3)
     s = np.linspace(0.0, 8.0, 161)
     radius = 0.2 - 0.012 * s + 0.01 * np.sin(s)
