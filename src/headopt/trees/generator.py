@@ -224,18 +224,19 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
                                     - decl, 0.0))
         fx, fy, fz = _rotate_about_z(x[mrow], y[mrow], z[mrow], psi)
         fx, fy, fz = _rotate_about_x(fx, fy, fz, ang)
-        orig = j == 0
-        x[mrow[orig]], y[mrow[orig]], z[mrow[orig]] = fx[orig], fy[orig], fz[orig]
-        idx = mrow[~orig]
-        x = np.vstack([x, fx[~orig]])
-        y = np.vstack([y, fy[~orig]])
-        z = np.vstack([z, fz[~orig]])
-        pts = np.concatenate([pts, pts[idx]], axis=0)
-        xseg = np.concatenate([xseg, xseg[idx]], axis=0)
-        first = np.concatenate([first, np.full(idx.size, (k + 1) * sub)])
-        clone_of = np.concatenate([clone_of, idx])
-        src = np.concatenate([src, src[idx]])
-        base_dir = np.vstack([base_dir, z[n:]])
+        # the original keeps its row (turned); the clones are appended after all rows
+        x[rows], y[rows], z[rows] = fx[starts], fy[starts], fz[starts]
+        clone = j != 0
+        idx = mrow[clone]
+        x = np.concatenate((x, fx[clone]))
+        y = np.concatenate((y, fy[clone]))
+        z = np.concatenate((z, fz[clone]))
+        pts = np.concatenate((pts, pts[idx]))
+        xseg = np.concatenate((xseg, xseg[idx]))
+        first = np.concatenate((first, np.full(idx.size, (k + 1) * sub)))
+        clone_of = np.concatenate((clone_of, idx))
+        src = np.concatenate((src, src[idx]))
+        base_dir = np.concatenate((base_dir, z[n:]))
 
     if attraction != 0.0:  # the frame turns up step by step: one node at a time
         for k in range(S):
