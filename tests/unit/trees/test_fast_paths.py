@@ -212,3 +212,13 @@ def test_species_names_are_checked_without_listing_the_folder_each_time():
         load_species("../species/oak")
     with pytest.raises(UnknownNameError):
         load_species("")
+
+
+def test_branch_fields_keep_their_python_types():
+    """Records built from numpy columns hold plain int/float/bool, as the dataclass says."""
+    tree = generate_tree("chestnut", 5, levels=2)  # has a fork and branches
+    kinds = {"int": int, "float": float, "bool": bool}
+    for b in tree.branches[:20]:
+        for f in fields(TreeBranch):
+            assert type(getattr(b, f.name)) is kinds[f.type], f.name
+    assert any(b.is_fork for b in tree.branches)
