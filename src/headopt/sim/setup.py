@@ -216,27 +216,32 @@ class Scene:
         component (:meth:`CuttingTable.build_many`).
         """
         todo: dict[str, list[int]] = {}
+        caches: dict[str, dict] = {}
+        branches = self.trunk.branches
         for i, comp in pairs:
             if (i, comp) in self.tables:
                 continue
-            b: BranchSpec = self.trunk.branches[i]
-            key = (float(b.diameter), float(b.insertion_angle), self.knives[comp],
-                   self.coefficients)
-            tab = _TABLE_CACHE.get(key)
+            cache = caches.get(comp)
+            if cache is None:  # one lookup (and hash) of the knife and coefficients
+                cache = caches[comp] = _table_cache(self.knives[comp], self.coefficients)
+            b: BranchSpec = branches[i]
+            tab = cache.get((float(b.diameter), float(b.insertion_angle)))
             if tab is not None:
                 self.tables[(i, comp)] = tab
             else:
                 todo.setdefault(comp, []).append(i)
         for comp, idx in todo.items():
             idx = sorted(set(idx))
-            bs = [self.trunk.branches[i] for i in idx]
+            bs = [branches[i] for i in idx]
             tabs = CuttingTable.build_many([b.diameter for b in bs],
                                            [b.insertion_angle for b in bs],
                                            self.knives[comp], self.coefficients)
+            cache = caches[comp]
             for i, b, tab in zip(idx, bs, tabs, strict=True):
                 self.tables[(i, comp)] = tab
-                _cache_table((float(b.diameter), float(b.insertion_angle), self.knives[comp],
-                              self.coefficients), tab)
+                if len(cache) >= _TABLE_CACHE_SIZE:
+                    del cache[next(iter(cache))]
+                cache[(float(b.diameter), float(b.insertion_angle))] = tab
 
     @property
     def max_torque(self) -> float:
@@ -244,16 +249,23 @@ class Scene:
         return math.inf if self.drive == "ideal" else self.head.drive.max_torque_per_roller
 
 
-#: Cutting tables already built, by (diameter, angle, knife, coefficients); bounded
-#: (oldest dropped first) so long Monte Carlo runs with a new tree per sample stay small.
+#: Cutting tables already built: per (knife, coefficients), by (diameter, angle);
+#: bounded (oldest dropped first) so long Monte Carlo runs with a new tree per sample
+#: stay small.
 _TABLE_CACHE: dict = {}
 _TABLE_CACHE_SIZE = 4096
+_TABLE_CACHE_GROUPS = 8
 
 
-def _cache_table(key, tab: CuttingTable) -> None:
-    if len(_TABLE_CACHE) >= _TABLE_CACHE_SIZE:
-        del _TABLE_CACHE[next(iter(_TABLE_CACHE))]
-    _TABLE_CACHE[key] = tab
+def _table_cache(knife, coefficients) -> dict:
+    """The cache of one knife and set of coefficients (made on first use)."""
+    key = (knife, coefficients)
+    cache = _TABLE_CACHE.get(key)
+    if cache is None:
+        if len(_TABLE_CACHE) >= _TABLE_CACHE_GROUPS:
+            del _TABLE_CACHE[next(iter(_TABLE_CACHE))]
+        cache = _TABLE_CACHE[key] = {}
+    return cache
 
 
 #: Grid of the roller's c_adh table in normalised load ``F_s/σ⊥`` [m²] (the spike depth
