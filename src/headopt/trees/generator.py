@@ -2,7 +2,11 @@
 
 All stems of one level grow together: one numpy row per stem, the profile curve built
 point by point (point N+1 from point N and the stem's frame, rotated by the curve rule
-of each segment). Segment splits add rows (clones) as they happen. The trunk is built
+of each segment). Segment splits add rows (clones) as they happen; the split schedule
+needs no random draw, so the segments between two splits are grown in one batch (their
+angle draws taken at once, the frame carried segment to segment, the nodes summed in
+the same order as point by point: the same numbers, bit for bit, as one segment at a
+time; ``tests/unit/trees/test_regression.py`` pins them). The trunk is built
 with ``sub`` points per segment (the segment's turn spread over them) so its
 centreline is smooth enough for the sweep metric; the flexuosity displacement is then
 added, the trunk optionally rescaled into a sweep class, and only then are the
