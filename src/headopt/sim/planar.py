@@ -168,6 +168,13 @@ def build_space(scene: Scene, settings: Settings) -> dict[str, Any]:
     space.iterations = int(settings.iterations)
     space.gravity = (0.0, 0.0)
     space.collision_slop = 5e-4
+    # a contact that separates is forgotten at once: Chipmunk re-activates a cached
+    # arbiter as a first contact with its old impulse accumulators copied but not applied,
+    # so its reported impulse would overstate what was applied (seen as a step where the
+    # trunk's momentum did not balance its recorded contacts); with no cached arbiters
+    # every reported contact impulse is the one applied (no effect on the warm start of
+    # contacts that persist)
+    space.collision_persistence = 1
     static = space.static_body
 
     # ---- trunk body: local x = -s (butt at the origin, top towards -x), local y = offset
@@ -385,21 +392,26 @@ class _StepRecorder:
         self.roller_body = np.zeros(self.n, dtype=bool)
         for ir, _ in self.rollers:
             self.roller_body[ir] = True
-        self.stops = []
+        # what the momentum balance of each arm about its pivot needs (see reduce)
+        self.arm_dyn = []
         for a in arms:
-            lim = next(c for c in a.body.constraints if isinstance(c, pymunk.RotaryLimitJoint))
             pa = index.get(a.parent.id, -1) if a.parent.body_type == pymunk.Body.DYNAMIC else -1
-            self.stops.append((lim._constraint, pa, index[a.body.id],
-                               0.5 * (lim.min + lim.max)))
-        # per step: the stops' impulses, then the motors' (magnitudes, for the peak torque)
-        self.stop_ptrs = [s[0] for s in self.stops] + [a.motor._constraint for a in arms
-                                                        if a.roller is not None]
-        self.arm_of_index = {}
-        for a in arms:
-            self.arm_of_index[index[(a.roller or a.body).id]] = a
+            pb = index[a.body.id]
+            pivot = next(c for c in a.body.constraints
+                         if isinstance(c, pymunk.PivotJoint) and c.b is a.body)
+            lim = next(c for c in a.body.constraints if isinstance(c, pymunk.RotaryLimitJoint))
+            roller = None
+            if a.roller is not None:
+                rj = next(c for c in a.roller.constraints if isinstance(c, pymunk.PivotJoint))
+                roller = (index[a.roller.id], a.roller.mass, tuple(rj.anchor_a))
+            self.arm_dyn.append((pb, pa, a.body.mass, a.body.moment, tuple(pivot.anchor_b),
+                                 tuple(a.cyl.anchor_a), tuple(a.cyl.anchor_b),
+                                 a.cyl.rest_length, a.cyl.stiffness, roller, lim.min, lim.max))
+        # per step: the motors' impulses (magnitudes, for the peak torque)
+        self.motor_ptrs = [a.motor._constraint for a in arms if a.roller is not None]
         self.id_of_arm = {(a.roller or a.body).id: a for a in arms}
         self.ends: list[int] = []  # arbiter records after each step (in ints)
-        self.stop_j: list[float] = []
+        self.motor_j: list[float] = []
         self.cuts: list[tuple] = []  # (step in chunk, knife body, fx, fy, px, py, parts, ftot)
         self.pending: list[tuple] = []  # cutting forces applied before the coming step
         # the state before the first step
@@ -424,7 +436,7 @@ class _StepRecorder:
         lib.cpSpaceEachCachedArbiter(self.space_c, self.fa, self.adata)
         self.ends.append(self.ai.num)
         gi = lib.cpConstraintGetImpulse
-        self.stop_j.extend([gi(c) for c in self.stop_ptrs])
+        self.motor_j.extend(map(gi, self.motor_ptrs))
         if self.pending:
             k = self.steps
             self.cuts.extend([(k, *row) for row in self.pending])
@@ -544,6 +556,7 @@ class _StepRecorder:
         ends = np.asarray(self.ends, dtype=np.int64) // _AI
         n_rec = int(ends[-1]) if m else 0
         roller_moment = np.zeros((m, self.n))
+        jc_x = jc_y = roller_moment
         if n_rec:
             ints = np.frombuffer(ffi.buffer(self.ai.arr, n_rec * _AI * 8),
                                  dtype=np.uintp).reshape(-1, _AI)
@@ -576,23 +589,18 @@ class _StepRecorder:
             # moments of the contact impulses on each body about its centre of gravity
             roller_moment = (np.bincount(ka, rax * jy - ray * jx, m * n)
                              - np.bincount(kb, rbx * jy - rby * jx, m * n)).reshape(m, n)
+            jc_x = (np.bincount(ka, jx, m * n) - np.bincount(kb, jx, m * n)).reshape(m, n)
+            jc_y = (np.bincount(ka, jy, m * n) - np.bincount(kb, jy, m * n)).reshape(m, n)
         # ---- motors: signed impulse from the roller's angular momentum balance
-        sj = np.asarray(self.stop_j, dtype=np.float64).reshape(m, len(self.stop_ptrs))
+        mj = np.asarray(self.motor_j, dtype=np.float64).reshape(m, len(self.motor_ptrs))
         for ir, iarm in self.rollers:
             j = self.j_r * (w[1:, ir] - w[:-1, ir]) - roller_moment[:, ir]
             self.books["motor"] += float(np.dot(j, w_mid[:, ir] - w_mid[:, iarm]))
-        if len(self.stop_ptrs) > len(self.stops):
-            self.peak_motor = max(self.peak_motor, float(sj[:, len(self.stops):].max()) / dt)
-        # ---- rotation stops
-        for col, (_, pa, pb, mid) in enumerate(self.stops):
-            jab = sj[:, col]
-            if not jab.any():
-                continue
-            rel = ang[1:, pb] - (ang[1:, pa] if pa >= 0 else 0.0)
-            wrel = w_mid[:, pb] - (w_mid[:, pa] if pa >= 0 else 0.0)
-            self.books["stops"] -= float(np.dot(np.where(rel > mid, -jab, jab), wrel))
+        if self.motor_ptrs:
+            self.peak_motor = max(self.peak_motor, float(mj.max()) / dt)
         # ---- cutting force pairs: +F on the knife arm, -F on the trunk, at the edge,
         # with lever arms about the centres of gravity at the time they were applied
+        cut_fx = cut_fy = cut_t = np.zeros((m, self.n))
         if self.cuts:
             rows = self.cuts
             kk = np.fromiter((r[0] for r in rows), dtype=np.int64, count=len(rows))
@@ -606,18 +614,59 @@ class _StepRecorder:
             vt = v_mid[kk, it] + w_mid[kk, it][:, None] * np.stack([-rt[:, 1], rt[:, 0]], -1)
             work = dt * (f[:, 0] * (vt[:, 0] - vk[:, 0]) + f[:, 1] * (vt[:, 1] - vk[:, 1]))
             self.books["cut"] += float(work.sum())
+            kb_ = kk * self.n + ik
+            cut_fx = np.bincount(kb_, f[:, 0] * dt, m * self.n).reshape(m, self.n)
+            cut_fy = np.bincount(kb_, f[:, 1] * dt, m * self.n).reshape(m, self.n)
+            cut_t = np.bincount(kb_, (rk[:, 0] * f[:, 1] - rk[:, 1] * f[:, 0]) * dt,
+                                m * self.n).reshape(m, self.n)
             be = self.branch_energy
             for r, wk in zip(rows, work.tolist(), strict=True):
                 parts, ftot = r[6], r[7]
                 for idx, fb in parts:
                     be[idx] = be.get(idx, 0.0) + wk * fb / ftot
+        # ---- rotation stops: each arm's angular momentum balance about its pivot
+        j_r = self.j_r
+        for b, pa, mass, inertia, piv, cyl_a, cyl_b, rest, kcyl, roller, lo, hi in self.arm_dyn:
+            th = ang[1:, b]
+            cth, sth = np.cos(th), np.sin(th)
+            cx, cy = cg[:, b, 0], cg[:, b, 1]
+            px, py = cx + cth * piv[0] - sth * piv[1], cy + sth * piv[0] + cth * piv[1]
+            ex, ey = cx - px, cy - py  # centre of gravity from the pivot
+            dvx, dvy = vel[1:, b, 0] - vel[:-1, b, 0], vel[1:, b, 1] - vel[:-1, b, 1]
+            lhs = inertia * (w[1:, b] - w[:-1, b]) + mass * (ex * dvy - ey * dvx)
+            known = roller_moment[:, b] + ex * jc_y[:, b] - ey * jc_x[:, b]
+            known = known + cut_t[:, b] + ex * cut_fy[:, b] - ey * cut_fx[:, b]
+            bx, by = cx + cth * cyl_b[0] - sth * cyl_b[1], cy + sth * cyl_b[0] + cth * cyl_b[1]
+            if pa >= 0:
+                tp = ang[1:, pa]
+                ax_ = cg[:, pa, 0] + np.cos(tp) * cyl_a[0] - np.sin(tp) * cyl_a[1]
+                ay_ = cg[:, pa, 1] + np.sin(tp) * cyl_a[0] + np.cos(tp) * cyl_a[1]
+            else:
+                ax_, ay_ = cyl_a
+            dx, dy = bx - ax_, by - ay_
+            dist = np.hypot(dx, dy)
+            jcyl = kcyl * (rest - dist) * dt / dist  # impulse per unit of (dx, dy)
+            known = known + (bx - px) * (dy * jcyl) - (by - py) * (dx * jcyl)
+            if roller is not None:
+                ir, m_r, tip = roller
+                jrx = m_r * (vel[1:, ir, 0] - vel[:-1, ir, 0]) - jc_x[:, ir]
+                jry = m_r * (vel[1:, ir, 1] - vel[:-1, ir, 1]) - jc_y[:, ir]
+                tx = cx + cth * tip[0] - sth * tip[1] - px
+                ty = cy + sth * tip[0] + cth * tip[1] - py
+                known = known - (tx * jry - ty * jrx)
+                known = known - (j_r * (w[1:, ir] - w[:-1, ir]) - roller_moment[:, ir])
+            # Chipmunk applies a stop's impulse only while the arm is beyond it
+            rel = th - (ang[1:, pa] if pa >= 0 else 0.0)
+            j_stop = np.where((rel > hi) | (rel < lo), lhs - known, 0.0)
+            w_rel = w_mid[:, b] - (w_mid[:, pa] if pa >= 0 else 0.0)
+            self.books["stops"] -= float(np.dot(j_stop, w_rel))
         # ---- keep the last state, clear the records
         self.last = st[-1:].copy()
         self.bf.num = 0
         self.ai.num = 0
         self.af.num = 0
         self.ends = []
-        self.stop_j = []
+        self.motor_j = []
         self.cuts = []
         self.steps = 0
 
