@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import platform
 import sys
 from pathlib import Path
 
@@ -46,6 +47,16 @@ CASES: list[tuple[str, str, int, dict]] = [
 ]
 POPULATION = ("oak-population-42", "oak", 42, 2, {"levels": 2})
 PLANAR_AZIMUTHS = (0.0, 0.7)
+
+
+def environment() -> dict:
+    """What decides the last bits of numpy's results here: version, machine, SIMD used."""
+    from numpy._core import _multiarray_umath as umath
+
+    features = getattr(umath, "__cpu_features__", {})
+    dispatch = getattr(umath, "__cpu_dispatch__", [])
+    return {"numpy": np.__version__, "machine": platform.machine(),
+            "simd_dispatch": sorted(f for f in dispatch if features.get(f))}
 
 
 def encode_array(values) -> dict:
@@ -134,6 +145,7 @@ def main() -> int:
                       "tests/unit/trees/data/make_regression_fixture.py from the code "
                       "itself; not a measurement, not an independent reference)."),
            "numpy_version": np.__version__,
+           "environment": environment(),
            "cases": build_all()}
     text = json.dumps(doc, indent=None, separators=(",", ":"), allow_nan=False)
     FIXTURE.write_text(text + "\n", encoding="utf-8")
