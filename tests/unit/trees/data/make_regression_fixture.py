@@ -12,6 +12,11 @@ Every array is stored with its shape, dtype, the SHA-256 of its float64/int64 by
 (bit-identity), its sum and a sample of its values (every ``step``-th element, all of
 them for arrays of at most ``SAMPLE_SIZE`` elements) written with full ``repr``
 precision, so that a mismatch can still be measured.
+
+The two cases from parameter mappings (``MAPPINGS``: helical stems, and upward
+attraction with splits at every level) were added after the speed-up, to cover growth
+routes the presets do not take; their records were checked identical, bit for bit, to
+those of the original code (commit 983e015) run side by side on the same machine.
 """
 
 from __future__ import annotations
@@ -45,6 +50,17 @@ CASES: list[tuple[str, str, int, dict]] = [
     ("blackoak-1", "ca_black_oak.xml", 1, {"levels": 2}),
     ("blackoak-2-trunk-sweep<=2", "ca_black_oak.xml", 2, {"levels": 1, "sweep_class": "<=2"}),
 ]
+# plain Weber-Penn parameter mappings, named in CASES by their key
+MAPPINGS: dict[str, dict[str, float]] = {
+    "helix-splits": {"Scale": 10, "Levels": 3, "1Branches": 6, "1CurveV": -45,
+                     "2Branches": 4, "2CurveV": -30, "AttractionUp": 0.8, "2SegSplits": 0.7,
+                     "1SegSplits": 0.4, "0SegSplits": 0.3, "0BaseSplits": 2},
+    "attraction-splits": {"Scale": 12, "Levels": 3, "1Branches": 10, "2Branches": 6,
+                          "AttractionUp": 1.5, "2SegSplits": 0.8, "2CurveRes": 5,
+                          "0SegSplits": 0.5, "0CurveRes": 7, "1SegSplits": 0.6},
+}
+CASES += [("helix-splits-3", "helix-splits", 3, {"levels": 3}),
+          ("attraction-splits-4", "attraction-splits", 4, {"levels": 3})]
 POPULATION = ("oak-population-42", "oak", 42, 2, {"levels": 2})
 PLANAR_AZIMUTHS = (0.0, 0.7)
 
@@ -121,8 +137,12 @@ def tree_record(tree) -> dict:
             "arrays": {k: encode_array(v) for k, v in arrays.items()}}
 
 
-def resolve(spec: str) -> str:
+def resolve(spec: str):
     """The generator input of a case's spec."""
+    if spec in MAPPINGS:
+        from headopt.trees import parameters_from_mapping
+
+        return parameters_from_mapping(MAPPINGS[spec], name=spec, where=f"fixture:{spec}")
     return str(WEBER_PENN) if spec == "ca_black_oak.xml" else spec
 
 
