@@ -19,6 +19,7 @@ feed on the trunk and as reaction on the knife, until ``p = Φ//``.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -489,37 +490,39 @@ class _StepRecorder:
         ints = ffi.unpack(self.ai.arr + n0, n1 - n0)
         fl = ffi.unpack(self.af.arr + n0 // _AI * _AF, (n1 - n0) // _AI * _AF)
         arm_of = self.id_of_arm
-        rows = []
-        for r in range((n1 - n0) // _AI):
-            if not ints[_AI * r + 2]:
+        per: dict = {}
+        for r in range(0, n1 - n0, _AI):
+            if not ints[r + 2]:
                 continue
-            o = _AF * r
-            a = arm_of.get(ints[_AI * r])
+            o = r // _AI * _AF
+            a = arm_of.get(ints[r])
             if a is not None:  # the arm is body A: the impulse is the one on it
-                jx, jy, px, py = fl[o], fl[o + 1], fl[o + 4], fl[o + 5]
+                rowd = (fl[o + 4], fl[o + 5], o, 1.0)
             else:
-                a = arm_of.get(ints[_AI * r + 1])
+                a = arm_of.get(ints[r + 1])
                 if a is None:
                     continue
-                jx, jy, px, py = -fl[o], -fl[o + 1], fl[o + 6], fl[o + 7]
-            rows.append((a.order, px, py, a, jx, jy, o))
-        if len(rows) > 1:  # an order independent of the shapes' addresses (see reduce)
-            rows.sort(key=lambda c: c[:3])
-        for _, _, _, a, jx, jy, o in rows:
-            nx, ny = fl[o + 2], fl[o + 3]
-            jn = jx * nx + jy * ny
-            jt = math.hypot(jx - jn * nx, jy - jn * ny)
-            g = sums.get(a)
-            if g is None:
-                sums[a] = g = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-            g[0] += abs(jn)
-            g[1] += jt
-            g[2] += 0.5 * (fl[o + 4] + fl[o + 6])
-            g[3] += 0.5 * (fl[o + 5] + fl[o + 7])
-            g[4] = min(g[4], fl[o + 8])
-            g[5] += 1.0
-            g[6] += jx
-            g[7] += jy
+                rowd = (fl[o + 6], fl[o + 7], o, -1.0)
+            lst = per.get(a)
+            if lst is None:
+                per[a] = [rowd]
+            else:
+                lst.append(rowd)
+        for a, lst in per.items():
+            if len(lst) > 1:  # an order independent of the shapes' addresses (see reduce)
+                lst.sort()
+            g = sums[a] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+            for _, _, o, sgn in lst:
+                jx, jy, nx, ny = sgn * fl[o], sgn * fl[o + 1], fl[o + 2], fl[o + 3]
+                jn = jx * nx + jy * ny
+                g[0] += abs(jn)
+                g[1] += math.hypot(jx - jn * nx, jy - jn * ny)
+                g[2] += 0.5 * (fl[o + 4] + fl[o + 6])
+                g[3] += 0.5 * (fl[o + 5] + fl[o + 7])
+                g[4] = min(g[4], fl[o + 8])
+                g[5] += 1.0
+                g[6] += jx
+                g[7] += jy
         return sums
 
     def previous_w(self, body_index: int) -> float:
@@ -671,6 +674,7 @@ class _StepRecorder:
         self.steps = 0
 
 
+@functools.lru_cache(maxsize=256)
 def _least_clamp(arm, roller_radius: float) -> float:
     """Lower bound of the clamp an arm's cylinder alone gives over its range [N].
 
@@ -734,9 +738,12 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     mu_knife = scene.head.knife_friction
 
     branches = []
-    for i, b in enumerate(scene.trunk.branches):
-        a_par, _ = branch_section_axes(b.diameter, b.insertion_angle)
-        branches.append(_Branch(i, b, float(a_par)))
+    specs = scene.trunk.branches
+    if specs:  # one vectorised evaluation of the law for all branches
+        a_pars, _ = branch_section_axes(np.array([b.diameter for b in specs]),
+                                        np.array([b.insertion_angle for b in specs]))
+        branches = [_Branch(i, b, float(a)) for i, (b, a) in
+                    enumerate(zip(specs, np.atleast_1d(a_pars).tolist(), strict=True))]
     side_lists = {1.0: [b for b in branches if b.spec.side > 0],
                   -1.0: [b for b in branches if b.spec.side < 0]}
     for lst in side_lists.values():

@@ -69,3 +69,20 @@ def test_books_close_at_another_sample_rate(head, crooked_trunk):
     assert a.ok
     e = a.energy
     assert abs(e["residual_J"]) < 0.02 * e["motor_J"]
+
+
+def test_books_do_not_depend_on_how_the_records_are_chunked(head, crooked_trunk, monkeypatch):
+    """The per-step records are reduced to work figures in chunks of steps; chunks of 7
+    steps (boundaries inside cuts, contacts and stop impacts) give the same books and
+    the same run as the default chunks, to round-off of the sums."""
+    from headopt.sim import planar
+
+    ref = simulate(head, crooked_trunk, feed_speed=4.0, drive="torque_limited")
+    monkeypatch.setattr(planar, "_CHUNK", 7)
+    small = simulate(head, crooked_trunk, feed_speed=4.0, drive="torque_limited")
+    assert small.kpis["delimbing_time_s"] == ref.kpis["delimbing_time_s"]
+    for key, value in ref.energy.items():
+        assert small.energy[key] == pytest.approx(value, rel=1e-9, abs=1e-6), key
+    for col in ("energy_J", "peak_force_N"):
+        np.testing.assert_allclose(small.events[col].to_numpy(), ref.events[col].to_numpy(),
+                                   rtol=1e-9, atol=1e-6)
