@@ -216,7 +216,8 @@ def read_once_per_version(path: Path, parse):
     heads thousands of times, and parsing YAML costs milliseconds; an edited file is
     read again. The parsed object is shared: treat it as read-only.
     """
-    key = (str(Path(path).resolve()), Path(path).stat().st_mtime_ns, parse)
+    st = os.stat(path)  # one system call; the file's identity and version
+    key = (st.st_dev, st.st_ino, st.st_mtime_ns, st.st_size, parse)
     hit = _FILE_CACHE.get(key)
     if hit is None:
         hit = parse(Path(path))
