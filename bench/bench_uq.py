@@ -156,7 +156,7 @@ def bench_reduced(quick: bool) -> list[dict]:
         return []
     from headopt.uq.calibrated import reference_inputs
 
-    n = 16 if quick else 64
+    n = 32 if quick else 160
     model = models.simulator_model("kesla25rh_like", fidelity="reduced",
                                    defaults={"feed_speed": 4.0, "species": "oak"},
                                    tree_options={"levels": 2})
@@ -167,7 +167,9 @@ def bench_reduced(quick: bool) -> list[dict]:
     }
     records = []
     for label, space in spaces.items():
-        uq.run_monte_carlo(model, space, 4, 99, workers=2, progress=False)  # warm workers
+        # warm both workers: imports, the compiled loop, the roller's normalised c_adh
+        # table and depth curve (~0.1 s once per process, nothing in 10,000 runs)
+        uq.run_monte_carlo(model, space, 16, 99, workers=2, progress=False)
         t0 = time.perf_counter()
         res = uq.run_monte_carlo(model, space, n, 5, workers=2, progress=False)
         wall = time.perf_counter() - t0
