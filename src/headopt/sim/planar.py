@@ -118,14 +118,15 @@ class _SegmentWindow:
         if lo == self.lo and hi == self.hi:
             return False
         space_c = self.space._space
-        for i in range(self.lo, self.hi):
-            if not lo <= i < hi:
-                for seg in self.pairs[i]:
-                    lib.cpSpaceRemoveShape(space_c, seg)
-        for i in range(lo, hi):
-            if not self.lo <= i < self.hi:
-                for seg in self._pair(i):
-                    lib.cpSpaceAddShape(space_c, seg)
+        old_lo, old_hi = self.lo, self.hi
+        remove = lib.cpSpaceRemoveShape
+        for i in (*range(old_lo, min(lo, old_hi)), *range(max(hi, old_lo), old_hi)):
+            for seg in self.pairs[i]:
+                remove(space_c, seg)
+        add = lib.cpSpaceAddShape
+        for i in (*range(lo, min(old_lo, hi)), *range(max(old_hi, lo), hi)):
+            for seg in self._pair(i):
+                add(space_c, seg)
         self.lo, self.hi = lo, hi
         return True
 
@@ -672,6 +673,20 @@ class _StepRecorder:
         self.motor_j = []
         self.cuts = []
         self.steps = 0
+
+
+def _frame(cols: dict[str, list]) -> pd.DataFrame:
+    """The time series as a DataFrame: float columns in one block, flags as bool."""
+    flags = [k for k, v in cols.items() if v and isinstance(v[0], bool)]
+    names = [k for k in cols if k not in flags]
+    if not names or not len(cols[names[0]]):
+        return pd.DataFrame(cols)
+    ts = pd.DataFrame(np.array([cols[k] for k in names], dtype=np.float64).T, columns=names,
+                      copy=False)
+    order = list(cols)
+    for k in flags:
+        ts.insert(order.index(k), k, np.array(cols[k], dtype=bool))
+    return ts
 
 
 @functools.lru_cache(maxsize=256)
@@ -1228,7 +1243,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                   b.t_start, math.nan, b.peak, branch_energy.get(b.index, 0.0),
                   f"reached p = {b.pmax * 1e3:.0f} of {b.a_par * 1e3:.0f} mm")
     event("end", "run", -1, t_end, t_end, math.nan, math.nan, done_reason)
-    ts = pd.DataFrame(cols)
+    ts = _frame(cols)
     ev = pd.DataFrame(events, columns=list(EVENT_COLUMNS))
     meta = dict(meta)
     meta.update(end_reason=done_reason, stalled=stalled_final, attempts=attempts,
