@@ -339,10 +339,11 @@ _CHUNK = 2048  # steps of records reduced to work figures at once
 class _StepRecorder:
     """Per-step state of every body and every contact, recorded in C, reduced in numpy.
 
-    After each step two Chipmunk iterations (pymunk's batch functions, no Python per
-    body or contact) append every body's angle, position, velocity and angular velocity
-    and every contact's bodies, total impulse, normal, points and distance to C arrays;
-    the rotation stops' impulses are read per step. Every ``_CHUNK`` steps and at the
+    After each step the step loop of :func:`run_planar` calls two Chipmunk iterations
+    (pymunk's batch functions, no Python per body or contact) that append every body's
+    angle, position, velocity and angular velocity and every contact's bodies, total
+    impulse, normal, points and distance to C arrays, and reads the motors' impulses
+    (their magnitudes give the peak torque). Every ``_CHUNK`` steps and at the
     end the records are reduced with numpy to the exact discrete work of each impulse:
     over a step a body's change of kinetic energy equals the impulses applied to it
     times its mid-step velocity (the mean of its velocities before and after the step)
@@ -355,9 +356,17 @@ class _StepRecorder:
       minus the moments of its contacts (its pivot is at its centre; Chipmunk reports the
       motor impulse only as a magnitude), working on the roller's speed relative to its
       arm;
-    * rotation stops of the arms: impulse (signed by the stop it bears on) times the
-      relative angular velocity (arms hitting their stops dissipate energy);
-    * the cutting force pairs applied at the knife edges (recorded by the caller).
+    * rotation stops of the arms: the stop's impulse is what the arm's angular momentum
+      balance about its pivot leaves once its contacts, its cylinder (force from the
+      recorded poses), the cutting force and, on a roller arm, the roller's pivot
+      reaction and motor reaction are counted (only while the arm is beyond its stop,
+      as Chipmunk applies it), times the relative angular velocity (arms hitting their
+      stops dissipate energy);
+    * the cutting force pairs applied at the knife edges (recorded by the caller in
+      ``pending`` before each step), split among the branches a knife cuts.
+
+    The position correction of the pivots is not measured: its work is what is left
+    in the books' residual.
     """
 
     def __init__(self, space: pymunk.Space, trunk: pymunk.Body, arms, roller_inertia: float,
@@ -429,52 +438,6 @@ class _StepRecorder:
     def _bodies(self) -> np.ndarray:
         arr = np.frombuffer(ffi.buffer(self.bf.arr, self.bf.num * 8), dtype=np.float64)
         return arr.reshape(-1, self.n, _BF).copy()
-
-    def record(self) -> None:
-        """Append the state after a step (call right after each step)."""
-        if self.steps >= _CHUNK:
-            self.reduce()
-        lib.cpSpaceEachBody(self.space_c, self.fb, self.bdata)
-        lib.cpSpaceEachCachedArbiter(self.space_c, self.fa, self.adata)
-        self.ends.append(self.ai.num)
-        gi = lib.cpConstraintGetImpulse
-        self.motor_j.extend(map(gi, self.motor_ptrs))
-        if self.pending:
-            k = self.steps
-            self.cuts.extend([(k, *row) for row in self.pending])
-            self.pending.clear()
-        self.steps += 1
-
-    def last_contacts(self) -> list[tuple]:
-        """Contacts of the last step, one tuple per touching arbiter.
-
-        Each is (arm, impulse on the arm x, y, normal x, y, point on the arm x, y, point
-        on the trunk x, y, distance).
-        """
-        ends = self.ends
-        n1 = ends[-1] if ends else 0
-        n0 = ends[-2] if len(ends) > 1 else 0
-        if n1 == n0:
-            return []
-        ints = ffi.unpack(self.ai.arr + n0, n1 - n0)
-        fl = ffi.unpack(self.af.arr + n0 // _AI * _AF, (n1 - n0) // _AI * _AF)
-        out = []
-        arm_of = self.id_of_arm
-        for r in range((n1 - n0) // _AI):
-            ida, idb, count = ints[_AI * r:_AI * r + 3]
-            if not count:
-                continue
-            f = fl[_AF * r:_AF * r + _AF]
-            a = arm_of.get(ida)
-            if a is not None:  # the arm is body A: the impulse is the one on it
-                out.append((a, f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8]))
-            else:
-                a = arm_of.get(idb)
-                if a is not None:
-                    out.append((a, -f[0], -f[1], -f[2], -f[3], f[6], f[7], f[4], f[5], f[8]))
-        if len(out) > 1:  # an order independent of the shapes' addresses (see reduce)
-            out.sort(key=lambda c: (c[0].order, c[5], c[6]))
-        return out
 
     def contact_sums(self) -> dict:
         """Contact measures of each arm over the last step, summed over its contacts.
@@ -632,6 +595,11 @@ class _StepRecorder:
         j_r = self.j_r
         for b, pa, mass, inertia, piv, cyl_a, cyl_b, rest, kcyl, roller, lo, hi in self.arm_dyn:
             th = ang[1:, b]
+            # Chipmunk applies a stop's impulse only while the arm is beyond it
+            rel = th - (ang[1:, pa] if pa >= 0 else 0.0)
+            active = (rel > hi) | (rel < lo)
+            if not active.any():
+                continue
             cth, sth = np.cos(th), np.sin(th)
             cx, cy = cg[:, b, 0], cg[:, b, 1]
             px, py = cx + cth * piv[0] - sth * piv[1], cy + sth * piv[0] + cth * piv[1]
@@ -659,9 +627,7 @@ class _StepRecorder:
                 ty = cy + sth * tip[0] + cth * tip[1] - py
                 known = known - (tx * jry - ty * jrx)
                 known = known - (j_r * (w[1:, ir] - w[:-1, ir]) - roller_moment[:, ir])
-            # Chipmunk applies a stop's impulse only while the arm is beyond it
-            rel = th - (ang[1:, pa] if pa >= 0 else 0.0)
-            j_stop = np.where((rel > hi) | (rel < lo), lhs - known, 0.0)
+            j_stop = np.where(active, lhs - known, 0.0)
             w_rel = w_mid[:, b] - (w_mid[:, pa] if pa >= 0 else 0.0)
             self.books["stops"] -= float(np.dot(j_stop, w_rel))
         # ---- keep the last state, clear the records
@@ -669,9 +635,9 @@ class _StepRecorder:
         self.bf.num = 0
         self.ai.num = 0
         self.af.num = 0
-        self.ends = []
-        self.motor_j = []
-        self.cuts = []
+        self.ends.clear()  # in place: the step loop holds their bound methods
+        self.motor_j.clear()
+        self.cuts.clear()
         self.steps = 0
 
 
@@ -905,7 +871,11 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                  if a.is_roller else [f"force_{a.name}_N", f"penetration_{a.name}_m"])
         names += [f"clamp_{a.name}_N", f"angle_{a.name}_rad"]
         arm_cols.append((a, [cols[n] for n in names]))
-    record = rec.record
+    each_body, each_arbiter = lib.cpSpaceEachBody, lib.cpSpaceEachCachedArbiter
+    rec_fb, rec_bdata, rec_fa, rec_adata = rec.fb, rec.bdata, rec.fa, rec.adata
+    rec_ai = rec.ai
+    ends_append, motor_extend = rec.ends.append, rec.motor_j.extend
+    motor_ptrs = rec.motor_ptrs
 
     while step < n_steps_max:
         # ---- speed command (slew-limited); motor rates only change with it
@@ -980,8 +950,19 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                     apply_f(ab, (fx, fy), ew)
                     pending.append((a.bidx, fx, fy, ew.x, ew.y, parts, ftot))
         # ---- step, then record every body and contact (in C) for the books
+        # (_StepRecorder.record, inlined: it runs every step)
         step_c(space_c, dt)
-        record()
+        if rec.steps >= _CHUNK:
+            rec.reduce()
+        each_body(space_c, rec_fb, rec_bdata)
+        each_arbiter(space_c, rec_fa, rec_adata)
+        ends_append(rec_ai.num)
+        motor_extend(map(get_imp, motor_ptrs))
+        if pending:
+            k_rec = rec.steps
+            rec.cuts.extend([(k_rec, *row) for row in pending])
+            pending.clear()
+        rec.steps += 1
         step += 1
         t = step * dt
         if step % k_sample:
