@@ -505,7 +505,16 @@ class _StepRecorder:
         return tuple(ffi.unpack(self.bf.arr + off, _BF))
 
     def reduce(self) -> None:
-        """Turn the records of the current chunk into work figures and clear them."""
+        """Turn the records of the current chunk into work figures and clear them.
+
+        A run that blows up may leave non-finite states in the records before the next
+        sample's health check stops it: numpy's warnings are silenced here (the run is
+        reported as failed by that check, and a failed run reports no books).
+        """
+        with np.errstate(all="ignore"):
+            self._reduce()
+
+    def _reduce(self) -> None:
         m = self.steps
         if m == 0:
             return

@@ -40,7 +40,7 @@ def test_energy_balance_on_a_crooked_trunk(runs, drive):
     momentum balance, contact losses from each contact impulse at its point, stop losses
     from the stops' impulses, cutting work from the applied force pairs, all at mid-step
     velocities every step; the cylinders' work from their stored energy. What is left
-    is the work of the pivots' position correction (about 0.2-0.4 % measured here).
+    is the work of the pivots' position correction (0.18 % and 0.21 % measured here).
     """
     res = runs[drive]
     assert res.ok, res.failure_reason
@@ -86,3 +86,20 @@ def test_books_do_not_depend_on_how_the_records_are_chunked(head, crooked_trunk,
     for col in ("energy_J", "peak_force_N"):
         np.testing.assert_allclose(small.events[col].to_numpy(), ref.events[col].to_numpy(),
                                    rtol=1e-9, atol=1e-6)
+
+
+@pytest.mark.parametrize("drive", ["ideal", "torque_limited"])
+def test_energy_balance_on_a_generated_crooked_oak(head, drive):
+    """The generated oak of the docs' paper comparison (seed 7: sweep 2.1 cm/m, branches
+    up to 126 mm): the head cuts the first branches and stalls, jammed, with the rollers
+    slipping (ideal drive) or at the torque limit. The books close within the issue's
+    2 % there too (measured 0.6 % and 1.2 %: the pivots' position correction works
+    hardest while the trunk is jammed against a stalled branch)."""
+    from headopt.trees import generate_tree
+
+    res = simulate(head, generate_tree("oak", seed=7, levels=2), feed_speed=4.0, drive=drive)
+    assert res.ok, res.failure_reason
+    assert res.kpis["stalls"] == 1
+    e = res.energy
+    assert e["roller_contact_losses_J"] > 0 and e["cutting_J"] > 0
+    assert abs(e["residual_J"]) < 0.02 * e["motor_J"]
