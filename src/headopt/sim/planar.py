@@ -42,7 +42,6 @@ from headopt.sim.setup import (
     arm_angle_for_tip_y,
     opening_sign,
     rotate_about,
-    static_clamp,
     static_clamps,
 )
 
@@ -421,6 +420,7 @@ class _StepRecorder:
         # per step: the motors' impulses (magnitudes, for the peak torque)
         self.motor_ptrs = [a.motor._constraint for a in arms if a.roller is not None]
         self.id_of_arm = {(a.roller or a.body).id: a for a in arms}
+        self.id_of_roller = {a.roller.id: a for a in arms if a.roller is not None}
         self.ends: list[int] = []  # arbiter records after each step (in ints)
         self.motor_j: list[float] = []
         self.cuts: list[tuple] = []  # (step in chunk, knife body, fx, fy, px, py, parts, ftot)
@@ -434,75 +434,72 @@ class _StepRecorder:
                       "cut": 0.0}
         self.peak_motor = 0.0
         self.branch_energy: dict[int, float] = {}
+        # samples of the output time series taken in the current chunk (chunk steps) and
+        # what is called with their states and contact sums (see _samples)
+        self.sample_ks: list[int] = []
+        self.on_samples = None
+        self.arm_order = np.full(self.n, -1, dtype=np.int64)  # body -> arm (contact body)
+        for a in arms:
+            self.arm_order[index[(a.roller or a.body).id]] = a.order
+        self.n_arms = len(arms)
 
     def _bodies(self) -> np.ndarray:
         arr = np.frombuffer(ffi.buffer(self.bf.arr, self.bf.num * 8), dtype=np.float64)
         return arr.reshape(-1, self.n, _BF).copy()
 
-    def contact_sums(self) -> dict:
-        """Contact measures of each arm over the last step, summed over its contacts.
-
-        Arm → [|normal impulse|, |tangential impulse|, Σ x, Σ y of the mean contact
-        points, least distance, contacts, impulse x, y] (impulses on the arm).
-        """
+    def _last_records(self):
         ends = self.ends
         n1 = ends[-1] if ends else 0
         n0 = ends[-2] if len(ends) > 1 else 0
-        sums: dict = {}
         if n1 == n0:
-            return sums
-        ints = ffi.unpack(self.ai.arr + n0, n1 - n0)
-        fl = ffi.unpack(self.af.arr + n0 // _AI * _AF, (n1 - n0) // _AI * _AF)
-        arm_of = self.id_of_arm
+            return (), ()
+        return (ffi.unpack(self.ai.arr + n0, n1 - n0),
+                ffi.unpack(self.af.arr + n0 // _AI * _AF, (n1 - n0) // _AI * _AF))
+
+    def roller_contacts(self) -> tuple[dict, float]:
+        """The rollers' contacts over the last step, and the deepest contact of all.
+
+        Returns ``({roller arm: (Σ |normal impulse|, mean contact x, y)}, least
+        distance)`` (distance ≤ 0, 0 without contact).
+        """
+        ints, fl = self._last_records()
+        sums: dict = {}
+        deepest = 0.0
         per: dict = {}
-        for r in range(0, n1 - n0, _AI):
+        roller_of = self.id_of_roller
+        for r in range(0, len(ints), _AI):
             if not ints[r + 2]:
                 continue
             o = r // _AI * _AF
-            a = arm_of.get(ints[r])
-            if a is not None:  # the arm is body A: the impulse is the one on it
-                rowd = (fl[o + 4], fl[o + 5], o, 1.0)
-            else:
-                a = arm_of.get(ints[r + 1])
-                if a is None:
-                    continue
-                rowd = (fl[o + 6], fl[o + 7], o, -1.0)
-            lst = per.get(a)
-            if lst is None:
-                per[a] = [rowd]
-            else:
-                lst.append(rowd)
+            if fl[o + 8] < deepest:
+                deepest = fl[o + 8]
+            a = roller_of.get(ints[r]) or roller_of.get(ints[r + 1])
+            if a is not None:
+                per.setdefault(a, []).append((fl[o + 4], fl[o + 5], o))
         for a, lst in per.items():
             if len(lst) > 1:  # an order independent of the shapes' addresses (see reduce)
                 lst.sort()
-            g = sums[a] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-            for _, _, o, sgn in lst:
-                jx, jy, nx, ny = sgn * fl[o], sgn * fl[o + 1], fl[o + 2], fl[o + 3]
-                jn = jx * nx + jy * ny
-                g[0] += abs(jn)
-                g[1] += math.hypot(jx - jn * nx, jy - jn * ny)
-                g[2] += 0.5 * (fl[o + 4] + fl[o + 6])
-                g[3] += 0.5 * (fl[o + 5] + fl[o + 7])
-                g[4] = min(g[4], fl[o + 8])
-                g[5] += 1.0
-                g[6] += jx
-                g[7] += jy
-        return sums
+            jn = mx = my = 0.0
+            for _, _, o in lst:
+                jn += abs(fl[o] * fl[o + 2] + fl[o + 1] * fl[o + 3])
+                mx += 0.5 * (fl[o + 4] + fl[o + 6])
+                my += 0.5 * (fl[o + 5] + fl[o + 7])
+            sums[a] = (jn, mx / len(lst), my / len(lst))
+        return sums, deepest
 
-    def previous_w(self, body_index: int) -> float:
-        """Angular velocity of a body one step before the last [rad/s]."""
-        k = self.steps - 2
-        if k < 0:
-            return float(self.last[-1, body_index, 5])
-        return self.bf.arr[(k * self.n + body_index) * _BF + 5]
-
-    def previous_state(self, body_index: int) -> tuple[float, ...]:
-        """State (angle, x, y, vx, vy, w) of a body one step before the last."""
-        k = self.steps - 2
-        if k < 0:
-            return tuple(self.last[-1, body_index])
-        off = (k * self.n + body_index) * _BF
-        return tuple(ffi.unpack(self.bf.arr + off, _BF))
+    def penetrating_arm(self, limit: float) -> tuple[str, float]:
+        """First arm (in the head's order) whose contact is deeper than ``limit`` [m]."""
+        ints, fl = self._last_records()
+        least: dict = {}
+        arm_of = self.id_of_arm
+        for r in range(0, len(ints), _AI):
+            if ints[r + 2]:
+                a = arm_of.get(ints[r]) or arm_of.get(ints[r + 1])
+                if a is not None:
+                    d = fl[r // _AI * _AF + 8]
+                    least[a] = min(least.get(a, 0.0), d)
+        a = min((a for a, d in least.items() if -d > limit), key=lambda x: x.order)
+        return a.name, least[a]
 
     def reduce(self) -> None:
         """Turn the records of the current chunk into work figures and clear them.
@@ -574,6 +571,33 @@ class _StepRecorder:
             self.books["motor"] += float(np.dot(j, w_mid[:, ir] - w_mid[:, iarm]))
         if self.motor_ptrs:
             self.peak_motor = max(self.peak_motor, float(mj.max()) / dt)
+        # ---- the output samples of this chunk: states and per-arm contact sums
+        if self.sample_ks and self.on_samples is not None:
+            ks = np.asarray(self.sample_ks, dtype=np.int64)
+            na = self.n_arms
+            sums = np.zeros((7, len(ks), na))  # |jn|, jt, Σx, Σy, count, jx, jy (on the arm)
+            if n_rec:
+                row_of = np.full(m, -1, dtype=np.int64)
+                row_of[ks] = np.arange(len(ks))
+                rows = row_of[k]
+                oa, ob = self.arm_order[ia], self.arm_order[ib]
+                sel = (rows >= 0) & live & ((oa >= 0) | (ob >= 0))
+                if sel.any():
+                    r_, oa_, ob_ = rows[sel], oa[sel], ob[sel]
+                    arm = np.where(oa_ >= 0, oa_, ob_)
+                    sgn = np.where(oa_ >= 0, 1.0, -1.0)
+                    f_ = fl[sel]
+                    jx_, jy_ = sgn * f_[:, 0], sgn * f_[:, 1]
+                    nx_, ny_ = f_[:, 2], f_[:, 3]
+                    jn_ = jx_ * nx_ + jy_ * ny_
+                    jt_ = np.hypot(jx_ - jn_ * nx_, jy_ - jn_ * ny_)
+                    cell = r_ * na + arm
+                    size = len(ks) * na
+                    for q, v in enumerate((np.abs(jn_), jt_, 0.5 * (f_[:, 4] + f_[:, 6]),
+                                           0.5 * (f_[:, 5] + f_[:, 7]), np.ones_like(jn_),
+                                           jx_, jy_)):
+                        sums[q] = np.bincount(cell, v, size).reshape(len(ks), na)
+            self.on_samples(ks, st[ks + 1], st[ks], cog[ks + 1], sums, mj[ks])
         # ---- cutting force pairs: +F on the knife arm, -F on the trunk, at the edge,
         # with lever arms about the centres of gravity at the time they were applied
         cut_fx = cut_fy = cut_t = np.zeros((m, self.n))
@@ -646,6 +670,7 @@ class _StepRecorder:
         self.af.num = 0
         self.ends.clear()  # in place: the step loop holds their bound methods
         self.motor_j.clear()
+        self.sample_ks.clear()
         self.cuts.clear()
         self.steps = 0
 
@@ -766,10 +791,12 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                    for _, sb, sp in built["subframes"])
 
     events: list[dict] = []
+    event_keys: list[tuple] = []  # (time it happened, phase, rank) for the final order
 
-    def event(kind, subject, branch, start, end, peak, energy, detail=""):
+    def event(kind, subject, branch, start, end, peak, energy, detail="", *, key):
         events.append(dict(zip(EVENT_COLUMNS, (kind, subject, branch, start, end, peak,
                                                energy, detail), strict=True)))
+        event_keys.append(key)
 
     cols: dict[str, list] = {k: [] for k in (
         "time_s", "trunk_position_m", "trunk_speed_m_s", "command_speed_m_s",
@@ -825,7 +852,6 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     for a in arms:
         a.armed = True
         a.pen = 0.0
-    arm_omega = {a.name: 0.0 for a in rollers}
     # per-step work goes through Chipmunk's C API directly (the pymunk wrappers cost
     # several microseconds per call); samples use the ordinary pymunk API
     step_c = lib.cpSpaceStep
@@ -853,16 +879,13 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     armed = armed_list()
     armed_changed = False
     pending = rec.pending
-    get_pos = lib.cpBodyGetPosition
-    get_angle = lib.cpBodyGetAngle
-    vel_at = lib.cpBodyGetVelocityAtWorldPoint
     set_friction = lib.cpShapeSetFriction
     body_ke = lib.cpBodyKineticEnergy
     adhesion = scene.adhesion
     max_pen = settings.max_penetration
     lock_factor = settings.lock_factor
     bite_gap, bite_la = settings.bite_contact_gap, settings.bite_lookahead
-    arm_cols = []
+    online_cols = []
     for a in arms:
         a.is_roller = a.kind == "roller"
         a.body_c, a.parent_c = a.body._body, a.parent._body
@@ -875,11 +898,176 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                      if a.parent.body_type == pymunk.Body.STATIC else None)
         a.lock_floor = max(1.0, lock_factor * max(_least_clamp(a.arm, R if a.is_roller
                                                                else 0.0), 1.0))
-        names = ([f"torque_{a.name}_Nm", f"power_{a.name}_kW", f"slip_{a.name}_m_s",
-                  f"c_adh_{a.name}", f"traction_{a.name}_N", f"omega_{a.name}_rad_s"]
-                 if a.is_roller else [f"force_{a.name}_N", f"penetration_{a.name}_m"])
-        names += [f"clamp_{a.name}_N", f"angle_{a.name}_rad"]
-        arm_cols.append((a, [cols[n] for n in names]))
+        online_cols.append((a, cols[f"c_adh_{a.name}"] if a.is_roller else
+                            [cols[f"force_{a.name}_N"], cols[f"penetration_{a.name}_m"]]))
+
+    # ---- output-only measures and detectors, for all samples of a chunk at once
+    # (called by the recorder with the states after and before each sample's step and
+    # the contact sums of each arm over it; same criteria as documented in Settings)
+    idx = rec.index
+    i_tr = rec.i_trunk
+    s_grid = (s0_g, h_g, n_g, np.asarray(off_l), np.asarray(r_l))
+    done = [0]  # samples already measured
+    j_r, slip_release = J_r, settings.slip_release_time
+    lock_time_s = settings.lock_time
+
+    def geom_v(s):
+        """:func:`geom` on an array (the same arithmetic)."""
+        s0, h, n, off, rad = s_grid
+        u = (s - s0) / h
+        i = np.clip(u.astype(np.int64), 0, n - 2)
+        f = u - i
+        o = off[i] + f * (off[i + 1] - off[i])
+        r = rad[i] + f * (rad[i + 1] - rad[i])
+        low, high = u <= 0.0, u.astype(np.int64) >= n - 1
+        o = np.where(low, off[0], np.where(high, off[-1], o))
+        r = np.where(low, rad[0], np.where(high, rad[-1], r))
+        return o, r
+
+    def samples(ks, st1, st0, cog1, sums, mj):
+        n_s = len(ks)
+        r0 = done[0]
+        done[0] += n_s
+        tt = np.asarray(cols["time_s"][r0:r0 + n_s])
+        v_ax_s = np.asarray(cols["trunk_speed_m_s"][r0:r0 + n_s])
+        v_cmd_s = np.asarray(cols["command_speed_m_s"][r0:r0 + n_s])
+        th_t = st1[:, i_tr, 0]
+        rvx, rvy = np.cos(th_t), np.sin(th_t)
+        dirn = np.where(v_ax_s >= 0, 1.0, -1.0)
+        total = np.zeros(n_s)
+        slipping_any = np.zeros(n_s, dtype=bool)
+        for a in arms:
+            o = a.order
+            jn, jt, mx, my, cnt, jx, jy = (sums[q][:, o] for q in range(7))
+            has = cnt > 0
+            cnt1 = np.where(has, cnt, 1.0)
+            cx = np.where(has, mx / cnt1, np.nan)
+            cy = np.where(has, my / cnt1, np.nan)
+            normal = jn / dt
+            traction = jt / dt
+            b = idx[a.body.id]
+            pa = idx.get(a.parent.id, -1) if a.pivot_w is None else -1
+            th_a = st1[:, b, 0]
+            rel = th_a - (st1[:, pa, 0] if pa >= 0 else 0.0)
+            cols[f"clamp_{a.name}_N"].extend(normal.tolist())
+            cols[f"angle_{a.name}_rad"].extend(rel.tolist())
+            if a.is_roller:
+                ir = a.bidx
+                cr = st1[:, ir, 1:3]
+                jang = np.where(has, (cx - cr[:, 0]) * jy - (cy - cr[:, 1]) * jx, 0.0)
+                w_now, w_before = st1[:, ir, 5], st0[:, ir, 5]
+                tau = j_r * (w_now - w_before) / dt - jang / dt
+                known = np.abs(tau) > 1e-9
+                pick = np.maximum.accumulate(np.where(known, np.arange(n_s), -1))
+                sign = np.where(tau > 0, 1.0, -1.0)
+                tq = np.where(pick >= 0, sign[np.maximum(pick, 0)], a.tq_sign)
+                a.tq_sign = float(tq[-1])
+                jm = mj[:, rollers.index(a)] / dt
+                arm_w = st1[:, b, 5]
+                power = jm * tq * (w_now - arm_w)
+                total = total + power
+                # slip: the roller's surface speed against the trunk's at the contact
+                ctx, cty = cog1[:, i_tr, 0], cog1[:, i_tr, 1]
+                vrx = st1[:, ir, 3] - w_now * (cy - cr[:, 1])
+                vry = st1[:, ir, 4] + w_now * (cx - cr[:, 0])
+                w_t = st1[:, i_tr, 5]
+                vtx = st1[:, i_tr, 3] - w_t * (cy - cty)
+                vty = st1[:, i_tr, 4] + w_t * (cx - ctx)
+                slip = np.where(has, (vrx - vtx) * rvx + (vry - vty) * rvy, 0.0)
+                slipping = (np.abs(slip) > slip_tol) & (np.abs(v_cmd_s) > slip_tol)
+                slipping_any |= slipping
+                cols[f"torque_{a.name}_Nm"].extend((jm * tq * a.side).tolist())
+                cols[f"power_{a.name}_kW"].extend((power / 1e3).tolist())
+                cols[f"slip_{a.name}_m_s"].extend(slip.tolist())
+                cols[f"traction_{a.name}_N"].extend(traction.tolist())
+                cols[f"omega_{a.name}_rad_s"].extend((w_now * a.side).tolist())
+                if slipping.any() or a.slipping:
+                    for q in range(n_s):
+                        t_q = float(tt[q])
+                        if slipping[q]:
+                            if not a.slipping:
+                                a.slip_start, a.slip_peak = t_q, 0.0
+                            a.slipping = True
+                            a.slip_quiet = 0.0
+                            a.slip_peak = max(a.slip_peak, abs(float(slip[q])))
+                        elif a.slipping:
+                            a.slip_quiet += t_sample
+                            if a.slip_quiet >= slip_release:
+                                event("slip", a.name, -1, a.slip_start, t_q - a.slip_quiet,
+                                      math.nan, math.nan,
+                                      f"peak slip speed {a.slip_peak:.3f} m/s",
+                                      key=(t_q, 0, 3 * o))
+                                a.slipping = False
+                tang = -traction * dirn
+            else:
+                tang = (mu_knife * normal
+                        + np.asarray(cols[f"force_{a.name}_N"][r0:r0 + n_s])) * dirn
+            # over-centre: the tangential load's moment about the pivot closes the arm
+            # and has driven its normal force well above the cylinder's own clamp
+            test = has & (normal > a.lock_floor)
+            closing = np.zeros(n_s, dtype=bool)
+            if test.any():
+                if a.pivot_w is not None:
+                    px, py = a.pivot_w
+                else:
+                    tp = st1[:, pa, 0]
+                    px = st1[:, pa, 1] + np.cos(tp) * a.pivot_t[0] - np.sin(tp) * a.pivot_t[1]
+                    py = st1[:, pa, 2] + np.sin(tp) * a.pivot_t[0] + np.cos(tp) * a.pivot_t[1]
+                moment = ((cx - px) * tang * rvy - (cy - py) * tang * rvx) * a.open_sign
+                test &= moment < 0.0
+                if test.any():
+                    own = static_clamps(a.arm, np.where(test, rel, 0.0),
+                                        R if a.is_roller else 0.0)
+                    closing = test & (normal > lock_factor * np.maximum(own, 1.0))
+            if closing.any() or a.locked or a.lock_time:
+                for q in range(n_s):
+                    t_q = float(tt[q])
+                    if closing[q]:
+                        a.lock_time += t_sample
+                        a.lock_peak = max(a.lock_peak, float(normal[q]))
+                        if not a.locked and a.lock_time >= lock_time_s:
+                            a.locked = True
+                            a.lock_start = t_q - a.lock_time
+                    elif a.locked or a.lock_time:
+                        if a.locked:
+                            event("locking", a.name, -1, a.lock_start, t_q, math.nan,
+                                  math.nan, f"normal force up to {a.lock_peak:.0f} N driven "
+                                  "by the feed load", key=(t_q, 0, 3 * o + 1))
+                        a.locked = False
+                        a.lock_time = 0.0
+                        a.lock_peak = 0.0
+            if not a.is_roller:
+                # biting: the edge on the stem faces a surface that rises, over the
+                # look-ahead and relative to the edge's path, above the clearance angle
+                c_a, s_a = np.cos(th_a), np.sin(th_a)
+                ex = st1[:, b, 1] + c_a * a.tip_t[0] - s_a * a.tip_t[1]
+                ey = st1[:, b, 2] + s_a * a.tip_t[0] + c_a * a.tip_t[1]
+                dx, dy = ex - st1[:, i_tr, 1], ey - st1[:, i_tr, 2]
+                lx, ly = rvx * dx + rvy * dy, -rvy * dx + rvx * dy
+                s = -lx
+                off, r = geom_v(s)
+                gap = a.side * (ly - off) - r - _EDGE_RADIUS
+                near = (gap < bite_gap) & (normal > 1.0)
+                bite = np.zeros(n_s, dtype=bool)
+                if near.any():
+                    off2, r2 = geom_v(np.minimum(s + bite_la, trunk_len))
+                    rise = a.side * (off2 - off) + (r2 - r)
+                    slope = rise / bite_la + a.side * np.tan(th_t)
+                    bite = near & (np.arctan(slope) > alpha[a.component])
+                if bite.any() or a.biting:
+                    for q in range(n_s):
+                        t_q = float(tt[q])
+                        if bite[q] and not a.biting:
+                            a.bite_start = t_q
+                        if not bite[q] and a.biting:
+                            event("biting", a.name, -1, a.bite_start, t_q, math.nan,
+                                  math.nan, "stem surface ahead steeper than the clearance "
+                                  "angle", key=(t_q, 0, 3 * o + 2))
+                        a.biting = bool(bite[q])
+        cols["total_power_kW"].extend((total / 1e3).tolist())
+        cols["slipping"].extend(slipping_any.tolist())
+
+    rec.on_samples = samples
     each_body, each_arbiter = lib.cpSpaceEachBody, lib.cpSpaceEachCachedArbiter
     rec_fb, rec_bdata, rec_fa, rec_adata = rec.fb, rec.bdata, rec.fa, rec.adata
     rec_ai = rec.ai
@@ -937,7 +1125,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                         br.t_end = t
                         br.row = len(events)  # its energy is filled in from the books
                         event("branch", a.name, br.index, br.t_start, t, br.peak, math.nan,
-                              f"diameter {br.spec.diameter * 1e3:.0f} mm")
+                              f"diameter {br.spec.diameter * 1e3:.0f} mm", key=(t, 2, 0))
                         continue
                     if p > br.pmax:
                         br.pmax = p
@@ -990,151 +1178,57 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
             failure = (f"numerical blow-up: trunk rotated {ang:.3f} rad (> "
                        f"{settings.max_trunk_angle} rad) at t = {t:.4f} s")
             break
-        total_power = 0.0
-        any_slip = False
         s_min, s_max = math.inf, -math.inf
-        sums = rec.contact_sums()
-        dirn = 1.0 if v_ax >= 0 else -1.0
-        for a in arms:
-            g = sums.get(a)
-            if g is None:
-                jn = jt = dist = jang = 0.0
-                cx = cy = math.nan
-            else:
-                jn, jt, dist = g[0], g[1], g[4]
-                cx, cy = g[2] / g[5], g[3] / g[5]
-                if a.is_roller:
-                    c = get_pos(a.roller_c)  # its centre of gravity
-                    jang = (cx - c.x) * g[7] - (cy - c.y) * g[6]
-                else:
-                    jang = 0.0
-            if -dist > max_pen:
-                failure = (f"numerical blow-up: {a.name} penetrates the stem by "
-                           f"{-dist * 1e3:.1f} mm (> {max_pen * 1e3:.0f} mm) "
-                           f"at t = {t:.4f} s")
-                break
-            normal = jn / dt
-            a.clamp = normal
-            a.traction = jt / dt
-            if a.is_roller:
-                arm_w = get_w(a.body_c)
-                arm_omega[a.name] = arm_w
-                j = get_imp(a.motor_c)
-                w_now = get_w(a.roller_c)
-                a.omega_prev = w_now
-                a.omega_before = rec.previous_w(a.bidx)
-                tau_motor = J_r * (w_now - a.omega_before) / dt - jang / dt
-                if abs(tau_motor) > 1e-9:
-                    a.tq_sign = 1.0 if tau_motor > 0 else -1.0
-                omega_rel = w_now - arm_w
-                a.torque = j / dt * a.tq_sign * a.side
-                a.power = j / dt * a.tq_sign * omega_rel
-                total_power += a.power
-                if cx == cx:
-                    vr = vel_at(a.roller_c, (cx, cy))
-                    vt = vel_at(trunk_c, (cx, cy))
-                    slip = (vr.x - vt.x) * rv.x + (vr.y - vt.y) * rv.y
-                    loc_r = w2l(trunk_c, (cx, cy))
+        # contacts of the last step: the rollers' (their c_adh follows their clamp) and the
+        # deepest penetration (health); the rest of the contact measures are output only
+        # and are computed for all samples at once from the step records (_samples)
+        roller_sums, deepest = rec.roller_contacts()
+        if -deepest > max_pen:
+            name, dist = rec.penetrating_arm(max_pen)
+            failure = (f"numerical blow-up: {name} penetrates the stem by "
+                       f"{-dist * 1e3:.1f} mm (> {max_pen * 1e3:.0f} mm) "
+                       f"at t = {t:.4f} s")
+            break
+        for a in rollers:
+            g = roller_sums.get(a)
+            if g is not None:
+                normal = g[0] / dt
+                if normal > 1.0:
+                    loc_r = w2l(trunk_c, (g[1], g[2]))
                     off, r = geom(-loc_r.x)
-                    if normal > 1.0:
-                        a.cadh = adhesion(2.0 * r, normal)
-                        set_friction(a.shape_c, a.cadh)
-                else:
-                    slip = 0.0
-                a.slip_v = slip
-                slipping = abs(slip) > slip_tol and abs(v_cmd) > slip_tol
-                if slipping:
-                    if not a.slipping:
-                        a.slip_start, a.slip_peak = t, 0.0
-                    a.slipping = True
-                    a.slip_quiet = 0.0
-                    a.slip_peak = max(a.slip_peak, abs(slip))
-                elif a.slipping:
-                    a.slip_quiet += t_sample
-                    if a.slip_quiet >= settings.slip_release_time:
-                        event("slip", a.name, -1, a.slip_start, t - a.slip_quiet, math.nan,
-                              math.nan, f"peak slip speed {a.slip_peak:.3f} m/s")
-                        a.slipping = False
-                any_slip = any_slip or slipping
-            # over-centre: the tangential load's moment about the pivot closes the arm
-            # and has driven its normal force well above the cylinder's own clamp (never
-            # possible below lock_factor x the least clamp the cylinder gives: skipped)
-            closing = False
-            if normal > a.lock_floor and cx == cx:
-                if a.pivot_w is not None:
-                    rx, ry = cx - a.pivot_w[0], cy - a.pivot_w[1]
-                else:
-                    piv = l2w(a.parent_c, a.pivot_t)
-                    rx, ry = cx - piv.x, cy - piv.y
-                if a.is_roller:
-                    tang = -a.traction * dirn
-                else:
-                    tang = (mu_knife * normal + a.force) * dirn
-                moment = (rx * tang * rv.y - ry * tang * rv.x) * a.open_sign
-                if moment < 0.0:
-                    rel = get_angle(a.body_c) - get_angle(a.parent_c)
-                    own = static_clamp(a.arm, rel, R if a.is_roller else 0.0)
-                    closing = normal > lock_factor * max(own, 1.0)
-            if closing:
-                a.lock_time += t_sample
-                a.lock_peak = max(a.lock_peak, normal)
-                if not a.locked and a.lock_time >= settings.lock_time:
-                    a.locked = True
-                    a.lock_start = t - a.lock_time
-            elif a.locked or a.lock_time:
-                if a.locked:
-                    event("locking", a.name, -1, a.lock_start, t, math.nan, math.nan,
-                          f"normal force up to {a.lock_peak:.0f} N driven by the feed load")
-                a.locked = False
-                a.lock_time = 0.0
-                a.lock_peak = 0.0
-            if not a.is_roller:
-                ew = l2w(a.body_c, a.tip_t)
-                loc = w2l(trunk_c, ew)
-                s = -loc.x
-                if a is first_knife:
-                    s_upper = s
-                if s < s_min:
-                    s_min = s
-                if s > s_max:
-                    s_max = s
-                off, r = geom(s)
-                gap = a.side * (loc.y - off) - r - _EDGE_RADIUS
-                bite = False
-                if gap < bite_gap and normal > 1.0:
-                    off2, r2 = geom(min(s + bite_la, trunk_len))
-                    rise = a.side * (off2 - off) + (r2 - r)
-                    # the edge's own path in the trunk frame is tilted by the trunk angle
-                    slope = rise / bite_la + a.side * math.tan(ang)
-                    bite = math.atan(slope) > alpha[a.component]
-                if bite and not a.biting:
-                    a.bite_start = t
-                if not bite and a.biting:
-                    event("biting", a.name, -1, a.bite_start, t, math.nan, math.nan,
-                          "stem surface ahead steeper than the clearance angle")
-                a.biting = bite
-                # arm the knife if a branch it may cut is near
-                arm_it = a.force > 0.0
-                if not arm_it:
-                    look = 2.0 * max(abs(v_ax), V) * t_sample + 0.01
-                    blist = side_lists[a.side]
-                    i = a.next
-                    n_b = len(blist)
-                    while i < n_b and blist[i].start < s + look:
-                        br = blist[i]
-                        i += 1
-                        if br.severed or (br.knife is not None and br.knife is not a):
-                            continue
-                        if br.start + br.a_par > s - 0.01:
-                            arm_it = True
-                            break
-                if not arm_it:
-                    a.s_prev = math.nan
-                    a.force = 0.0
-                    a.pen = 0.0
-                if arm_it != a.armed:
-                    a.armed = arm_it
-                    armed_changed = True
+                    a.cadh = adhesion(2.0 * r, normal)
+                    set_friction(a.shape_c, a.cadh)
+        for a in knives:
+            ew = l2w(a.body_c, a.tip_t)
+            s = -w2l(trunk_c, ew).x
+            if a is first_knife:
+                s_upper = s
+            if s < s_min:
+                s_min = s
+            if s > s_max:
+                s_max = s
+            # arm the knife if a branch it may cut is near
+            arm_it = a.force > 0.0
+            if not arm_it:
+                look = 2.0 * max(abs(v_ax), V) * t_sample + 0.01
+                blist = side_lists[a.side]
+                i = a.next
+                n_b = len(blist)
+                while i < n_b and blist[i].start < s + look:
+                    br = blist[i]
+                    i += 1
+                    if br.severed or (br.knife is not None and br.knife is not a):
+                        continue
+                    if br.start + br.a_par > s - 0.01:
+                        arm_it = True
+                        break
+            if not arm_it:
+                a.s_prev = math.nan
+                a.force = 0.0
+                a.pen = 0.0
+            if arm_it != a.armed:
+                a.armed = arm_it
+                armed_changed = True
         if failure:
             break
         if armed_changed:
@@ -1157,21 +1251,13 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
         cols["trunk_x_m"].append(pos.x)
         cols["trunk_y_m"].append(pos.y)
         cols["trunk_angle_rad"].append(ang)
-        cols["total_power_kW"].append(total_power / 1e3)
-        cols["slipping"].append(any_slip)
-        for a, c in arm_cols:
+        for a, c in online_cols:
             if a.is_roller:
-                c[0].append(a.torque)
-                c[1].append(a.power / 1e3)
-                c[2].append(a.slip_v)
-                c[3].append(a.cadh)
-                c[4].append(a.traction)
-                c[5].append(a.omega_prev * a.side)
+                c.append(a.cadh)
             else:
                 c[0].append(a.force)
                 c[1].append(a.pen)
-            c[-2].append(a.clamp)
-            c[-1].append(get_angle(a.body_c) - get_angle(a.parent_c))
+        rec.sample_ks.append(rec.steps - 1)
         for sf, sb, _ in built["subframes"]:
             cols[f"angle_{sf.name}_rad"].append(sb.angle)
         # ---- stall and the operator policy
@@ -1186,7 +1272,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
             detail = ", ".join(f"branch {b.index} at p = {b.pmax * 1e3:.0f}/"
                                f"{b.a_par * 1e3:.0f} mm" for b in engaged)
             event("stall", engaged[0].knife.name, engaged[0].index, t - stall_timer, t,
-                  max(b.peak for b in engaged), math.nan, detail)
+                  max(b.peak for b in engaged), math.nan, detail, key=(t, 1, 0))
             stall_timer = 0.0
             if stall_policy is not None and attempts < stall_policy.max_attempts:
                 attempts += 1
@@ -1194,7 +1280,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                 target = -stall_policy.back_speed_fraction * V
                 back_from = s_upper
                 event("backoff", "operator", -1, t, math.nan, math.nan, math.nan,
-                      f"attempt {attempts} of {stall_policy.max_attempts}")
+                      f"attempt {attempts} of {stall_policy.max_attempts}", key=(t, 1, 1))
             else:
                 stalled_final = True
                 done_reason = "stalled"
@@ -1220,21 +1306,25 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     for a in arms:
         if a.slipping:
             event("slip", a.name, -1, a.slip_start, t_end, math.nan, math.nan,
-                  f"peak slip speed {a.slip_peak:.3f} m/s")
+                  f"peak slip speed {a.slip_peak:.3f} m/s", key=(t_end, 3, 3 * a.order))
         if a.locked:
             event("locking", a.name, -1, a.lock_start, t_end, math.nan, math.nan,
-                  f"normal force up to {a.lock_peak:.0f} N driven by the feed load")
+                  f"normal force up to {a.lock_peak:.0f} N driven by the feed load",
+                  key=(t_end, 3, 3 * a.order + 1))
         if a.biting:
             event("biting", a.name, -1, a.bite_start, t_end, math.nan, math.nan,
-                  "stem surface ahead steeper than the clearance angle")
+                  "stem surface ahead steeper than the clearance angle",
+                  key=(t_end, 3, 3 * a.order + 2))
     for b in branches:
         if not b.severed:
             event("branch_uncut", b.knife.name if b.knife is not None else "", b.index,
                   b.t_start, math.nan, b.peak, branch_energy.get(b.index, 0.0),
-                  f"reached p = {b.pmax * 1e3:.0f} of {b.a_par * 1e3:.0f} mm")
-    event("end", "run", -1, t_end, t_end, math.nan, math.nan, done_reason)
+                  f"reached p = {b.pmax * 1e3:.0f} of {b.a_par * 1e3:.0f} mm", key=(t_end, 4, 0))
+    event("end", "run", -1, t_end, t_end, math.nan, math.nan, done_reason, key=(t_end, 5, 0))
     ts = _frame(cols)
-    ev = pd.DataFrame(events, columns=list(EVENT_COLUMNS))
+    # chronological, as they happened (the detectors of the samples report per chunk)
+    order = sorted(range(len(events)), key=event_keys.__getitem__)
+    ev = pd.DataFrame([events[i] for i in order], columns=list(EVENT_COLUMNS))
     meta = dict(meta)
     meta.update(end_reason=done_reason, stalled=stalled_final, attempts=attempts,
                 roller_radius_m=R, nominal_roller_clamp_N=scene.nominal_roller_clamp)
