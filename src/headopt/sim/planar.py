@@ -475,8 +475,16 @@ class _StepRecorder:
                 deepest = fl[o + 8]
             a = roller_of.get(ints[r]) or roller_of.get(ints[r + 1])
             if a is not None:
-                per.setdefault(a, []).append((fl[o + 4], fl[o + 5], o))
+                if a in per:
+                    per[a].append((fl[o + 4], fl[o + 5], o))
+                else:
+                    per[a] = [(fl[o + 4], fl[o + 5], o)]
         for a, lst in per.items():
+            if len(lst) == 1:
+                o = lst[0][2]
+                sums[a] = (abs(fl[o] * fl[o + 2] + fl[o + 1] * fl[o + 3]),
+                           0.5 * (fl[o + 4] + fl[o + 6]), 0.5 * (fl[o + 5] + fl[o + 7]))
+                continue
             if len(lst) > 1:  # an order independent of the shapes' addresses (see reduce)
                 lst.sort()
             jn = mx = my = 0.0
@@ -519,9 +527,12 @@ class _StepRecorder:
         st = np.concatenate([self.last[-1:], self._bodies()], axis=0)  # (m + 1, n, 6)
         ang, pos = st[:, :, 0], st[:, :, 1:3]
         vel, w = st[:, :, 3:5], st[:, :, 5]
-        c, s = np.cos(ang), np.sin(ang)
-        cog = pos + np.stack([c * self.cog[:, 0] - s * self.cog[:, 1],
-                              s * self.cog[:, 0] + c * self.cog[:, 1]], axis=-1)
+        cog = pos.copy()  # centres of gravity: only the trunk's is off its origin
+        it = self.i_trunk
+        c, s = np.cos(ang[:, it]), np.sin(ang[:, it])
+        gx, gy = self.cog[it]
+        cog[:, it, 0] += c * gx - s * gy
+        cog[:, it, 1] += s * gx + c * gy
         v_mid = 0.5 * (vel[1:] + vel[:-1])  # (m, n, 2)
         w_mid = 0.5 * (w[1:] + w[:-1])
         cg = cog[1:]  # centres of gravity during each step (positions move first)
@@ -542,7 +553,13 @@ class _StepRecorder:
             # order that does not depend on them, so that the sums are bit-identical
             n = self.n
             pair = (k * n + np.minimum(ia, ib)) * n + np.maximum(ia, ib)
-            order = np.lexsort((fl[:, 4], pair))
+            order = np.argsort(pair, kind="stable")
+            ps = pair[order]
+            dup = np.flatnonzero(ps[1:] == ps[:-1])
+            if dup.size:  # contacts of the same two bodies in a step: by their points
+                pos_ = np.unique(np.concatenate([dup, dup + 1]))
+                sub = order[pos_]
+                order[pos_] = sub[np.lexsort((fl[sub, 5], fl[sub, 4], pair[sub]))]
             fl, k, ia, ib = fl[order], k[order], ia[order], ib[order]
             live = ints[order, 2] > 0
             jx = np.where(live, fl[:, 0], 0.0)
