@@ -1090,6 +1090,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     rec_ai = rec.ai
     ends_append, motor_extend = rec.ends.append, rec.motor_j.extend
     motor_ptrs = rec.motor_ptrs
+    chunk, n_chunk = _CHUNK, 0  # steps per reduction; steps recorded in this chunk
 
     while step < n_steps_max:
         # ---- speed command (slew-limited); motor rates only change with it
@@ -1166,17 +1167,18 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
         # ---- step, then record every body and contact (in C) for the books
         # (_StepRecorder.record, inlined: it runs every step)
         step_c(space_c, dt)
-        if rec.steps >= _CHUNK:
+        if n_chunk >= chunk:
+            rec.steps = n_chunk
             rec.reduce()
+            n_chunk = 0
         each_body(space_c, rec_fb, rec_bdata)
         each_arbiter(space_c, rec_fa, rec_adata)
         ends_append(rec_ai.num)
         motor_extend(map(get_imp, motor_ptrs))
         if pending:
-            k_rec = rec.steps
-            rec.cuts.extend([(k_rec, *row) for row in pending])
+            rec.cuts.extend([(n_chunk, *row) for row in pending])
             pending.clear()
-        rec.steps += 1
+        n_chunk += 1
         step += 1
         t = step * dt
         if step % k_sample:
@@ -1274,7 +1276,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
             else:
                 c[0].append(a.force)
                 c[1].append(a.pen)
-        rec.sample_ks.append(rec.steps - 1)
+        rec.sample_ks.append(n_chunk - 1)
         for sf, sb, _ in built["subframes"]:
             cols[f"angle_{sf.name}_rad"].append(sb.angle)
         # ---- stall and the operator policy
@@ -1310,6 +1312,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
             done_reason = "delimbed"
             break
     # ---- the books: exact work of every impulse over every step
+    rec.steps = n_chunk
     rec.reduce()
     books = rec.books
     w_motor, w_cut, peak_torque = books["motor"], books["cut"], rec.peak_motor
