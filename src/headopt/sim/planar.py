@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import functools
 import math
+import weakref
 from typing import Any
 
 import numpy as np
@@ -95,8 +96,8 @@ class _SegmentWindow:
     The segment pairs are created when the window first reaches them (``make(i)``), so
     the set-up does not pay for the whole outline of a long trunk. Segments are Chipmunk
     shapes made and added through its C API (a pymunk ``Segment`` costs tens of
-    microseconds of Python bookkeeping); each one is freed, out of its space first, when
-    the window is collected, and holds the space and the trunk body alive until then.
+    microseconds of Python bookkeeping); they are freed, out of their space first, when
+    the window is collected, and the space and the trunk body are kept alive until then.
     """
 
     def __init__(self, space, make, n, s0, h):
@@ -130,18 +131,28 @@ class _SegmentWindow:
         return True
 
 
-def _segment_finaliser(space: pymunk.Space, body: pymunk.Body):
-    """Free function of a C segment: out of its space, then freed (keeps both alive)."""
-    keep = (space, body)
+def _float_array():
+    """An empty C float array of pymunk's batch functions, freed when collected."""
+    return ffi.gc(lib.pmFloatArrayNew(0), lib.pmFloatArrayFree)
 
-    def free(shape) -> None:
-        if keep is not None:
-            owner = lib.cpShapeGetSpace(shape)
-            if owner != ffi.NULL:
-                lib.cpSpaceRemoveShape(owner, shape)
+
+def _int_array():
+    """An empty C integer array of pymunk's batch functions, freed when collected."""
+    return ffi.gc(lib.pmIntArrayNew(0), lib.pmIntArrayFree)
+
+
+def _free_segments(space: pymunk.Space, body: pymunk.Body, segments: list) -> None:
+    """Free C segments, out of their space first.
+
+    The finaliser of a window's segments; it holds the space and the trunk body alive
+    until it has run.
+    """
+    for shape in segments:
+        owner = lib.cpShapeGetSpace(shape)
+        if owner != ffi.NULL:
+            lib.cpSpaceRemoveShape(owner, shape)
         lib.cpShapeFree(shape)
-
-    return free
+    segments.clear()
 
 
 def _outline(trunk, step):
@@ -204,7 +215,7 @@ def build_space(scene: Scene, settings: Settings) -> dict[str, Any]:
     filt_c = ffi.new("cpShapeFilter *", {"group": 0, "categories": _CAT_TRUNK,
                                          "mask": _CAT_ROLLER | _CAT_KNIFE})[0]
     body_c = body._body
-    free_seg = _segment_finaliser(space, body)
+    created: list = []  # every C segment made, freed together with the window
 
     def make_pair(i: int) -> list:
         pair = []
@@ -215,11 +226,13 @@ def build_space(scene: Scene, settings: Settings) -> dict[str, Any]:
             prev = pts[i - 1] if i > 0 else pts[i]
             nxt = pts[i + 2] if i + 2 < len(pts) else pts[i + 1]
             lib.cpSegmentShapeSetNeighbors(seg, prev, nxt)
-            pair.append(ffi.gc(seg, free_seg))
+            created.append(seg)
+            pair.append(seg)
         return pair
 
     window = _SegmentWindow(space, make_pair, len(s_g) - 1, float(s_g[0]),
                             float(s_g[1] - s_g[0]))
+    weakref.finalize(window, _free_segments, space, body, created)
     window.update(s_lo - _WINDOW - 0.5, s_up + _WINDOW)
 
     def surface_y(x_world: float, side: float) -> float:
@@ -373,10 +386,16 @@ class _StepRecorder:
         self.space_c = space._space
         self.dt = dt
         self.j_r = roller_inertia
-        self.bbuf, self.abuf = batch.Buffer(), batch.Buffer()
-        ids_buf = batch.Buffer()
-        batch.get_space_bodies(space, batch.BodyFields.BODY_ID, ids_buf)
-        ids = list(memoryview(ids_buf.int_buf()).cast("P"))
+        # the C arrays of the records (pymunk's batch.Buffer never frees its arrays)
+        self.bf, self.bi = _float_array(), _int_array()
+        self.af, self.ai = _float_array(), _int_array()
+        ids_f, ids_i = _float_array(), _int_array()
+        ids_data = ffi.new("pmBatchedData *")
+        ids_data.fields = batch.BodyFields.BODY_ID.value
+        ids_data.floatArray, ids_data.intArray = ids_f, ids_i
+        lib.cpSpaceEachBody(self.space_c, ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched"),
+                            ids_data)
+        ids = ffi.unpack(ids_i.arr, ids_i.num)
         self.n = len(ids)
         index = {bid: k for k, bid in enumerate(ids)}
         self.index = index
@@ -388,15 +407,12 @@ class _StepRecorder:
         self.cog[self.i_trunk] = tuple(trunk.center_of_gravity)
         self.bdata = ffi.new("pmBatchedData *")
         self.bdata.fields = _BODY_FIELDS
-        self.bdata.floatArray = self.bbuf._float_arr
-        self.bdata.intArray = self.bbuf._int_arr
+        self.bdata.floatArray, self.bdata.intArray = self.bf, self.bi
         self.adata = ffi.new("pmBatchedData *")
         self.adata.fields = _ARB_FIELDS
-        self.adata.floatArray = self.abuf._float_arr
-        self.adata.intArray = self.abuf._int_arr
+        self.adata.floatArray, self.adata.intArray = self.af, self.ai
         self.fb = ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched")
         self.fa = ffi.addressof(lib, "pmSpaceArbiterIteratorFuncBatched")
-        self.bf, self.ai, self.af = self.bbuf._float_arr, self.abuf._int_arr, self.abuf._float_arr
         self.rollers = [(index[a.roller.id], index[a.body.id]) for a in arms
                         if a.roller is not None]
         self.roller_body = np.zeros(self.n, dtype=bool)
@@ -427,7 +443,7 @@ class _StepRecorder:
         self.pending: list[tuple] = []  # cutting forces applied before the coming step
         # the state before the first step
         lib.cpSpaceEachBody(self.space_c, self.fb, self.bdata)
-        self.last = self._bodies()
+        self.last = self._bodies().copy()
         self.bf.num = 0
         self.steps = 0  # steps in the current chunk
         self.books = {"contact_roller": 0.0, "contact_knife": 0.0, "motor": 0.0, "stops": 0.0,
@@ -444,8 +460,9 @@ class _StepRecorder:
         self.n_arms = len(arms)
 
     def _bodies(self) -> np.ndarray:
+        """The body records as a view on the C array (copy before it is cleared)."""
         arr = np.frombuffer(ffi.buffer(self.bf.arr, self.bf.num * 8), dtype=np.float64)
-        return arr.reshape(-1, self.n, _BF).copy()
+        return arr.reshape(-1, self.n, _BF)
 
     def _last_records(self):
         ends = self.ends
@@ -462,7 +479,13 @@ class _StepRecorder:
         Returns ``({roller arm: (Σ |normal impulse|, mean contact x, y)}, least
         distance)`` (distance ≤ 0, 0 without contact).
         """
-        ints, fl = self._last_records()
+        ends = self.ends
+        n1 = ends[-1] if ends else 0
+        n0 = ends[-2] if len(ends) > 1 else 0
+        if n1 == n0:
+            return {}, 0.0
+        ints = ffi.unpack(self.ai.arr + n0, n1 - n0)
+        fl = self.af.arr + n0 // _AI * _AF  # read by index: most records are not needed
         sums: dict = {}
         deepest = 0.0
         per: dict = {}
