@@ -103,3 +103,26 @@ def test_energy_balance_on_a_generated_crooked_oak(head, drive):
     e = res.energy
     assert e["roller_contact_losses_J"] > 0 and e["cutting_J"] > 0
     assert abs(e["residual_J"]) < 0.02 * e["motor_J"]
+
+
+@pytest.mark.parametrize("name", ["kesla25rh_like", "articulated"])
+def test_over_centre_shortcut_bound_is_below_every_pose(name):
+    """The over-centre test is skipped where the normal force is below lock_factor x the
+    least clamp the cylinder gives over the arm's range: that bound must lie below the
+    clamp of every pose the arm can take (its stops and 0.05 rad beyond), or a lock
+    could be missed. Checked on 400 random poses per arm against the scalar law."""
+    from headopt.head import load_head
+    from headopt.sim.planar import _least_clamp
+    from headopt.sim.setup import opening_sign, static_clamp
+
+    rng = np.random.default_rng(3)
+    for arm in load_head(name).arms:
+        radius = 0.18 if arm.kind == "roller" else 0.0
+        bound = _least_clamp(arm, radius)
+        s = opening_sign(arm)
+        lo = -arm.close_limit if s > 0 else -arm.open_limit
+        hi = arm.open_limit if s > 0 else arm.close_limit
+        poses = np.concatenate([rng.uniform(lo - 0.05, hi + 0.05, 400), [lo - 0.05, hi + 0.05]])
+        own = np.array([static_clamp(arm, float(p), radius) for p in poses])
+        assert np.isfinite(bound) and bound > 0
+        assert np.all(own >= bound), arm.name
