@@ -182,6 +182,17 @@ def bench_reduced(quick: bool) -> list[dict]:
                                "(projected)", projected, "s", "< 120", projected < 120,
                                f"{per_run * 1e3:.1f} ms per simulation incl. tree, "
                                f"{res.n_failed} failed"))
+    # parallel efficiency on these real simulator runs (same samples, one worker)
+    t0 = time.perf_counter()
+    serial = uq.run_monte_carlo(model, space, n, 5, workers=1, progress=False)
+    wall_1 = time.perf_counter() - t0
+    eff = wall_1 / (2.0 * wall)
+    same = serial.frame.drop(columns="elapsed_s").equals(res.frame.drop(columns="elapsed_s"))
+    print(f"  same {n} simulations on 1 worker: {wall_1:.2f} s; efficiency of 2 workers "
+          f"{eff:.0%}; outputs identical (timings aside): {same}")
+    records.append(_record("parallel efficiency, 2 loky workers, reduced-model simulations",
+                           eff * 100, "%", ">= 85", eff >= 0.85,
+                           f"1 worker {wall_1:.2f} s, 2 workers {wall:.2f} s, {n} runs"))
     return records
 
 
