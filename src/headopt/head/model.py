@@ -257,7 +257,8 @@ class HarvesterHead:
 
 def _mtime(set_name: str) -> float:
     try:
-        return (data_dir() / "parameters" / f"{set_name}.yaml").stat().st_mtime
+        return os.stat(os.path.join(os.fspath(data_dir()), "parameters",
+                                    f"{set_name}.yaml")).st_mtime
     except OSError:
         return 0.0
 
@@ -415,12 +416,19 @@ def load_head(name_or_path: str | os.PathLike) -> HarvesterHead:
     HeadError
         If the file is malformed; every problem is listed with its field.
     """
-    path = Path(name_or_path)
-    if path.suffix not in (".yaml", ".yml"):
-        names = available_heads()
-        if str(name_or_path) not in names:
-            raise UnknownNameError("head", str(name_or_path), names)
-        path = heads_dir() / f"{name_or_path}.yaml"
+    text = os.fspath(name_or_path)
+    if not text.endswith((".yaml", ".yml")):
+        # a shipped name: one stat of its file (the folder is listed only to name the
+        # closest head when there is none of that name)
+        path_text = os.path.join(os.fspath(heads_dir()), f"{text}.yaml")
+        try:
+            st = os.stat(path_text)
+        except OSError:
+            st = None
+        if st is None or os.sep in text or "/" in text:
+            raise UnknownNameError("head", text, available_heads())
+        return _load_head_file(os.path.abspath(path_text), st.st_mtime)
+    path = Path(text)
     if not path.is_file():
         raise FileNotFoundError(f"head file {path} does not exist")
     return _load_head_file(str(path.resolve()), path.stat().st_mtime)
