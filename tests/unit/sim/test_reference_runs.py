@@ -72,7 +72,7 @@ def test_one_piece_against_articulated_frame():
     lat_one = one.timeseries["trunk_y_m"].std()
     lat_art = art.timeseries["trunk_y_m"].std()
     assert lat_art < 0.95 * lat_one
-    # ... and the hinge damping costs energy: more energy per metre (about +9 %)
+    # ... and the hinge damping costs energy: more energy per metre (about +2.3 %)
     assert art.kpis["energy_per_metre_kJ_m"] > one.kpis["energy_per_metre_kJ_m"]
 
 
