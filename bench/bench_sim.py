@@ -125,7 +125,8 @@ def run(quick: bool = False) -> list[dict]:
     reps = 3
     trunk = bench_trunk()
     rt_p, rts_p, res_p = _rt("planar", trunk, reps)
-    rt_r, rts_r, res_r = _rt("reduced", trunk, reps)
+    reps_r = 30  # a reduced run is ~3 ms: many repetitions for a stable median
+    rt_r, rts_r, res_r = _rt("reduced", trunk, reps_r)
     full, bare = _step_costs(trunk, reps)
     records = [
         {"name": "planar model, 15 m crooked oak, 40 branches, 4 m/s: real-time factor",
@@ -135,7 +136,7 @@ def run(quick: bool = False) -> list[dict]:
                  f"{res_p.kpis['branches_uncut']:.0f} branches uncut"},
         {"name": "reduced model, same case: real-time factor", "value": rt_r, "unit": "x",
          "target": 1000.0, "meets_target": rt_r >= 1000.0,
-         "spread": [min(rts_r), max(rts_r)], "repeats": reps,
+         "spread": [min(rts_r), max(rts_r)], "repeats": reps_r,
          "peer": f"planar model {rt_p:.3g}x on the same case"},
         {"name": "full headopt step / bare Chipmunk step of the same scene",
          "value": full / bare, "unit": "x", "target": 3.0, "meets_target": full / bare <= 3.0,
