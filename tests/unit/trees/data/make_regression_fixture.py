@@ -91,10 +91,25 @@ def _columns(records: list, fields: list[str]) -> dict[str, np.ndarray]:
     return {f: np.array([getattr(r, f) for r in records]) for f in fields}
 
 
+def _portable(value):
+    """File paths of the shipped data as ``data/...`` (the record must not depend on
+    where the repository is checked out)."""
+    from headopt.params import data_dir
+
+    root = str(data_dir().resolve())
+    if isinstance(value, str) and value.startswith(root):
+        return "data" + value[len(root):].replace("\\", "/")
+    if isinstance(value, dict):
+        return {k: _portable(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_portable(v) for v in value]
+    return value
+
+
 def tree_record(tree) -> dict:
     """Everything the generator decides about one tree, scalars exact, arrays encoded."""
     grown = tree.grown
-    meta = tree.to_dict(include_geometry=False)
+    meta = _portable(tree.to_dict(include_geometry=False))
     meta.pop("branches")
     arrays: dict[str, np.ndarray] = {"stem_s": tree.stem_s, "stem_points": tree.stem_points,
                                      "stem_radius": tree.stem_radius}
