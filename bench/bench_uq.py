@@ -85,7 +85,9 @@ def bench_analytic(quick: bool) -> list[dict]:
 
 
 def bench_parallel(quick: bool) -> list[dict]:
-    n = 40 if quick else 120
+    # the same count in both modes: with fewer runs the fixed cost of starting and
+    # collecting a parallel study (tens of ms) is what an efficiency figure measures
+    n = 120
     model = uq.PointModel(simulator_like, ("y",), name="bench.simulator_like")
     space = ishigami_space()
     uq.run_monte_carlo(model, space, 4, 0, workers=2, progress=False)  # start the workers
@@ -156,7 +158,7 @@ def bench_reduced(quick: bool) -> list[dict]:
         return []
     from headopt.uq.calibrated import reference_inputs
 
-    n = 32 if quick else 160
+    n = 96 if quick else 160  # fewer and the fixed cost of a parallel study dominates
     model = models.simulator_model("kesla25rh_like", fidelity="reduced",
                                    defaults={"feed_speed": 4.0, "species": "oak"},
                                    tree_options={"levels": 2})
