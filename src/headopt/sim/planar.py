@@ -30,6 +30,8 @@ import pymunk
 from pymunk import batch
 from pymunk._chipmunk import ffi, lib
 
+from headopt.sim import chipmunk_c
+from headopt.sim import planar_kernel as K
 from headopt.sim.result import (
     EVENT_COLUMNS,
     Settings,
@@ -87,48 +89,49 @@ class _ArmState:
                  "lock_peak", "pen", "traction", "slip_quiet", "cyl", "omega_prev",
                  "omega_before", "tq_sign", "armed", "bidx", "order", "is_roller", "body_c",
                  "parent_c", "roller_c", "motor_c", "shape_c", "tip_t", "pivot_t", "pivot_w",
-                 "lock_floor")
+                 "lock_floor", "col")
 
 
 class _SegmentWindow:
     """Keeps in the space only the outline segments near the head (cheap steps).
 
-    The segment pairs are created when the window first reaches them (``make(i)``), so
-    the set-up does not pay for the whole outline of a long trunk. Segments are Chipmunk
-    shapes made and added through its C API (a pymunk ``Segment`` costs tens of
-    microseconds of Python bookkeeping); they are freed, out of their space first, when
-    the window is collected, and the space and the trunk body are kept alive until then.
+    The segment pairs are Chipmunk shapes made, added and removed by the compiled
+    :func:`headopt.sim.planar_kernel.window_update` (through Chipmunk's C API) when the
+    window first reaches them, so the set-up does not pay for the whole outline of a long
+    trunk. Their addresses are in ``seg`` (0: not made yet); they are freed, out of their
+    space first, when the window is collected, and the space and the trunk body are kept
+    alive until then. The window's integer and float arrays are the step loop's state
+    arrays (:mod:`headopt.sim.planar_kernel` layout), which hold its bounds.
     """
 
-    def __init__(self, space, make, n, s0, h):
-        self.space, self.make, self.n, self.s0, self.h = space, make, n, s0, h
-        self.pairs: dict[int, list] = {}
-        self.lo = self.hi = 0  # active segment indices [lo, hi)
-
-    def _pair(self, i: int) -> list:
-        pair = self.pairs.get(i)
-        if pair is None:
-            pair = self.pairs[i] = self.make(i)
-        return pair
+    def __init__(self, space, body, sides: np.ndarray, s0: float, h: float):
+        chipmunk_c.check_calling_convention()
+        self.space = space
+        self.pts = sides  # (2, points, 2): the outline's two sides in the trunk's frame
+        self.seg = np.zeros((sides.shape[1] - 1, 2), dtype=np.int64)
+        self.fp = _function_pointers()
+        self.I = np.zeros(K.N_I, dtype=np.int64)
+        self.F = np.zeros(K.N_F, dtype=np.float64)
+        self.I[K.I_NPAIRS] = sides.shape[1] - 1
+        self.I[K.I_SPACE] = chipmunk_c.address(space._space)
+        self.I[K.I_TRUNK] = chipmunk_c.address(body._body)
+        # cpShapeFilter by value: group, then categories and mask in the second 8 bytes
+        self.I[K.I_FILT_GROUP] = 0
+        self.I[K.I_FILT_BITS] = _CAT_TRUNK | ((_CAT_ROLLER | _CAT_KNIFE) << 32)
+        self.F[K.F_S0], self.F[K.F_H] = s0, h
 
     def update(self, s_min: float, s_max: float) -> bool:
-        n = self.n
-        lo = min(max(int((s_min - self.s0) / self.h), 0), n)
-        hi = min(max(int((s_max - self.s0) / self.h) + 1, lo), n)
-        if lo == self.lo and hi == self.hi:
-            return False
-        space_c = self.space._space
-        old_lo, old_hi = self.lo, self.hi
-        remove = lib.cpSpaceRemoveShape
-        for i in (*range(old_lo, min(lo, old_hi)), *range(max(hi, old_lo), old_hi)):
-            for seg in self.pairs[i]:
-                remove(space_c, seg)
-        add = lib.cpSpaceAddShape
-        for i in (*range(lo, min(old_lo, hi)), *range(max(old_hi, lo), hi)):
-            for seg in self._pair(i):
-                add(space_c, seg)
-        self.lo, self.hi = lo, hi
-        return True
+        return K.window_update(self.fp, self.I, self.F, self.seg, self.pts, s_min, s_max)
+
+
+@functools.lru_cache(maxsize=1)
+def _function_pointer_tuple() -> tuple[int, ...]:
+    return tuple(chipmunk_c.function_address(n) for n in K.FP_NAMES)
+
+
+def _function_pointers() -> np.ndarray:
+    """Addresses of the C functions the compiled step loop calls (fixed per process)."""
+    return np.array(_function_pointer_tuple(), dtype=np.int64)
 
 
 def _float_array():
@@ -141,18 +144,20 @@ def _int_array():
     return ffi.gc(lib.pmIntArrayNew(0), lib.pmIntArrayFree)
 
 
-def _free_segments(space: pymunk.Space, body: pymunk.Body, segments: list) -> None:
-    """Free C segments, out of their space first.
+def _free_segments(space: pymunk.Space, body: pymunk.Body, seg: np.ndarray) -> None:
+    """Free the window's C segments, out of their space first.
 
-    The finaliser of a window's segments; it holds the space and the trunk body alive
-    until it has run.
+    The finaliser of a window; it holds the space and the trunk body alive until it has
+    run.
     """
-    for shape in segments:
-        owner = lib.cpShapeGetSpace(shape)
-        if owner != ffi.NULL:
-            lib.cpSpaceRemoveShape(owner, shape)
-        lib.cpShapeFree(shape)
-    segments.clear()
+    for addr in seg.ravel().tolist():
+        if addr:
+            shape = ffi.cast("cpShape *", addr)
+            owner = lib.cpShapeGetSpace(shape)
+            if owner != ffi.NULL:
+                lib.cpSpaceRemoveShape(owner, shape)
+            lib.cpShapeFree(shape)
+    seg[:] = 0
 
 
 def _outline(trunk, step):
@@ -208,31 +213,12 @@ def build_space(scene: Scene, settings: Settings) -> dict[str, Any]:
     wx, wy = c * lx - s_ * ly, s_ * lx + c * ly
     body.position = (0.0 - wx, 0.0 - wy)
     space.add(body)
-    sides = []
-    for sign in (1.0, -1.0):
-        sides.append([(-float(s_g[i]), float(off_g[i] + sign * r_g[i])) for i in range(len(s_g))])
-
-    filt_c = ffi.new("cpShapeFilter *", {"group": 0, "categories": _CAT_TRUNK,
-                                         "mask": _CAT_ROLLER | _CAT_KNIFE})[0]
-    body_c = body._body
-    created: list = []  # every C segment made, freed together with the window
-
-    def make_pair(i: int) -> list:
-        pair = []
-        for pts in sides:
-            seg = lib.cpSegmentShapeNew(body_c, pts[i], pts[i + 1], 0.0)
-            lib.cpShapeSetFriction(seg, 1.0)
-            lib.cpShapeSetFilter(seg, filt_c)
-            prev = pts[i - 1] if i > 0 else pts[i]
-            nxt = pts[i + 2] if i + 2 < len(pts) else pts[i + 1]
-            lib.cpSegmentShapeSetNeighbors(seg, prev, nxt)
-            created.append(seg)
-            pair.append(seg)
-        return pair
-
-    window = _SegmentWindow(space, make_pair, len(s_g) - 1, float(s_g[0]),
-                            float(s_g[1] - s_g[0]))
-    weakref.finalize(window, _free_segments, space, body, created)
+    sides = np.empty((2, len(s_g), 2))
+    for k, sign in enumerate((1.0, -1.0)):
+        sides[k, :, 0] = -s_g
+        sides[k, :, 1] = off_g + sign * r_g
+    window = _SegmentWindow(space, body, sides, float(s_g[0]), float(s_g[1] - s_g[0]))
+    weakref.finalize(window, _free_segments, space, body, window.seg)
     window.update(s_lo - _WINDOW - 0.5, s_up + _WINDOW)
 
     def surface_y(x_world: float, side: float) -> float:
@@ -382,7 +368,7 @@ class _StepRecorder:
     """
 
     def __init__(self, space: pymunk.Space, trunk: pymunk.Body, arms, roller_inertia: float,
-                 dt: float) -> None:
+                 dt: float, n_branches: int = 0, steps_per_sample: int = 1) -> None:
         self.space_c = space._space
         self.dt = dt
         self.j_r = roller_inertia
@@ -437,22 +423,25 @@ class _StepRecorder:
         self.motor_ptrs = [a.motor._constraint for a in arms if a.roller is not None]
         self.id_of_arm = {(a.roller or a.body).id: a for a in arms}
         self.id_of_roller = {a.roller.id: a for a in arms if a.roller is not None}
-        self.ends: list[int] = []  # arbiter records after each step (in ints)
-        self.motor_j: list[float] = []
-        self.cuts: list[tuple] = []  # (step in chunk, knife body, fx, fy, px, py, parts, ftot)
-        self.pending: list[tuple] = []  # cutting forces applied before the coming step
+        # filled by the compiled step loop, counted in its state array ``I``
+        nk = sum(1 for a in arms if a.kind == "knife")
+        self.I: np.ndarray | None = None
+        self.ends = np.zeros(_CHUNK, dtype=np.int64)  # arbiter records after each step (ints)
+        self.motor_j = np.zeros((_CHUNK, len(self.motor_ptrs)))
+        # cutting force pairs: (step in chunk, knife body, fx, fy, px, py, total force) and
+        # their split among branches: (row, branch, force)
+        self.cut_f = np.empty((_CHUNK * max(nk, 1), 7))
+        self.cut_p = np.empty((_CHUNK * max(nk, 1) * 4 + n_branches * max(nk, 1) + 1, 3))
+        self.sample_k = np.zeros(_CHUNK // max(steps_per_sample, 1) + 2, dtype=np.int64)
         # the state before the first step
         lib.cpSpaceEachBody(self.space_c, self.fb, self.bdata)
         self.last = self._bodies().copy()
         self.bf.num = 0
-        self.steps = 0  # steps in the current chunk
         self.books = {"contact_roller": 0.0, "contact_knife": 0.0, "motor": 0.0, "stops": 0.0,
                       "cut": 0.0}
         self.peak_motor = 0.0
         self.branch_energy: dict[int, float] = {}
-        # samples of the output time series taken in the current chunk (chunk steps) and
-        # what is called with their states and contact sums (see _samples)
-        self.sample_ks: list[int] = []
+        # what is called with the states and contact sums of the chunk's samples
         self.on_samples = None
         self.arm_order = np.full(self.n, -1, dtype=np.int64)  # body -> arm (contact body)
         for a in arms:
@@ -465,58 +454,13 @@ class _StepRecorder:
         return arr.reshape(-1, self.n, _BF)
 
     def _last_records(self):
-        ends = self.ends
-        n1 = ends[-1] if ends else 0
-        n0 = ends[-2] if len(ends) > 1 else 0
+        m = int(self.I[K.I_NCHUNK])
+        n1 = int(self.ends[m - 1]) if m > 0 else 0
+        n0 = int(self.ends[m - 2]) if m > 1 else 0
         if n1 == n0:
             return (), ()
         return (ffi.unpack(self.ai.arr + n0, n1 - n0),
                 ffi.unpack(self.af.arr + n0 // _AI * _AF, (n1 - n0) // _AI * _AF))
-
-    def roller_contacts(self) -> tuple[dict, float]:
-        """The rollers' contacts over the last step, and the deepest contact of all.
-
-        Returns ``({roller arm: (Σ |normal impulse|, mean contact x, y)}, least
-        distance)`` (distance ≤ 0, 0 without contact).
-        """
-        ends = self.ends
-        n1 = ends[-1] if ends else 0
-        n0 = ends[-2] if len(ends) > 1 else 0
-        if n1 == n0:
-            return {}, 0.0
-        ints = ffi.unpack(self.ai.arr + n0, n1 - n0)
-        fl = self.af.arr + n0 // _AI * _AF  # read by index: most records are not needed
-        sums: dict = {}
-        deepest = 0.0
-        per: dict = {}
-        roller_of = self.id_of_roller
-        for r in range(0, len(ints), _AI):
-            if not ints[r + 2]:
-                continue
-            o = r // _AI * _AF
-            if fl[o + 8] < deepest:
-                deepest = fl[o + 8]
-            a = roller_of.get(ints[r]) or roller_of.get(ints[r + 1])
-            if a is not None:
-                if a in per:
-                    per[a].append((fl[o + 4], fl[o + 5], o))
-                else:
-                    per[a] = [(fl[o + 4], fl[o + 5], o)]
-        for a, lst in per.items():
-            if len(lst) == 1:
-                o = lst[0][2]
-                sums[a] = (abs(fl[o] * fl[o + 2] + fl[o + 1] * fl[o + 3]),
-                           0.5 * (fl[o + 4] + fl[o + 6]), 0.5 * (fl[o + 5] + fl[o + 7]))
-                continue
-            if len(lst) > 1:  # an order independent of the shapes' addresses (see reduce)
-                lst.sort()
-            jn = mx = my = 0.0
-            for _, _, o in lst:
-                jn += abs(fl[o] * fl[o + 2] + fl[o + 1] * fl[o + 3])
-                mx += 0.5 * (fl[o + 4] + fl[o + 6])
-                my += 0.5 * (fl[o + 5] + fl[o + 7])
-            sums[a] = (jn, mx / len(lst), my / len(lst))
-        return sums, deepest
 
     def penetrating_arm(self, limit: float) -> tuple[str, float]:
         """First arm (in the head's order) whose contact is deeper than ``limit`` [m]."""
@@ -543,7 +487,8 @@ class _StepRecorder:
             self._reduce()
 
     def _reduce(self) -> None:
-        m = self.steps
+        counts = self.I
+        m = int(counts[K.I_NCHUNK])
         if m == 0:
             return
         dt = self.dt
@@ -560,7 +505,7 @@ class _StepRecorder:
         w_mid = 0.5 * (w[1:] + w[:-1])
         cg = cog[1:]  # centres of gravity during each step (positions move first)
         # ---- contacts
-        ends = np.asarray(self.ends, dtype=np.int64) // _AI
+        ends = self.ends[:m] // _AI
         n_rec = int(ends[-1]) if m else 0
         roller_moment = np.zeros((m, self.n))
         jc_x = jc_y = roller_moment
@@ -605,15 +550,16 @@ class _StepRecorder:
             jc_x = (np.bincount(ka, jx, m * n) - np.bincount(kb, jx, m * n)).reshape(m, n)
             jc_y = (np.bincount(ka, jy, m * n) - np.bincount(kb, jy, m * n)).reshape(m, n)
         # ---- motors: signed impulse from the roller's angular momentum balance
-        mj = np.asarray(self.motor_j, dtype=np.float64).reshape(m, len(self.motor_ptrs))
+        mj = self.motor_j[:m]
         for ir, iarm in self.rollers:
             j = self.j_r * (w[1:, ir] - w[:-1, ir]) - roller_moment[:, ir]
             self.books["motor"] += float(np.dot(j, w_mid[:, ir] - w_mid[:, iarm]))
         if self.motor_ptrs:
             self.peak_motor = max(self.peak_motor, float(mj.max()) / dt)
         # ---- the output samples of this chunk: states and per-arm contact sums
-        if self.sample_ks and self.on_samples is not None:
-            ks = np.asarray(self.sample_ks, dtype=np.int64)
+        n_ks = int(counts[K.I_NSK])
+        if n_ks and self.on_samples is not None:
+            ks = self.sample_k[:n_ks].copy()
             na = self.n_arms
             sums = np.zeros((7, len(ks), na))  # |jn|, jt, Σx, Σy, count, jx, jy (on the arm)
             if n_rec:
@@ -641,11 +587,12 @@ class _StepRecorder:
         # ---- cutting force pairs: +F on the knife arm, -F on the trunk, at the edge,
         # with lever arms about the centres of gravity at the time they were applied
         cut_fx = cut_fy = cut_t = np.zeros((m, self.n))
-        if self.cuts:
-            rows = self.cuts
-            kk = np.fromiter((r[0] for r in rows), dtype=np.int64, count=len(rows))
-            ik = np.fromiter((r[1] for r in rows), dtype=np.int64, count=len(rows))
-            f = np.array([r[2:6] for r in rows], dtype=np.float64)
+        n_cut = int(counts[K.I_NCUT])
+        if n_cut:
+            rows = self.cut_f[:n_cut]
+            kk = rows[:, 0].astype(np.int64)
+            ik = rows[:, 1].astype(np.int64)
+            f = rows[:, 2:6]
             it = self.i_trunk
             c_old = cog[:-1]
             rk = f[:, 2:4] - c_old[kk, ik]
@@ -660,10 +607,10 @@ class _StepRecorder:
             cut_t = np.bincount(kb_, (rk[:, 0] * f[:, 1] - rk[:, 1] * f[:, 0]) * dt,
                                 m * self.n).reshape(m, self.n)
             be = self.branch_energy
-            for r, wk in zip(rows, work.tolist(), strict=True):
-                parts, ftot = r[6], r[7]
-                for idx, fb in parts:
-                    be[idx] = be.get(idx, 0.0) + wk * fb / ftot
+            wk, ftot = work.tolist(), rows[:, 6].tolist()
+            for r, idx, fb in self.cut_p[:int(counts[K.I_NPART])].tolist():
+                r, idx = int(r), int(idx)
+                be[idx] = be.get(idx, 0.0) + wk[r] * fb / ftot[r]
         # ---- rotation stops: each arm's angular momentum balance about its pivot
         j_r = self.j_r
         for b, pa, mass, inertia, piv, cyl_a, cyl_b, rest, kcyl, roller, lo, hi in self.arm_dyn:
@@ -708,11 +655,7 @@ class _StepRecorder:
         self.bf.num = 0
         self.ai.num = 0
         self.af.num = 0
-        self.ends.clear()  # in place: the step loop holds their bound methods
-        self.motor_j.clear()
-        self.sample_ks.clear()
-        self.cuts.clear()
-        self.steps = 0
+        counts[K.I_NCHUNK] = counts[K.I_NSK] = counts[K.I_NCUT] = counts[K.I_NPART] = 0
 
 
 def _frame(cols: dict[str, list]) -> pd.DataFrame:
@@ -788,7 +731,6 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     max_time = settings.max_time or (3.0 * (scene.end_s - scene.start_s) / V + 5.0)
     knives = sorted((a for a in arms if a.kind == "knife"), key=lambda a: a.arm.tip[0])
     rollers = [a for a in arms if a.kind == "roller"]
-    first_knife = knives[0] if knives else None
     alpha = {c: float(g.clearance_angle) for c, g in scene.knives.items()}
     mu_knife = scene.head.knife_friction
 
@@ -803,7 +745,6 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                   -1.0: [b for b in branches if b.spec.side < 0]}
     for lst in side_lists.values():
         lst.sort(key=lambda b: b.start)
-    n_engaged = 0  # branches assigned to a knife and not severed
     scene.prepare_tables([(b.index, comp) for b in branches
                           for comp in sorted({a.component for a in knives})])
 
@@ -858,27 +799,15 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
         cols[f"angle_{sf.name}_rad"] = []
 
     # ---- books and state
-    w_damp = 0.0
     ke0 = 0.5 * sum(b.kinetic_energy for b in space.bodies)  # chipmunk omits the 1/2
     pe_cyl0, pe_spr0 = cylinder_energy(), spring_energy()
-    v_cmd = 0.0
-    mode = "forward"
-    target = V
-    attempts = 0
-    stall_timer = 0.0
-    back_from = 0.0
-    stalled_final = False
     failure = None
+    stalled_final = False
     k_sample = settings.steps_per_sample
     t_sample = k_sample * dt
-    s_upper = scene.start_s
-    t = 0.0
-    step = 0
     n_steps_max = int(math.ceil(max_time / dt))
     done_reason = "time limit"
-    slow_speed = settings.stall_speed_fraction * V
     n_window = max(1, int(round(settings.stall_time / t_sample)))
-    history: list[float] = [scene.start_s] * (n_window + 1)
     slip_tol = max(settings.slip_speed_fraction * V, settings.slip_speed_floor)
     kin_limit = 50.0 * (0.5 * scene.trunk.mass * (2.0 * V) ** 2 + 1e4)
     for a in rollers:
@@ -889,57 +818,88 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
         a.omega_prev = a.omega_before = 0.0
         a.slip_quiet = 0.0
         a.tq_sign = 1.0
-    for a in arms:
-        a.armed = True
-        a.pen = 0.0
-    # per-step work goes through Chipmunk's C API directly (the pymunk wrappers cost
-    # several microseconds per call); samples use the ordinary pymunk API
-    step_c = lib.cpSpaceStep
-    get_imp = lib.cpConstraintGetImpulse
-    get_w = lib.cpBodyGetAngularVelocity
-    get_rot = lib.cpBodyGetRotation
-    l2w = lib.cpBodyLocalToWorld
-    w2l = lib.cpBodyWorldToLocal
-    apply_f = lib.cpBodyApplyForceAtWorldPoint
-    set_rate = lib.cpSimpleMotorSetRate
-    space_c = space._space
-    trunk_c = trunk._body
-    motor_c = [(a, a.motor._constraint, a.roller._body) for a in rollers]
-    body_ptrs = [b._body for b in space.bodies]
-    rec = _StepRecorder(space, trunk, arms, J_r, dt)
-    for a in knives:
-        a.bidx = rec.index[a.body.id]
-    for a in rollers:
-        a.bidx = rec.index[a.roller.id]
-
-    def armed_list():
-        return [(a, a.body._body, (a.tip_local.x, a.tip_local.y), side_lists[a.side])
-                for a in knives if a.armed]
-
-    armed = armed_list()
-    armed_changed = False
-    pending = rec.pending
-    set_friction = lib.cpShapeSetFriction
-    body_ke = lib.cpBodyKineticEnergy
-    adhesion = scene.adhesion
-    max_pen = settings.max_penetration
+    rec = _StepRecorder(space, trunk, arms, J_r, dt, len(branches), k_sample)
     lock_factor = settings.lock_factor
     bite_gap, bite_la = settings.bite_contact_gap, settings.bite_lookahead
-    online_cols = []
+    # columns of the online time series (written by the compiled loop)
+    col = 7
     for a in arms:
         a.is_roller = a.kind == "roller"
-        a.body_c, a.parent_c = a.body._body, a.parent._body
-        a.roller_c = a.roller._body if a.is_roller else None
-        a.motor_c = a.motor._constraint if a.is_roller else None
-        a.shape_c = a.shape._shape
+        a.bidx = rec.index[a.roller.id if a.is_roller else a.body.id]
+        a.col = col
+        col += 1 if a.is_roller else 2
         a.tip_t = (a.tip_local.x, a.tip_local.y)
         a.pivot_t = (a.pivot_local.x, a.pivot_local.y)
         a.pivot_w = (tuple(a.parent.local_to_world(a.pivot_local))
                      if a.parent.body_type == pymunk.Body.STATIC else None)
         a.lock_floor = max(1.0, lock_factor * max(_least_clamp(a.arm, R if a.is_roller
                                                                else 0.0), 1.0))
-        online_cols.append((a, cols[f"c_adh_{a.name}"] if a.is_roller else
-                            [cols[f"force_{a.name}_N"], cols[f"penetration_{a.name}_m"]]))
+    subframes = built["subframes"]
+    n_col = col + len(subframes)
+
+    # ---- the compiled loop's state (layout: headopt.sim.planar_kernel)
+    I, F = window.I, window.F
+    rec.I = I
+    I[K.I_CHUNK], I[K.I_KS], I[K.I_NMAX], I[K.I_NWIN] = _CHUNK, k_sample, n_steps_max, n_window
+    I[K.I_FIRST] = 0 if knives else -1
+    I[K.I_POLICY] = stall_policy is not None
+    I[K.I_MAXATT] = stall_policy.max_attempts if stall_policy is not None else 0
+    I[K.I_ITR], I[K.I_NBODY], I[K.I_NCOL] = rec.i_trunk, rec.n, n_col
+    I[K.I_BF], I[K.I_AF], I[K.I_AI] = (chipmunk_c.address(x) for x in (rec.bf, rec.af, rec.ai))
+    I[K.I_BDATA], I[K.I_ADATA] = chipmunk_c.address(rec.bdata), chipmunk_c.address(rec.adata)
+    F[K.F_VCMD], F[K.F_TARGET], F[K.F_SUP] = 0.0, V, scene.start_s
+    F[K.F_DT], F[K.F_V], F[K.F_R], F[K.F_ACCEL] = dt, V, R, accel
+    F[K.F_SLOW] = settings.stall_speed_fraction * V
+    F[K.F_STALL_TIME], F[K.F_TSAMPLE] = settings.stall_time, t_sample
+    F[K.F_MAXPEN], F[K.F_MAXANG] = settings.max_penetration, settings.max_trunk_angle
+    F[K.F_KINLIM], F[K.F_START], F[K.F_END] = kin_limit, scene.start_s, scene.end_s
+    if stall_policy is not None:
+        F[K.F_BACKD], F[K.F_BACKFRAC] = (stall_policy.back_distance,
+                                         stall_policy.back_speed_fraction)
+    F[K.F_WINDOW], F[K.F_EDGE], F[K.F_RAMP] = _WINDOW, _EDGE_RADIUS, _CUT_RAMP
+    comps = sorted({a.component for a in knives})
+    kf = np.zeros((len(knives), 6))
+    ki = np.zeros((len(knives), 8), dtype=np.int64)
+    for k, a in enumerate(knives):
+        kf[k] = (a.side, a.tip_t[0], a.tip_t[1], math.nan, 0.0, 0.0)
+        ki[k] = (rec.index[a.body.id], chipmunk_c.address(a.body._body), 1, 0,
+                 comps.index(a.component), 0 if a.side > 0 else 1, a.order, a.col)
+    rf = np.array([(a.side, a.cadh) for a in rollers], dtype=np.float64).reshape(-1, 2)
+    ri = np.array([(rec.index[a.roller.id], chipmunk_c.address(a.shape._shape),
+                    chipmunk_c.address(a.motor._constraint), a.roller.id, a.col)
+                   for a in rollers], dtype=np.int64).reshape(-1, 5)
+    nb = len(branches)
+    bfl = np.array([(b.start, b.a_par, b.spec.diameter, 0.0, 0.0, math.nan, math.nan)
+                    for b in branches], dtype=np.float64).reshape(nb, 7)
+    bin_ = np.zeros((nb, 2), dtype=np.int64)
+    bin_[:, 1] = -1
+    blist = np.zeros((2, max(nb, 1)), dtype=np.int64)
+    blen = np.zeros(2, dtype=np.int64)
+    for q, side in enumerate((1.0, -1.0)):
+        blen[q] = len(side_lists[side])
+        blist[q, :blen[q]] = [b.index for b in side_lists[side]]
+    tabidx = np.zeros((nb, max(len(comps), 1)), dtype=np.int64)
+    tab_rows, tab_apar = [], []
+    for b in branches:
+        for c, comp in enumerate(comps):
+            tab = scene.table(b.index, comp)
+            tabidx[b.index, c] = len(tab_rows)
+            tab_rows.append(tab.values_array)
+            tab_apar.append(tab.axis_parallel)
+    tabv = np.array(tab_rows, dtype=np.float64).reshape(len(tab_rows), -1) if tab_rows \
+        else np.zeros((1, 2))
+    tab_apar = np.array(tab_apar or [1.0], dtype=np.float64)
+    adh = scene.adhesion
+    ad_d, ad_f = np.asarray(adh._d, dtype=np.float64), np.asarray(adh._f, dtype=np.float64)
+    ad_c = np.asarray(adh._c, dtype=np.float64)
+    sub_i = np.array([rec.index[sb.id] for _, sb, _ in subframes], dtype=np.int64)
+    sub_f = np.array([sp.damping for _, _, sp in subframes], dtype=np.float64)
+    body_ptrs = np.array([chipmunk_c.address(b._body) for b in space.bodies], dtype=np.int64)
+    n_rows = n_steps_max // k_sample + 2
+    smat = np.zeros((n_rows, n_col))
+    hist = np.full(n_rows + n_window + 2, scene.start_s)
+    evl = np.zeros((nb + 1, 6))
+    cur = rec.last[0].copy()
 
     # ---- output-only measures and detectors, for all samples of a chunk at once
     # (called by the recorder with the states after and before each sample's step and
@@ -968,9 +928,9 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
         n_s = len(ks)
         r0 = done[0]
         done[0] += n_s
-        tt = np.asarray(cols["time_s"][r0:r0 + n_s])
-        v_ax_s = np.asarray(cols["trunk_speed_m_s"][r0:r0 + n_s])
-        v_cmd_s = np.asarray(cols["command_speed_m_s"][r0:r0 + n_s])
+        tt = smat[r0:r0 + n_s, 0]
+        v_ax_s = smat[r0:r0 + n_s, 2]
+        v_cmd_s = smat[r0:r0 + n_s, 3]
         th_t = st1[:, i_tr, 0]
         rvx, rvy = np.cos(th_t), np.sin(th_t)
         dirn = np.where(v_ax_s >= 0, 1.0, -1.0)
@@ -1041,7 +1001,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
                 tang = -traction * dirn
             else:
                 tang = (mu_knife * normal
-                        + np.asarray(cols[f"force_{a.name}_N"][r0:r0 + n_s])) * dirn
+                        + smat[r0:r0 + n_s, a.col]) * dirn
             # over-centre: the tangential load's moment about the pivot closes the arm
             # and has driven its normal force well above the cylinder's own clamp
             test = has & (normal > a.lock_floor)
@@ -1108,234 +1068,81 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
         cols["slipping"].extend(slipping_any.tolist())
 
     rec.on_samples = samples
-    each_body, each_arbiter = lib.cpSpaceEachBody, lib.cpSpaceEachCachedArbiter
-    rec_fb, rec_bdata, rec_fa, rec_adata = rec.fb, rec.bdata, rec.fa, rec.adata
-    rec_ai = rec.ai
-    ends_append, motor_extend = rec.ends.append, rec.motor_j.extend
-    motor_ptrs = rec.motor_ptrs
-    chunk, n_chunk = _CHUNK, 0  # steps per reduction; steps recorded in this chunk
-
-    while step < n_steps_max:
-        # ---- speed command (slew-limited); motor rates only change with it
-        if v_cmd != target:
-            if v_cmd < target:
-                v_cmd = min(target, v_cmd + accel * dt)
-            else:
-                v_cmd = max(target, v_cmd - accel * dt)
-            rate = v_cmd / R
-            for a, mc, _ in motor_c:
-                set_rate(mc, -a.side * rate)
-        # ---- knives near a branch: the cutting law, every step
-        if armed:
-            rv = get_rot(trunk_c)
-            for a, ab, tip_local, blist in armed:
-                ew = l2w(ab, tip_local)
-                loc = w2l(trunk_c, ew)
-                s = -loc.x
-                a.s_prev = s
-                ftot = 0.0
-                parts = []
-                a.pen = 0.0
-                n_b = len(blist)
-                i = a.next
-                while i < n_b and (blist[i].severed or blist[i].start + blist[i].a_par < s - 0.05):
-                    if i == a.next:
-                        a.next = i + 1
-                    i += 1
-                i = a.next
-                while i < n_b and blist[i].start < s:
-                    br = blist[i]
-                    i += 1
-                    if br.severed:
-                        continue
-                    if br.knife is None:
-                        off, r = geom(s)
-                        gap = a.side * (loc.y - off) - r - _EDGE_RADIUS
-                        if gap > max(br.spec.diameter, 0.05) or s - br.start > 0.5 * br.a_par:
-                            continue
-                        br.knife = a
-                        br.table = scene.table(br.index, a.component)
-                        br.t_start = t
-                        n_engaged += 1
-                    elif br.knife is not a:
-                        continue
-                    p = s - br.start
-                    if p >= br.a_par:
-                        br.severed = True
-                        n_engaged -= 1
-                        br.t_end = t
-                        br.row = len(events)  # its energy is filled in from the books
-                        event("branch", a.name, br.index, br.t_start, t, br.peak, math.nan,
-                              f"diameter {br.spec.diameter * 1e3:.0f} mm", key=(t, 2, 0))
-                        continue
-                    if p > br.pmax:
-                        br.pmax = p
-                    a.pen = p
-                    f = br.table.force(p)
-                    if p < br.pmax - _CUT_RAMP:
-                        f = 0.0
-                    elif p < br.pmax:
-                        f *= (p - br.pmax + _CUT_RAMP) / _CUT_RAMP
-                    if f > br.peak:
-                        br.peak = f
-                    if f > 0.0:
-                        parts.append((br.index, f))
-                    ftot += f
-                a.force = ftot
-                if ftot > 0.0:
-                    fx, fy = ftot * rv.x, ftot * rv.y
-                    apply_f(trunk_c, (-fx, -fy), ew)
-                    apply_f(ab, (fx, fy), ew)
-                    pending.append((a.bidx, fx, fy, ew.x, ew.y, parts, ftot))
-        # ---- step, then record every body and contact (in C) for the books
-        # (_StepRecorder.record, inlined: it runs every step)
-        step_c(space_c, dt)
-        if n_chunk >= chunk:
-            rec.steps = n_chunk
+    kernel_args = (window.fp, I, F, cur, kf, ki, rf, ri, bfl, bin_, blist, blen, tabv,
+                   tab_apar, tabidx, np.asarray(off_g, dtype=np.float64),
+                   np.asarray(r_g, dtype=np.float64), ad_d, ad_f, ad_c, window.seg, window.pts,
+                   sub_i, sub_f, body_ptrs, rec.ends, rec.motor_j, rec.cut_f, rec.cut_p,
+                   rec.sample_k, smat, hist, evl)
+    n_ev = 0
+    while True:
+        code = K.advance(*kernel_args)
+        for e in range(n_ev, int(I[K.I_NEV])):  # branches severed
+            bi = int(evl[e, 2])
+            branches[bi].row = len(events)  # its energy is filled in from the books
+            event("branch", arms[int(evl[e, 1])].name, bi, float(evl[e, 3]),
+                  float(evl[e, 4]), float(evl[e, 5]), math.nan,
+                  f"diameter {branches[bi].spec.diameter * 1e3:.0f} mm",
+                  key=(float(evl[e, 4]), 2, 0))
+        n_ev = int(I[K.I_NEV])
+        t = int(I[K.I_STEP]) * dt
+        if code == K.DONE_CHUNK:
             rec.reduce()
-            n_chunk = 0
-        each_body(space_c, rec_fb, rec_bdata)
-        each_arbiter(space_c, rec_fa, rec_adata)
-        ends_append(rec_ai.num)
-        motor_extend(map(get_imp, motor_ptrs))
-        if pending:
-            rec.cuts.extend([(n_chunk, *row) for row in pending])
-            pending.clear()
-        n_chunk += 1
-        step += 1
-        t = step * dt
-        if step % k_sample:
             continue
-        # ================= sample: measure, detect, check health =================
-        vel = lib.cpBodyGetVelocity(trunk_c)
-        rv = get_rot(trunk_c)
-        v_ax = vel.x * rv.x + vel.y * rv.y
-        pos = lib.cpBodyGetPosition(trunk_c)
-        ang = lib.cpBodyGetAngle(trunk_c)
-        if not (math.isfinite(pos.x) and math.isfinite(pos.y) and math.isfinite(ang)
-                and math.isfinite(v_ax)):
-            failure = f"numerical blow-up: non-finite trunk state at t = {t:.4f} s"
-            break
-        if abs(ang) > settings.max_trunk_angle:
-            failure = (f"numerical blow-up: trunk rotated {ang:.3f} rad (> "
-                       f"{settings.max_trunk_angle} rad) at t = {t:.4f} s")
-            break
-        s_min, s_max = math.inf, -math.inf
-        # contacts of the last step: the rollers' (their c_adh follows their clamp) and the
-        # deepest penetration (health); the rest of the contact measures are output only
-        # and are computed for all samples at once from the step records (_samples)
-        roller_sums, deepest = rec.roller_contacts()
-        if -deepest > max_pen:
-            name, dist = rec.penetrating_arm(max_pen)
-            failure = (f"numerical blow-up: {name} penetrates the stem by "
-                       f"{-dist * 1e3:.1f} mm (> {max_pen * 1e3:.0f} mm) "
-                       f"at t = {t:.4f} s")
-            break
-        for a in rollers:
-            g = roller_sums.get(a)
-            if g is not None:
-                normal = g[0] / dt
-                if normal > 1.0:
-                    loc_r = w2l(trunk_c, (g[1], g[2]))
-                    off, r = geom(-loc_r.x)
-                    a.cadh = adhesion(2.0 * r, normal)
-                    set_friction(a.shape_c, a.cadh)
-        for a in knives:
-            ew = l2w(a.body_c, a.tip_t)
-            s = -w2l(trunk_c, ew).x
-            if a is first_knife:
-                s_upper = s
-            if s < s_min:
-                s_min = s
-            if s > s_max:
-                s_max = s
-            # arm the knife if a branch it may cut is near
-            arm_it = a.force > 0.0
-            if not arm_it:
-                look = 2.0 * max(abs(v_ax), V) * t_sample + 0.01
-                blist = side_lists[a.side]
-                i = a.next
-                n_b = len(blist)
-                while i < n_b and blist[i].start < s + look:
-                    br = blist[i]
-                    i += 1
-                    if br.severed or (br.knife is not None and br.knife is not a):
-                        continue
-                    if br.start + br.a_par > s - 0.01:
-                        arm_it = True
-                        break
-            if not arm_it:
-                a.s_prev = math.nan
-                a.force = 0.0
-                a.pen = 0.0
-            if arm_it != a.armed:
-                a.armed = arm_it
-                armed_changed = True
-        if failure:
-            break
-        if armed_changed:
-            armed = armed_list()
-            armed_changed = False
-        if s_min < math.inf:
-            window.update(s_min - 2 * _WINDOW, s_max + _WINDOW)
-        for _, sb, sp in built["subframes"]:
-            w_damp += sp.damping * (get_w(sb._body) ** 2) * t_sample
-        ke = 0.5 * sum(map(body_ke, body_ptrs))
-        if ke > kin_limit:
-            failure = (f"numerical blow-up: kinetic energy {ke:.3g} J grew beyond "
-                       f"{kin_limit:.3g} J without input at t = {t:.4f} s")
-            break
-        # ---- record
-        cols["time_s"].append(t)
-        cols["trunk_position_m"].append(s_upper - scene.start_s)
-        cols["trunk_speed_m_s"].append(v_ax)
-        cols["command_speed_m_s"].append(v_cmd)
-        cols["trunk_x_m"].append(pos.x)
-        cols["trunk_y_m"].append(pos.y)
-        cols["trunk_angle_rad"].append(ang)
-        for a, c in online_cols:
-            if a.is_roller:
-                c.append(a.cadh)
+        if code == K.DONE_FAIL:
+            why = int(I[K.I_FAIL])
+            if why == K.FAIL_NONFINITE:
+                failure = f"numerical blow-up: non-finite trunk state at t = {t:.4f} s"
+            elif why == K.FAIL_ANGLE:
+                failure = (f"numerical blow-up: trunk rotated {F[K.F_INFO1]:.3f} rad (> "
+                           f"{settings.max_trunk_angle} rad) at t = {t:.4f} s")
+            elif why == K.FAIL_PENETRATION:
+                max_pen = settings.max_penetration
+                name, dist = rec.penetrating_arm(max_pen)
+                failure = (f"numerical blow-up: {name} penetrates the stem by "
+                           f"{-dist * 1e3:.1f} mm (> {max_pen * 1e3:.0f} mm) "
+                           f"at t = {t:.4f} s")
             else:
-                c[0].append(a.force)
-                c[1].append(a.pen)
-        rec.sample_ks.append(n_chunk - 1)
-        for sf, sb, _ in built["subframes"]:
-            cols[f"angle_{sf.name}_rad"].append(sb.angle)
-        # ---- stall and the operator policy
-        history.append(s_upper)
-        if mode == "forward" and v_cmd >= 0.99 * V and n_engaged:
-            stall_timer += t_sample
-        else:
-            stall_timer = 0.0
-        if stall_timer >= settings.stall_time and \
-                s_upper - history[-n_window - 1] < slow_speed * settings.stall_time:
-            engaged = [b for b in branches if b.knife is not None and not b.severed]
-            detail = ", ".join(f"branch {b.index} at p = {b.pmax * 1e3:.0f}/"
+                failure = (f"numerical blow-up: kinetic energy {F[K.F_INFO1]:.3g} J grew "
+                           f"beyond {kin_limit:.3g} J without input at t = {t:.4f} s")
+            break
+        if code == K.DONE_STALL:
+            engaged = [b for b in branches if bin_[b.index, 1] >= 0 and not bin_[b.index, 0]]
+            detail = ", ".join(f"branch {b.index} at p = {bfl[b.index, 3] * 1e3:.0f}/"
                                f"{b.a_par * 1e3:.0f} mm" for b in engaged)
-            event("stall", engaged[0].knife.name, engaged[0].index, t - stall_timer, t,
-                  max(b.peak for b in engaged), math.nan, detail, key=(t, 1, 0))
-            stall_timer = 0.0
-            if stall_policy is not None and attempts < stall_policy.max_attempts:
-                attempts += 1
-                mode = "back"
-                target = -stall_policy.back_speed_fraction * V
-                back_from = s_upper
-                event("backoff", "operator", -1, t, math.nan, math.nan, math.nan,
-                      f"attempt {attempts} of {stall_policy.max_attempts}", key=(t, 1, 1))
-            else:
+            event("stall", knives[int(bin_[engaged[0].index, 1])].name, engaged[0].index,
+                  float(F[K.F_INFO0]), t, max(float(bfl[b.index, 4]) for b in engaged),
+                  math.nan, detail, key=(t, 1, 0))
+            if I[K.I_STALL_FINAL]:
                 stalled_final = True
                 done_reason = "stalled"
                 break
-        if mode == "back" and stall_policy is not None and \
-                back_from - s_upper >= stall_policy.back_distance:
-            mode = "forward"
-            target = V
-        if s_upper >= scene.end_s:
+            event("backoff", "operator", -1, t, math.nan, math.nan, math.nan,
+                  f"attempt {int(I[K.I_ATTEMPTS])} of {stall_policy.max_attempts}",
+                  key=(t, 1, 1))
+            continue
+        if code == K.DONE_END:
             done_reason = "delimbed"
-            break
+        break
+    # the run's state back from the compiled loop's arrays
+    step = int(I[K.I_STEP])
+    s_upper = float(F[K.F_SUP])
+    attempts = int(I[K.I_ATTEMPTS])
+    w_damp = float(F[K.F_WDAMP])
+    for b in branches:
+        b.severed = bool(bin_[b.index, 0])
+        kb = int(bin_[b.index, 1])
+        b.knife = knives[kb] if kb >= 0 else None
+        b.pmax, b.peak, b.t_start = (float(v) for v in bfl[b.index, 3:6])
+    n_s = int(I[K.I_NSAMP])
+    online = ["time_s", "trunk_position_m", "trunk_speed_m_s", "command_speed_m_s",
+              "trunk_x_m", "trunk_y_m", "trunk_angle_rad"]
+    for a in arms:
+        online += [f"c_adh_{a.name}"] if a.is_roller else [f"force_{a.name}_N",
+                                                           f"penetration_{a.name}_m"]
+    online += [f"angle_{sf.name}_rad" for sf, _, _ in subframes]
+    for j, name in enumerate(online):
+        cols[name] = smat[:n_s, j].tolist()
     # ---- the books: exact work of every impulse over every step
-    rec.steps = n_chunk
     rec.reduce()
     books = rec.books
     w_motor, w_cut, peak_torque = books["motor"], books["cut"], rec.peak_motor
