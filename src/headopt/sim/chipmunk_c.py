@@ -26,7 +26,8 @@ from numba.extending import intrinsic
 from pymunk._chipmunk import ffi, lib
 
 __all__ = ["address", "function_address", "check_calling_convention", "call_v_pd",
-           "call_d_p", "call_v_ppp", "call_v_pp", "call_p_pp", "call_v_pdddd",
+           "call_d_p", "call_v_ppp", "call_v_pp", "call_p_pp", "call_p_p", "call_v_p",
+           "call_v_pdddd",
            "call_p_pddddd", "call_v_pii", "load_i32", "store_i32", "load_i64", "voidptr"]
 
 _I8P = ir.IntType(8).as_pointer()
@@ -120,6 +121,30 @@ def call_p_pp(typingctx, fn, a, b):
         f = _fn(builder, args[0], _I8P, [_I8P, _I8P])
         r = builder.call(f, [_p(builder, args[1]), _p(builder, args[2])])
         return builder.ptrtoint(r, _I64)
+    return sig, codegen
+
+
+@intrinsic
+def call_p_p(typingctx, fn, a):
+    """``void *f(void *a)`` at address ``fn``; the result as an int."""
+    sig = types.int64(types.int64, types.int64)
+
+    def codegen(context, builder, signature, args):
+        f = _fn(builder, args[0], _I8P, [_I8P])
+        r = builder.call(f, [_p(builder, args[1])])
+        return builder.ptrtoint(r, _I64)
+    return sig, codegen
+
+
+@intrinsic
+def call_v_p(typingctx, fn, a):
+    """``void f(void *a)`` at address ``fn``."""
+    sig = types.void(types.int64, types.int64)
+
+    def codegen(context, builder, signature, args):
+        f = _fn(builder, args[0], ir.VoidType(), [_I8P])
+        builder.call(f, [_p(builder, args[1])])
+        return context.get_dummy_value()
     return sig, codegen
 
 

@@ -150,14 +150,7 @@ def _free_segments(space: pymunk.Space, body: pymunk.Body, seg: np.ndarray) -> N
     The finaliser of a window; it holds the space and the trunk body alive until it has
     run.
     """
-    for addr in seg.ravel().tolist():
-        if addr:
-            shape = ffi.cast("cpShape *", addr)
-            owner = lib.cpShapeGetSpace(shape)
-            if owner != ffi.NULL:
-                lib.cpSpaceRemoveShape(owner, shape)
-            lib.cpShapeFree(shape)
-    seg[:] = 0
+    K.free_segments(_function_pointers(), seg)
 
 
 def _outline(trunk, step):
@@ -440,7 +433,7 @@ class _StepRecorder:
         self.books = {"contact_roller": 0.0, "contact_knife": 0.0, "motor": 0.0, "stops": 0.0,
                       "cut": 0.0}
         self.peak_motor = 0.0
-        self.branch_energy: dict[int, float] = {}
+        self.branch_energy = np.zeros(max(n_branches, 1))  # cutting work per branch [J]
         # what is called with the states and contact sums of the chunk's samples
         self.on_samples = None
         self.arm_order = np.full(self.n, -1, dtype=np.int64)  # body -> arm (contact body)
@@ -606,11 +599,8 @@ class _StepRecorder:
             cut_fy = np.bincount(kb_, f[:, 1] * dt, m * self.n).reshape(m, self.n)
             cut_t = np.bincount(kb_, (rk[:, 0] * f[:, 1] - rk[:, 1] * f[:, 0]) * dt,
                                 m * self.n).reshape(m, self.n)
-            be = self.branch_energy
-            wk, ftot = work.tolist(), rows[:, 6].tolist()
-            for r, idx, fb in self.cut_p[:int(counts[K.I_NPART])].tolist():
-                r, idx = int(r), int(idx)
-                be[idx] = be.get(idx, 0.0) + wk[r] * fb / ftot[r]
+            K.split_cut_work(self.branch_energy, self.cut_p[:int(counts[K.I_NPART])], work,
+                             rows[:, 6])
         # ---- rotation stops: each arm's angular momentum balance about its pivot
         j_r = self.j_r
         for b, pa, mass, inertia, piv, cyl_a, cyl_b, rest, kcyl, roller, lo, hi in self.arm_dyn:
@@ -891,7 +881,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     tab_apar = np.array(tab_apar or [1.0], dtype=np.float64)
     adh = scene.adhesion
     ad_d, ad_f = np.asarray(adh._d, dtype=np.float64), np.asarray(adh._f, dtype=np.float64)
-    ad_c = np.asarray(adh._c, dtype=np.float64)
+    ad_c = np.ascontiguousarray(adh.values, dtype=np.float64)
     sub_i = np.array([rec.index[sb.id] for _, sb, _ in subframes], dtype=np.int64)
     sub_f = np.array([sp.damping for _, _, sp in subframes], dtype=np.float64)
     body_ptrs = np.array([chipmunk_c.address(b._body) for b in space.bodies], dtype=np.int64)
@@ -1150,7 +1140,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     branch_energy = rec.branch_energy
     for b in branches:
         if b.row is not None:
-            events[b.row]["energy_J"] = branch_energy.get(b.index, 0.0)
+            events[b.row]["energy_J"] = float(branch_energy[b.index])
     # ---- close open episodes
     t_end = step * dt
     for a in arms:
@@ -1168,7 +1158,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     for b in branches:
         if not b.severed:
             event("branch_uncut", b.knife.name if b.knife is not None else "", b.index,
-                  b.t_start, math.nan, b.peak, branch_energy.get(b.index, 0.0),
+                  b.t_start, math.nan, b.peak, float(branch_energy[b.index]),
                   f"reached p = {b.pmax * 1e3:.0f} of {b.a_par * 1e3:.0f} mm", key=(t_end, 4, 0))
     event("end", "run", -1, t_end, t_end, math.nan, math.nan, done_reason, key=(t_end, 5, 0))
     ts = _frame(cols)

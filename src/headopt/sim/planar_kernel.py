@@ -34,19 +34,20 @@ from numba import carray, njit
 from headopt.sim import chipmunk_c as C
 from headopt.sim.contact import table_force
 
-__all__ = ["advance", "window_update"]
+__all__ = ["advance", "window_update", "free_segments", "split_cut_work"]
 
 # ---- function pointers (fp)
 FP_STEP, FP_EACH_BODY, FP_EACH_ARB, FP_GET_IMPULSE, FP_SET_RATE, FP_APPLY_FORCE, \
     FP_SET_FRICTION, FP_KINETIC, FP_ADD_SHAPE, FP_REMOVE_SHAPE, FP_SEGMENT_NEW, \
-    FP_SET_FILTER, FP_SET_NEIGHBORS, FP_BODY_FN, FP_ARB_FN = range(15)
-N_FP = 15
+    FP_SET_FILTER, FP_SET_NEIGHBORS, FP_BODY_FN, FP_ARB_FN, FP_SHAPE_SPACE, \
+    FP_SHAPE_FREE = range(17)
+N_FP = 17
 FP_NAMES = ("cpSpaceStep", "cpSpaceEachBody", "cpSpaceEachCachedArbiter",
             "cpConstraintGetImpulse", "cpSimpleMotorSetRate", "cpBodyApplyForceAtWorldPoint",
             "cpShapeSetFriction", "cpBodyKineticEnergy", "cpSpaceAddShape",
             "cpSpaceRemoveShape", "cpSegmentShapeNew", "cpShapeSetFilter",
             "cpSegmentShapeSetNeighbors", "pmSpaceBodyGetIteratorFuncBatched",
-            "pmSpaceArbiterIteratorFuncBatched")
+            "pmSpaceArbiterIteratorFuncBatched", "cpShapeGetSpace", "cpShapeFree")
 
 # ---- integer state and configuration (I)
 (I_STEP, I_NCHUNK, I_MODE, I_ATTEMPTS, I_NENG, I_NSAMP, I_NSK, I_NCUT, I_NPART, I_NEV,
@@ -162,6 +163,32 @@ def window_update(fp, I, F, seg, pts, s_min, s_max):
             C.call_v_pp(fp[FP_ADD_SHAPE], space, seg[i, side])
     I[I_WLO], I[I_WHI] = lo, hi
     return True
+
+
+@njit(cache=True)
+def free_segments(fp, seg):
+    """Free the window's segments (each out of its space first); zero their addresses."""
+    for i in range(seg.shape[0]):
+        for side in range(2):
+            shape = seg[i, side]
+            if shape:
+                owner = C.call_p_p(fp[FP_SHAPE_SPACE], shape)
+                if owner:
+                    C.call_v_pp(fp[FP_REMOVE_SHAPE], owner, shape)
+                C.call_v_p(fp[FP_SHAPE_FREE], shape)
+                seg[i, side] = 0
+
+
+@njit(cache=True)
+def split_cut_work(energy, parts, work, total):
+    """Add each cutting force pair's work to its branches in proportion to their forces.
+
+    ``parts`` rows: (force pair row, branch, force); in the order they were recorded.
+    """
+    for q in range(parts.shape[0]):
+        r = int(parts[q, 0])
+        b = int(parts[q, 1])
+        energy[b] = energy[b] + work[r] * parts[q, 2] / total[r]
 
 
 @njit(cache=True)
