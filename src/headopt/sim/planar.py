@@ -324,7 +324,7 @@ _ARB_FIELDS = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
                | batch.ArbiterFields.CONTACT_COUNT | batch.ArbiterFields.POINT_A_1
                | batch.ArbiterFields.POINT_B_1 | batch.ArbiterFields.DISTANCE_1).value
 _BF, _AI, _AF = 6, 3, 9  # strides: body floats; arbiter ints (a, b, count), floats
-_CHUNK = 2048  # steps of records reduced to work figures at once
+_CHUNK = 8192  # steps of records reduced to work figures at once
 
 
 class _StepRecorder:
@@ -1164,7 +1164,8 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     ts = _frame(cols)
     # chronological, as they happened (the detectors of the samples report per chunk)
     order = sorted(range(len(events)), key=event_keys.__getitem__)
-    ev = pd.DataFrame([events[i] for i in order], columns=list(EVENT_COLUMNS))
+    ev = pd.DataFrame({c: [events[i][c] for i in order] for c in EVENT_COLUMNS},
+                      columns=list(EVENT_COLUMNS))
     meta = dict(meta)
     meta.update(end_reason=done_reason, stalled=stalled_final, attempts=attempts,
                 roller_radius_m=R, nominal_roller_clamp_N=scene.nominal_roller_clamp)
