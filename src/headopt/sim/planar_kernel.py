@@ -34,7 +34,8 @@ from numba import carray, njit
 from headopt.sim import chipmunk_c as C
 from headopt.sim.contact import table_force
 
-__all__ = ["advance", "window_update", "free_segments", "split_cut_work"]
+__all__ = ["advance", "window_update", "free_segments", "split_cut_work", "local_to_world",
+           "world_to_local"]
 
 # ---- function pointers (fp)
 FP_STEP, FP_EACH_BODY, FP_EACH_ARB, FP_GET_IMPULSE, FP_SET_RATE, FP_APPLY_FORCE, \
@@ -79,6 +80,19 @@ DONE_TIME, DONE_CHUNK, DONE_FAIL, DONE_STALL, DONE_END = range(5)
 FAIL_NONFINITE, FAIL_ANGLE, FAIL_PENETRATION, FAIL_KINETIC = 1, 2, 3, 4
 
 _AI, _AF, _BF = 3, 9, 6  # record strides (see headopt.sim.planar)
+
+
+@njit(cache=True, inline="always")
+def local_to_world(c, s, tx, ty, x, y):
+    """``cpBodyLocalToWorld`` of a body with rotation (c, s) = (cos a, sin a) and
+    position (tx, ty) (its transform's translation), the same arithmetic."""
+    return c * x + (-s) * y + tx, s * x + c * y + ty
+
+
+@njit(cache=True, inline="always")
+def world_to_local(c, s, tx, ty, x, y):
+    """``cpBodyWorldToLocal`` (the rigid inverse of the transform), the same arithmetic."""
+    return c * x + s * y + ((-s) * ty - tx * c), (-s) * x + c * y + (tx * s - c * ty)
 
 
 @njit(cache=True)
@@ -299,7 +313,7 @@ def _sample(fp, I, F, cur, kf, ki, rf, ri, bfl, bin_, blist, blen, off, rad, ad_
         if r_n[j] > 0:
             normal = r_jn[j] / dt
             if normal > 1.0:
-                lx = tca * r_mx[j] + tsa * r_my[j] + ((-tsa) * tty - ttx * tca)
+                lx, _ = world_to_local(tca, tsa, ttx, tty, r_mx[j], r_my[j])
                 o, rr = _geom(-lx, s0, h, off, rad)
                 c = _adhesion(ad_d, ad_f, ad_c, 2.0 * rr, normal)
                 rf[j, RF_CADH] = c
@@ -314,9 +328,9 @@ def _sample(fp, I, F, cur, kf, ki, rf, ri, bfl, bin_, blist, blen, off, rad, ad_
         ka = cur[rk, 0]
         kca, ksa = math.cos(ka), math.sin(ka)
         px, py = kf[k, KF_TIPX], kf[k, KF_TIPY]
-        ewx = kca * px + (-ksa) * py + cur[rk, 1]
-        ewy = ksa * px + kca * py + cur[rk, 2]
-        s = -(tca * ewx + tsa * ewy + ((-tsa) * tty - ttx * tca))
+        ewx, ewy = local_to_world(kca, ksa, cur[rk, 1], cur[rk, 2], px, py)
+        lx, _ = world_to_local(tca, tsa, ttx, tty, ewx, ewy)
+        s = -lx
         if k == I[I_FIRST]:
             F[F_SUP] = s
         if s < s_min:
@@ -473,10 +487,8 @@ def advance(fp, I, F, cur, kf, ki, rf, ri, bfl, bin_, blist, blen, tabv, tab_apa
                 ka = cur[rk, 0]
                 kca, ksa = math.cos(ka), math.sin(ka)
                 px, py = kf[k, KF_TIPX], kf[k, KF_TIPY]
-                ewx = kca * px + (-ksa) * py + cur[rk, 1]
-                ewy = ksa * px + kca * py + cur[rk, 2]
-                locx = tca * ewx + tsa * ewy + ((-tsa) * tty - ttx * tca)
-                locy = (-tsa) * ewx + tca * ewy + (ttx * tsa - tca * tty)
+                ewx, ewy = local_to_world(kca, ksa, cur[rk, 1], cur[rk, 2], px, py)
+                locx, locy = world_to_local(tca, tsa, ttx, tty, ewx, ewy)
                 s = -locx
                 kf[k, KF_SPREV] = s
                 ftot = 0.0
