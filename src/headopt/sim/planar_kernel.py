@@ -84,8 +84,11 @@ _AI, _AF, _BF = 3, 9, 6  # record strides (see headopt.sim.planar)
 
 @njit(cache=True, inline="always")
 def local_to_world(c, s, tx, ty, x, y):
-    """``cpBodyLocalToWorld`` of a body with rotation (c, s) = (cos a, sin a) and
-    position (tx, ty) (its transform's translation), the same arithmetic."""
+    """``cpBodyLocalToWorld``, the same arithmetic.
+
+    For a body of rotation (c, s) = (cos a, sin a) and position (tx, ty) (its transform's
+    translation).
+    """
     return c * x + (-s) * y + tx, s * x + c * y + ty
 
 

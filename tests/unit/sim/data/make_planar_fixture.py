@@ -1,0 +1,112 @@
+"""Write ``planar_runs.json``: a regression fixture of the planar model's outputs.
+
+This is NOT a measurement and NOT an independent reference: it records what
+``headopt.sim`` produced with the planar model for a few cases (stall, operator policy,
+slip, both heads, ideal and torque-limited drives, a 40-branch crooked trunk) so that a
+change to the step loop can be checked to give the same runs. The stored file was
+written by this script at commit ed2c4de, with the step loop still in Python; the
+numba-compiled loop (headopt.sim.planar_kernel) reproduced it bit for bit on the same
+machine. Regenerate it only when a change of the results is intended::
+
+    python tests/unit/sim/data/make_planar_fixture.py
+
+Each time-series column is stored with the SHA-256 of its float64 bytes, its sum and
+every ``STEP``-th value in full ``repr`` precision; KPIs, energy books and the event
+table in full.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import platform
+import sys
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+FIXTURE = HERE / "planar_runs.json"
+STEP = 17
+
+
+def bench_like_trunk():
+    """The 15 m, 40-branch crooked trunk of bench/bench_sim.py (synthetic, seed 5)."""
+    from headopt.sim import BranchSpec, TrunkProfile
+
+    length, n_branches = 15.0, 40
+    rng = np.random.default_rng(5)
+    s = np.linspace(0.0, length, int(length / 0.05) + 1)
+    offset = (0.03 * np.sin(2 * np.pi * s / 5.0 + rng.uniform(0, 6))
+              + 0.012 * np.sin(2 * np.pi * s / 1.9 + rng.uniform(0, 6)))
+    radius = 0.22 - (0.22 - 0.07) * s / length
+    pos = np.sort(rng.uniform(2.0, length - 1.5, n_branches))
+    branches = [BranchSpec(float(p), float(rng.choice([-1.0, 1.0])),
+                           float(rng.uniform(0.015, 0.045)), float(rng.uniform(0.7, 1.4)))
+                for p in pos]
+    return TrunkProfile.from_arrays(s, offset, radius, branches, density=1080.0,
+                                    label="synthetic crooked oak 15 m, 40 branches")
+
+
+def cases():
+    """name -> zero-argument callable returning a SimulationResult."""
+    from headopt.head import load_head
+    from headopt.sim import BranchSpec, StallPolicy, TrunkProfile, simulate
+
+    head = load_head("kesla25rh_like")
+    perp = np.pi / 2
+
+    def one(d):
+        return TrunkProfile.straight_cylinder(5.0, 0.3, branches=[BranchSpec(1.8, 1.0, d, perp)])
+
+    two = TrunkProfile.straight_cylinder(6.0, 0.3, branches=[
+        BranchSpec(1.8, 1.0, 0.02, perp), BranchSpec(2.6, -1.0, 0.03, np.pi / 3)])
+    crooked = bench_like_trunk()
+    return {
+        "crooked_torque_limited": lambda: simulate("kesla25rh_like", crooked, feed_speed=4.0),
+        "crooked_ideal": lambda: simulate("kesla25rh_like", crooked, feed_speed=4.0,
+                                          drive="ideal"),
+        "crooked_articulated": lambda: simulate("articulated", crooked, feed_speed=4.0),
+        "stall": lambda: simulate(head, one(0.09), feed_speed=4.0, drive="torque_limited"),
+        "operator_policy": lambda: simulate(
+            head, one(0.09), feed_speed=4.0, drive="torque_limited",
+            stall_policy=StallPolicy(back_distance=0.2, max_attempts=2)),
+        "slip": lambda: simulate(head.with_cylinder_pressure("roller", 4e6), one(0.04),
+                                 feed_speed=2.0, drive="ideal"),
+        "two_branches": lambda: simulate(head, two, feed_speed=5.0, drive="ideal"),
+    }
+
+
+def _num(v):
+    v = float(v)
+    return None if math.isnan(v) else v
+
+
+def record(res) -> dict:
+    ts = res.timeseries
+    cols = {}
+    for c in ts.columns:
+        a = np.ascontiguousarray(ts[c].to_numpy(dtype=np.float64))
+        cols[c] = {"sha256": hashlib.sha256(a.tobytes()).hexdigest(), "sum": float(a.sum()),
+                   "sample": [repr(float(x)) for x in a[::STEP]]}
+    ev = res.events
+    events = [{k: (_num(v) if isinstance(v, float | np.floating) else
+                   (int(v) if isinstance(v, int | np.integer) else str(v)))
+               for k, v in row.items()} for row in ev.to_dict("records")]
+    return {"ok": bool(res.ok), "kpis": {k: _num(v) for k, v in res.kpis.items()},
+            "energy": {k: _num(v) for k, v in res.energy.items()}, "rows": len(ts),
+            "columns": cols, "events": events}
+
+
+def main() -> int:
+    out = {"about": __doc__.split("\n\n")[1].replace("\n", " "),
+           "machine": f"{platform.system()} {platform.machine()}, numpy {np.__version__}",
+           "runs": {name: record(run()) for name, run in cases().items()}}
+    FIXTURE.write_text(json.dumps(out, indent=1) + "\n")
+    print(f"wrote {FIXTURE}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,214 @@
+"""The planar model's compiled step loop (headopt.sim.planar_kernel, chipmunk_c).
+
+* the compiled loop reproduces the runs of the former Python loop (stored fixture,
+  ``data/planar_runs.json``, written at ed2c4de; bit-identical on the machine that wrote
+  it, compared here to 1e-9);
+* Chipmunk's transforms as the loop computes them equal cffi's ``cpBodyLocalToWorld`` /
+  ``cpBodyWorldToLocal`` / ``cpBodyGetRotation`` bit for bit (property-based);
+* a force applied through the intrinsics steps a body exactly as through cffi;
+* the outline window keeps exactly the segment pairs of its range in the space;
+* the books do not depend on how the records are chunked (a tiny chunk forces many
+  reductions, and the cutting records' capacity limit): time series bit-identical,
+  books to 1e-12, and the branches' shares of the cutting work add up to it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pymunk
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from numba import njit
+from pymunk._chipmunk import ffi, lib
+
+from headopt.sim import BranchSpec, TrunkProfile, simulate
+from headopt.sim import chipmunk_c as C
+from headopt.sim import planar as P
+from headopt.sim import planar_kernel as K
+
+DATA = Path(__file__).resolve().parent / "data"
+
+
+def _fixture_module():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_planar_fixture",
+                                                  DATA / "make_planar_fixture.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+FIX = _fixture_module()
+STORED = json.loads((DATA / "planar_runs.json").read_text())["runs"]
+
+
+def _close(a, b, rel=1e-9, abs_=1e-9):
+    if a is None or b is None:
+        return a is None and b is None
+    return math.isclose(a, b, rel_tol=rel, abs_tol=abs_)
+
+
+@pytest.fixture(scope="module")
+def current():
+    return {name: FIX.record(run()) for name, run in FIX.cases().items()}
+
+
+@pytest.mark.parametrize("name", sorted(STORED))
+def test_compiled_loop_reproduces_the_python_loop(name, current):
+    ref, new = STORED[name], current[name]
+    assert new["ok"] == ref["ok"] and new["rows"] == ref["rows"]
+    assert list(new["columns"]) == list(ref["columns"])
+    for col, rc in ref["columns"].items():
+        nc = new["columns"][col]
+        assert _close(nc["sum"], rc["sum"]), col
+        got = [float(x) for x in nc["sample"]]
+        want = [float(x) for x in rc["sample"]]
+        assert np.allclose(got, want, rtol=1e-9, atol=1e-12, equal_nan=True), col
+    for k, v in ref["kpis"].items():
+        assert _close(new["kpis"][k], v), k
+    # the books are summed per chunk of records: the same to rounding
+    for k, v in ref["energy"].items():
+        assert _close(new["energy"][k], v, rel=1e-9, abs_=1e-6), k
+    assert len(new["events"]) == len(ref["events"])
+    for e_new, e_ref in zip(new["events"], ref["events"], strict=True):
+        for k, v in e_ref.items():
+            if isinstance(v, float) or v is None:
+                assert _close(e_new[k], v, abs_=1e-6), (k, e_ref)
+            else:
+                assert e_new[k] == v, (k, e_ref)
+
+
+_ANGLE = st.floats(-20.0, 20.0, allow_nan=False)
+_COORD = st.floats(-50.0, 50.0, allow_nan=False)
+
+
+@njit
+def _transforms(a, tx, ty, x, y):
+    c, s = math.cos(a), math.sin(a)
+    wx, wy = K.local_to_world(c, s, tx, ty, x, y)
+    lx, ly = K.world_to_local(c, s, tx, ty, x, y)
+    return c, s, wx, wy, lx, ly
+
+
+@settings(max_examples=300, deadline=None)
+@given(a=_ANGLE, px=_COORD, py=_COORD, gx=st.floats(-2, 2), gy=st.floats(-2, 2),
+       x=_COORD, y=_COORD)
+def test_transforms_equal_chipmunks_bit_for_bit(a, px, py, gx, gy, x, y):
+    body = pymunk.Body(2.0, 3.0)
+    body.center_of_gravity = (gx, gy)
+    body.angle = a
+    body.position = (px, py)
+    pos = lib.cpBodyGetPosition(body._body)
+    c, s, wx, wy, lx, ly = _transforms(body.angle, pos.x, pos.y, x, y)
+    rot = lib.cpBodyGetRotation(body._body)
+    w = lib.cpBodyLocalToWorld(body._body, (x, y))
+    loc = lib.cpBodyWorldToLocal(body._body, (x, y))
+    assert (c, s) == (rot.x, rot.y)
+    assert (wx, wy) == (w.x, w.y)
+    assert (lx, ly) == (loc.x, loc.y)
+
+
+@njit
+def _push(f_apply, f_step, space, body, n, fx, fy, x, y):
+    for _ in range(n):
+        C.call_v_pdddd(f_apply, body, fx, fy, x, y)
+        C.call_v_pd(f_step, space, 1e-3)
+
+
+def _pushed_body(through_intrinsics: bool):
+    space = pymunk.Space()
+    body = pymunk.Body(3.0, 2.0)
+    body.position, body.angle, body.center_of_gravity = (1.3, -0.7), 0.37, (0.2, -0.05)
+    body.velocity, body.angular_velocity = (1.1, 0.3), 0.9
+    space.add(body)
+    if through_intrinsics:
+        _push(C.function_address("cpBodyApplyForceAtWorldPoint"),
+              C.function_address("cpSpaceStep"), C.address(space._space),
+              C.address(body._body), 200, 1.0, -2.0, 0.5, 0.25)
+    else:
+        for _ in range(200):
+            lib.cpBodyApplyForceAtWorldPoint(body._body, (1.0, -2.0), (0.5, 0.25))
+            lib.cpSpaceStep(space._space, 1e-3)
+    return (*body.position, body.angle, *body.velocity, body.angular_velocity)
+
+
+def test_force_through_intrinsics_equals_cffi():
+    C.check_calling_convention()
+    a, b = _pushed_body(True), _pushed_body(False)
+    assert a == b
+    assert a[3] != 1.1  # the force did act
+
+
+def test_outline_window_holds_exactly_its_range():
+    trunk = TrunkProfile.straight_cylinder(6.0, 0.3)
+    space = pymunk.Space()
+    body = pymunk.Body(10.0, 10.0)
+    space.add(body)
+    s = np.linspace(0.0, 6.0, 121)
+    sides = np.empty((2, len(s), 2))
+    for k, sign in enumerate((1.0, -1.0)):
+        sides[k, :, 0] = -s
+        sides[k, :, 1] = trunk.offset_at(s) + sign * trunk.radius_at(s)
+    win = P._SegmentWindow(space, body, sides, 0.0, 0.05)
+    rng = np.random.default_rng(3)
+    made = set()
+    for _ in range(60):
+        lo_s = rng.uniform(-1.0, 6.5)
+        hi_s = lo_s + rng.uniform(0.0, 3.0)
+        win.update(lo_s, hi_s)
+        lo, hi = int(win.I[K.I_WLO]), int(win.I[K.I_WHI])
+        assert lo == min(max(int(lo_s / 0.05), 0), 120)
+        for i in range(120):
+            for side in range(2):
+                ptr = int(win.seg[i, side])
+                inside = lo <= i < hi
+                if inside:
+                    made.add(i)
+                    shape = ffi.cast("cpShape *", ptr)
+                    a = lib.cpSegmentShapeGetA(shape)
+                    b = lib.cpSegmentShapeGetB(shape)
+                    assert (a.x, a.y) == tuple(sides[side, i])
+                    assert (b.x, b.y) == tuple(sides[side, i + 1])
+                    assert lib.cpSpaceContainsShape(space._space, shape)
+                elif ptr:
+                    assert not lib.cpSpaceContainsShape(space._space, ffi.cast("cpShape *", ptr))
+                else:
+                    assert i not in made
+    K.free_segments(win.fp, win.seg)
+    assert not win.seg.any()
+
+
+def test_books_do_not_depend_on_the_record_chunks(monkeypatch):
+    # 24 branches at one station on one side: one knife cuts them together, so with a
+    # chunk of 4 steps the cutting records also reach their capacity (reduced early)
+    branches = [BranchSpec(1.8, 1.0, 0.02, np.pi / 2) for _ in range(24)]
+    branches.append(BranchSpec(2.4, -1.0, 0.03, np.pi / 3))
+    trunk = TrunkProfile.straight_cylinder(5.0, 0.3, branches=branches)
+    ref = simulate("kesla25rh_like", trunk, feed_speed=4.0, drive="ideal")
+    monkeypatch.setattr(P, "_CHUNK", 4)
+    chunks = []
+    reduce = P._StepRecorder._reduce
+
+    def counted(self):
+        chunks.append(int(self.I[K.I_NCHUNK]))
+        return reduce(self)
+
+    monkeypatch.setattr(P._StepRecorder, "_reduce", counted)
+    small = simulate("kesla25rh_like", trunk, feed_speed=4.0, drive="ideal")
+    assert min(chunks[:-1]) < 4  # reduced before the chunk was full: capacity
+    assert ref.ok and small.ok
+    assert small.timeseries.equals(ref.timeseries)
+    assert list(small.events["kind"]) == list(ref.events["kind"])
+    for k, v in ref.energy.items():
+        assert small.energy[k] == pytest.approx(v, rel=1e-12, abs=1e-9), k
+    cut = ref.events[ref.events["kind"] == "branch"]
+    assert len(cut) == 25
+    assert cut["energy_J"].sum() == pytest.approx(ref.energy["cutting_J"], rel=1e-9)
+    assert np.allclose(small.events["energy_J"].fillna(-1), ref.events["energy_J"].fillna(-1),
+                       rtol=1e-12)
