@@ -517,10 +517,13 @@ class _StepRecorder:
             order = np.argsort(pair, kind="stable")
             ps = pair[order]
             dup = np.flatnonzero(ps[1:] == ps[:-1])
-            if dup.size:  # contacts of the same two bodies in a step: by their points
+            if dup.size:  # contacts of the same two bodies in a step: by their points, then
+                # by all their other fields (a roller on the joint of two segments touches
+                # both at one point; records equal in every field may go in any order)
                 pos_ = np.unique(np.concatenate([dup, dup + 1]))
                 sub = order[pos_]
-                order[pos_] = sub[np.lexsort((fl[sub, 5], fl[sub, 4], pair[sub]))]
+                keys = tuple(fl[sub, q] for q in (8, 3, 2, 1, 0, 7, 6, 5, 4))
+                order[pos_] = sub[np.lexsort((*keys, pair[sub]))]
             fl, k, ia, ib = fl[order], k[order], ia[order], ib[order]
             live = ints[order, 2] > 0
             jx = np.where(live, fl[:, 0], 0.0)

@@ -33,6 +33,7 @@ from numba import carray, njit
 
 from headopt.sim import chipmunk_c as C
 from headopt.sim.contact import table_force
+from headopt.sim.control import FULL_COMMAND_FRACTION, slew, stall_clock, stalled
 
 __all__ = ["advance", "window_update", "free_segments", "split_cut_work", "local_to_world",
            "world_to_local"]
@@ -182,6 +183,18 @@ def window_update(fp, I, F, seg, pts, s_min, s_max):
     return True
 
 
+_KEY_FIELDS = (4, 5, 6, 7, 0, 1, 2, 3, 8)  # point on A, on B, impulse, normal, distance
+
+
+@njit(cache=True)
+def _record_after(fl, y, x):
+    """Whether contact record ``y`` sorts after ``x`` (offsets into the float records)."""
+    for q in _KEY_FIELDS:
+        if fl[y + q] != fl[x + q]:
+            return fl[y + q] > fl[x + q]
+    return False
+
+
 @njit(cache=True)
 def free_segments(fp, seg):
     """Free the window's segments (each out of its space first); zero their addresses."""
@@ -284,18 +297,14 @@ def _sample(fp, I, F, cur, kf, ki, rf, ri, bfl, bin_, blist, blen, off, rad, ad_
                 r_mx[j] = 0.5 * (fl[o + 4] + fl[o + 6])
                 r_my[j] = 0.5 * (fl[o + 5] + fl[o + 7])
                 continue
-            # an order independent of the shapes' addresses: by contact point, then record
+            # an order independent of the shapes' addresses: by contact point, then by the
+            # other fields (records equal in all of them may go in any order)
             for a in range(1, m):
                 x = lists[j, a]
                 b = a - 1
-                while b >= 0:
-                    y = lists[j, b]
-                    if (fl[y + 4] > fl[x + 4] or (fl[y + 4] == fl[x + 4] and (
-                            fl[y + 5] > fl[x + 5] or (fl[y + 5] == fl[x + 5] and y > x)))):
-                        lists[j, b + 1] = y
-                        b -= 1
-                    else:
-                        break
+                while b >= 0 and _record_after(fl, lists[j, b], x):
+                    lists[j, b + 1] = lists[j, b]
+                    b -= 1
                 lists[j, b + 1] = x
             jn = mx = my = 0.0
             for a in range(m):
@@ -398,12 +407,10 @@ def _sample(fp, I, F, cur, kf, ki, rf, ri, bfl, bin_, blist, blen, off, rad, ad_
     # ---- stall and the operator policy
     nwin = I[I_NWIN]
     hist[row + nwin + 1] = s_upper
-    if I[I_MODE] == 0 and F[F_VCMD] >= 0.99 * V and I[I_NENG]:
-        F[F_STALLT] += t_sample
-    else:
-        F[F_STALLT] = 0.0
-    if F[F_STALLT] >= F[F_STALL_TIME] and \
-            s_upper - hist[row + 1] < F[F_SLOW] * F[F_STALL_TIME]:
+    F[F_STALLT] = stall_clock(F[F_STALLT], I[I_MODE] == 0, F[F_VCMD],
+                              FULL_COMMAND_FRACTION * V, I[I_NENG] > 0, t_sample)
+    if stalled(F[F_STALLT], F[F_STALL_TIME], s_upper - hist[row + 1],
+               F[F_SLOW] * F[F_STALL_TIME]):
         F[F_INFO0] = t - F[F_STALLT]
         F[F_STALLT] = 0.0
         if I[I_POLICY] and I[I_ATTEMPTS] < I[I_MAXATT]:
@@ -465,10 +472,7 @@ def advance(fp, I, F, cur, kf, ki, rf, ri, bfl, bin_, blist, blen, tabv, tab_apa
         # ---- speed command (slew-limited); motor rates only change with it
         v_cmd, target = F[F_VCMD], F[F_TARGET]
         if v_cmd != target:
-            if v_cmd < target:
-                v_cmd = min(target, v_cmd + accel * dt)
-            else:
-                v_cmd = max(target, v_cmd - accel * dt)
+            v_cmd = slew(v_cmd, target, accel * dt)
             F[F_VCMD] = v_cmd
             rate = v_cmd / R
             for j in range(nr):

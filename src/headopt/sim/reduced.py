@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from headopt.sim.control import FULL_COMMAND_FRACTION
 from headopt.sim.reduced_kernel import (
     END_BLOWUP,
     END_DELIMBED,
@@ -212,7 +213,8 @@ def run_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy | No
         float(trunk.mass), float(scene.max_torque), float(V_feed / settings.ramp_time),
         n_steps_max, int(k_sample), float(scene.end_s - scene.start_s),
         float(max(settings.slip_speed_fraction * V_feed, settings.slip_speed_floor)),
-        float(slow_speed * settings.stall_time), n_window, float(settings.stall_time), 0.99,
+        float(slow_speed * settings.stall_time), n_window, float(settings.stall_time),
+        FULL_COMMAND_FRACTION,
         policy_max, float(back_speed), float(back_distance), 1.0 / h,
         np.ascontiguousarray(fric, dtype=float), np.ascontiguousarray(adh, dtype=float),
         c_x0, c_apar, c_kk, c_tab, n_k, 1e-3,

@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 
 from headopt.sim.contact import table_force
+from headopt.sim.control import slew, stall_clock, stalled
 
 __all__ = ["step_loop", "EV_BRANCH", "EV_SLIP", "EV_STALL", "EV_BACKOFF",
            "END_TIME_LIMIT", "END_DELIMBED", "END_STALLED", "END_BLOWUP", "SAMPLE_ROWS"]
@@ -182,10 +183,7 @@ def step_loop(dt, v_feed, radius, inertia, n_rollers, mass, torque_max, accel, n
     while step < n_steps_max:
         t = step * dt
         if v_cmd != target:
-            if v_cmd < target:
-                v_cmd = min(target, v_cmd + accel * dt)
-            else:
-                v_cmd = max(target, v_cmd - accel * dt)
+            v_cmd = slew(v_cmd, target, accel * dt)
         w_cmd = v_cmd / R
         # ---- cutting force at X (forward, beyond the deepest point)
         f_cut = 0.0
@@ -366,13 +364,11 @@ def step_loop(dt, v_feed, radius, inertia, n_rollers, mass, torque_max, accel, n
             force_k[kk, ns] = per_knife[kk]
             pen_k[kk, ns] = per_pen[kk]
         ns += 1
-        if (not back) and v_cmd >= stall_fraction * v_feed and n_eng > 0:
-            stall_timer += t_sample
-        else:
-            stall_timer = 0.0
+        stall_timer = stall_clock(stall_timer, not back, v_cmd, stall_fraction * v_feed,
+                                  n_eng > 0, t_sample)
         i_then = ns - 1 - n_window
         x_then = samples[1, i_then] if i_then >= 0 else 0.0
-        if stall_timer >= stall_time and X - x_then < stall_dist:
+        if stalled(stall_timer, stall_time, X - x_then, stall_dist):
             first = -1
             peak = 0.0
             for c in range(n_cuts):

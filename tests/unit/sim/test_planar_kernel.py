@@ -212,3 +212,28 @@ def test_books_do_not_depend_on_the_record_chunks(monkeypatch):
     assert cut["energy_J"].sum() == pytest.approx(ref.energy["cutting_J"], rel=1e-9)
     assert np.allclose(small.events["energy_J"].fillna(-1), ref.events["energy_J"].fillna(-1),
                        rtol=1e-12)
+
+
+_RERUN = """
+import json, sys
+sys.path.insert(0, {data!r})
+import make_planar_fixture as F
+rec = F.record(F.cases()["crooked_torque_limited"]())
+print(json.dumps({{"energy": rec["energy"], "kpis": rec["kpis"],
+                  "sha": {{c: v["sha256"] for c, v in rec["columns"].items()}}}}))
+"""
+
+
+def test_same_run_in_another_process_is_bit_identical(current):
+    # Chipmunk orders its contacts by shape addresses, which differ between processes;
+    # the run must not depend on them (energy books included, to the last bit)
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _RERUN.format(data=str(DATA))],
+                         capture_output=True, text=True, check=True, timeout=300)
+    other = json.loads(out.stdout.strip().splitlines()[-1])
+    here = current["crooked_torque_limited"]
+    assert other["energy"] == here["energy"]
+    assert other["kpis"] == here["kpis"]
+    assert other["sha"] == {c: v["sha256"] for c, v in here["columns"].items()}
