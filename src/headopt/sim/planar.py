@@ -710,11 +710,8 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     arms: list[_ArmState] = built["arms"]
     window: _SegmentWindow = built["window"]
     s_g, off_g, r_g = built["outline"]
-    off_l = [float(v) for v in off_g]
-    r_l = [float(v) for v in r_g]
     s0_g = float(s_g[0])
     h_g = float(s_g[1] - s_g[0])
-    n_g = len(s_g)
     dt = settings.dt
     V = scene.feed_speed
     R = scene.roller_radius
@@ -741,15 +738,10 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     scene.prepare_tables([(b.index, comp) for b in branches
                           for comp in sorted({a.component for a in knives})])
 
+    off_a, r_a = np.asarray(off_g, dtype=np.float64), np.asarray(r_g, dtype=np.float64)
+
     def geom(s):
-        u = (s - s0_g) / h_g
-        if u <= 0.0:
-            return off_l[0], r_l[0]
-        i = int(u)
-        if i >= n_g - 1:
-            return off_l[-1], r_l[-1]
-        f = u - i
-        return (off_l[i] + f * (off_l[i + 1] - off_l[i]), r_l[i] + f * (r_l[i + 1] - r_l[i]))
+        return K.outline_at(s, s0_g, h_g, off_a, r_a)
 
     def cylinder_energy():
         e = 0.0
@@ -899,23 +891,13 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     # the contact sums of each arm over it; same criteria as documented in Settings)
     idx = rec.index
     i_tr = rec.i_trunk
-    s_grid = (s0_g, h_g, n_g, np.asarray(off_l), np.asarray(r_l))
     done = [0]  # samples already measured
     j_r, slip_release = J_r, settings.slip_release_time
     lock_time_s = settings.lock_time
 
     def geom_v(s):
-        """:func:`geom` on an array (the same arithmetic)."""
-        s0, h, n, off, rad = s_grid
-        u = (s - s0) / h
-        i = np.clip(u.astype(np.int64), 0, n - 2)
-        f = u - i
-        o = off[i] + f * (off[i + 1] - off[i])
-        r = rad[i] + f * (rad[i + 1] - rad[i])
-        low, high = u <= 0.0, u.astype(np.int64) >= n - 1
-        o = np.where(low, off[0], np.where(high, off[-1], o))
-        r = np.where(low, rad[0], np.where(high, rad[-1], r))
-        return o, r
+        """:func:`geom` on an array (the same arithmetic; NaN where s is not finite)."""
+        return K.geom_many(np.ascontiguousarray(s, dtype=np.float64), s0_g, h_g, off_a, r_a)
 
     def samples(ks, st1, st0, cog1, sums, mj):
         n_s = len(ks)
@@ -1062,8 +1044,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
 
     rec.on_samples = samples
     kernel_args = (window.fp, I, F, cur, kf, ki, rf, ri, bfl, bin_, blist, blen, tabv,
-                   tab_apar, tabidx, np.asarray(off_g, dtype=np.float64),
-                   np.asarray(r_g, dtype=np.float64), ad_d, ad_f, ad_c, window.seg, window.pts,
+                   tab_apar, tabidx, off_a, r_a, ad_d, ad_f, ad_c, window.seg, window.pts,
                    sub_i, sub_f, body_ptrs, rec.ends, rec.motor_j, rec.cut_f, rec.cut_p,
                    rec.sample_k, smat, hist, evl)
     n_ev = 0

@@ -36,6 +36,7 @@ from headopt.sim.contact import table_force
 from headopt.sim.control import FULL_COMMAND_FRACTION, slew, stall_clock, stalled
 
 __all__ = ["advance", "window_update", "free_segments", "split_cut_work", "local_to_world",
+           "geom_many", "outline_at",
            "world_to_local"]
 
 # ---- function pointers (fp)
@@ -100,7 +101,8 @@ def world_to_local(c, s, tx, ty, x, y):
 
 
 @njit(cache=True)
-def _geom(s, s0, h, off, rad):
+def outline_at(s, s0, h, off, rad):
+    """Offset and radius of the outline (grid from s0, step h) at trunk station s."""
     n = len(off)
     u = (s - s0) / h
     if u <= 0.0:
@@ -110,6 +112,19 @@ def _geom(s, s0, h, off, rad):
         return off[n - 1], rad[n - 1]
     f = u - i
     return off[i] + f * (off[i + 1] - off[i]), rad[i] + f * (rad[i + 1] - rad[i])
+
+
+@njit(cache=True)
+def geom_many(s, s0, h, off, rad):
+    """Offset and radius of the outline at each trunk station ``s`` (NaN if not finite)."""
+    o = np.empty(s.shape[0])
+    r = np.empty(s.shape[0])
+    for q in range(s.shape[0]):
+        if math.isfinite(s[q]):
+            o[q], r[q] = outline_at(s[q], s0, h, off, rad)
+        else:
+            o[q] = r[q] = math.nan
+    return o, r
 
 
 @njit(cache=True)
@@ -326,7 +341,7 @@ def _sample(fp, I, F, cur, kf, ki, rf, ri, bfl, bin_, blist, blen, off, rad, ad_
             normal = r_jn[j] / dt
             if normal > 1.0:
                 lx, _ = world_to_local(tca, tsa, ttx, tty, r_mx[j], r_my[j])
-                o, rr = _geom(-lx, s0, h, off, rad)
+                o, rr = outline_at(-lx, s0, h, off, rad)
                 c = _adhesion(ad_d, ad_f, ad_c, 2.0 * rr, normal)
                 rf[j, RF_CADH] = c
                 C.call_v_pd(fp[FP_SET_FRICTION], ri[j, RI_SHAPE], c)
@@ -520,7 +535,7 @@ def advance(fp, I, F, cur, kf, ki, rf, ri, bfl, bin_, blist, blen, tabv, tab_apa
                         continue
                     kb = bin_[b, BI_KNIFE]
                     if kb < 0:
-                        o, rr = _geom(s, s0, h, off, rad)
+                        o, rr = outline_at(s, s0, h, off, rad)
                         gap = side * (locy - o) - rr - edge
                         if gap > max(bfl[b, B_DIAM], 0.05) or \
                                 s - bfl[b, B_START] > 0.5 * bfl[b, B_APAR]:
