@@ -376,11 +376,9 @@ class _StepRecorder:
                             ids_data)
         ids = ffi.unpack(ids_i.arr, ids_i.num)
         self.n = len(ids)
+        self.body_ids = np.asarray(ids, dtype=np.uint64).view(np.int64)
         index = {bid: k for k, bid in enumerate(ids)}
         self.index = index
-        order = np.argsort(np.asarray(ids, dtype=np.uint64))
-        self.sorted_ids = np.asarray(ids, dtype=np.uint64)[order]
-        self.sorted_index = order
         self.cog = np.zeros((self.n, 2))
         self.i_trunk = index[trunk.id]
         self.cog[self.i_trunk] = tuple(trunk.center_of_gravity)
@@ -507,44 +505,11 @@ class _StepRecorder:
                                  dtype=np.uintp).reshape(-1, _AI)
             fl = np.frombuffer(ffi.buffer(self.af.arr, n_rec * _AF * 8),
                                dtype=np.float64).reshape(-1, _AF)
-            k = np.repeat(np.arange(m), np.diff(np.concatenate([[0], ends])))
-            ia = self.sorted_index[np.searchsorted(self.sorted_ids, ints[:, 0].astype(np.uint64))]
-            ib = self.sorted_index[np.searchsorted(self.sorted_ids, ints[:, 1].astype(np.uint64))]
-            # Chipmunk's arbiter set is hashed on shape addresses: put the records in an
-            # order that does not depend on them, so that the sums are bit-identical
-            n = self.n
-            pair = (k * n + np.minimum(ia, ib)) * n + np.maximum(ia, ib)
-            order = np.argsort(pair, kind="stable")
-            ps = pair[order]
-            dup = np.flatnonzero(ps[1:] == ps[:-1])
-            if dup.size:  # contacts of the same two bodies in a step: by their points, then
-                # by all their other fields (a roller on the joint of two segments touches
-                # both at one point; records equal in every field may go in any order)
-                pos_ = np.unique(np.concatenate([dup, dup + 1]))
-                sub = order[pos_]
-                keys = tuple(fl[sub, q] for q in (8, 3, 2, 1, 0, 7, 6, 5, 4))
-                order[pos_] = sub[np.lexsort((*keys, pair[sub]))]
-            fl, k, ia, ib = fl[order], k[order], ia[order], ib[order]
-            live = ints[order, 2] > 0
-            jx = np.where(live, fl[:, 0], 0.0)
-            jy = np.where(live, fl[:, 1], 0.0)
-            ka, kb = k * n + ia, k * n + ib
-            cg_f = cg.reshape(-1, 2)
-            vm_f = v_mid.reshape(-1, 2)
-            wm_f = w_mid.reshape(-1)
-            rax, ray = fl[:, 4] - cg_f[ka, 0], fl[:, 5] - cg_f[ka, 1]
-            rbx, rby = fl[:, 6] - cg_f[kb, 0], fl[:, 7] - cg_f[kb, 1]
-            wa, wb = wm_f[ka], wm_f[kb]
-            work = (jx * (vm_f[ka, 0] - wa * ray - vm_f[kb, 0] + wb * rby)
-                    + jy * (vm_f[ka, 1] + wa * rax - vm_f[kb, 1] - wb * rbx))
-            is_roller = self.roller_body[ia] | self.roller_body[ib]
+            (fl, k, ia, ib, live, work, is_roller, roller_moment, jc_x,
+             jc_y) = K.contact_records(ints.view(np.int64), fl, ends, self.body_ids, cg,
+                                       v_mid, w_mid, self.roller_body)
             self.books["contact_roller"] -= float(work[is_roller].sum())
             self.books["contact_knife"] -= float(work[~is_roller].sum())
-            # moments of the contact impulses on each body about its centre of gravity
-            roller_moment = (np.bincount(ka, rax * jy - ray * jx, m * n)
-                             - np.bincount(kb, rbx * jy - rby * jx, m * n)).reshape(m, n)
-            jc_x = (np.bincount(ka, jx, m * n) - np.bincount(kb, jx, m * n)).reshape(m, n)
-            jc_y = (np.bincount(ka, jy, m * n) - np.bincount(kb, jy, m * n)).reshape(m, n)
         # ---- motors: signed impulse from the roller's angular momentum balance
         mj = self.motor_j[:m]
         for ir, iarm in self.rollers:

@@ -36,7 +36,7 @@ from headopt.sim.contact import table_force
 from headopt.sim.control import FULL_COMMAND_FRACTION, slew, stall_clock, stalled
 
 __all__ = ["advance", "window_update", "free_segments", "split_cut_work", "local_to_world",
-           "geom_many", "outline_at",
+           "geom_many", "outline_at", "contact_records",
            "world_to_local"]
 
 # ---- function pointers (fp)
@@ -208,6 +208,96 @@ def _record_after(fl, y, x):
         if fl[y + q] != fl[x + q]:
             return fl[y + q] > fl[x + q]
     return False
+
+
+@njit(cache=True)
+def contact_records(ints, fl, ends, body_ids, cg, v_mid, w_mid, roller_body):
+    """The contact records of a chunk, ordered, with the work and moments of each.
+
+    ``ints`` (records × 3: body ids A, B, contact count), ``fl`` (records × 9: impulse,
+    normal, points on A and B, distance) as recorded; ``ends`` the records' count after
+    each step; ``body_ids`` the bodies' ids in record order; ``cg``, ``v_mid``, ``w_mid``
+    (steps × bodies) the centres of gravity during each step and the mid-step velocities.
+    Chipmunk's arbiter set is hashed on shape addresses, so the records are put in an
+    order that does not depend on them (by step and pair of bodies, then by their fields)
+    and every sum below is taken in that order.
+
+    Returns ``(fl, k, ia, ib, live, work, is_roller, roller_moment, jc_x, jc_y)``: the
+    ordered records, their step, bodies and liveness, each contact impulse's work on its
+    two bodies (J · v_mid at its points), whether a roller takes part, and per step and
+    body the moment of the contact impulses about the centre of gravity and their sum.
+    """
+    nrec = ints.shape[0]
+    m = ends.shape[0]
+    n = body_ids.shape[0]
+    k0 = np.empty(nrec, dtype=np.int64)
+    start = 0
+    for q in range(m):
+        for r in range(start, ends[q]):
+            k0[r] = q
+        start = ends[q]
+    ia0 = np.empty(nrec, dtype=np.int64)
+    ib0 = np.empty(nrec, dtype=np.int64)
+    for r in range(nrec):
+        for b in range(n):
+            if body_ids[b] == ints[r, 0]:
+                ia0[r] = b
+            if body_ids[b] == ints[r, 1]:
+                ib0[r] = b
+    pair = (k0 * n + np.minimum(ia0, ib0)) * n + np.maximum(ia0, ib0)
+    order = np.argsort(pair, kind="mergesort")
+    flat = fl.ravel()
+    i = 0
+    while i < nrec:  # the same pair in a step: by the records' fields
+        j = i + 1
+        while j < nrec and pair[order[j]] == pair[order[i]]:
+            j += 1
+        for a in range(i + 1, j):
+            x = order[a]
+            b = a - 1
+            while b >= i and _record_after(flat, order[b] * _AF, x * _AF):
+                order[b + 1] = order[b]
+                b -= 1
+            order[b + 1] = x
+        i = j
+    fs = np.empty((nrec, _AF))
+    k = np.empty(nrec, dtype=np.int64)
+    ia = np.empty(nrec, dtype=np.int64)
+    ib = np.empty(nrec, dtype=np.int64)
+    live = np.empty(nrec, dtype=np.bool_)
+    work = np.empty(nrec)
+    is_roller = np.empty(nrec, dtype=np.bool_)
+    ma = np.zeros(m * n)
+    mb = np.zeros(m * n)
+    xa = np.zeros(m * n)
+    xb = np.zeros(m * n)
+    ya = np.zeros(m * n)
+    yb = np.zeros(m * n)
+    for q in range(nrec):
+        r = order[q]
+        for c in range(_AF):
+            fs[q, c] = flat[r * _AF + c]
+        kq, a, b = k0[r], ia0[r], ib0[r]
+        k[q], ia[q], ib[q] = kq, a, b
+        lv = ints[r, 2] > 0
+        live[q] = lv
+        jx = fs[q, 0] if lv else 0.0
+        jy = fs[q, 1] if lv else 0.0
+        rax, ray = fs[q, 4] - cg[kq, a, 0], fs[q, 5] - cg[kq, a, 1]
+        rbx, rby = fs[q, 6] - cg[kq, b, 0], fs[q, 7] - cg[kq, b, 1]
+        wa, wb = w_mid[kq, a], w_mid[kq, b]
+        work[q] = (jx * (v_mid[kq, a, 0] - wa * ray - v_mid[kq, b, 0] + wb * rby)
+                   + jy * (v_mid[kq, a, 1] + wa * rax - v_mid[kq, b, 1] - wb * rbx))
+        is_roller[q] = roller_body[a] or roller_body[b]
+        ka, kb = kq * n + a, kq * n + b
+        ma[ka] += rax * jy - ray * jx
+        mb[kb] += rbx * jy - rby * jx
+        xa[ka] += jx
+        xb[kb] += jx
+        ya[ka] += jy
+        yb[kb] += jy
+    return (fs, k, ia, ib, live, work, is_roller, (ma - mb).reshape(m, n),
+            (xa - xb).reshape(m, n), (ya - yb).reshape(m, n))
 
 
 @njit(cache=True)
