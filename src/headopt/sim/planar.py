@@ -37,6 +37,7 @@ from headopt.sim.result import (
     Settings,
     SimulationResult,
     StallPolicy,
+    column_index,
     compute_kpis,
     failed_result,
 )
@@ -618,15 +619,17 @@ class _StepRecorder:
 
 def _frame(cols: dict[str, list]) -> pd.DataFrame:
     """The time series as a DataFrame: float columns in one block, flags as bool."""
-    flags = [k for k, v in cols.items() if v and isinstance(v[0], bool)]
-    names = [k for k in cols if k not in flags]
-    if not names or not len(cols[names[0]]):
-        return pd.DataFrame(cols)
-    ts = pd.DataFrame(np.array([cols[k] for k in names], dtype=np.float64).T, columns=names,
-                      copy=False)
-    order = list(cols)
-    for k in flags:
-        ts.insert(order.index(k), k, np.array(cols[k], dtype=bool))
+    names = tuple(cols)
+    n = len(cols[names[0]]) if names else 0
+    if not n:
+        return pd.DataFrame({k: [] for k in names})
+    flags = [q for q, k in enumerate(names) if isinstance(cols[k][0], bool | np.bool_)]
+    block = np.empty((n, len(names)))
+    for q, k in enumerate(names):
+        block[:, q] = cols[k]
+    ts = pd.DataFrame(block, columns=column_index(names), copy=False)
+    for q in flags:
+        ts.isetitem(q, np.array(cols[names[q]], dtype=bool))
     return ts
 
 

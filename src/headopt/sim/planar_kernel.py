@@ -245,21 +245,26 @@ def contact_records(ints, fl, ends, body_ids, cg, v_mid, w_mid, roller_body):
             if body_ids[b] == ints[r, 1]:
                 ib0[r] = b
     pair = (k0 * n + np.minimum(ia0, ib0)) * n + np.maximum(ia0, ib0)
-    order = np.argsort(pair, kind="mergesort")
     flat = fl.ravel()
-    i = 0
-    while i < nrec:  # the same pair in a step: by the records' fields
-        j = i + 1
-        while j < nrec and pair[order[j]] == pair[order[i]]:
-            j += 1
-        for a in range(i + 1, j):
+    # the records come step by step: a stable insertion sort within each step, by the
+    # pair of bodies, then by the records' fields
+    order = np.arange(nrec)
+    start = 0
+    for q in range(m):
+        end = ends[q]
+        for a in range(start + 1, end):
             x = order[a]
             b = a - 1
-            while b >= i and _record_after(flat, order[b] * _AF, x * _AF):
-                order[b + 1] = order[b]
-                b -= 1
+            while b >= start:
+                y = order[b]
+                if pair[y] > pair[x] or (pair[y] == pair[x] and
+                                         _record_after(flat, y * _AF, x * _AF)):
+                    order[b + 1] = y
+                    b -= 1
+                else:
+                    break
             order[b + 1] = x
-        i = j
+        start = end
     fs = np.empty((nrec, _AF))
     k = np.empty(nrec, dtype=np.int64)
     ia = np.empty(nrec, dtype=np.int64)

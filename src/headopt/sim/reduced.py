@@ -29,7 +29,6 @@ together.
 
 from __future__ import annotations
 
-import functools
 import math
 from typing import Any
 
@@ -53,6 +52,7 @@ from headopt.sim.result import (
     Settings,
     SimulationResult,
     StallPolicy,
+    column_index,
     kpis_from_arrays,
 )
 from headopt.sim.setup import Scene, arm_angles_for_tip_y, stack_arms, static_clamps
@@ -340,16 +340,6 @@ def _timeseries(head, poses, cadh_grid, h, n, R, x_butt0, samples, force_k, pen_
         clamp, angle, _ = poses[a.name]
         names += [f"clamp_{a.name}_N", f"angle_{a.name}_rad"]
         cols += [clamp[ix], angle[ix]]
-    df = pd.DataFrame(np.stack(cols).T, columns=_column_index(tuple(names)))
+    df = pd.DataFrame(np.stack(cols).T, columns=column_index(tuple(names)))
     df.isetitem(8, samples[8] > 0.5)
     return df
-
-
-@functools.lru_cache(maxsize=64)
-def _column_index(names: tuple[str, ...]) -> pd.Index:
-    """The time-series column labels as an index, made once per head layout.
-
-    Building the labels is a fair share of a short run's DataFrame construction; an
-    index is immutable, so the frames can share it.
-    """
-    return pd.Index(names)

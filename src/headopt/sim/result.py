@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -253,6 +254,16 @@ def kpis_from_arrays(total_power_kW: np.ndarray, slipping: np.ndarray, stalls: i
         "slip_fraction": float(np.mean(slipping)) if len(slipping) else 0.0,
         "branches_uncut": float(n_branches - n_cut),
     }
+
+
+@functools.lru_cache(maxsize=64)
+def column_index(names: tuple[str, ...]) -> pd.Index:
+    """The time-series column labels as an index, made once per head layout.
+
+    Building the labels is a fair share of a short run's DataFrame construction; an
+    index is immutable, so the frames can share it.
+    """
+    return pd.Index(names)
 
 
 def failed_result(reason: str, meta: dict[str, Any] | None = None,
