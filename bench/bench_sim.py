@@ -124,14 +124,15 @@ def _uq_like(n: int) -> dict:
 def run(quick: bool = False) -> list[dict]:
     reps = 3
     trunk = bench_trunk()
-    rt_p, rts_p, res_p = _rt("planar", trunk, reps)
+    reps_p = 5 if quick else 11  # a planar run is ~60 ms: a median of several
+    rt_p, rts_p, res_p = _rt("planar", trunk, reps_p)
     reps_r = 30  # a reduced run is ~3 ms: many repetitions for a stable median
     rt_r, rts_r, res_r = _rt("reduced", trunk, reps_r)
     full, bare = _step_costs(trunk, reps)
     records = [
         {"name": "planar model, 15 m crooked oak, 40 branches, 4 m/s: real-time factor",
          "value": rt_p, "unit": "x", "target": 50.0, "meets_target": rt_p >= 50.0,
-         "spread": [min(rts_p), max(rts_p)], "repeats": reps,
+         "spread": [min(rts_p), max(rts_p)], "repeats": reps_p,
          "peer": f"simulated {res_p.kpis['delimbing_time_s']:.2f} s, "
                  f"{res_p.kpis['branches_uncut']:.0f} branches uncut"},
         {"name": "reduced model, same case: real-time factor", "value": rt_r, "unit": "x",
