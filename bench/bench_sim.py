@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from headopt.head import load_head
-from headopt.sim import BranchSpec, Settings, TrunkProfile, simulate
+from headopt.sim import Settings, TrunkProfile, simulate
 from headopt.sim.api import _parameter_set
 from headopt.sim.planar import build_space, run_planar
 from headopt.sim.setup import build_scene
@@ -27,18 +27,7 @@ from headopt.sim.setup import build_scene
 
 def bench_trunk(length: float = 15.0, n_branches: int = 40, seed: int = 5) -> TrunkProfile:
     """Synthetic crooked oak-like trunk: taper, two-wave sweep, branches 15-45 mm."""
-    rng = np.random.default_rng(seed)
-    s = np.linspace(0.0, length, int(length / 0.05) + 1)
-    offset = (0.03 * np.sin(2 * np.pi * s / 5.0 + rng.uniform(0, 6))
-              + 0.012 * np.sin(2 * np.pi * s / 1.9 + rng.uniform(0, 6)))
-    radius = 0.22 - (0.22 - 0.07) * s / length
-    pos = np.sort(rng.uniform(2.0, length - 1.5, n_branches))
-    branches = [BranchSpec(float(p), float(rng.choice([-1.0, 1.0])),
-                           float(rng.uniform(0.015, 0.045)), float(rng.uniform(0.7, 1.4)))
-                for p in pos]
-    return TrunkProfile.from_arrays(s, offset, radius, branches, density=1080.0,
-                                    label=f"synthetic crooked oak {length:g} m, "
-                                          f"{n_branches} branches")
+    return TrunkProfile.synthetic_crooked(length, n_branches, seed)
 
 
 def _median_wall(fn, repeats: int) -> tuple[float, list[float], object]:

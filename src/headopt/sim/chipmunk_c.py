@@ -57,121 +57,87 @@ def function_address(name: str) -> int:
     return int(ffi.cast("uintptr_t", ffi.addressof(lib, name)))
 
 
-def _fn(builder, addr, ret, args):
-    return builder.inttoptr(addr, ir.FunctionType(ret, args).as_pointer())
+_LL = {"p": _I8P, "d": _F64, "i": _I64}
+_NB = {"p": types.int64, "d": types.float64, "i": types.int64, "v": types.void}
 
 
-def _p(builder, v):
-    return builder.inttoptr(v, _I8P)
+def _signature(result: str, params: str):
+    """The numba signature of a call: the function's address, then its arguments.
+
+    ``result`` and each letter of ``params``: ``p`` a pointer (passed as an int64
+    address), ``d`` a double, ``i`` a 64-bit integer, ``v`` (result only) nothing.
+    """
+    return _NB[result](types.int64, *(_NB[c] for c in params))
+
+
+def _codegen(result: str, params: str):
+    """LLVM code of a call through the address (pointers cast from their int64 values)."""
+    ret = ir.VoidType() if result == "v" else _LL[result]
+    fnty = ir.FunctionType(ret, [_LL[c] for c in params])
+
+    def codegen(context, builder, signature, args):
+        f = builder.inttoptr(args[0], fnty.as_pointer())
+        vals = [builder.inttoptr(v, _I8P) if c == "p" else v
+                for c, v in zip(params, args[1:], strict=True)]
+        r = builder.call(f, vals)
+        if result == "v":
+            return context.get_dummy_value()
+        return builder.ptrtoint(r, _I64) if result == "p" else r
+    return codegen
 
 
 @intrinsic
 def call_v_pd(typingctx, fn, p, d):
     """``void f(void *p, double d)`` at address ``fn``."""
-    sig = types.void(types.int64, types.int64, types.float64)
-
-    def codegen(context, builder, signature, args):
-        f = _fn(builder, args[0], ir.VoidType(), [_I8P, _F64])
-        builder.call(f, [_p(builder, args[1]), args[2]])
-        return context.get_dummy_value()
-    return sig, codegen
+    return _signature("v", "pd"), _codegen("v", "pd")
 
 
 @intrinsic
 def call_d_p(typingctx, fn, p):
     """``double f(void *p)`` at address ``fn``."""
-    sig = types.float64(types.int64, types.int64)
-
-    def codegen(context, builder, signature, args):
-        f = _fn(builder, args[0], _F64, [_I8P])
-        return builder.call(f, [_p(builder, args[1])])
-    return sig, codegen
+    return _signature("d", "p"), _codegen("d", "p")
 
 
 @intrinsic
 def call_v_ppp(typingctx, fn, a, b, c):
     """``void f(void *a, void *b, void *c)`` at address ``fn``."""
-    sig = types.void(types.int64, types.int64, types.int64, types.int64)
-
-    def codegen(context, builder, signature, args):
-        f = _fn(builder, args[0], ir.VoidType(), [_I8P, _I8P, _I8P])
-        builder.call(f, [_p(builder, args[1]), _p(builder, args[2]), _p(builder, args[3])])
-        return context.get_dummy_value()
-    return sig, codegen
+    return _signature("v", "ppp"), _codegen("v", "ppp")
 
 
 @intrinsic
 def call_v_pp(typingctx, fn, a, b):
     """``f(void *a, void *b)`` at address ``fn``, any pointer result dropped."""
-    sig = types.void(types.int64, types.int64, types.int64)
-
-    def codegen(context, builder, signature, args):
-        f = _fn(builder, args[0], ir.VoidType(), [_I8P, _I8P])
-        builder.call(f, [_p(builder, args[1]), _p(builder, args[2])])
-        return context.get_dummy_value()
-    return sig, codegen
+    return _signature("v", "pp"), _codegen("v", "pp")
 
 
 @intrinsic
 def call_p_pp(typingctx, fn, a, b):
     """``void *f(void *a, void *b)`` at address ``fn``; the result as an int."""
-    sig = types.int64(types.int64, types.int64, types.int64)
-
-    def codegen(context, builder, signature, args):
-        f = _fn(builder, args[0], _I8P, [_I8P, _I8P])
-        r = builder.call(f, [_p(builder, args[1]), _p(builder, args[2])])
-        return builder.ptrtoint(r, _I64)
-    return sig, codegen
+    return _signature("p", "pp"), _codegen("p", "pp")
 
 
 @intrinsic
 def call_p_p(typingctx, fn, a):
     """``void *f(void *a)`` at address ``fn``; the result as an int."""
-    sig = types.int64(types.int64, types.int64)
-
-    def codegen(context, builder, signature, args):
-        f = _fn(builder, args[0], _I8P, [_I8P])
-        r = builder.call(f, [_p(builder, args[1])])
-        return builder.ptrtoint(r, _I64)
-    return sig, codegen
+    return _signature("p", "p"), _codegen("p", "p")
 
 
 @intrinsic
 def call_v_p(typingctx, fn, a):
     """``void f(void *a)`` at address ``fn``."""
-    sig = types.void(types.int64, types.int64)
-
-    def codegen(context, builder, signature, args):
-        f = _fn(builder, args[0], ir.VoidType(), [_I8P])
-        builder.call(f, [_p(builder, args[1])])
-        return context.get_dummy_value()
-    return sig, codegen
+    return _signature("v", "p"), _codegen("v", "p")
 
 
 @intrinsic
 def call_v_pdddd(typingctx, fn, p, a, b, c, d):
     """``void f(void *p, cpVect (a, b), cpVect (c, d))`` at address ``fn``."""
-    sig = types.void(types.int64, types.int64, types.float64, types.float64, types.float64,
-                     types.float64)
-
-    def codegen(context, builder, signature, args):
-        f = _fn(builder, args[0], ir.VoidType(), [_I8P, _F64, _F64, _F64, _F64])
-        builder.call(f, [_p(builder, args[1]), *args[2:]])
-        return context.get_dummy_value()
-    return sig, codegen
+    return _signature("v", "pdddd"), _codegen("v", "pdddd")
 
 
 @intrinsic
 def call_p_pddddd(typingctx, fn, p, a, b, c, d, e):
     """``void *f(void *p, cpVect (a, b), cpVect (c, d), double e)``; result as an int."""
-    sig = types.int64(types.int64, types.int64, types.float64, types.float64, types.float64,
-                      types.float64, types.float64)
-
-    def codegen(context, builder, signature, args):
-        f = _fn(builder, args[0], _I8P, [_I8P, _F64, _F64, _F64, _F64, _F64])
-        r = builder.call(f, [_p(builder, args[1]), *args[2:]])
-        return builder.ptrtoint(r, _I64)
-    return sig, codegen
+    return _signature("p", "pddddd"), _codegen("p", "pddddd")
 
 
 @intrinsic
@@ -181,13 +147,7 @@ def call_v_pii(typingctx, fn, p, a, b):
     Such a structure (e.g. ``cpShapeFilter``: group, then categories and mask packed in
     the second eight bytes) travels in two integer registers, like two int64 arguments.
     """
-    sig = types.void(types.int64, types.int64, types.int64, types.int64)
-
-    def codegen(context, builder, signature, args):
-        f = _fn(builder, args[0], ir.VoidType(), [_I8P, _I64, _I64])
-        builder.call(f, [_p(builder, args[1]), args[2], args[3]])
-        return context.get_dummy_value()
-    return sig, codegen
+    return _signature("v", "pii"), _codegen("v", "pii")
 
 
 @intrinsic

@@ -114,6 +114,17 @@ def outline_at(s, s0, h, off, rad):
     return off[i] + f * (off[i + 1] - off[i]), rad[i] + f * (rad[i + 1] - rad[i])
 
 
+@njit(cache=True, inline="always")
+def _edge(cur, kf, ki, k, tca, tsa, ttx, tty):
+    """Knife k's edge: world point, and trunk station s and offset in the trunk's frame."""
+    rk = ki[k, KI_REC]
+    ka = cur[rk, 0]
+    ewx, ewy = local_to_world(math.cos(ka), math.sin(ka), cur[rk, 1], cur[rk, 2],
+                              kf[k, KF_TIPX], kf[k, KF_TIPY])
+    lx, ly = world_to_local(tca, tsa, ttx, tty, ewx, ewy)
+    return ewx, ewy, -lx, ly
+
+
 @njit(cache=True)
 def geom_many(s, s0, h, off, rad):
     """Offset and radius of the outline at each trunk station ``s`` (NaN if not finite)."""
@@ -446,13 +457,7 @@ def _sample(fp, I, F, cur, kf, ki, rf, ri, bfl, bin_, blist, blen, off, rad, ad_
     s_min, s_max = math.inf, -math.inf
     nk = kf.shape[0]
     for k in range(nk):
-        rk = ki[k, KI_REC]
-        ka = cur[rk, 0]
-        kca, ksa = math.cos(ka), math.sin(ka)
-        px, py = kf[k, KF_TIPX], kf[k, KF_TIPY]
-        ewx, ewy = local_to_world(kca, ksa, cur[rk, 1], cur[rk, 2], px, py)
-        lx, _ = world_to_local(tca, tsa, ttx, tty, ewx, ewy)
-        s = -lx
+        _, _, s, _ = _edge(cur, kf, ki, k, tca, tsa, ttx, tty)
         if k == I[I_FIRST]:
             F[F_SUP] = s
         if s < s_min:
@@ -601,12 +606,7 @@ def advance(fp, I, F, cur, kf, ki, rf, ri, bfl, bin_, blist, blen, tabv, tab_apa
                 if not ki[k, KI_ARMED]:
                     continue
                 rk = ki[k, KI_REC]
-                ka = cur[rk, 0]
-                kca, ksa = math.cos(ka), math.sin(ka)
-                px, py = kf[k, KF_TIPX], kf[k, KF_TIPY]
-                ewx, ewy = local_to_world(kca, ksa, cur[rk, 1], cur[rk, 2], px, py)
-                locx, locy = world_to_local(tca, tsa, ttx, tty, ewx, ewy)
-                s = -locx
+                ewx, ewy, s, locy = _edge(cur, kf, ki, k, tca, tsa, ttx, tty)
                 kf[k, KF_SPREV] = s
                 ftot = 0.0
                 kf[k, KF_PEN] = 0.0

@@ -187,6 +187,41 @@ class TrunkProfile:
                    meta={"density_kg_m3": float(density)})
 
     @classmethod
+    def synthetic_crooked(cls, length: float = 15.0, n_branches: int = 40,
+                          seed: int = 5) -> TrunkProfile:
+        """A synthetic crooked, tapered oak-like trunk (benchmarks and regression runs).
+
+        Not a measured or generated tree: a two-wave sweep (30 mm over 5 m, 12 mm over
+        1.9 m, random phases), a linear taper from 440 to 140 mm and ``n_branches``
+        branches of 15-45 mm at 0.7-1.4 rad on random sides, uniformly placed from 2 m
+        to 1.5 m short of the top; fresh oak density 1080 kg/m³. The same seed gives the
+        same trunk.
+
+        Parameters
+        ----------
+        length : float
+            [m]
+        n_branches : int
+        seed : int
+
+        Returns
+        -------
+        TrunkProfile
+        """
+        rng = np.random.default_rng(seed)
+        s = np.linspace(0.0, length, int(length / 0.05) + 1)
+        offset = (0.03 * np.sin(2 * np.pi * s / 5.0 + rng.uniform(0, 6))
+                  + 0.012 * np.sin(2 * np.pi * s / 1.9 + rng.uniform(0, 6)))
+        radius = 0.22 - (0.22 - 0.07) * s / length
+        pos = np.sort(rng.uniform(2.0, length - 1.5, n_branches))
+        branches = [BranchSpec(float(p), float(rng.choice([-1.0, 1.0])),
+                               float(rng.uniform(0.015, 0.045)), float(rng.uniform(0.7, 1.4)))
+                    for p in pos]
+        return cls.from_arrays(s, offset, radius, branches, density=1080.0,
+                               label=f"synthetic crooked oak {length:g} m, "
+                                     f"{n_branches} branches")
+
+    @classmethod
     def straight_cylinder(cls, length: float, diameter: float, *, density: float = 1080.0,
                           branches=(), stations: int = 61) -> TrunkProfile:
         """A straight cylinder (the paper's check case), with optional branches.

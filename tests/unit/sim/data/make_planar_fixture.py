@@ -31,24 +31,6 @@ FIXTURE = HERE / "planar_runs.json"
 STEP = 17
 
 
-def bench_like_trunk():
-    """The 15 m, 40-branch crooked trunk of bench/bench_sim.py (synthetic, seed 5)."""
-    from headopt.sim import BranchSpec, TrunkProfile
-
-    length, n_branches = 15.0, 40
-    rng = np.random.default_rng(5)
-    s = np.linspace(0.0, length, int(length / 0.05) + 1)
-    offset = (0.03 * np.sin(2 * np.pi * s / 5.0 + rng.uniform(0, 6))
-              + 0.012 * np.sin(2 * np.pi * s / 1.9 + rng.uniform(0, 6)))
-    radius = 0.22 - (0.22 - 0.07) * s / length
-    pos = np.sort(rng.uniform(2.0, length - 1.5, n_branches))
-    branches = [BranchSpec(float(p), float(rng.choice([-1.0, 1.0])),
-                           float(rng.uniform(0.015, 0.045)), float(rng.uniform(0.7, 1.4)))
-                for p in pos]
-    return TrunkProfile.from_arrays(s, offset, radius, branches, density=1080.0,
-                                    label="synthetic crooked oak 15 m, 40 branches")
-
-
 def cases():
     """name -> zero-argument callable returning a SimulationResult."""
     from headopt.head import load_head
@@ -62,7 +44,7 @@ def cases():
 
     two = TrunkProfile.straight_cylinder(6.0, 0.3, branches=[
         BranchSpec(1.8, 1.0, 0.02, perp), BranchSpec(2.6, -1.0, 0.03, np.pi / 3)])
-    crooked = bench_like_trunk()
+    crooked = TrunkProfile.synthetic_crooked(15.0, 40, 5)  # bench/bench_sim.py's trunk
     return {
         "crooked_torque_limited": lambda: simulate("kesla25rh_like", crooked, feed_speed=4.0),
         "crooked_ideal": lambda: simulate("kesla25rh_like", crooked, feed_speed=4.0,
