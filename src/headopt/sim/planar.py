@@ -82,15 +82,12 @@ class _Branch:
 
 
 class _ArmState:
-    __slots__ = ("arm", "body", "parent", "tip_local", "pivot_world", "fa_local", "aa_local",
-                 "cyl_force", "cyl_len", "open_sign", "shape", "roller", "motor", "name", "side",
-                 "kind", "component", "next", "pivot_local", "s_prev", "force", "clamp",
-                 "lock_time", "locked", "lock_start", "biting", "bite_start", "slipping",
-                 "slip_start", "slip_peak", "cadh", "torque", "power", "slip_v", "angle0",
-                 "lock_peak", "pen", "traction", "slip_quiet", "cyl", "omega_prev",
-                 "omega_before", "tq_sign", "armed", "bidx", "order", "is_roller", "body_c",
-                 "parent_c", "roller_c", "motor_c", "shape_c", "tip_t", "pivot_t", "pivot_w",
-                 "lock_floor", "col")
+    __slots__ = ("arm", "body", "parent", "tip_local", "fa_local", "aa_local", "cyl_force",
+                 "cyl_len", "open_sign", "shape", "roller", "motor", "name", "side", "kind",
+                 "component", "pivot_local", "force", "clamp", "lock_time", "locked",
+                 "lock_start", "biting", "bite_start", "slipping", "slip_start", "slip_peak",
+                 "cadh", "lock_peak", "slip_quiet", "cyl", "tq_sign", "bidx", "order",
+                 "is_roller", "tip_t", "pivot_t", "pivot_w", "lock_floor", "col")
 
 
 class _SegmentWindow:
@@ -256,7 +253,6 @@ def build_space(scene: Scene, settings: Settings) -> dict[str, Any]:
         if ang is None:
             ang = hi if st.open_sign > 0 else lo
         ang = min(max(ang, lo), hi)
-        st.angle0 = ang
         tip = rotate_about(arm.tip, arm.pivot, ang)
         com = rotate_about(((arm.pivot[0] + arm.tip[0]) / 2, (arm.pivot[1] + arm.tip[1]) / 2),
                            arm.pivot, ang)
@@ -267,7 +263,6 @@ def build_space(scene: Scene, settings: Settings) -> dict[str, Any]:
         space.add(pymunk.PivotJoint(parent, ab, arm.pivot))
         space.add(pymunk.RotaryLimitJoint(parent, ab, lo, hi))
         st.body, st.parent = ab, parent
-        st.pivot_world = arm.pivot
         st.pivot_local = parent.world_to_local(arm.pivot)
         st.tip_local = ab.world_to_local(tip)
         st.fa_local = parent.world_to_local(arm.cylinder.frame_anchor)
@@ -303,10 +298,8 @@ def build_space(scene: Scene, settings: Settings) -> dict[str, Any]:
             edge.filter = pymunk.ShapeFilter(categories=_CAT_KNIFE, mask=_CAT_TRUNK)
             space.add(edge)
             st.shape = edge
-        st.next = 0
         st.order = len(arms)
-        st.s_prev = math.nan
-        st.force = st.clamp = st.torque = st.power = st.slip_v = 0.0
+        st.force = st.clamp = 0.0
         st.cadh = 1.0
         st.lock_time = 0.0
         st.locked = st.biting = st.slipping = False
@@ -768,7 +761,6 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
         a.cadh = scene.adhesion(2.0 * geom(scene.start_s - a.arm.tip[0] + knives[0].arm.tip[0]
                                            if knives else scene.start_s)[1], a.clamp)
         a.shape.friction = a.cadh
-        a.omega_prev = a.omega_before = 0.0
         a.slip_quiet = 0.0
         a.tq_sign = 1.0
     rec = _StepRecorder(space, trunk, arms, J_r, dt, len(branches), k_sample)
