@@ -147,6 +147,16 @@ class SpikeOverloadError(ValueError):
 # ---------------------------------------------------------------------------
 
 
+def _raise_on_overload(over, fs, capacity, on_overload: str) -> None:
+    """Raise SpikeOverloadError naming the first design whose clamp exceeds capacity."""
+    if np.any(over) and on_overload == "raise":
+        first = int(np.argmax(over))
+        raise SpikeOverloadError(
+            f"clamp_force exceeds the spikes' capacity for {int(over.sum())} design(s) "
+            f"(first index {first}: {fs[first]:.6g} N > {capacity[first]:.6g} N); "
+            "use on_overload='saturate'")
+
+
 def _scalar_spike_ok(d, hs, p1, p2) -> bool:
     """Fast path for plain scalars: True when valid (else the full check explains why)."""
     if not all(type(v) in (float, int, np.float64) for v in (d, hs, p1, p2)):
@@ -1397,12 +1407,7 @@ def adhesion_coefficient_batch(clamp_force, trunk_diameter, design, stress_perpe
     g_hi, _ = g_and_slope(hs)
     capacity = g_hi + fs
     over = g_hi < 0
-    if np.any(over) and on_overload == "raise":
-        first = int(np.argmax(over))
-        raise SpikeOverloadError(
-            f"clamp_force exceeds the spikes' capacity for {int(over.sum())} design(s) "
-            f"(first index {first}: {fs[first]:.6g} N > {capacity[first]:.6g} N); "
-            "use on_overload='saturate'")
+    _raise_on_overload(over, fs, capacity, on_overload)
     lo = np.zeros(n)
     hi = hs.copy()
     h0 = np.where(over, hs, 0.5 * hs)
@@ -1487,12 +1492,7 @@ def _batch_sections(fs, dt, s_perp, s_par, dd, on_overload, tolerance, max_itera
     every = np.arange(owner.size)
     capacity = s_perp * sum_transverse(hs, every)
     over = capacity < fs
-    if np.any(over) and on_overload == "raise":
-        first = int(np.argmax(over))
-        raise SpikeOverloadError(
-            f"clamp_force exceeds the spikes' capacity for {int(over.sum())} design(s) "
-            f"(first index {first}: {fs[first]:.6g} N > {capacity[first]:.6g} N); "
-            "use on_overload='saturate'")
+    _raise_on_overload(over, fs, capacity, on_overload)
     # Illinois regula falsi on g(h0) = σ⊥ΣA_t(h0) - F_s, bracket [0, hs]
     lo = np.zeros(n)
     hi = hs.copy()
