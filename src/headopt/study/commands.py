@@ -9,6 +9,7 @@ import yaml
 
 from headopt.report.build import rebuild_report
 from headopt.study.errors import StudyRunError, StudyValidationError
+from headopt.study.interrupt import EXIT_INTERRUPTED, StudyInterrupted
 from headopt.study.runner import run_study
 from headopt.study.validate import validate_study
 
@@ -51,6 +52,9 @@ def _run(args: argparse.Namespace) -> int:
     except StudyRunError as exc:
         print(f"headopt run: error: {exc}", file=sys.stderr)
         return 1
+    except StudyInterrupted as exc:
+        print(f"headopt run: {exc}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     for warning in outcome.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     print(outcome.report)

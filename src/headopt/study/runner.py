@@ -25,6 +25,12 @@ from typing import Any
 
 from headopt.report.build import rebuild_report, write_report
 from headopt.study.errors import StudyRunError
+from headopt.study.interrupt import (
+    StudyInterrupted,
+    StudyTerminated,
+    stored_units,
+    terminate_as_interrupt,
+)
 from headopt.study.kinds import RunContext, run_kind
 from headopt.study.validate import ValidatedStudy, validate_study
 
@@ -128,6 +134,9 @@ def run_study(path: str | Path, out: str | Path | None = None, *,
     StudyRunError
         If the study fails while running (no report folder is written; the work folder
         keeps what was stored so a new run resumes).
+    StudyInterrupted
+        On SIGINT (Ctrl-C) or SIGTERM while the study runs: every unit of work that
+        finished is stored in the work folder; the exception says how many and where.
     """
     t0 = time.perf_counter()
     started = datetime.now(UTC).isoformat(timespec="seconds")
@@ -162,8 +171,13 @@ def run_study(path: str | Path, out: str | Path | None = None, *,
     say(f"running study {study.name!r} ({study.kind})")
     ctx = RunContext(workdir=work, store_dir=store, progress=say)
     try:
-        result = run_kind(study, ctx)
-    except (KeyboardInterrupt, SystemExit):
+        with terminate_as_interrupt():
+            result = run_kind(study, ctx)
+    except KeyboardInterrupt as exc:
+        # what finished is in the store already: say how much, where, and how to resume
+        name = "SIGTERM" if isinstance(exc, StudyTerminated) else "SIGINT"
+        raise StudyInterrupted(stored_units(store), work, name) from None
+    except SystemExit:
         raise
     except Exception as exc:
         raise StudyRunError(f"study {study.name!r} failed: {type(exc).__name__}: {exc} "

@@ -57,8 +57,9 @@ HEAD_OVERRIDES = {
     "knife_friction": "1",
 }
 #: summary keys beside the case names
-RESERVED_CASE_NAMES = ("trees", "failed_runs", "differences", "paper", "baseline",
-                       "population", "stall_probability", "case_trunks", "paper_targets")
+RESERVED_CASE_NAMES = ("trees", "simulations", "reused_from_store", "failed_runs",
+                       "differences", "paper", "baseline", "population", "stall_probability",
+                       "case_trunks", "paper_targets")
 
 
 def named_trunks() -> dict[str, Any]:
@@ -333,17 +334,61 @@ def _trunk_row(tree: Any, res: Any) -> dict[str, Any]:
             "stem_end_detail": str(end.get("detail", ""))}
 
 
-def _one(head, tree, case: Case, spec: SimulationSpec, fidelity: str, params) -> Any:
+def _sim_kwargs(case: Case, spec: SimulationSpec, fidelity: str, params) -> dict[str, Any]:
+    """What :func:`headopt.sim.simulate` is given beside the head and the trunk."""
     kwargs: dict[str, Any] = {"feed_speed": case.feed_speed or spec.feed_speed,
                               "fidelity": case.fidelity or fidelity, "drive": case.drive,
                               "params": params}
     if spec.dt is not None:
         kwargs["dt"] = spec.dt
+    return kwargs
+
+
+def _one(index: int, head, tree, kwargs: dict[str, Any]) -> tuple[int, Any]:
     # the simulator (pymunk, numba kernels: ~0.4 s) loads when a study runs, not when it
     # is validated (validation imports this module for check())
     from headopt.sim import simulate
 
-    return simulate(head, tree, **kwargs)
+    return index, simulate(head, tree, **kwargs)
+
+
+def _simulate_jobs(jobs: list[tuple[str, int]], heads: dict, fed: dict, kwargs: dict,
+                   workers: int, ctx: RunContext) -> tuple[list[Any], int]:
+    """Every (case, tree) run, each stored as it finishes; stored runs are read back.
+
+    Returns the results in job order (each as read from the store, so a resumed run and
+    an uninterrupted one use the same values) and how many were reused.
+    """
+    # the simulator's trunk conversion and the run store (headopt.sim: numba kernels,
+    # ~0.4 s to import) load when a study runs, not when it is validated
+    from headopt.sim.api import as_trunk
+    from headopt.study.kinds.runstore import RunStore, run_key
+
+    trunks: dict[int, Any] = {}
+    keys = []
+    for name, i in jobs:
+        tree = fed[name][i]
+        if id(tree) not in trunks:
+            trunks[id(tree)] = as_trunk(tree)
+        keys.append(run_key(heads[name], trunks[id(tree)], kwargs[name]))
+    with RunStore(ctx.store_dir) as runs:
+        have = runs.stored(keys)
+        pending = [j for j, k in enumerate(keys) if k not in have]
+        if have:
+            ctx.progress(f"{len(jobs) - len(pending)} of {len(jobs)} simulations reused "
+                         "from the store")
+        calls = (delayed(_one)(j, heads[jobs[j][0]], fed[jobs[j][0]][jobs[j][1]],
+                               kwargs[jobs[j][0]]) for j in pending)
+        n_jobs = max(1, min(workers, len(pending)))
+        done = len(jobs) - len(pending)
+        for j, res in Parallel(n_jobs=n_jobs, return_as="generator_unordered")(calls):
+            runs.save(keys[j], j, res)
+            done += 1
+            name, i = jobs[j]
+            ctx.progress(f"simulation {done}/{len(jobs)} done: case {name}, tree {i}, "
+                         + ("ok" if res.ok else f"failed ({res.failure_reason})"))
+        stored = runs.load(keys)
+    return [stored[k] for k in keys], len(jobs) - len(pending)
 
 
 def _finite(value: float) -> float | None:
@@ -409,15 +454,9 @@ def run(study: Study, ctx: RunContext) -> KindResult:
     jobs = [(name, i) for name in spec.cases for i in range(len(fed[name]))]
     ctx.progress(f"{len(jobs)} simulations ({len(spec.cases)} cases, {len(trees)} tree(s) "
                  f"in the population, {study.execution.workers} worker(s))")
-    results = []
-    stream = Parallel(n_jobs=min(study.execution.workers, len(jobs)), return_as="generator")(
-        delayed(_one)(heads[name], fed[name][i], spec.cases[name], spec, study.fidelity,
-                      params)
-        for name, i in jobs)
-    for (name, i), res in zip(jobs, stream, strict=True):
-        results.append(res)
-        ctx.progress(f"simulation {len(results)}/{len(jobs)} done: case {name}, tree {i}, "
-                     + ("ok" if res.ok else f"failed ({res.failure_reason})"))
+    kwargs = {name: _sim_kwargs(case, spec, study.fidelity, params)
+              for name, case in spec.cases.items()}
+    results, reused = _simulate_jobs(jobs, heads, fed, kwargs, study.execution.workers, ctx)
     rows, warnings = [], []
     kpi_names = {name: case_kpi_names(c.drive) for name, c in spec.cases.items()}
     # every KPI column of the table (a case without a KPI, e.g. the hydraulic ones on
@@ -442,6 +481,8 @@ def run(study: Study, ctx: RunContext) -> KindResult:
         summary[name] = {k: float(sub[k].mean()) if len(sub) else float("nan")
                          for k in kpi_names[name]}
     summary["trees"] = len(trees)
+    summary["simulations"] = len(jobs)
+    summary["reused_from_store"] = reused
     summary["case_trunks"] = {name: c.trunk or "population" for name, c in spec.cases.items()}
     summary["failed_runs"] = {name: int((~table[table["case"] == name]["ok"]).sum())
                               for name in spec.cases}
