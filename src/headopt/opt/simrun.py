@@ -3,14 +3,15 @@
 :func:`design_head` turns a design of the head design problem into a simulator head;
 :class:`TreeSet` names a population of as-harvested trees by its seed; and
 :func:`simulate_designs` runs every design on every tree of one population through
-:func:`headopt.uq.evaluate` (joblib; one task per design, its N trees in order), so the
-numbers are the same whatever the worker count, and every design sees the same trees
-(common random numbers).
+:func:`headopt.uq.evaluate` (joblib; a task is one planar run or a few reduced ones, each
+stored as it finishes when a results store is given), so the numbers are the same
+whatever the worker count, and every design sees the same trees (common random numbers).
 """
 
 from __future__ import annotations
 
 import functools
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
@@ -40,6 +41,9 @@ MIN_FED_LENGTH = 1e-3
 
 #: a branchless stem is fed its length less this [m] (see :func:`simulate_one`)
 BRANCHLESS_END = 0.3
+
+#: reduced-model runs per evaluation task (~0.1 s each): a task is stored when it ends
+REDUCED_RUNS_PER_TASK = 8
 
 
 def sim_parameters(problem: DesignProblem) -> dict[str, float]:
@@ -203,7 +207,9 @@ def _simulate_point(inputs: Mapping[str, float], *, problem: DesignProblem, tree
 def simulate_designs(problem: DesignProblem, designs: Sequence[Mapping[str, float]],
                      trees: TreeSet, *, fidelity: str = "reduced", feed_speed: float = 4.0,
                      workers: int = 1, base: str = "kesla25rh_like",
-                     drive: str = "torque_limited", dt: float | None = None
+                     drive: str = "torque_limited", dt: float | None = None,
+                     store: str | os.PathLike | None = None,
+                     counts: dict[str, int] | None = None
                      ) -> tuple[np.ndarray, list[str | None]]:
     """KPIs of every design on every tree of ``trees`` (the same trees for all).
 
@@ -227,6 +233,13 @@ def simulate_designs(problem: DesignProblem, designs: Sequence[Mapping[str, floa
         Roller drive of the simulator.
     dt : float, optional
         Time step [s] (None: the simulator's default).
+    store : path, optional
+        Results store (:class:`headopt.uq.ResultStore`): each (design, tree) run is
+        stored as it finishes, keyed by the design, the tree and everything above, and a
+        run already stored is read, not simulated again.
+    counts : dict, optional
+        Its ``"evaluated"`` and ``"reused"`` entries are increased by the runs simulated
+        and the runs read from ``store``.
 
     Returns
     -------
@@ -246,8 +259,15 @@ def simulate_designs(problem: DesignProblem, designs: Sequence[Mapping[str, floa
     model = PointModel(fn, SIM_KPIS, name="headopt.opt.simulated.simulate_designs",
                        parameters={"trees": trees.describe(), "fidelity": fidelity,
                                    "feed_speed": feed_speed, "base": base, "drive": drive,
-                                   "problem": problem.name, "dt_s": dt})
-    res = evaluate(model, samples, workers=workers, chunk_size=nt)
+                                   "problem": problem.name, "dt_s": dt,
+                                   "problem_parameters": dict(problem.parameters)})
+    # a task is one run on the planar model (~1 s each), a few on the reduced one, so an
+    # interrupt loses seconds of work; results do not depend on the chunking
+    chunk = 1 if fidelity == "planar" else min(nt, REDUCED_RUNS_PER_TASK)
+    res = evaluate(model, samples, workers=workers, chunk_size=chunk, store=store)
+    if counts is not None:
+        for key in ("evaluated", "reused"):
+            counts[key] = counts.get(key, 0) + int(res.metadata["counts"][key])
     frame = res.frame
     out = frame[list(SIM_KPIS)].to_numpy(dtype=float).reshape(nd, nt, len(SIM_KPIS))
     return out, list(frame["reason"])

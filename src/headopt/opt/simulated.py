@@ -27,12 +27,15 @@ candidates (above the limit a candidate ranks below every candidate that meets i
 
 Variables are mapped to [0, 1] by their bounds; integers stay at the start design's
 values. Evaluation of a generation goes through :func:`headopt.uq.evaluate` (joblib,
-one task per candidate = its N trees), so the numbers do not depend on the worker
-count; CMA-ES's own draws come from ``seed``.
+a few of a candidate's N trees per task), so the numbers do not depend on the worker
+count; CMA-ES's own draws come from ``seed``. With a results store every (candidate,
+tree) run is stored as it finishes: a rerun replays the same generations (same seed,
+same stored values) and simulates only what was not stored.
 """
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -97,6 +100,8 @@ class SimulatedDesignResult:
     stop : dict
         CMA-ES termination reasons.
     settings : dict
+    reused : int
+        (candidate, tree) runs read from the results store instead of simulated.
     """
 
     design: dict[str, float]
@@ -113,6 +118,7 @@ class SimulatedDesignResult:
     wall_time_s: float
     stop: dict[str, Any] = field(default_factory=dict)
     settings: dict[str, Any] = field(default_factory=dict)
+    reused: int = 0
 
     def summary(self) -> dict[str, Any]:
         """JSON-able summary for a report."""
@@ -122,7 +128,8 @@ class SimulatedDesignResult:
                 "trees": self.trees, "evaluations": self.evaluations,
                 "skipped_infeasible": self.skipped_infeasible,
                 "wall_time_s": self.wall_time_s, "stop": self.stop,
-                "settings": self.settings, "optimiser": f"cma {cma.__version__} (CMA-ES)"}
+                "settings": self.settings, "reused_from_store": self.reused,
+                "optimiser": f"cma {cma.__version__} (CMA-ES)"}
 
 
 def _means(k: np.ndarray) -> dict[str, float]:
@@ -135,7 +142,8 @@ def simulated_design(problem: DesignProblem, start: Mapping[str, float], trees: 
                      seed: int = 20261213, workers: int = 1, fidelity: str = "reduced",
                      feed_speed: float = 4.0, base: str = "kesla25rh_like",
                      variables: Sequence[str] | None = None, resample: int = 30,
-                     progress=None) -> SimulatedDesignResult:
+                     progress=None, store: str | os.PathLike | None = None
+                     ) -> SimulatedDesignResult:
     """Improve ``start`` on simulated KPIs with CMA-ES over common scenario trees.
 
     Objective (lower is better): ``sum_k w_k · mean_k(x) / mean_k(start)`` over the
@@ -175,6 +183,8 @@ def simulated_design(problem: DesignProblem, start: Mapping[str, float], trees: 
         constraints (the least violating is kept), as ``cma``'s ``ask_and_eval`` does.
     progress : callable, optional
         ``progress(text)`` after each generation.
+    store : path, optional
+        Results store of the runs (see :func:`simulate_designs`).
 
     Returns
     -------
@@ -198,8 +208,10 @@ def simulated_design(problem: DesignProblem, start: Mapping[str, float], trees: 
         d.update({k: float(v) for k, v in zip(free, x, strict=True)})
         return d
 
+    counts: dict[str, int] = {}
     start_k, _ = simulate_designs(problem, [start], trees, fidelity=fidelity,
-                                  feed_speed=feed_speed, workers=1, base=base)
+                                  feed_speed=feed_speed, workers=1, base=base, store=store,
+                                  counts=counts)
     start_means = _means(start_k[0])
 
     def score(means: Mapping[str, float]) -> float:
@@ -241,7 +253,7 @@ def simulated_design(problem: DesignProblem, start: Mapping[str, float], trees: 
         if feasible:
             k, _ = simulate_designs(problem, [cands[i] for i in feasible], trees,
                                     fidelity=fidelity, feed_speed=feed_speed,
-                                    workers=workers, base=base)
+                                    workers=workers, base=base, store=store, counts=counts)
             evaluations += len(feasible)
             for row, i in enumerate(feasible):
                 means = _means(k[row])
@@ -262,4 +274,5 @@ def simulated_design(problem: DesignProblem, start: Mapping[str, float], trees: 
         time.perf_counter() - t0, {k: str(v) for k, v in es.stop().items()},
         {"weights": weights, "stall_limit": stall_limit, "generations": generations,
          "popsize": es.popsize, "sigma0": sigma0, "variables": free, "fidelity": fidelity,
-         "feed_speed": feed_speed, "workers": workers, "resampled": resampled})
+         "feed_speed": feed_speed, "workers": workers, "resampled": resampled},
+        counts.get("reused", 0))

@@ -23,6 +23,7 @@ simulator's static clamp at the reference pose equals F_s.
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -169,6 +170,7 @@ class Verification:
     trees: dict[str, Any] = field(default_factory=dict)
     conf_level: float = 0.95
     wall_time_s: float = 0.0
+    reused: int = 0
 
     def summary(self) -> dict[str, Any]:
         """JSON-able summary (no per-tree runs)."""
@@ -176,7 +178,8 @@ class Verification:
                 "targets": list(self.targets), "n_trees": self.n_trees, "seed": self.seed,
                 "fidelity": self.fidelity, "trees": self.trees,
                 "conf_level": self.conf_level, "failures": self.failures,
-                "wall_time_s": self.wall_time_s, "table": self.table}
+                "wall_time_s": self.wall_time_s, "reused_from_store": self.reused,
+                "table": self.table}
 
 
 def verify(problem: DesignProblem, optimised: Mapping[str, float],
@@ -186,7 +189,8 @@ def verify(problem: DesignProblem, optimised: Mapping[str, float],
            targets: Sequence[str] = ("stall_probability", "energy_per_metre_kJ_m",
                                      "delimbing_time_per_metre_s_m"),
            conf_level: float = 0.95, base: str = "kesla25rh_like", harvest: bool = True,
-           workers: int = 1, dt: float | None = None) -> Verification:
+           workers: int = 1, dt: float | None = None,
+           store: str | os.PathLike | None = None) -> Verification:
     """Run the optimised and the reference design on the same held-out trees and compare.
 
     Parameters
@@ -221,6 +225,9 @@ def verify(problem: DesignProblem, optimised: Mapping[str, float],
         Simulator time step [s] (None: the simulator's default). The planar model's stall
         outcome on bucked as-harvested stems converges at 0.25 ms, not at 1 ms (see
         docs/simulator.md, "Bucking").
+    store : path, optional
+        Results store: each (design, tree) run is stored as it finishes and a stored
+        one is read, not simulated again (see :func:`simulate_designs`).
 
     Returns
     -------
@@ -232,9 +239,11 @@ def verify(problem: DesignProblem, optimised: Mapping[str, float],
         raise ValueError(f"verification targets {bad} are not KPIs; valid: {list(KPI_SENSE)}")
     reference = dict(reference or problem.reference_design())
     trees = TreeSet(species, int(n_trees), int(seed), 2, bool(harvest))
+    counts: dict[str, int] = {}
     kpis, reasons = simulate_designs(problem, [dict(optimised), reference], trees,
                                      fidelity=fidelity, feed_speed=feed_speed,
-                                     workers=workers, base=base, dt=dt)
+                                     workers=workers, base=base, dt=dt, store=store,
+                                     counts=counts)
     names = ("optimised", "reference")
     failures = [f"{names[i // trees.n]} tree {i % trees.n}: {r}"
                 for i, r in enumerate(reasons) if r]
@@ -248,4 +257,4 @@ def verify(problem: DesignProblem, optimised: Mapping[str, float],
         limits={"peak_roller_torque_Nm": limit}, conf_level=conf_level)
     return Verification(table, confirmed, trees.n, trees.seed, fidelity, failures, runs,
                         tuple(targets), reason, trees.describe(), conf_level,
-                        time.perf_counter() - t0)
+                        time.perf_counter() - t0, counts.get("reused", 0))

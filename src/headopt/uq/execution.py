@@ -9,9 +9,14 @@ Two model kinds:
   one sample at a time (the simulators); if it declares ``uses_stream`` it receives a
   generator on the sample's own stream.
 
-Chunks are fixed blocks of the global sample index (``[c·chunk, (c+1)·chunk)``), never
-derived from the worker count, and every sample's result depends only on its inputs and
-its stream: results are bit-identical for any number of workers and any backend.
+Chunks are blocks of the global sample index (``[c·chunk, (c+1)·chunk)``), never
+derived from the worker count. Each chunk is committed to the store as it finishes. A
+vector model given no chunk size has its chunks sized by time (:func:`adaptive_chunk`:
+a first small chunk is timed, the others take about two seconds each), so an interrupt
+loses only the chunks in flight. Every sample's result depends only on its inputs and
+its stream, never on the samples sharing its chunk (a vector model computes each sample
+on its own: a requirement, tested for headopt's models): results are bit-identical for
+any chunk size, any number of workers and any backend.
 
 A sample *fails* if its evaluation raises, returns a non-finite output, or lacks an
 output; it is recorded with its reason (``status="failed"``) and counted, and the study
@@ -64,6 +69,11 @@ __all__ = [
 ]
 
 DEFAULT_VECTOR_CHUNK = 8192
+#: samples of the first, timed chunk of a vector model without a given chunk size
+PROBE_CHUNK = 64
+#: time one chunk of a vector model should take [s]: a chunk is stored when it finishes,
+#: so an interrupt loses at most the chunks in flight (workers x this)
+TARGET_CHUNK_S = 2.0
 #: a vectorised model may return, under this key, one failure reason per sample
 #: (``None`` or ``""`` where the sample is fine): those samples are recorded as failed
 #: with that reason, whatever their other outputs.
@@ -348,6 +358,20 @@ def _iterate_tasks(tasks: list[tuple], workers: int, backend: str, scheduler: An
         yield from Parallel(n_jobs=workers, return_as="generator_unordered")(calls)
 
 
+def adaptive_chunk(seconds: float, samples: int) -> int:
+    """Chunk size [-] of a vector model that took ``seconds`` for ``samples`` samples.
+
+    The power of two nearest below ``TARGET_CHUNK_S`` worth of samples, between
+    :data:`PROBE_CHUNK` and :data:`DEFAULT_VECTOR_CHUNK`. A small chunk's per-sample time
+    is the larger (vectorisation pays with size), so the chunks come out at most as long
+    as the target.
+    """
+    per_sample = max(seconds, 1e-9) / max(samples, 1)
+    fit = int(TARGET_CHUNK_S / per_sample)
+    size = 1 << max(fit, 1).bit_length() - 1
+    return int(min(max(size, PROBE_CHUNK), DEFAULT_VECTOR_CHUNK))
+
+
 def evaluate(model: Model, samples: SampleSet, *, store: str | os.PathLike | None = None,
              workers: int = 1, backend: str = "loky", scheduler: Any = None,
              chunk_size: int | None = None, progress: bool = False) -> StudyResults:
@@ -369,7 +393,10 @@ def evaluate(model: Model, samples: SampleSet, *, store: str | os.PathLike | Non
     scheduler : str or distributed.Client, optional
         A dask.distributed scheduler address (or client): use joblib's dask backend.
     chunk_size : int, optional
-        Samples per task [-] (default 8192 for vector models, 1 for point models).
+        Samples per task [-]. Default: 1 for point models; for vector models a first
+        chunk of :data:`PROBE_CHUNK` samples is timed and the others sized to take about
+        :data:`TARGET_CHUNK_S` each (:func:`adaptive_chunk`, at most
+        :data:`DEFAULT_VECTOR_CHUNK`), so an interrupt loses seconds, not the run.
     progress : bool
         Show a rich progress bar.
 
@@ -381,6 +408,7 @@ def evaluate(model: Model, samples: SampleSet, *, store: str | os.PathLike | Non
     _check_model(model, samples)
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
+    adaptive = chunk_size is None and model.kind == "vector"
     if chunk_size is None:
         chunk_size = DEFAULT_VECTOR_CHUNK if model.kind == "vector" else 1
     if not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
@@ -396,8 +424,27 @@ def evaluate(model: Model, samples: SampleSet, *, store: str | os.PathLike | Non
     keys: list[str] | None = None
     db: ResultStore | None = None
     pids: set[int] = set()
-    n_written = 0
-    t_store = 0.0
+    counters = {"written": 0, "tasks": 0}
+    t_store = [0.0]
+
+    def absorb(task_result: tuple) -> int:
+        """Take one finished task's rows; store them at once (one commit)."""
+        idx, out, why, el, pid = task_result
+        outputs[idx] = out
+        elapsed[idx] = el
+        pids.add(pid)
+        for j, i in enumerate(idx.tolist()):
+            reasons[i] = why[j]
+        if db is not None:
+            t_w = time.perf_counter()
+            counters["written"] += db.write(
+                (keys[i], i, "ok" if why[j] is None else "failed", why[j],
+                 dict(zip(names, out[j].tolist(), strict=True)), float(el[j]))
+                for j, i in enumerate(idx.tolist()))
+            t_store[0] += time.perf_counter() - t_w
+        counters["tasks"] += 1
+        return len(idx)
+
     try:
         if store is not None:
             db = ResultStore(store)
@@ -411,32 +458,28 @@ def evaluate(model: Model, samples: SampleSet, *, store: str | os.PathLike | Non
                 elapsed[i] = rec.elapsed_s
                 reused[i] = done[i] = True
         pending = index[~done]
-        chunk_id = pending // chunk_size
-        blocks = np.split(pending, np.flatnonzero(np.diff(chunk_id)) + 1) if len(pending) \
-            else []
-        tasks = [(model, samples.subset(b), b, samples.root_seed) for b in blocks]
         t_eval = time.perf_counter()
         with _progress_bar(progress and len(pending) > 0, len(pending),
                            f"{model.name} ({len(pending)} evaluations)") as advance:
-            for idx, out, why, el, pid in _iterate_tasks(tasks, int(workers), backend,
-                                                         scheduler):
-                outputs[idx] = out
-                elapsed[idx] = el
-                pids.add(pid)
-                for j, i in enumerate(idx.tolist()):
-                    reasons[i] = why[j]
-                if db is not None:
-                    t_w = time.perf_counter()
-                    n_written += db.write(
-                        (keys[i], i, "ok" if why[j] is None else "failed", why[j],
-                         dict(zip(names, out[j].tolist(), strict=True)), float(el[j]))
-                        for j, i in enumerate(idx.tolist()))
-                    t_store += time.perf_counter() - t_w
-                advance(len(idx))
+            if adaptive and len(pending) > PROBE_CHUNK:
+                # time a first small chunk here, then size the others to about
+                # TARGET_CHUNK_S each: an interrupt loses at most the chunks in flight
+                probe, pending = pending[:PROBE_CHUNK], pending[PROBE_CHUNK:]
+                t_p = time.perf_counter()
+                advance(absorb(_run_task(model, samples.subset(probe), probe,
+                                         samples.root_seed)))
+                chunk_size = adaptive_chunk(time.perf_counter() - t_p, len(probe))
+            chunk_id = pending // chunk_size
+            blocks = np.split(pending, np.flatnonzero(np.diff(chunk_id)) + 1) \
+                if len(pending) else []
+            tasks = [(model, samples.subset(b), b, samples.root_seed) for b in blocks]
+            for task_result in _iterate_tasks(tasks, int(workers), backend, scheduler):
+                advance(absorb(task_result))
         t_end = time.perf_counter()
     finally:
         if db is not None:
             db.close()
+    n_written = counters["written"]
     status = np.where([r is None for r in reasons], "ok", "failed")
     columns: dict[str, Any] = {"sample_index": index}
     for k, v in samples.values.items():
@@ -454,15 +497,16 @@ def evaluate(model: Model, samples: SampleSet, *, store: str | os.PathLike | Non
         "sampling": samples.describe(),
         "model": model.describe() | {"fingerprint": model.fingerprint()},
         "counts": {"total": n, "ok": n - n_failed, "failed": n_failed,
-                   "evaluated": int(len(pending)), "reused": int(reused.sum()),
+                   "evaluated": int(n - reused.sum()), "reused": int(reused.sum()),
                    "written": int(n_written)},
         "execution": {"workers": int(workers), "backend": "dask" if scheduler is not None
                       else backend, "scheduler": None if scheduler is None else str(scheduler),
-                      "chunk_size": int(chunk_size), "tasks": len(tasks),
+                      "chunk_size": int(chunk_size), "adaptive_chunks": adaptive,
+                      "tasks": counters["tasks"],
                       "processes": len(pids), "store": None if store is None else str(store)},
         "timings_s": {"total": t_end - t_start, "evaluation": t_end - t_eval,
                       "model_time_sum": float(elapsed[~reused].sum()),
-                      "store_writes": t_store},
+                      "store_writes": t_store[0]},
         "versions": _versions(),
     }
     return StudyResults(frame, metadata, samples)

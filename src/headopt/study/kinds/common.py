@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Any
+
 from headopt.params import (
     ParameterSet,
     ParameterSetError,
@@ -14,7 +17,10 @@ from headopt.study.errors import Problem
 from headopt.study.schema import SetRef, Study
 from headopt.study.yamlio import YamlDocument
 
-__all__ = ["check_parameter_ref", "material_parameters", "PAPER_REFERENCE"]
+__all__ = ["check_parameter_ref", "material_parameters", "PAPER_REFERENCE", "store_file"]
+
+#: the results store's file in a run's ``store_dir`` (every kind writes to this one)
+STORE_FILE = "evaluations.sqlite"
 
 PAPER_REFERENCE = ("Modelling and simulation of an harvester head mechanism (ECOMEF project): "
                    "spike contact areas (Eq. 1-2), equivalent adhesion coefficient (Fig. 10-11), "
@@ -55,3 +61,13 @@ def material_parameters(study: Study) -> ParameterSet:
     values = {k: parse_quantity(v, pset.units[k], where=f"parameters.overrides.{k}")
               for k, v in ref.overrides.items()}
     return pset.with_overrides(values)
+
+
+def store_file(ctx: Any) -> Path | None:
+    """The results store of a run context, or None when it has no ``store_dir``.
+
+    A kind called outside :func:`headopt.study.run_study` (a notebook, a test) with a
+    context that has no store computes everything and stores nothing.
+    """
+    folder = getattr(ctx, "store_dir", None)
+    return None if folder is None else Path(folder) / STORE_FILE

@@ -57,6 +57,7 @@ from headopt.opt.verify import verify
 from headopt.params import UnknownNameError
 from headopt.study.errors import Problem
 from headopt.study.kinds import KindResult, RunContext
+from headopt.study.kinds.common import store_file
 from headopt.study.schema import Study
 from headopt.study.yamlio import YamlDocument
 
@@ -204,6 +205,10 @@ def run_design_study(study: Study, ctx: RunContext) -> KindResult:
         _verification(study, problem, final, ver_spec, workers, ctx, out)
     if study.kind == "robust_optimisation":
         _robust_ending(problem, final, out, rob.alpha, study.seed)
+    # runs read from the store (both simulator steps store each run as it finishes)
+    out.summary["reused_from_store"] = sum(
+        int((out.summary.get(step) or {}).get("reused_from_store", 0))
+        for step in ("simulated_design", "verification"))
     out.references.append("Modelling and simulation of an harvester head mechanism "
                           "(ECOMEF project): Eq. 1-4, Table 2, Figs. 10-11.")
     out.references.extend(sorted(set(problem.citations.values())))
@@ -220,7 +225,8 @@ def _simulated_step(study, problem, start, spec, workers, ctx, out, *, stall_lim
                            stall_limit=stall_limit, generations=spec.generations,
                            popsize=spec.popsize, sigma0=spec.sigma0, seed=study.seed,
                            workers=workers, fidelity=spec.fidelity,
-                           feed_speed=spec.feed_speed, progress=ctx.progress)
+                           feed_speed=spec.feed_speed, progress=ctx.progress,
+                           store=store_file(ctx))
     out.summary["simulated_design"] = res.summary()
     out.tables["simulated_design_history"] = pd.DataFrame(res.history)
     out.tables["simulated_design_kpis"] = pd.DataFrame(
@@ -243,7 +249,8 @@ def _verification(study, problem, final, spec, workers, ctx, out):
                  f"({spec.fidelity}), targets {', '.join(spec.targets)}")
     v = verify(problem, final, problem.reference_design(), n_trees=spec.trees, seed=seed,
                species=spec.species, feed_speed=spec.feed_speed, fidelity=spec.fidelity,
-               targets=spec.targets, conf_level=spec.conf_level, workers=workers, dt=spec.dt)
+               targets=spec.targets, conf_level=spec.conf_level, workers=workers, dt=spec.dt,
+               store=store_file(ctx))
     out.summary["verification"] = v.summary()
     out.tables["verification"] = verification_table(v.table)
     # one time history of each design on the same held-out tree: a typical one (among

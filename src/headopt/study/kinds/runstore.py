@@ -120,15 +120,16 @@ class RunStore:
 
     Parameters
     ----------
-    store_dir : Path
-        The work folder's ``store/`` (``RunContext.store_dir``).
+    path : Path
+        The results store file (``store/evaluations.sqlite`` of the work folder); the
+        runs' frames go into ``runs/`` beside it.
     """
 
-    def __init__(self, store_dir: Path) -> None:
-        self.store_dir = Path(store_dir)
-        self.frames = self.store_dir / "runs"
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self.frames = self.path.parent / "runs"
         self.frames.mkdir(parents=True, exist_ok=True)
-        self.db = ResultStore(self.store_dir / "evaluations.sqlite")
+        self.db = ResultStore(self.path)
 
     def close(self) -> None:
         """Close the store file."""

@@ -30,7 +30,12 @@ from headopt.params import (
 )
 from headopt.study.errors import Problem
 from headopt.study.kinds import KindResult, RunContext
-from headopt.study.kinds.common import PAPER_REFERENCE, check_parameter_ref, material_parameters
+from headopt.study.kinds.common import (
+    PAPER_REFERENCE,
+    check_parameter_ref,
+    material_parameters,
+    store_file,
+)
 from headopt.study.kinds.simulation import (
     HEAD_OVERRIDES,
     _override_values,
@@ -507,7 +512,7 @@ def run(study: Study, ctx: RunContext) -> KindResult:
     inputs = build_inputs(study)
     outputs = list(study.outputs) or list(model_outputs(spec))
     ex = study.execution
-    common: dict[str, Any] = {"store": ctx.store_dir / "evaluations.sqlite",
+    common: dict[str, Any] = {"store": store_file(ctx),
                               "workers": ex.workers, "scheduler": ex.scheduler,
                               "chunk_size": ex.chunk_size,
                               "progress": False}

@@ -19,6 +19,7 @@ interval, and for a ``simulation`` study the paper's figures side by side
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 from collections import Counter
@@ -34,7 +35,12 @@ from headopt.params import UnitError, UnknownNameError, parse_quantity
 from headopt.params.sets import data_dir
 from headopt.study.errors import Problem
 from headopt.study.kinds import KindResult, RunContext
-from headopt.study.kinds.common import PAPER_REFERENCE, check_parameter_ref, material_parameters
+from headopt.study.kinds.common import (
+    PAPER_REFERENCE,
+    check_parameter_ref,
+    material_parameters,
+    store_file,
+)
 from headopt.study.schema import Case, HarvestSpec, SetRef, SimulationSpec, Study
 from headopt.study.yamlio import YamlDocument
 from headopt.trees import HarvestRule, generate_population, paper_standard_trunk
@@ -371,8 +377,10 @@ def _simulate_jobs(jobs: list[tuple[str, int]], heads: dict, fed: dict, kwargs: 
         if id(tree) not in trunks:
             trunks[id(tree)] = as_trunk(tree)
         keys.append(run_key(heads[name], trunks[id(tree)], kwargs[name]))
-    with RunStore(ctx.store_dir) as runs:
-        have = runs.stored(keys)
+    store = store_file(ctx)
+    with contextlib.ExitStack() as stack:
+        runs = None if store is None else stack.enter_context(RunStore(store))
+        have = set() if runs is None else runs.stored(keys)
         pending = [j for j, k in enumerate(keys) if k not in have]
         if have:
             ctx.progress(f"{len(jobs) - len(pending)} of {len(jobs)} simulations reused "
@@ -381,13 +389,17 @@ def _simulate_jobs(jobs: list[tuple[str, int]], heads: dict, fed: dict, kwargs: 
                                kwargs[jobs[j][0]]) for j in pending)
         n_jobs = max(1, min(workers, len(pending)))
         done = len(jobs) - len(pending)
+        fresh: dict[str, Any] = {}
         for j, res in Parallel(n_jobs=n_jobs, return_as="generator_unordered")(calls):
-            runs.save(keys[j], j, res)
+            if runs is None:
+                fresh[keys[j]] = res
+            else:
+                runs.save(keys[j], j, res)
             done += 1
             name, i = jobs[j]
             ctx.progress(f"simulation {done}/{len(jobs)} done: case {name}, tree {i}, "
                          + ("ok" if res.ok else f"failed ({res.failure_reason})"))
-        stored = runs.load(keys)
+        stored = fresh if runs is None else runs.load(keys)
     return [stored[k] for k in keys], len(jobs) - len(pending)
 
 
