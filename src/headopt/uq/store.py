@@ -18,6 +18,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import signal
 import sqlite3
 import time
 from collections.abc import Iterable, Sequence
@@ -31,6 +32,8 @@ __all__ = ["ResultStore", "StoreCorruptedError", "StoreRecord", "evaluation_keys
            "FORMAT_VERSION"]
 
 FORMAT_VERSION = "headopt-uq-store-1"
+#: environment variable of the testing hook :meth:`ResultStore._signal_hook`
+_SIGNAL_HOOK_ENV = "HEADOPT_TEST_SIGNAL_AFTER_ROWS"
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 
 
@@ -257,7 +260,22 @@ class ResultStore:
             self._conn.execute(
                 "UPDATE meta SET value = CAST(CAST(value AS INTEGER) + ? AS TEXT) "
                 "WHERE key='row_count'", (added,))
+        if added and _SIGNAL_HOOK_ENV in os.environ:
+            self._signal_hook(added)
         return added
+
+    def _signal_hook(self, added: int) -> None:
+        """Testing hook: signal this process when the store's rows reach N.
+
+        ``HEADOPT_TEST_SIGNAL_AFTER_ROWS="N:SIGINT"`` (or ``SIGTERM``, ``SIGKILL``)
+        interrupts a study at a known point, right after the commit that brings the
+        store to N rows or more, as a user or a scheduler would; the tests of resuming
+        use it. A store that already held N rows is not signalled again.
+        """
+        rows, _, name = os.environ[_SIGNAL_HOOK_ENV].partition(":")
+        after = len(self)
+        if after - added < int(rows) <= after:
+            os.kill(os.getpid(), getattr(signal, name or "SIGINT"))
 
     def keys(self) -> set[str]:
         """All stored keys."""
