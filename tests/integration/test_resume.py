@@ -46,9 +46,10 @@ CASES = {
     "sobol": ("sobol", {"sampler.n": 64, "sampler.bootstrap": 50, "execution.workers": 1,
                         "execution.chunk_size": 64}, "192:SIGINT"),
     "optimisation": ("optimise", OPT, "7:SIGINT"),
-    "robust_optimisation": ("robust", {**OPT, "optimisation.robust_samples": 16},
-                            "20:SIGTERM"),
 }
+# robust_optimisation runs the optimisation kind's code (run_design_study) with a robust
+# solve first, whose SLSQP alone takes ~1.5 min even on 4 scenarios; its store is tested
+# on robust_solve itself (tests/unit/opt/test_robust_resume.py)
 
 
 def _strip(value):
@@ -93,7 +94,7 @@ def assert_same_result(a, b) -> None:
 
 
 @pytest.mark.parametrize("kind", [pytest.param(k, marks=pytest.mark.slow)
-                                  if "optimisation" in k else k for k in CASES])
+                                  if k == "optimisation" else k for k in CASES])
 def test_an_interrupted_study_resumes_to_the_uninterrupted_result(kind, tmp_path, monkeypatch):
     name, sets, hook = CASES[kind]
     study = validate_study(ROOT / "studies" / f"{name}.yaml", sets).study

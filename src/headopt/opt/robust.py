@@ -36,6 +36,7 @@ problem's population, which is the species preset's
 from __future__ import annotations
 
 import hashlib
+import os
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -54,6 +55,7 @@ from headopt.trees import UniformLaw
 from headopt.uq import InputSpace, Marginal, load_calibrated_inputs, reference_inputs
 from headopt.uq import sample as uq_sample
 from headopt.uq.branches import PopulationLaw
+from headopt.uq.store import ResultStore
 
 __all__ = ["Scenarios", "scenario_space", "sample_scenarios", "scenario_outputs",
            "robust_statistics", "RobustResult", "robust_solve", "check_chance_constraint"]
@@ -278,6 +280,7 @@ class RobustResult:
     evaluations: int
     wall_time_s: float
     history: list
+    reused: int = 0
 
     @property
     def success(self) -> bool:
@@ -292,8 +295,8 @@ def robust_solve(problem: DesignProblem, *, n: int = 256, seed: int = 20261213,
                  alpha: float = 0.05, k_sd: float = 1.0, statistic: str = "mean_minus_ksd",
                  smoothing: float = 0.02, chance: bool = True,
                  scenarios: Scenarios | None = None, start: Mapping[str, float] | None = None,
-                 integers: Mapping[str, float] | None = None, maxiter: int = 200
-                 ) -> RobustResult:
+                 integers: Mapping[str, float] | None = None, maxiter: int = 200,
+                 store: str | os.PathLike | None = None) -> RobustResult:
     """Robust design by sample average approximation (scipy SLSQP on numpy scenarios).
 
     Maximises a statistic of the traction margin over ``n`` scenarios subject to the
@@ -325,6 +328,11 @@ def robust_solve(problem: DesignProblem, *, n: int = 256, seed: int = 20261213,
         Integer values (default: the reference head's).
     maxiter : int
         SLSQP iteration limit.
+    store : path, optional
+        Results store (:class:`headopt.uq.ResultStore`): each evaluation of a design on
+        the scenarios is stored as it is made, keyed by the design, the scenarios and
+        the settings above; a rerun replays SLSQP's iterations from the stored values
+        (the same numbers, bit for bit) and computes only what was not stored.
 
     Returns
     -------
@@ -344,6 +352,7 @@ def robust_solve(problem: DesignProblem, *, n: int = 256, seed: int = 20261213,
     z0 = np.clip((np.array([start[v.name] for v in cont]) - lo) / (hi - lo), 0.0, 1.0)
     cache: dict[bytes, tuple] = {}
     count = {"n": 0}
+    stored = StoredEvaluations(store, problem, sc, alpha, k_sd, smoothing)
 
     def design_of(z):
         d = dict(ints)
@@ -355,12 +364,17 @@ def robust_solve(problem: DesignProblem, *, n: int = 256, seed: int = 20261213,
         if key not in cache:
             count["n"] += 1
             d = design_of(np.clip(z, 0.0, 1.0))
-            try:
-                nominal = model.numeric_outputs(d, problem.parameters)
-                st = robust_statistics(scenario_outputs(problem, d, sc), alpha=alpha,
-                                       k_sd=k_sd, smoothing=smoothing)
-            except ValueError:
-                nominal, st = None, None
+            found = stored.get(d)
+            if found is not None:
+                nominal, st = found
+            else:
+                try:
+                    nominal = model.numeric_outputs(d, problem.parameters)
+                    st = robust_statistics(scenario_outputs(problem, d, sc), alpha=alpha,
+                                           k_sd=k_sd, smoothing=smoothing)
+                except ValueError:
+                    nominal, st = None, None
+                nominal, st = stored.put(d, nominal, st)
             if len(cache) > 128:
                 cache.clear()
             cache[key] = (nominal, st)
@@ -391,32 +405,96 @@ def robust_solve(problem: DesignProblem, *, n: int = 256, seed: int = 20261213,
 
     history: list[dict[str, float]] = []
     t0 = time.perf_counter()
-    res = optimize.minimize(fun, z0, method="SLSQP", bounds=[(0.0, 1.0)] * len(cont),
-                            constraints=[{"type": "ineq", "fun": ineq}], tol=1e-8,
-                            options={"maxiter": maxiter},
-                            callback=lambda zk: history.append(
-                                {"iteration": len(history), "objective": float(fun(zk))}))
-    wall = time.perf_counter() - t0
-    z = np.clip(res.x, 0.0, 1.0)
-    message = str(res.message)
-    if best["z"] is not None and fun(z) > best["f"] + 1e-9:
-        # SLSQP on a finite-difference, sample-based objective may end off its best
-        # feasible iterate: return the best feasible point it evaluated, and say so
-        z = best["z"]
-        message += "; returned the best feasible point evaluated"
-    design = {name: design_of(z)[name] for name in problem.variables}
-    nominal, st = evaluate(z)
+    with stored:
+        res = optimize.minimize(fun, z0, method="SLSQP", bounds=[(0.0, 1.0)] * len(cont),
+                                constraints=[{"type": "ineq", "fun": ineq}], tol=1e-8,
+                                options={"maxiter": maxiter},
+                                callback=lambda zk: history.append(
+                                    {"iteration": len(history), "objective": float(fun(zk))}))
+        wall = time.perf_counter() - t0
+        z = np.clip(res.x, 0.0, 1.0)
+        message = str(res.message)
+        if best["z"] is not None and fun(z) > best["f"] + 1e-9:
+            # SLSQP on a finite-difference, sample-based objective may end off its best
+            # feasible iterate: return the best feasible point it evaluated, and say so
+            z = best["z"]
+            message += "; returned the best feasible point evaluated"
+        design = {name: design_of(z)[name] for name in problem.variables}
+        nominal, st = evaluate(z)
     if nominal is None:
         return RobustResult("failed", f"{message}; the laws reject the design", design,
                             {}, {}, [], alpha, k_sd, statistic, sc.n, sc.seed, sc.source,
-                            count["n"], wall, history)
+                            count["n"], wall, history, stored.reused)
     reports = constraint_reports(problem, nominal)
     ok_nominal = all(c.satisfied for c in reports)
     ok_chance = (not chance) or st["stall_probability_smooth"] <= alpha * (1 + 1e-6)
     status = "optimal" if (res.success and ok_nominal and ok_chance) else (
         "infeasible" if (not ok_chance or not ok_nominal) else "failed")
     return RobustResult(status, message, design, st, nominal, reports, alpha, k_sd,
-                        statistic, sc.n, sc.seed, sc.source, count["n"], wall, history)
+                        statistic, sc.n, sc.seed, sc.source, count["n"], wall, history,
+                        stored.reused)
+
+
+class StoredEvaluations:
+    """Evaluations of :func:`robust_solve` kept in a results store (None: kept nowhere).
+
+    Each row is one design on the scenarios: the nominal outputs and the scenario
+    statistics (name-value pairs, in their order), or a failure. The key hashes the
+    design's values, every scenario value, the problem's fixed parameters and α, k and
+    τ. All stored rows of the solve are read when the store opens (one read).
+    """
+
+    def __init__(self, store, problem: DesignProblem, sc: Scenarios, alpha: float,
+                 k_sd: float, smoothing: float) -> None:
+        self.db = None if store is None else ResultStore(store)
+        h = hashlib.sha256(b"headopt.opt.robust_solve|")
+        h.update(repr((problem.name, problem.model, sorted(problem.parameters.items()),
+                       float(alpha), float(k_sd), float(smoothing))).encode())
+        for name in sorted(vars(sc)):
+            value = getattr(sc, name)
+            if isinstance(value, np.ndarray):
+                h.update(name.encode() + np.ascontiguousarray(value, dtype=float).tobytes())
+        self.prefix = h.hexdigest()
+        self.names = sorted(problem.variables)
+        self.rows = {} if self.db is None else {
+            k: r for k, r in self.db.read().items() if r.outputs.get("solve") == self.prefix}
+        self.reused = 0
+
+    def __enter__(self) -> StoredEvaluations:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.db is not None:
+            self.db.close()
+
+    def _key(self, design: Mapping[str, float]) -> str:
+        values = np.array([float(design[k]) for k in self.names])
+        return hashlib.sha256(self.prefix.encode() + values.tobytes()).hexdigest()
+
+    def get(self, design: Mapping[str, float]) -> tuple | None:
+        """``(nominal, statistics)`` of a stored design (either None if it failed)."""
+        rec = self.rows.get(self._key(design))
+        if rec is None:
+            return None
+        self.reused += 1
+        if rec.status == "failed":
+            return None, None
+        return (dict(rec.outputs["nominal"]), dict(rec.outputs["statistics"]))
+
+    def put(self, design: Mapping[str, float], nominal, st) -> tuple:
+        """Store one evaluation; returns it as it reads back from the store."""
+        if self.db is None:
+            return nominal, st
+        key = self._key(design)
+        ok = nominal is not None
+        outputs = {"solve": self.prefix,
+                   "nominal": [[k, float(v)] for k, v in (nominal or {}).items()],
+                   "statistics": [[k, float(v)] for k, v in (st or {}).items()]}
+        self.db.write([(key, len(self.rows), "ok" if ok else "failed",
+                        None if ok else "the laws reject the design", outputs, 0.0)])
+        self.rows[key] = self.db.read([key])[key]
+        self.reused -= 1  # the read below is this evaluation, not a reuse
+        return self.get(design)
 
 
 def check_chance_constraint(problem: DesignProblem, design: Mapping[str, float], *,

@@ -186,11 +186,13 @@ def run_design_study(study: Study, ctx: RunContext) -> KindResult:
         statistic = "mean" if spec.robust_measure == "mean" else "mean_minus_ksd"
         ctx.progress(f"robust design over {spec.robust_samples} scenarios")
         rob = robust_solve(problem, n=spec.robust_samples, seed=study.seed, k_sd=spec.robust_k,
-                           statistic=statistic, start=result.design, integers=ints)
+                           statistic=statistic, start=result.design, integers=ints,
+                           store=store_file(ctx))
         check = check_chance_constraint(problem, rob.design, alpha=rob.alpha,
                                         seed=study.seed + 1)
         out.summary["robust"] = {"status": rob.status, "statistics": rob.statistics,
-                                 "fresh_sample_check": check, "scenario_source": rob.source}
+                                 "fresh_sample_check": check, "scenario_source": rob.source,
+                                 "reused_from_store": rob.reused}
     final = result.design
     if study.kind == "robust_optimisation":
         final = rob.design
@@ -205,10 +207,11 @@ def run_design_study(study: Study, ctx: RunContext) -> KindResult:
         _verification(study, problem, final, ver_spec, workers, ctx, out)
     if study.kind == "robust_optimisation":
         _robust_ending(problem, final, out, rob.alpha, study.seed)
-    # runs read from the store (both simulator steps store each run as it finishes)
+    # evaluations read from the store (the robust solve and both simulator steps store
+    # each evaluation or run as it finishes)
     out.summary["reused_from_store"] = sum(
         int((out.summary.get(step) or {}).get("reused_from_store", 0))
-        for step in ("simulated_design", "verification"))
+        for step in ("robust", "simulated_design", "verification"))
     out.references.append("Modelling and simulation of an harvester head mechanism "
                           "(ECOMEF project): Eq. 1-4, Table 2, Figs. 10-11.")
     out.references.extend(sorted(set(problem.citations.values())))
