@@ -97,14 +97,15 @@ def test_killed_run_resumes_through_the_command_line(tmp_path):
            str(tmp_path / "r"), "-q", *args]
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
-    db = tmp_path / "r" / ".morris.partial" / "store" / "evaluations.sqlite"
+    db = tmp_path / "r" / "morris" / ".headopt-run" / "store" / "evaluations.sqlite"
     deadline = time.time() + 60
     while _stored_rows(db) < 30 and time.time() < deadline and proc.poll() is None:
         time.sleep(0.05)
     assert proc.poll() is None, "the run finished before it could be killed"
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    assert not (tmp_path / "r" / "morris").exists()  # no half-written report
+    # no half-written report: the folder holds only the hidden work folder
+    assert [p.name for p in (tmp_path / "r" / "morris").iterdir()] == [".headopt-run"]
     stored = _stored_rows(db)
     assert stored >= 30
     done = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)

@@ -9,6 +9,7 @@ import yaml
 
 from headopt.report.build import rebuild_report
 from headopt.study.errors import StudyRunError, StudyValidationError
+from headopt.study.outfolder import OutputFolderError
 from headopt.study.runner import run_study
 from headopt.study.validate import validate_study
 
@@ -47,6 +48,9 @@ def _run(args: argparse.Namespace) -> int:
                             reports_dir=args.reports_dir, progress=progress)
     except StudyValidationError as exc:
         print(str(exc), file=sys.stderr)
+        return 2
+    except OutputFolderError as exc:
+        print(f"headopt run: error: {exc}", file=sys.stderr)
         return 2
     except StudyRunError as exc:
         print(f"headopt run: error: {exc}", file=sys.stderr)

@@ -1,10 +1,11 @@
-"""Run a validated study into ``reports/<study>/``, atomically and resumably.
+"""Run a validated study into ``reports/<study>/``, resumably, keeping what is not headopt's.
 
-The whole file is validated before anything is created. The run writes into a hidden
-work folder beside the target (``.<study>.partial``); the UQ layer's results store lives
-there, so a run that is interrupted (even killed) and started again resumes from what
-was stored. Only a finished report is renamed to ``reports/<study>/``: a failed run
-never leaves a half-written report folder.
+The whole file is validated before anything is created, and the output folder is checked
+(:mod:`headopt.study.outfolder`): a folder of someone else's files is refused. The run
+writes into a hidden work folder inside the report folder (``<out>/.headopt-run``); the
+results store lives there, so a run that is interrupted (even killed) and started again
+resumes from what was stored. Only a finished report is moved into place: the files the
+previous report's manifest lists are replaced, every other file is kept.
 """
 
 from __future__ import annotations
@@ -15,9 +16,9 @@ import json
 import os
 import platform
 import shutil
+import subprocess
 import sys
 import time
-import uuid
 from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
@@ -26,10 +27,17 @@ from typing import Any
 from headopt.report.build import rebuild_report, write_report
 from headopt.study.errors import StudyRunError
 from headopt.study.kinds import RunContext, run_kind
+from headopt.study.outfolder import (
+    OutputFolderError,
+    check_output_folder,
+    install_report,
+    planned_files,
+    work_folder_of,
+)
 from headopt.study.validate import ValidatedStudy, validate_study
 
 __all__ = ["run_study", "default_output_folder", "work_folder_of", "package_versions",
-           "RunOutcome"]
+           "RunOutcome", "OutputFolderError", "source_revision"]
 
 _PACKAGES = ("headopt", "numpy", "scipy", "casadi", "pandas", "SALib", "joblib", "pymunk",
              "pydantic", "matplotlib", "pyarrow", "pint", "PyYAML", "dask", "distributed",
@@ -74,6 +82,37 @@ def package_versions() -> dict[str, str]:
     return out
 
 
+def source_revision() -> dict[str, Any]:
+    """headopt's version and, when it runs from a git checkout, its commit and dirtiness.
+
+    Returns
+    -------
+    dict
+        ``version``; ``commit`` (40 hex digits) and ``dirty`` (uncommitted changes in the
+        checkout) when the package's source lies in a git work tree, else ``commit`` None.
+    """
+    import headopt
+
+    out: dict[str, Any] = {"version": headopt.__version__, "commit": None, "dirty": None}
+    root = Path(headopt.__file__).resolve().parent
+    try:
+        top = subprocess.run(["git", "-C", str(root), "rev-parse", "--show-toplevel"],
+                             capture_output=True, text=True, timeout=10, check=True)
+        top_dir = Path(top.stdout.strip())
+        if not (top_dir / "src" / "headopt").is_dir():
+            return out  # headopt installed inside some other repository's tree
+        head = subprocess.run(["git", "-C", str(top_dir), "rev-parse", "HEAD"],
+                              capture_output=True, text=True, timeout=10, check=True)
+        status = subprocess.run(["git", "-C", str(top_dir), "status", "--porcelain",
+                                 "--untracked-files=no"],
+                                capture_output=True, text=True, timeout=20, check=True)
+    except (OSError, subprocess.SubprocessError):
+        return out  # no git, or not a checkout (an installed wheel)
+    out["commit"] = head.stdout.strip()
+    out["dirty"] = bool(status.stdout.strip())
+    return out
+
+
 def default_output_folder(name: str, reports_dir: str | Path = "reports") -> Path:
     """``reports/<name>``; the name was validated to be a plain folder name."""
     folder = (Path(reports_dir) / name).resolve()
@@ -81,11 +120,6 @@ def default_output_folder(name: str, reports_dir: str | Path = "reports") -> Pat
     if folder.parent != root:
         raise StudyRunError(f"study name {name!r} would write outside {root}")
     return folder
-
-
-def work_folder_of(out: Path) -> Path:
-    """The hidden work folder of a report folder (kept when a run is interrupted)."""
-    return out.parent / f".{out.name}.partial"
 
 
 def _fingerprint(vs: ValidatedStudy) -> str:
@@ -137,6 +171,7 @@ def run_study(path: str | Path, out: str | Path | None = None, *,
     say = progress or (lambda message: None)
     out_path = Path(out).resolve() if out is not None else default_output_folder(
         study.name, reports_dir)
+    folder_state = check_output_folder(out_path)
     work = work_folder_of(out_path)
     fingerprint = _fingerprint(vs)
     state_file = work / "state.json"
@@ -182,6 +217,7 @@ def run_study(path: str | Path, out: str | Path | None = None, *,
         "started_utc": started,
         "timings_s": {"validate": round(t_valid - t0, 4), "run": round(t_run - t_valid, 4)},
         "versions": package_versions(),
+        "headopt": source_revision(),
         "host": {"node": platform.node(), "platform": platform.platform(),
                  "machine": platform.machine(), "cpu_count": os.cpu_count(),
                  "python": sys.version.split()[0]},
@@ -196,24 +232,16 @@ def run_study(path: str | Path, out: str | Path | None = None, *,
                  references=result.references, notes=result.notes, manifest=manifest)
     manifest["timings_s"]["report"] = round(time.perf_counter() - t_rep, 4)
     manifest["timings_s"]["total"] = round(time.perf_counter() - t0, 4)
+    manifest["files"] = planned_files(work)
     (work / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str) + "\n",
                                         encoding="utf-8")
     rebuild_report(work)
-    state_file.unlink()
-    _swap_into_place(work, out_path)
+    install_report(work, out_path)
+    if folder_state.other_entries:
+        say(f"kept {folder_state.other_entries} entr"
+            f"{'y' if folder_state.other_entries == 1 else 'ies'} of {out_path} that "
+            "headopt did not write")
     summary = json.loads((out_path / "summary.json").read_text(encoding="utf-8"))
     warnings = json.loads((out_path / "report.json").read_text(encoding="utf-8"))["warnings"]
     say(f"report written to {out_path / 'report.html'}")
     return RunOutcome(out_path, summary, warnings, resumed)
-
-
-def _swap_into_place(work: Path, out: Path) -> None:
-    """Rename the finished work folder to ``out``, replacing an older report."""
-    out.parent.mkdir(parents=True, exist_ok=True)
-    old = None
-    if out.exists():
-        old = out.parent / f".{out.name}.old-{uuid.uuid4().hex[:8]}"
-        out.rename(old)
-    work.rename(out)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)

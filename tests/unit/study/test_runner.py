@@ -135,7 +135,8 @@ def test_failed_run_leaves_no_report_folder_and_resumes(tmp_path, fake_kind):
     FAIL_AT["index"] = 5
     with pytest.raises(StudyRunError, match="evaluation crashed"):
         run_study(path, reports_dir=tmp_path / "r", progress=None)
-    assert not (tmp_path / "r" / "check").exists()
+    folder = tmp_path / "r" / "check"
+    assert [p.name for p in folder.iterdir()] == [".headopt-run"]  # no report file yet
     assert COMPUTED == [0, 1, 2, 3, 4]
     FAIL_AT["index"] = None
     out = run_study(path, reports_dir=tmp_path / "r", progress=None)
@@ -163,6 +164,7 @@ def test_rerun_replaces_the_old_report(tmp_path, fake_kind):
                     overrides={"cadh_map.trunk_diameters.num": 3})
     assert len(pd.read_csv(out.folder / "results/areas.csv")) == 3
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+    assert [p.name for p in out.folder.iterdir() if p.name.startswith(".")] == []
 
 
 def test_report_command_rebuilds_from_stored_results(tmp_path, fake_kind, capsys):
