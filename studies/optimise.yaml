@@ -9,7 +9,6 @@ description: >
   beside it.
 kind: optimisation
 seed: 20261213
-parameters: {set: paper_reference}
 optimisation: {problem: harvester_head, method: ipopt, pareto_points: 8}
 # Simulated design step (CMA-ES, reduced model) from the closed-form optimum: P(stall),
 # energy per metre and delimbing time on 64 as-harvested oaks, the same trees for every

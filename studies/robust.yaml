@@ -10,7 +10,6 @@ description: >
   constraint checked on a fresh sample.
 kind: robust_optimisation
 seed: 20261213
-parameters: {set: paper_reference}
 optimisation: {problem: harvester_head, method: ipopt, robust_measure: mean_minus_k_sd,
                robust_k: 1.0, robust_samples: 64}
 # Simulated design step (CMA-ES, reduced model) from the robust optimum, P(stall) held to

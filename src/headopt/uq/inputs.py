@@ -16,6 +16,7 @@ correlated).
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 from collections.abc import Iterable, Mapping, Sequence
@@ -78,6 +79,10 @@ def sample_seed_sequence(root_seed: int, index: int) -> np.random.SeedSequence:
 
 
 def _canonical(obj: Any) -> Any:
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        # a frozen record of values (a harvest rule, ...): its type and its fields
+        fields = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+        return {"__type__": type(obj).__qualname__, **_canonical(fields)}
     if isinstance(obj, Mapping):
         return {str(k): _canonical(v) for k, v in sorted(obj.items(), key=lambda kv: str(kv[0]))}
     if isinstance(obj, (list, tuple)):

@@ -28,6 +28,10 @@ def _check(study, doc):
     return []
 
 
+def _used_fields(study):
+    return {"cadh_map": "the diameters", "parameters": "unused here"}
+
+
 def _run(study, ctx):
     import matplotlib.pyplot as plt
 
@@ -57,7 +61,7 @@ def _run(study, ctx):
 @pytest.fixture
 def fake_kind(monkeypatch):
     module = types.ModuleType("headopt_test_fake_kind")
-    module.check, module.run = _check, _run
+    module.check, module.run, module.used_fields = _check, _run, _used_fields
     monkeypatch.setitem(sys.modules, module.__name__, module)
     monkeypatch.setitem(KIND_MODULES, "cadh_map", module.__name__)
     FAIL_AT["index"] = None

@@ -1,7 +1,10 @@
 """One module per study kind; each dispatches to the library layer that owns the science.
 
 A kind module defines ``check(study, doc) -> list[Problem]`` (kind-specific validation,
-no side effects) and ``run(study, ctx) -> KindResult``. Every layer a kind calls is part of
+no side effects), ``used_fields(study) -> dict[str, str]`` (the top-level fields it reads,
+beyond the ones every study has, each with what it reads it for; a field given in the file
+that its kind does not read is refused rather than silently ignored) and
+``run(study, ctx) -> KindResult``. Every layer a kind calls is part of
 the package: a module that fails to import is an error, never a skipped kind.
 """
 
@@ -17,8 +20,8 @@ from headopt.study.errors import Problem
 from headopt.study.schema import Study
 from headopt.study.yamlio import YamlDocument
 
-__all__ = ["KindResult", "RunContext", "KIND_MODULES", "check_kind", "run_kind",
-           "kind_module"]
+__all__ = ["KindResult", "RunContext", "KIND_MODULES", "COMMON_FIELDS", "check_kind",
+           "run_kind", "kind_module", "unused_field_problems"]
 
 KIND_MODULES = {
     "cadh_map": "headopt.study.kinds.cadh_map",
@@ -84,9 +87,27 @@ def kind_module(kind: str):
     return importlib.import_module(KIND_MODULES[kind])
 
 
+#: top-level fields every study has, whatever its kind
+COMMON_FIELDS = frozenset({"name", "description", "kind", "seed", "execution"})
+
+
+def unused_field_problems(study: Study, doc: YamlDocument) -> list[Problem]:
+    """A problem for every top-level field the file gives that the study's kind ignores."""
+    module = kind_module(study.kind)
+    used = module.used_fields(study)
+    problems = []
+    for name in sorted(study.model_fields_set - COMMON_FIELDS - set(used)):
+        reads = "; ".join(f"{field} ({why})" for field, why in sorted(used.items()))
+        problems.append(Problem((name,), f"a {study.kind} study does not read {name!r}, so "
+                                "it would be ignored; this kind reads " + (reads or "only "
+                                "the common fields"),
+                                f"no '{name}:' in a {study.kind} study", doc.line_of((name,))))
+    return problems
+
+
 def check_kind(study: Study, doc: YamlDocument) -> list[Problem]:
-    """Kind-specific validation (the kind module's ``check``)."""
-    return list(kind_module(study.kind).check(study, doc))
+    """Kind-specific validation (the kind module's ``check``) and the fields it ignores."""
+    return unused_field_problems(study, doc) + list(kind_module(study.kind).check(study, doc))
 
 
 def run_kind(study: Study, ctx: RunContext) -> KindResult:

@@ -19,7 +19,13 @@ from headopt.study.kinds.common import PAPER_REFERENCE, check_parameter_ref, mat
 from headopt.study.schema import CadhMapSpec, Study
 from headopt.study.yamlio import YamlDocument
 
-__all__ = ["check", "run", "adhesion_map"]
+__all__ = ["check", "run", "used_fields", "adhesion_map"]
+
+
+def used_fields(study: Study) -> dict[str, str]:
+    """The top-level fields a ``cadh_map`` study reads."""
+    return {"cadh_map": "the rollers, spikes, trunks and clamp force of the map",
+            "parameters": "the wood's stress perpendicular to the grain"}
 
 
 def check(study: Study, doc: YamlDocument) -> list[Problem]:

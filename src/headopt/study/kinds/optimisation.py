@@ -60,7 +60,19 @@ from headopt.study.kinds import KindResult, RunContext
 from headopt.study.schema import Study
 from headopt.study.yamlio import YamlDocument
 
-__all__ = ["check", "run", "run_design_study", "chance_diagnosis", "clopper_pearson"]
+__all__ = ["check", "run", "used_fields", "run_design_study", "chance_diagnosis", "clopper_pearson"]
+
+
+def used_fields(study: Study) -> dict[str, str]:
+    """The top-level fields an ``optimisation`` or ``robust_optimisation`` study reads.
+
+    The material parameters, the scenarios of the robust variant and the branch population
+    come from the design problem (``data/design``) and the calibrated set, not from the
+    study's ``parameters`` or ``uncertain``.
+    """
+    return {"optimisation": "the design problem and method",
+            "simulated_design": "the simulated design step",
+            "verification": "the simulator check of the optimum"}
 
 
 def check(study: Study, doc: YamlDocument) -> list[Problem]:
@@ -86,12 +98,6 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
         where = ("optimisation", "method")
         problems.append(Problem(where, str(UnknownNameError("method", spec.method, METHODS)),
                                 "one of: " + ", ".join(METHODS), doc.line_of(where)))
-    if study.uncertain:
-        problems.append(Problem(("uncertain",), "an optimisation study does not read "
-                                "'uncertain': the robust variant's scenarios are drawn by "
-                                "headopt.opt from the calibrated set and the design problem's "
-                                "branch population", "no 'uncertain:' block",
-                                doc.line_of(("uncertain",))))
     if study.verification is None:
         problems.append(Problem(("verification",), f"a {study.kind} study ends by running "
                                 "the reference and the optimum in the simulator: give a "

@@ -63,7 +63,7 @@ from headopt.uq.models import (
     stall_model,
 )
 
-__all__ = ["check", "run", "MODEL_INPUTS", "MODEL_OUTPUTS", "build_model",
+__all__ = ["check", "run", "used_fields", "MODEL_INPUTS", "MODEL_OUTPUTS", "build_model",
            "build_inputs", "CALIBRATED_GROUP"]
 
 _ADHESION_INPUTS = {"stress_perpendicular": "Pa", "stress_parallel": "Pa", "clamp_force": "N",
@@ -260,6 +260,20 @@ def model_outputs(spec: SensitivitySpec) -> tuple[str, ...]:
     return MODEL_OUTPUTS[spec.model]
 
 
+def used_fields(study: Study) -> dict[str, str]:
+    """The top-level fields a ``monte_carlo``, ``sobol`` or ``morris`` study reads."""
+    spec: SensitivitySpec = study.sensitivity  # type: ignore[assignment]
+    used = {"sensitivity": "the model and its fixed point", "uncertain": "the inputs",
+            "sampler": "the design of experiments", "outputs": "the outputs analysed",
+            "parameters": "the material parameter set",
+            "fidelity": "'analytic' for the closed forms, the simulator's model otherwise"}
+    if spec is not None and spec.model in ("adhesion", "stall", "simulator"):
+        used["head"] = "the roller and motors of the head"
+    if spec is not None and spec.model == "simulator":
+        used["trees"] = "the species, sweep class, levels and harvest of each sample's tree"
+    return used
+
+
 def check(study: Study, doc: YamlDocument) -> list[Problem]:
     """Model inputs, units and outputs; sampler of the right kind; fixed values given."""
     spec: SensitivitySpec = study.sensitivity  # type: ignore[assignment]
@@ -313,7 +327,12 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
                                     "a value", doc.line_of(("sensitivity",))))
     if spec.model == "simulator":
         problems += _simulator_problems(study, doc)
-    elif spec.drive != "torque_limited":
+    elif study.fidelity != "analytic":
+        problems.append(Problem(("fidelity",), f"model {spec.model!r} is a closed form: "
+                                f"fidelity {study.fidelity!r} would be ignored",
+                                "fidelity: analytic, or sensitivity.model: simulator",
+                                doc.line_of(("fidelity",))))
+    if spec.model != "simulator" and spec.drive != "torque_limited":
         # only the simulator reads the drive; a named one must still exist (checked only
         # here, since the drive list costs the simulator's ~0.5 s import)
         problems += _drive_problems(spec, doc)
@@ -370,6 +389,12 @@ def _simulator_problems(study: Study, doc: YamlDocument) -> list[Problem]:
             problems.append(Problem(("trees", "harvest"), str(msg),
                                     "true, false or a mapping of the rule's changes",
                                     doc.line_of(("trees", "harvest"))))
+        for field in sorted({"count", "seed"} & study.trees.model_fields_set):
+            problems.append(Problem(("trees", field), f"a monte_carlo study of the simulator "
+                                    f"grows one new tree per sample from the sample's own "
+                                    f"random stream, so trees.{field} would be ignored",
+                                    "sampler.n for the number of trees, the study's seed "
+                                    "for their draws", doc.line_of(("trees", field))))
     if study.head is None:
         problems.append(Problem(("head",), "the simulator model needs a head",
                                 "head: {set: kesla25rh_like}", doc.line_of(())))

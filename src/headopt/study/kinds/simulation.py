@@ -40,7 +40,7 @@ from headopt.study.yamlio import YamlDocument
 from headopt.trees import HarvestRule, generate_population, paper_standard_trunk
 from headopt.trees.api import resolve_spec
 
-__all__ = ["check", "run", "KPI_NAMES", "HEAD_OVERRIDES", "RESERVED_CASE_NAMES",
+__all__ = ["check", "run", "used_fields", "KPI_NAMES", "HEAD_OVERRIDES", "RESERVED_CASE_NAMES",
            "build_head", "named_trunks", "harvest_rule", "simulator_drives", "case_kpi_names"]
 
 KPI_NAMES = ("delimbing_time_s", "mean_speed_m_s", "peak_power_kW", "mean_power_kW",
@@ -188,6 +188,13 @@ def build_head(name: str, overrides: dict[str, float] | None = None):
         else:
             head = dataclasses.replace(head, **{key: float(value)})
     return head
+
+
+def used_fields(study: Study) -> dict[str, str]:
+    """The top-level fields a ``simulation`` or ``design_comparison`` study reads."""
+    return {_block(study): "the cases", "head": "the head of cases that name none",
+            "trees": "the tree population", "fidelity": "the model of cases that name none",
+            "parameters": "the material parameter set"}
 
 
 def check(study: Study, doc: YamlDocument) -> list[Problem]:
