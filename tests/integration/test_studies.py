@@ -19,7 +19,7 @@ from headopt.study import validate_study
 ROOT = Path(__file__).resolve().parents[2]
 STUDIES = sorted((ROOT / "studies").glob("*.yaml"))
 NAMES = ["quickstart", "cadh_map", "reference_delimbing", "architectures", "sobol", "morris",
-         "optimise", "robust"]
+         "optimise", "robust", "monte_carlo"]
 
 
 def test_every_named_example_exists():
@@ -40,6 +40,7 @@ REDUCED = {
               "--set", "execution.workers=1"],
     "morris": ["--set", "sampler.n=8", "--set", "sampler.bootstrap=50",
                "--set", "execution.workers=1"],
+    "monte_carlo": ["--set", "sampler.n=12", "--set", "execution.workers=1"],
 }
 
 
@@ -69,6 +70,14 @@ def test_example_runs_end_to_end(name, tmp_path, capsys):
         stall = summary["sobol_stall"]
         assert max(stall, key=lambda k: stall[k]["ST"]) == "branch_diameter"
         assert 0.0 < summary["statistics"]["stall"]["mean"] < 1.0
+    if name == "monte_carlo":
+        # one new as-harvested oak per sample, every sample simulated, none failed
+        assert summary["evaluations"] == 12 and summary["failed"] == 0
+        stall = summary["exceedance"]["stalls"]
+        assert stall["n"] == 12 and 0 <= stall["lower"] <= stall["probability"] <= stall["upper"]
+        samples = pd.read_parquet(tmp_path / name / "results" / "samples.parquet")
+        assert samples["feed_speed"].between(3.0, 7.0).all()
+        assert samples["energy_per_metre_kJ_m"].gt(0).all()
     if name == "morris":
         assert summary["evaluations"] == 8 * (4 + 1)  # 4 inputs: n trajectories of k + 1 points
 
