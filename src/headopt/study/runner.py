@@ -83,7 +83,7 @@ def package_versions() -> dict[str, str]:
 
 
 def source_revision() -> dict[str, Any]:
-    """headopt's version and, when it runs from a git checkout, its commit and dirtiness.
+    """The version of headopt and, when it runs from a git checkout, its commit and dirtiness.
 
     Returns
     -------

@@ -15,7 +15,9 @@ from headopt.cli import main
 from headopt.study import StudyRunError, run_study
 from headopt.study.outfolder import WORK_NAME, OutputFolderError, check_output_folder
 
-from .test_runner import FAIL_AT, _study, fake_kind  # noqa: F401  (fixture)
+from .test_runner import FAIL_AT, _study, fake_kind  # noqa: F401  (the fixture)
+
+pytestmark = pytest.mark.usefixtures("fake_kind")
 
 
 def _tree(folder):
@@ -40,8 +42,7 @@ def _report_names(folder):
     return set(manifest["files"])
 
 
-def test_a_folder_of_someone_elses_files_is_refused_and_untouched(tmp_path, fake_kind,
-                                                                   capsys):
+def test_a_folder_of_someone_elses_files_is_refused_and_untouched(tmp_path, capsys):
     out = tmp_path / "out"
     (out / "sub").mkdir(parents=True)
     (out / "thesis.tex").write_text("draft")
@@ -56,8 +57,7 @@ def test_a_folder_of_someone_elses_files_is_refused_and_untouched(tmp_path, fake
     assert _tree(out) == before  # nothing created, nothing removed
 
 
-def test_out_dot_in_a_scratch_folder_keeps_the_study_file(tmp_path, fake_kind, monkeypatch,
-                                                          capsys):
+def test_out_dot_in_a_scratch_folder_keeps_the_study_file(tmp_path, monkeypatch, capsys):
     scratch = tmp_path / "scratch"
     scratch.mkdir()
     study = _study(scratch)  # the study file lives in the folder itself
@@ -68,7 +68,7 @@ def test_out_dot_in_a_scratch_folder_keeps_the_study_file(tmp_path, fake_kind, m
     assert [p.name for p in tmp_path.iterdir()] == ["scratch"]  # nothing beside it either
 
 
-def test_a_new_nested_folder_and_an_empty_folder_are_used(tmp_path, fake_kind):
+def test_a_new_nested_folder_and_an_empty_folder_are_used(tmp_path):
     nested = tmp_path / "a" / "b" / "c"
     out = run_study(_study(tmp_path), out=nested, progress=None)
     assert (nested / "report.html").is_file() and out.folder == nested
@@ -80,7 +80,7 @@ def test_a_new_nested_folder_and_an_empty_folder_are_used(tmp_path, fake_kind):
     assert check_output_folder(empty).kind == "report"
 
 
-def test_rerun_replaces_listed_files_and_keeps_a_users_files(tmp_path, fake_kind):
+def test_rerun_replaces_listed_files_and_keeps_a_users_files(tmp_path):
     path = _study(tmp_path)
     out = tmp_path / "rep"
     run_study(path, out=out, progress=None)
@@ -104,8 +104,7 @@ def test_rerun_replaces_listed_files_and_keeps_a_users_files(tmp_path, fake_kind
     assert not names & {"notes.md", "figures/my_sketch.png", "mine/x.txt"}
 
 
-def test_a_file_the_new_report_no_longer_has_is_removed_only_if_listed(tmp_path, fake_kind,
-                                                                       monkeypatch):
+def test_a_file_the_new_report_no_longer_has_is_removed_only_if_listed(tmp_path, monkeypatch):
     path = _study(tmp_path)
     out = tmp_path / "rep"
     run_study(path, out=out, progress=None)
@@ -121,7 +120,7 @@ def test_a_file_the_new_report_no_longer_has_is_removed_only_if_listed(tmp_path,
     assert (out / "results" / "kept.csv").read_text() == "mine"
 
 
-def test_a_tampered_manifest_cannot_reach_outside_the_folder(tmp_path, fake_kind):
+def test_a_tampered_manifest_cannot_reach_outside_the_folder(tmp_path):
     path = _study(tmp_path)
     out = tmp_path / "rep"
     run_study(path, out=out, progress=None)
@@ -134,7 +133,7 @@ def test_a_tampered_manifest_cannot_reach_outside_the_folder(tmp_path, fake_kind
     assert victim.read_text() == "precious"
 
 
-def test_symbolic_links_are_never_followed_to_delete(tmp_path, fake_kind):
+def test_symbolic_links_are_never_followed_to_delete(tmp_path):
     path = _study(tmp_path)
     real = tmp_path / "real"
     real.mkdir()
@@ -162,7 +161,7 @@ def test_symbolic_links_are_never_followed_to_delete(tmp_path, fake_kind):
     assert sorted(p.name for p in outside.iterdir()) == ["keep.csv"]
 
 
-def test_read_only_files_of_the_user_are_kept(tmp_path, fake_kind):
+def test_read_only_files_of_the_user_are_kept(tmp_path):
     path = _study(tmp_path)
     out = tmp_path / "rep"
     run_study(path, out=out, progress=None)
@@ -175,7 +174,7 @@ def test_read_only_files_of_the_user_are_kept(tmp_path, fake_kind):
     assert json.loads((out / "summary.json").read_text())["total_area_m2"] > 0
 
 
-def test_a_file_as_output_folder_is_refused(tmp_path, fake_kind, capsys):
+def test_a_file_as_output_folder_is_refused(tmp_path, capsys):
     target = tmp_path / "report.txt"
     target.write_text("not a folder")
     assert main(["run", str(_study(tmp_path)), "--out", str(target)]) == 2
@@ -183,7 +182,7 @@ def test_a_file_as_output_folder_is_refused(tmp_path, fake_kind, capsys):
     assert target.read_text() == "not a folder"
 
 
-def test_an_interrupted_run_in_a_folder_with_user_files_resumes(tmp_path, fake_kind):
+def test_an_interrupted_run_in_a_folder_with_user_files_resumes(tmp_path):
     path = _study(tmp_path)
     out = tmp_path / "rep"
     FAIL_AT["index"] = 4
@@ -196,7 +195,7 @@ def test_an_interrupted_run_in_a_folder_with_user_files_resumes(tmp_path, fake_k
     assert (out / "notes.md").read_text() == "written while it was stopped"
 
 
-def test_manifest_records_headopt_version_and_commit(tmp_path, fake_kind):
+def test_manifest_records_headopt_version_and_commit(tmp_path):
     import headopt
 
     run_study(_study(tmp_path), out=tmp_path / "rep", progress=None)
