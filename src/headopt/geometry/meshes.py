@@ -18,7 +18,7 @@ import math
 import manifold3d as m3d
 import numpy as np
 
-from headopt.laws.feeding import _check_spike
+from headopt.laws.feeding.spikes import _check_spike
 
 __all__ = [
     "DEFAULT_SEGMENTS",

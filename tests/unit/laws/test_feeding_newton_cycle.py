@@ -27,11 +27,11 @@ from scipy.optimize import brentq
 
 from headopt.laws.feeding import (
     RollerGeometry,
-    _increasing_roots,
     adhesion_coefficient_batch,
     roller_contact_areas,
     spike_clamp_capacity,
 )
+from headopt.laws.feeding.roots import _increasing_roots
 
 SIGMA_PERP = 2.2e7
 SIGMA_PAR = 1.2e7

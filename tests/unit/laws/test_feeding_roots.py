@@ -7,7 +7,7 @@ a root error of about tolerance / (3x²), so 1e-12 relative is asserted with tol
 import numpy as np
 import pytest
 
-from headopt.laws.feeding import _increasing_roots
+from headopt.laws.feeding.roots import _increasing_roots
 
 C = np.array([0.2, 1.0, 3.0, 7.5, 0.9])
 ROOTS = np.cbrt(C)
