@@ -41,7 +41,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize, stats
+from scipy import optimize
 
 from headopt.head import performance
 from headopt.laws.delimbing import CuttingCoefficients, branch_section_axes
@@ -54,6 +54,7 @@ from headopt.trees import UniformLaw
 from headopt.uq import InputSpace, Marginal, load_calibrated_inputs, reference_inputs
 from headopt.uq import sample as uq_sample
 from headopt.uq.branches import PopulationLaw
+from headopt.uq.intervals import clopper_pearson
 
 __all__ = ["Scenarios", "scenario_space", "sample_scenarios", "scenario_outputs",
            "robust_statistics", "RobustResult", "robust_solve", "check_chance_constraint"]
@@ -447,7 +448,6 @@ def check_chance_constraint(problem: DesignProblem, design: Mapping[str, float],
     sc = sample_scenarios(problem, n, seed)
     g = scenario_outputs(problem, design, sc)["g"]
     k = int(np.sum(g > 0))
-    lo = 0.0 if k == 0 else float(stats.beta.ppf((1 - conf_level) / 2, k, n - k + 1))
-    hi = 1.0 if k == n else float(stats.beta.ppf(1 - (1 - conf_level) / 2, k + 1, n - k))
+    lo, hi = clopper_pearson(k, n, conf_level)
     return {"stalls": k, "n": n, "probability": k / n, "ci_low": lo, "ci_high": hi,
             "alpha": alpha, "holds": bool(lo <= alpha), "seed": seed}

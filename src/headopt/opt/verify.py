@@ -29,14 +29,14 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
 from headopt.head.model import load_head
 from headopt.opt.problem import DesignProblem
 from headopt.opt.simrun import SIM_KPIS, TreeSet, design_head, simulate_designs
+from headopt.uq.intervals import paired_t_interval
 
 __all__ = ["design_head", "verify", "Verification", "KPI_SENSE", "paired_comparison",
-           "paired_interval", "PINNED_FRACTION"]
+           "PINNED_FRACTION"]
 
 #: KPIs compared and whether lower is better (+1) or higher is better (-1).
 KPI_SENSE = {"stall_probability": 1.0, "stalls": 1.0, "energy_per_metre_kJ_m": 1.0,
@@ -46,23 +46,6 @@ KPI_SENSE = {"stall_probability": 1.0, "stalls": 1.0, "energy_per_metre_kJ_m": 1
 PINNED_FRACTION = 0.5
 #: relative distance from a limit that counts as "at the limit"
 PINNED_RTOL = 1e-3
-
-
-def paired_interval(diff: np.ndarray, conf_level: float = 0.95) -> tuple[float, float, float]:
-    """Mean of paired differences and its Student-t interval ``(mean, low, high)``.
-
-    Non-finite pairs are dropped; with fewer than two pairs, or no spread, the interval
-    collapses to the mean.
-    """
-    d = np.asarray(diff, dtype=float)
-    d = d[np.isfinite(d)]
-    if d.size == 0:
-        return float("nan"), float("nan"), float("nan")
-    m = float(np.mean(d))
-    sd = float(np.std(d, ddof=1)) if d.size > 1 else 0.0
-    half = float(stats.t.ppf(0.5 + conf_level / 2, d.size - 1) * sd / np.sqrt(d.size)) \
-        if sd > 0 else 0.0
-    return m, m - half, m + half
 
 
 def paired_comparison(optimised: Mapping[str, Sequence[float]],
@@ -109,7 +92,7 @@ def paired_comparison(optimised: Mapping[str, Sequence[float]],
             raise ValueError(f"KPI {kpi!r}: {a.size} optimised values against {b.size} "
                              "reference values: the designs must run on the same trees")
         ok = np.isfinite(a) & np.isfinite(b)
-        m, lo, hi = paired_interval(a[ok] - b[ok], conf_level)
+        m, lo, hi = paired_t_interval(a[ok] - b[ok], conf_level)
         s = sense.get(kpi, 1.0)
         if ok.sum() and s * hi < 0:
             verdict = "improved"

@@ -16,17 +16,15 @@ the same trees with a paired t-interval.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from headopt.sim.plots import draw_hydraulic_panel, mark_events
-from headopt.uq.analysis import binomial_interval
+from headopt.uq.intervals import binomial_interval, paired_t_interval
 
 __all__ = ["PAPER_FIG17", "PAPER_FIG17_SOURCE", "PAPER_FIGURES", "PAPER_HYDRAULIC",
            "HYDRAULIC_SOURCE", "KESLA_SOURCE", "WARATAH_MAX_HYDRAULIC_KW", "STALL_INTERVAL_METHOD",
@@ -498,16 +496,11 @@ def paired_differences(table: pd.DataFrame, baseline: str, kpis: Sequence[str],
         for kpi in kpis:
             d = (other.loc[trees, kpi] - base.loc[trees, kpi]).to_numpy(dtype=float)
             n = d.size
-            mean = float(d.mean()) if n else float("nan")
-            if n >= 2:
-                half = float(stats.t.ppf(0.5 + conf_level / 2, n - 1) * d.std(ddof=1)
-                             / math.sqrt(n))
-            else:
-                half = float("nan")
+            mean, lo, hi = paired_t_interval(d, conf_level)
             b = float(base.loc[trees, kpi].mean()) if n else float("nan")
             rows.append({"case": case, "kpi": kpi, "baseline_mean": b,
                          "case_mean": float(other.loc[trees, kpi].mean()) if n else float("nan"),
-                         "mean_difference": mean, "ci_low": mean - half, "ci_high": mean + half,
+                         "mean_difference": mean, "ci_low": lo, "ci_high": hi,
                          "relative": mean / b if n and b != 0 else float("nan"),
                          "n_pairs": n})
     return pd.DataFrame(rows)

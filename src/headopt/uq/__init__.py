@@ -13,7 +13,6 @@ from headopt.uq.analysis import (
     MorrisIndices,
     ProbabilityEstimate,
     SobolIndices,
-    binomial_interval,
     convergence,
     exceedance_probability,
     morris_indices,
@@ -45,6 +44,14 @@ from headopt.uq.inputs import (
     tolerance,
     tree_population,
 )
+from headopt.uq.intervals import (
+    binomial_interval,
+    clopper_pearson,
+    clopper_pearson_upper,
+    mcnemar_exact,
+    paired_t_interval,
+    wilson,
+)
 from headopt.uq.rare import form, subset_simulation
 from headopt.uq.samplers import SampleSet, morris_sample, saltelli_sample, sample
 from headopt.uq.store import ResultStore, StoreCorruptedError
@@ -70,6 +77,11 @@ __all__ = [
     "VectorModel",
     "as_space",
     "binomial_interval",
+    "clopper_pearson",
+    "clopper_pearson_upper",
+    "mcnemar_exact",
+    "paired_t_interval",
+    "wilson",
     "convergence",
     "evaluate",
     "exceedance_probability",

@@ -24,6 +24,8 @@ import scipy.stats
 from SALib.analyze import morris as salib_morris
 from SALib.analyze import sobol as salib_sobol
 
+from headopt.uq.intervals import binomial_interval
+from headopt.uq.intervals import check_level as _check_level
 from headopt.uq.results import StudyResults
 
 __all__ = [
@@ -50,12 +52,6 @@ def _finite(values: Any, what: str) -> np.ndarray:
     return arr
 
 
-def _check_level(conf_level: float) -> float:
-    if not 0.0 < conf_level < 1.0:
-        raise ValueError(f"conf_level must be in (0, 1), got {conf_level!r}")
-    return float(conf_level)
-
-
 @dataclass(frozen=True)
 class ProbabilityEstimate:
     """A probability with a confidence interval."""
@@ -71,44 +67,6 @@ class ProbabilityEstimate:
     def as_dict(self) -> dict[str, Any]:
         """Plain dict."""
         return dict(self.__dict__)
-
-
-def binomial_interval(k: int, n: int, conf_level: float = 0.95,
-                      method: str = "wilson") -> tuple[float, float]:
-    """Confidence interval of a binomial proportion k/n.
-
-    Parameters
-    ----------
-    k : int
-        Successes [-].
-    n : int
-        Trials [-].
-    conf_level : float
-        Confidence level [-].
-    method : {"wilson", "clopper-pearson"}
-        Wilson score interval, or the exact (conservative) Clopper–Pearson interval.
-
-    Returns
-    -------
-    tuple of float
-        ``(lower, upper)`` [-].
-    """
-    conf_level = _check_level(conf_level)
-    if not (0 <= k <= n and n >= 1):
-        raise ValueError(f"need 0 <= k <= n and n >= 1, got k={k}, n={n}")
-    alpha = 1.0 - conf_level
-    if method == "wilson":
-        z = scipy.stats.norm.isf(alpha / 2)
-        p = k / n
-        denom = 1.0 + z * z / n
-        centre = (p + z * z / (2 * n)) / denom
-        half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-        return float(max(0.0, centre - half)), float(min(1.0, centre + half))
-    if method in ("clopper-pearson", "clopper_pearson", "exact"):
-        lo = 0.0 if k == 0 else float(scipy.stats.beta.ppf(alpha / 2, k, n - k + 1))
-        hi = 1.0 if k == n else float(scipy.stats.beta.isf(alpha / 2, k + 1, n - k))
-        return lo, hi
-    raise ValueError(f"method must be 'wilson' or 'clopper-pearson', got {method!r}")
 
 
 def exceedance_probability(values: Any, threshold: float, *, above: bool = True,

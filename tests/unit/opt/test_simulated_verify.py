@@ -15,7 +15,8 @@ from scipy import stats
 
 from headopt.opt.simrun import SIM_KPIS, TreeSet, simulate_designs
 from headopt.opt.simulated import design_violation, simulated_design
-from headopt.opt.verify import KPI_SENSE, paired_comparison, paired_interval, verify
+from headopt.opt.verify import KPI_SENSE, paired_comparison, verify
+from headopt.uq.intervals import paired_t_interval as paired_interval
 
 TORQUE_LIMIT = 2500.0
 
@@ -183,7 +184,8 @@ def test_branchless_stems_are_fed_their_length(head_problem):
 def test_chance_diagnosis_names_the_limit_and_a_feasible_target(head_problem,
                                                                 traction_optimum):
     from headopt.opt.robust import sample_scenarios, scenario_outputs
-    from headopt.study.kinds.optimisation import chance_diagnosis, clopper_pearson
+    from headopt.study.kinds.optimisation import chance_diagnosis
+    from headopt.uq.intervals import clopper_pearson
 
     d = chance_diagnosis(head_problem, traction_optimum.design, 0.05, n=1024, seed=3)
     assert d["probability"] > 0.05  # the hardwood population: infeasible at 5 %

@@ -155,24 +155,6 @@ def _check_depth(depth, spike_height) -> None:
 # ---------------------------------------------------------------------------
 
 
-def front_face_drop(spike_diameter, front_cut_angle):
-    """Radial drop ``a_f`` of the front cut face from the tip to the rod axis.
-
-    Parameters
-    ----------
-    spike_diameter : float or array or casadi.SX
-        Rod diameter Φs [m].
-    front_cut_angle : float or array or casadi.SX
-        Front cut angle φ1 from the rod's cross-section plane [rad].
-
-    Returns
-    -------
-    float or array or casadi.SX
-        ``a_f = (Φs/2)·tan φ1`` [m], the radial semi-axis of the frontal half-ellipse.
-    """
-    return 0.5 * spike_diameter * bk.tan(front_cut_angle)
-
-
 def _segment(w):
     """Area of the segment of depth ``w`` of a unit circle, for ``0 < w <= 1``.
 

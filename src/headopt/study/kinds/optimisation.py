@@ -27,7 +27,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from headopt.laws.feeding import SpikeOverloadError
 from headopt.opt import (
@@ -59,8 +58,9 @@ from headopt.study.errors import Problem
 from headopt.study.kinds import KindResult, RunContext
 from headopt.study.schema import Study
 from headopt.study.yamlio import YamlDocument
+from headopt.uq.intervals import clopper_pearson
 
-__all__ = ["check", "run", "used_fields", "run_design_study", "chance_diagnosis", "clopper_pearson"]
+__all__ = ["check", "run", "used_fields", "run_design_study", "chance_diagnosis"]
 
 
 def used_fields(study: Study) -> dict[str, str]:
@@ -275,13 +275,6 @@ def _verification(study, problem, final, spec, workers, ctx, out):
         f" - {v.reason}. Paired differences optimum - reference, {spec.conf_level:.0%} "
         "Student-t intervals over the trees.")
     return v
-
-
-def clopper_pearson(k: int, n: int, conf_level: float = 0.95) -> tuple[float, float]:
-    """Exact (Clopper-Pearson) interval of a binomial proportion k/n."""
-    lo = 0.0 if k == 0 else float(stats.beta.ppf((1 - conf_level) / 2, k, n - k + 1))
-    hi = 1.0 if k == n else float(stats.beta.ppf(1 - (1 - conf_level) / 2, k + 1, n - k))
-    return lo, hi
 
 
 def chance_diagnosis(problem, design, alpha: float, *, n: int = 4096, seed: int = 777
