@@ -91,7 +91,7 @@ def design_head(problem: DesignProblem, design: Mapping[str, float],
     fields_ = {f: getattr(head, f) for f in head.__dataclass_fields__}
     head = DesignedHead(**fields_, design_roller=roller, design_knife=knife)
     rarm = head.rollers[0]
-    drum_r = 0.5 * roller.diameter + roller.spike_height
+    drum_r = roller.tip_radius
     clamp0 = static_clamp(rarm, 0.0, drum_r)
     target = float(model.clamp_force(d, problem.parameters))
     pressure = rarm.cylinder.pressure * target / clamp0

@@ -144,7 +144,7 @@ def grip_law(roller: feeding.RollerGeometry, *, tip_mass: float, trunk_mass: flo
     m_t = m_r * trunk_mass / (m_r + trunk_mass)
     k_t = nominal_c_adh * nominal_clamp / STICK_DISPLACEMENT
     c_t = 2.0 * TANGENTIAL_DAMPING_RATIO * math.sqrt(k_t * m_t)
-    return GripLaw(float(roller.diameter) / 2.0 + float(roller.spike_height), m_n, m_t,
+    return GripLaw(roller.tip_radius, m_n, m_t,
                    NORMAL_DAMPING_RATIO, k_t, c_t)
 
 

@@ -465,7 +465,7 @@ def build_scene(head: HarvesterHead, trunk: TrunkProfile, *, feed_speed: float, 
     rarm = head.rollers[0]
     d_ref = head.reference_trunk_diameter
     # nominal clamp at the reference pose with the drum radius as a first guess
-    drum_r = float(roller.diameter) / 2.0 + float(roller.spike_height)
+    drum_r = roller.tip_radius
     clamp0 = static_clamp(rarm, 0.0, drum_r)
     if not clamp0 > 0:
         raise ValueError(f"{head.source}: roller arm {rarm.name}: its cylinder does not close "

@@ -140,6 +140,15 @@ class RollerGeometry:
             raise ValueError("RollerGeometry: " + "; ".join(problems))
 
     @property
+    def tip_radius(self) -> float:
+        """Radius of the spike tips about the roller axis, ``D/2 + hs`` [m].
+
+        Where the trunk surface sits when the spikes just touch it (``h0 = 0``): the first
+        guess of the contact radius and the lever of the simulator's grip law.
+        """
+        return float(self.diameter) / 2.0 + float(self.spike_height)
+
+    @property
     def spike_count(self) -> int:
         """Total number of spikes on the roller."""
         n_odd_rows = (self.rows + 1) // 2
