@@ -76,6 +76,7 @@ def test_roller_tip_radius_is_half_the_drum_plus_the_spike():
     from headopt.laws.feeding import RollerGeometry
 
     roller = RollerGeometry(diameter=0.35, width=0.2, rows=24, spikes_per_row_odd=4,
-                            spikes_per_row_even=5, spike_diameter=0.02, spike_height=0.014,
+                            spikes_per_row_even=5, phase=0.0, spike_diameter=0.02,
+                            spike_height=0.014,
                             front_cut_angle=0.785, back_cut_angle=0.785)
     assert roller.tip_radius == 0.35 / 2 + 0.014
