@@ -12,7 +12,7 @@ The study kinds ``optimisation`` / ``robust_optimisation`` that call this layer 
 
 from headopt.opt.api import solve
 from headopt.opt.casadi_route import diagnose, kkt_residuals, solve_ipopt
-from headopt.opt.head_model import HarvesterHeadModel
+from headopt.opt.head_model import HeadDesignModel
 from headopt.opt.models import Model, get_model, model_names, register_model
 from headopt.opt.pareto import ParetoFront, pareto_front
 from headopt.opt.problem import (
@@ -44,7 +44,7 @@ from headopt.opt.verify import Verification, design_head, verify
 
 # The shipped models: the two benchmarks are registered where they are defined
 # (headopt.opt.models); the head model, which builds on that module, is registered here.
-register_model("harvester_head", HarvesterHeadModel)
+register_model("harvester_head", HeadDesignModel)
 
 __all__ = [
     "ConstraintReport",
@@ -53,7 +53,7 @@ __all__ = [
     "DesignProblem",
     "DesignProblemError",
     "DesignVariable",
-    "HarvesterHeadModel",
+    "HeadDesignModel",
     "InfeasibilityReport",
     "KKTResiduals",
     "Model",

@@ -1,7 +1,7 @@
 """Figures and tables of the optimisation layer (matplotlib figures, pandas tables).
 
 * :func:`pareto_figure` - the ε-constraint front with the reference head's point;
-* :func:`convergence_figure` - objective and infeasibility per iteration;
+* :func:`optimiser_convergence_figure` - objective and infeasibility per iteration;
 * :func:`design_table` - designs side by side with their objectives;
 * :func:`sweep` / :func:`sweep_figure` - one-at-a-time sweeps around a design, the
   kind of the paper's Fig. 11 (c_adh against spike size, trunk and roller diameter).
@@ -20,8 +20,8 @@ from headopt.opt.pareto import ParetoFront
 from headopt.opt.problem import DesignProblem, DesignProblemError, _unknown
 from headopt.opt.result import OptimisationResult
 
-__all__ = ["pareto_figure", "convergence_figure", "design_table", "sweep", "sweep_figure",
-           "verification_table", "time_history_figure", "simulated_step_figure"]
+__all__ = ["pareto_figure", "optimiser_convergence_figure", "design_table", "sweep", "sweep_figure",
+           "verification_table", "designs_time_history_figure", "simulated_step_figure"]
 
 
 def _figure(ncols: int = 1):
@@ -63,7 +63,7 @@ def pareto_figure(front: ParetoFront, problem: DesignProblem):
     return fig
 
 
-def convergence_figure(results: Mapping[str, OptimisationResult]):
+def optimiser_convergence_figure(results: Mapping[str, OptimisationResult]):
     """Objective and primal infeasibility per iteration of one or several solves.
 
     Parameters
@@ -222,7 +222,7 @@ def verification_table(table: Sequence[Mapping[str, object]]) -> pd.DataFrame:
     return df[[c for c in cols if c in df.columns]]
 
 
-def time_history_figure(results: Mapping[str, object], tree_label: str = ""):
+def designs_time_history_figure(results: Mapping[str, object], tree_label: str = ""):
     """Time histories of several designs on the same tree, overlaid.
 
     Panels: trunk speed, total roller power, summed knife force, torque of each roller

@@ -88,9 +88,9 @@ from headopt.laws.strength import (
 from headopt.opt.models import AuxiliaryVariable, Model, ModelEvaluation
 from headopt.trees.distributions import TruncatedLognormal
 
-__all__ = ["HarvesterHeadModel", "branch_quadrature", "branch_diameter_law", "PENETRATION_GRID"]
+__all__ = ["HeadDesignModel", "branch_quadrature", "branch_diameter_law", "PENETRATION_GRID"]
 
-#: outputs of :meth:`HarvesterHeadModel.batch_outputs` (those of the model).
+#: outputs of :meth:`HeadDesignModel.batch_outputs` (those of the model).
 _BATCH_NAMES = ("spike_diameter", "spike_height", "front_cut_angle", "back_cut_angle",
                 "rows", "spikes_per_row", "roller_diameter", "clamp_pressure",
                 "sharpness_angle", "blade_thickness", "rib_pitch", "rib_width", "rib_height")
@@ -171,7 +171,7 @@ _BRANCH_KEYS = ("branch_quadrature_nodes", "branch_diameter_median", "branch_dia
                 "branch_angle_high", "design_branch_diameter", "design_branch_angle")
 
 
-class HarvesterHeadModel(Model):
+class HeadDesignModel(Model):
     """Feed roller, spikes and delimbing knife of a harvester head (see module doc)."""
 
     name = "harvester_head"

@@ -325,7 +325,7 @@ def _branch_population(node: Any, model, params: dict[str, float], given: set[st
 
     ``{species: <preset>, design_quantile: <q>}``: the preset's branch population on the
     as-harvested stem (:func:`headopt.trees.branch_population`) gives the model's branch
-    parameters (:meth:`HarvesterHeadModel.population_parameters`), the design branch
+    parameters (:meth:`HeadDesignModel.population_parameters`), the design branch
     being its ``q`` quantile. The file may not give those parameters itself: there is one
     tree population for every layer. Returns the ``extra`` entry recording it.
     """

@@ -46,7 +46,7 @@ from scipy import optimize
 from headopt.head import performance
 from headopt.laws.delimbing import CuttingCoefficients, branch_section_axes
 from headopt.laws.feeding import adhesion_coefficient_batch
-from headopt.opt.head_model import FORCE_SCALE, HarvesterHeadModel, branch_diameter_law
+from headopt.opt.head_model import FORCE_SCALE, HeadDesignModel, branch_diameter_law
 from headopt.opt.models import get_model
 from headopt.opt.problem import DesignProblem, DesignProblemError, _unknown
 from headopt.opt.result import constraint_reports
@@ -216,7 +216,7 @@ def scenario_outputs(problem: DesignProblem, design: Mapping[str, float],
         (> 0 is a stall: grip or motor torque exceeded), ``stall_margin`` [N] (< 0 is a
         stall), ``drive_radius`` [m].
     """
-    model = HarvesterHeadModel()
+    model = HeadDesignModel()
     par = problem.parameters
     d = {k: float(v) for k, v in design.items()}
     roller = model.roller(d, par)

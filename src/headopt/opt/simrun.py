@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from headopt.head.model import HarvesterHead, load_head
-from headopt.opt.head_model import HarvesterHeadModel
+from headopt.opt.head_model import HeadDesignModel
 from headopt.opt.problem import DesignProblem
 from headopt.trees import generate_population
 from headopt.uq.execution import PointModel, evaluate
@@ -71,7 +71,7 @@ def design_head(problem: DesignProblem, design: Mapping[str, float],
     # design is verified, not with every ``import headopt.opt``
     from headopt.sim.setup import static_clamp
 
-    model = HarvesterHeadModel()
+    model = HeadDesignModel()
     d = {k: float(v) for k, v in design.items()}
     roller = model.roller(d, problem.parameters)
     knife = model.knife(d, problem.parameters)

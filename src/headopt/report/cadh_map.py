@@ -9,7 +9,7 @@ exact section model of tilted spikes on the curved trunk (dashed; see
 what the spikes carry (the drum touching the trunk; ``h0 = hs``) are drawn with open
 markers and flagged in the CSV (``body_contact``).
 
-:func:`adhesion_table` is the one tabulation of c_adh over rollers and trunk diameters
+:func:`cadh_map_table` is the one tabulation of c_adh over rollers and trunk diameters
 (the ``cadh_map`` study kind calls it with the study's rollers, :func:`cadh_table` with
 the shipped parameter sets); :func:`cadh_figure` is the one drawing of such a table.
 """
@@ -26,7 +26,7 @@ import pandas as pd
 from headopt.laws.feeding import RollerGeometry, adhesion_coefficient_batch
 from headopt.params import load_parameter_set, lookup
 
-__all__ = ["DEFAULT_ROLLERS", "DEFAULT_SPIKES", "adhesion_table", "cadh_table", "cadh_figure",
+__all__ = ["DEFAULT_ROLLERS", "DEFAULT_SPIKES", "cadh_map_table", "cadh_table", "cadh_figure",
            "map_title", "plot_cadh_map"]
 
 DEFAULT_ROLLERS = ("r150", "r250", "kesla_350")
@@ -82,14 +82,14 @@ def cadh_table(clamp_force: float = 20e3, trunk_diameters: Sequence[float] | Non
         for rname, rgroup in _groups(roller_set, rollers, "roller").items()
         for sname, sgroup in _groups(spike_set, spikes, "spike type").items()
     }
-    table = adhesion_table(designs, trunk_diameters, clamp_force, mat["stress_perpendicular"],
+    table = cadh_map_table(designs, trunk_diameters, clamp_force, mat["stress_perpendicular"],
                          mat["stress_parallel"], models=models, on_overload="saturate")
     if not np.all(np.isfinite(table["c_adh"].to_numpy())):
         raise ValueError("c_adh map produced a non-finite value")
     return table
 
 
-def adhesion_table(rollers: Mapping[tuple[str, str], RollerGeometry],
+def cadh_map_table(rollers: Mapping[tuple[str, str], RollerGeometry],
                  trunk_diameters: Sequence[float], clamp_force: float,
                  stress_perpendicular: float, stress_parallel: float, *,
                  models: Sequence[str] = ("paper",),
@@ -163,7 +163,7 @@ def _label(spike: str) -> str:
 
 
 def cadh_figure(table: pd.DataFrame, title: str) -> Any:
-    """Draw a table of :func:`adhesion_table`: one panel per roller, one colour per spike type.
+    """Draw a table of :func:`cadh_map_table`: one panel per roller, one colour per spike type.
 
     The paper model is drawn with solid lines, the exact sections with dashed ones; points
     where the drum touches the trunk (``body_contact``) carry open markers.
@@ -171,7 +171,7 @@ def cadh_figure(table: pd.DataFrame, title: str) -> Any:
     Parameters
     ----------
     table : pandas.DataFrame
-        As returned by :func:`adhesion_table` (or :func:`cadh_table`).
+        As returned by :func:`cadh_map_table` (or :func:`cadh_table`).
     title : str
         The figure's title.
 

@@ -31,7 +31,7 @@ __all__ = [
     "SetRef",
     "TreePopulation",
     "HarvestSpec",
-    "UncertainInput",
+    "UncertainInputSpec",
     "Sampler",
     "Execution",
     "CadhMapSpec",
@@ -179,7 +179,7 @@ class TreePopulation(_Strict):
     harvest: Annotated[HarvestSpec | None, BeforeValidator(_harvest_flag)] = None
 
 
-class UncertainInput(_Strict):
+class UncertainInputSpec(_Strict):
     """The distribution of one uncertain input.
 
     ``distribution`` names the family: ``norm`` (mean, sd), ``lognorm`` (mean, sd of the
@@ -201,7 +201,7 @@ class UncertainInput(_Strict):
     species: str | None = None
 
     @model_validator(mode="after")
-    def _fields_of_family(self) -> UncertainInput:
+    def _fields_of_family(self) -> UncertainInputSpec:
         need = {"norm": ("mean", "sd"), "lognorm": ("mean", "sd"), "uniform": ("low", "high"),
                 "triang": ("low", "mode", "high"), "calibrated": (),
                 "species": ("species",)}[self.distribution]
@@ -457,7 +457,7 @@ class Study(_Strict):
     knife: SetRef | None = None
     parameters: SetRef = SetRef(set="paper_reference")
     trees: TreePopulation | None = None
-    uncertain: dict[str, UncertainInput] = Field(default_factory=dict)
+    uncertain: dict[str, UncertainInputSpec] = Field(default_factory=dict)
     fidelity: Literal["analytic", "reduced", "planar"] = "analytic"
     sampler: Sampler | None = None
     outputs: list[str] = Field(default_factory=list)

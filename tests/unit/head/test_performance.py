@@ -23,7 +23,7 @@ import pytest
 from headopt.head import load_head, performance
 from headopt.laws import delimbing as dl
 from headopt.laws import feeding as fd
-from headopt.opt.head_model import HarvesterHeadModel
+from headopt.opt.head_model import HeadDesignModel
 from headopt.opt.problem import load_design_problem
 from headopt.params import load_parameter_set
 from headopt.sim.contact import CuttingTable
@@ -76,7 +76,7 @@ def test_peak_is_one_number_in_sim_uq_and_the_model(diameter, angle, paper):
 
 
 def test_optimiser_peak_is_the_exact_peak_within_the_grid_error(problem):
-    model = HarvesterHeadModel()
+    model = HeadDesignModel()
     design = problem.reference_design()
     params = problem.parameters
     grid = model._peaks(design, params)
@@ -89,7 +89,7 @@ def test_optimiser_peak_is_the_exact_peak_within_the_grid_error(problem):
 
 
 def test_radius_and_stall_margin_agree_across_layers(problem):
-    model = HarvesterHeadModel()
+    model = HeadDesignModel()
     params = dict(problem.parameters)
     design = problem.reference_design()
     out = model.numeric_outputs(design, params)
@@ -189,7 +189,7 @@ def test_c_adh_is_one_number_in_sim_uq_and_the_model(problem, trunk):
     Tolerances: the optimiser's two routes solve the same equilibrium (1e-9); the UQ
     table (4096 loads to the capacity) its stated 1e-4 (2e-8 to 5e-8 measured here); the
     simulator's table (97 x 96, bilinear) :data:`SIM_TABLE_RTOL`."""
-    model = HarvesterHeadModel()
+    model = HeadDesignModel()
     params = dict(problem.parameters) | {"trunk_diameter": trunk}
     design = problem.reference_design()
     out = model.numeric_outputs(design, params)

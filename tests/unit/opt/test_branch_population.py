@@ -15,7 +15,7 @@ import pytest
 import yaml
 from scipy import stats
 
-from headopt.opt.head_model import HarvesterHeadModel, branch_diameter_law, branch_quadrature
+from headopt.opt.head_model import HeadDesignModel, branch_diameter_law, branch_quadrature
 from headopt.opt.problem import DesignProblemError, load_design_problem, problem_from_dict
 from headopt.opt.robust import sample_scenarios, scenario_space
 from headopt.study import validate_study
@@ -53,7 +53,7 @@ def test_design_problem_population_is_the_oak_preset(problem, oak):
     assert np.all((a > oak.insertion_angle.low) & (a < oak.insertion_angle.high))
     # and they integrate the law's mean to the Gauss-Legendre accuracy (1 %, 3 nodes)
     assert np.sum(w * d) == pytest.approx(oak.diameter.mean, rel=1e-2)
-    assert HarvesterHeadModel.branches(par)[0].size == w.size + 1  # + the design branch
+    assert HeadDesignModel.branches(par)[0].size == w.size + 1  # + the design branch
 
 
 def test_design_file_cannot_give_its_own_branch_distribution():

@@ -8,7 +8,7 @@ from headopt.laws.delimbing import cutting_force
 from headopt.laws.feeding import adhesion_coefficient
 from headopt.opt import get_model, solve_ipopt, solve_scipy
 from headopt.opt.casadi_route import get_solver
-from headopt.opt.head_model import HarvesterHeadModel
+from headopt.opt.head_model import HeadDesignModel
 from headopt.opt.scipy_route import solve_differential_evolution
 
 REFERENCE_INTEGERS = {"rows": 36, "spikes_per_row": 5}
@@ -24,7 +24,7 @@ def test_numeric_outputs_match_the_feeding_law(head_problem):
     # independent route: the law's own bracketing solve of the clamp equilibrium
     d = head_problem.reference_design()
     out = get_model("harvester_head").numeric_outputs(d, head_problem.parameters)
-    m = HarvesterHeadModel()
+    m = HeadDesignModel()
     par = head_problem.parameters
     c = adhesion_coefficient(m.clamp_force(d, par), par["trunk_diameter"], m.roller(d, par),
                              par["stress_perpendicular"], par["stress_parallel"])
@@ -43,7 +43,7 @@ def test_closed_form_cut_energy_matches_integral_of_cutting_force(head_problem, 
     # relative; 1e-8 leaves room for it). The plain reference knife and a ribbed one.
     d = head_problem.reference_design() | knife
     par = head_problem.parameters
-    m = HarvesterHeadModel()
+    m = HeadDesignModel()
     ap, aq, w = m.branches(par)
     kn, co = m.knife(d, par), m.coefficients(par)
     energies = []

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from headopt.laws.feeding import RollerGeometry
-from headopt.report.cadh_map import adhesion_table, cadh_figure, map_title
+from headopt.report.cadh_map import cadh_figure, cadh_map_table, map_title
 from headopt.study.errors import Problem
 from headopt.study.kinds import KindResult, RunContext
 from headopt.study.kinds.common import PAPER_REFERENCE, check_parameter_ref, material_parameters
@@ -75,13 +75,13 @@ def adhesion_map(spec: CadhMapSpec, stress_perpendicular: float,
     Returns
     -------
     pandas.DataFrame
-        The table of :func:`headopt.report.cadh_map.adhesion_table` (paper contact model;
+        The table of :func:`headopt.report.cadh_map.cadh_map_table` (paper contact model;
         rows by spike type, then roller diameter, then trunk diameter; ``roller`` names
         the roller diameter, e.g. ``"350 mm"``).
     """
     trunks = np.linspace(spec.trunk_diameters.start, spec.trunk_diameters.stop,
                          spec.trunk_diameters.num)
-    return adhesion_table(_rollers(spec), trunks, spec.clamp_force, stress_perpendicular,
+    return cadh_map_table(_rollers(spec), trunks, spec.clamp_force, stress_perpendicular,
                           stress_parallel, on_overload=spec.on_overload)
 
 

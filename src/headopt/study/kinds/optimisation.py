@@ -39,12 +39,12 @@ from headopt.opt import (
 )
 from headopt.opt.api import METHODS
 from headopt.opt.figures import (
-    convergence_figure,
     design_table,
+    designs_time_history_figure,
+    optimiser_convergence_figure,
     pareto_figure,
     simulated_step_figure,
     sweep_figure,
-    time_history_figure,
     verification_table,
 )
 from headopt.opt.models import get_model
@@ -169,7 +169,7 @@ def run_design_study(study: Study, ctx: RunContext) -> KindResult:
     designs = {"reference": problem.reference_design(), "optimised": result.design}
     out.tables["designs"] = design_table(problem, designs).reset_index(names="quantity")
     out.tables["constraints"] = pd.DataFrame([c.__dict__ for c in result.constraints])
-    out.figures["convergence"] = convergence_figure({"optimum": result})
+    out.figures["convergence"] = optimiser_convergence_figure({"optimum": result})
     out.figures["sweeps"] = sweep_figure(problem, designs)
     out.summary = {"status": result.status, "message": result.message,
                    "objectives": result.objectives, "design": result.design,
@@ -267,7 +267,7 @@ def _verification(study, problem, final, spec, workers, ctx, out):
     runs = {name: simulate_one(problem, d, tree, fidelity=spec.fidelity,
                                feed_speed=spec.feed_speed)
             for name, d in (("reference", problem.reference_design()), ("optimum", final))}
-    out.figures["time_histories"] = time_history_figure(runs, f"#{i} (seed {seed})")
+    out.figures["time_histories"] = designs_time_history_figure(runs, f"#{i} (seed {seed})")
     out.summary["verification"]["time_history_tree"] = i
     out.notes.append(
         f"Verification on {v.n_trees} held-out as-harvested {spec.species} stems "

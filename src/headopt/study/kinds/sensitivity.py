@@ -38,7 +38,7 @@ from headopt.study.kinds.simulation import (
     harvest_rule,
     simulator_drives,
 )
-from headopt.study.schema import SensitivitySpec, Study, UncertainInput
+from headopt.study.schema import SensitivitySpec, Study, UncertainInputSpec
 from headopt.study.yamlio import YamlDocument
 from headopt.trees import branch_population
 from headopt.uq import (
@@ -100,7 +100,7 @@ _FIXED = {"adhesion": ("clamp_force", "trunk_diameter"),
 _POPULATION_INPUTS = {"branch_diameter": "diameter", "insertion_angle": "angle"}
 
 
-def _marginal_parameters(spec: UncertainInput, unit: str) -> tuple[str, dict[str, float]]:
+def _marginal_parameters(spec: UncertainInputSpec, unit: str) -> tuple[str, dict[str, float]]:
     def q(field: str) -> float:
         return parse_quantity(getattr(spec, field), unit, where=field)
 
