@@ -4,6 +4,9 @@ Each sub-command lives beside the library code it calls, in a module that define
 ``register(subparsers)``; that function adds a parser whose ``handler`` default is a
 callable ``handler(args) -> int``. This file only collects them, so every command is
 a library call a notebook can make the same way.
+
+Exit status: 0 success, 1 a run that failed, 2 bad input (a file, row, field or option
+the user gave: :class:`headopt.errors.InputError`, or a file that does not exist).
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ import importlib
 import sys
 
 import headopt
+from headopt.errors import InputError
 
 # module path of each command group, in the order shown by --help
 COMMAND_MODULES = [
@@ -55,7 +59,10 @@ def main(argv: list[str] | None = None) -> int:
     except CommandError as exc:
         print(f"headopt {args.command}: error: {exc}", file=sys.stderr)
         return 1
-    except (ValueError, KeyError, FileNotFoundError) as exc:
+    except (InputError, FileNotFoundError) as exc:  # bad input: the usage-error status
+        print(f"headopt {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except (ValueError, KeyError) as exc:
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"headopt {args.command}: error: {msg}", file=sys.stderr)
         return 1

@@ -29,6 +29,7 @@ PACKAGE = "headopt"
 # builders sit below the study runner, which calls them (they never read a study).
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("_versions",),  # the run-time dependency guard: imports nothing of headopt
+    ("errors",),  # input errors and the closest-name helper: imports nothing of headopt
     ("laws",),
     ("geometry",),
     ("params",),

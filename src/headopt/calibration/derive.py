@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from headopt.calibration.records import RecordError, RecordProblem, RecordTable
+from headopt.errors import did_you_mean
 from headopt.laws.delimbing import (
     KnifeGeometry,
     branch_section_axes,
@@ -24,7 +25,6 @@ from headopt.laws.delimbing import (
     equivalent_edge_length,
 )
 from headopt.laws.feeding import RollerGeometry, roller_contact_areas
-from headopt.params.units import closest_name
 
 __all__ = [
     "Exclusion",
@@ -34,6 +34,7 @@ __all__ = [
     "derive_stress_parallel",
     "knives_from_table",
     "cutting_regressors",
+    "unknown_knives",
     "robust_outliers",
     "OUTLIER_Z",
 ]
@@ -218,6 +219,17 @@ def knives_from_table(table: RecordTable) -> dict[str, KnifeGeometry]:
     return out
 
 
+def unknown_knives(table: RecordTable, knives) -> list[RecordProblem]:
+    """Problems of the cutting records naming a knife that is not in ``knives`` (names)."""
+    problems = []
+    for _, rec in table.frame.iterrows():
+        if rec["knife"] not in knives:
+            problems.append(RecordProblem(str(table.path), int(rec["row"]), "knife",
+                                          f"knife {rec['knife']!r} is not in the knives "
+                                          f"table{did_you_mean(str(rec['knife']), knives)}"))
+    return problems
+
+
 def cutting_regressors(table: RecordTable, knives: dict[str, KnifeGeometry],
                        exclusions: list[Exclusion]) -> pd.DataFrame:
     """Regressors of F(p) for every curve point.
@@ -243,14 +255,7 @@ def cutting_regressors(table: RecordTable, knives: dict[str, KnifeGeometry],
         If a curve names a knife missing from the knives table (file, row, column).
     """
     frame = table.frame.copy()
-    problems = []
-    for _, rec in frame.iterrows():
-        if rec["knife"] not in knives:
-            best = closest_name(str(rec["knife"]), knives)
-            hint = f"; did you mean {best!r}?" if best else ""
-            problems.append(RecordProblem(str(table.path), int(rec["row"]), "knife",
-                                          f"knife {rec['knife']!r} is not in the knives "
-                                          f"table{hint}"))
+    problems = unknown_knives(table, knives)
     if problems:
         raise RecordError(problems)
     n = len(frame)

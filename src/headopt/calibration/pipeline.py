@@ -30,13 +30,15 @@ from headopt.calibration.derive import (
     derive_stress_parallel,
     derive_stress_perpendicular,
     knives_from_table,
+    unknown_knives,
 )
 from headopt.calibration.factors import FACTORS, factor_effects
 from headopt.calibration.fitting import FitComparison, bootstrap_fit, fit_candidates
-from headopt.calibration.records import RecordTable, read_records
+from headopt.calibration.records import RecordError, RecordTable, read_records
 from headopt.params import load_parameter_set
 
-__all__ = ["CalibrationResult", "calibrate", "calibrate_cutting", "FILES", "FACTORS"]
+__all__ = ["CalibrationResult", "calibrate", "calibrate_cutting", "read_record_folder",
+           "FILES", "FACTORS"]
 
 FILES = {"gripping": "gripping_tests.csv", "feeding": "feeding_tests.csv",
          "cutting": "cutting_curves.csv", "knives": "knives.csv"}
@@ -88,13 +90,14 @@ def calibrate(directory: str | Path, out_dir: str | Path | None = None, *, seed:
     Returns
     -------
     CalibrationResult
+
+    Raises
+    ------
+    RecordError
+        Listing the problems of every record file at once (:func:`read_record_folder`).
     """
+    tables = read_record_folder(directory)
     directory = Path(directory)
-    missing = [f for f in FILES.values() if not (directory / f).is_file()]
-    if missing:
-        raise FileNotFoundError(f"{directory}: missing record file(s) {missing}; expected "
-                                f"{sorted(FILES.values())}")
-    tables = {k: read_records(directory / f, k) for k, f in FILES.items()}
     exclusions: list[Exclusion] = []
     perp = derive_stress_perpendicular(tables["gripping"], exclusions)
     par = derive_stress_parallel(tables["feeding"], exclusions)
@@ -126,6 +129,50 @@ def calibrate(directory: str | Path, out_dir: str | Path | None = None, *, seed:
     if out_dir is not None:
         _write(result, Path(out_dir), name, figures)
     return result
+
+
+def read_record_folder(directory: str | Path) -> dict[str, RecordTable]:
+    """Read and check the four record files of a folder, reporting every file's problems.
+
+    Parameters
+    ----------
+    directory : str or Path
+        Folder with the files of :data:`FILES`.
+
+    Returns
+    -------
+    dict
+        Schema name -> :class:`RecordTable`.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the folder or one of the files does not exist (every missing file named).
+    RecordError
+        With the problems of every file at once (each naming its file, row and column),
+        including cutting records naming a knife absent from ``knives.csv``.
+    """
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise FileNotFoundError(f"{directory}: no such folder of test records; expected a "
+                                f"folder holding {', '.join(sorted(FILES.values()))}")
+    missing = [f for f in FILES.values() if not (directory / f).is_file()]
+    if missing:
+        raise FileNotFoundError(f"{directory}: missing record file(s) {missing}; expected "
+                                f"{sorted(FILES.values())}")
+    tables: dict[str, RecordTable] = {}
+    problems = []
+    for schema, fname in FILES.items():
+        try:
+            tables[schema] = read_records(directory / fname, schema)
+        except RecordError as exc:
+            problems.extend(exc.problems)
+    if "cutting" in tables and "knives" in tables:
+        names = set(tables["knives"].frame["knife"].astype(str))
+        problems.extend(unknown_knives(tables["cutting"], names))
+    if problems:
+        raise RecordError(problems)
+    return tables
 
 
 def calibrate_cutting(cutting: RecordTable, knives: RecordTable,

@@ -21,6 +21,7 @@ together in one :class:`RecordError`, each naming the file, the line number in t
 from __future__ import annotations
 
 import csv
+import io
 import math
 import re
 from dataclasses import dataclass, field
@@ -29,8 +30,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from headopt.params.sets import UnknownNameError
-from headopt.params.units import UnitError, closest_name, parse_quantity
+from headopt.errors import InputError, UnknownNameError, did_you_mean, utf8_error_place
+from headopt.params.units import UnitError, parse_quantity, suggest_unit
 
 __all__ = [
     "Column",
@@ -131,7 +132,7 @@ class RecordProblem:
         return f"{where}: {self.message}"
 
 
-class RecordError(ValueError):
+class RecordError(InputError):
     """Bad test records; ``problems`` lists every problem found (file, row, column)."""
 
     def __init__(self, problems: list[RecordProblem]) -> None:
@@ -301,8 +302,18 @@ def read_records(path: str | Path, schema: Schema | str) -> RecordTable:
     fname = str(path)
     if not path.is_file():
         raise FileNotFoundError(f"{fname}: no such record file (schema {schema.name!r})")
-    with open(path, encoding="utf-8", newline="") as fh:
-        lines = list(csv.reader(fh))
+    raw_bytes = path.read_bytes()
+    try:
+        text = raw_bytes.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line, column, detail = utf8_error_place(raw_bytes, exc)
+        raise RecordError([RecordProblem(fname, line, None,
+                                         f"character {column}: {detail}")]) from None
+    try:
+        lines = list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as exc:
+        raise RecordError([RecordProblem(fname, None, None, f"not a readable CSV file ({exc})")]
+                          ) from None
     comments: list[str] = []
     problems: list[RecordProblem] = []
     idx = 0
@@ -350,10 +361,9 @@ def read_records(path: str | Path, schema: Schema | str) -> RecordTable:
             problems.append(RecordProblem(fname, header_line, name, "column appears twice"))
         position[name] = j
         if name not in known:
-            best = closest_name(name, known)
-            hint = f"; did you mean {best!r}?" if best else ""
             problems.append(RecordProblem(fname, header_line, name,
-                                          f"unknown column for schema {schema.name!r}{hint}"))
+                                          f"unknown column for schema {schema.name!r}"
+                                          + did_you_mean(name, known)))
     factors: dict[str, float] = {}
     for col in schema.columns:
         if col.name not in position:
@@ -364,9 +374,10 @@ def read_records(path: str | Path, schema: Schema | str) -> RecordTable:
         unit = units[position[col.name]]
         if col.kind == "float":
             if unit is None or unit.strip() in _NO_UNIT and col.unit != "1":
+                example = _example_unit(lines, first_data, position[col.name], col.unit)
                 problems.append(RecordProblem(fname, header_line, col.name,
                                               f"no unit; expected a unit convertible to "
-                                              f"{col.unit}, e.g. '{col.name} [{col.unit}]'"))
+                                              f"{col.unit}, e.g. '{col.name} [{example}]'"))
                 continue
             try:
                 factors[col.name] = _unit_factor(unit, col.unit)
@@ -417,6 +428,18 @@ def read_records(path: str | Path, schema: Schema | str) -> RecordTable:
     if problems:
         raise RecordError(problems)
     return RecordTable(path, schema, frame, comments)
+
+
+def _example_unit(lines: list[list[str]], first_data: int, j: int, unit: str) -> str:
+    """The unit the first number of column ``j`` was most plausibly written in."""
+    for cells in lines[first_data:]:
+        if not cells or cells[0].lstrip().startswith("#") or j >= len(cells):
+            continue
+        try:
+            return suggest_unit(float(cells[j]), unit)
+        except ValueError:
+            return unit
+    return unit
 
 
 def _parse_cell(raw: str, col: Column, factor: float) -> tuple[object, str | None]:

@@ -26,6 +26,7 @@ from typing import Any
 
 import yaml
 
+from headopt.errors import InputError, did_you_mean, read_text_file, yaml_error_message
 from headopt.laws.delimbing import KnifeGeometry
 from headopt.laws.feeding import RollerGeometry
 from headopt.params import (
@@ -57,7 +58,7 @@ STATIONS = ("upper_knives", "rollers", "lower_knives")
 ARCHITECTURES = ("one_piece", "articulated")
 
 
-class HeadError(ValueError):
+class HeadError(InputError):
     """A head file is malformed; the message lists every problem found."""
 
 
@@ -397,10 +398,8 @@ class _Reader:
         if cite is None:
             self.problems.append(f"{self.where}: {path}: missing 'citation'")
         elif cite not in self.citations:
-            best = closest_name(str(cite), self.citations)
-            hint = f" (did you mean {best!r}?)" if best else ""
             self.problems.append(f"{self.where}: {path}: citation {cite!r} is not a key of "
-                                 f"'citations'{hint}")
+                                 f"'citations'{did_you_mean(str(cite), self.citations)}")
         declared = node.get("unit", unit)
         if str(declared) != unit:
             self.problems.append(f"{self.where}: {path}: unit must be {unit!r}, got {declared!r}")
@@ -423,10 +422,8 @@ class _Reader:
             return ""
         value = str(node)
         if choices is not None and value not in choices:
-            best = closest_name(value, choices)
-            hint = f"; did you mean {best!r}?" if best else ""
             self.problems.append(f"{self.where}: {path}.{key}: {value!r} is not one of "
-                                 f"{list(choices)}{hint}")
+                                 f"{list(choices)}{did_you_mean(value, choices)}")
         return value
 
     def unknown_keys(self, node: Mapping, allowed, path: str) -> None:
@@ -435,9 +432,8 @@ class _Reader:
             return
         for key in node:
             if key not in allowed:
-                best = closest_name(str(key), allowed)
-                hint = f" (did you mean {best!r}?)" if best else ""
-                self.problems.append(f"{self.where}: {path}: unknown key {key!r}{hint}")
+                self.problems.append(f"{self.where}: {path}: unknown key {key!r}"
+                                     + did_you_mean(str(key), allowed))
 
 
 _TOP = ("name", "description", "architecture", "citations", "reference_trunk_diameter",
@@ -492,9 +488,11 @@ def load_head(name_or_path: str | os.PathLike) -> HarvesterHead:
 @functools.lru_cache(maxsize=32)
 def _load_head_file(path_text: str, _mtime: float) -> HarvesterHead:
     path = Path(path_text)
-    with open(path, encoding="utf-8") as fh:
-        doc = yaml.safe_load(fh)
     where = str(path)
+    try:
+        doc = yaml.safe_load(read_text_file(path, HeadError))
+    except yaml.YAMLError as exc:
+        raise HeadError(f"{where}: {yaml_error_message(exc)}") from None
     if not isinstance(doc, Mapping):
         raise HeadError(f"{where}: expected a mapping at top level")
     citations = doc.get("citations") or {}
@@ -534,9 +532,8 @@ def _load_head_file(path_text: str, _mtime: float) -> HarvesterHead:
     for sname, snode in sub_node.items():
         spath = f"subframes.{sname}"
         if sname not in STATIONS:
-            best = closest_name(str(sname), STATIONS)
             r.problems.append(f"{where}: {spath}: unknown sub-frame; expected one of "
-                              f"{list(STATIONS)}" + (f" (did you mean {best!r}?)" if best else ""))
+                              f"{list(STATIONS)}" + did_you_mean(str(sname), STATIONS))
         r.unknown_keys(snode, _SUB_KEYS, spath)
         subframes.append(SubFrame(
             name=str(sname), hinge=r.vector(snode, "hinge", spath),

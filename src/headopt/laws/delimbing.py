@@ -86,12 +86,12 @@ breakpoint, exact to round-off on each smooth piece.
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 
 import numpy as np
 
+from headopt.errors import UnknownNameError
 from headopt.laws import backend as bk
 from headopt.laws.wood import moisture_factor
 
@@ -253,20 +253,17 @@ class KnifeGeometry:
         Raises
         ------
         ValueError
-            Naming every missing or unknown key (with the closest valid name).
+            Naming every missing or unknown key: an unknown one raises
+            ``headopt.errors.UnknownNameError`` (a ValueError) with the closest valid name.
         """
         valid = _KNIFE_REQUIRED + _KNIFE_OPTIONAL
-        problems = []
-        for key in mapping:
-            if key not in valid:
-                best = difflib.get_close_matches(str(key), valid, n=1)
-                hint = f" (did you mean {best[0]!r}?)" if best else ""
-                problems.append(f"unknown knife field {key!r}{hint}")
-        for key in _KNIFE_REQUIRED:
-            if key not in mapping:
-                problems.append(f"missing knife field {key!r}")
-        if problems:
-            raise ValueError("; ".join(problems) + f" (valid fields: {', '.join(valid)})")
+        unknown = [str(key) for key in mapping if key not in valid]
+        missing = [key for key in _KNIFE_REQUIRED if key not in mapping]
+        note = f"; missing knife field(s) {', '.join(map(repr, missing))}" if missing else ""
+        if unknown:
+            raise UnknownNameError("knife field", unknown, valid, note=note)
+        if missing:
+            raise ValueError(note[2:] + f" (valid fields: {', '.join(valid)})")
         return cls(**{k: mapping[k] for k in mapping})
 
     @property

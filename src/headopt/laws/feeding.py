@@ -105,12 +105,12 @@ import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
-from difflib import get_close_matches
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from headopt.errors import UnknownNameError
 from headopt.laws import backend as bk
 
 __all__ = [
@@ -613,11 +613,7 @@ class RollerGeometry:
         values.update(overrides)
         unknown = [k for k in values if k not in valid]
         if unknown:
-            hints = []
-            for k in unknown:
-                best = get_close_matches(k, valid, n=1, cutoff=0.5)
-                hints.append(f"{k!r}" + (f" (did you mean {best[0]!r}?)" if best else ""))
-            raise KeyError(f"unknown roller field(s) {', '.join(hints)}; valid: {valid}")
+            raise UnknownNameError("roller field", unknown, valid)
         missing = [n for n in valid if n != "stud" and n not in values]
         if missing:
             raise ValueError(f"roller parameters missing field(s) {missing}")

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from headopt.errors import InputError, did_you_mean, read_text_file, yaml_error_message
 from headopt.opt.models import get_model, model_names  # models depend on this module
 from headopt.params import UnitError, closest_name, data_dir, load_parameter_set, parse_quantity
 from headopt.trees import branch_population
@@ -51,7 +52,7 @@ __all__ = [
 ]
 
 
-class DesignProblemError(ValueError):
+class DesignProblemError(InputError):
     """A design problem is malformed; the message lists every problem found."""
 
 
@@ -247,9 +248,7 @@ class DesignProblem:
 
 
 def _unknown(kind: str, name: str, valid) -> str:
-    best = closest_name(name, valid)
-    hint = f" (did you mean {best!r}?)" if best else ""
-    return f"unknown {kind} {name!r}{hint}; valid: {sorted(valid)}"
+    return f"unknown {kind} {name!r}{did_you_mean(name, valid)} (valid: {sorted(valid)})"
 
 
 _TOP_KEYS = {"name", "description", "model", "citations", "parameter_sets", "parameters",
@@ -265,9 +264,8 @@ _PAR_KEYS = {"value", "unit", "citation", "description"}
 def _check_keys(node: Mapping, allowed: set[str], where: str, problems: list[str]) -> None:
     for key in node:
         if key not in allowed:
-            best = closest_name(str(key), allowed)
-            hint = f" (did you mean {best!r}?)" if best else ""
-            problems.append(f"{where}: unknown key {key!r}{hint}; allowed: {sorted(allowed)}")
+            problems.append(f"{where}: unknown key {key!r}{did_you_mean(str(key), allowed)} "
+                            f"(allowed: {sorted(allowed)})")
 
 
 def _quantity(value: Any, unit: str, where: str, problems: list[str]) -> float:
@@ -314,8 +312,10 @@ def load_design_problem(name_or_path: str | os.PathLike) -> DesignProblem:
         if not path.exists():
             raise DesignProblemError(_unknown("design problem", text,
                                               available_design_problems()))
-    with open(path, encoding="utf-8") as fh:
-        doc = yaml.safe_load(fh)
+    try:
+        doc = yaml.safe_load(read_text_file(path, DesignProblemError))
+    except yaml.YAMLError as exc:
+        raise DesignProblemError(f"{path}: {yaml_error_message(exc)}") from None
     return problem_from_dict(doc, where=str(path))
 
 

@@ -1,5 +1,6 @@
 """Parameter sets and units at the boundary."""
 
+from headopt.errors import InputError, did_you_mean
 from headopt.params.sets import (
     ParameterSet,
     ParameterSetError,
@@ -12,6 +13,7 @@ from headopt.params.sets import (
 from headopt.params.units import UnitError, closest_name, parse_quantity, to_si
 
 __all__ = [
+    "InputError",
     "ParameterSet",
     "ParameterSetError",
     "UnknownNameError",
@@ -19,6 +21,7 @@ __all__ = [
     "available_parameter_sets",
     "closest_name",
     "data_dir",
+    "did_you_mean",
     "load_parameter_set",
     "lookup",
     "parse_quantity",

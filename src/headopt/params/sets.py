@@ -32,7 +32,14 @@ from typing import Any
 
 import yaml
 
-from headopt.params.units import UnitError, closest_name, parse_quantity
+from headopt.errors import (
+    InputError,
+    UnknownNameError,
+    did_you_mean,
+    read_text_file,
+    yaml_error_message,
+)
+from headopt.params.units import UnitError, parse_quantity
 
 __all__ = [
     "UnknownNameError",
@@ -46,23 +53,7 @@ __all__ = [
 ]
 
 
-class UnknownNameError(KeyError):
-    """An unknown or misspelt name; the message names the closest valid one."""
-
-    def __init__(self, kind: str, name: str, valid) -> None:
-        valid = sorted(valid)
-        best = closest_name(name, valid)
-        hint = f"; did you mean {best!r}?" if best else ""
-        shown = ", ".join(valid[:30]) + (" ..." if len(valid) > 30 else "")
-        self.message = f"unknown {kind} {name!r}{hint} (valid: {shown})"
-        self.closest = best
-        super().__init__(self.message)
-
-    def __str__(self) -> str:  # KeyError would repr() the message
-        return self.message
-
-
-class ParameterSetError(ValueError):
+class ParameterSetError(InputError):
     """A parameter set file is malformed; lists every problem found."""
 
 
@@ -165,10 +156,8 @@ def _flatten(node: Mapping, prefix: str, out: dict, problems: list[str], where: 
             if cite is None:
                 problems.append(f"{where}: parameters.{name}: missing 'citation'")
             elif cite not in citations:
-                best = closest_name(str(cite), citations)
-                hint = f" (did you mean {best!r}?)" if best else ""
                 problems.append(f"{where}: parameters.{name}: citation {cite!r} is not a key of "
-                                f"'citations'{hint}")
+                                f"'citations'{did_you_mean(str(cite), citations)}")
             try:
                 value = parse_quantity(item["value"], str(unit),
                                        where=f"{where}: parameters.{name}",
@@ -226,17 +215,18 @@ def read_once_per_version(path: Path, parse):
 
 
 def _parse_parameter_set(path: Path) -> ParameterSet:
-    with open(path, encoding="utf-8") as fh:
-        doc = yaml.safe_load(fh)
     where = str(path)
+    try:
+        doc = yaml.safe_load(read_text_file(path, ParameterSetError))
+    except yaml.YAMLError as exc:
+        raise ParameterSetError(f"{where}: {yaml_error_message(exc)}") from None
     problems: list[str] = []
     if not isinstance(doc, Mapping):
         raise ParameterSetError(f"{where}: expected a mapping at top level")
     allowed = {"name", "description", "citations", "parameters", "extra", "generated"}
     for key in set(doc) - allowed:
-        best = closest_name(str(key), allowed)
         problems.append(f"{where}: unknown top-level key {key!r}"
-                        + (f" (did you mean {best!r}?)" if best else ""))
+                        + did_you_mean(str(key), allowed))
     citations = doc.get("citations") or {}
     if not isinstance(citations, Mapping):
         problems.append(f"{where}: 'citations' must map keys to citation texts")

@@ -7,6 +7,7 @@ import sys
 
 import yaml
 
+from headopt.errors import InputError
 from headopt.report.build import rebuild_report
 from headopt.study.errors import StudyRunError, StudyValidationError
 from headopt.study.runner import run_study
@@ -19,13 +20,22 @@ def parse_set_options(items: list[str] | None) -> dict:
     """Turn ``["sampler.n=16", "trees.count=2"]`` into ``{"sampler.n": 16, ...}``.
 
     Values are read as YAML scalars (so ``16`` is an int and ``4 m/s`` stays text).
+
+    Raises
+    ------
+    InputError
+        For an item that is not ``KEY=VALUE`` or whose value is not YAML (naming it).
     """
     out = {}
     for item in items or []:
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
-            raise ValueError(f"--set {item!r}: expected KEY=VALUE, e.g. sampler.n=16")
-        out[key.strip()] = yaml.safe_load(value) if value.strip() else ""
+            raise InputError(f"--set {item!r}: expected KEY=VALUE, e.g. sampler.n=16")
+        try:
+            out[key.strip()] = yaml.safe_load(value) if value.strip() else ""
+        except yaml.YAMLError as exc:
+            raise InputError(f"--set {key.strip()}: the value {value!r} is not a YAML value "
+                             f"({getattr(exc, 'problem', None) or exc})") from None
     return out
 
 

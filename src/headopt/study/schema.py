@@ -64,14 +64,15 @@ STUDY_NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,79}$"
 _NAME_RE = re.compile(STUDY_NAME_PATTERN)
 
 
-def _quantity(unit: str):
+def _quantity(unit: str, typical: str | None = None):
+    """A validator reading a quantity in ``unit``; ``typical`` guides a bare number's hint."""
     def convert(value: Any) -> float:
         try:
-            return parse_quantity(value, unit, where="", allow_bare=False)
+            return parse_quantity(value, unit, where="", allow_bare=False, typical=typical)
         except UnitError as exc:
-            msg = str(exc).lstrip(": ").strip()
-            raise PydanticCustomError("quantity", "{msg}", {"msg": msg,
-                                      "expected": f"a quantity in {unit}"}) from None
+            raise PydanticCustomError("quantity", "{msg}", {
+                "msg": exc.problem, "expected": exc.expected or f"a quantity in {unit}"}
+            ) from None
     return convert
 
 
@@ -95,7 +96,12 @@ PositiveForce = Annotated[float, BeforeValidator(_quantity("N")), AfterValidator
 PositiveTorque = Annotated[float, BeforeValidator(_quantity("N*m")),
                           AfterValidator(_positive)]
 PositiveSpeed = Annotated[float, BeforeValidator(_quantity("m/s")), AfterValidator(_positive)]
-PositiveTime = Annotated[float, BeforeValidator(_quantity("s")), AfterValidator(_positive)]
+#: a simulator time step (typically a millisecond)
+PositiveTime = Annotated[float, BeforeValidator(_quantity("s", "1 ms")),
+                         AfterValidator(_positive)]
+#: a length of metres (a log), not of millimetres like the head's dimensions
+PositiveLongLength = Annotated[float, BeforeValidator(_quantity("m", "5 m")),
+                               AfterValidator(_positive)]
 NonNegativeLength = Annotated[float, BeforeValidator(_quantity("m")),
                               AfterValidator(_non_negative)]
 Angle = Annotated[float, BeforeValidator(_quantity("rad"))]
@@ -130,7 +136,7 @@ class HarvestSpec(_Strict):
     crown_break_branch_diameter: PositiveLength | None = None
     stop_at_fork: bool | None = None
     #: bucking length: the stem is fed log by log, from rest after each cross-cut
-    log_length: PositiveLength | None = None
+    log_length: PositiveLongLength | None = None
     reason: str = Field(default="", max_length=2000)
 
     @model_validator(mode="after")

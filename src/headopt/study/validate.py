@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
+import re
 import types
 import typing
 from pathlib import Path
@@ -10,11 +12,11 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
-from headopt.params import closest_name
+from headopt.errors import did_you_mean
 from headopt.study.errors import Problem, StudyValidationError
 from headopt.study.kinds import check_kind
 from headopt.study.schema import BLOCK_OF_KIND, Study
-from headopt.study.yamlio import YamlDocument, load_yaml, load_yaml_text
+from headopt.study.yamlio import YamlDocument, YamlReadError, load_yaml, load_yaml_text
 
 __all__ = ["validate_study", "validate_text", "apply_overrides", "ValidatedStudy"]
 
@@ -122,6 +124,22 @@ def _expected(err: dict) -> str:
         return text
 
 
+_QUOTED = re.compile(r"'((?:[^'\\]|\\.)*)'")
+
+
+def _choice_problem(err: dict, loc: tuple, doc: YamlDocument) -> Problem:
+    """An enumerated field given a value outside its choices: the closest, the choices once."""
+    choices = _QUOTED.findall(str((err.get("ctx") or {}).get("expected", "")))
+    given = err.get("input")
+    if loc and loc[-1] == "[key]":  # a mapping's key outside its choices
+        loc = loc[:-1]
+        what = f"unknown key {given!r}"
+    else:
+        what = f"{given!r} is not one of the choices"
+    return Problem(loc, what + did_you_mean(str(given), choices),
+                   "one of: " + ", ".join(choices), doc.line_of(loc))
+
+
 def _problems_from_pydantic(exc: ValidationError, doc: YamlDocument) -> list[Problem]:
     problems = []
     for err in exc.errors(include_url=False):
@@ -129,11 +147,13 @@ def _problems_from_pydantic(exc: ValidationError, doc: YamlDocument) -> list[Pro
         if err["type"] == "extra_forbidden":
             model = _model_at(loc[:-1])
             valid = sorted(model.model_fields) if model else []
-            best = closest_name(str(loc[-1]), valid)
-            hint = f"; did you mean {best!r}?" if best else ""
-            problems.append(Problem(loc, f"unknown key {loc[-1]!r}{hint}",
+            problems.append(Problem(loc, f"unknown key {loc[-1]!r}"
+                                    + did_you_mean(str(loc[-1]), valid),
                                     "one of: " + ", ".join(valid) if valid else "",
                                     doc.line_of(loc)))
+            continue
+        if err["type"] == "literal_error":
+            problems.append(_choice_problem(err, loc, doc))
             continue
         message = err["msg"]
         if message.startswith("Value error, "):
@@ -149,20 +169,31 @@ def _problems_from_pydantic(exc: ValidationError, doc: YamlDocument) -> list[Pro
 
 
 def _set_dotted(data: dict, dotted: str, value: Any) -> None:
+    """Set ``data[a][b]... = value`` for ``"a.b..."``; ValueError says why it cannot."""
     parts = dotted.split(".")
     node: Any = data
-    for part in parts[:-1]:
+    done: list[str] = []
+    for part in [*parts[:-1], None]:
+        key = parts[-1] if part is None else part
         if isinstance(node, list):
-            node = node[int(part)]
-            continue
-        if part not in node or node[part] is None:
-            node[part] = {}
-        node = node[part]
-    last = parts[-1]
-    if isinstance(node, list):
-        node[int(last)] = value
-    else:
-        node[last] = value
+            if not key.lstrip("-").isdigit() or not -len(node) <= int(key) < len(node):
+                raise ValueError(f"{'.'.join(done)} is a list of {len(node)} item(s): "
+                                 f"{key!r} is not one of its indices 0-{len(node) - 1}")
+            if part is None:
+                node[int(key)] = value
+                return
+            node = node[int(key)]
+        elif isinstance(node, dict):
+            if part is None:
+                node[key] = value
+                return
+            if key not in node or node[key] is None:
+                node[key] = {}
+            node = node[key]
+        else:
+            raise ValueError(f"{'.'.join(done)} is {node!r}, not a mapping: it has no "
+                             f"field {key!r}")
+        done.append(key)
 
 
 def apply_overrides(data: Any, overrides: dict[str, Any] | None) -> Any:
@@ -178,12 +209,60 @@ def apply_overrides(data: Any, overrides: dict[str, Any] | None) -> Any:
     Returns
     -------
     dict
+
+    Raises
+    ------
+    StudyValidationError
+        If an override's path runs through a value that is not a mapping or a list, or
+        names an index a list does not have (each named by its ``--set`` key).
     """
     out = copy.deepcopy(data)
+    problems = []
     for key, value in (overrides or {}).items():
         if not isinstance(out, dict):
             break
-        _set_dotted(out, key, value)
+        if not key or any(not part for part in key.split(".")):
+            problems.append(Problem(tuple(key.split(".")), "an empty field name",
+                                    "KEY=VALUE with a dotted field path, e.g. sampler.n=16",
+                                    option=key))
+            continue
+        try:
+            _set_dotted(out, key, value)
+        except ValueError as exc:
+            problems.append(Problem(tuple(key.split(".")), str(exc), "", option=key))
+    if problems:
+        raise StudyValidationError("--set", problems)
+    return out
+
+
+def _override_of(problem: Problem, doc_paths: set[tuple], overrides: dict[str, Any]):
+    """The ``--set`` key a problem comes from, or None if it is the file's own.
+
+    A problem comes from an override if it lies at or under the overridden field, or in
+    a block that exists only because the override created it.
+    """
+    path = tuple(str(p) for p in problem.path)
+    for key in overrides:
+        kp = tuple(key.split("."))
+        n = 0
+        while n < min(len(path), len(kp)) and path[n] == kp[n]:
+            n += 1
+        if n and (n == len(kp) or kp[:n] not in doc_paths):
+            return key
+    return None
+
+
+def _attribute_overrides(problems: list[Problem], doc: YamlDocument,
+                         overrides: dict[str, Any] | None) -> list[Problem]:
+    """Name the ``--set`` option (not a line of the file) for problems an override caused."""
+    if not overrides:
+        return problems
+    doc_paths = {tuple(str(p) for p in path) for path in doc.lines}
+    out = []
+    for p in problems:
+        key = _override_of(p, doc_paths, overrides)
+        out.append(p if key is None else dataclasses.replace(p, line=None, column=None,
+                                                             option=key))
     return out
 
 
@@ -195,7 +274,10 @@ def _validate_document(doc: YamlDocument, overrides: dict[str, Any] | None) -> V
     if not isinstance(data, dict):
         raise StudyValidationError(doc.source, [Problem((), "the study file must be a mapping",
                                                         "key: value lines", 1)])
-    data = apply_overrides(data, overrides)
+    try:
+        data = apply_overrides(data, overrides)
+    except StudyValidationError as exc:
+        raise StudyValidationError(doc.source, exc.problems) from None
     study = None
     try:
         study = Study.model_validate(data)
@@ -209,6 +291,7 @@ def _validate_document(doc: YamlDocument, overrides: dict[str, Any] | None) -> V
                                     doc.line_of(("kind",))))
         else:
             problems.extend(check_kind(study, doc))
+    problems = _attribute_overrides(problems, doc, overrides)
     if problems:
         raise StudyValidationError(doc.source, problems)
     assert study is not None
@@ -233,17 +316,31 @@ def validate_study(path: str | Path, overrides: dict[str, Any] | None = None) ->
     Raises
     ------
     StudyValidationError
-        Listing every problem found, each with its field path, line and expected form.
+        Listing every problem found, each with its field path, line (or ``--set``
+        option) and expected form; also for a file that is not UTF-8 text or not YAML.
     FileNotFoundError
         If the file does not exist.
     """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"study file {str(path)!r} does not exist")
-    return _validate_document(load_yaml(path), overrides)
+    try:
+        doc = load_yaml(path)
+    except YamlReadError as exc:
+        raise _read_error(exc) from None
+    return _validate_document(doc, overrides)
+
+
+def _read_error(exc: YamlReadError) -> StudyValidationError:
+    return StudyValidationError(exc.source, [Problem((), exc.detail, "", exc.line,
+                                                     exc.column)])
 
 
 def validate_text(text: str, overrides: dict[str, Any] | None = None,
                   source: str = "<string>") -> ValidatedStudy:
     """Validate a study given as YAML text (see :func:`validate_study`)."""
-    return _validate_document(load_yaml_text(text, source), overrides)
+    try:
+        doc = load_yaml_text(text, source)
+    except YamlReadError as exc:
+        raise _read_error(exc) from None
+    return _validate_document(doc, overrides)

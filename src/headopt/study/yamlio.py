@@ -13,9 +13,31 @@ from typing import Any
 
 import yaml
 
-__all__ = ["YamlDocument", "load_yaml", "load_yaml_text"]
+from headopt.errors import InputError, utf8_error_place
+
+__all__ = ["YamlDocument", "YamlReadError", "load_yaml", "load_yaml_text"]
 
 Path_ = tuple[str | int, ...]
+
+
+class YamlReadError(InputError):
+    """A study file that cannot be read as YAML (not UTF-8 text, or a syntax error).
+
+    Attributes
+    ----------
+    source : str
+        The file.
+    line, column : int or None
+        1-based place of the error, where known.
+    detail : str
+        What is wrong, without the place.
+    """
+
+    def __init__(self, source: str, line: int | None, column: int | None,
+                 detail: str) -> None:
+        self.source, self.line, self.column, self.detail = source, line, column, detail
+        where = f"line {line}, column {column}: " if line is not None else ""
+        super().__init__(f"{source}: {where}{detail}")
 
 
 class YamlDocument:
@@ -88,7 +110,7 @@ def load_yaml_text(text: str, source: str = "<string>") -> YamlDocument:
 
     Raises
     ------
-    ValueError
+    YamlReadError
         If the text is not valid YAML (with the line and column of the error).
     """
     loader = yaml.SafeLoader(text)
@@ -96,10 +118,10 @@ def load_yaml_text(text: str, source: str = "<string>") -> YamlDocument:
         node = loader.get_single_node()
         data = loader.construct_document(node) if node is not None else None
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
         problem = getattr(exc, "problem", None) or str(exc)
-        raise ValueError(f"{source}: not valid YAML{where}: {problem}") from exc
+        line, column = (mark.line + 1, mark.column + 1) if mark is not None else (None, None)
+        raise YamlReadError(source, line, column, f"not valid YAML: {problem}") from None
     finally:
         loader.dispose()
     lines: dict[Path_, int] = {}
@@ -121,7 +143,16 @@ def load_yaml(path: str | Path) -> YamlDocument:
     Returns
     -------
     YamlDocument
+
+    Raises
+    ------
+    YamlReadError
+        If the file is not UTF-8 text or not valid YAML (with the line and column).
     """
     path = Path(path)
-    text = path.read_text(encoding="utf-8")
+    data = path.read_bytes()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise YamlReadError(str(path), *utf8_error_place(data, exc)) from None
     return load_yaml_text(text, str(path))

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from headopt.errors import InputError, read_text_file, yaml_error_message
 from headopt.params import load_parameter_set
 from headopt.trees.flexuosity import Flexuosity
 from headopt.trees.generator import grow_tree
@@ -45,8 +46,10 @@ def resolve_spec(spec: Any) -> SpeciesPreset | WeberPennParameters:
         if path.suffix.lower() in (".yaml", ".yml"):
             if not path.is_file():
                 raise FileNotFoundError(f"tree parameter file not found: {path}")
-            with open(path, encoding="utf-8") as fh:
-                doc = yaml.safe_load(fh)
+            try:
+                doc = yaml.safe_load(read_text_file(path))
+            except yaml.YAMLError as exc:
+                raise InputError(f"{path}: {yaml_error_message(exc)}") from None
             if isinstance(doc, dict) and "correlated" in doc:
                 return load_species(path)
             return load_weber_penn(path)
@@ -59,7 +62,7 @@ def _seed_sequence(seed: Any) -> np.random.SeedSequence:
     if isinstance(seed, np.random.SeedSequence):
         return seed
     if isinstance(seed, (bool, float)) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed: expected a non-negative integer or a SeedSequence, got {seed!r}")
+        raise InputError(f"seed: expected a non-negative integer or a SeedSequence, got {seed!r}")
     return np.random.SeedSequence(int(seed))
 
 

@@ -29,6 +29,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from headopt.errors import InputError
+
 __all__ = [
     "Flexuosity",
     "SWEEP_CLASSES",
@@ -111,15 +113,15 @@ def parse_sweep_class(value) -> tuple[float, float]:
                 return parse_sweep_class((float(lo), float(hi)))
             except ValueError:
                 pass
-        raise ValueError(f"sweep_class: expected one of {sorted(SWEEP_CLASSES)} or 'low-high' "
+        raise InputError(f"sweep_class: expected one of {sorted(SWEEP_CLASSES)} or 'low-high' "
                          f"in cm/m, got {value!r}")
     try:
         lo, hi = (float(v) for v in value)
     except (TypeError, ValueError):
-        raise ValueError(f"sweep_class: expected a class name or (low, high) in cm/m, "
+        raise InputError(f"sweep_class: expected a class name or (low, high) in cm/m, "
                          f"got {value!r}") from None
     if not (0.0 <= lo < hi):
-        raise ValueError(f"sweep_class: expected 0 <= low < high [cm/m], got {value!r}")
+        raise InputError(f"sweep_class: expected 0 <= low < high [cm/m], got {value!r}")
     return lo, hi
 
 

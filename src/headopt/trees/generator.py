@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from headopt.errors import InputError
 from headopt.trees import rules
 from headopt.trees.distributions import TruncatedLognormal
 from headopt.trees.flexuosity import (
@@ -551,7 +552,7 @@ def grow_tree(params: WeberPennParameters, rng: np.random.Generator, *,
     """
     n_levels = int(params["Levels"]) if levels is None else int(levels)
     if not 1 <= n_levels <= 4:
-        raise ValueError(f"levels: expected 1-4 stem levels, got {levels!r}")
+        raise InputError(f"levels: expected 1-4 stem levels, got {levels!r}")
     notes = ["leaves not generated", "pruning not generated"]
     scale = params["Scale"]
     scale_tree = max(scale + float(_uniform(rng, params["ScaleV"])), 0.05 * scale)

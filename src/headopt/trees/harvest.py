@@ -40,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from headopt.params.units import closest_name
+from headopt.errors import InputError, did_you_mean
 
 __all__ = ["HarvestRule", "StemEnd", "REASONS", "find_stem_end", "harvest_rule_from_mapping"]
 
@@ -97,7 +97,7 @@ class HarvestRule:
                             f"{self.log_length_m!r}")
         if problems:
             where = f"{self.source}: " if self.source else ""
-            raise ValueError(f"{where}harvest rule: " + "; ".join(problems))
+            raise InputError(f"{where}harvest rule: " + "; ".join(problems))
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready record (``null`` for an infinite crown-break diameter)."""
@@ -169,12 +169,10 @@ def harvest_rule_from_mapping(node: Mapping, *, where: str) -> HarvestRule:
     optional = ("log_length",)
     problems = []
     if not isinstance(node, Mapping):
-        raise ValueError(f"{where}: harvest: expected a mapping of {', '.join(known)}")
+        raise InputError(f"{where}: harvest: expected a mapping of {', '.join(known)}")
     for key in node:
         if key not in known:
-            best = closest_name(str(key), known)
-            problems.append(f"harvest.{key}: unknown" + (f"; did you mean {best!r}?" if best
-                                                          else ""))
+            problems.append(f"harvest.{key}: unknown" + did_you_mean(str(key), known))
     values: dict[str, Any] = {}
     cites: dict[str, str] = {}
     for key in known:
@@ -210,7 +208,7 @@ def harvest_rule_from_mapping(node: Mapping, *, where: str) -> HarvestRule:
                                 for k, v in cites.items()}, where)
         except ValueError as exc:
             problems.append(str(exc))
-    raise ValueError(f"{where}: {len(problems)} problem(s) in harvest rule:\n"
+    raise InputError(f"{where}: {len(problems)} problem(s) in harvest rule:\n"
                      + "\n".join(f"  - {p}" for p in problems))
 
 

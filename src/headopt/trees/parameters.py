@@ -64,7 +64,13 @@ from typing import Any
 
 import yaml
 
-from headopt.params import closest_name
+from headopt.errors import (
+    InputError,
+    UnknownNameError,
+    did_you_mean,
+    read_text_file,
+    yaml_error_message,
+)
 
 __all__ = [
     "GENERAL_DEFAULTS",
@@ -161,7 +167,7 @@ IGNORED_GENERAL = ("Leaves", "LeafShape", "LeafScale", "LeafScaleX", "LeafBend",
                    "ZScaleV")
 
 
-class TreeParameterError(ValueError):
+class TreeParameterError(InputError):
     """Problems in a Weber-Penn parameter file or mapping, all listed together."""
 
     def __init__(self, where: str, problems: list[str]) -> None:
@@ -221,9 +227,7 @@ class WeberPennParameters:
         try:
             return self.values[key]
         except KeyError:
-            best = closest_name(key, self.values)
-            hint = f"; did you mean {best!r}?" if best else ""
-            raise KeyError(f"unknown Weber-Penn parameter {key!r}{hint}") from None
+            raise UnknownNameError("Weber-Penn parameter", key, self.values) from None
 
     def level(self, level: int, key: str) -> float:
         """Per-level parameter ``{level}{key}`` (levels above 3 use level 3)."""
@@ -305,16 +309,13 @@ def _checked(items) -> tuple[dict[str, float], list[str]]:
         key = str(key)
         spec = _cached_spec(key)
         if spec is None:
-            best = closest_name(key, _valid_names())
-            hint = f"; did you mean {best!r}?" if best else ""
-            problems.append(f"{key}: unknown parameter name{hint}")
+            problems.append(f"{key}: unknown parameter name{did_you_mean(key, _valid_names())}")
             continue
         _, lo, hi, integer = spec
         if key == "LeafShape" and _to_number(raw) is None:
             name = _leaf_shape_name(raw)
             if name is None:
-                best = closest_name(str(raw).strip().lower(), LEAF_SHAPE_NAMES)
-                hint = f"; did you mean {best!r}?" if best else ""
+                hint = did_you_mean(str(raw).strip().lower(), LEAF_SHAPE_NAMES)
                 problems.append(f"{key}: unknown leaf shape {raw!r} (a number 0-9 or one of "
                                 f"{', '.join(LEAF_SHAPE_NAMES)}){hint}")
             else:
@@ -391,8 +392,10 @@ def _read_xml(path: Path) -> tuple[str, dict[str, str]]:
 
 
 def _read_yaml(path: Path) -> tuple[str, dict[str, Any]]:
-    with open(path, encoding="utf-8") as fh:
-        doc = yaml.safe_load(fh)
+    try:
+        doc = yaml.safe_load(read_text_file(path))
+    except yaml.YAMLError as exc:
+        raise TreeParameterError(str(path), [yaml_error_message(exc)]) from None
     if not isinstance(doc, Mapping):
         raise TreeParameterError(str(path), ["expected a mapping of Weber-Penn names to values"
                                              " (optionally under 'weber_penn:')"])

@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from headopt.errors import InputError, did_you_mean, read_text_file, yaml_error_message
 from headopt.laws.wood import green_density
 from headopt.params.sets import (
     UnknownNameError,
@@ -47,7 +48,6 @@ from headopt.params.sets import (
     load_parameter_set,
     read_once_per_version,
 )
-from headopt.params.units import closest_name
 from headopt.trees import rules
 from headopt.trees.distributions import TruncatedLognormal, lognormal_from_moments
 from headopt.trees.flexuosity import Flexuosity
@@ -210,21 +210,20 @@ def load_species(name_or_path: str | os.PathLike) -> SpeciesPreset:
 
 
 def _parse_species(path: Path) -> SpeciesPreset:
-    with open(path, encoding="utf-8") as fh:
-        doc = yaml.safe_load(fh)
     where = str(path)
+    try:
+        doc = yaml.safe_load(read_text_file(path))
+    except yaml.YAMLError as exc:
+        raise InputError(f"{where}: {yaml_error_message(exc)}") from None
     problems: list[str] = []
     if not isinstance(doc, Mapping):
-        raise ValueError(f"{where}: expected a mapping")
+        raise InputError(f"{where}: expected a mapping")
     for key in set(doc) - _TOP_KEYS:
-        best = closest_name(str(key), _TOP_KEYS)
-        problems.append(f"{where}: unknown key {key!r}" + (f"; did you mean {best!r}?" if best
-                                                           else ""))
+        problems.append(f"{where}: unknown key {key!r}" + did_you_mean(str(key), _TOP_KEYS))
     corr = doc.get("correlated") or {}
     for key in set(corr) - _CORRELATED_KEYS:
-        best = closest_name(str(key), _CORRELATED_KEYS)
         problems.append(f"{where}: correlated.{key}: unknown"
-                        + (f"; did you mean {best!r}?" if best else ""))
+                        + did_you_mean(str(key), _CORRELATED_KEYS))
     for key in _CORRELATED_KEYS - _BRANCH_DIAMETER_KEYS - set(corr):
         problems.append(f"{where}: correlated.{key}: missing")
     if len(_BRANCH_DIAMETER_KEYS & set(corr)) != 1:
@@ -293,7 +292,7 @@ def _parse_species(path: Path) -> SpeciesPreset:
     except (TypeError, ValueError) as exc:
         problems.append(f"{where}: flexuosity: {exc}")
     if problems:
-        raise ValueError(f"{where}: {len(problems)} problem(s) in species preset:\n"
+        raise InputError(f"{where}: {len(problems)} problem(s) in species preset:\n"
                          + "\n".join(f"  - {p}" for p in problems))
     return SpeciesPreset(str(doc.get("name", path.stem)), base, numeric, flex, density,
                          density_source, where, harvest)

@@ -171,7 +171,7 @@ def test_report_command_rebuilds_from_stored_results(tmp_path, fake_kind, capsys
     (out.folder / "report.html").unlink()
     assert main(["report", str(out.folder)]) == 0
     assert (out.folder / "report.html").read_text() == before
-    assert main(["report", str(tmp_path / "nothing")]) == 1
+    assert main(["report", str(tmp_path / "nothing")]) == 2  # bad input: a missing folder
     assert "not a headopt report folder" in capsys.readouterr().err
 
 
@@ -184,7 +184,7 @@ def test_cli_run_with_out_and_set(tmp_path, fake_kind, capsys):
     assert str(target / "report.html") in captured.out
     assert "[headopt]" in captured.err  # progress messages
     assert len(pd.read_csv(target / "results/areas.csv")) == 5
-    assert main(["run", str(tmp_path / "missing.yaml")]) == 1
+    assert main(["run", str(tmp_path / "missing.yaml")]) == 2  # bad input
     assert "does not exist" in capsys.readouterr().err
 
 

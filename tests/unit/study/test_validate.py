@@ -90,7 +90,8 @@ def test_sobol_size_must_be_power_of_two():
 def test_wrong_kind_names_valid_kinds():
     err = _problems(BASE.replace("kind: cadh_map", "kind: sobool"))
     p = next(p for p in err.problems if p.path == ("kind",))
-    assert "'sobol'" in p.expected
+    assert "did you mean 'sobol'?" in p.message
+    assert p.expected.startswith("one of: ") and "sobol" in p.expected
 
 
 def test_block_required_for_kind():

@@ -10,7 +10,7 @@ from headopt.params import (
     load_parameter_set,
     parse_quantity,
 )
-from headopt.study.errors import Problem
+from headopt.study.errors import Problem, unknown_name_problem
 from headopt.study.schema import SetRef, Study
 from headopt.study.yamlio import YamlDocument
 
@@ -27,8 +27,8 @@ def check_parameter_ref(ref: SetRef, path: tuple, doc: YamlDocument) -> list[Pro
     try:
         pset = load_parameter_set(ref.set)
     except UnknownNameError as exc:
-        return [Problem((*path, "set"), str(exc), "the name of a set in data/parameters",
-                        doc.line_of((*path, "set")))]
+        return [unknown_name_problem((*path, "set"), exc, doc.line_of((*path, "set")),
+                                     "a set of data/parameters: " + ", ".join(exc.valid))]
     except ParameterSetError as exc:
         return [Problem((*path, "set"), f"parameter set is malformed: {exc}", "",
                         doc.line_of((*path, "set")))]
@@ -36,14 +36,14 @@ def check_parameter_ref(ref: SetRef, path: tuple, doc: YamlDocument) -> list[Pro
     for key, value in ref.overrides.items():
         where = (*path, "overrides", key)
         if key not in pset.data:
-            problems.append(Problem(where, str(UnknownNameError(
-                f"parameter of set {pset.name!r}", key, pset.data)), "", doc.line_of(where)))
+            problems.append(unknown_name_problem(where, UnknownNameError(
+                f"parameter of set {pset.name!r}", key, pset.data), doc.line_of(where)))
             continue
         unit = pset.units[key]
         try:
             parse_quantity(value, unit, where="", allow_bare=False)
         except UnitError as exc:
-            problems.append(Problem(where, str(exc).lstrip(": "), f"a quantity in {unit}",
+            problems.append(Problem(where, exc.problem, exc.expected or f"a quantity in {unit}",
                                     doc.line_of(where)))
     return problems
 

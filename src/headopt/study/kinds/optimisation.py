@@ -55,7 +55,7 @@ from headopt.opt.simrun import TreeSet, simulate_one
 from headopt.opt.simulated import simulated_design
 from headopt.opt.verify import verify
 from headopt.params import UnknownNameError
-from headopt.study.errors import Problem
+from headopt.study.errors import Problem, unknown_name_problem
 from headopt.study.kinds import KindResult, RunContext
 from headopt.study.schema import Study
 from headopt.study.yamlio import YamlDocument
@@ -73,9 +73,9 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
     names = available_design_problems()
     where = ("optimisation", "problem")
     if spec.problem not in names:
-        problems.append(Problem(where, str(UnknownNameError("design problem", spec.problem,
-                                                            names)),
-                                "a design problem of data/design", doc.line_of(where)))
+        problems.append(unknown_name_problem(where, UnknownNameError(
+            "design problem", spec.problem, names), doc.line_of(where),
+            "a design problem of data/design: " + ", ".join(sorted(names))))
     else:
         try:
             load_design_problem(spec.problem)
@@ -84,8 +84,9 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
                                     f"{exc}", "a valid data/design file", doc.line_of(where)))
     if spec.method not in METHODS:
         where = ("optimisation", "method")
-        problems.append(Problem(where, str(UnknownNameError("method", spec.method, METHODS)),
-                                "one of: " + ", ".join(METHODS), doc.line_of(where)))
+        problems.append(unknown_name_problem(where, UnknownNameError("method", spec.method,
+                                                                     METHODS),
+                                             doc.line_of(where)))
     if study.uncertain:
         problems.append(Problem(("uncertain",), "an optimisation study does not read "
                                 "'uncertain': the robust variant's scenarios are drawn by "

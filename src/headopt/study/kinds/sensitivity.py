@@ -24,11 +24,10 @@ from headopt.laws.feeding import RollerGeometry
 from headopt.params import (
     UnitError,
     UnknownNameError,
-    closest_name,
     load_parameter_set,
     parse_quantity,
 )
-from headopt.study.errors import Problem
+from headopt.study.errors import Problem, unknown_name_problem
 from headopt.study.kinds import KindResult, RunContext
 from headopt.study.kinds.common import PAPER_REFERENCE, check_parameter_ref, material_parameters
 from headopt.study.kinds.simulation import (
@@ -150,9 +149,8 @@ def _input_problems(study: Study, doc: YamlDocument) -> list[Problem]:
             continue
         if name not in units:
             valid = list(units) + ([CALIBRATED_GROUP] if cutting else [])
-            problems.append(Problem(where, str(UnknownNameError(
-                f"input of model {spec.model!r}", name, valid)), "one of: " + ", ".join(valid),
-                doc.line_of(where)))
+            problems.append(unknown_name_problem(where, UnknownNameError(
+                f"input of model {spec.model!r}", name, valid), doc.line_of(where)))
             continue
         if dist.distribution == "species":
             if name not in _POPULATION_INPUTS:
@@ -268,12 +266,9 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
     valid_out = model_outputs(spec)
     for i, out in enumerate(study.outputs):
         if out not in valid_out:
-            best = closest_name(out, valid_out)
-            problems.append(Problem(("outputs", i), f"unknown output {out!r} of model "
-                                    f"{spec.model!r}" + (f"; did you mean {best!r}?"
-                                                         if best else ""),
-                                    "one of: " + ", ".join(valid_out),
-                                    doc.line_of(("outputs", i))))
+            problems.append(unknown_name_problem(("outputs", i), UnknownNameError(
+                f"output of model {spec.model!r}", out, valid_out),
+                doc.line_of(("outputs", i))))
     wanted = {"monte_carlo": ("mc", "lhs", "sobol"), "sobol": ("saltelli",),
               "morris": ("morris",)}[study.kind]
     if study.sampler is None:
@@ -342,8 +337,8 @@ def _drive_problems(spec: SensitivitySpec, doc: YamlDocument) -> list[Problem]:
     if spec.drive in drives:
         return []
     where = ("sensitivity", "drive")
-    return [Problem(where, str(UnknownNameError("drive", spec.drive, drives)),
-                    "one of: " + ", ".join(drives), doc.line_of(where))]
+    return [unknown_name_problem(where, UnknownNameError("drive", spec.drive, drives),
+                                 doc.line_of(where))]
 
 
 def _simulator_problems(study: Study, doc: YamlDocument) -> list[Problem]:

@@ -32,7 +32,7 @@ from joblib import Parallel, delayed
 from headopt.head import load_head
 from headopt.params import UnitError, UnknownNameError, parse_quantity
 from headopt.params.sets import data_dir
-from headopt.study.errors import Problem
+from headopt.study.errors import Problem, unknown_name_problem
 from headopt.study.kinds import KindResult, RunContext
 from headopt.study.kinds.common import PAPER_REFERENCE, check_parameter_ref, material_parameters
 from headopt.study.schema import Case, HarvestSpec, SetRef, SimulationSpec, Study
@@ -141,15 +141,14 @@ def _override_values(ref: SetRef, where: tuple, doc: YamlDocument,
     for key, value in ref.overrides.items():
         path = (*where, "overrides", key)
         if key not in HEAD_OVERRIDES:
-            problems.append(Problem(path, str(UnknownNameError("head override", key,
-                                                               HEAD_OVERRIDES)),
-                                    "one of: " + ", ".join(HEAD_OVERRIDES), doc.line_of(path)))
+            problems.append(unknown_name_problem(path, UnknownNameError(
+                "head override", key, HEAD_OVERRIDES), doc.line_of(path)))
             continue
         unit = HEAD_OVERRIDES[key]
         try:
             values[key] = parse_quantity(value, unit, where="", allow_bare=unit == "1")
         except UnitError as exc:
-            problems.append(Problem(path, str(exc).lstrip(": "), f"a quantity in {unit}",
+            problems.append(Problem(path, exc.problem, exc.expected or f"a quantity in {unit}",
                                     doc.line_of(path)))
             continue
         if not values[key] >= 0:
@@ -221,22 +220,21 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
     for name, case in spec.cases.items():
         if case.drive not in drives:
             where = (_block(study), "cases", name, "drive")
-            problems.append(Problem(where, str(UnknownNameError("drive", case.drive, drives)),
-                                    "one of: " + ", ".join(drives), doc.line_of(where)))
+            problems.append(unknown_name_problem(where, UnknownNameError(
+                "drive", case.drive, drives), doc.line_of(where)))
         if case.trunk is not None and case.trunk not in trunks:
             where = (_block(study), "cases", name, "trunk")
-            problems.append(Problem(where, str(UnknownNameError("trunk", case.trunk, trunks)),
-                                    "a trunk of data/trunks: " + ", ".join(trunks),
-                                    doc.line_of(where)))
+            problems.append(unknown_name_problem(where, UnknownNameError(
+                "trunk", case.trunk, trunks), doc.line_of(where),
+                "a trunk of data/trunks: " + ", ".join(trunks)))
     if study.kind == "design_comparison" and len(spec.cases) < 2:
         problems.append(Problem((_block(study), "cases"), "a design comparison needs at least "
                                 "two cases", "two or more named cases",
                                 doc.line_of((_block(study), "cases"))))
     if spec.baseline is not None and spec.baseline not in spec.cases:
         where = (_block(study), "baseline")
-        problems.append(Problem(where, str(UnknownNameError("case", spec.baseline,
-                                                            list(spec.cases))),
-                                "the name of one of the cases", doc.line_of(where)))
+        problems.append(unknown_name_problem(where, UnknownNameError(
+            "case", spec.baseline, list(spec.cases)), doc.line_of(where)))
     for name, case in spec.cases.items():
         if name in RESERVED_CASE_NAMES:
             where = (_block(study), "cases", name)
@@ -256,6 +254,10 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
             continue
         try:
             build_head(ref.set, values)
+        except UnknownNameError as exc:
+            problems.append(unknown_name_problem((*where, "set"), exc,
+                                                 doc.line_of((*where, "set")),
+                                                 "a head of data/heads: " + ", ".join(exc.valid)))
         except (KeyError, ValueError, FileNotFoundError) as exc:
             msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
             problems.append(Problem((*where, "set"), str(msg), "a head in data/heads",
