@@ -30,7 +30,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from headopt.errors import InputError, UnknownNameError, did_you_mean, utf8_error_place
+from headopt.errors import (
+    InputError,
+    UnknownNameError,
+    closest_name,
+    did_you_mean,
+    utf8_error_place,
+)
 from headopt.params.units import UnitError, parse_quantity, suggest_unit
 
 __all__ = [
@@ -356,16 +362,22 @@ def read_records(path: str | Path, schema: Schema | str) -> RecordTable:
     # header checks
     known = set(schema.names)
     position: dict[str, int] = {}
+    misspelt: set[str] = set()  # missing columns an unknown one is a misspelling of
     for j, name in enumerate(names):
         if name in position:
             problems.append(RecordProblem(fname, header_line, name, "column appears twice"))
         position[name] = j
         if name not in known:
+            best = closest_name(name, known)
+            if best is not None and best not in names:
+                misspelt.add(best)
             problems.append(RecordProblem(fname, header_line, name,
                                           f"unknown column for schema {schema.name!r}"
                                           + did_you_mean(name, known)))
     factors: dict[str, float] = {}
     for col in schema.columns:
+        if col.name in misspelt:
+            continue  # reported once, as the misspelt column
         if col.name not in position:
             problems.append(RecordProblem(fname, header_line, col.name,
                                           f"missing column (schema {schema.name!r}: "

@@ -64,7 +64,7 @@ def test_command_writes_png_and_csv(tmp_path, capsys):
 
 
 def test_command_rejects_bad_force(tmp_path, capsys):
-    assert main(["cadh-map", "--out", str(tmp_path), "--clamp-force", "15 kg"]) == 1
+    assert main(["cadh-map", "--out", str(tmp_path), "--clamp-force", "15 kg"]) == 2
     assert "--clamp-force" in capsys.readouterr().err
 
 

@@ -40,5 +40,5 @@ def test_simulate_command(tmp_path, capsys):
 
 def test_simulate_command_rejects_a_bad_speed(tmp_path, capsys):
     code = main(["simulate", "--seed", "1", "--speed", "4 kg", "--out", str(tmp_path)])
-    assert code == 1
+    assert code == 2  # bad input
     assert "--speed" in capsys.readouterr().err

@@ -176,7 +176,7 @@ def test_command_writes_json_mesh_and_png(tmp_path, capsys):
 
 def test_command_reports_unknown_species(capsys):
     code = main(["tree", "--species", "oka", "--seed", "1", "--out", "/tmp/never"])
-    assert code == 1
+    assert code == 2  # bad input
     assert "did you mean 'oak'" in capsys.readouterr().err
 
 
