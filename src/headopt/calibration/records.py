@@ -280,6 +280,22 @@ def _unit_factor(unit: str, target: str) -> float:
     return parse_quantity(f"1 {unit}", target, where="unit")
 
 
+def _csv_lines(path: Path) -> list[list[str]]:
+    """The cells of every line of a UTF-8 CSV file (RecordError naming a bad byte's place)."""
+    raw_bytes = path.read_bytes()
+    try:
+        text = raw_bytes.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line, column, detail = utf8_error_place(raw_bytes, exc)
+        raise RecordError([RecordProblem(str(path), line, None,
+                                         f"character {column}: {detail}")]) from None
+    try:
+        return list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as exc:
+        raise RecordError([RecordProblem(str(path), None, None,
+                                         f"not a readable CSV file ({exc})")]) from None
+
+
 def read_records(path: str | Path, schema: Schema | str) -> RecordTable:
     """Read and check one record file against its schema.
 
@@ -308,18 +324,7 @@ def read_records(path: str | Path, schema: Schema | str) -> RecordTable:
     fname = str(path)
     if not path.is_file():
         raise FileNotFoundError(f"{fname}: no such record file (schema {schema.name!r})")
-    raw_bytes = path.read_bytes()
-    try:
-        text = raw_bytes.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line, column, detail = utf8_error_place(raw_bytes, exc)
-        raise RecordError([RecordProblem(fname, line, None,
-                                         f"character {column}: {detail}")]) from None
-    try:
-        lines = list(csv.reader(io.StringIO(text, newline="")))
-    except csv.Error as exc:
-        raise RecordError([RecordProblem(fname, None, None, f"not a readable CSV file ({exc})")]
-                          ) from None
+    lines = _csv_lines(path)
     comments: list[str] = []
     problems: list[RecordProblem] = []
     idx = 0
