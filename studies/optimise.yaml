@@ -3,7 +3,7 @@
 name: optimise
 description: >
   Spike geometry, roller diameter and knife ribs of the harvester-head design problem
-  (data/design/harvester_head.yaml) tuned to maximise c_adh while minimising the cutting
+  (src/headopt/data/design/harvester_head.yaml) tuned to maximise c_adh while minimising the cutting
   load, under torque, clamp, penetration and strength limits (IPOPT with exact CasADi
   derivatives); the Pareto front by epsilon-constraint with the reference head's point
   beside it.

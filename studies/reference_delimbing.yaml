@@ -7,7 +7,7 @@
 name: reference_delimbing
 description: >
   Reference (Kesla 25RH-like) head, one-piece frame, 4 m/s, planar multibody model.
-  The paper's standard trunk (data/trunks/paper_standard.yaml: branches whose peak
+  The paper's standard trunk (src/headopt/data/trunks/paper_standard.yaml: branches whose peak
   cutting force is the paper's 28 kN average) with ideal speed control of the rollers and
   with torque-limited motors (2500 N·m per roller) and with the hydraulic drive (the
   head's oil circuit: 35 MPa relief, 340 l/min pump), set beside the paper's figures

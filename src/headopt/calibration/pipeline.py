@@ -2,7 +2,7 @@
 
 Inputs in ``directory``: ``gripping_tests.csv``, ``feeding_tests.csv``,
 ``cutting_curves.csv`` and ``knives.csv`` (schemas in :mod:`headopt.calibration.records`
-and ``data/experiments/README.md``). Outputs in ``out_dir``: ``<name>.yaml`` (the
+and ``headopt/data/experiments/README.md``). Outputs in ``out_dir``: ``<name>.yaml`` (the
 calibrated parameter set, format of docs/ARCHITECTURE.md "Calibrated parameter set"),
 ``excluded_records.csv``, ``fits.csv``, ``factor_effects.csv``, ``cutting_curves_fit.csv``
 and ``figures/*.png``.
@@ -282,7 +282,7 @@ def _document(name, directory, seed, fits, cut: CuttingFit, mfit, mean_se, table
     note = ("Fitted by headopt.calibration from the records in "
             f"{directory}. ")
     if generated_inputs:
-        note += ("Its input records are GENERATED stand-ins (data/experiments/"
+        note += ("Its input records are GENERATED stand-ins (headopt/data/experiments/"
                  "generate_campaign.py), not measurements: these values show the "
                  "pipeline at work and reproduce the paper's means by construction (the "
                  "k's within their stated mean_uncertainty: the generated branches "
@@ -342,7 +342,7 @@ def _document(name, directory, seed, fits, cut: CuttingFit, mfit, mean_se, table
                            f"({'GENERATED stand-in records' if generated_inputs else 'records'}).",
             "paper_reference": "Modelling and simulation of an harvester head mechanism "
                                "(ECOMEF), Table 2 context; reference moisture assumed in "
-                               "data/parameters/paper_reference.yaml.",
+                               "headopt/data/parameters/paper_reference.yaml.",
             "wood_handbook": "Kretschmann (2010), Wood Handbook FPL-GTR-190, Table 5-13 "
                              "and Eq. 5-3.",
         },

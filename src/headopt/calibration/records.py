@@ -1,4 +1,4 @@
-"""Test-record schemas and the CSV reader of ``data/experiments/``.
+"""Test-record schemas and the CSV reader of ``headopt/data/experiments/``.
 
 A record file is a CSV with
 

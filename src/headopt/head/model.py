@@ -1,6 +1,6 @@
 """Harvester head described as data: frame, sub-frames, arms, cylinders, drives.
 
-A head is read from a YAML file under ``data/heads/`` (see :func:`load_head`). Every
+A head is read from a YAML file under ``headopt/data/heads/`` (see :func:`load_head`). Every
 number carries a unit and a citation key, as in the parameter sets. Geometry is given
 in the *head frame*: ``x`` along the feed (the trunk moves towards +x, butt first, so
 branches arrive from -x), ``y`` in the clamping direction, origin on the trunk axis at
@@ -9,7 +9,7 @@ the roller station. Arms are described on the +y side at the reference trunk dia
 ``left`` (+y) and ``right`` (-y), the paper's rollers G and D.
 
 Roller and knife geometries are referenced by name in the parameter sets owned by the
-feeding and delimbing layers (``data/parameters/rollers.yaml`` and ``knives.yaml``)
+feeding and delimbing layers (``headopt/data/parameters/rollers.yaml`` and ``knives.yaml``)
 and resolved with :meth:`HarvesterHead.roller_geometry` and
 :meth:`HarvesterHead.knife_geometry`.
 """
@@ -345,12 +345,12 @@ def _knife_geometry(name: str, *_mtimes: float):
 
 
 def heads_dir() -> Path:
-    """Folder holding the shipped head files (``data/heads``)."""
+    """Folder holding the shipped head files (``headopt/data/heads``)."""
     return data_dir() / "heads"
 
 
 def available_heads() -> list[str]:
-    """Names of the heads shipped in ``data/heads``."""
+    """Names of the heads shipped in ``headopt/data/heads``."""
     return sorted(p.stem for p in heads_dir().glob("*.yaml"))
 
 
@@ -453,7 +453,7 @@ def _mirror(p: tuple[float, float]) -> tuple[float, float]:
 
 
 def load_head(name_or_path: str | os.PathLike) -> HarvesterHead:
-    """Load a harvester head by name (``data/heads/<name>.yaml``) or by file path.
+    """Load a harvester head by name (``headopt/data/heads/<name>.yaml``) or by file path.
 
     Parameters
     ----------

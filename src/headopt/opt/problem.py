@@ -1,6 +1,6 @@
 """Design problems as data: variables, fixed parameters, constraints and objectives.
 
-A design problem lives in ``data/design/<name>.yaml``::
+A design problem lives in ``headopt/data/design/<name>.yaml``::
 
     name: cylinder_can
     description: ...
@@ -279,12 +279,12 @@ def _quantity(value: Any, unit: str, where: str, problems: list[str]) -> float:
 
 
 def design_dir() -> Path:
-    """Return the ``data/design/`` folder."""
+    """Return the ``headopt/data/design/`` folder."""
     return data_dir() / "design"
 
 
 def available_design_problems() -> list[str]:
-    """Names of the design problems shipped under ``data/design/``."""
+    """Names of the design problems shipped under ``headopt/data/design/``."""
     return sorted(p.stem for p in design_dir().glob("*.yaml"))
 
 
@@ -294,7 +294,7 @@ def load_design_problem(name_or_path: str | os.PathLike) -> DesignProblem:
     Parameters
     ----------
     name_or_path : str or path-like
-        A name under ``data/design/`` (``"harvester_head"``) or a path to a YAML file.
+        A name under ``headopt/data/design/`` (``"harvester_head"``) or a path to a YAML file.
 
     Returns
     -------
@@ -333,8 +333,8 @@ def _branch_population(node: Any, model, params: dict[str, float], given: set[st
         return {}
     w = f"{where}: branch_population"
     if not isinstance(node, Mapping) or "species" not in node:
-        problems.append(f"{w}: expected a mapping with 'species' (a preset of data/species) "
-                        "and 'design_quantile'")
+        problems.append(f"{w}: expected a mapping with 'species' (a preset of "
+                        "headopt/data/species) and 'design_quantile'")
         return {}
     _check_keys(node, _POPULATION_KEYS, w, problems)
     if model is None or not hasattr(model, "population_parameters"):

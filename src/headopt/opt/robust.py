@@ -25,7 +25,7 @@ problem uses the vectorised numpy route instead.
 The scenarios are drawn by :mod:`headopt.uq` (:func:`scenario_space`,
 :func:`headopt.uq.sample`): σ⊥, σ// and the joint k's from
 :func:`headopt.uq.load_calibrated_inputs` (the calibrated set's population spread, as the
-sensitivity studies sample them; ``data/parameters/calibrated_oak.yaml`` is fitted to a
+sensitivity studies sample them; ``headopt/data/parameters/calibrated_oak.yaml`` is fitted to a
 generated stand-in for the paper's campaign), or :func:`headopt.uq.reference_inputs`
 when no calibrated set exists; the trunk diameter normal with a 10 % coefficient of
 variation around the design value (an assumption); the branches from the design

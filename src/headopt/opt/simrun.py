@@ -60,7 +60,7 @@ def design_head(problem: DesignProblem, design: Mapping[str, float],
     design : dict
         The design [SI].
     base : str
-        Name of the head under ``data/heads`` whose frame and linkage are used.
+        Name of the head under ``headopt/data/heads`` whose frame and linkage are used.
 
     Returns
     -------

@@ -1,7 +1,7 @@
 """Verification: the optimised and the reference design through the simulator.
 
 Both designs are turned into simulator heads (the reference head of
-``data/heads/<head>.yaml`` with its roller, spikes, knives and roller clamp replaced by
+``headopt/data/heads/<head>.yaml`` with its roller, spikes, knives and roller clamp replaced by
 the design's), run on the *same* held-out tree population (common random numbers: the
 as-harvested stems of ``generate_population(species, n, seed, harvest=True)``), and
 compared KPI by KPI: P(stall), stalls, energy per metre, delimbing time, branches left

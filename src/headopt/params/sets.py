@@ -1,4 +1,4 @@
-"""Parameter sets: YAML files under ``data/`` holding values with units and citations.
+"""Parameter sets: YAML files of ``headopt/data/parameters``: values, units and citations.
 
 A parameter set file looks like::
 
@@ -23,6 +23,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import functools
+import importlib.resources
 import os
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
@@ -67,21 +68,34 @@ class ParameterSetError(ValueError):
 
 
 def data_dir() -> Path:
-    """Return the project's ``data/`` folder (``HEADOPT_DATA`` overrides)."""
+    """Return the folder of headopt's shipped data (``HEADOPT_DATA`` overrides).
+
+    The data ships inside the package (``src/headopt/data`` in the source tree,
+    ``headopt/data`` of an installed wheel) and is found through
+    :func:`importlib.resources.files`, so a source checkout, an editable install and a
+    wheel all read the same files. The environment variable ``HEADOPT_DATA``, when set,
+    names another folder of the same layout (``parameters/``, ``heads/``, ``species/``,
+    ``trunks/``, ``design/``, ``experiments/``) that is read instead.
+    """
     env = os.environ.get("HEADOPT_DATA")
     if env:
-        return Path(env)
-    return _source_data_dir()
+        path = Path(env)
+        if not path.is_dir():
+            raise FileNotFoundError(f"HEADOPT_DATA={env!r} is not a folder; expected a folder "
+                                    "laid out like headopt's data (parameters/, heads/, ...) "
+                                    "or HEADOPT_DATA unset to use the shipped data")
+        return path
+    return _packaged_data_dir()
 
 
 @functools.lru_cache(maxsize=1)
-def _source_data_dir() -> Path:
-    here = Path(__file__).resolve()
-    for parent in here.parents:
-        candidate = parent / "data"
-        if (candidate / "parameters").is_dir():
-            return candidate
-    raise FileNotFoundError("cannot find headopt's data/ folder; set HEADOPT_DATA")
+def _packaged_data_dir() -> Path:
+    root = importlib.resources.files("headopt") / "data"
+    if isinstance(root, Path) and (root / "parameters").is_dir():
+        return root
+    raise FileNotFoundError(f"headopt's packaged data folder is missing ({root}: no "
+                            "parameters/ in it); reinstall headopt or set HEADOPT_DATA to a "
+                            "folder laid out like it")
 
 
 def _parameters_dir() -> Path:
@@ -89,7 +103,7 @@ def _parameters_dir() -> Path:
 
 
 def available_parameter_sets() -> list[str]:
-    """Names of the parameter sets shipped in ``data/parameters``."""
+    """Names of the parameter sets shipped in ``headopt/data/parameters``."""
     return sorted(p.stem for p in _parameters_dir().glob("*.yaml"))
 
 
@@ -185,7 +199,7 @@ def _flatten(node: Mapping, prefix: str, out: dict, problems: list[str], where: 
 
 
 def load_parameter_set(name_or_path: str | os.PathLike) -> ParameterSet:
-    """Load a parameter set by name (from ``data/parameters``) or by file path.
+    """Load a parameter set by name (from ``headopt/data/parameters``) or by file path.
 
     Raises
     ------

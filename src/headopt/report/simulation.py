@@ -78,7 +78,7 @@ PAPER_FIGURES: tuple[dict[str, Any], ...] = (
      "target": "ideal", "band": (5000.0, 20000.0), "unit": "N·m",
      "moves_low": (
          "paper_standard gives every branch the one diameter whose peak cutting force is "
-         "the paper's 28 kN average (data/trunks/paper_standard.yaml), so no branch asks "
+         "the paper's 28 kN average (headopt/data/trunks/paper_standard.yaml), so no branch asks "
          "for more than the average; with ideal control the peak torque is that force at "
          "the drum radius shared by the two rollers, plus the knives' friction and what "
          "accelerates the trunk and rollers back to speed. Peaks above 5,000 N·m need "
@@ -96,7 +96,7 @@ PAPER_FIGURES: tuple[dict[str, Any], ...] = (
      "moves_low": (
          "mean power is the energy per metre of stem times the feed speed. On "
          "paper_standard most of that energy is the knives' friction on the stem (their "
-         "clamp pressure and friction coefficient, data/heads/kesla25rh_like.yaml, "
+         "clamp pressure and friction coefficient, headopt/data/heads/kesla25rh_like.yaml, "
          "assumptions); cutting its branches is the smaller part, and it scales with "
          "paper_standard's branch count and spacing (20 branches every 0.5 m, also "
          "assumptions, since the paper publishes neither). Those assumptions move it; "
@@ -106,7 +106,7 @@ PAPER_FIGURES: tuple[dict[str, Any], ...] = (
      "target": "ideal", "band": (0.0, 0.0), "unit": "-",
      "moves_high": ("a stall with ideal speed control is a roller slip stall: the clamp "
                     "force times c_adh, not the motor, limits the feed; the clamp "
-                    "pressures of data/heads/kesla25rh_like.yaml move it.")},
+                    "pressures of headopt/data/heads/kesla25rh_like.yaml move it.")},
     {"figure": "peak power against the announced installed power", "kpi": "peak_power_kW",
      "paper": "75-100 kW announced (peaks of 130 kW exceed it)", "citation": KESLA_SOURCE,
      "target": "torque_limited", "band": None, "unit": "kW"},
@@ -117,7 +117,7 @@ PAPER_FIGURES: tuple[dict[str, Any], ...] = (
     {"figure": "peak pressure, hydraulic drive", "kpi": "peak_pressure_MPa",
      "paper": "35 MPa maximum (Waratah HTH616C)", "citation": HYDRAULIC_SOURCE,
      "target": "hydraulic", "band": (0.0, 35.0 * (1 + 1e-6)), "unit": "MPa",
-     "moves_high": ("the roller circuit's relief valve (data/heads/kesla25rh_like.yaml, "
+     "moves_high": ("the roller circuit's relief valve (headopt/data/heads/kesla25rh_like.yaml, "
                     "drive.hydraulic.relief_pressure, 35 MPa after McEwan et al. 2016) caps "
                     "the pressure: a peak above it is a fault of the oil-column integration "
                     "(headopt.sim.hydraulics), not of the head.")},

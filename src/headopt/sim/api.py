@@ -52,7 +52,7 @@ def simulate(head: HarvesterHead | str, trunk: Any, *, feed_speed: float,
     Parameters
     ----------
     head : HarvesterHead or str
-        A head, or the name of one under ``data/heads``.
+        A head, or the name of one under ``headopt/data/heads``.
     trunk : TrunkProfile, PlanarTrunk or Tree
         The trunk, fed butt first.
     feed_speed : float

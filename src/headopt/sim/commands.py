@@ -24,8 +24,8 @@ def register(subparsers) -> None:
         description="Generate a tree (species, seed), feed it butt first through a head and "
                     "write DIR/kpis.json, DIR/timeseries.csv and .parquet, DIR/events.csv, "
                     "DIR/figure.png (force, power, torque vs time) and DIR/animation.gif.")
-    p.add_argument("--head", default="kesla25rh_like", help="head name under data/heads or a "
-                                                            "YAML path")
+    p.add_argument("--head", default="kesla25rh_like", help="head name under headopt/data/heads "
+                                                            "or a YAML path")
     p.add_argument("--species", default="oak", help="species preset of the tree generator")
     p.add_argument("--seed", type=int, required=True, help="seed of the tree")
     p.add_argument("--speed", default="4 m/s", help="feed speed with unit, e.g. '4 m/s'")

@@ -162,7 +162,7 @@ def _harvest_flag(value: Any) -> Any:
 class TreePopulation(_Strict):
     """The trees a study feeds through the head (:func:`headopt.trees.generate_population`).
 
-    ``species`` is a preset of ``data/species`` (or a Weber-Penn file), ``sweep_class`` a
+    ``species`` is a preset of ``headopt/data/species`` (or a Weber-Penn file), ``sweep_class`` a
     graders' class (``"<=2"``, ``"2-4"``, ``">4"`` cm/m) the trunk is scaled into,
     ``levels`` the stem levels grown (2 = trunk and first-order branches: the simulator's
     fast path), ``seed`` the population's root seed (default: the study's). ``harvest``:
@@ -285,7 +285,7 @@ class Case(_Strict):
     """One simulated case: a head (set + overrides), a drive, a feed speed, a trunk.
 
     ``drive`` names one of the simulator's drives (``headopt.sim.setup.DRIVES``, checked
-    when the study is validated). ``trunk`` names a trunk of ``data/trunks`` (e.g.
+    when the study is validated). ``trunk`` names a trunk of ``headopt/data/trunks`` (e.g.
     ``paper_standard``) the case runs on instead of the study's tree population.
     """
 
@@ -327,7 +327,7 @@ class SensitivitySpec(_Strict):
     - ``adhesion``: c_adh of a roller (``roller`` + ``roller_diameter`` + ``spike``, or the
       roller of the study's ``head``) at a ``clamp_force`` and ``trunk_diameter``;
     - ``cutting_load``: the cutting load of one branch (``branch_diameter``,
-      ``insertion_angle``) by the ``knife`` of ``data/parameters/knives.yaml``;
+      ``insertion_angle``) by the ``knife`` of ``headopt/data/parameters/knives.yaml``;
     - ``stall``: both, and the stall margin of the feed: ``rollers`` times the feed
       capacity per roller (traction, capped by ``max_torque_per_roller`` over the roller
       radius; default the head's motor limit) against the branch's peak cutting load;

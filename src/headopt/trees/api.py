@@ -32,7 +32,7 @@ def resolve_spec(spec: Any) -> SpeciesPreset | WeberPennParameters:
     Parameters
     ----------
     spec : str, PathLike, SpeciesPreset or WeberPennParameters
-        A species name of ``data/species``; a ``.xml`` Weber-Penn file (Arbaro format); a
+        A species name of ``headopt/data/species``; a ``.xml`` Weber-Penn file (Arbaro format); a
         ``.yaml`` file that is either a species preset (it has ``correlated:``) or
         Weber-Penn names.
     """

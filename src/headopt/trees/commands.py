@@ -17,7 +17,7 @@ def register(subparsers) -> None:
         description="Generate one tree and write DIR/tree.json, DIR/tree.obj (or .ply) and "
                     "DIR/tree.png. Leaves and pruning are not generated.")
     src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--species", help="species preset of data/species (oak, beech, ash, "
+    src.add_argument("--species", help="species preset of headopt/data/species (oak, beech, ash, "
                                        "chestnut, ...)")
     src.add_argument("--params", help="Weber-Penn parameter file (Arbaro .xml or .yaml) or a "
                                       "species preset .yaml")

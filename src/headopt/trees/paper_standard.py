@@ -1,13 +1,13 @@
 """The source paper's "standard trunk": crooked, with branches of the paper's 28 kN.
 
-How it is chosen (``data/trunks/paper_standard.yaml`` holds every number with its
+How it is chosen (``headopt/data/trunks/paper_standard.yaml`` holds every number with its
 citation): the paper simulates its reference head on a standard, crooked trunk with
 branches (§4.2, Fig. 17) and states one figure of it, the average delimbing force of
 28 kN, and one shape of branch in its delimbing model, a cylindrical branch perpendicular
 to the trunk. So every branch of ``paper_standard`` is perpendicular (θ_b = 90°) and has
 the one diameter Φ* whose peak cutting force is 28 kN with the paper's Table 2 k's
 (``paper_reference``) and the shipped knife (``plain_knife``, the knife of
-``data/heads/kesla25rh_like.yaml``):
+``headopt/data/heads/kesla25rh_like.yaml``):
 
     max over p in [0, Φ//] of F(p; Φ*, 90°, knife, k's) = 28 kN,
 
@@ -47,7 +47,7 @@ _GRID = 401  # penetrations searched before the refinement
 
 
 def paper_standard_file() -> Path:
-    """The data file, ``data/trunks/paper_standard.yaml``."""
+    """The data file, ``headopt/data/trunks/paper_standard.yaml``."""
     return data_dir() / "trunks" / "paper_standard.yaml"
 
 
@@ -117,7 +117,7 @@ def paper_standard_trunk(*, path=None) -> PlanarTrunk:
     Parameters
     ----------
     path : PathLike, optional
-        Another data file of the same form (default ``data/trunks/paper_standard.yaml``).
+        Another data file of the same form (default ``headopt/data/trunks/paper_standard.yaml``).
 
     Returns
     -------

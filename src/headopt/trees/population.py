@@ -145,7 +145,7 @@ def branch_population(species: str | SpeciesPreset, *, n_trees: int = 0, seed: i
     Parameters
     ----------
     species : str or SpeciesPreset
-        A preset name of ``data/species`` or a loaded preset; it must use
+        A preset name of ``headopt/data/species`` or a loaded preset; it must use
         ``branch_diameter_m`` and carry a ``harvest`` rule (or pass ``harvest``).
     n_trees : int
         If > 0, also grow that many as-harvested trees (``generate_population(species,

@@ -1,6 +1,6 @@
 """Hardwood species presets: correlated key parameters drawn per tree.
 
-A preset (``data/species/<name>.yaml``) holds Weber-Penn base parameters plus a
+A preset (``headopt/data/species/<name>.yaml``) holds Weber-Penn base parameters plus a
 ``correlated`` block from which each tree draws, in this order:
 
 1. height ``h ~ N(mean, sd)`` truncated to ``[min, max]`` [m];
@@ -26,7 +26,7 @@ the default :class:`~headopt.trees.harvest.HarvestRule` of
 
 The trunk radius (``Ratio``) is then solved so the generated trunk has the drawn DBH at
 1.3 m. Green density is ``SG * 1000 * (1 + MC)`` (``headopt.laws.wood.green_density``)
-with SG from ``data/parameters/wood_handbook_green.yaml`` and the preset's MC.
+with SG from ``headopt/data/parameters/wood_handbook_green.yaml`` and the preset's MC.
 """
 
 from __future__ import annotations
@@ -65,7 +65,7 @@ _TOP_KEYS = {"name", "description", "citations", "wood", "weber_penn", "correlat
 
 
 def species_dir() -> Path:
-    """Folder of the species presets, ``data/species``."""
+    """Folder of the species presets, ``headopt/data/species``."""
     return data_dir() / "species"
 
 
@@ -180,7 +180,7 @@ def _need(problems: list, where: str, node: Mapping, key: str, kind=float):
 
 
 def load_species(name_or_path: str | os.PathLike) -> SpeciesPreset:
-    """Load a species preset by name (``data/species/<name>.yaml``) or path.
+    """Load a species preset by name (``headopt/data/species/<name>.yaml``) or path.
 
     Parameters
     ----------

@@ -1,7 +1,7 @@
 """Uncertain inputs from the calibrated parameter set (calibration → UQ contract).
 
 :func:`load_calibrated_inputs` reads the ``extra`` block of
-``data/parameters/calibrated_oak.yaml`` (format in ``docs/ARCHITECTURE.md``, "Calibrated
+``headopt/data/parameters/calibrated_oak.yaml`` (format in ``docs/ARCHITECTURE.md``, "Calibrated
 parameter set"): the fitted family of σ⊥, σ// (and any other quantity) as ``scipy.stats``
 names and arguments, the joint normal of the cutting coefficients, and the distribution
 of the moisture ratio. Every problem of the file is reported at once, each with the file
@@ -188,7 +188,7 @@ def load_calibrated_inputs(name_or_path: str | os.PathLike = CALIBRATED_SET, *,
     Parameters
     ----------
     name_or_path : str or path-like
-        Set name under ``data/parameters`` or a YAML path (default ``calibrated_oak``).
+        Set name under ``headopt/data/parameters`` or a YAML path (default ``calibrated_oak``).
     include : sequence of str, optional
         Inputs to keep (``stress_perpendicular``, ``stress_parallel``,
         ``cutting_coefficients`` for the joint k group, ``moisture_ratio``, or any other

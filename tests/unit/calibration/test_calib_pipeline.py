@@ -20,7 +20,7 @@ from headopt.laws.delimbing import (
 )
 from headopt.params import load_parameter_set
 
-CAMPAIGN = Path(__file__).resolve().parents[3] / "data" / "experiments"
+CAMPAIGN = Path(__file__).resolve().parents[3] / "src" / "headopt" / "data" / "experiments"
 TRUTH = np.array([7.76e6, 182.09e6, 85.27e3])  # paper Table 2, SI
 PARAMS = {"cutting_coefficient_x": TRUTH[0], "cutting_coefficient_z": TRUTH[1],
           "cutting_coefficient_edge": TRUTH[2], "reference_moisture_ratio": 0.8,

@@ -1,6 +1,6 @@
 """The k's as random effects: per-curve spread, and an honest uncertainty of the mean.
 
-The generated campaigns come from ``data/experiments/generate_campaign.py`` (the same
+The generated campaigns come from ``scripts/generate_campaign.py`` (the same
 generator as the shipped stand-in), each curve a branch with its own k's drawn around
 the Table 2 means with the generator's stated curve-to-curve CoVs.
 """
@@ -33,7 +33,7 @@ from headopt.laws.delimbing import (
 
 ROOT = Path(__file__).resolve().parents[3]
 _spec = importlib.util.spec_from_file_location(
-    "generate_campaign", ROOT / "data" / "experiments" / "generate_campaign.py")
+    "generate_campaign", ROOT / "scripts" / "generate_campaign.py")
 gen = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(gen)
 
@@ -102,7 +102,7 @@ def test_spread_intervals_cover_the_generators_spread(campaigns):
 
 def test_shipped_campaign_recovers_the_generators_spread_and_mean():
     ex = []
-    folder = ROOT / "data" / "experiments"
+    folder = ROOT / "src" / "headopt" / "data" / "experiments"
     _, cut = calibrate_cutting(read_records(folder / "cutting_curves.csv", "cutting"),
                                read_records(folder / "knives.csv", "knives"), ex)
     lo, hi = cut.spread.sd_intervals.T

@@ -57,7 +57,7 @@ def test_design_problem_population_is_the_oak_preset(problem, oak):
 
 
 def test_design_file_cannot_give_its_own_branch_distribution():
-    path = ROOT / "data" / "design" / "harvester_head.yaml"
+    path = ROOT / "src" / "headopt" / "data" / "design" / "harvester_head.yaml"
     doc = yaml.safe_load(path.read_text(encoding="utf-8"))
     bad = copy.deepcopy(doc)
     bad["parameters"]["branch_diameter_median"] = {"value": "20 mm", "unit": "m",

@@ -96,7 +96,7 @@ def test_as_harvested_run_reports_where_each_stem_ended():
     pop = out.summary["population"]
     assert pop["harvest"]["top_diameter_m"] == pytest.approx(0.133, rel=1e-12)
     assert sum(pop["stem_end_reasons"].values()) == 3
-    assert pop["harvest"]["source"] == "data/species/oak.yaml"  # no host path in a report
+    assert pop["harvest"]["source"] == "headopt/data/species/oak.yaml"  # no host path in a report
     assert list(out.tables)[:3] == ["paper_side_by_side", "stem_ends", "kpis"]
     assert "population" in out.figures
     assert any("Trees are fed as harvested" in n for n in out.notes)

@@ -17,7 +17,7 @@ from headopt.trees import (
 )
 from headopt.trees.generator import TRUNK_POINTS, grow_tree
 
-DATA = Path(__file__).resolve().parents[3] / "data"
+DATA = Path(__file__).resolve().parents[3] / "src" / "headopt" / "data"
 OAK_XML = DATA / "weber-penn" / "ca_black_oak.xml"
 
 

@@ -27,7 +27,7 @@ def check_parameter_ref(ref: SetRef, path: tuple, doc: YamlDocument) -> list[Pro
     try:
         pset = load_parameter_set(ref.set)
     except UnknownNameError as exc:
-        return [Problem((*path, "set"), str(exc), "the name of a set in data/parameters",
+        return [Problem((*path, "set"), str(exc), "the name of a set in headopt/data/parameters",
                         doc.line_of((*path, "set")))]
     except ParameterSetError as exc:
         return [Problem((*path, "set"), f"parameter set is malformed: {exc}", "",

@@ -1,6 +1,6 @@
 """Study kinds ``optimisation`` and ``robust_optimisation``: the optimisation layer.
 
-The design problem (``data/design/<problem>.yaml``), the CasADi/scipy solvers, the
+The design problem (``headopt/data/design/<problem>.yaml``), the CasADi/scipy solvers, the
 Pareto front, the robust variant (sample average approximation over the scenarios the
 optimisation layer draws from the calibrated set) and its figures are
 :mod:`headopt.opt`'s: this module checks the study's block against that layer and hands
@@ -75,13 +75,14 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
     if spec.problem not in names:
         problems.append(Problem(where, str(UnknownNameError("design problem", spec.problem,
                                                             names)),
-                                "a design problem of data/design", doc.line_of(where)))
+                                "a design problem of headopt/data/design", doc.line_of(where)))
     else:
         try:
             load_design_problem(spec.problem)
         except (KeyError, ValueError, FileNotFoundError) as exc:
             problems.append(Problem(where, f"design problem {spec.problem!r} does not load: "
-                                    f"{exc}", "a valid data/design file", doc.line_of(where)))
+                                    f"{exc}", "a valid headopt/data/design file",
+                                    doc.line_of(where)))
     if spec.method not in METHODS:
         where = ("optimisation", "method")
         problems.append(Problem(where, str(UnknownNameError("method", spec.method, METHODS)),

@@ -165,7 +165,7 @@ def _input_problems(study: Study, doc: YamlDocument) -> list[Problem]:
                 branch_population(str(dist.species))
             except (KeyError, ValueError, FileNotFoundError) as exc:
                 problems.append(Problem((*where, "species"), str(exc), "a preset of "
-                                        "data/species with a branch-diameter law and a "
+                                        "headopt/data/species with a branch-diameter law and a "
                                         "harvest rule", doc.line_of((*where, "species"))))
             continue
         if dist.distribution == "calibrated":
@@ -299,7 +299,7 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
                 _study_head(study).roller_geometry()
             except (KeyError, ValueError, FileNotFoundError) as exc:
                 msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
-                problems.append(Problem(("head", "set"), str(msg), "a head in data/heads",
+                problems.append(Problem(("head", "set"), str(msg), "a head in headopt/data/heads",
                                         doc.line_of(("head", "set"))))
     if spec.model == "stall" and spec.max_torque_per_roller is None and study.head is None:
         problems.append(Problem(("sensitivity", "max_torque_per_roller"), "model 'stall' "
@@ -322,7 +322,7 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
             _knife(study)
         except KeyError as exc:
             problems.append(Problem(("sensitivity", "knife"), str(exc.args[0]),
-                                    "a knife of data/parameters/knives.yaml",
+                                    "a knife of headopt/data/parameters/knives.yaml",
                                     doc.line_of(("sensitivity", "knife"))))
         if "moisture_ratio" in study.uncertain and not problems:
             got = _moisture(study) or {}
@@ -381,7 +381,7 @@ def _simulator_problems(study: Study, doc: YamlDocument) -> list[Problem]:
                 build_head(study.head.set, values)
             except (KeyError, ValueError, FileNotFoundError) as exc:
                 msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
-                problems.append(Problem(("head", "set"), str(msg), "a head in data/heads",
+                problems.append(Problem(("head", "set"), str(msg), "a head in headopt/data/heads",
                                         doc.line_of(("head", "set"))))
     return problems
 

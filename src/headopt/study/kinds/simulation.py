@@ -5,7 +5,7 @@ Each case is a head (named set + overrides), a drive (a name of
 speed; every case runs on the same generated trees (as grown, or as harvested: the
 merchantable stem of :meth:`headopt.trees.Tree.as_harvested`), so a comparison
 (one-piece against articulated frame, ideal against torque-limited drive) differs only
-by the design. A case may instead name a trunk of ``data/trunks`` (``trunk:
+by the design. A case may instead name a trunk of ``headopt/data/trunks`` (``trunk:
 paper_standard``, :func:`headopt.trees.paper_standard_trunk`). The science is
 :func:`headopt.sim.simulate`; head overrides go through the head's own variant methods
 (``with_cylinder_pressure``, and ``dataclasses.replace`` of its frozen ``drive`` /
@@ -62,7 +62,7 @@ RESERVED_CASE_NAMES = ("trees", "failed_runs", "differences", "paper", "baseline
 
 
 def named_trunks() -> dict[str, Any]:
-    """Trunk name -> data file: every ``data/trunks/*.yaml``.
+    """Trunk name -> data file: every ``headopt/data/trunks/*.yaml``.
 
     Each is read by :func:`headopt.trees.paper_standard_trunk`.
     """
@@ -159,7 +159,7 @@ def _override_values(ref: SetRef, where: tuple, doc: YamlDocument,
 
 
 def build_head(name: str, overrides: dict[str, float] | None = None):
-    """The named head of ``data/heads`` with study overrides applied (SI values).
+    """The named head of ``headopt/data/heads`` with study overrides applied (SI values).
 
     Parameters
     ----------
@@ -207,7 +207,7 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
         except (KeyError, ValueError, FileNotFoundError) as exc:
             msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
             problems.append(Problem(("trees", "species"), str(msg),
-                                    "a species preset of data/species or a Weber-Penn file",
+                                    "a species preset of headopt/data/species or a Weber-Penn file",
                                     doc.line_of(("trees", "species"))))
         else:
             try:
@@ -226,7 +226,7 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
         if case.trunk is not None and case.trunk not in trunks:
             where = (_block(study), "cases", name, "trunk")
             problems.append(Problem(where, str(UnknownNameError("trunk", case.trunk, trunks)),
-                                    "a trunk of data/trunks: " + ", ".join(trunks),
+                                    "a trunk of headopt/data/trunks: " + ", ".join(trunks),
                                     doc.line_of(where)))
     if study.kind == "design_comparison" and len(spec.cases) < 2:
         problems.append(Problem((_block(study), "cases"), "a design comparison needs at least "
@@ -258,7 +258,7 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
             build_head(ref.set, values)
         except (KeyError, ValueError, FileNotFoundError) as exc:
             msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
-            problems.append(Problem((*where, "set"), str(msg), "a head in data/heads",
+            problems.append(Problem((*where, "set"), str(msg), "a head in headopt/data/heads",
                                     doc.line_of((*where, "set"))))
     if study.fidelity == "analytic" and any(c.fidelity is None for c in spec.cases.values()):
         problems.append(Problem(("fidelity",), "a simulation needs a simulator fidelity",
@@ -300,7 +300,7 @@ def _rule_record(rule: HarvestRule | None) -> dict[str, Any] | None:
             rel = Path(src).resolve().relative_to(root)
         except (ValueError, OSError):
             continue
-        rec["source"] = rec["source"].replace(src, f"data/{rel.as_posix()}")
+        rec["source"] = rec["source"].replace(src, f"headopt/data/{rel.as_posix()}")
         break
     return rec
 

@@ -38,7 +38,7 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 FIXTURE = HERE / "regression_trees.json"
-WEBER_PENN = HERE.parents[3] / "data" / "weber-penn" / "ca_black_oak.xml"
+WEBER_PENN = HERE.parents[3] / "src" / "headopt" / "data" / "weber-penn" / "ca_black_oak.xml"
 # the presets as they were when the cases were recorded (issue 17 changed the shipped ones)
 PRESETS_V1 = HERE / "presets_v1"
 SAMPLE_SIZE = 32

@@ -1,4 +1,4 @@
-# Test fixture in the exact format of data/parameters/calibrated_oak.yaml (see
+# Test fixture in the exact format of src/headopt/data/parameters/calibrated_oak.yaml (see
 # docs/ARCHITECTURE.md, "Calibrated parameter set"). GENERATED for the UQ tests, not a
 # calibration result: the means are the paper's (Table 2, §2.2); the spreads and the
 # correlations of the k's are invented (correlation -0.6 between k_Sx and k_Sz, +0.4

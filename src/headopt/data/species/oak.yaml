@@ -1,14 +1,14 @@
-# Species preset for headopt.trees (ash). Units: m, degrees for angles (Weber-Penn
+# Species preset for headopt.trees (oak). Units: m, degrees for angles (Weber-Penn
 # convention), ratios dimensionless. See src/headopt/trees/species.py for the draw rules.
-name: ash
-description: 'European ash (Fraxinus excelsior): tall clear bole, opposite-ish steep branches, forks
-  after frost damage of the leader; density of white ash (Fraxinus americana) from the Wood Handbook.'
+name: oak
+description: 'Sessile/pedunculate oak (Quercus petraea / robur) of high forest: crooked trunks, big
+  branches at wide angles, frequent forks.'
 sources: 'Every number under ''correlated'' and ''flexuosity'' and the moisture content are headopt
   assumptions (citation: assumption) unless a citation says otherwise; the specific gravity is cited
   (wh). Structure of the Weber-Penn block follows Weber & Penn (1995) (wp).'
 citations:
   wh: 'Kretschmann (2010), Wood Handbook FPL-GTR-190, Table 5-3a: specific gravity of green wood
-    (via data/parameters/wood_handbook_green.yaml).'
+    (via src/headopt/data/parameters/wood_handbook_green.yaml).'
   wp: Weber, J. and Penn, J. (1995). Creation and rendering of realistic trees. SIGGRAPH '95, 119-128
     (parameter meaning; base values adapted from the Arbaro quaking-aspen/black-oak style sets).
   design: 'headopt DESIGN.md §8: fresh oak density about 1080 kg/m3 (green density = SG x 1000 x
@@ -27,38 +27,38 @@ citations:
   crojfe2018_logs: 'Same study (crojfe2018): the oaks were bucked into logs of an expected
     length of 250 cm, the harvester computer set to cut between 252 and 257 cm; the preset
     uses the middle of that setting, 2.545 m.'
-  log_transfer: 'ASSUMPTION: the oak bucking length of crojfe2018 (logs of 250 cm, harvester
-    set to 252-257 cm; 2.545 m) applied to this species.'
   labelle2016: 'Labelle, E.R., Soucy, M., Cyr, A. and Pelletier, G. (2016). Effect of tree form on
     the productivity of a cut-to-length harvester in a hardwood dominated stand. Croatian Journal
     of Forest Engineering: a fork or a large branch on the main stem cuts single-grip harvester
     productivity by 15-20 % (operators top or treat the stem there).'
-  nutto_transfer: 'ASSUMPTION anchored in nutto2013: the measured Eucalyptus grandis branch
-    diameters (lognormal of mean 17.8 mm, sd 5.9 mm, lower bound 7.3 mm) transferred to this
-    fine-branched hardwood; the upper bound is a headopt assumption. No published branch-diameter
-    distribution of this species on harvested stems was found (DESIGN.md §9).'
-  top_transfer: 'ASSUMPTION: the oak figure of crojfe2018 (13.3 cm mean top diameter over bark of
-    the last log) used for this hardwood too.'
+  nutto_shape: 'ASSUMPTION anchored in nutto2013: the shape (lognormal) and coefficient of
+    variation (5.9/17.8 = 0.33) and lower bound (7.3 mm) of the measured Eucalyptus grandis
+    branches, with a mean of 22 mm and an upper bound of 100 mm chosen by headopt for this
+    coarser-branched hardwood. No published branch-diameter distribution of this species on
+    harvested stems was found (DESIGN.md §9).'
   crown_break: 'ASSUMPTION: a limb of 60 mm or more (about half the 13.3 cm top diameter) ends the
     merchantable stem below it; with the shipped plain knife and the paper''s Table 2 k''s its
     peak cutting force exceeds 100 kN (headopt.laws.delimbing), over three times the paper''s
     28 kN average.'
+  lu2023_count: 'Chosen (a headopt calibration to lu2023, not a measurement of this species) so that
+    the generated as-harvested oak stems carry about 24 branches on average, the knot count per
+    tree of lu2023; tests/unit/trees/test_population.py checks it.'
 wood:
   parameter_set: wood_handbook_green
-  specific_gravity_of: white_ash
+  specific_gravity_of: white_oak
   specific_gravity_citation: wh
-  moisture_content: 0.45
-  moisture_citation: assumption
+  moisture_content: 0.8
+  moisture_citation: design
 weber_penn:
-  Shape: 4
+  Shape: 2
   Levels: 3
   Scale: 25
   ScaleV: 0
   Ratio: 0.02
   RatioPower: 1.2
-  Lobes: 0
-  LobeDepth: 0.0
-  Flare: 0.4
+  Lobes: 5
+  LobeDepth: 0.05
+  Flare: 0.6
   AttractionUp: 0.5
   0Scale: 1.0
   0ScaleV: 0.0
@@ -71,7 +71,7 @@ weber_penn:
   0SplitAngleV: 8
   0CurveRes: 10
   0Curve: 0
-  0CurveV: 5
+  0CurveV: 10
   0CurveBack: 0
   1DownAngle: 55
   1DownAngleV: 15
@@ -81,18 +81,18 @@ weber_penn:
   1Length: 0.32
   1LengthV: 0.08
   1Taper: 1.0
-  1SegSplits: 0.1
+  1SegSplits: 0.15
   1SplitAngle: 20
   1SplitAngleV: 10
   1CurveRes: 6
   1Curve: 20
   1CurveV: 40
   1CurveBack: -30
-  2DownAngle: 40
+  2DownAngle: 45
   2DownAngleV: 10
   2Rotate: 140
   2RotateV: 20
-  2Branches: 12
+  2Branches: 14
   2Length: 0.35
   2LengthV: 0.1
   2Taper: 1.0
@@ -105,51 +105,51 @@ weber_penn:
   2CurveBack: 0
 correlated:
   height_m:
-    mean: 27
+    mean: 26
     sd: 3
-    min: 17
+    min: 16
     max: 36
     citation: assumption
   dbh_allometry:
-    dbh_ref_m: 0.38
-    height_ref_m: 27
+    dbh_ref_m: 0.45
+    height_ref_m: 26
     exponent: 1.2
-    sd_log: 0.13
+    sd_log: 0.15
     citation: assumption
   taper:
-    mean: 0.97
-    sd: 0.015
+    mean: 0.95
+    sd: 0.02
     citation: assumption
   crown_base_ratio:
-    mean: 0.55
-    sd: 0.06
+    mean: 0.45
+    sd: 0.07
     height_slope_per_m: 0.008
     citation: assumption
   branches_per_m:
-    mean: 2.0
-    sd: 0.35
-    citation: assumption
+    mean: 4.5
+    sd: 0.7
+    citation: lu2023_count
   branch_diameter_m:
-    mean_m: 0.0178
-    sd_m: 0.00590
+    mean_m: 0.0220
+    sd_m: 0.00729
     min_m: 0.0073
-    max_m: 0.080
-    citation: nutto_transfer
+    max_m: 0.100
+    citation: nutto_shape
   insertion_angle_deg:
-    mean: 45
-    spread: 12
+    mean: 60
+    spread: 15
     citation: assumption
-  fork_probability: 0.25
+  fork_probability: 0.35
   fork_height_ratio:
-  - 0.4
-  - 0.75
+  - 0.35
+  - 0.7
 flexuosity:
-  degree: 0.8
-  crook_rate_per_m: 0.04
+  degree: 2.0
+  crook_rate_per_m: 0.1
   crook_length_m: 0.8
   sweep_modes: 3
 harvest:
-  top_diameter: {value: 0.133, unit: m, citation: top_transfer}
+  top_diameter: {value: 0.133, unit: m, citation: crojfe2018}
   crown_break_branch_diameter: {value: 0.06, unit: m, citation: crown_break}
   stop_at_fork: {value: true, citation: labelle2016}
-  log_length: {value: 2.545, unit: m, citation: log_transfer}
+  log_length: {value: 2.545, unit: m, citation: crojfe2018_logs}

@@ -7,7 +7,7 @@ description: >
   model's simple case, a cylindrical branch perpendicular to the trunk. So every branch
   is perpendicular (90 deg) and of the one diameter whose peak cutting force, with the
   paper's Table 2 k's (parameter set paper_reference) and the shipped knife (the plain
-  knife of data/parameters/knives.yaml that data/heads/kesla25rh_like.yaml mounts), is
+  knife of src/headopt/data/parameters/knives.yaml that src/headopt/data/heads/kesla25rh_like.yaml mounts), is
   28 kN: solved from the cutting law (headopt.laws.delimbing.cutting_force), not tuned
   against any simulated result. The mean delimbing force over its branches is then
   28 kN by construction. The trunk's length, diameters, sweep and branch layout are not

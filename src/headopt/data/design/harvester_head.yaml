@@ -7,7 +7,7 @@ description: >
   under the roller motor's torque limit, the clamp hydraulics, a stud-mark depth limit,
   spike and blade bending strength and the head envelope. The reference values are the
   paper's reference head (350 mm rollers, 22x14 spikes) with the plain knife of
-  data/parameters/knives.yaml. Model: headopt.opt.head_model.
+  src/headopt/data/parameters/knives.yaml. Model: headopt.opt.head_model.
 model: harvester_head
 parameter_sets: [paper_reference, steel]
 citations:
@@ -19,14 +19,14 @@ citations:
     DESIGN.md §8: feed-roller stud marks in logs reported up to about 9 mm deep with
     standard rollers and 7 mm with a debarking set-up (spruce); used as the wood-damage
     limit on the reference spike depth.
-  knives: "data/parameters/knives.yaml (plain knife: alpha 10 deg, beta 30 deg, e 8 mm)."
+  knives: "src/headopt/data/parameters/knives.yaml (plain knife: alpha 10 deg, beta 30 deg, e 8 mm)."
   assumption: >
     headopt modelling assumption for this design problem (no source gives it): plausible
     values for a mid-size single-grip head working hardwood, to be replaced by a
     manufacturer's data.
 # The branches at the knives: the oak preset's population on the as-harvested stem
 # (headopt.trees.branch_population("oak"): truncated lognormal diameters, uniform insertion
-# angles; data/species/oak.yaml gives the sources), the same population the UQ studies and
+# angles; src/headopt/data/species/oak.yaml gives the sources), the same population the UQ studies and
 # the simulator's trees use. The design branch (the largest the head must cut) is its 99 %
 # diameter quantile at the most oblique insertion angle.
 branch_population: {species: oak, design_quantile: 0.99}

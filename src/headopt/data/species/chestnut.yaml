@@ -1,14 +1,14 @@
-# Species preset for headopt.trees (beech). Units: m, degrees for angles (Weber-Penn
+# Species preset for headopt.trees (chestnut). Units: m, degrees for angles (Weber-Penn
 # convention), ratios dimensionless. See src/headopt/trees/species.py for the draw rules.
-name: beech
-description: 'European beech (Fagus sylvatica) of high forest: straight-ish, smooth trunk, fine acute
-  branches, occasional forks; density of American beech (Fagus grandifolia) from the Wood Handbook.'
+name: chestnut
+description: 'Sweet chestnut (Castanea sativa), often of coppice origin: shorter, sweeping trunks,
+  many forks, large branches. Not in the Wood Handbook table: see wood.note.'
 sources: 'Every number under ''correlated'' and ''flexuosity'' and the moisture content are headopt
   assumptions (citation: assumption) unless a citation says otherwise; the specific gravity is cited
   (wh). Structure of the Weber-Penn block follows Weber & Penn (1995) (wp).'
 citations:
   wh: 'Kretschmann (2010), Wood Handbook FPL-GTR-190, Table 5-3a: specific gravity of green wood
-    (via data/parameters/wood_handbook_green.yaml).'
+    (via src/headopt/data/parameters/wood_handbook_green.yaml).'
   wp: Weber, J. and Penn, J. (1995). Creation and rendering of realistic trees. SIGGRAPH '95, 119-128
     (parameter meaning; base values adapted from the Arbaro quaking-aspen/black-oak style sets).
   design: 'headopt DESIGN.md §8: fresh oak density about 1080 kg/m3 (green density = SG x 1000 x
@@ -33,10 +33,11 @@ citations:
     the productivity of a cut-to-length harvester in a hardwood dominated stand. Croatian Journal
     of Forest Engineering: a fork or a large branch on the main stem cuts single-grip harvester
     productivity by 15-20 % (operators top or treat the stem there).'
-  nutto_transfer: 'ASSUMPTION anchored in nutto2013: the measured Eucalyptus grandis branch
-    diameters (lognormal of mean 17.8 mm, sd 5.9 mm, lower bound 7.3 mm) transferred to this
-    fine-branched hardwood; the upper bound is a headopt assumption. No published branch-diameter
-    distribution of this species on harvested stems was found (DESIGN.md §9).'
+  nutto_shape: 'ASSUMPTION anchored in nutto2013: the shape (lognormal) and coefficient of
+    variation (5.9/17.8 = 0.33) and lower bound (7.3 mm) of the measured Eucalyptus grandis
+    branches, with a mean of 24 mm and an upper bound of 100 mm chosen by headopt for this
+    coarser-branched hardwood. No published branch-diameter distribution of this species on
+    harvested stems was found (DESIGN.md §9).'
   top_transfer: 'ASSUMPTION: the oak figure of crojfe2018 (13.3 cm mean top diameter over bark of
     the last log) used for this hardwood too.'
   crown_break: 'ASSUMPTION: a limb of 60 mm or more (about half the 13.3 cm top diameter) ends the
@@ -45,20 +46,24 @@ citations:
     28 kN average.'
 wood:
   parameter_set: wood_handbook_green
-  specific_gravity_of: american_beech
+  specific_gravity_of: black_cherry
   specific_gravity_citation: wh
-  moisture_content: 0.65
+  moisture_content: 0.75
   moisture_citation: assumption
+  note: Castanea sativa is not in wood_handbook_green.yaml. The specific gravity of black cherry
+    (0.47) is used as a proxy because its value sits in the range generally reported for the basic
+    density of sweet chestnut (about 450-500 kg/m3 oven-dry mass per green volume); this proxy and
+    the moisture content are assumptions.
 weber_penn:
-  Shape: 4
+  Shape: 2
   Levels: 3
   Scale: 25
   ScaleV: 0
   Ratio: 0.02
   RatioPower: 1.2
-  Lobes: 0
-  LobeDepth: 0.0
-  Flare: 0.4
+  Lobes: 4
+  LobeDepth: 0.04
+  Flare: 0.7
   AttractionUp: 0.5
   0Scale: 1.0
   0ScaleV: 0.0
@@ -71,7 +76,7 @@ weber_penn:
   0SplitAngleV: 8
   0CurveRes: 10
   0Curve: 0
-  0CurveV: 6
+  0CurveV: 12
   0CurveBack: 0
   1DownAngle: 55
   1DownAngleV: 15
@@ -81,18 +86,18 @@ weber_penn:
   1Length: 0.32
   1LengthV: 0.08
   1Taper: 1.0
-  1SegSplits: 0.1
+  1SegSplits: 0.2
   1SplitAngle: 20
   1SplitAngleV: 10
   1CurveRes: 6
   1Curve: 20
   1CurveV: 40
   1CurveBack: -30
-  2DownAngle: 40
+  2DownAngle: 45
   2DownAngleV: 10
   2Rotate: 140
   2RotateV: 20
-  2Branches: 16
+  2Branches: 12
   2Length: 0.35
   2LengthV: 0.1
   2Taper: 1.0
@@ -105,47 +110,47 @@ weber_penn:
   2CurveBack: 0
 correlated:
   height_m:
-    mean: 28
+    mean: 21
     sd: 3
-    min: 18
-    max: 38
+    min: 12
+    max: 30
     citation: assumption
   dbh_allometry:
-    dbh_ref_m: 0.4
-    height_ref_m: 28
-    exponent: 1.25
-    sd_log: 0.13
+    dbh_ref_m: 0.35
+    height_ref_m: 21
+    exponent: 1.15
+    sd_log: 0.16
     citation: assumption
   taper:
-    mean: 0.96
-    sd: 0.02
+    mean: 0.93
+    sd: 0.03
     citation: assumption
   crown_base_ratio:
-    mean: 0.5
-    sd: 0.07
+    mean: 0.4
+    sd: 0.08
     height_slope_per_m: 0.008
     citation: assumption
   branches_per_m:
-    mean: 3.2
+    mean: 2.8
     sd: 0.5
     citation: assumption
   branch_diameter_m:
-    mean_m: 0.0178
-    sd_m: 0.00590
+    mean_m: 0.0240
+    sd_m: 0.00796
     min_m: 0.0073
-    max_m: 0.080
-    citation: nutto_transfer
+    max_m: 0.100
+    citation: nutto_shape
   insertion_angle_deg:
-    mean: 50
-    spread: 12
+    mean: 55
+    spread: 15
     citation: assumption
-  fork_probability: 0.25
+  fork_probability: 0.5
   fork_height_ratio:
-  - 0.4
-  - 0.7
+  - 0.3
+  - 0.65
 flexuosity:
-  degree: 1.0
-  crook_rate_per_m: 0.05
+  degree: 2.5
+  crook_rate_per_m: 0.12
   crook_length_m: 0.8
   sweep_modes: 3
 harvest:

@@ -1,12 +1,12 @@
-"""Generate the stand-in test campaign of data/experiments/ (GENERATED data, not measured).
+"""Generate the stand-in test campaign of src/headopt/data/experiments/ (GENERATED, not measured).
 
 The source paper published no raw data, only means (sigma_perp 22.14 MPa, sigma_par
 24.14 MPa, Table 2). This script makes records with that truth so the calibration
 pipeline has something realistic to run on. Every assumption is a constant below and is
-listed in data/experiments/README.md. Run from the repository root::
+listed in src/headopt/data/experiments/README.md. Run from the repository root::
 
-    python data/experiments/generate_campaign.py            # rewrites the CSV files
-    python data/experiments/generate_campaign.py --out DIR  # writes elsewhere
+    python scripts/generate_campaign.py            # rewrites the CSV files
+    python scripts/generate_campaign.py --out DIR  # writes elsewhere
 
 Same seed -> byte-identical files. The force laws come from headopt.laws (one
 definition): the generator computes the contact areas and cutting regressors with the
@@ -34,7 +34,8 @@ from headopt.laws.feeding import RollerGeometry, roller_contact_areas
 from headopt.params import load_parameter_set
 
 SEED = 20261213
-HERE = Path(__file__).resolve().parent
+# the campaign ships with the package data
+HERE = Path(__file__).resolve().parents[1] / "src" / "headopt" / "data" / "experiments"
 
 # --- Table 1 factors (levels chosen: the two ends of 150-350 mm) -------------------
 ROLLER_DIAMETERS_MM = (150.0, 350.0)
@@ -300,9 +301,9 @@ KNIFE_UNITS = {k: ("deg" if k.endswith("angle") else "mm") for k in KNIVES_SPEC[
 def _comment(kind: str, what: str) -> list[str]:
     return [
         f"GENERATED stand-in for the paper's {kind} campaign: NOT measured data.",
-        f"Made by data/experiments/generate_campaign.py, seed {SEED}; {what}",
+        f"Made by scripts/generate_campaign.py, seed {SEED}; {what}",
         "Assumptions (truth, spread, factor effects, noise, injected faults): "
-        "data/experiments/README.md.",
+        "src/headopt/data/experiments/README.md.",
     ]
 
 
@@ -354,7 +355,7 @@ def generate(out_dir: Path = HERE, seed: int = SEED) -> dict[str, Path]:
     with open(paths["branches"], "w", encoding="utf-8", newline="") as fh:
         fh.write("# GENERATED: the k's at T_ref each generated curve's branch was given "
                  "(the truth the calibration does not see). Not measured data.\n"
-                 f"# Made by data/experiments/generate_campaign.py, seed {seed}; SI units "
+                 f"# Made by scripts/generate_campaign.py, seed {seed}; SI units "
                  "(Pa, Pa, N/m).\n")
         branches.to_csv(fh, index=False, float_format="%.6g")
     return paths

@@ -3,29 +3,29 @@ name: calibrated_oak
 description: Calibrated strengths of the roller/trunk contact and cutting coefficients with their distributions
   (headopt calibrate).
 generated:
-  by: headopt calibrate data/experiments --out reports/calibration --seed 20261213 --bootstrap 1000 --name
+  by: headopt calibrate src/headopt/data/experiments --out reports/calibration --seed 20261213 --bootstrap 1000 --name
     calibrated_oak
   seed: 20261213
-  note: 'Fitted by headopt.calibration from the records in data/experiments. Its input records are GENERATED
-    stand-ins (data/experiments/generate_campaign.py), not measurements: these values show the pipeline
+  note: 'Fitted by headopt.calibration from the records in src/headopt/data/experiments. Its input records are GENERATED
+    stand-ins (scripts/generate_campaign.py), not measurements: these values show the pipeline
     at work and reproduce the paper''s means by construction (the k''s within their stated mean_uncertainty:
     the generated branches spread). 131 record(s) excluded by rules (excluded_records.csv). Each quantity
     carries its population spread (test-to-test, branch-to-branch: what a Monte Carlo samples) and, separately,
     the uncertainty of its mean (mean_uncertainty; for the k''s a jackknife over the curves).'
   inputs:
-  - data/experiments/gripping_tests.csv
-  - data/experiments/feeding_tests.csv
-  - data/experiments/cutting_curves.csv
-  - data/experiments/knives.csv
+  - src/headopt/data/experiments/gripping_tests.csv
+  - src/headopt/data/experiments/feeding_tests.csv
+  - src/headopt/data/experiments/cutting_curves.csv
+  - src/headopt/data/experiments/knives.csv
   generated_inputs:
-  - data/experiments/gripping_tests.csv
-  - data/experiments/feeding_tests.csv
-  - data/experiments/cutting_curves.csv
-  - data/experiments/knives.csv
+  - src/headopt/data/experiments/gripping_tests.csv
+  - src/headopt/data/experiments/feeding_tests.csv
+  - src/headopt/data/experiments/cutting_curves.csv
+  - src/headopt/data/experiments/knives.csv
 citations:
-  calibration: Fitted by headopt calibrate from data/experiments (GENERATED stand-in records).
+  calibration: Fitted by headopt calibrate from src/headopt/data/experiments (GENERATED stand-in records).
   paper_reference: Modelling and simulation of an harvester head mechanism (ECOMEF), Table 2 context;
-    reference moisture assumed in data/parameters/paper_reference.yaml.
+    reference moisture assumed in src/headopt/data/parameters/paper_reference.yaml.
   wood_handbook: Kretschmann (2010), Wood Handbook FPL-GTR-190, Table 5-13 and Eq. 5-3.
 parameters:
   stress_perpendicular:
