@@ -282,7 +282,7 @@ def _document(name, directory, seed, fits, cut: CuttingFit, mfit, mean_se, table
     note = ("Fitted by headopt.calibration from the records in "
             f"{directory}. ")
     if generated_inputs:
-        note += ("Its input records are GENERATED stand-ins (headopt/data/experiments/"
+        note += ("Its input records are GENERATED stand-ins (scripts/"
                  "generate_campaign.py), not measurements: these values show the "
                  "pipeline at work and reproduce the paper's means by construction (the "
                  "k's within their stated mean_uncertainty: the generated branches "
