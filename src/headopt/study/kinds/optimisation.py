@@ -67,8 +67,8 @@ def used_fields(study: Study) -> dict[str, str]:
     """The top-level fields an ``optimisation`` or ``robust_optimisation`` study reads.
 
     The material parameters, the scenarios of the robust variant and the branch population
-    come from the design problem (``data/design``) and the calibrated set, not from the
-    study's ``parameters`` or ``uncertain``.
+    come from the design problem (``headopt/data/design``) and the calibrated set, not from
+    the study's ``parameters`` or ``uncertain``.
     """
     return {"optimisation": "the design problem and method",
             "simulated_design": "the simulated design step",
