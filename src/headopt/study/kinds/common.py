@@ -28,7 +28,7 @@ def check_parameter_ref(ref: SetRef, path: tuple, doc: YamlDocument) -> list[Pro
         pset = load_parameter_set(ref.set)
     except UnknownNameError as exc:
         return [unknown_name_problem((*path, "set"), exc, doc.line_of((*path, "set")),
-                                     "a set of data/parameters: " + ", ".join(exc.valid))]
+                                     "a set of headopt/data/parameters: " + ", ".join(exc.valid))]
     except ParameterSetError as exc:
         return [Problem((*path, "set"), f"parameter set is malformed: {exc}", "",
                         doc.line_of((*path, "set")))]

@@ -1,6 +1,6 @@
 """Study kinds ``optimisation`` and ``robust_optimisation``: the optimisation layer.
 
-The design problem (``data/design/<problem>.yaml``), the CasADi/scipy solvers, the
+The design problem (``headopt/data/design/<problem>.yaml``), the CasADi/scipy solvers, the
 Pareto front, the robust variant (sample average approximation over the scenarios the
 optimisation layer draws from the calibrated set) and its figures are
 :mod:`headopt.opt`'s: this module checks the study's block against that layer and hands
@@ -67,8 +67,8 @@ def used_fields(study: Study) -> dict[str, str]:
     """The top-level fields an ``optimisation`` or ``robust_optimisation`` study reads.
 
     The material parameters, the scenarios of the robust variant and the branch population
-    come from the design problem (``data/design``) and the calibrated set, not from the
-    study's ``parameters`` or ``uncertain``.
+    come from the design problem (``headopt/data/design``) and the calibrated set, not from
+    the study's ``parameters`` or ``uncertain``.
     """
     return {"optimisation": "the design problem and method",
             "simulated_design": "the simulated design step",
@@ -87,13 +87,14 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
     if spec.problem not in names:
         problems.append(unknown_name_problem(where, UnknownNameError(
             "design problem", spec.problem, names), doc.line_of(where),
-            "a design problem of data/design: " + ", ".join(sorted(names))))
+            "a design problem of headopt/data/design: " + ", ".join(sorted(names))))
     else:
         try:
             load_design_problem(spec.problem)
         except (KeyError, ValueError, FileNotFoundError) as exc:
             problems.append(Problem(where, f"design problem {spec.problem!r} does not load: "
-                                    f"{exc}", "a valid data/design file", doc.line_of(where)))
+                                    f"{exc}", "a valid headopt/data/design file",
+                                    doc.line_of(where)))
     if spec.method not in METHODS:
         where = ("optimisation", "method")
         problems.append(unknown_name_problem(where, UnknownNameError("method", spec.method,
