@@ -264,7 +264,8 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
         except UnknownNameError as exc:
             problems.append(unknown_name_problem((*where, "set"), exc,
                                                  doc.line_of((*where, "set")),
-                                                 "a head of headopt/data/heads: " + ", ".join(exc.valid)))
+                                                 "a head of headopt/data/heads: "
+                                                 + ", ".join(exc.valid)))
         except (KeyError, ValueError, FileNotFoundError) as exc:
             msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
             problems.append(Problem((*where, "set"), str(msg), "a head in headopt/data/heads",
