@@ -29,10 +29,6 @@ COMMAND_MODULES = [
 ]
 
 
-class CommandError(Exception):
-    """An error a command reports on stderr with a non-zero exit code."""
-
-
 def build_parser() -> argparse.ArgumentParser:
     """Build the argument parser with every available sub-command."""
     parser = argparse.ArgumentParser(
@@ -56,9 +52,6 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return int(handler(args) or 0)
-    except CommandError as exc:
-        print(f"headopt {args.command}: error: {exc}", file=sys.stderr)
-        return 1
     except (InputError, FileNotFoundError) as exc:  # bad input: the usage-error status
         print(f"headopt {args.command}: error: {exc}", file=sys.stderr)
         return 2

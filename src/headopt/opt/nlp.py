@@ -31,7 +31,7 @@ import numpy as np
 from headopt.opt.models import AuxiliaryVariable, Model, get_model
 from headopt.opt.problem import DesignProblem, DesignProblemError, _unknown
 
-__all__ = ["RowInfo", "NLPLayout", "build_layout"]
+__all__ = ["RowInfo", "NLPLayout"]
 
 
 @dataclass(frozen=True)
@@ -202,9 +202,3 @@ class NLPLayout:
             sym["grad_f"] = ca.Function("grad_f", [w, p], [ca.gradient(f, w)])
             sym["jac_g"] = ca.Function("jac_g", [w], [ca.jacobian(g, w)])
         return self._symbolic
-
-
-def build_layout(problem: DesignProblem, integers: Mapping[str, float] | None = None
-                 ) -> NLPLayout:
-    """Build the scaled NLP layout of ``problem`` for the given integer values."""
-    return NLPLayout(problem, integers)
