@@ -23,6 +23,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from headopt.report.paper_figures import paper_figures
 from headopt.sim.plots import draw_hydraulic_panel, mark_events
 from headopt.uq.intervals import binomial_interval, paired_t_interval
 
@@ -36,13 +37,12 @@ PAPER_FIG17_SOURCE = ("Modelling and simulation of an harvester head mechanism (
                       "§4.2, Figs. 16-17: reference head, ideal speed control of the rollers; "
                       "the manufacturer's motor limit is 2500 N·m per roller.")
 
-#: the paper's reported figures (KPI name -> (relation, value, text)), ideal speed control
+#: the paper's reported figures (KPI name -> (relation, value in the KPI's unit, text)),
+#: ideal speed control, from headopt/data/reference/paper_figures.yaml
 PAPER_FIG17: dict[str, tuple[str, float, str]] = {
-    "peak_roller_torque_Nm": (">", 5000.0, "> 5000 N·m (ideal speed control)"),
-    "peak_power_kW": ("~", 130.0, "about 130 kW"),
-    "mean_power_kW": ("~", 41.0, "about 41 kW"),
-    "motor_limit_Nm": ("=", 2500.0, "2500 N·m per roller (manufacturer)"),
-}
+    key: (fig.relation, fig.in_kpi_unit(), fig.text)
+    for key, fig in paper_figures().items()
+    if key in ("peak_roller_torque_Nm", "peak_power_kW", "mean_power_kW", "motor_limit_Nm")}
 
 
 _PAPER = "paper §4.2"
@@ -382,9 +382,9 @@ def time_history_figure(result: Any, *, title: str = "", torque_limit: float | N
                 label=col[len("power_"):-len("_kW")].replace("_", " "))
     if paper:
         ax.axhline(PAPER_FIG17["peak_power_kW"][1], color="tab:red", ls=":", lw=0.9,
-                   label="paper peak ~130 kW")
+                   label=f"paper peak: {PAPER_FIG17['peak_power_kW'][2]}")
         ax.axhline(PAPER_FIG17["mean_power_kW"][1], color="tab:green", ls=":", lw=0.9,
-                   label="paper mean ~41 kW")
+                   label=f"paper mean: {PAPER_FIG17['mean_power_kW'][2]}")
     ax.set_ylabel("power [kW]")
     ax.set_title("(b) power of the roller motors", fontsize=9, loc="left")
     ax = axes[2]
@@ -396,7 +396,7 @@ def time_history_figure(result: Any, *, title: str = "", torque_limit: float | N
                    label=f"motor limit {torque_limit:.0f} N·m")
     if paper:
         ax.axhline(PAPER_FIG17["peak_roller_torque_Nm"][1], color="tab:purple", ls=":",
-                   lw=0.9, label="paper: peaks > 5000 N·m")
+                   lw=0.9, label=f"paper peaks: {PAPER_FIG17['peak_roller_torque_Nm'][2]}")
     ax.set_ylabel("roller torque [N·m]")
     ax.set_xlabel("time [s]")
     ax.set_title("(c) torque at the rollers", fontsize=9, loc="left")

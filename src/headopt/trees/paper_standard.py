@@ -12,7 +12,8 @@ the one diameter Φ* whose peak cutting force is 28 kN with the paper's Table 2 
     max over p in [0, Φ//] of F(p; Φ*, 90°, knife, k's) = 28 kN,
 
 ``F`` being :func:`headopt.laws.delimbing.cutting_force`, the law the simulator tabulates
-(``headopt.sim.contact.CuttingTable``). Φ* is a root of that equation (Brent's method),
+(``headopt.sim.contact.CuttingTable``), and its maximum the one peak search of every layer,
+:func:`headopt.head.performance.peak_cutting_force`. Φ* is a root of that equation (Brent's method),
 not a value tuned against a simulated result; the mean delimbing force over the branches
 is then 28 kN by construction. The trunk's length, taper, sweep and branch layout are not
 in the paper and are marked as assumptions (or cited outside figures) in the data file.
@@ -29,54 +30,19 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
+from scipy.optimize import brentq
 
-from headopt.laws.delimbing import (
-    CuttingCoefficients,
-    KnifeGeometry,
-    branch_section_axes,
-    cutting_force,
-)
+from headopt.head.performance import branch_peak_force
+from headopt.laws.delimbing import CuttingCoefficients, KnifeGeometry
 from headopt.params import data_dir, load_parameter_set
 from headopt.trees.tree import PlanarBranch, PlanarTrunk, branch_axes, planar_mass_properties
 
-__all__ = ["paper_standard_trunk", "paper_standard_derivation", "peak_cutting_force",
-           "paper_standard_file"]
-
-_GRID = 401  # penetrations searched before the refinement
+__all__ = ["paper_standard_trunk", "paper_standard_derivation", "paper_standard_file"]
 
 
 def paper_standard_file() -> Path:
     """The data file, ``headopt/data/trunks/paper_standard.yaml``."""
     return data_dir() / "trunks" / "paper_standard.yaml"
-
-
-def peak_cutting_force(diameter: float, insertion_angle: float, knife: KnifeGeometry,
-                       coefficients: CuttingCoefficients) -> float:
-    """Largest cutting force over a branch's cut [N].
-
-    ``max_p F(p)`` for ``p`` in ``[0, Φ//]``: the law on a grid of 401 penetrations, then a
-    bounded scalar refinement around the grid's best point.
-
-    Parameters
-    ----------
-    diameter : float
-        Branch diameter Φ [m].
-    insertion_angle : float
-        θ_b [rad].
-    knife : KnifeGeometry
-    coefficients : CuttingCoefficients
-    """
-    a_par, a_perp = (float(v) for v in branch_section_axes(diameter, insertion_angle))
-    p = np.linspace(0.0, a_par, _GRID)
-    f = np.asarray(cutting_force(p, a_par, a_perp, knife, coefficients), dtype=float)
-    i = int(np.argmax(f))
-    lo, hi = p[max(i - 1, 0)], p[min(i + 1, _GRID - 1)]
-    res = minimize_scalar(lambda x: -float(cutting_force(x, a_par, a_perp, knife,
-                                                         coefficients)),
-                          bounds=(lo, hi), method="bounded",
-                          options={"xatol": 1e-10 * a_par})
-    return max(float(f[i]), -float(res.fun))
 
 
 def _inputs(path=None):
@@ -100,14 +66,17 @@ def paper_standard_derivation(path=None) -> dict[str, Any]:
     params, knife, coeff = _inputs(path)
     target = params["average_delimbing_force"]
     theta = params["branch_insertion_angle"]
-    d_star = brentq(lambda d: peak_cutting_force(d, theta, knife, coeff) - target,
-                    1e-3, 0.3, xtol=1e-12, rtol=1e-12)
+    def peak(d):
+        return float(np.asarray(branch_peak_force(d, theta, knife, coeff)))
+
+    d_star = brentq(lambda d: peak(d) - target, 1e-3, 0.3, xtol=1e-12, rtol=1e-12)
     return {"branch_diameter_m": float(d_star), "insertion_angle_rad": float(theta),
-            "peak_force_N": peak_cutting_force(d_star, theta, knife, coeff),
+            "peak_force_N": peak(d_star),
             "target_force_N": float(target), "knife": params.extra["knife"],
             "cutting_coefficients": params.extra["cutting_coefficients"],
             "method": ("root of max_p F(p; D, theta_b) = average_delimbing_force for D "
-                       "(Brent), F = headopt.laws.delimbing.cutting_force"),
+                       "(Brent), F = headopt.laws.delimbing.cutting_force, its maximum "
+                       "headopt.head.performance.peak_cutting_force (the simulator's)"),
             "source": str(params.source)}
 
 

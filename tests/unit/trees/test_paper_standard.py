@@ -6,13 +6,14 @@ import numpy as np
 import pytest
 
 from headopt.head import load_head
+from headopt.head.performance import branch_peak_force
 from headopt.laws.delimbing import CuttingCoefficients, branch_section_axes, cutting_force
 from headopt.params import load_parameter_set
 from headopt.sim.contact import CuttingTable
 from headopt.sim.trunk import TrunkProfile
 from headopt.trees import paper_standard_derivation, paper_standard_trunk
 from headopt.trees.flexuosity import sweep_cm_per_m
-from headopt.trees.paper_standard import paper_standard_file, peak_cutting_force
+from headopt.trees.paper_standard import paper_standard_file
 
 PAPER_FORCE = 28e3  # N, the paper's average delimbing force (§4.2)
 
@@ -34,16 +35,13 @@ def head_knife_and_coefficients():
 def test_mean_delimbing_force_is_28_kN_by_the_simulators_cutting_tables(
         trunk, head_knife_and_coefficients):
     """The simulator's route (CuttingTable of each branch with the head's knife and the
-    Table 2 k's): mean peak within 0.1 % of 28 kN, and not above it beyond the peak
-    searches' precision (the tables' peak is headopt.head.performance.peak_cutting_force,
-    the derivation's a bounded Brent stopping at 1e-10·Φ//: at this kinked peak they
-    differ by ~1.5e-9 relative)."""
+    Table 2 k's) gives 28 kN: the derivation and the tables share one peak search
+    (headopt.head.performance.peak_cutting_force), so they agree to Brent's tolerance."""
     knife, coeff = head_knife_and_coefficients
     peaks = [CuttingTable.build(b.diameter_m, b.insertion_angle_rad, knife, coeff).peak
              for b in trunk.branches]
     assert len(peaks) >= 10
-    assert np.mean(peaks) == pytest.approx(PAPER_FORCE, rel=1e-3)
-    assert np.mean(peaks) <= PAPER_FORCE * (1 + 1e-8)
+    assert np.mean(peaks) == pytest.approx(PAPER_FORCE, rel=1e-10)
 
 
 def test_branch_size_is_the_root_of_the_law_at_28_kN(head_knife_and_coefficients):
@@ -68,7 +66,7 @@ def test_peak_force_matches_a_dense_search(head_knife_and_coefficients):
         a_par, a_perp = branch_section_axes(d, th)
         p = np.linspace(0.0, float(a_par), 40001)
         dense = float(np.max(cutting_force(p, a_par, a_perp, knife, coeff)))
-        assert peak_cutting_force(d, th, knife, coeff) == pytest.approx(dense, rel=1e-6)
+        assert float(branch_peak_force(d, th, knife, coeff)) == pytest.approx(dense, rel=1e-6)
 
 
 def test_trunk_geometry_is_the_data_files(trunk):
