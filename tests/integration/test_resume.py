@@ -27,6 +27,7 @@ from headopt.study import validate_study
 from headopt.study.interrupt import StudyTerminated, terminate_as_interrupt
 from headopt.study.kinds import RunContext, run_kind
 from headopt.study.kinds.sensitivity import build_inputs, build_model
+from headopt.study.runner import work_folder_of
 from headopt.uq.execution import evaluate
 from headopt.uq.samplers import morris_sample, saltelli_sample
 
@@ -128,7 +129,8 @@ def test_a_killed_simulation_study_resumes_from_its_stored_runs(tmp_path):
     killed = subprocess.run(_cli("reference_delimbing", SIM, tmp_path / "a"), env=env,
                             capture_output=True, text=True, timeout=300)
     assert killed.returncode == -signal.SIGKILL, killed.stderr
-    db = tmp_path / "a" / ".reference_delimbing.partial" / "store" / "evaluations.sqlite"
+    work = work_folder_of((tmp_path / "a" / "reference_delimbing").resolve())
+    db = work / "store" / "evaluations.sqlite"
     assert _rows(db) == 2
     study = validate_study(ROOT / "studies" / "reference_delimbing.yaml", SIM).study
     resumed = _run_kind(study, db.parent)
@@ -146,7 +148,7 @@ def test_ctrl_c_on_two_workers_prints_one_line_and_keeps_the_finished_runs(tmp_p
     proc = subprocess.Popen(_cli("reference_delimbing", sets, tmp_path), env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
-    work = tmp_path / ".reference_delimbing.partial"
+    work = work_folder_of((tmp_path / "reference_delimbing").resolve())
     deadline = time.time() + 240
     while _rows(work / "store" / "evaluations.sqlite") < 2 and proc.poll() is None \
             and time.time() < deadline:

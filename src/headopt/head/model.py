@@ -1,6 +1,6 @@
 """Harvester head described as data: frame, sub-frames, arms, cylinders, drives.
 
-A head is read from a YAML file under ``data/heads/`` (see :func:`load_head`). Every
+A head is read from a YAML file under ``headopt/data/heads/`` (see :func:`load_head`). Every
 number carries a unit and a citation key, as in the parameter sets. Geometry is given
 in the *head frame*: ``x`` along the feed (the trunk moves towards +x, butt first, so
 branches arrive from -x), ``y`` in the clamping direction, origin on the trunk axis at
@@ -9,7 +9,7 @@ the roller station. Arms are described on the +y side at the reference trunk dia
 ``left`` (+y) and ``right`` (-y), the paper's rollers G and D.
 
 Roller and knife geometries are referenced by name in the parameter sets owned by the
-feeding and delimbing layers (``data/parameters/rollers.yaml`` and ``knives.yaml``)
+feeding and delimbing layers (``headopt/data/parameters/rollers.yaml`` and ``knives.yaml``)
 and resolved with :meth:`HarvesterHead.roller_geometry` and
 :meth:`HarvesterHead.knife_geometry`.
 """
@@ -26,6 +26,7 @@ from typing import Any
 
 import yaml
 
+from headopt.errors import InputError, did_you_mean, read_text_file, yaml_error_message
 from headopt.laws.delimbing import KnifeGeometry
 from headopt.laws.feeding import RollerGeometry
 from headopt.params import (
@@ -57,7 +58,7 @@ STATIONS = ("upper_knives", "rollers", "lower_knives")
 ARCHITECTURES = ("one_piece", "articulated")
 
 
-class HeadError(ValueError):
+class HeadError(InputError):
     """A head file is malformed; the message lists every problem found."""
 
 
@@ -345,12 +346,12 @@ def _knife_geometry(name: str, *_mtimes: float):
 
 
 def heads_dir() -> Path:
-    """Folder holding the shipped head files (``data/heads``)."""
+    """Folder holding the shipped head files (``headopt/data/heads``)."""
     return data_dir() / "heads"
 
 
 def available_heads() -> list[str]:
-    """Names of the heads shipped in ``data/heads``."""
+    """Names of the heads shipped in ``headopt/data/heads``."""
     return sorted(p.stem for p in heads_dir().glob("*.yaml"))
 
 
@@ -397,10 +398,8 @@ class _Reader:
         if cite is None:
             self.problems.append(f"{self.where}: {path}: missing 'citation'")
         elif cite not in self.citations:
-            best = closest_name(str(cite), self.citations)
-            hint = f" (did you mean {best!r}?)" if best else ""
             self.problems.append(f"{self.where}: {path}: citation {cite!r} is not a key of "
-                                 f"'citations'{hint}")
+                                 f"'citations'{did_you_mean(str(cite), self.citations)}")
         declared = node.get("unit", unit)
         if str(declared) != unit:
             self.problems.append(f"{self.where}: {path}: unit must be {unit!r}, got {declared!r}")
@@ -423,10 +422,8 @@ class _Reader:
             return ""
         value = str(node)
         if choices is not None and value not in choices:
-            best = closest_name(value, choices)
-            hint = f"; did you mean {best!r}?" if best else ""
             self.problems.append(f"{self.where}: {path}.{key}: {value!r} is not one of "
-                                 f"{list(choices)}{hint}")
+                                 f"{list(choices)}{did_you_mean(value, choices)}")
         return value
 
     def unknown_keys(self, node: Mapping, allowed, path: str) -> None:
@@ -435,9 +432,8 @@ class _Reader:
             return
         for key in node:
             if key not in allowed:
-                best = closest_name(str(key), allowed)
-                hint = f" (did you mean {best!r}?)" if best else ""
-                self.problems.append(f"{self.where}: {path}: unknown key {key!r}{hint}")
+                self.problems.append(f"{self.where}: {path}: unknown key {key!r}"
+                                     + did_you_mean(str(key), allowed))
 
 
 _TOP = ("name", "description", "architecture", "citations", "reference_trunk_diameter",
@@ -453,7 +449,7 @@ def _mirror(p: tuple[float, float]) -> tuple[float, float]:
 
 
 def load_head(name_or_path: str | os.PathLike) -> HarvesterHead:
-    """Load a harvester head by name (``data/heads/<name>.yaml``) or by file path.
+    """Load a harvester head by name (``headopt/data/heads/<name>.yaml``) or by file path.
 
     Parameters
     ----------
@@ -492,9 +488,11 @@ def load_head(name_or_path: str | os.PathLike) -> HarvesterHead:
 @functools.lru_cache(maxsize=32)
 def _load_head_file(path_text: str, _mtime: float) -> HarvesterHead:
     path = Path(path_text)
-    with open(path, encoding="utf-8") as fh:
-        doc = yaml.safe_load(fh)
     where = str(path)
+    try:
+        doc = yaml.safe_load(read_text_file(path, HeadError))
+    except yaml.YAMLError as exc:
+        raise HeadError(f"{where}: {yaml_error_message(exc)}") from None
     if not isinstance(doc, Mapping):
         raise HeadError(f"{where}: expected a mapping at top level")
     citations = doc.get("citations") or {}
@@ -534,9 +532,8 @@ def _load_head_file(path_text: str, _mtime: float) -> HarvesterHead:
     for sname, snode in sub_node.items():
         spath = f"subframes.{sname}"
         if sname not in STATIONS:
-            best = closest_name(str(sname), STATIONS)
             r.problems.append(f"{where}: {spath}: unknown sub-frame; expected one of "
-                              f"{list(STATIONS)}" + (f" (did you mean {best!r}?)" if best else ""))
+                              f"{list(STATIONS)}" + did_you_mean(str(sname), STATIONS))
         r.unknown_keys(snode, _SUB_KEYS, spath)
         subframes.append(SubFrame(
             name=str(sname), hinge=r.vector(snode, "hinge", spath),

@@ -1,6 +1,6 @@
 """Design problems as data: variables, fixed parameters, constraints and objectives.
 
-A design problem lives in ``data/design/<name>.yaml``::
+A design problem lives in ``headopt/data/design/<name>.yaml``::
 
     name: cylinder_can
     description: ...
@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from headopt.errors import InputError, did_you_mean, read_text_file, yaml_error_message
 from headopt.opt.models import get_model, model_names  # models depend on this module
 from headopt.params import UnitError, closest_name, data_dir, load_parameter_set, parse_quantity
 from headopt.trees import branch_population
@@ -51,7 +52,7 @@ __all__ = [
 ]
 
 
-class DesignProblemError(ValueError):
+class DesignProblemError(InputError):
     """A design problem is malformed; the message lists every problem found."""
 
 
@@ -247,9 +248,7 @@ class DesignProblem:
 
 
 def _unknown(kind: str, name: str, valid) -> str:
-    best = closest_name(name, valid)
-    hint = f" (did you mean {best!r}?)" if best else ""
-    return f"unknown {kind} {name!r}{hint}; valid: {sorted(valid)}"
+    return f"unknown {kind} {name!r}{did_you_mean(name, valid)} (valid: {sorted(valid)})"
 
 
 _TOP_KEYS = {"name", "description", "model", "citations", "parameter_sets", "parameters",
@@ -265,9 +264,8 @@ _PAR_KEYS = {"value", "unit", "citation", "description"}
 def _check_keys(node: Mapping, allowed: set[str], where: str, problems: list[str]) -> None:
     for key in node:
         if key not in allowed:
-            best = closest_name(str(key), allowed)
-            hint = f" (did you mean {best!r}?)" if best else ""
-            problems.append(f"{where}: unknown key {key!r}{hint}; allowed: {sorted(allowed)}")
+            problems.append(f"{where}: unknown key {key!r}{did_you_mean(str(key), allowed)} "
+                            f"(allowed: {sorted(allowed)})")
 
 
 def _quantity(value: Any, unit: str, where: str, problems: list[str]) -> float:
@@ -279,12 +277,12 @@ def _quantity(value: Any, unit: str, where: str, problems: list[str]) -> float:
 
 
 def design_dir() -> Path:
-    """Return the ``data/design/`` folder."""
+    """Return the ``headopt/data/design/`` folder."""
     return data_dir() / "design"
 
 
 def available_design_problems() -> list[str]:
-    """Names of the design problems shipped under ``data/design/``."""
+    """Names of the design problems shipped under ``headopt/data/design/``."""
     return sorted(p.stem for p in design_dir().glob("*.yaml"))
 
 
@@ -294,7 +292,7 @@ def load_design_problem(name_or_path: str | os.PathLike) -> DesignProblem:
     Parameters
     ----------
     name_or_path : str or path-like
-        A name under ``data/design/`` (``"harvester_head"``) or a path to a YAML file.
+        A name under ``headopt/data/design/`` (``"harvester_head"``) or a path to a YAML file.
 
     Returns
     -------
@@ -314,8 +312,10 @@ def load_design_problem(name_or_path: str | os.PathLike) -> DesignProblem:
         if not path.exists():
             raise DesignProblemError(_unknown("design problem", text,
                                               available_design_problems()))
-    with open(path, encoding="utf-8") as fh:
-        doc = yaml.safe_load(fh)
+    try:
+        doc = yaml.safe_load(read_text_file(path, DesignProblemError))
+    except yaml.YAMLError as exc:
+        raise DesignProblemError(f"{path}: {yaml_error_message(exc)}") from None
     return problem_from_dict(doc, where=str(path))
 
 
@@ -325,7 +325,7 @@ def _branch_population(node: Any, model, params: dict[str, float], given: set[st
 
     ``{species: <preset>, design_quantile: <q>}``: the preset's branch population on the
     as-harvested stem (:func:`headopt.trees.branch_population`) gives the model's branch
-    parameters (:meth:`HarvesterHeadModel.population_parameters`), the design branch
+    parameters (:meth:`HeadDesignModel.population_parameters`), the design branch
     being its ``q`` quantile. The file may not give those parameters itself: there is one
     tree population for every layer. Returns the ``extra`` entry recording it.
     """
@@ -333,8 +333,8 @@ def _branch_population(node: Any, model, params: dict[str, float], given: set[st
         return {}
     w = f"{where}: branch_population"
     if not isinstance(node, Mapping) or "species" not in node:
-        problems.append(f"{w}: expected a mapping with 'species' (a preset of data/species) "
-                        "and 'design_quantile'")
+        problems.append(f"{w}: expected a mapping with 'species' (a preset of "
+                        "headopt/data/species) and 'design_quantile'")
         return {}
     _check_keys(node, _POPULATION_KEYS, w, problems)
     if model is None or not hasattr(model, "population_parameters"):

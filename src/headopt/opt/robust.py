@@ -25,7 +25,7 @@ problem uses the vectorised numpy route instead.
 The scenarios are drawn by :mod:`headopt.uq` (:func:`scenario_space`,
 :func:`headopt.uq.sample`): σ⊥, σ// and the joint k's from
 :func:`headopt.uq.load_calibrated_inputs` (the calibrated set's population spread, as the
-sensitivity studies sample them; ``data/parameters/calibrated_oak.yaml`` is fitted to a
+sensitivity studies sample them; ``headopt/data/parameters/calibrated_oak.yaml`` is fitted to a
 generated stand-in for the paper's campaign), or :func:`headopt.uq.reference_inputs`
 when no calibrated set exists; the trunk diameter normal with a 10 % coefficient of
 variation around the design value (an assumption); the branches from the design
@@ -42,12 +42,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize, stats
+from scipy import optimize
 
 from headopt.head import performance
 from headopt.laws.delimbing import CuttingCoefficients, branch_section_axes
 from headopt.laws.feeding import adhesion_coefficient_batch
-from headopt.opt.head_model import FORCE_SCALE, HarvesterHeadModel, branch_diameter_law
+from headopt.opt.head_model import FORCE_SCALE, HeadDesignModel, branch_diameter_law
 from headopt.opt.models import get_model
 from headopt.opt.problem import DesignProblem, DesignProblemError, _unknown
 from headopt.opt.result import constraint_reports
@@ -55,6 +55,7 @@ from headopt.trees import UniformLaw
 from headopt.uq import InputSpace, Marginal, load_calibrated_inputs, reference_inputs
 from headopt.uq import sample as uq_sample
 from headopt.uq.branches import PopulationLaw
+from headopt.uq.intervals import clopper_pearson
 from headopt.uq.store import ResultStore
 
 __all__ = ["Scenarios", "scenario_space", "sample_scenarios", "scenario_outputs",
@@ -217,7 +218,7 @@ def scenario_outputs(problem: DesignProblem, design: Mapping[str, float],
         (> 0 is a stall: grip or motor torque exceeded), ``stall_margin`` [N] (< 0 is a
         stall), ``drive_radius`` [m].
     """
-    model = HarvesterHeadModel()
+    model = HeadDesignModel()
     par = problem.parameters
     d = {k: float(v) for k, v in design.items()}
     roller = model.roller(d, par)
@@ -525,7 +526,6 @@ def check_chance_constraint(problem: DesignProblem, design: Mapping[str, float],
     sc = sample_scenarios(problem, n, seed)
     g = scenario_outputs(problem, design, sc)["g"]
     k = int(np.sum(g > 0))
-    lo = 0.0 if k == 0 else float(stats.beta.ppf((1 - conf_level) / 2, k, n - k + 1))
-    hi = 1.0 if k == n else float(stats.beta.ppf(1 - (1 - conf_level) / 2, k + 1, n - k))
+    lo, hi = clopper_pearson(k, n, conf_level)
     return {"stalls": k, "n": n, "probability": k / n, "ci_low": lo, "ci_high": hi,
             "alpha": alpha, "holds": bool(lo <= alpha), "seed": seed}

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from headopt.head.model import HarvesterHead, load_head
-from headopt.opt.head_model import HarvesterHeadModel
+from headopt.opt.head_model import HeadDesignModel
 from headopt.opt.problem import DesignProblem
 from headopt.trees import generate_population
 from headopt.uq.execution import PointModel, evaluate
@@ -64,7 +64,7 @@ def design_head(problem: DesignProblem, design: Mapping[str, float],
     design : dict
         The design [SI].
     base : str
-        Name of the head under ``data/heads`` whose frame and linkage are used.
+        Name of the head under ``headopt/data/heads`` whose frame and linkage are used.
 
     Returns
     -------
@@ -75,7 +75,7 @@ def design_head(problem: DesignProblem, design: Mapping[str, float],
     # design is verified, not with every ``import headopt.opt``
     from headopt.sim.setup import static_clamp
 
-    model = HarvesterHeadModel()
+    model = HeadDesignModel()
     d = {k: float(v) for k, v in design.items()}
     roller = model.roller(d, problem.parameters)
     knife = model.knife(d, problem.parameters)
@@ -95,7 +95,7 @@ def design_head(problem: DesignProblem, design: Mapping[str, float],
     fields_ = {f: getattr(head, f) for f in head.__dataclass_fields__}
     head = DesignedHead(**fields_, design_roller=roller, design_knife=knife)
     rarm = head.rollers[0]
-    drum_r = 0.5 * roller.diameter + roller.spike_height
+    drum_r = roller.tip_radius
     clamp0 = static_clamp(rarm, 0.0, drum_r)
     target = float(model.clamp_force(d, problem.parameters))
     pressure = rarm.cylinder.pressure * target / clamp0

@@ -1,4 +1,4 @@
-"""Parameter sets: YAML files under ``data/`` holding values with units and citations.
+"""Parameter sets: YAML files of ``headopt/data/parameters``: values, units and citations.
 
 A parameter set file looks like::
 
@@ -23,6 +23,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import functools
+import importlib.resources
 import os
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
@@ -32,7 +33,14 @@ from typing import Any
 
 import yaml
 
-from headopt.params.units import UnitError, closest_name, parse_quantity
+from headopt.errors import (
+    InputError,
+    UnknownNameError,
+    did_you_mean,
+    read_text_file,
+    yaml_error_message,
+)
+from headopt.params.units import UnitError, parse_quantity
 
 __all__ = [
     "UnknownNameError",
@@ -46,42 +54,39 @@ __all__ = [
 ]
 
 
-class UnknownNameError(KeyError):
-    """An unknown or misspelt name; the message names the closest valid one."""
-
-    def __init__(self, kind: str, name: str, valid) -> None:
-        valid = sorted(valid)
-        best = closest_name(name, valid)
-        hint = f"; did you mean {best!r}?" if best else ""
-        shown = ", ".join(valid[:30]) + (" ..." if len(valid) > 30 else "")
-        self.message = f"unknown {kind} {name!r}{hint} (valid: {shown})"
-        self.closest = best
-        super().__init__(self.message)
-
-    def __str__(self) -> str:  # KeyError would repr() the message
-        return self.message
-
-
-class ParameterSetError(ValueError):
+class ParameterSetError(InputError):
     """A parameter set file is malformed; lists every problem found."""
 
 
 def data_dir() -> Path:
-    """Return the project's ``data/`` folder (``HEADOPT_DATA`` overrides)."""
+    """Return the folder of headopt's shipped data (``HEADOPT_DATA`` overrides).
+
+    The data ships inside the package (``src/headopt/data`` in the source tree,
+    ``headopt/data`` of an installed wheel) and is found through
+    :func:`importlib.resources.files`, so a source checkout, an editable install and a
+    wheel all read the same files. The environment variable ``HEADOPT_DATA``, when set,
+    names another folder of the same layout (``parameters/``, ``heads/``, ``species/``,
+    ``trunks/``, ``design/``, ``experiments/``) that is read instead.
+    """
     env = os.environ.get("HEADOPT_DATA")
     if env:
-        return Path(env)
-    return _source_data_dir()
+        path = Path(env)
+        if not path.is_dir():
+            raise FileNotFoundError(f"HEADOPT_DATA={env!r} is not a folder; expected a folder "
+                                    "laid out like headopt's data (parameters/, heads/, ...) "
+                                    "or HEADOPT_DATA unset to use the shipped data")
+        return path
+    return _packaged_data_dir()
 
 
 @functools.lru_cache(maxsize=1)
-def _source_data_dir() -> Path:
-    here = Path(__file__).resolve()
-    for parent in here.parents:
-        candidate = parent / "data"
-        if (candidate / "parameters").is_dir():
-            return candidate
-    raise FileNotFoundError("cannot find headopt's data/ folder; set HEADOPT_DATA")
+def _packaged_data_dir() -> Path:
+    root = importlib.resources.files("headopt") / "data"
+    if isinstance(root, Path) and (root / "parameters").is_dir():
+        return root
+    raise FileNotFoundError(f"headopt's packaged data folder is missing ({root}: no "
+                            "parameters/ in it); reinstall headopt or set HEADOPT_DATA to a "
+                            "folder laid out like it")
 
 
 def _parameters_dir() -> Path:
@@ -89,7 +94,7 @@ def _parameters_dir() -> Path:
 
 
 def available_parameter_sets() -> list[str]:
-    """Names of the parameter sets shipped in ``data/parameters``."""
+    """Names of the parameter sets shipped in ``headopt/data/parameters``."""
     return sorted(p.stem for p in _parameters_dir().glob("*.yaml"))
 
 
@@ -165,10 +170,8 @@ def _flatten(node: Mapping, prefix: str, out: dict, problems: list[str], where: 
             if cite is None:
                 problems.append(f"{where}: parameters.{name}: missing 'citation'")
             elif cite not in citations:
-                best = closest_name(str(cite), citations)
-                hint = f" (did you mean {best!r}?)" if best else ""
                 problems.append(f"{where}: parameters.{name}: citation {cite!r} is not a key of "
-                                f"'citations'{hint}")
+                                f"'citations'{did_you_mean(str(cite), citations)}")
             try:
                 value = parse_quantity(item["value"], str(unit),
                                        where=f"{where}: parameters.{name}",
@@ -185,7 +188,7 @@ def _flatten(node: Mapping, prefix: str, out: dict, problems: list[str], where: 
 
 
 def load_parameter_set(name_or_path: str | os.PathLike) -> ParameterSet:
-    """Load a parameter set by name (from ``data/parameters``) or by file path.
+    """Load a parameter set by name (from ``headopt/data/parameters``) or by file path.
 
     Raises
     ------
@@ -226,17 +229,18 @@ def read_once_per_version(path: Path, parse):
 
 
 def _parse_parameter_set(path: Path) -> ParameterSet:
-    with open(path, encoding="utf-8") as fh:
-        doc = yaml.safe_load(fh)
     where = str(path)
+    try:
+        doc = yaml.safe_load(read_text_file(path, ParameterSetError))
+    except yaml.YAMLError as exc:
+        raise ParameterSetError(f"{where}: {yaml_error_message(exc)}") from None
     problems: list[str] = []
     if not isinstance(doc, Mapping):
         raise ParameterSetError(f"{where}: expected a mapping at top level")
     allowed = {"name", "description", "citations", "parameters", "extra", "generated"}
     for key in set(doc) - allowed:
-        best = closest_name(str(key), allowed)
         problems.append(f"{where}: unknown top-level key {key!r}"
-                        + (f" (did you mean {best!r}?)" if best else ""))
+                        + did_you_mean(str(key), allowed))
     citations = doc.get("citations") or {}
     if not isinstance(citations, Mapping):
         problems.append(f"{where}: 'citations' must map keys to citation texts")

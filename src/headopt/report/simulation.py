@@ -16,17 +16,16 @@ the same trees with a paired t-interval.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
-from scipy import stats
 
+from headopt.report.paper_figures import paper_figures
 from headopt.sim.plots import draw_hydraulic_panel, mark_events
-from headopt.uq.analysis import binomial_interval
+from headopt.uq.intervals import binomial_interval, paired_t_interval
 
 __all__ = ["PAPER_FIG17", "PAPER_FIG17_SOURCE", "PAPER_FIGURES", "PAPER_HYDRAULIC",
            "HYDRAULIC_SOURCE", "KESLA_SOURCE", "WARATAH_MAX_HYDRAULIC_KW", "STALL_INTERVAL_METHOD",
@@ -38,13 +37,12 @@ PAPER_FIG17_SOURCE = ("Modelling and simulation of an harvester head mechanism (
                       "§4.2, Figs. 16-17: reference head, ideal speed control of the rollers; "
                       "the manufacturer's motor limit is 2500 N·m per roller.")
 
-#: the paper's reported figures (KPI name -> (relation, value, text)), ideal speed control
+#: the paper's reported figures (KPI name -> (relation, value in the KPI's unit, text)),
+#: ideal speed control, from headopt/data/reference/paper_figures.yaml
 PAPER_FIG17: dict[str, tuple[str, float, str]] = {
-    "peak_roller_torque_Nm": (">", 5000.0, "> 5000 N·m (ideal speed control)"),
-    "peak_power_kW": ("~", 130.0, "about 130 kW"),
-    "mean_power_kW": ("~", 41.0, "about 41 kW"),
-    "motor_limit_Nm": ("=", 2500.0, "2500 N·m per roller (manufacturer)"),
-}
+    key: (fig.relation, fig.in_kpi_unit(), fig.text)
+    for key, fig in paper_figures().items()
+    if key in ("peak_roller_torque_Nm", "peak_power_kW", "mean_power_kW", "motor_limit_Nm")}
 
 
 _PAPER = "paper §4.2"
@@ -78,7 +76,7 @@ PAPER_FIGURES: tuple[dict[str, Any], ...] = (
      "target": "ideal", "band": (5000.0, 20000.0), "unit": "N·m",
      "moves_low": (
          "paper_standard gives every branch the one diameter whose peak cutting force is "
-         "the paper's 28 kN average (data/trunks/paper_standard.yaml), so no branch asks "
+         "the paper's 28 kN average (headopt/data/trunks/paper_standard.yaml), so no branch asks "
          "for more than the average; with ideal control the peak torque is that force at "
          "the drum radius shared by the two rollers, plus the knives' friction and what "
          "accelerates the trunk and rollers back to speed. Peaks above 5,000 N·m need "
@@ -96,7 +94,7 @@ PAPER_FIGURES: tuple[dict[str, Any], ...] = (
      "moves_low": (
          "mean power is the energy per metre of stem times the feed speed. On "
          "paper_standard most of that energy is the knives' friction on the stem (their "
-         "clamp pressure and friction coefficient, data/heads/kesla25rh_like.yaml, "
+         "clamp pressure and friction coefficient, headopt/data/heads/kesla25rh_like.yaml, "
          "assumptions); cutting its branches is the smaller part, and it scales with "
          "paper_standard's branch count and spacing (20 branches every 0.5 m, also "
          "assumptions, since the paper publishes neither). Those assumptions move it; "
@@ -106,7 +104,7 @@ PAPER_FIGURES: tuple[dict[str, Any], ...] = (
      "target": "ideal", "band": (0.0, 0.0), "unit": "-",
      "moves_high": ("a stall with ideal speed control is a roller slip stall: the clamp "
                     "force times c_adh, not the motor, limits the feed; the clamp "
-                    "pressures of data/heads/kesla25rh_like.yaml move it.")},
+                    "pressures of headopt/data/heads/kesla25rh_like.yaml move it.")},
     {"figure": "peak power against the announced installed power", "kpi": "peak_power_kW",
      "paper": "75-100 kW announced (peaks of 130 kW exceed it)", "citation": KESLA_SOURCE,
      "target": "torque_limited", "band": None, "unit": "kW"},
@@ -117,7 +115,7 @@ PAPER_FIGURES: tuple[dict[str, Any], ...] = (
     {"figure": "peak pressure, hydraulic drive", "kpi": "peak_pressure_MPa",
      "paper": "35 MPa maximum (Waratah HTH616C)", "citation": HYDRAULIC_SOURCE,
      "target": "hydraulic", "band": (0.0, 35.0 * (1 + 1e-6)), "unit": "MPa",
-     "moves_high": ("the roller circuit's relief valve (data/heads/kesla25rh_like.yaml, "
+     "moves_high": ("the roller circuit's relief valve (headopt/data/heads/kesla25rh_like.yaml, "
                     "drive.hydraulic.relief_pressure, 35 MPa after McEwan et al. 2016) caps "
                     "the pressure: a peak above it is a fault of the oil-column integration "
                     "(headopt.sim.hydraulics), not of the head.")},
@@ -384,9 +382,9 @@ def time_history_figure(result: Any, *, title: str = "", torque_limit: float | N
                 label=col[len("power_"):-len("_kW")].replace("_", " "))
     if paper:
         ax.axhline(PAPER_FIG17["peak_power_kW"][1], color="tab:red", ls=":", lw=0.9,
-                   label="paper peak ~130 kW")
+                   label=f"paper peak: {PAPER_FIG17['peak_power_kW'][2]}")
         ax.axhline(PAPER_FIG17["mean_power_kW"][1], color="tab:green", ls=":", lw=0.9,
-                   label="paper mean ~41 kW")
+                   label=f"paper mean: {PAPER_FIG17['mean_power_kW'][2]}")
     ax.set_ylabel("power [kW]")
     ax.set_title("(b) power of the roller motors", fontsize=9, loc="left")
     ax = axes[2]
@@ -398,7 +396,7 @@ def time_history_figure(result: Any, *, title: str = "", torque_limit: float | N
                    label=f"motor limit {torque_limit:.0f} N·m")
     if paper:
         ax.axhline(PAPER_FIG17["peak_roller_torque_Nm"][1], color="tab:purple", ls=":",
-                   lw=0.9, label="paper: peaks > 5000 N·m")
+                   lw=0.9, label=f"paper peaks: {PAPER_FIG17['peak_roller_torque_Nm'][2]}")
     ax.set_ylabel("roller torque [N·m]")
     ax.set_xlabel("time [s]")
     ax.set_title("(c) torque at the rollers", fontsize=9, loc="left")
@@ -498,16 +496,11 @@ def paired_differences(table: pd.DataFrame, baseline: str, kpis: Sequence[str],
         for kpi in kpis:
             d = (other.loc[trees, kpi] - base.loc[trees, kpi]).to_numpy(dtype=float)
             n = d.size
-            mean = float(d.mean()) if n else float("nan")
-            if n >= 2:
-                half = float(stats.t.ppf(0.5 + conf_level / 2, n - 1) * d.std(ddof=1)
-                             / math.sqrt(n))
-            else:
-                half = float("nan")
+            mean, lo, hi = paired_t_interval(d, conf_level)
             b = float(base.loc[trees, kpi].mean()) if n else float("nan")
             rows.append({"case": case, "kpi": kpi, "baseline_mean": b,
                          "case_mean": float(other.loc[trees, kpi].mean()) if n else float("nan"),
-                         "mean_difference": mean, "ci_low": mean - half, "ci_high": mean + half,
+                         "mean_difference": mean, "ci_low": lo, "ci_high": hi,
                          "relative": mean / b if n and b != 0 else float("nan"),
                          "n_pairs": n})
     return pd.DataFrame(rows)

@@ -31,7 +31,7 @@ __all__ = [
     "SetRef",
     "TreePopulation",
     "HarvestSpec",
-    "UncertainInput",
+    "UncertainInputSpec",
     "Sampler",
     "Execution",
     "CadhMapSpec",
@@ -64,14 +64,15 @@ STUDY_NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,79}$"
 _NAME_RE = re.compile(STUDY_NAME_PATTERN)
 
 
-def _quantity(unit: str):
+def _quantity(unit: str, typical: str | None = None):
+    """A validator reading a quantity in ``unit``; ``typical`` guides a bare number's hint."""
     def convert(value: Any) -> float:
         try:
-            return parse_quantity(value, unit, where="", allow_bare=False)
+            return parse_quantity(value, unit, where="", allow_bare=False, typical=typical)
         except UnitError as exc:
-            msg = str(exc).lstrip(": ").strip()
-            raise PydanticCustomError("quantity", "{msg}", {"msg": msg,
-                                      "expected": f"a quantity in {unit}"}) from None
+            raise PydanticCustomError("quantity", "{msg}", {
+                "msg": exc.problem, "expected": exc.expected or f"a quantity in {unit}"}
+            ) from None
     return convert
 
 
@@ -95,7 +96,12 @@ PositiveForce = Annotated[float, BeforeValidator(_quantity("N")), AfterValidator
 PositiveTorque = Annotated[float, BeforeValidator(_quantity("N*m")),
                           AfterValidator(_positive)]
 PositiveSpeed = Annotated[float, BeforeValidator(_quantity("m/s")), AfterValidator(_positive)]
-PositiveTime = Annotated[float, BeforeValidator(_quantity("s")), AfterValidator(_positive)]
+#: a simulator time step (typically a millisecond)
+PositiveTime = Annotated[float, BeforeValidator(_quantity("s", "1 ms")),
+                         AfterValidator(_positive)]
+#: a length of metres (a log), not of millimetres like the head's dimensions
+PositiveLongLength = Annotated[float, BeforeValidator(_quantity("m", "5 m")),
+                               AfterValidator(_positive)]
 NonNegativeLength = Annotated[float, BeforeValidator(_quantity("m")),
                               AfterValidator(_non_negative)]
 Angle = Annotated[float, BeforeValidator(_quantity("rad"))]
@@ -130,7 +136,7 @@ class HarvestSpec(_Strict):
     crown_break_branch_diameter: PositiveLength | None = None
     stop_at_fork: bool | None = None
     #: bucking length: the stem is fed log by log, from rest after each cross-cut
-    log_length: PositiveLength | None = None
+    log_length: PositiveLongLength | None = None
     reason: str = Field(default="", max_length=2000)
 
     @model_validator(mode="after")
@@ -162,7 +168,7 @@ def _harvest_flag(value: Any) -> Any:
 class TreePopulation(_Strict):
     """The trees a study feeds through the head (:func:`headopt.trees.generate_population`).
 
-    ``species`` is a preset of ``data/species`` (or a Weber-Penn file), ``sweep_class`` a
+    ``species`` is a preset of ``headopt/data/species`` (or a Weber-Penn file), ``sweep_class`` a
     graders' class (``"<=2"``, ``"2-4"``, ``">4"`` cm/m) the trunk is scaled into,
     ``levels`` the stem levels grown (2 = trunk and first-order branches: the simulator's
     fast path), ``seed`` the population's root seed (default: the study's). ``harvest``:
@@ -179,7 +185,7 @@ class TreePopulation(_Strict):
     harvest: Annotated[HarvestSpec | None, BeforeValidator(_harvest_flag)] = None
 
 
-class UncertainInput(_Strict):
+class UncertainInputSpec(_Strict):
     """The distribution of one uncertain input.
 
     ``distribution`` names the family: ``norm`` (mean, sd), ``lognorm`` (mean, sd of the
@@ -201,7 +207,7 @@ class UncertainInput(_Strict):
     species: str | None = None
 
     @model_validator(mode="after")
-    def _fields_of_family(self) -> UncertainInput:
+    def _fields_of_family(self) -> UncertainInputSpec:
         need = {"norm": ("mean", "sd"), "lognorm": ("mean", "sd"), "uniform": ("low", "high"),
                 "triang": ("low", "mode", "high"), "calibrated": (),
                 "species": ("species",)}[self.distribution]
@@ -285,7 +291,7 @@ class Case(_Strict):
     """One simulated case: a head (set + overrides), a drive, a feed speed, a trunk.
 
     ``drive`` names one of the simulator's drives (``headopt.sim.setup.DRIVES``, checked
-    when the study is validated). ``trunk`` names a trunk of ``data/trunks`` (e.g.
+    when the study is validated). ``trunk`` names a trunk of ``headopt/data/trunks`` (e.g.
     ``paper_standard``) the case runs on instead of the study's tree population.
     """
 
@@ -327,7 +333,7 @@ class SensitivitySpec(_Strict):
     - ``adhesion``: c_adh of a roller (``roller`` + ``roller_diameter`` + ``spike``, or the
       roller of the study's ``head``) at a ``clamp_force`` and ``trunk_diameter``;
     - ``cutting_load``: the cutting load of one branch (``branch_diameter``,
-      ``insertion_angle``) by the ``knife`` of ``data/parameters/knives.yaml``;
+      ``insertion_angle``) by the ``knife`` of ``headopt/data/parameters/knives.yaml``;
     - ``stall``: both, and the stall margin of the feed: ``rollers`` times the feed
       capacity per roller (traction, capped by ``max_torque_per_roller`` over the roller
       radius; default the head's motor limit) against the branch's peak cutting load;
@@ -457,7 +463,7 @@ class Study(_Strict):
     knife: SetRef | None = None
     parameters: SetRef = SetRef(set="paper_reference")
     trees: TreePopulation | None = None
-    uncertain: dict[str, UncertainInput] = Field(default_factory=dict)
+    uncertain: dict[str, UncertainInputSpec] = Field(default_factory=dict)
     fidelity: Literal["analytic", "reduced", "planar"] = "analytic"
     sampler: Sampler | None = None
     outputs: list[str] = Field(default_factory=list)

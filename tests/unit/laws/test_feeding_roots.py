@@ -7,7 +7,7 @@ a root error of about tolerance / (3x²), so 1e-12 relative is asserted with tol
 import numpy as np
 import pytest
 
-from headopt.laws.feeding import _increasing_roots
+from headopt.laws.feeding.roots import _increasing_roots
 
 C = np.array([0.2, 1.0, 3.0, 7.5, 0.9])
 ROOTS = np.cbrt(C)
@@ -70,3 +70,13 @@ def test_iteration_cap_returns_the_next_point_of_a_bisection():
     for k in (1, 2, 5):
         x = _solve(residual, np.arange(C.size), max_iterations=k)
         assert np.all(np.abs(x - ROOTS) <= 2.0 / 2**k)
+
+
+def test_roller_tip_radius_is_half_the_drum_plus_the_spike():
+    from headopt.laws.feeding import RollerGeometry
+
+    roller = RollerGeometry(diameter=0.35, width=0.2, rows=24, spikes_per_row_odd=4,
+                            spikes_per_row_even=5, phase=0.0, spike_diameter=0.02,
+                            spike_height=0.014,
+                            front_cut_angle=0.785, back_cut_angle=0.785)
+    assert roller.tip_radius == 0.35 / 2 + 0.014

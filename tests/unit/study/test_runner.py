@@ -28,6 +28,10 @@ def _check(study, doc):
     return []
 
 
+def _used_fields(study):
+    return {"cadh_map": "the diameters", "parameters": "unused here"}
+
+
 def _run(study, ctx):
     import matplotlib.pyplot as plt
 
@@ -57,7 +61,7 @@ def _run(study, ctx):
 @pytest.fixture
 def fake_kind(monkeypatch):
     module = types.ModuleType("headopt_test_fake_kind")
-    module.check, module.run = _check, _run
+    module.check, module.run, module.used_fields = _check, _run, _used_fields
     monkeypatch.setitem(sys.modules, module.__name__, module)
     monkeypatch.setitem(KIND_MODULES, "cadh_map", module.__name__)
     FAIL_AT["index"] = None
@@ -135,7 +139,8 @@ def test_failed_run_leaves_no_report_folder_and_resumes(tmp_path, fake_kind):
     FAIL_AT["index"] = 5
     with pytest.raises(StudyRunError, match="evaluation crashed"):
         run_study(path, reports_dir=tmp_path / "r", progress=None)
-    assert not (tmp_path / "r" / "check").exists()
+    folder = tmp_path / "r" / "check"
+    assert [p.name for p in folder.iterdir()] == [".headopt-run"]  # no report file yet
     assert COMPUTED == [0, 1, 2, 3, 4]
     FAIL_AT["index"] = None
     out = run_study(path, reports_dir=tmp_path / "r", progress=None)
@@ -163,6 +168,7 @@ def test_rerun_replaces_the_old_report(tmp_path, fake_kind):
                     overrides={"cadh_map.trunk_diameters.num": 3})
     assert len(pd.read_csv(out.folder / "results/areas.csv")) == 3
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+    assert [p.name for p in out.folder.iterdir() if p.name.startswith(".")] == []
 
 
 def test_report_command_rebuilds_from_stored_results(tmp_path, fake_kind, capsys):
@@ -171,7 +177,7 @@ def test_report_command_rebuilds_from_stored_results(tmp_path, fake_kind, capsys
     (out.folder / "report.html").unlink()
     assert main(["report", str(out.folder)]) == 0
     assert (out.folder / "report.html").read_text() == before
-    assert main(["report", str(tmp_path / "nothing")]) == 1
+    assert main(["report", str(tmp_path / "nothing")]) == 2  # bad input: a missing folder
     assert "not a headopt report folder" in capsys.readouterr().err
 
 
@@ -184,7 +190,7 @@ def test_cli_run_with_out_and_set(tmp_path, fake_kind, capsys):
     assert str(target / "report.html") in captured.out
     assert "[headopt]" in captured.err  # progress messages
     assert len(pd.read_csv(target / "results/areas.csv")) == 5
-    assert main(["run", str(tmp_path / "missing.yaml")]) == 1
+    assert main(["run", str(tmp_path / "missing.yaml")]) == 2  # bad input
     assert "does not exist" in capsys.readouterr().err
 
 

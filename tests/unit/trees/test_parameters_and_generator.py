@@ -17,7 +17,7 @@ from headopt.trees import (
 )
 from headopt.trees.generator import TRUNK_POINTS, grow_tree
 
-DATA = Path(__file__).resolve().parents[3] / "data"
+DATA = Path(__file__).resolve().parents[3] / "src" / "headopt" / "data"
 OAK_XML = DATA / "weber-penn" / "ca_black_oak.xml"
 
 
@@ -176,7 +176,7 @@ def test_command_writes_json_mesh_and_png(tmp_path, capsys):
 
 def test_command_reports_unknown_species(capsys):
     code = main(["tree", "--species", "oka", "--seed", "1", "--out", "/tmp/never"])
-    assert code == 1
+    assert code == 2  # bad input
     assert "did you mean 'oak'" in capsys.readouterr().err
 
 

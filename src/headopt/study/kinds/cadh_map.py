@@ -12,14 +12,20 @@ import numpy as np
 import pandas as pd
 
 from headopt.laws.feeding import RollerGeometry
-from headopt.report.cadh_map import adhesion_table, cadh_figure, map_title
+from headopt.report.cadh_map import cadh_figure, cadh_map_table, map_title
 from headopt.study.errors import Problem
 from headopt.study.kinds import KindResult, RunContext
 from headopt.study.kinds.common import PAPER_REFERENCE, check_parameter_ref, material_parameters
 from headopt.study.schema import CadhMapSpec, Study
 from headopt.study.yamlio import YamlDocument
 
-__all__ = ["check", "run", "adhesion_map"]
+__all__ = ["check", "run", "used_fields", "adhesion_map"]
+
+
+def used_fields(study: Study) -> dict[str, str]:
+    """The top-level fields a ``cadh_map`` study reads."""
+    return {"cadh_map": "the rollers, spikes, trunks and clamp force of the map",
+            "parameters": "the wood's stress perpendicular to the grain"}
 
 
 def check(study: Study, doc: YamlDocument) -> list[Problem]:
@@ -69,13 +75,13 @@ def adhesion_map(spec: CadhMapSpec, stress_perpendicular: float,
     Returns
     -------
     pandas.DataFrame
-        The table of :func:`headopt.report.cadh_map.adhesion_table` (paper contact model;
+        The table of :func:`headopt.report.cadh_map.cadh_map_table` (paper contact model;
         rows by spike type, then roller diameter, then trunk diameter; ``roller`` names
         the roller diameter, e.g. ``"350 mm"``).
     """
     trunks = np.linspace(spec.trunk_diameters.start, spec.trunk_diameters.stop,
                          spec.trunk_diameters.num)
-    return adhesion_table(_rollers(spec), trunks, spec.clamp_force, stress_perpendicular,
+    return cadh_map_table(_rollers(spec), trunks, spec.clamp_force, stress_perpendicular,
                           stress_parallel, on_overload=spec.on_overload)
 
 

@@ -1,6 +1,6 @@
 """Study kinds ``optimisation`` and ``robust_optimisation``: the optimisation layer.
 
-The design problem (``data/design/<problem>.yaml``), the CasADi/scipy solvers, the
+The design problem (``headopt/data/design/<problem>.yaml``), the CasADi/scipy solvers, the
 Pareto front, the robust variant (sample average approximation over the scenarios the
 optimisation layer draws from the calibrated set) and its figures are
 :mod:`headopt.opt`'s: this module checks the study's block against that layer and hands
@@ -27,7 +27,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from headopt.laws.feeding import SpikeOverloadError
 from headopt.opt import (
@@ -40,12 +39,12 @@ from headopt.opt import (
 )
 from headopt.opt.api import METHODS
 from headopt.opt.figures import (
-    convergence_figure,
     design_table,
+    designs_time_history_figure,
+    optimiser_convergence_figure,
     pareto_figure,
     simulated_step_figure,
     sweep_figure,
-    time_history_figure,
     verification_table,
 )
 from headopt.opt.models import get_model
@@ -55,13 +54,26 @@ from headopt.opt.simrun import TreeSet, simulate_one
 from headopt.opt.simulated import simulated_design
 from headopt.opt.verify import verify
 from headopt.params import UnknownNameError
-from headopt.study.errors import Problem
+from headopt.study.errors import Problem, unknown_name_problem
 from headopt.study.kinds import KindResult, RunContext
 from headopt.study.kinds.common import store_file
 from headopt.study.schema import Study
 from headopt.study.yamlio import YamlDocument
+from headopt.uq.intervals import clopper_pearson
 
-__all__ = ["check", "run", "run_design_study", "chance_diagnosis", "clopper_pearson"]
+__all__ = ["check", "run", "used_fields", "run_design_study", "chance_diagnosis"]
+
+
+def used_fields(study: Study) -> dict[str, str]:
+    """The top-level fields an ``optimisation`` or ``robust_optimisation`` study reads.
+
+    The material parameters, the scenarios of the robust variant and the branch population
+    come from the design problem (``headopt/data/design``) and the calibrated set, not from
+    the study's ``parameters`` or ``uncertain``.
+    """
+    return {"optimisation": "the design problem and method",
+            "simulated_design": "the simulated design step",
+            "verification": "the simulator check of the optimum"}
 
 
 def check(study: Study, doc: YamlDocument) -> list[Problem]:
@@ -74,25 +86,21 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
     names = available_design_problems()
     where = ("optimisation", "problem")
     if spec.problem not in names:
-        problems.append(Problem(where, str(UnknownNameError("design problem", spec.problem,
-                                                            names)),
-                                "a design problem of data/design", doc.line_of(where)))
+        problems.append(unknown_name_problem(where, UnknownNameError(
+            "design problem", spec.problem, names), doc.line_of(where),
+            "a design problem of headopt/data/design: " + ", ".join(sorted(names))))
     else:
         try:
             load_design_problem(spec.problem)
         except (KeyError, ValueError, FileNotFoundError) as exc:
             problems.append(Problem(where, f"design problem {spec.problem!r} does not load: "
-                                    f"{exc}", "a valid data/design file", doc.line_of(where)))
+                                    f"{exc}", "a valid headopt/data/design file",
+                                    doc.line_of(where)))
     if spec.method not in METHODS:
         where = ("optimisation", "method")
-        problems.append(Problem(where, str(UnknownNameError("method", spec.method, METHODS)),
-                                "one of: " + ", ".join(METHODS), doc.line_of(where)))
-    if study.uncertain:
-        problems.append(Problem(("uncertain",), "an optimisation study does not read "
-                                "'uncertain': the robust variant's scenarios are drawn by "
-                                "headopt.opt from the calibrated set and the design problem's "
-                                "branch population", "no 'uncertain:' block",
-                                doc.line_of(("uncertain",))))
+        problems.append(unknown_name_problem(where, UnknownNameError("method", spec.method,
+                                                                     METHODS),
+                                             doc.line_of(where)))
     if study.verification is None:
         problems.append(Problem(("verification",), f"a {study.kind} study ends by running "
                                 "the reference and the optimum in the simulator: give a "
@@ -164,7 +172,7 @@ def run_design_study(study: Study, ctx: RunContext) -> KindResult:
     designs = {"reference": problem.reference_design(), "optimised": result.design}
     out.tables["designs"] = design_table(problem, designs).reset_index(names="quantity")
     out.tables["constraints"] = pd.DataFrame([c.__dict__ for c in result.constraints])
-    out.figures["convergence"] = convergence_figure({"optimum": result})
+    out.figures["convergence"] = optimiser_convergence_figure({"optimum": result})
     out.figures["sweeps"] = sweep_figure(problem, designs)
     out.summary = {"status": result.status, "message": result.message,
                    "objectives": result.objectives, "design": result.design,
@@ -271,7 +279,7 @@ def _verification(study, problem, final, spec, workers, ctx, out):
     runs = {name: simulate_one(problem, d, tree, fidelity=spec.fidelity,
                                feed_speed=spec.feed_speed)
             for name, d in (("reference", problem.reference_design()), ("optimum", final))}
-    out.figures["time_histories"] = time_history_figure(runs, f"#{i} (seed {seed})")
+    out.figures["time_histories"] = designs_time_history_figure(runs, f"#{i} (seed {seed})")
     out.summary["verification"]["time_history_tree"] = i
     out.notes.append(
         f"Verification on {v.n_trees} held-out as-harvested {spec.species} stems "
@@ -279,13 +287,6 @@ def _verification(study, problem, final, spec, workers, ctx, out):
         f" - {v.reason}. Paired differences optimum - reference, {spec.conf_level:.0%} "
         "Student-t intervals over the trees.")
     return v
-
-
-def clopper_pearson(k: int, n: int, conf_level: float = 0.95) -> tuple[float, float]:
-    """Exact (Clopper-Pearson) interval of a binomial proportion k/n."""
-    lo = 0.0 if k == 0 else float(stats.beta.ppf((1 - conf_level) / 2, k, n - k + 1))
-    hi = 1.0 if k == n else float(stats.beta.ppf(1 - (1 - conf_level) / 2, k + 1, n - k))
-    return lo, hi
 
 
 def chance_diagnosis(problem, design, alpha: float, *, n: int = 4096, seed: int = 777

@@ -24,11 +24,10 @@ from headopt.laws.feeding import RollerGeometry
 from headopt.params import (
     UnitError,
     UnknownNameError,
-    closest_name,
     load_parameter_set,
     parse_quantity,
 )
-from headopt.study.errors import Problem
+from headopt.study.errors import Problem, unknown_name_problem
 from headopt.study.kinds import KindResult, RunContext
 from headopt.study.kinds.common import (
     PAPER_REFERENCE,
@@ -43,7 +42,7 @@ from headopt.study.kinds.simulation import (
     harvest_rule,
     simulator_drives,
 )
-from headopt.study.schema import SensitivitySpec, Study, UncertainInput
+from headopt.study.schema import SensitivitySpec, Study, UncertainInputSpec
 from headopt.study.yamlio import YamlDocument
 from headopt.trees import branch_population
 from headopt.uq import (
@@ -68,7 +67,7 @@ from headopt.uq.models import (
     stall_model,
 )
 
-__all__ = ["check", "run", "MODEL_INPUTS", "MODEL_OUTPUTS", "build_model",
+__all__ = ["check", "run", "used_fields", "MODEL_INPUTS", "MODEL_OUTPUTS", "build_model",
            "build_inputs", "CALIBRATED_GROUP"]
 
 _ADHESION_INPUTS = {"stress_perpendicular": "Pa", "stress_parallel": "Pa", "clamp_force": "N",
@@ -105,7 +104,7 @@ _FIXED = {"adhesion": ("clamp_force", "trunk_diameter"),
 _POPULATION_INPUTS = {"branch_diameter": "diameter", "insertion_angle": "angle"}
 
 
-def _marginal_parameters(spec: UncertainInput, unit: str) -> tuple[str, dict[str, float]]:
+def _marginal_parameters(spec: UncertainInputSpec, unit: str) -> tuple[str, dict[str, float]]:
     def q(field: str) -> float:
         return parse_quantity(getattr(spec, field), unit, where=field)
 
@@ -155,9 +154,8 @@ def _input_problems(study: Study, doc: YamlDocument) -> list[Problem]:
             continue
         if name not in units:
             valid = list(units) + ([CALIBRATED_GROUP] if cutting else [])
-            problems.append(Problem(where, str(UnknownNameError(
-                f"input of model {spec.model!r}", name, valid)), "one of: " + ", ".join(valid),
-                doc.line_of(where)))
+            problems.append(unknown_name_problem(where, UnknownNameError(
+                f"input of model {spec.model!r}", name, valid), doc.line_of(where)))
             continue
         if dist.distribution == "species":
             if name not in _POPULATION_INPUTS:
@@ -170,7 +168,7 @@ def _input_problems(study: Study, doc: YamlDocument) -> list[Problem]:
                 branch_population(str(dist.species))
             except (KeyError, ValueError, FileNotFoundError) as exc:
                 problems.append(Problem((*where, "species"), str(exc), "a preset of "
-                                        "data/species with a branch-diameter law and a "
+                                        "headopt/data/species with a branch-diameter law and a "
                                         "harvest rule", doc.line_of((*where, "species"))))
             continue
         if dist.distribution == "calibrated":
@@ -265,6 +263,20 @@ def model_outputs(spec: SensitivitySpec) -> tuple[str, ...]:
     return MODEL_OUTPUTS[spec.model]
 
 
+def used_fields(study: Study) -> dict[str, str]:
+    """The top-level fields a ``monte_carlo``, ``sobol`` or ``morris`` study reads."""
+    spec: SensitivitySpec = study.sensitivity  # type: ignore[assignment]
+    used = {"sensitivity": "the model and its fixed point", "uncertain": "the inputs",
+            "sampler": "the design of experiments", "outputs": "the outputs analysed",
+            "parameters": "the material parameter set",
+            "fidelity": "'analytic' for the closed forms, the simulator's model otherwise"}
+    if spec is not None and spec.model in ("adhesion", "stall", "simulator"):
+        used["head"] = "the roller and motors of the head"
+    if spec is not None and spec.model == "simulator":
+        used["trees"] = "the species, sweep class, levels and harvest of each sample's tree"
+    return used
+
+
 def check(study: Study, doc: YamlDocument) -> list[Problem]:
     """Model inputs, units and outputs; sampler of the right kind; fixed values given."""
     spec: SensitivitySpec = study.sensitivity  # type: ignore[assignment]
@@ -273,12 +285,9 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
     valid_out = model_outputs(spec)
     for i, out in enumerate(study.outputs):
         if out not in valid_out:
-            best = closest_name(out, valid_out)
-            problems.append(Problem(("outputs", i), f"unknown output {out!r} of model "
-                                    f"{spec.model!r}" + (f"; did you mean {best!r}?"
-                                                         if best else ""),
-                                    "one of: " + ", ".join(valid_out),
-                                    doc.line_of(("outputs", i))))
+            problems.append(unknown_name_problem(("outputs", i), UnknownNameError(
+                f"output of model {spec.model!r}", out, valid_out),
+                doc.line_of(("outputs", i))))
     wanted = {"monte_carlo": ("mc", "lhs", "sobol"), "sobol": ("saltelli",),
               "morris": ("morris",)}[study.kind]
     if study.sampler is None:
@@ -304,7 +313,7 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
                 _study_head(study).roller_geometry()
             except (KeyError, ValueError, FileNotFoundError) as exc:
                 msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
-                problems.append(Problem(("head", "set"), str(msg), "a head in data/heads",
+                problems.append(Problem(("head", "set"), str(msg), "a head in headopt/data/heads",
                                         doc.line_of(("head", "set"))))
     if spec.model == "stall" and spec.max_torque_per_roller is None and study.head is None:
         problems.append(Problem(("sensitivity", "max_torque_per_roller"), "model 'stall' "
@@ -318,7 +327,12 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
                                     "a value", doc.line_of(("sensitivity",))))
     if spec.model == "simulator":
         problems += _simulator_problems(study, doc)
-    elif spec.drive != "torque_limited":
+    elif study.fidelity != "analytic":
+        problems.append(Problem(("fidelity",), f"model {spec.model!r} is a closed form: "
+                                f"fidelity {study.fidelity!r} would be ignored",
+                                "fidelity: analytic, or sensitivity.model: simulator",
+                                doc.line_of(("fidelity",))))
+    if spec.model != "simulator" and spec.drive != "torque_limited":
         # only the simulator reads the drive; a named one must still exist (checked only
         # here, since the drive list costs the simulator's ~0.5 s import)
         problems += _drive_problems(spec, doc)
@@ -327,7 +341,7 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
             _knife(study)
         except KeyError as exc:
             problems.append(Problem(("sensitivity", "knife"), str(exc.args[0]),
-                                    "a knife of data/parameters/knives.yaml",
+                                    "a knife of headopt/data/parameters/knives.yaml",
                                     doc.line_of(("sensitivity", "knife"))))
         if "moisture_ratio" in study.uncertain and not problems:
             got = _moisture(study) or {}
@@ -347,8 +361,8 @@ def _drive_problems(spec: SensitivitySpec, doc: YamlDocument) -> list[Problem]:
     if spec.drive in drives:
         return []
     where = ("sensitivity", "drive")
-    return [Problem(where, str(UnknownNameError("drive", spec.drive, drives)),
-                    "one of: " + ", ".join(drives), doc.line_of(where))]
+    return [unknown_name_problem(where, UnknownNameError("drive", spec.drive, drives),
+                                 doc.line_of(where))]
 
 
 def _simulator_problems(study: Study, doc: YamlDocument) -> list[Problem]:
@@ -375,6 +389,12 @@ def _simulator_problems(study: Study, doc: YamlDocument) -> list[Problem]:
             problems.append(Problem(("trees", "harvest"), str(msg),
                                     "true, false or a mapping of the rule's changes",
                                     doc.line_of(("trees", "harvest"))))
+        for field in sorted({"count", "seed"} & study.trees.model_fields_set):
+            problems.append(Problem(("trees", field), f"a monte_carlo study of the simulator "
+                                    f"grows one new tree per sample from the sample's own "
+                                    f"random stream, so trees.{field} would be ignored",
+                                    "sampler.n for the number of trees, the study's seed "
+                                    "for their draws", doc.line_of(("trees", field))))
     if study.head is None:
         problems.append(Problem(("head",), "the simulator model needs a head",
                                 "head: {set: kesla25rh_like}", doc.line_of(())))
@@ -386,7 +406,7 @@ def _simulator_problems(study: Study, doc: YamlDocument) -> list[Problem]:
                 build_head(study.head.set, values)
             except (KeyError, ValueError, FileNotFoundError) as exc:
                 msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
-                problems.append(Problem(("head", "set"), str(msg), "a head in data/heads",
+                problems.append(Problem(("head", "set"), str(msg), "a head in headopt/data/heads",
                                         doc.line_of(("head", "set"))))
     return problems
 

@@ -5,7 +5,7 @@ Each case is a head (named set + overrides), a drive (a name of
 speed; every case runs on the same generated trees (as grown, or as harvested: the
 merchantable stem of :meth:`headopt.trees.Tree.as_harvested`), so a comparison
 (one-piece against articulated frame, ideal against torque-limited drive) differs only
-by the design. A case may instead name a trunk of ``data/trunks`` (``trunk:
+by the design. A case may instead name a trunk of ``headopt/data/trunks`` (``trunk:
 paper_standard``, :func:`headopt.trees.paper_standard_trunk`). The science is
 :func:`headopt.sim.simulate`; head overrides go through the head's own variant methods
 (``with_cylinder_pressure``, and ``dataclasses.replace`` of its frozen ``drive`` /
@@ -33,7 +33,7 @@ from joblib import Parallel, delayed
 from headopt.head import load_head
 from headopt.params import UnitError, UnknownNameError, parse_quantity
 from headopt.params.sets import data_dir
-from headopt.study.errors import Problem
+from headopt.study.errors import Problem, unknown_name_problem
 from headopt.study.kinds import KindResult, RunContext
 from headopt.study.kinds.common import (
     PAPER_REFERENCE,
@@ -46,7 +46,7 @@ from headopt.study.yamlio import YamlDocument
 from headopt.trees import HarvestRule, generate_population, paper_standard_trunk
 from headopt.trees.api import resolve_spec
 
-__all__ = ["check", "run", "KPI_NAMES", "HEAD_OVERRIDES", "RESERVED_CASE_NAMES",
+__all__ = ["check", "run", "used_fields", "KPI_NAMES", "HEAD_OVERRIDES", "RESERVED_CASE_NAMES",
            "build_head", "named_trunks", "harvest_rule", "simulator_drives", "case_kpi_names"]
 
 KPI_NAMES = ("delimbing_time_s", "mean_speed_m_s", "peak_power_kW", "mean_power_kW",
@@ -69,7 +69,7 @@ RESERVED_CASE_NAMES = ("trees", "simulations", "reused_from_store", "failed_runs
 
 
 def named_trunks() -> dict[str, Any]:
-    """Trunk name -> data file: every ``data/trunks/*.yaml``.
+    """Trunk name -> data file: every ``headopt/data/trunks/*.yaml``.
 
     Each is read by :func:`headopt.trees.paper_standard_trunk`.
     """
@@ -148,15 +148,14 @@ def _override_values(ref: SetRef, where: tuple, doc: YamlDocument,
     for key, value in ref.overrides.items():
         path = (*where, "overrides", key)
         if key not in HEAD_OVERRIDES:
-            problems.append(Problem(path, str(UnknownNameError("head override", key,
-                                                               HEAD_OVERRIDES)),
-                                    "one of: " + ", ".join(HEAD_OVERRIDES), doc.line_of(path)))
+            problems.append(unknown_name_problem(path, UnknownNameError(
+                "head override", key, HEAD_OVERRIDES), doc.line_of(path)))
             continue
         unit = HEAD_OVERRIDES[key]
         try:
             values[key] = parse_quantity(value, unit, where="", allow_bare=unit == "1")
         except UnitError as exc:
-            problems.append(Problem(path, str(exc).lstrip(": "), f"a quantity in {unit}",
+            problems.append(Problem(path, exc.problem, exc.expected or f"a quantity in {unit}",
                                     doc.line_of(path)))
             continue
         if not values[key] >= 0:
@@ -166,7 +165,7 @@ def _override_values(ref: SetRef, where: tuple, doc: YamlDocument,
 
 
 def build_head(name: str, overrides: dict[str, float] | None = None):
-    """The named head of ``data/heads`` with study overrides applied (SI values).
+    """The named head of ``headopt/data/heads`` with study overrides applied (SI values).
 
     Parameters
     ----------
@@ -197,6 +196,13 @@ def build_head(name: str, overrides: dict[str, float] | None = None):
     return head
 
 
+def used_fields(study: Study) -> dict[str, str]:
+    """The top-level fields a ``simulation`` or ``design_comparison`` study reads."""
+    return {_block(study): "the cases", "head": "the head of cases that name none",
+            "trees": "the tree population", "fidelity": "the model of cases that name none",
+            "parameters": "the material parameter set"}
+
+
 def check(study: Study, doc: YamlDocument) -> list[Problem]:
     """The heads exist, overrides are known with the right units, the trees are given."""
     problems = check_parameter_ref(study.parameters, ("parameters",), doc)
@@ -214,7 +220,7 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
         except (KeyError, ValueError, FileNotFoundError) as exc:
             msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
             problems.append(Problem(("trees", "species"), str(msg),
-                                    "a species preset of data/species or a Weber-Penn file",
+                                    "a species preset of headopt/data/species or a Weber-Penn file",
                                     doc.line_of(("trees", "species"))))
         else:
             try:
@@ -228,22 +234,21 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
     for name, case in spec.cases.items():
         if case.drive not in drives:
             where = (_block(study), "cases", name, "drive")
-            problems.append(Problem(where, str(UnknownNameError("drive", case.drive, drives)),
-                                    "one of: " + ", ".join(drives), doc.line_of(where)))
+            problems.append(unknown_name_problem(where, UnknownNameError(
+                "drive", case.drive, drives), doc.line_of(where)))
         if case.trunk is not None and case.trunk not in trunks:
             where = (_block(study), "cases", name, "trunk")
-            problems.append(Problem(where, str(UnknownNameError("trunk", case.trunk, trunks)),
-                                    "a trunk of data/trunks: " + ", ".join(trunks),
-                                    doc.line_of(where)))
+            problems.append(unknown_name_problem(where, UnknownNameError(
+                "trunk", case.trunk, trunks), doc.line_of(where),
+                "a trunk of headopt/data/trunks: " + ", ".join(trunks)))
     if study.kind == "design_comparison" and len(spec.cases) < 2:
         problems.append(Problem((_block(study), "cases"), "a design comparison needs at least "
                                 "two cases", "two or more named cases",
                                 doc.line_of((_block(study), "cases"))))
     if spec.baseline is not None and spec.baseline not in spec.cases:
         where = (_block(study), "baseline")
-        problems.append(Problem(where, str(UnknownNameError("case", spec.baseline,
-                                                            list(spec.cases))),
-                                "the name of one of the cases", doc.line_of(where)))
+        problems.append(unknown_name_problem(where, UnknownNameError(
+            "case", spec.baseline, list(spec.cases)), doc.line_of(where)))
     for name, case in spec.cases.items():
         if name in RESERVED_CASE_NAMES:
             where = (_block(study), "cases", name)
@@ -263,9 +268,14 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
             continue
         try:
             build_head(ref.set, values)
+        except UnknownNameError as exc:
+            problems.append(unknown_name_problem((*where, "set"), exc,
+                                                 doc.line_of((*where, "set")),
+                                                 "a head of headopt/data/heads: "
+                                                 + ", ".join(exc.valid)))
         except (KeyError, ValueError, FileNotFoundError) as exc:
             msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
-            problems.append(Problem((*where, "set"), str(msg), "a head in data/heads",
+            problems.append(Problem((*where, "set"), str(msg), "a head in headopt/data/heads",
                                     doc.line_of((*where, "set"))))
     if study.fidelity == "analytic" and any(c.fidelity is None for c in spec.cases.values()):
         problems.append(Problem(("fidelity",), "a simulation needs a simulator fidelity",
@@ -307,7 +317,7 @@ def _rule_record(rule: HarvestRule | None) -> dict[str, Any] | None:
             rel = Path(src).resolve().relative_to(root)
         except (ValueError, OSError):
             continue
-        rec["source"] = rec["source"].replace(src, f"data/{rel.as_posix()}")
+        rec["source"] = rec["source"].replace(src, f"headopt/data/{rel.as_posix()}")
         break
     return rec
 
