@@ -44,6 +44,7 @@ def _run(study, ctx):
 def interrupted_kind(monkeypatch, tmp_path):
     module = types.ModuleType("headopt_test_interrupted_kind")
     module.check, module.run = (lambda study, doc: []), _run
+    module.used_fields = lambda study: {"cadh_map": "the sweep", "parameters": "stresses"}
     monkeypatch.setitem(sys.modules, module.__name__, module)
     monkeypatch.setitem(KIND_MODULES, "cadh_map", module.__name__)
     HOW.update(signal=None, rows=3)
@@ -67,7 +68,7 @@ def test_ctrl_c_ends_the_run_with_one_line_and_exit_130(interrupted_kind, tmp_pa
     line = _one_line(capsys.readouterr().err)
     assert line == (f"headopt run: interrupted: 3 finished units of work stored in {work}; "
                     "run the same command again to resume")
-    assert not (tmp_path / "r" / "check").exists()
+    assert not (tmp_path / "r" / "check" / "report.html").exists()  # no report yet
     assert json.loads((work / "state.json").read_text())["fingerprint"]
     # the same command resumes: the stored rows are still there
     HOW["signal"] = None
