@@ -32,6 +32,7 @@ import os
 import platform
 import time
 import traceback
+import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -333,8 +334,26 @@ def _progress_bar(enabled: bool, total: int, description: str):
         yield lambda k: bar.advance(task, k)
 
 
+#: joblib's warning when a result generator is closed early (an interrupt): the study
+#: says itself what it stored, in one line
+UNUSED_TASKS_WARNING = r"\d+ tasks have been successfully executed +but not used"
+
+
+@contextlib.contextmanager
+def quiet_early_close():
+    """Silence joblib's warning about the tasks an interrupted generator left unused."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=UNUSED_TASKS_WARNING, category=UserWarning)
+        yield
+
+
 def _iterate_tasks(tasks: list[tuple], workers: int, backend: str, scheduler: Any):
     """Yield task results as they complete (serial, loky, or dask through joblib)."""
+    with quiet_early_close():
+        yield from _iterate_joblib(tasks, workers, backend, scheduler)
+
+
+def _iterate_joblib(tasks: list[tuple], workers: int, backend: str, scheduler: Any):
     calls = (delayed(_run_task)(*t) for t in tasks)
     if scheduler is not None:
         # dask.distributed costs ~0.7 s to import and serves only runs given a scheduler

@@ -379,6 +379,7 @@ def _simulate_jobs(jobs: list[tuple[str, int]], heads: dict, fed: dict, kwargs: 
     # ~0.4 s to import) load when a study runs, not when it is validated
     from headopt.sim.api import as_trunk
     from headopt.study.kinds.runstore import RunStore, run_key
+    from headopt.uq.execution import quiet_early_close
 
     trunks: dict[int, Any] = {}
     keys = []
@@ -400,6 +401,7 @@ def _simulate_jobs(jobs: list[tuple[str, int]], heads: dict, fed: dict, kwargs: 
         n_jobs = max(1, min(workers, len(pending)))
         done = len(jobs) - len(pending)
         fresh: dict[str, Any] = {}
+        stack.enter_context(quiet_early_close())  # an interrupt says itself what it kept
         for j, res in Parallel(n_jobs=n_jobs, return_as="generator_unordered")(calls):
             if runs is None:
                 fresh[keys[j]] = res
