@@ -6,7 +6,7 @@ the reference moisture ratio and ``m(T_H) = f(T_H) / f(T_ref)`` is the moisture 
 ratio R = P12/Pg and fibre saturation Mp):
 ``log m(T) = c(T) log R``, ``c(T) = [(Mp - min(T, Mp)) - (Mp - min(T_ref, Mp))] / (Mp - 0.12)``.
 
-Every curve cuts its own branch, and branches differ: the k's are random effects,
+Every curve cuts a branch, and branches differ: the k's are random effects,
 ``k_i = k_mean + b_i``, with ``b_i`` the branch-to-branch spread. Two quantities follow,
 and they are kept apart:
 
@@ -14,50 +14,40 @@ and they are kept apart:
   of ``b_i``;
 * the **uncertainty of the mean** ``k_mean`` (for statements about the mean).
 
-Method (:func:`fit_cutting_coefficients`), a **two-stage fit** with the curve as the
-independent unit:
+Method (:func:`fit_cutting_coefficients`), a **two-stage random-effects fit** with the
+branch as the independent unit (a curve is its own branch unless the records give a
+``branch_id``; curves cut from one branch share its k's):
 
 1. each curve alone: least squares of its points gives its branch's k's at its own
-   moisture, with their estimation covariance V_i (only the force noise: within one
-   curve the k's are fixed);
-2. across curves: R from the regression of log k_ij on c(T_i) with one intercept per
-   k (the branch factor ``log(1 + b/k)`` does not depend on T_H, so the slope log R is
-   unbiased); each curve's k's scaled to T_ref, ``k_i / m(T_i)``; their mean is the
-   mean k's; their sample covariance S less the mean V_i (method of moments, made
-   positive semi-definite) is the population spread.
+   moisture, with their estimation covariance V_i (heteroscedasticity-consistent, HC2);
+   a curve whose k is non-positive alone is kept (a warning says so) and weighted by
+   its information;
+2. across curves: a random-effects meta-analysis of the per-curve estimates with the
+   V_i known, fitted by REML in standardised units, the moisture ratio R by maximum
+   likelihood (no log of a per-curve k); the mean's covariance is a sandwich clustered
+   by branch (t intervals on B - 1 degrees of freedom); each spread sd has the
+   Q-profile interval. Details, and why scipy rather than a mixed model of the points:
+   :mod:`headopt.calibration.random_effects`.
 
-The uncertainty of (mean k's, R) is the leave-one-curve-out **jackknife** covariance
-(exactly S / G for the mean when R is not fitted), with t intervals on G - 1 degrees of
-freedom; each spread sd gets the chi-square interval of a normal variance on G - 1
-degrees of freedom, shifted by the same mean V_i.
-
-Why this and not a linear mixed model (e.g. statsmodels ``MixedLM``) or a cluster-robust
-covariance of the pooled fit: the pooled fit over all points weights a curve by the
-size of its regressors, so the few large branches carry the estimate and their random
-k's leak between the nearly collinear regressors (on the stand-in campaign the pooled
-k_L comes out negative, with a cluster-robust standard error near its size); a mixed
-model would weight the curves properly but takes R as known, and its per-curve weights
-are here almost equal anyway because V_i is small against the spread. The two-stage
-fit is that equal weighting, carries R in the same jackknife, assumes nothing about the
-shape of the spread, is closed form (fast enough to check its coverage on many
-generated campaigns) and needs no new dependency.
-
-The pooled fit of all points (:func:`fit_pooled`) is kept for the fitted curves and as
-a diagnostic: its ``s^2 (J^T J)^-1`` treats every point as independent and is far too
-small when branches differ (``tests/unit/calibration/test_calib_random_effects.py``).
+Why not the pooled fit over all points (:func:`fit_pooled`, kept for the fitted curves
+and as a diagnostic): it weights a curve by the size of its regressors, so the few large
+branches carry the estimate and their random k's leak between the nearly collinear
+regressors, and its ``s^2 (J^T J)^-1`` treats every point as independent, far too small
+when branches differ (``tests/unit/calibration/test_calib_random_effects.py``).
 When every curve lies at or above Mp (or at one moisture), R is not identifiable and is
 not fitted.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 from scipy import optimize, stats
 
 from headopt.calibration.leastsq import LinearFit, linear_least_squares
+from headopt.calibration.random_effects import fit_random_effects, per_curve_least_squares
 from headopt.laws.delimbing import cutting_coefficients
 from headopt.laws.wood import moisture_factor
 
@@ -193,12 +183,14 @@ class CurveFits:
     ----------
     curve_ids : list of str
         The curves fitted.
+    branch_ids : list of str
+        The branch each was cut from (its own curve id when no ``branch_id`` is given).
     moisture : numpy.ndarray
         ``(G,)`` moisture ratio of each [-].
     k : numpy.ndarray
         ``(G, 3)`` k's at the curve's own moisture [Pa, Pa, N/m].
     covariance : numpy.ndarray
-        ``(G, 3, 3)`` their estimation covariances V_i.
+        ``(G, 3, 3)`` their estimation covariances V_i (HC2, heteroscedasticity-consistent).
     residual_std : numpy.ndarray
         ``(G,)`` residual sd of each curve [N].
     rss : float
@@ -210,6 +202,7 @@ class CurveFits:
     """
 
     curve_ids: list
+    branch_ids: list
     moisture: np.ndarray
     k: np.ndarray
     covariance: np.ndarray
@@ -226,52 +219,63 @@ def fit_curves(points: pd.DataFrame) -> CurveFits:
     ----------
     points : pandas.DataFrame
         Included curve points with ``curve_id``, ``moisture_ratio``, ``area_x``,
-        ``area_z``, ``edge_length`` and ``force`` (SI).
+        ``area_z``, ``edge_length`` and ``force`` (SI); optionally ``branch_id``.
 
     Returns
     -------
     CurveFits
+
+    Raises
+    ------
+    ValueError
+        If a curve's points name more than one branch.
     """
-    ids, moist, ks, covs, sds, skipped = [], [], [], [], [], []
-    rss, dof = 0.0, 0
-    for cid, grp in points.groupby("curve_id", sort=False):
-        try:
-            lin = linear_least_squares(grp[list(REGRESSORS)].to_numpy(float),
-                                       grp["force"].to_numpy(float), K_NAMES)
-        except ValueError as exc:
-            skipped.append((str(cid), str(exc)))
-            continue
-        ids.append(str(cid))
-        moist.append(float(grp["moisture_ratio"].iloc[0]))
-        ks.append(lin.coefficients)
-        covs.append(lin.covariance)
-        sds.append(lin.sigma)
-        rss += float(lin.residuals @ lin.residuals)
-        dof += lin.dof
-    return CurveFits(ids, np.asarray(moist), np.asarray(ks).reshape(-1, 3),
-                     np.asarray(covs).reshape(-1, 3, 3), np.asarray(sds), rss, dof, skipped)
+    codes, ids = pd.factorize(points["curve_id"], sort=False)
+    fit = per_curve_least_squares(points[list(REGRESSORS)].to_numpy(float),
+                                  points["force"].to_numpy(float), codes, len(ids))
+    first = np.unique(codes, return_index=True)[1]
+    moisture = points["moisture_ratio"].to_numpy(float)[first]
+    if "branch_id" in points.columns:
+        branch = points["branch_id"].astype(str).to_numpy()
+        mixed = pd.Series(branch).groupby(codes).nunique().to_numpy() > 1
+        if mixed.any():
+            raise ValueError(f"cutting curves: curve(s) {list(ids[mixed])} name more than "
+                             "one branch_id; a curve is cut from one branch")
+        branches = branch[first]
+    else:
+        branches = np.asarray([str(c) for c in ids])
+    ok = fit.fitted
+    skipped = [(str(ids[g]), fit.reason[g]) for g in np.flatnonzero(~ok)]
+    return CurveFits([str(c) for c in ids[ok]], [str(b) for b in branches[ok]], moisture[ok],
+                     fit.coefficients[ok], fit.covariance[ok], fit.residual_std[ok],
+                     float(fit.rss[ok].sum()), int(fit.dof[ok].sum()), skipped)
 
 
 # --- stage 2: across curves --------------------------------------------------------------
 
 @dataclass(frozen=True)
 class PopulationSpread:
-    """Branch-to-branch (curve-to-curve) distribution of the k's at the reference moisture.
+    """Branch-to-branch distribution of the k's at the reference moisture.
 
     Attributes
     ----------
     covariance : numpy.ndarray
-        ``S - within``, made positive semi-definite [Pa^2, Pa*N/m, (N/m)^2].
+        Sigma, the REML estimate [Pa^2, Pa*N/m, (N/m)^2] (see
+        :mod:`headopt.calibration.random_effects`).
     sample_covariance : numpy.ndarray
-        S, sample covariance (ddof 1) of the per-curve k's at T_ref.
+        S, sample covariance (ddof 1) of the per-curve k's at T_ref (their observed
+        scatter: each spread variance is at most its diagonal).
     within_covariance : numpy.ndarray
         Mean of the per-curve estimation covariances at T_ref (the force noise).
     sd_intervals : numpy.ndarray
-        ``(3, 2)`` interval of each spread sd at ``level``.
+        ``(3, 2)`` Q-profile interval of each spread sd at ``level``.
     level : float
         Confidence level of ``sd_intervals``.
     n_curves : int
         G.
+    n_branches : int
+        B, the independent units (branches; each curve its own branch when the records
+        give no ``branch_id``).
     """
 
     covariance: np.ndarray
@@ -280,6 +284,7 @@ class PopulationSpread:
     sd_intervals: np.ndarray
     level: float
     n_curves: int
+    n_branches: int
 
     @property
     def sd(self) -> np.ndarray:
@@ -303,25 +308,28 @@ class CuttingFit:
     Attributes
     ----------
     mean : numpy.ndarray
-        Estimated mean k_x [Pa], k_z [Pa], k_L [N/m] at the reference moisture (mean of
-        the per-curve k's scaled to T_ref).
+        Estimated population mean k_x [Pa], k_z [Pa], k_L [N/m] at the reference
+        moisture (generalised least squares over the curves, each weighted by its
+        information and the spread).
     mean_covariance : numpy.ndarray
-        3x3 uncertainty (covariance) of ``mean``: leave-one-curve-out jackknife,
+        3x3 uncertainty (covariance) of ``mean``: sandwich clustered by branch,
         including the fitted R. Not a spread of branches.
     mean_full_covariance : numpy.ndarray
         The same for (k_x, k_z, k_L[, R]).
     spread : PopulationSpread
         The branch-to-branch covariance of the k's (what a Monte Carlo samples).
     per_curve : pandas.DataFrame
-        One row per curve fitted alone: ``curve_id``, ``moisture_ratio``,
+        One row per curve fitted alone: ``curve_id``, ``branch_id``, ``moisture_ratio``,
         ``moisture_scale`` m(T_H) [-], the k's at the curve's own moisture (``<name>``)
         and at T_ref (``<name>_ref``) with standard errors (``_se``, ``_ref_se``), the
-        calibrated mean at that moisture (``model_x``, ``model_z``, ``model_edge``) and
-        ``residual_std`` [N].
+        calibrated mean at that moisture (``model_x``, ``model_z``, ``model_edge``),
+        ``residual_std`` [N] and ``nonpositive_alone`` (a k of the curve alone <= 0).
     skipped : list of tuple
         ``(curve_id, reason)`` of the curves that could not be fitted alone.
     n_curves : int
-        G (the intervals of the mean take G - 1 degrees of freedom).
+        G.
+    n_branches : int
+        B (the intervals of the mean take B - 1 degrees of freedom).
     within_curve_residual_std : float
         Pooled residual sd of the curves fitted alone [N] (the force noise).
     reference_moisture_ratio, fibre_saturation : float
@@ -329,9 +337,11 @@ class CuttingFit:
     dry_to_green_ratio : float or None
         Fitted R [-], or None when not identifiable.
     dry_to_green_ratio_se : float or None
-        Its jackknife standard error [-].
+        Its standard error [-] (sandwich, delta method).
     pooled : PooledFit or None
         The pooled all-points fit (fitted curves, diagnostic), when computed.
+    warnings : list of str
+        What the user should look at (e.g. curves whose k's are non-positive alone).
     """
 
     mean: np.ndarray
@@ -341,12 +351,14 @@ class CuttingFit:
     per_curve: pd.DataFrame
     skipped: list
     n_curves: int
+    n_branches: int
     within_curve_residual_std: float
     reference_moisture_ratio: float
     fibre_saturation: float
     dry_to_green_ratio: float | None
     dry_to_green_ratio_se: float | None
     pooled: PooledFit | None = None
+    warnings: list = field(default_factory=list)
 
     def params(self) -> dict[str, float]:
         """Mapping usable by :func:`headopt.laws.delimbing.cutting_coefficients`."""
@@ -363,46 +375,34 @@ class CuttingFit:
         return np.sqrt(np.diag(self.mean_covariance))
 
     def mean_intervals(self, level: float = 0.95) -> np.ndarray:
-        """``(3, 2)`` t intervals of the mean k's (G - 1 degrees of freedom)."""
-        t = stats.t.ppf(0.5 + level / 2, self.n_curves - 1)
+        """``(3, 2)`` t intervals of the mean k's (B - 1 degrees of freedom)."""
+        t = stats.t.ppf(0.5 + level / 2, self.n_branches - 1)
         half = t * self.mean_se
         return np.column_stack([self.mean - half, self.mean + half])
 
 
-def _stage_two(k: np.ndarray, c: np.ndarray, fit_ratio: bool) -> tuple[np.ndarray, float]:
-    """Mean k's at T_ref and log R from per-curve k's ``k`` (G, 3) and exponents ``c``."""
-    if fit_ratio:
-        logk = np.log(k)
-        cc = c - c.mean()
-        dev = logk - logk.mean(axis=0)
-        # slope of log k_j on c with one intercept per k, the k's weighted by the
-        # inverse of their residual variance (two passes: equal weights, then reweighted)
-        slope = float(np.sum(cc[:, None] * dev) / (k.shape[1] * np.sum(cc**2)))
-        var = np.var(dev - slope * cc[:, None], axis=0, ddof=2)
-        w = 1.0 / np.maximum(var, np.finfo(float).tiny)
-        slope = float(np.sum(w * np.sum(cc[:, None] * dev, axis=0))
-                      / (np.sum(w) * np.sum(cc**2)))
-    else:
-        slope = float(np.log(_R_UNFITTED))
-    return np.mean(k / np.exp(slope * c)[:, None], axis=0), slope
-
-
-def _psd(matrix: np.ndarray) -> np.ndarray:
-    w, v = np.linalg.eigh(0.5 * (matrix + matrix.T))
-    out = (v * np.maximum(w, 0.0)) @ v.T
-    return 0.5 * (out + out.T)
+def _nonpositive_warnings(curves: CurveFits) -> list[str]:
+    out = []
+    for cid, row, cov in zip(curves.curve_ids, curves.k, curves.covariance, strict=True):
+        bad = [f"{n} = {v:.4g} (se {np.sqrt(cov[j, j]):.3g})"
+               for j, (n, v) in enumerate(zip(K_NAMES, row, strict=True)) if v <= 0]
+        if bad:
+            out.append(f"curve {cid}: {', '.join(bad)} when fitted alone (non-positive); "
+                       "kept in the fit, weighted by its information (check its records)")
+    return out
 
 
 def fit_cutting_coefficients(points: pd.DataFrame, reference_moisture_ratio: float,
                              fibre_saturation: float, *, level: float = 0.95,
                              pooled: bool = True) -> CuttingFit:
-    """Mean k's with their uncertainty, and their branch-to-branch spread (two stages).
+    """Mean k's with their uncertainty, and their branch-to-branch spread (random effects).
 
     Parameters
     ----------
     points : pandas.DataFrame
         Included curve points with ``curve_id``, ``moisture_ratio``, ``area_x``,
-        ``area_z``, ``edge_length`` [m^2, m^2, m] and ``force`` [N].
+        ``area_z``, ``edge_length`` [m^2, m^2, m] and ``force`` [N]; optionally
+        ``branch_id`` (curves cut from one branch share its k's).
     reference_moisture_ratio : float
         T_ref at which the k's are reported [-].
     fibre_saturation : float
@@ -419,69 +419,53 @@ def fit_cutting_coefficients(points: pd.DataFrame, reference_moisture_ratio: flo
     Raises
     ------
     ValueError
-        If fewer than 3 curves can be fitted alone, or a curve's k's are not positive
-        while the moisture ratio R is to be fitted (its log is taken).
+        If fewer than 3 branches have a curve that can be fitted alone.
     """
     t_ref, mp = float(reference_moisture_ratio), float(fibre_saturation)
     curves = fit_curves(points)
-    g = len(curves.curve_ids)
-    if g < 3:
-        raise ValueError(f"cutting coefficients: only {g} curve(s) could be fitted alone "
-                         f"(skipped: {curves.skipped}); need at least 3")
+    branch_codes, branch_names = pd.factorize(pd.Series(curves.branch_ids), sort=False)
+    if len(branch_names) < 3:
+        raise ValueError(f"cutting coefficients: only {len(curves.curve_ids)} curve(s) on "
+                         f"{len(branch_names)} branch(es) could be fitted alone (skipped: "
+                         f"{curves.skipped}); need at least 3 branches")
     fit_ratio = _identifiable(curves.moisture, mp)
-    if fit_ratio and np.any(curves.k <= 0):
-        bad = [cid for cid, row in zip(curves.curve_ids, curves.k, strict=True)
-               if np.any(row <= 0)]
-        raise ValueError(f"cutting coefficients: curve(s) {bad} give a non-positive k "
-                         "when fitted alone; the moisture ratio R cannot be fitted from "
-                         "them (check those records)")
     c = _exponent(curves.moisture, t_ref, mp)
-    mean, slope = _stage_two(curves.k, c, fit_ratio)
-    # leave-one-curve-out jackknife of (mean k's, log R); R's variance by the delta method
-    loo = np.empty((g, 4))
-    for i in range(g):
-        keep = np.arange(g) != i
-        m_i, s_i = _stage_two(curves.k[keep], c[keep], fit_ratio)
-        loo[i, :3], loo[i, 3] = m_i, s_i
-    dev = loo - loo.mean(axis=0)
-    jack = (g - 1) / g * (dev.T @ dev)
-    ratio = float(np.exp(slope))
+    re = fit_random_effects(curves.k, curves.covariance, c, branch_codes,
+                            fit_ratio=fit_ratio, log_ratio_bounds=tuple(np.log(_R_BOUNDS)),
+                            level=level)
+    ratio = float(np.exp(re.log_ratio))
     jac = np.diag([1.0, 1.0, 1.0, ratio])  # d(k, R) / d(k, log R)
-    full = jac @ jack @ jac
-    scale = np.exp(slope * c)
-    k_ref = curves.k / scale[:, None]
-    v_ref = curves.covariance / (scale**2)[:, None, None]
+    full = jac @ re.covariance @ jac
+    scale = np.exp(re.log_ratio * c)
+    k_ref, v_ref = re.curve_values, re.curve_covariance
     s = np.cov(k_ref, rowvar=False, ddof=1)
-    within = np.mean(v_ref, axis=0)
-    alpha = 1.0 - level
-    lo = (g - 1) * np.diag(s) / stats.chi2.ppf(1 - alpha / 2, g - 1) - np.diag(within)
-    hi = (g - 1) * np.diag(s) / stats.chi2.ppf(alpha / 2, g - 1) - np.diag(within)
-    sd_ci = np.sqrt(np.column_stack([np.maximum(lo, 0.0), np.maximum(hi, 0.0)]))
-    spread = PopulationSpread(_psd(s - within), s, within, sd_ci, float(level), g)
-    params = dict(zip(K_NAMES, (float(v) for v in mean), strict=True),
+    sd_ci = np.sqrt(re.spread_variance_intervals)
+    spread = PopulationSpread(re.spread, s, np.mean(v_ref, axis=0), sd_ci, float(level),
+                              re.n_curves, re.n_branches)
+    params = dict(zip(K_NAMES, (float(v) for v in re.mean), strict=True),
                   reference_moisture_ratio=t_ref, fibre_saturation_moisture=mp,
                   dry_to_green_ratio=ratio if fit_ratio else 1.0)
-    rows = []
-    for i, cid in enumerate(curves.curve_ids):
-        model = cutting_coefficients(curves.moisture[i], params)
-        se = np.sqrt(np.diag(curves.covariance[i]))
-        rows.append({"curve_id": cid, "moisture_ratio": curves.moisture[i],
-                     "moisture_scale": scale[i],
-                     **dict(zip(K_NAMES, curves.k[i], strict=True)),
-                     **{f"{n}_se": v for n, v in zip(K_NAMES, se, strict=True)},
-                     **{f"{n}_ref": v for n, v in zip(K_NAMES, k_ref[i], strict=True)},
-                     **{f"{n}_ref_se": v / scale[i] for n, v in zip(K_NAMES, se,
-                                                                     strict=True)},
-                     "model_x": float(model.k_x), "model_z": float(model.k_z),
-                     "model_edge": float(model.k_edge),
-                     "residual_std": curves.residual_std[i]})
+    model = cutting_coefficients(curves.moisture, params)
+    se = np.sqrt(np.diagonal(curves.covariance, axis1=1, axis2=2))
+    per = {"curve_id": curves.curve_ids, "branch_id": curves.branch_ids,
+           "moisture_ratio": curves.moisture, "moisture_scale": scale,
+           **dict(zip(K_NAMES, curves.k.T, strict=True)),
+           **{f"{n}_se": v for n, v in zip(K_NAMES, se.T, strict=True)},
+           **{f"{n}_ref": v for n, v in zip(K_NAMES, k_ref.T, strict=True)},
+           **{f"{n}_ref_se": v / scale for n, v in zip(K_NAMES, se.T, strict=True)},
+           "model_x": np.broadcast_to(model.k_x, scale.shape).astype(float),
+           "model_z": np.broadcast_to(model.k_z, scale.shape).astype(float),
+           "model_edge": np.broadcast_to(model.k_edge, scale.shape).astype(float),
+           "residual_std": curves.residual_std,
+           "nonpositive_alone": np.any(curves.k <= 0, axis=1)}
     pooled_fit = None
     if pooled:
         pooled_fit = fit_pooled(points[list(REGRESSORS)].to_numpy(float),
                                 points["force"].to_numpy(float),
                                 points["moisture_ratio"].to_numpy(float), t_ref, mp)
-    return CuttingFit(mean, full[:3, :3] if fit_ratio else jack[:3, :3],
-                      full if fit_ratio else jack[:3, :3], spread, pd.DataFrame(rows),
-                      curves.skipped, g, float(np.sqrt(curves.rss / curves.dof)), t_ref, mp,
+    return CuttingFit(re.mean, full[:3, :3], full if fit_ratio else full[:3, :3], spread,
+                      pd.DataFrame(per), curves.skipped, re.n_curves, re.n_branches,
+                      float(np.sqrt(curves.rss / curves.dof)), t_ref, mp,
                       ratio if fit_ratio else None,
-                      float(np.sqrt(full[3, 3])) if fit_ratio else None, pooled_fit)
+                      float(np.sqrt(full[3, 3])) if fit_ratio else None, pooled_fit,
+                      _nonpositive_warnings(curves))

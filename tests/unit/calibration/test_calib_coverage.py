@@ -1,0 +1,124 @@
+"""Coverage of the random-effects fit of the k's in three regimes of regenerated campaigns.
+
+The campaigns are built here, independently of ``data/experiments/generate_campaign.py``
+(other true k's, other geometry, other noise model; the same physics): each curve is a
+branch section (``headopt.laws.delimbing``: diameter, insertion angle, knife) whose
+force F(p) = m(T) [k_x A_xeq + k_z A_zeq + k_L L_eq] is evaluated at known k's, the
+branch's k's are the means times a multiplicative branch effect, and each point gets a
+noise. The points go straight to :func:`fit_cutting_coefficients` (no CSV round trip,
+so that hundreds of campaigns fit in seconds).
+
+Regimes (64 curves each):
+
+* ``easy``: independent 15 % effects per k, 1 % point noise (proportional to the force);
+* ``noisy``: one 6 % factor per curve on all three k's, 3 % point noise (proportional):
+  each curve's own noise on k_L is comparable to or larger than the spread;
+* ``branches``: 16 branches of 4 curves each (the curves of a branch share its k's and
+  its moisture), independent 8 % effects, a noise constant in newtons (2 % of the
+  median peak force), the ``branch_id`` column given.
+
+Tolerances: 150 campaigns per regime; each k's 95 % intervals, if right, cover
+~Binomial(150, 0.95) (mean 142.5, sd 2.7): the asserted band 90-99 % is 135..148, which a
+right method leaves with probability < 0.01 per check.
+"""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from headopt.calibration.cutting import K_NAMES, REGRESSORS, fit_cutting_coefficients
+from headopt.laws.delimbing import (
+    KnifeGeometry,
+    branch_section_axes,
+    cut_area_x,
+    cut_area_z,
+    cutting_coefficients,
+    equivalent_edge_length,
+)
+
+MEAN = np.array([6.5e6, 1.6e8, 7.0e4])   # k_x [Pa], k_z [Pa], k_L [N/m] at T_ref
+T_REF, MP, RATIO = 0.8, 0.25, 1.8
+LAW = {"reference_moisture_ratio": T_REF, "fibre_saturation_moisture": MP,
+       "dry_to_green_ratio": RATIO}
+KNIFE = KnifeGeometry(math.radians(6), math.radians(28), math.radians(56), thickness=7e-3,
+                      width=0.11, length=0.14)
+N_CAMPAIGNS = 150
+REGIMES = {
+    # name: (curves per branch, CoV of the effect, common factor?, noise, noise kind)
+    "easy": (1, 0.15, False, 0.01, "proportional"),
+    "noisy": (1, 0.06, True, 0.03, "proportional"),
+    "branches": (4, 0.08, False, 0.02, "constant"),
+}
+
+
+def make_campaign(rng, per_branch=1, cov=0.15, common=False, noise=0.01,
+                  noise_kind="proportional", n_curves=64, n_points=40) -> pd.DataFrame:
+    """Curve points (SI) of one generated campaign; the truth is MEAN, cov * MEAN."""
+    n_branch = n_curves // per_branch
+    z = rng.standard_normal((n_branch, 1 if common else 3))
+    k_branch = MEAN * (1.0 + cov * z)
+    moist_branch = rng.uniform(0.08, 0.45, n_branch)
+    branch = np.repeat(np.arange(n_branch), per_branch)
+    diameter = rng.uniform(0.018, 0.05, n_curves)
+    angle = np.radians(rng.uniform(30.0, 90.0, n_curves))
+    a, b = branch_section_axes(diameter, angle)
+    a, b = np.asarray(a)[:, None], np.asarray(b)[:, None]
+    p = np.linspace(0.03, 0.97, n_points)[None, :] * a
+    x = np.stack([np.asarray(cut_area_x(p, a, b)), np.asarray(cut_area_z(p, a, b, KNIFE)),
+                  np.asarray(equivalent_edge_length(p, a, b))], axis=-1)
+    m = np.asarray(cutting_coefficients(moist_branch[branch], {
+        **LAW, **dict(zip(K_NAMES, MEAN, strict=True))}).k_x) / MEAN[0]
+    force = np.einsum("gnj,gj->gn", x, k_branch[branch] * m[:, None])
+    if noise_kind == "proportional":
+        force = force * (1.0 + noise * rng.standard_normal(force.shape))
+    else:
+        # one noise sd in newtons for the campaign: noise x the median peak force
+        force = force + noise * np.median(force.max(axis=1)) * rng.standard_normal(
+            force.shape)
+    curve = np.repeat(np.arange(n_curves), n_points)
+    frame = pd.DataFrame({"curve_id": [f"C{i:02d}" for i in curve],
+                          "moisture_ratio": moist_branch[branch][curve],
+                          **dict(zip(REGRESSORS, x.reshape(-1, 3).T, strict=True)),
+                          "force": force.ravel()})
+    if per_branch > 1:
+        frame["branch_id"] = [f"B{i:02d}" for i in branch[curve]]
+    return frame
+
+
+def _fits(regime: str):
+    per_branch, cov, common, noise, kind = REGIMES[regime]
+    out = []
+    for i in range(N_CAMPAIGNS):
+        rng = np.random.default_rng(np.random.SeedSequence([20261223, i, len(regime)]))
+        pts = make_campaign(rng, per_branch, cov, common, noise, kind)
+        out.append(fit_cutting_coefficients(pts, T_REF, MP, pooled=False))
+    return out, cov * MEAN
+
+
+@pytest.fixture(scope="module", params=list(REGIMES))
+def regime_fits(request):
+    return request.param, *_fits(request.param)
+
+
+@pytest.mark.slow
+def test_mean_and_spread_intervals_cover_at_their_stated_rate(regime_fits):
+    regime, fits, spread_sd = regime_fits
+    mean_in = np.array([(f.mean_intervals(0.95)[:, 0] <= MEAN)
+                        & (MEAN <= f.mean_intervals(0.95)[:, 1]) for f in fits]).sum(axis=0)
+    sd_in = np.array([(f.spread.sd_intervals[:, 0] <= spread_sd)
+                      & (spread_sd <= f.spread.sd_intervals[:, 1]) for f in fits]).sum(axis=0)
+    assert np.all((135 <= mean_in) & (mean_in <= 148)), (regime, mean_in)
+    assert np.all((135 <= sd_in) & (sd_in <= 148)), (regime, sd_in)
+    # the median fitted spread sd within 20 % of the truth, each k
+    median_sd = np.median([f.spread.sd for f in fits], axis=0)
+    np.testing.assert_allclose(median_sd, spread_sd, rtol=0.2, err_msg=regime)
+    # the spread is never larger than the observed scatter of the per-curve k's
+    for f in fits:
+        assert np.all(np.diag(f.spread.covariance)
+                      <= np.diag(f.spread.sample_covariance) * (1 + 1e-9))
+    # the moisture ratio: its 95 % interval covers too (same band)
+    r_in = sum(abs(f.dry_to_green_ratio - RATIO) <= 1.96 * f.dry_to_green_ratio_se
+               for f in fits)
+    assert 135 <= r_in <= 148, (regime, r_in)
