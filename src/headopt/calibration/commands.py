@@ -28,11 +28,14 @@ def run_calibrate(args: argparse.Namespace) -> int:
     cut = res.cutting
     k, se, sd = cut.mean, cut.mean_se, cut.spread.sd
     print(f"mean k's at T_H = {cut.reference_moisture_ratio:g} (+- standard error of the "
-          f"mean; branch-to-branch sd over {cut.n_curves} curves):")
+          f"mean; branch-to-branch sd over {cut.n_curves} curves, {cut.n_branches} "
+          "branches):")
     for label, i, scale, unit in (("k_Sx", 0, 1e6, "N/mm^2"), ("k_Sz", 1, 1e6, "N/mm^2"),
                                   ("k_L", 2, 1e3, "N/mm")):
         print(f"  {label} {k[i] / scale:.3f} +- {se[i] / scale:.3f} {unit}; "
               f"spread sd {sd[i] / scale:.3f} {unit} (CoV {sd[i] / k[i]:.1%})")
+    for w in cut.warnings:
+        print(f"warning: {w}")
     print(f"excluded records: {len(res.exclusions)} (see excluded_records.csv)")
     for e in res.exclusions[:10]:
         print(f"  {e.file}, row {e.row} ({e.record}): {e.rule}: {e.reason}")

@@ -19,13 +19,15 @@ branch as the independent unit (a curve is its own branch unless the records giv
 ``branch_id``; curves cut from one branch share its k's):
 
 1. each curve alone: least squares of its points gives its branch's k's at its own
-   moisture, with their estimation covariance V_i (heteroscedasticity-consistent, HC2);
+   moisture, with their estimation covariance V_i (a sandwich with the point variances
+   of the campaign's noise model, robust to a noise that varies along the curve);
    a curve whose k is non-positive alone is kept (a warning says so) and weighted by
    its information;
 2. across curves: a random-effects meta-analysis of the per-curve estimates with the
-   V_i known, fitted by REML in standardised units, the moisture ratio R by maximum
-   likelihood (no log of a per-curve k); the mean's covariance is a sandwich clustered
-   by branch (t intervals on B - 1 degrees of freedom); each spread sd has the
+   V_i known, fitted by REML in standardised units, the moisture ratio R with the mean
+   by generalised least squares (no log of a per-curve k); the mean's covariance is the
+   leave-one-branch-out jackknife (t intervals on B - 1 degrees of freedom); each
+   spread sd has the
    Q-profile interval. Details, and why scipy rather than a mixed model of the points:
    :mod:`headopt.calibration.random_effects`.
 
@@ -199,6 +201,10 @@ class CurveFits:
         Sum of their residual degrees of freedom.
     skipped : list of tuple
         ``(curve_id, reason)`` of every curve whose k's cannot be fitted alone.
+    noise_ratio : numpy.ndarray
+        ``(G,)`` each curve's residual variance over the campaign's noise model [-].
+    noisier : numpy.ndarray
+        ``(G,)`` curves beyond the model's 0.999 quantile (their own level is used).
     """
 
     curve_ids: list
@@ -210,6 +216,8 @@ class CurveFits:
     rss: float
     dof: int
     skipped: list
+    noise_ratio: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    noisier: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
 
 def fit_curves(points: pd.DataFrame) -> CurveFits:
@@ -248,7 +256,8 @@ def fit_curves(points: pd.DataFrame) -> CurveFits:
     skipped = [(str(ids[g]), fit.reason[g]) for g in np.flatnonzero(~ok)]
     return CurveFits([str(c) for c in ids[ok]], [str(b) for b in branches[ok]], moisture[ok],
                      fit.coefficients[ok], fit.covariance[ok], fit.residual_std[ok],
-                     float(fit.rss[ok].sum()), int(fit.dof[ok].sum()), skipped)
+                     float(fit.rss[ok].sum()), int(fit.dof[ok].sum()), skipped,
+                     fit.noise_ratio[ok], fit.noisier[ok])
 
 
 # --- stage 2: across curves --------------------------------------------------------------
@@ -312,7 +321,7 @@ class CuttingFit:
         moisture (generalised least squares over the curves, each weighted by its
         information and the spread).
     mean_covariance : numpy.ndarray
-        3x3 uncertainty (covariance) of ``mean``: sandwich clustered by branch,
+        3x3 uncertainty (covariance) of ``mean``: leave-one-branch-out jackknife,
         including the fitted R. Not a spread of branches.
     mean_full_covariance : numpy.ndarray
         The same for (k_x, k_z, k_L[, R]).
@@ -337,7 +346,7 @@ class CuttingFit:
     dry_to_green_ratio : float or None
         Fitted R [-], or None when not identifiable.
     dry_to_green_ratio_se : float or None
-        Its standard error [-] (sandwich, delta method).
+        Its standard error [-] (jackknife, delta method).
     pooled : PooledFit or None
         The pooled all-points fit (fitted curves, diagnostic), when computed.
     warnings : list of str
@@ -389,6 +398,11 @@ def _nonpositive_warnings(curves: CurveFits) -> list[str]:
         if bad:
             out.append(f"curve {cid}: {', '.join(bad)} when fitted alone (non-positive); "
                        "kept in the fit, weighted by its information (check its records)")
+    for cid, ratio, flag in zip(curves.curve_ids, curves.noise_ratio, curves.noisier,
+                                strict=True):
+        if flag:
+            out.append(f"curve {cid}: its residual variance is {ratio:.3g} times the "
+                       "campaign's noise model; its own noise level is used")
     return out
 
 
@@ -456,7 +470,7 @@ def fit_cutting_coefficients(points: pd.DataFrame, reference_moisture_ratio: flo
            "model_x": np.broadcast_to(model.k_x, scale.shape).astype(float),
            "model_z": np.broadcast_to(model.k_z, scale.shape).astype(float),
            "model_edge": np.broadcast_to(model.k_edge, scale.shape).astype(float),
-           "residual_std": curves.residual_std,
+           "residual_std": curves.residual_std, "noise_ratio": curves.noise_ratio,
            "nonpositive_alone": np.any(curves.k <= 0, axis=1)}
     pooled_fit = None
     if pooled:

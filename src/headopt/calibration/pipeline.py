@@ -217,7 +217,7 @@ def _covariance_units(units) -> list[list[str]]:
 def _cutting_entry(cut: CuttingFit) -> dict:
     """The ``extra.cutting_coefficients`` block: mean, population spread, mean uncertainty."""
     mean = np.asarray(cut.mean, dtype=float)
-    g = int(cut.n_curves)
+    g, b = int(cut.n_curves), int(cut.n_branches)
     spread = cut.spread
     ci_mean = cut.mean_intervals(0.95)
     sd = spread.sd
@@ -238,12 +238,15 @@ def _cutting_entry(cut: CuttingFit) -> dict:
             "correlation": _matrix(spread.correlation),
             "sd_ci95": _matrix(spread.sd_intervals),
             "n_curves": spread.n_curves,
-            "method": "two-stage fit: each curve alone (least squares), scaled to T_ref by "
-                      "the fitted moisture law; covariance = sample covariance of the "
-                      "per-curve k's minus their mean estimation covariance (method of "
-                      "moments, made positive semi-definite); sd interval: chi-square with "
-                      "n_curves - 1 dof (normal spread), shifted by the same estimation "
-                      "variance",
+            "n_branches": spread.n_branches,
+            "method": "random-effects meta-analysis of the per-curve k's (each curve alone "
+                      "by least squares, its estimation covariance from the campaign's "
+                      "noise model a + b F^2 fitted to all residuals), in units of each "
+                      "k's median, curves of one branch combined: each variance by REML "
+                      "of that k alone (never above the observed scatter), each "
+                      "correlation by REML of the pair, made positive semi-definite; sd "
+                      "interval: Q-profile (generalised Q statistic, chi-square with "
+                      "n_branches - 1 dof)",
         },
         "mean_uncertainty": {
             "meaning": "uncertainty of the estimated mean k's (NOT a spread of branches): "
@@ -252,12 +255,14 @@ def _cutting_entry(cut: CuttingFit) -> dict:
             "covariance": _matrix(cut.mean_covariance),
             "se": [float(v) for v in cut.mean_se],
             "ci95": _matrix(ci_mean),
-            "dof": g - 1,
-            "method": "mean of the per-curve k's at T_ref (two-stage fit, the curve as the "
-                      "independent unit); covariance by the leave-one-curve-out jackknife "
-                      f"over the {g} curves, the fitted moisture ratio R included; t "
-                      f"intervals with {g - 1} dof",
+            "dof": b - 1,
+            "method": "generalised least squares mean of the per-curve k's at T_ref "
+                      "(weights: the spread plus each curve's estimation covariance), the "
+                      "moisture ratio R from the same estimating equations; covariance by "
+                      f"the leave-one-branch-out jackknife over the {b} branches ({g} "
+                      f"curves), R included; t intervals with {b - 1} dof",
         },
+        "warnings": list(cut.warnings),
         "n_points": int(cut.pooled.linear.residuals.size) if cut.pooled else None,
         "within_curve_residual_std": cut.within_curve_residual_std,
         "diagnostics": ({
@@ -327,7 +332,7 @@ def _document(name, directory, seed, fits, cut: CuttingFit, mfit, mean_se, table
                                if cut.dry_to_green_ratio is not None else None),
         "dry_to_green_ratio_se": (float(cut.dry_to_green_ratio_se)
                                   if cut.dry_to_green_ratio_se is not None else None),
-        "dry_to_green_ratio_se_method": "leave-one-curve-out jackknife",
+        "dry_to_green_ratio_se_method": "leave-one-branch-out jackknife",
         "mean_uncertainty_with_ratio": _matrix(cut.mean_full_covariance),
     }
     return {

@@ -5,9 +5,13 @@ that a campaign of 64 curves fits in a few tens of milliseconds and the coverage
 stated intervals can be checked on hundreds of generated campaigns.
 
 Stage 1, :func:`per_curve_least_squares`: each curve's k's by least squares of its own
-points, with a heteroscedasticity-consistent covariance (HC2: squared residuals over
-``1 - h`` of their leverage, unbiased when the noise is constant and consistent when it
-is not, e.g. a noise proportional to the force).
+points, with a heteroscedasticity-robust sandwich covariance ``A^-1 X' W X A^-1`` whose
+point variances ``W`` come from the campaign's noise model ``a + b F^2`` (constant,
+proportional to the force, or both), fitted to the squared residuals of all curves with
+their exact expectation under the hat matrix (so it is unbiased whichever the noise);
+a curve much noisier than the model (beyond the 0.999 chi-square quantile) keeps its own
+level. The per-point HC2 sandwich is kept for comparison: its noise, on a k carried by a
+few points (k_L: the first points of a cut), biases the spread upwards.
 
 Stage 2, :func:`fit_random_effects`: a random-effects meta-analysis of the per-curve
 estimates with their covariances known,
@@ -20,16 +24,18 @@ computed in standardised units (each k divided by the median of its per-curve va
 so that the three coefficients, whose SI values differ by ten orders of magnitude, are
 comparable. The fit alternates
 
-* the moisture ratio ``R`` by maximum likelihood given ``Sigma`` (mean profiled out); no
-  log of a per-curve k is taken, so a curve whose k is non-positive alone is kept with
-  the weight of its information;
+* the moisture ratio ``R`` with the mean, by the generalised-least-squares estimating
+  equations ``sum X_i' C_i^-1 (k_i - m_i mu) = 0``, ``C_i = m_i^2 Sigma + V_i`` (Gauss-Newton
+  with the weights renewed); no log of a per-curve k is taken, so a curve whose k is
+  non-positive alone is kept with the weight of its information;
 * ``Sigma`` given ``R``: the curves of a branch are first combined into the branch's
-  estimate (generalised least squares, exact under the model); each variance
-  ``Sigma_jj`` is the REML estimate of the one-coefficient model
-  ``y_cj ~ N(mu_j, Sigma_jj + V_cjj)`` (the marginal of the joint model, so exact), never
-  above the observed variance of the per-curve values; each correlation is the REML
-  estimate of the two-coefficient model with these variances held; the correlation
-  matrix is made positive semi-definite (eigenvalues clipped, in standardised units).
+  estimate (generalised least squares, exact under the model); while R settles, each
+  variance ``Sigma_jj`` is the REML estimate of the one-coefficient model
+  ``y_cj ~ N(mu_j, Sigma_jj + V_cjj)`` (Fisher scoring); then the full Sigma is the REML
+  estimate of the joint model ``y_c ~ N(mu, Sigma + V_c)`` (Cholesky factor, BFGS with
+  the analytic gradient), which lets a k that a curve determines poorly alone (k_L)
+  borrow from its correlations with the others; each variance is held at most at the
+  observed variance of the per-curve values.
 
 Intervals:
 
@@ -37,10 +43,13 @@ Intervals:
   statistic ``sum (y_c - mu_hat)^2 / (tau^2 + v_c)`` is chi-square with (branches - 1)
   degrees of freedom at the true ``tau^2``, exactly under the model given ``R`` and the
   ``V``'s; the interval is the set of ``tau^2`` it does not reject;
-* the mean k's and ``R``: a sandwich (estimating-equation) covariance clustered by
-  branch, with the small-sample factor ``n/(n - 1)``, and t intervals on
-  (branches - 1) degrees of freedom. It stays right when curves of one branch share its
-  k's, when the spread is not normal and when the per-curve covariances are off.
+* the mean k's and ``R``: the leave-one-branch-out jackknife of the estimating
+  equations (one Newton step per branch left out, so cheap: the CR3 member of the
+  cluster-robust family, which takes each branch's leverage into account), with t
+  intervals on (branches - 1) degrees of freedom. It stays right when curves of one
+  branch share its k's, when the spread is not normal and when a few curves carry R;
+  the plain clustered sandwich stated R's error ~10 % too small in the generated
+  campaigns.
 
 Why scipy and not a linear mixed model (statsmodels ``MixedLM``): the per-curve
 covariances ``V_i`` are known from stage 1 and differ from curve to curve (a mixed
@@ -281,45 +290,6 @@ def _reml_tau2(y: np.ndarray, v: np.ndarray, cap: np.ndarray) -> np.ndarray:
     return t2
 
 
-_PAIRS = ((0, 1), (0, 2), (1, 2))
-
-
-def _pair_nll(rho: float, y: np.ndarray, v: np.ndarray, tau: np.ndarray, i: int,
-              j: int) -> float:
-    """Restricted negative log-likelihood of the correlation of k_i and k_j."""
-    a, d = v[:, i, i] + tau[i] ** 2, v[:, j, j] + tau[j] ** 2
-    b = v[:, i, j] + rho * tau[i] * tau[j]
-    det = a * d - b * b
-    if np.any(det <= 0):
-        return np.inf
-    ia, idd, ib = d / det, a / det, -b / det
-    sa, sd, sb = ia.sum(), idd.sum(), ib.sum()
-    dets = sa * sd - sb * sb
-    if not dets > 1e-300 * abs(sa * sd):
-        return np.inf
-    ra, rb = ia @ y[:, i] + ib @ y[:, j], ib @ y[:, i] + idd @ y[:, j]
-    e0 = y[:, i] - (sd * ra - sb * rb) / dets
-    e1 = y[:, j] - (sa * rb - sb * ra) / dets
-    quad = ia @ e0**2 + 2 * ib @ (e0 * e1) + idd @ e1**2
-    return 0.5 * float(np.sum(np.log(det)) + quad + np.log(dets))
-
-
-def _reml_rho(y: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """REML correlation of each pair of k's with the variances ``tau^2`` held (Brent)."""
-    out = np.zeros(len(_PAIRS))
-    for p, (i, j) in enumerate(_PAIRS):
-        def nll(rho: float, i=i, j=j) -> float:
-            return _pair_nll(rho, y, v, tau, i, j)
-
-        best = float(optimize.minimize_scalar(nll, bounds=(-1.0, 1.0), method="bounded",
-                                              options={"xatol": 1e-9}).x)
-        for edge in (-1.0, 1.0):
-            if nll(edge) < nll(best):
-                best = edge
-        out[p] = best
-    return out
-
-
 def q_profile_interval(y, v, level: float = 0.95) -> tuple[float, float]:
     """Q-profile interval of tau^2 in ``y_c ~ N(mu, tau^2 + v_c)`` (Viechtbauer 2007).
 
@@ -374,7 +344,7 @@ class RandomEffectsFit:
     log_ratio : float
         log R (0 when not fitted).
     covariance : numpy.ndarray
-        ``(4, 4)`` sandwich covariance of (mean, log R), clustered by branch (the last
+        ``(4, 4)`` jackknife covariance of (mean, log R) by branch (the last
         row and column 0 when R is not fitted).
     spread : numpy.ndarray
         ``(3, 3)`` branch-to-branch covariance Sigma.
@@ -472,20 +442,65 @@ def _branches(y, u, cluster, n_branches):
     return np.einsum("bij,bj->bi", vb, rhs), vb
 
 
-def _spread(yb, vb, cap) -> np.ndarray:
-    """Sigma: REML variances one coefficient at a time, REML correlations pairwise."""
+def _spread(yb, vb, cap, *, joint: bool) -> np.ndarray:
+    """Sigma: REML variances one coefficient at a time, then (``joint``) the joint REML.
+
+    Without ``joint`` the correlations are 0 (the working weights of the alternation
+    with R); with it, the joint three-coefficient REML starts from these variances.
+    """
     tau2 = _reml_tau2(yb, np.diagonal(vb, axis1=1, axis2=2), np.maximum(cap, 0.0))
-    tau = np.sqrt(tau2)
-    corr = np.eye(3)
-    rho = _reml_rho(yb, vb, tau)
-    for p, (i, j) in enumerate(_PAIRS):
-        if tau[i] > 0 and tau[j] > 0:
-            corr[i, j] = corr[j, i] = rho[p]
-    w, vec = np.linalg.eigh(corr)
-    corr = (vec * np.maximum(w, 0.0)) @ vec.T
-    d = np.sqrt(np.maximum(np.diag(corr), _TINY))
-    corr = corr / np.outer(d, d)
-    return corr * np.outer(tau, tau)
+    sigma = np.diag(tau2)
+    return _reml_joint(yb, vb, sigma, cap) if joint else sigma
+
+
+def _joint_nll(chol: np.ndarray, y: np.ndarray, v: np.ndarray) -> tuple[float, np.ndarray]:
+    """Restricted negative log-likelihood of ``y_c ~ N(mu, L L' + V_c)`` and its gradient.
+
+    With ``C_c = L L' + V_c``, ``A = sum C_c^-1`` and mu profiled (GLS), the gradient in
+    Sigma is ``(sum C^-1 - sum C^-1 r r' C^-1 - sum C^-1 A^-1 C^-1) / 2``, and in L twice
+    that times L (lower triangle).
+    """
+    low = np.zeros((3, 3))
+    low[np.tril_indices(3)] = chol
+    cov = low @ low.T + v
+    sign, logdet = np.linalg.slogdet(cov)
+    if np.any(sign <= 0):
+        return np.inf, np.zeros_like(chol)
+    cinv = np.linalg.inv(cov)
+    a = cinv.sum(axis=0)
+    ainv = np.linalg.inv(a)
+    mu = ainv @ np.einsum("bij,bj->i", cinv, y)
+    cr = np.einsum("bij,bj->bi", cinv, y - mu)
+    value = 0.5 * float(logdet.sum() + np.einsum("bi,bi->", y - mu, cr)
+                        + np.linalg.slogdet(a)[1])
+    grad_sigma = 0.5 * (a - np.einsum("bi,bj->ij", cr, cr)
+                        - np.einsum("bij,jk,bkl->il", cinv, ainv, cinv))
+    grad = 2.0 * (0.5 * (grad_sigma + grad_sigma.T)) @ low
+    return value, grad[np.tril_indices(3)]
+
+
+def _reml_joint(y: np.ndarray, v: np.ndarray, start: np.ndarray, cap: np.ndarray):
+    """Sigma by REML of the joint (three-coefficient) model, from ``start``.
+
+    The joint model uses each curve's full estimation covariance, so a k that a curve
+    determines poorly alone (k_L) borrows from its correlation with the others, in the
+    noise and in the spread. Cholesky parametrisation (positive semi-definite by
+    construction), BFGS with the analytic gradient; each variance is then held at most
+    at the observed scatter ``cap`` (rows and columns scaled, which keeps the matrix
+    positive semi-definite).
+    """
+    w, vec = np.linalg.eigh(start)
+    x0 = np.linalg.cholesky((vec * np.maximum(w, 0.0)) @ vec.T
+                            + 1e-6 * np.mean(np.diag(start)) * np.eye(3) + 1e-12 * np.eye(3))
+    x0 = x0[np.tril_indices(3)]
+    res = optimize.minimize(_joint_nll, x0, args=(y, v), jac=True, method="BFGS",
+                            options={"maxiter": 500, "gtol": 1e-9})
+    best = res.x if res.fun <= _joint_nll(x0, y, v)[0] else x0
+    low = np.zeros((3, 3))
+    low[np.tril_indices(3)] = best
+    sigma = low @ low.T
+    d = np.sqrt(np.minimum(1.0, np.maximum(cap, 0.0) / np.maximum(np.diag(sigma), _TINY)))
+    return sigma * np.outer(d, d)
 
 
 def _scores(theta, k, c, cinv, fit_ratio: bool) -> np.ndarray:
@@ -583,10 +598,17 @@ def fit_random_effects(k, covariance, exponent, cluster, *, fit_ratio: bool,
         m = np.exp(c * logr)
         y, u = ks / m[:, None], vs / (m**2)[:, None, None]
         yb, vb = _branches(y, u, cluster, n_branches)
-        sigma = _spread(yb, vb, np.var(y, axis=0, ddof=1))
+        sigma = _spread(yb, vb, np.var(y, axis=0, ddof=1), joint=False)
         if not fit_ratio or (prev is not None and abs(logr - prev) < 1e-5):
             break
         prev = logr
+    # the joint REML once R has settled, then R once more with its weights
+    sigma = _spread(yb, vb, np.var(y, axis=0, ddof=1), joint=True)
+    if fit_ratio:
+        logr = _fit_log_ratio(ks, vs, c, sigma, logr, log_ratio_bounds)
+        m = np.exp(c * logr)
+        y, u = ks / m[:, None], vs / (m**2)[:, None, None]
+        yb, vb = _branches(y, u, cluster, n_branches)
     cinv = np.linalg.inv(m[:, None, None] ** 2 * sigma + vs)
     mu = _profile_mean(ks, m, cinv)
     theta = np.append(mu, logr)

@@ -66,6 +66,8 @@ class Column:
         What the column holds.
     upper : float or None
         Optional inclusive upper bound in SI.
+    optional : bool
+        The column may be left out of a file (then absent from the records).
     """
 
     name: str
@@ -74,6 +76,7 @@ class Column:
     rule: str = "finite"
     description: str = ""
     upper: float | None = None
+    optional: bool = False
 
 
 @dataclass(frozen=True)
@@ -229,6 +232,8 @@ CUTTING = Schema(
         Column("moisture_ratio", "float", "1", "nonnegative", "moisture ratio T_H (dry basis)"),
         Column("penetration", "float", "m", "nonnegative", "edge penetration p"),
         Column("force", "float", "N", "nonnegative", "measured cutting force F(p)"),
+        Column("branch_id", "text", description="branch the curve was cut from (optional; "
+               "curves of one branch share its k's)", optional=True),
     ),
     group_key="curve_id",
     group_columns=("species", "knife", "branch_diameter", "insertion_angle",
@@ -356,6 +361,8 @@ def read_records(path: str | Path, schema: Schema | str) -> RecordTable:
                                           f"unknown column for schema {schema.name!r}{hint}"))
     factors: dict[str, float] = {}
     for col in schema.columns:
+        if col.name not in position and col.optional:
+            continue
         if col.name not in position:
             problems.append(RecordProblem(fname, header_line, col.name,
                                           f"missing column (schema {schema.name!r}: "
@@ -380,7 +387,8 @@ def read_records(path: str | Path, schema: Schema | str) -> RecordTable:
                                           "expected none"))
     if problems:
         raise RecordError(problems)
-    data: dict[str, list] = {c.name: [] for c in schema.columns}
+    present = [c for c in schema.columns if c.name in position]
+    data: dict[str, list] = {c.name: [] for c in present}
     row_numbers: list[int] = []
     for k in range(first_data, len(lines)):
         cells = lines[k]
@@ -395,7 +403,7 @@ def read_records(path: str | Path, schema: Schema | str) -> RecordTable:
                                           f"has {len(cells)} cells, header has {len(names)}"))
             continue
         row_numbers.append(line_no)
-        for col in schema.columns:
+        for col in present:
             raw = cells[position[col.name]].strip()
             value, msg = _parse_cell(raw, col, factors.get(col.name, 1.0))
             if msg:
@@ -460,7 +468,8 @@ def _check_groups(frame: pd.DataFrame, schema: Schema, fname: str,
     if schema.group_key is None:
         return
     for _, grp in frame.groupby(schema.group_key, sort=False):
-        for name in schema.group_columns:
+        for name in schema.group_columns + tuple(
+                c.name for c in schema.columns if c.optional and c.name in grp):
             first = grp[name].iloc[0]
             bad = grp[grp[name] != first]
             for _, rec in bad.iterrows():
@@ -491,16 +500,17 @@ def write_records(path: str | Path, schema: Schema, frame: pd.DataFrame,
         printf-style format of float cells.
     """
     header = []
-    for col in schema.columns:
+    columns = [c for c in schema.columns if not c.optional or c.name in frame]
+    for col in columns:
         header.append(f"{col.name} [{units[col.name]}]" if col.kind == "float" else col.name)
     with open(path, "w", encoding="utf-8", newline="") as fh:
         for c in comments:
             fh.write(f"# {c}\n")
         writer = csv.writer(fh, lineterminator="\n")
         writer.writerow(header)
-        for rec in frame[schema.names].itertuples(index=False):
+        for rec in frame[[c.name for c in columns]].itertuples(index=False):
             cells = []
-            for col, v in zip(schema.columns, rec, strict=True):
+            for col, v in zip(columns, rec, strict=True):
                 if col.kind == "bool":
                     cells.append("yes" if v else "no")
                 elif col.kind == "float":

@@ -11,8 +11,8 @@ so that hundreds of campaigns fit in seconds).
 Regimes (64 curves each):
 
 * ``easy``: independent 15 % effects per k, 1 % point noise (proportional to the force);
-* ``noisy``: one 6 % factor per curve on all three k's, 3 % point noise (proportional):
-  each curve's own noise on k_L is comparable to or larger than the spread;
+* ``noisy``: independent 6 % effects, 3 % point noise (proportional): each curve's own
+  noise on k_x and k_L (~9 % and ~21 %) is larger than the spread;
 * ``branches``: 16 branches of 4 curves each (the curves of a branch share its k's and
   its moisture), independent 8 % effects, a noise constant in newtons (2 % of the
   median peak force), the ``branch_id`` column given.
@@ -48,7 +48,7 @@ N_CAMPAIGNS = 150
 REGIMES = {
     # name: (curves per branch, CoV of the effect, common factor?, noise, noise kind)
     "easy": (1, 0.15, False, 0.01, "proportional"),
-    "noisy": (1, 0.06, True, 0.03, "proportional"),
+    "noisy": (1, 0.06, False, 0.03, "proportional"),
     "branches": (4, 0.08, False, 0.02, "constant"),
 }
 
@@ -122,3 +122,48 @@ def test_mean_and_spread_intervals_cover_at_their_stated_rate(regime_fits):
     r_in = sum(abs(f.dry_to_green_ratio - RATIO) <= 1.96 * f.dry_to_green_ratio_se
                for f in fits)
     assert 135 <= r_in <= 148, (regime, r_in)
+
+
+def test_a_campaign_with_a_6_percent_factor_and_3_percent_noise_gives_its_spread():
+    # the case where the method of moments gave 7.4 / 4.8 / 24.9 %: each k's spread CoV
+    # must come out within 3-12 % (truth 6 %; the sd of the estimate of k_L's is ~2 %)
+    rng = np.random.default_rng(np.random.SeedSequence([20261223, 6]))
+    fit = fit_cutting_coefficients(make_campaign(rng, 1, 0.06, True, 0.03), T_REF, MP,
+                                   pooled=False)
+    cov = fit.spread.sd / fit.mean
+    assert np.all((0.03 <= cov) & (cov <= 0.12)), cov
+    assert np.all(np.abs(fit.mean / MEAN - 1) < 0.05)
+    # a common factor: the fitted spread correlations are near 1
+    assert np.all(fit.spread.correlation[np.triu_indices(3, 1)] > 0.5)
+
+
+def test_a_curve_non_positive_alone_is_kept_and_reported():
+    rng = np.random.default_rng(11)
+    pts = make_campaign(rng, 1, 0.06, False, 0.01)
+    # one curve with a large extra noise and an edge force pushed down: its k_L alone
+    # comes out negative
+    one = pts["curve_id"] == "C05"
+    pts.loc[one, "force"] -= 0.9 * 7.0e4 * pts.loc[one, "edge_length"]
+    fit = fit_cutting_coefficients(pts, T_REF, MP, pooled=False)
+    row = fit.per_curve.set_index("curve_id").loc["C05"]
+    assert row["cutting_coefficient_edge"] <= 0 and row["nonpositive_alone"]
+    assert any(w.startswith("curve C05:") and "non-positive" in w for w in fit.warnings)
+    assert fit.n_curves == 64
+    assert np.all(np.abs(fit.mean / MEAN - 1) < 0.1)
+
+
+def test_curves_of_one_branch_are_one_unit():
+    rng = np.random.default_rng(12)
+    pts = make_campaign(rng, 4, 0.08, False, 0.02, "constant")
+    fit = fit_cutting_coefficients(pts, T_REF, MP, pooled=False)
+    assert (fit.n_curves, fit.n_branches) == (64, 16)
+    assert fit.spread.n_branches == 16
+    # the same points without the branch column: 64 units, and a mean se too small
+    alone = fit_cutting_coefficients(pts.drop(columns="branch_id"), T_REF, MP, pooled=False)
+    assert alone.n_branches == 64
+    assert np.all(alone.mean_se < fit.mean_se)
+    # a curve naming two branches is refused, with its name
+    bad = pts.copy()
+    bad.loc[bad.index[bad["curve_id"] == "C03"][:2], "branch_id"] = "B99"
+    with pytest.raises(ValueError, match="C03"):
+        fit_cutting_coefficients(bad, T_REF, MP, pooled=False)

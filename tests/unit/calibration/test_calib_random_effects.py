@@ -180,18 +180,25 @@ def test_identical_noise_free_branches_give_back_the_moisture_ratio():
 
 
 def test_jackknife_of_the_mean_is_s_over_g_when_r_is_not_fitted():
-    # every curve above fibre saturation: R is not identifiable, the mean k's are the
-    # plain mean of the per-curve k's and the jackknife variance of a mean is exactly S/G
+    # every curve above fibre saturation: R is not identifiable. Without force noise
+    # every curve has the same weight (the spread's inverse), so the GLS mean is the
+    # plain mean of the per-curve k's, and the leave-one-branch-out jackknife of a plain
+    # mean is exactly S/G (a linear estimator: its one Newton step is exact)
     rng = np.random.default_rng(5)
     g = 24
     branch_k = MEAN_K * (1 + 0.15 * rng.standard_normal((g, 3)))
-    cut = fit_cutting_coefficients(_points(branch_k, np.full(g, 0.6), 60.0, rng), 0.8, 0.25)
+    cut = fit_cutting_coefficients(_points(branch_k, np.full(g, 0.6), 0.0, rng), 0.8, 0.25)
     assert cut.dry_to_green_ratio is None
     k = cut.per_curve[list(K_NAMES)].to_numpy()
-    np.testing.assert_allclose(cut.mean, k.mean(axis=0), rtol=1e-12)
-    np.testing.assert_allclose(cut.mean_covariance, np.cov(k, rowvar=False) / g, rtol=1e-9)
+    np.testing.assert_allclose(cut.mean, k.mean(axis=0), rtol=1e-9)
+    np.testing.assert_allclose(cut.mean_covariance, np.cov(k, rowvar=False) / g, rtol=1e-6)
     half = stats.t.ppf(0.975, g - 1) * np.sqrt(np.diag(np.cov(k, rowvar=False)) / g)
-    np.testing.assert_allclose(cut.mean_intervals(0.95)[:, 1] - cut.mean, half, rtol=1e-9)
+    np.testing.assert_allclose(cut.mean_intervals(0.95)[:, 1] - cut.mean, half, rtol=1e-6)
+    # with force noise the curves are weighted by their information: the mean moves
+    # off the plain mean, by less than a standard error
+    noisy = fit_cutting_coefficients(_points(branch_k, np.full(g, 0.6), 60.0, rng), 0.8, 0.25)
+    k = noisy.per_curve[list(K_NAMES)].to_numpy()
+    assert np.all(np.abs(noisy.mean - k.mean(axis=0)) < noisy.mean_se)
 
 
 def test_pooled_route_is_unchanged_and_right_without_spread():
