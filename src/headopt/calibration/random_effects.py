@@ -442,15 +442,9 @@ def _branches(y, u, cluster, n_branches):
     return np.einsum("bij,bj->bi", vb, rhs), vb
 
 
-def _spread(yb, vb, cap, *, joint: bool) -> np.ndarray:
-    """Sigma: REML variances one coefficient at a time, then (``joint``) the joint REML.
-
-    Without ``joint`` the correlations are 0 (the working weights of the alternation
-    with R); with it, the joint three-coefficient REML starts from these variances.
-    """
-    tau2 = _reml_tau2(yb, np.diagonal(vb, axis1=1, axis2=2), np.maximum(cap, 0.0))
-    sigma = np.diag(tau2)
-    return _reml_joint(yb, vb, sigma, cap) if joint else sigma
+def _spread(yb, vb, cap) -> np.ndarray:
+    """Working Sigma while R settles: REML variances one k at a time, no correlation."""
+    return np.diag(_reml_tau2(yb, np.diagonal(vb, axis1=1, axis2=2), np.maximum(cap, 0.0)))
 
 
 def _joint_nll(chol: np.ndarray, y: np.ndarray, v: np.ndarray) -> tuple[float, np.ndarray]:
@@ -489,10 +483,13 @@ def _reml_joint(y: np.ndarray, v: np.ndarray, start: np.ndarray, cap: np.ndarray
     at the observed scatter ``cap`` (rows and columns scaled, which keeps the matrix
     positive semi-definite).
     """
-    w, vec = np.linalg.eigh(start)
-    x0 = np.linalg.cholesky((vec * np.maximum(w, 0.0)) @ vec.T
-                            + 1e-6 * np.mean(np.diag(start)) * np.eye(3) + 1e-12 * np.eye(3))
-    x0 = x0[np.tril_indices(3)]
+    starts = []
+    for guess in (start, np.cov(y, rowvar=False) - np.mean(v, axis=0)):  # and the moments
+        w, vec = np.linalg.eigh(0.5 * (guess + guess.T))
+        psd = (vec * np.maximum(w, 0.0)) @ vec.T
+        jitter = 1e-9 * max(float(np.mean(np.diag(psd))), 1e-12) + 1e-14
+        starts.append(np.linalg.cholesky(psd + jitter * np.eye(3))[np.tril_indices(3)])
+    x0 = min(starts, key=lambda x: _joint_nll(x, y, v)[0])
     res = optimize.minimize(_joint_nll, x0, args=(y, v), jac=True, method="BFGS",
                             options={"maxiter": 500, "gtol": 1e-9})
     best = res.x if res.fun <= _joint_nll(x0, y, v)[0] else x0
@@ -598,17 +595,22 @@ def fit_random_effects(k, covariance, exponent, cluster, *, fit_ratio: bool,
         m = np.exp(c * logr)
         y, u = ks / m[:, None], vs / (m**2)[:, None, None]
         yb, vb = _branches(y, u, cluster, n_branches)
-        sigma = _spread(yb, vb, np.var(y, axis=0, ddof=1), joint=False)
+        sigma = _spread(yb, vb, np.var(y, axis=0, ddof=1))
         if not fit_ratio or (prev is not None and abs(logr - prev) < 1e-5):
             break
         prev = logr
-    # the joint REML once R has settled, then R once more with its weights
-    sigma = _spread(yb, vb, np.var(y, axis=0, ddof=1), joint=True)
-    if fit_ratio:
+    # the joint REML once R has settled, and R again with its weights, until both stay
+    for _ in range(10):
+        sigma = _reml_joint(yb, vb, sigma, np.var(y, axis=0, ddof=1))
+        if not fit_ratio:
+            break
+        prev = logr
         logr = _fit_log_ratio(ks, vs, c, sigma, logr, log_ratio_bounds)
         m = np.exp(c * logr)
         y, u = ks / m[:, None], vs / (m**2)[:, None, None]
         yb, vb = _branches(y, u, cluster, n_branches)
+        if abs(logr - prev) < 1e-9:
+            break
     cinv = np.linalg.inv(m[:, None, None] ** 2 * sigma + vs)
     mu = _profile_mean(ks, m, cinv)
     theta = np.append(mu, logr)

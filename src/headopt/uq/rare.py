@@ -7,9 +7,13 @@ for a joint normal group):
 - :func:`subset_simulation` (Au & Beck, 2001): P(F) as a product of conditional
   probabilities ``p0`` of nested events ``g ≤ b_1 > b_2 > ... > 0``, each level
   populated by modified Metropolis chains started from the previous level's failures.
-  It works on any vectorised limit state and states its own error: the coefficient of
-  variation from the chains' correlation (Au & Beck, Eq. 27-29), summed over levels
-  (levels treated as uncorrelated — the usual approximation).
+  It works on any vectorised limit state and states its own error. By default it makes
+  4 independent runs and states the coefficient of variation of their mean from their
+  spread, with Student-t intervals on 3 degrees of freedom: one run's own formula (the
+  chains' correlation factor γ of Au & Beck, Eq. 27-29, summed over levels treated as
+  uncorrelated) understates the error, because the levels are correlated (each level's
+  chains start from the previous level's failures) — stated 0.29 against 0.39 observed
+  on a linear limit state at N = 1000, its 95 % interval covering 89 of 100 runs.
 - :func:`form` (first-order reliability method): the design point ``z*`` nearest the
   origin on ``g = 0``, found by IPOPT with CasADi's exact gradients, ``β = ±‖z*‖``,
   ``P ≈ Φ(-β)``. Exact when ``g(T(z))`` is linear in ``z``; otherwise an approximation
@@ -93,15 +97,19 @@ def subset_simulation(limit_state: Callable[[dict[str, np.ndarray]], np.ndarray]
                       inputs: InputSpace | list[UncertainInput], seed: int, *,
                       n_per_level: int = 1000, p0: float = 0.1, max_levels: int = 12,
                       proposal_sd: float = 1.0, conf_level: float = 0.95,
-                      repeats: int = 1) -> RareEventEstimate:
+                      repeats: int = 4) -> RareEventEstimate:
     """Subset simulation of P(g(X) ≤ 0).
 
-    The stated coefficient of variation of one run is Au & Beck's, which neglects the
-    correlation between levels: it matched the observed spread on a linear limit state
-    at N = 2000 (ratio 1.01) but understated it by ~1.3x at N = 1000 and ~1.5x on the
-    five-input stall model. With ``repeats = R > 1`` the estimate is the mean of R
+    With ``repeats = R > 1`` (the default, R = 4) the estimate is the mean of R
     independent runs and its cov is measured from their spread (``std / (mean √R)``),
-    which needs no such approximation.
+    which needs no approximation; the interval ``p·exp(±t·cov)`` takes Student's t on
+    R - 1 degrees of freedom (the cov is itself estimated from R runs). Measured on
+    g = 3.5 - (u1 + u2)/√2 at N = 1000: stated cov 0.161 against 0.159 observed, the
+    95 % interval covering 96 of 100 runs. With ``repeats = 1`` the stated coefficient
+    of variation is Au & Beck's from one run, which neglects the correlation between
+    levels: it matched the observed spread on a linear limit state at N = 2000 (ratio
+    1.01) but understated it at N = 1000 (0.29 against 0.39; its 95 % interval covered
+    89 of 100 runs) and by ~1.5x on the five-input stall model.
 
     Parameters
     ----------
@@ -124,7 +132,8 @@ def subset_simulation(limit_state: Callable[[dict[str, np.ndarray]], np.ndarray]
     conf_level : float
         Level of the interval ``p·exp(±z·cov)`` (lognormal approximation) [-].
     repeats : int
-        Independent runs (streams ``spawn_key=(3, r)``) whose spread gives the cov [-].
+        Independent runs (streams ``spawn_key=(3, r)``) whose spread gives the cov [-];
+        1 for a single run with Au & Beck's stated cov (stream ``spawn_key=(3,)``).
 
     Returns
     -------
@@ -140,7 +149,8 @@ def subset_simulation(limit_state: Callable[[dict[str, np.ndarray]], np.ndarray]
         p = np.array([r.probability for r in runs])
         mean = float(p.mean())
         cov = float(p.std(ddof=1) / (mean * np.sqrt(repeats))) if mean > 0 else np.inf
-        zq = scipy.stats.norm.isf((1 - conf_level) / 2)
+        # the cov is itself estimated from `repeats` runs: Student's t on repeats - 1 dof
+        zq = scipy.stats.t.isf((1 - conf_level) / 2, repeats - 1)
         return RareEventEstimate(mean, cov, mean * float(np.exp(-zq * cov)),
                                  mean * float(np.exp(zq * cov)),
                                  int(sum(r.n_evaluations for r in runs)), "subset_simulation",

@@ -140,10 +140,10 @@ def test_a_campaign_with_a_6_percent_factor_and_3_percent_noise_gives_its_spread
 def test_a_curve_non_positive_alone_is_kept_and_reported():
     rng = np.random.default_rng(11)
     pts = make_campaign(rng, 1, 0.06, False, 0.01)
-    # one curve with a large extra noise and an edge force pushed down: its k_L alone
-    # comes out negative
+    # one curve's edge force pushed down by 3 times the mean k_L (m(T) <= 2.2 here): its
+    # k_L alone comes out negative; the calibration keeps it, says so, and goes on
     one = pts["curve_id"] == "C05"
-    pts.loc[one, "force"] -= 0.9 * 7.0e4 * pts.loc[one, "edge_length"]
+    pts.loc[one, "force"] -= 3.0 * 7.0e4 * pts.loc[one, "edge_length"]
     fit = fit_cutting_coefficients(pts, T_REF, MP, pooled=False)
     row = fit.per_curve.set_index("curve_id").loc["C05"]
     assert row["cutting_coefficient_edge"] <= 0 and row["nonpositive_alone"]

@@ -43,7 +43,7 @@ def test_subset_simulation_matches_monte_carlo_on_a_nonlinear_limit_state():
     se_mc = np.sqrt(p_mc * (1 - p_mc) / n)
     assert 1e-4 < p_mc < 1e-3                       # a rare event, still affordable by MC
     assert _agree(p_mc, se_mc, exact, 0.0)
-    est = subset_simulation(g, space, 11, n_per_level=2000)
+    est = subset_simulation(g, space, 11, n_per_level=2000, repeats=1)
     assert est.probability < 1e-3
     assert _agree(est.probability, est.standard_error, p_mc, se_mc)
     assert _agree(est.probability, est.standard_error, exact, 0.0)
@@ -64,12 +64,37 @@ def test_subset_simulation_stated_error_is_honest():
     def g(x):
         return 3.5 * np.sqrt(2.0) - x["z1"] - x["z2"]
 
-    runs = [subset_simulation(g, space, seed, n_per_level=2000) for seed in range(40)]
+    runs = [subset_simulation(g, space, seed, n_per_level=2000, repeats=1)
+            for seed in range(40)]
     p = np.array([r.probability for r in runs])
     rms = np.sqrt(np.mean((p - exact) ** 2)) / exact
     stated = np.mean([r.cov for r in runs])
     assert 0.7 < rms / stated < 1.4
     assert abs(p.mean() / exact - 1) < 3 * stated / np.sqrt(40)   # unbiased to its noise
+
+
+@pytest.mark.slow
+def test_subset_simulation_default_intervals_cover_at_their_stated_rate():
+    # 50 runs with the defaults (4 repeats of N = 1000) on g = 3.5 - (u1 + u2)/sqrt 2,
+    # exact P = Phi(-3.5). A right 95 % interval covers ~Binomial(50, 0.95): the band
+    # 90-99 % is 45..49 of 50 (a right method falls below it with probability 0.04).
+    # One run's own Au & Beck cov (repeats=1) covered 89 of 100 runs at N = 1000.
+    space = uq.InputSpace([uq.Marginal(f"u{i}", "norm", {"loc": 0.0, "scale": 1.0})
+                           for i in (1, 2)])
+    exact = scipy.stats.norm.sf(3.5)
+
+    def g(x):
+        return 3.5 - (x["u1"] + x["u2"]) / np.sqrt(2.0)
+
+    runs = [subset_simulation(g, space, 500 + seed) for seed in range(50)]
+    inside = sum(r.lower <= exact <= r.upper for r in runs)
+    assert 45 <= inside <= 49, inside
+    assert all(r.details["repeats"] == 4 for r in runs)
+    # the stated cov matches the observed spread of the 50 estimates (the rms of 50
+    # runs is known to ~10 %: accept a ratio in [0.75, 1.33])
+    p = np.array([r.probability for r in runs])
+    rms = np.sqrt(np.mean((p - exact) ** 2)) / exact
+    assert 0.75 < rms / np.mean([r.cov for r in runs]) < 1.33
 
 
 def test_subset_simulation_on_the_stall_model_matches_monte_carlo():
