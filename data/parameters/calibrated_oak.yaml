@@ -39,17 +39,17 @@ parameters:
     citation: calibration
     description: fitted mean sigma_par
   cutting_coefficient_x:
-    value: 7.70132e+06 Pa
+    value: 7.70704e+06 Pa
     unit: Pa
     citation: calibration
     description: k_Sx at T_ref
   cutting_coefficient_z:
-    value: 1.81161e+08 Pa
+    value: 1.81267e+08 Pa
     unit: Pa
     citation: calibration
     description: k_Sz at T_ref
   cutting_coefficient_edge:
-    value: 84737.3 N/m
+    value: 84781.4 N/m
     unit: N/m
     citation: calibration
     description: k_L at T_ref
@@ -64,7 +64,7 @@ parameters:
     citation: wood_handbook
     description: Mp of the moisture law (white oak)
   dry_to_green_ratio:
-    value: 2.118062534691064
+    value: 2.095211438776369
     unit: '1'
     citation: calibration
     description: fitted R = k(12 %) / k(green)
@@ -202,83 +202,91 @@ extra:
       - Pa*N/m
       - N/m^2
     mean:
-    - 7701324.097524373
-    - 181161323.41177028
-    - 84737.31860510305
+    - 7707039.52309651
+    - 181267158.36442167
+    - 84781.38110394603
     population_spread:
       meaning: 'branch-to-branch (curve-to-curve) distribution of the k''s at T_ref: what a Monte Carlo
         over branches samples (the default of headopt.uq.load_calibrated_inputs)'
       family: joint_normal
       covariance:
-      - - 1320777530899.7095
-        - -1069260207445.54
-        - -1647730850.6888096
-      - - -1069260207445.54
-        - 925583913610689.8
-        - 34046809402.82412
-      - - -1647730850.6888096
-        - 34046809402.82412
-        - 150886217.14459333
+      - - 1322256490533.5977
+        - -1129816738090.8916
+        - -1691112521.5938623
+      - - -1129816738090.8916
+        - 924636986093418.6
+        - 34681305440.833
+      - - -1691112521.5938623
+        - 34681305440.833
+        - 148010024.25672832
       sd:
-      - 1149250.8563841532
-      - 30423410.617659055
-      - 12283.575096224768
+      - 1149894.1214449257
+      - 30407844.15399123
+      - 12165.937048034086
       coefficient_of_variation:
-      - 0.14922769667018498
-      - 0.16793546240832113
-      - 0.14496063007928395
+      - 0.14920049624747803
+      - 0.16775153551455216
+      - 0.14349774549105382
       correlation:
       - - 1.0
-        - -0.030581632828858913
-        - -0.11672036899050213
-      - - -0.030581632828858913
+        - -0.03231205057721562
+        - -0.12088407358878989
+      - - -0.03231205057721562
         - 1.0
-        - 0.09110531943955441
-      - - -0.11672036899050213
-        - 0.09110531943955441
+        - 0.09374848124619807
+      - - -0.12088407358878989
+        - 0.09374848124619807
         - 1.0
       sd_ci95:
-      - - 977736.7512614622
-        - 1393305.903038052
-      - - 25912675.019808594
-        - 36848699.20709858
-      - - 10362.38045982641
-        - 14996.342793640259
+      - - 979241.687090867
+        - 1394496.1798156807
+      - - 25897050.73263983
+        - 36828275.56804163
+      - - 10287.162650969376
+        - 14947.806492478943
       n_curves: 64
-      method: 'two-stage fit: each curve alone (least squares), scaled to T_ref by the fitted moisture
-        law; covariance = sample covariance of the per-curve k''s minus their mean estimation covariance
-        (method of moments, made positive semi-definite); sd interval: chi-square with n_curves - 1 dof
-        (normal spread), shifted by the same estimation variance'
+      n_branches: 64
+      method: 'random-effects meta-analysis of the per-curve k''s (each curve alone by least squares,
+        its estimation covariance from the campaign''s noise model a + b F^2 fitted to all residuals),
+        in units of each k''s median, curves of one branch combined: each variance by REML of that k alone
+        (never above the observed scatter), each correlation by REML of the pair, made positive semi-definite;
+        sd interval: Q-profile (generalised Q statistic, chi-square with n_branches - 1 dof)'
     mean_uncertainty:
       meaning: 'uncertainty of the estimated mean k''s (NOT a spread of branches): for statements about
         the mean; sampled by headopt.uq only with uncertainty=''mean_uncertainty'''
       covariance:
-      - - 21813776122.52661
-        - 21771429929.60465
-        - -9423082.71959621
-      - - 21771429929.60465
-        - 15727811797976.365
-        - 1034845356.6229674
-      - - -9423082.71959621
-        - 1034845356.6229674
-        - 2691229.6725492505
+      - - 21820677424.15715
+        - 18449596164.943787
+        - -10632676.07856186
+      - - 18449596164.943787
+        - 15600590345137.594
+        - 996458200.3920937
+      - - -10632676.07856186
+        - 996458200.3920937
+        - 2642211.8946769773
       se:
-      - 147694.87507197604
-      - 3965830.5306677395
-      - 1640.4967761471678
+      - 147718.236599809
+      - 3949758.264139414
+      - 1625.4882019494873
       ci95:
-      - - 7406179.440745507
-        - 7996468.754303238
-      - - 173236243.47757038
-        - 189086403.34597018
-      - - 81459.0473874536
-        - 88015.5898227525
+      - - 7411848.182029441
+        - 8002230.864163579
+      - - 173374196.29203552
+        - 189160120.4368078
+      - - 81533.10212860123
+        - 88029.66007929083
       dof: 63
-      method: mean of the per-curve k's at T_ref (two-stage fit, the curve as the independent unit); covariance
-        by the leave-one-curve-out jackknife over the 64 curves, the fitted moisture ratio R included;
-        t intervals with 63 dof
+      method: 'generalised least squares mean of the per-curve k''s at T_ref (weights: the spread plus
+        each curve''s estimation covariance), the moisture ratio R from the same estimating equations;
+        covariance by the leave-one-branch-out jackknife over the 64 branches (64 curves), R included;
+        t intervals with 63 dof'
+    warnings:
+    - 'curve C028: its residual variance is 1.9 times the campaign''s noise model; its own noise level
+      is used'
+    - 'curve C062: its residual variance is 1.95 times the campaign''s noise model; its own noise level
+      is used'
     n_points: 2560
-    within_curve_residual_std: 95.56597481224584
+    within_curve_residual_std: 95.56597481224598
     diagnostics:
       point_independent_mean:
       - 8480846.31912377
@@ -300,26 +308,26 @@ extra:
       formula: k(T_H) = k_ref * f(T_H) / f(T_ref), f(M) = R ** ((Mp - min(M, Mp)) / (Mp - 0.12))
       reference_moisture_ratio: 0.8
       fibre_saturation_moisture: 0.25
-      dry_to_green_ratio: 2.118062534691064
-      dry_to_green_ratio_se: 0.09043021006074665
-      dry_to_green_ratio_se_method: leave-one-curve-out jackknife
+      dry_to_green_ratio: 2.095211438776369
+      dry_to_green_ratio_se: 0.09352173510861606
+      dry_to_green_ratio_se_method: leave-one-branch-out jackknife
       mean_uncertainty_with_ratio:
-      - - 21813776122.52661
-        - 21771429929.60465
-        - -9423082.71959621
-        - -2969.4369485392413
-      - - 21771429929.60465
-        - 15727811797976.365
-        - 1034845356.6229674
-        - -146039.7461722414
-      - - -9423082.71959621
-        - 1034845356.6229674
-        - 2691229.6725492505
-        - -52.573068759070466
-      - - -2969.4369485392413
-        - -146039.7461722414
-        - -52.573068759070466
-        - 0.008177622891630765
+      - - 21820677424.15715
+        - 18449596164.943787
+        - -10632676.07856186
+        - -2978.0015362607464
+      - - 18449596164.943787
+        - 15600590345137.594
+        - 996458200.3920937
+        - -130118.61658581335
+      - - -10632676.07856186
+        - 996458200.3920937
+        - 2642211.8946769773
+        - -49.91529476981391
+      - - -2978.0015362607464
+        - -130118.61658581335
+        - -49.91529476981391
+        - 0.008746314937726148
   moisture_ratio:
     family: weibull_min
     parameters:
