@@ -167,3 +167,26 @@ def test_curves_of_one_branch_are_one_unit():
     bad.loc[bad.index[bad["curve_id"] == "C03"][:2], "branch_id"] = "B99"
     with pytest.raises(ValueError, match="C03"):
         fit_cutting_coefficients(bad, T_REF, MP, pooled=False)
+
+
+def test_the_branch_id_column_is_read_when_given_and_optional(tmp_path):
+    from headopt.calibration.records import CUTTING, RecordError, read_records, write_records
+
+    units = {"branch_diameter": "mm", "insertion_angle": "deg", "cutting_speed": "m/s",
+             "moisture_ratio": "1", "penetration": "mm", "force": "N"}
+    frame = pd.DataFrame({"curve_id": ["C1"] * 4 + ["C2"] * 4, "species": "oak",
+                          "knife": "plain", "branch_diameter": 30.0, "insertion_angle": 60.0,
+                          "cutting_speed": 0.05, "moisture_ratio": 0.5,
+                          "penetration": [1.0, 2.0, 3.0, 4.0] * 2, "force": 100.0,
+                          "branch_id": ["B1"] * 8})
+    write_records(tmp_path / "with.csv", CUTTING, frame, units, ["test"])
+    table = read_records(tmp_path / "with.csv", "cutting")
+    assert list(table.frame["branch_id"]) == ["B1"] * 8
+    write_records(tmp_path / "without.csv", CUTTING, frame.drop(columns="branch_id"), units,
+                  ["test"])
+    assert "branch_id" not in read_records(tmp_path / "without.csv", "cutting").frame
+    # one value per curve, like the other per-curve columns: the row is named
+    frame.loc[5, "branch_id"] = "B2"
+    write_records(tmp_path / "mixed.csv", CUTTING, frame, units, ["test"])
+    with pytest.raises(RecordError, match=r"row \d+, column 'branch_id'"):
+        read_records(tmp_path / "mixed.csv", "cutting")
