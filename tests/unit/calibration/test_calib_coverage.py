@@ -190,3 +190,34 @@ def test_the_branch_id_column_is_read_when_given_and_optional(tmp_path):
     write_records(tmp_path / "mixed.csv", CUTTING, frame, units, ["test"])
     with pytest.raises(RecordError, match=r"row \d+, column 'branch_id'"):
         read_records(tmp_path / "mixed.csv", "cutting")
+
+
+@pytest.mark.parametrize("kind", ["constant", "proportional"])
+def test_the_campaign_noise_model_recovers_the_point_noise(kind):
+    # 64 curves x 40 points: (a, b) of var = a + b F^2 from the residuals' exact
+    # expectations; the per-curve covariances built on it match the scatter of the
+    # per-curve k's over repeated noise draws on the same branches (to the 4 % that 400
+    # draws resolve: the sd of a variance ratio over 400 draws is ~7 %, of its mean over
+    # 64 curves ~1 %)
+    from headopt.calibration.random_effects import per_curve_least_squares
+
+    base = make_campaign(np.random.default_rng(3), 1, 0.1, False, 0.0)
+    x = base[list(REGRESSORS)].to_numpy()
+    f0 = base["force"].to_numpy()
+    group = pd.factorize(base["curve_id"])[0]
+    sd = 0.02 * np.median(base.groupby("curve_id")["force"].max())
+    rng = np.random.default_rng(4)
+    ks, covs = [], []
+    for _ in range(400):
+        noise = sd if kind == "constant" else 0.02 * f0
+        fit = per_curve_least_squares(x, f0 + noise * rng.standard_normal(f0.size), group, 64)
+        ks.append(fit.coefficients)
+        covs.append(fit.covariance)
+    a, b = fit.noise_model
+    if kind == "constant":
+        assert a == pytest.approx(sd**2, rel=0.05) and b < 0.05 * 0.02**2
+    else:
+        assert b == pytest.approx(0.02**2, rel=0.05) and a < 0.05 * sd**2
+    ks, covs = np.array(ks), np.array(covs)
+    ratio = np.var(ks, axis=0, ddof=1) / np.diagonal(covs.mean(axis=0), axis1=1, axis2=2)
+    np.testing.assert_allclose(ratio.mean(axis=0), 1.0, atol=0.04)
