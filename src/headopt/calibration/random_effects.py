@@ -195,7 +195,12 @@ def per_curve_least_squares(design, response, group, n_groups: int) -> CurveLeas
     var, coef = _noise_model(res, y - res, xs, ainv, lev, grp, starts, fitted[grp])
     model_var = np.bincount(grp, weights=var, minlength=n_groups)
     ratio = np.bincount(grp, weights=u, minlength=n_groups) / np.maximum(model_var, _TINY)
-    noisier = fitted & (ratio > stats.chi2.ppf(0.999, np.maximum(dof, 1)) / np.maximum(dof, 1))
+    # effective degrees of freedom of the ratio (Satterthwaite: the noise varies along a
+    # curve, so its squared residuals do not count equally)
+    eff = (model_var**2 / np.maximum(np.bincount(grp, weights=var**2, minlength=n_groups),
+                                     _TINY) * dof / np.maximum(counts, 1))
+    eff = np.maximum(eff, 1.0)
+    noisier = fitted & (ratio > stats.chi2.ppf(0.999, eff) / eff)
     var = var * np.where(noisier, ratio, 1.0)[grp]
     meat = np.add.reduceat(outer * var[:, None, None], starts, axis=0)
     cov = (ainv @ meat @ ainv) * unscale
