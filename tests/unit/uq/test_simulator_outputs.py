@@ -84,4 +84,5 @@ def test_a_study_with_the_hydraulic_drive_may_ask_for_its_kpis():
         validate_text(_STUDY.replace("DRIVE", "torque_limited"))
     msgs = {p.path: p.message for p in info.value.problems}
     assert set(msgs) == {("outputs", 1), ("outputs", 2)}
-    assert "unknown output 'peak_pressure_MPa' of model 'simulator'" in msgs[("outputs", 1)]
+    assert "unknown simulator-model output 'peak_pressure_MPa'" in msgs[("outputs", 1)]
+    assert "drive 'hydraulic' only" in msgs[("outputs", 1)]

@@ -54,6 +54,7 @@ from headopt.uq.analysis import exceedance_probability
 from headopt.uq.branches import branch_inputs
 from headopt.uq.calibrated import CALIBRATED_SET
 from headopt.uq.models import (
+    HYDRAULIC_SIMULATOR_OUTPUTS,
     SIMULATOR_OUTPUTS,
     adhesion_model,
     cutting_load_model,
@@ -281,7 +282,10 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
     for i, out in enumerate(study.outputs):
         if out not in valid_out:
             problems.append(unknown_name_problem(("outputs", i), UnknownNameError(
-                f"output of model {spec.model!r}", out, valid_out),
+                f"{spec.model}-model output", out, valid_out,
+                note=(" (it exists for drive 'hydraulic' only)"
+                      if spec.model == "simulator" and out in HYDRAULIC_SIMULATOR_OUTPUTS
+                      else "")),
                 doc.line_of(("outputs", i))))
     wanted = {"monte_carlo": ("mc", "lhs", "sobol"), "sobol": ("saltelli",),
               "morris": ("morris",)}[study.kind]
