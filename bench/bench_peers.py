@@ -2,7 +2,7 @@
 
 The check case (paper §4.2): a straight cylindrical trunk with one perpendicular
 cylindrical branch, fed by two speed-controlled rollers (ideal speed control). Both
-engines take the same inputs from ``headopt.sim.setup.build_scene``: trunk mass, roller
+engines take the same inputs from ``headopt.sim.core.scene.build_scene``: trunk mass, roller
 contact radius, nominal roller clamp force, c_adh at that clamp as the friction of the
 roller/trunk contact, and the cutting law F(p) of the knife that headopt's run used.
 
@@ -139,7 +139,7 @@ def run(quick: bool = False) -> list[dict]:
         return [{"name": "MuJoCo peer (check case)", "value": None, "unit": "", "target": None,
                  "meets_target": None, "peer": "mujoco not installed (pip install mujoco)"}]
     from headopt.head.model import load_head
-    from headopt.sim.setup import build_scene
+    from headopt.sim.core.scene import build_scene
 
     dt = 1e-3
     repeats = 1 if quick else 3

@@ -29,8 +29,8 @@ from _report import header, line, parser
 from headopt.head import load_head
 from headopt.sim import Settings, TrunkProfile, simulate
 from headopt.sim.api import _parameter_set
-from headopt.sim.planar import build_space, run_planar
-from headopt.sim.setup import build_scene
+from headopt.sim.core.scene import build_scene
+from headopt.sim.planar.run import build_space, run_planar
 
 
 def bench_trunk(length: float = 15.0, n_branches: int = 40, seed: int = 5) -> TrunkProfile:
@@ -173,7 +173,7 @@ def run(quick: bool = False) -> list[dict]:
 _DRIVE_TIMER = """
 import json, statistics, sys, time
 from headopt.sim import TrunkProfile, simulate
-from headopt.sim.setup import DRIVES
+from headopt.sim.names import DRIVES
 trunk = TrunkProfile.synthetic_crooked(15, 40, 5)
 reps = {"planar": int(sys.argv[1]), "reduced": int(sys.argv[2])}
 out = {}

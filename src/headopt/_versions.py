@@ -1,6 +1,6 @@
 """Run-time guard for the libraries whose private parts headopt relies on.
 
-The compiled planar loop (:mod:`headopt.sim.chipmunk_c`, :mod:`headopt.sim.planar_kernel`)
+The compiled planar loop (:mod:`headopt.sim.planar.chipmunk`, :mod:`headopt.sim.planar.kernel`)
 reaches into pymunk's private cffi module (``pymunk._chipmunk``), the C pointer behind a
 body (``Body._body``) and Chipmunk's function signatures, and builds numba intrinsics on
 llvmlite's IR and ``numba.core.cgutils``. None of these is a public API: a new release can

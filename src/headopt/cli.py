@@ -18,7 +18,7 @@ import headopt
 COMMAND_MODULES = [
     "headopt.study.commands",  # run, validate, report
     "headopt.trees.commands",  # tree
-    "headopt.sim.commands",  # simulate
+    "headopt.report.sim_commands",  # simulate
     "headopt.calibration.commands",  # calibrate
     "headopt.report.cadh_commands",  # cadh-map
     "headopt.bench_commands",  # bench

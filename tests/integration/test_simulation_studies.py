@@ -17,7 +17,7 @@ from scipy import stats
 
 from headopt.cli import main
 from headopt.sim import KPI_NAMES
-from headopt.sim.result import HYDRAULIC_KPI_NAMES
+from headopt.sim.names import HYDRAULIC_KPI_NAMES
 
 ROOT = Path(__file__).resolve().parents[2]
 

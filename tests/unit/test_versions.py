@@ -56,7 +56,7 @@ def test_importing_the_simulator_with_pymunk_8_fails_loudly():
     code = ("import importlib.metadata as m\n"
             "real = m.version\n"
             "m.version = lambda name: '8.0.0' if name == 'pymunk' else real(name)\n"
-            "import headopt.sim\n")
+            "from headopt.sim import simulate\n")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120)
     assert done.returncode != 0

@@ -69,7 +69,7 @@ def design_head(problem: DesignProblem, design: Mapping[str, float],
     """
     # the simulator package (pymunk, numba kernels: ~0.4 s to import) loads only when a
     # design is verified, not with every ``import headopt.opt``
-    from headopt.sim.setup import static_clamp
+    from headopt.sim.core.scene import static_clamp
 
     model = HarvesterHeadModel()
     d = {k: float(v) for k, v in design.items()}

@@ -3,20 +3,61 @@
 ``simulate(head, trunk, feed_speed=..., fidelity="planar"|"reduced", drive=...)`` returns
 a :class:`SimulationResult` with KPIs, a time series and an event table.
 
-Importing this package first checks the versions of pymunk, numba and llvmlite
-(:mod:`headopt._versions`): the compiled planar loop relies on their private internals, so
-an untested release is refused here, before any of its modules is imported.
+The package is laid out by model: :mod:`headopt.sim.planar` (the multibody model),
+:mod:`headopt.sim.reduced` (the one-axis model), :mod:`headopt.sim.core` (what both share)
+and, here, the public face (:mod:`~headopt.sim.api`, :mod:`~headopt.sim.result`,
+:mod:`~headopt.sim.trunk`, :mod:`~headopt.sim.bucking`, :mod:`~headopt.sim.names`).
+
+Importing this package is cheap: its public names load on first use (PEP 562), so
+``import headopt.sim`` or ``from headopt.sim.names import KPI_NAMES`` imports neither
+pymunk nor numba. The versions of pymunk, numba and llvmlite are checked
+(:mod:`headopt._versions`) where the compiled models are imported
+(:mod:`headopt.sim.core`), so ``from headopt.sim import simulate`` refuses an untested
+release before any compiled module loads.
 """
 
-from headopt._versions import check_supported
+from __future__ import annotations
 
-for _package in ("pymunk", "numba", "llvmlite"):
-    check_supported(_package)
+import importlib
+from typing import TYPE_CHECKING, Any
 
-from headopt.head.model import load_head  # noqa: E402  (after the version check)
-from headopt.sim.api import FIDELITIES, simulate  # noqa: E402
-from headopt.sim.result import KPI_NAMES, Settings, SimulationResult, StallPolicy  # noqa: E402
-from headopt.sim.trunk import BranchSpec, TrunkProfile  # noqa: E402
+if TYPE_CHECKING:
+    from headopt.head.model import load_head
+    from headopt.sim.api import simulate
+    from headopt.sim.names import FIDELITIES, KPI_NAMES
+    from headopt.sim.result import Settings, SimulationResult, StallPolicy
+    from headopt.sim.trunk import BranchSpec, TrunkProfile
+
+#: public name -> the module that defines it
+_PUBLIC = {
+    "FIDELITIES": "headopt.sim.names",
+    "KPI_NAMES": "headopt.sim.names",
+    "BranchSpec": "headopt.sim.trunk",
+    "Settings": "headopt.sim.result",
+    "SimulationResult": "headopt.sim.result",
+    "StallPolicy": "headopt.sim.result",
+    "TrunkProfile": "headopt.sim.trunk",
+    "load_head": "headopt.head.model",
+    "simulate": "headopt.sim.api",
+}
 
 __all__ = ["FIDELITIES", "KPI_NAMES", "BranchSpec", "Settings", "SimulationResult",
            "StallPolicy", "TrunkProfile", "load_head", "simulate"]
+
+
+def __getattr__(name: str) -> Any:
+    """Load a public name (or a submodule) on first use."""
+    if name in _PUBLIC:
+        value = getattr(importlib.import_module(_PUBLIC[name]), name)
+        globals()[name] = value
+        return value
+    try:
+        return importlib.import_module(f"{__name__}.{name}")
+    except ModuleNotFoundError as exc:
+        if exc.name != f"{__name__}.{name}":
+            raise
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_PUBLIC))

@@ -12,15 +12,15 @@ from typing import Any
 from headopt.head.model import HarvesterHead, load_head
 from headopt.params import UnknownNameError, load_parameter_set
 from headopt.sim.bucking import feed_by_logs
-from headopt.sim.planar import run_planar
-from headopt.sim.reduced import run_reduced
+from headopt.sim.core.scene import build_scene, knife_start
+from headopt.sim.names import FIDELITIES
+from headopt.sim.planar.run import run_planar
+from headopt.sim.reduced.run import run_reduced
 from headopt.sim.result import Settings, SimulationResult, StallPolicy, failed_result
-from headopt.sim.setup import build_scene, knife_start
 from headopt.sim.trunk import TrunkProfile
 
 __all__ = ["simulate", "FIDELITIES", "as_trunk"]
 
-FIDELITIES = ("planar", "reduced")
 
 
 def as_trunk(tree_or_trunk: Any) -> TrunkProfile:
@@ -62,7 +62,7 @@ def simulate(head: HarvesterHead | str, trunk: Any, *, feed_speed: float,
     drive : {"torque_limited", "ideal", "hydraulic"}
         Roller motors limited to the head's torque per roller, ideal speed control, or
         the motors' oil circuit of the head's ``drive.hydraulic`` block
-        (:mod:`headopt.sim.hydraulics`).
+        (:mod:`headopt.sim.core.hydraulics`).
     dt : float
         Fixed time step [s] (ignored if ``settings`` is given).
     params : Mapping or str

@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from headopt.sim.events import EventRows, event_table, joined
+from headopt.sim.core.events import EventRows, event_table, joined
 from headopt.sim.result import (
     EVENT_COLUMNS,
     SimulationResult,
@@ -114,7 +114,7 @@ def feed_by_logs(run: LogRun, trunk: TrunkProfile, log_length: float, *, dt: flo
         Time step of each log's run [s] (halved for a log that fails numerically).
     knife_start : float
         Station of the upper knives with the butt at the saw [m]
-        (:func:`headopt.sim.setup.knife_start`).
+        (:func:`headopt.sim.core.scene.knife_start`).
     end_margin : float
         The feed ends when the knives pass the last branch by this distance [m].
 

@@ -11,31 +11,10 @@ import numpy as np
 import pandas as pd
 
 from headopt.params import UnknownNameError
+from headopt.sim.names import EVENT_COLUMNS, KPI_NAMES, ROLLER_CONTACTS
 
-__all__ = ["StallPolicy", "Settings", "SimulationResult", "KPI_NAMES", "EVENT_COLUMNS",
-           "compute_kpis", "failed_result", "HYDRAULIC_KPI_NAMES", "hydraulic_kpis",
-           "ROLLER_CONTACTS"]
-
-#: The planar model's roller and knife-edge contact models (``Settings.roller_contact``):
-#: "grip", the gripping law's compliant force-penetration contact with a stick-slip
-#: traction and the knife edges' crushing compliance (issue #16,
-#: :mod:`headopt.sim.grip_contact`; the default); "rigid", Chipmunk's rigid collision
-#: with friction c_adh, whose peaks under the ideal drive scale as impulse / dt (kept to
-#: reproduce runs made before issue #16).
-ROLLER_CONTACTS = ("grip", "rigid")
-
-KPI_NAMES = ("delimbing_time_s", "mean_speed_m_s", "peak_power_kW", "mean_power_kW",
-             "peak_roller_torque_Nm", "energy_per_metre_kJ_m", "stalls", "slip_fraction",
-             "branches_uncut")
-
-#: KPIs of the hydraulic drive (only in the KPIs of a run with ``drive="hydraulic"``):
-#: peak pressure across a roller motor [MPa], peak and mean hydraulic input power of all
-#: roller circuits (valve side, p·Q) [kW].
-HYDRAULIC_KPI_NAMES = ("peak_pressure_MPa", "peak_hydraulic_power_kW",
-                       "mean_hydraulic_power_kW")
-
-EVENT_COLUMNS = ("kind", "subject", "branch", "start_s", "end_s", "peak_force_N",
-                 "energy_J", "detail")
+__all__ = ["StallPolicy", "Settings", "SimulationResult", "compute_kpis", "failed_result",
+           "hydraulic_kpis"]
 
 
 @dataclass(frozen=True)

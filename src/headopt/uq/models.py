@@ -41,6 +41,11 @@ from headopt.laws.delimbing import (
 )
 from headopt.laws.feeding import adhesion_coefficient_batch, spike_clamp_capacity
 from headopt.params import UnknownNameError, load_parameter_set
+
+# The simulator's KPIs for every drive, and those only the ``hydraulic`` drive reports
+# (absent from the other drives' models, not NaN: in a UQ frame NaN marks a failed sample)
+from headopt.sim.names import HYDRAULIC_KPI_NAMES as HYDRAULIC_SIMULATOR_OUTPUTS
+from headopt.sim.names import KPI_NAMES as SIMULATOR_OUTPUTS
 from headopt.trees import generate_tree
 from headopt.uq.execution import EvaluationFailure, PointModel, VectorModel
 
@@ -52,18 +57,6 @@ ADHESION_OUTPUTS = ("c_adh", "max_feed_force_N", "reference_depth_m", "body_cont
 CUTTING_OUTPUTS = ("peak_force_N", "peak_penetration_m", "mean_force_N", "cut_energy_J")
 STALL_OUTPUTS = ("c_adh", "peak_force_N", "feed_capacity_N", "stall_margin_N", "stall",
                  "drive_radius_m")
-#: The simulator's KPIs for every drive (``headopt.sim.KPI_NAMES``, written out here so
-#: that importing the UQ layer does not load the simulator; a test keeps them equal).
-SIMULATOR_OUTPUTS = ("delimbing_time_s", "mean_speed_m_s", "peak_power_kW", "mean_power_kW",
-                     "peak_roller_torque_Nm", "energy_per_metre_kJ_m", "stalls",
-                     "slip_fraction", "branches_uncut")
-#: The KPIs only the ``hydraulic`` drive reports (``headopt.sim.result.HYDRAULIC_KPI_NAMES``):
-#: peak pressure across a roller motor [MPa], peak and mean hydraulic input power [kW].
-#: The other drives have no oil circuit, so these outputs are absent from their models
-#: (not NaN: in a UQ frame NaN marks a failed sample, and a sample of another drive has
-#: not failed).
-HYDRAULIC_SIMULATOR_OUTPUTS = ("peak_pressure_MPa", "peak_hydraulic_power_kW",
-                               "mean_hydraulic_power_kW")
 _ROLLER_PREFIX = "roller."
 
 

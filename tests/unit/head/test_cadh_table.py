@@ -22,7 +22,7 @@ from hypothesis import strategies as st
 
 from headopt.head import load_head, performance
 from headopt.laws import feeding as fd
-from headopt.sim.setup import _normalised_adhesion
+from headopt.sim.core.scene import _normalised_adhesion
 
 REFERENCE = load_head("kesla25rh_like").roller_geometry()
 # the UQ tests' roller (a 350 mm roller of the paper's kind)

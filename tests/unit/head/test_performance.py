@@ -26,8 +26,8 @@ from headopt.laws import feeding as fd
 from headopt.opt.head_model import HarvesterHeadModel
 from headopt.opt.problem import load_design_problem
 from headopt.params import load_parameter_set
-from headopt.sim.contact import CuttingTable
-from headopt.sim.setup import _drive_radius, _nominal_depth, _roller_contact, build_scene
+from headopt.sim.core.cutting import CuttingTable
+from headopt.sim.core.scene import _drive_radius, _nominal_depth, _roller_contact, build_scene
 from headopt.sim.trunk import TrunkProfile
 from headopt.uq import models
 

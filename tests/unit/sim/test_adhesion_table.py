@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from headopt.laws import feeding
 from headopt.sim.api import _parameter_set
-from headopt.sim.setup import _roller_contact
+from headopt.sim.core.scene import _roller_contact
 
 PARAMS = _parameter_set("paper_reference")
 S_PERP, S_PAR = PARAMS["stress_perpendicular"], PARAMS["stress_parallel"]
@@ -93,7 +93,7 @@ def test_the_planar_kernel_reads_the_table_by_its_rule(roller, d, log_f, one_row
     """The compiled loop's c_adh is :meth:`AdhesionTable.evaluate`'s, bit for bit: inside
     the grid, below and beyond it (F_e,max held), and on a one-row table."""
     from headopt.head import performance
-    from headopt.sim.planar_kernel import _adhesion
+    from headopt.sim.planar.kernel import _adhesion
 
     _, table = _roller_contact(roller, 19000.0, 0.3, S_PERP, S_PAR)
     if one_row:

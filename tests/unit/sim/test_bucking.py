@@ -18,8 +18,8 @@ from hypothesis import strategies as st
 
 from headopt.head import load_head
 from headopt.sim.api import as_trunk, simulate
+from headopt.sim.core.scene import knife_start
 from headopt.sim.result import Settings
-from headopt.sim.setup import knife_start
 from headopt.sim.trunk import BranchSpec, TrunkProfile
 from headopt.trees import HarvestRule, generate_tree
 
@@ -203,7 +203,7 @@ def test_a_bucked_run_writes_its_logs_and_animates_each_log_with_its_own_outline
 
     from PIL import Image
 
-    from headopt.sim.commands import write_outputs
+    from headopt.report.sim_commands import write_outputs
 
     res = simulate(HEAD, _cylinder_with_a_top_branch(0.045), feed_speed=4.0,
                    fidelity="reduced")
@@ -238,7 +238,7 @@ def test_the_time_histories_mark_each_bucking_stop():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from headopt.sim.plots import mark_events
+    from headopt.report.run_plots import mark_events
 
     res = simulate(HEAD, _cylinder_with_a_top_branch(0.045), feed_speed=4.0,
                    fidelity="reduced")

@@ -8,8 +8,8 @@ import pytest
 from headopt.laws import delimbing
 from headopt.sim import Settings, simulate
 from headopt.sim.api import _parameter_set
-from headopt.sim.contact import cutting_coefficients_from
-from headopt.sim.grip_contact import grip_table
+from headopt.sim.core.cutting import cutting_coefficients_from
+from headopt.sim.core.grip import grip_table
 
 # 2 %: the issue's tolerance. The interpolated law table alone is good to ~1e-4; the
 # rest of the budget covers the contact dynamics of the rigid-body solver.
@@ -133,7 +133,7 @@ def test_adhesion_table_matches_the_feeding_law(head):
     """The simulator's c_adh table against the law itself, off the grid nodes: bilinear
     interpolation on its 97 x 96 grid, within 3 % (c_adh is smooth in d and F_s here)."""
     from headopt.laws import feeding
-    from headopt.sim.setup import _roller_contact
+    from headopt.sim.core.scene import _roller_contact
 
     params = _parameter_set("paper_reference")
     roller = head.roller_geometry()
@@ -147,7 +147,7 @@ def test_adhesion_table_matches_the_feeding_law(head):
 
 
 def test_cutting_table_matches_the_law(check_head):
-    from headopt.sim.contact import CuttingTable
+    from headopt.sim.core.cutting import CuttingTable
 
     knife = check_head.knife_geometry("plain_knife")
     coeff = cutting_coefficients_from(_parameter_set("paper_reference"))
@@ -162,7 +162,7 @@ def test_batched_cutting_tables_equal_one_by_one(check_head):
     """``CuttingTable.build_many`` evaluates the same law elementwise on a branches × 513
     grid, so each table equals the one built alone (bit for bit: the law has no
     reductions across branches)."""
-    from headopt.sim.contact import CuttingTable
+    from headopt.sim.core.cutting import CuttingTable
 
     knife = check_head.knife_geometry("plain_knife")
     coeff = cutting_coefficients_from(_parameter_set("paper_reference"))

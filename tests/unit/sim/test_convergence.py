@@ -22,7 +22,7 @@ import pytest
 
 from headopt.head import load_head
 from headopt.sim import Settings, TrunkProfile, simulate
-from headopt.sim.setup import DRIVES
+from headopt.sim.names import DRIVES
 from headopt.trees import generate_tree, paper_standard_trunk
 
 #: The issue's bound on the change between the two steps.

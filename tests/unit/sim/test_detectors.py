@@ -1,4 +1,4 @@
-"""The episode detectors shared by both fidelity levels (headopt.sim.detectors).
+"""The episode detectors shared by both fidelity levels (headopt.sim.core.detectors).
 
 * closed-form cases of each detector (sample durations exact in binary, so every time
   is exact);
@@ -17,7 +17,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from headopt.sim import detectors as D
+from headopt.sim.core import detectors as D
 
 T_SAMPLE = 0.25  # exact in binary: the closed-form times below are exact
 

@@ -34,7 +34,7 @@ def test_energy_balance(head, two_branch_trunk, fidelity, drive):
 def test_cut_energy_matches_the_law(head, two_branch_trunk):
     from headopt.laws import delimbing
     from headopt.sim.api import _parameter_set
-    from headopt.sim.contact import cutting_coefficients_from
+    from headopt.sim.core.cutting import cutting_coefficients_from
 
     res = simulate(head, two_branch_trunk, feed_speed=2.0, drive="ideal")
     knife = head.knife_geometry("plain_knife")

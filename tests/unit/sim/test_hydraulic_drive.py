@@ -1,4 +1,4 @@
-"""The hydraulic roller drive (sim.hydraulics) and its use in the reduced model.
+"""The hydraulic roller drive (sim.core.hydraulics) and its use in the reduced model.
 
 Closed forms of the oil column and the valve lag, the per-step books' identity, the
 relief's torque limit, and the reduced model's books and execution routes.
@@ -11,14 +11,14 @@ import numpy as np
 import pytest
 
 from headopt.sim import Settings, simulate
-from headopt.sim.hydraulics import (
+from headopt.sim.core.hydraulics import (
     HYDRAULIC,
     hydraulic_config,
     hydraulic_step,
     oil_column,
     valve_flow,
 )
-from headopt.sim.result import HYDRAULIC_KPI_NAMES
+from headopt.sim.names import HYDRAULIC_KPI_NAMES
 
 
 def _params(head):

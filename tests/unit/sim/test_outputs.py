@@ -5,8 +5,8 @@ import pytest
 from PIL import Image
 
 from headopt.cli import main
+from headopt.report.sim_commands import write_outputs
 from headopt.sim import simulate
-from headopt.sim.commands import write_outputs
 
 
 def test_write_outputs_and_animation(head, two_branch_trunk, tmp_path):

@@ -77,7 +77,7 @@ def test_books_do_not_depend_on_how_the_records_are_chunked(head, crooked_trunk,
     """The per-step records are reduced to work figures in chunks of steps; chunks of 7
     steps (boundaries inside cuts, contacts and stop impacts) give the same books and
     the same run as the default chunks, to round-off of the sums."""
-    from headopt.sim import planar
+    from headopt.sim.planar import run as planar
 
     ref = simulate(head, crooked_trunk, feed_speed=4.0, drive="torque_limited")
     monkeypatch.setattr(planar, "_CHUNK", 7)
@@ -119,8 +119,8 @@ def test_over_centre_shortcut_bound_is_below_every_pose(name):
     clamp of every pose the arm can take (its stops and 0.05 rad beyond), or a lock
     could be missed. Checked on 400 random poses per arm against the scalar law."""
     from headopt.head import load_head
-    from headopt.sim.planar import _least_clamp
-    from headopt.sim.setup import opening_sign, static_clamp
+    from headopt.sim.core.scene import opening_sign, static_clamp
+    from headopt.sim.planar.run import _least_clamp
 
     rng = np.random.default_rng(3)
     for arm in load_head(name).arms:

@@ -1,4 +1,4 @@
-"""The planar model's compliant roller contact (the grip law, headopt.sim.grip_contact)."""
+"""The planar model's compliant roller contact (the grip law, headopt.sim.core.grip)."""
 
 import math
 
@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from headopt.laws import feeding
-from headopt.sim import Settings, TrunkProfile, planar, simulate
-from headopt.sim import grip_contact as G
-from headopt.sim.planar_space import build_space
-from headopt.sim.setup import build_scene
+from headopt.sim import Settings, TrunkProfile, simulate
+from headopt.sim.core import grip as G
+from headopt.sim.core.scene import build_scene
+from headopt.sim.planar import run as planar
+from headopt.sim.planar.space import build_space
 from headopt.trees import generate_tree, paper_standard_trunk
 
 
@@ -159,7 +160,7 @@ def test_kpis_converge_in_dt_with_the_grip_law(head, grip, case, drive):
 @pytest.mark.parametrize("contact", ["rigid", "grip"])
 def test_hydraulic_drive_books_close_in_the_planar_model(head, two_branch_trunk,
                                                          contact):
-    """The planar model's hydraulic drive (sim.hydraulics' step, torques applied by the loop).
+    """The planar model's hydraulic drive (sim.core.hydraulics' step, torques applied by the loop).
 
     Mechanical books close (1 % of the motor work); the hydraulic books close to their
     O(dt) coupling residual (0.5 % of the input); the torque never exceeds the relief's

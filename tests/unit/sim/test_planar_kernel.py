@@ -1,4 +1,4 @@
-"""The planar model's compiled step loop (headopt.sim.planar_kernel, chipmunk_c).
+"""The planar model's compiled step loop (headopt.sim.planar.kernel, chipmunk_c).
 
 * the compiled loop reproduces its stored runs (fixture ``data/planar_runs.json``: first
   written at ed2c4de by the former Python loop, which the compiled loop matched bit for
@@ -28,9 +28,9 @@ from numba import njit
 from pymunk._chipmunk import ffi, lib
 
 from headopt.sim import BranchSpec, TrunkProfile, simulate
-from headopt.sim import chipmunk_c as C
-from headopt.sim import planar as P
-from headopt.sim import planar_kernel as K
+from headopt.sim.planar import chipmunk as C
+from headopt.sim.planar import kernel as K
+from headopt.sim.planar import run as P
 
 DATA = Path(__file__).resolve().parent / "data"
 

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from headopt.laws import delimbing
 from headopt.sim import BranchSpec, TrunkProfile, simulate
 from headopt.sim.api import _parameter_set
-from headopt.sim.contact import cutting_coefficients_from
+from headopt.sim.core.cutting import cutting_coefficients_from
 
 
 @settings(max_examples=12, deadline=None,

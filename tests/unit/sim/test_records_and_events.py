@@ -1,4 +1,4 @@
-"""The kernels' named records (headopt.sim.records) and the event table (headopt.sim.events)."""
+"""The kernels' named records (sim.core.records) and the event table (sim.core.events)."""
 
 from __future__ import annotations
 
@@ -8,12 +8,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from headopt.sim import detectors as D
-from headopt.sim import planar_kernel as PK
-from headopt.sim import reduced_kernel as RK
-from headopt.sim.events import EventLog, EventRows, event_table, joined, taken
-from headopt.sim.records import interpreted, new_record, record_type
-from headopt.sim.result import EVENT_COLUMNS
+from headopt.sim.core import detectors as D
+from headopt.sim.core.events import EventLog, EventRows, event_table, joined, taken
+from headopt.sim.core.records import interpreted, new_record, record_type
+from headopt.sim.names import EVENT_COLUMNS
+from headopt.sim.planar import kernel as PK
+from headopt.sim.reduced import kernel as RK
 
 
 def test_a_record_is_found_by_name_and_an_unknown_field_fails_loudly():

@@ -6,11 +6,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from headopt.sim import BranchSpec, Settings, StallPolicy, TrunkProfile, events, reduced, simulate
+from headopt.sim import BranchSpec, Settings, StallPolicy, TrunkProfile, simulate
 from headopt.sim.api import _parameter_set
-from headopt.sim.contact import CuttingTable, table_force
-from headopt.sim.reduced import _pose_tables
-from headopt.sim.setup import arm_angle_for_tip_y, build_scene, static_clamp
+from headopt.sim.core import events
+from headopt.sim.core.cutting import CuttingTable, table_force
+from headopt.sim.core.scene import arm_angle_for_tip_y, build_scene, static_clamp
+from headopt.sim.reduced import run as reduced
+from headopt.sim.reduced.run import _pose_tables
 
 
 def _same(fast, slow):

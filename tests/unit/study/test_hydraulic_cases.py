@@ -19,8 +19,7 @@ from headopt.report.simulation import (
     WARATAH_MAX_HYDRAULIC_KW,
 )
 from headopt.sim import simulate
-from headopt.sim.result import HYDRAULIC_KPI_NAMES, KPI_NAMES
-from headopt.sim.setup import DRIVES
+from headopt.sim.names import DRIVES, HYDRAULIC_KPI_NAMES, KPI_NAMES
 from headopt.study import StudyValidationError, validate_text
 from headopt.study.kinds import sensitivity as sens
 from headopt.study.kinds import simulation as kind

@@ -15,7 +15,7 @@ import pytest
 from scipy import stats
 
 from headopt.report.simulation import PAPER_FIGURES
-from headopt.sim.setup import DRIVES
+from headopt.sim.names import DRIVES
 from headopt.study import StudyValidationError, validate_text
 from headopt.study.kinds import simulation as kind
 from headopt.trees import REASONS, generate_population

@@ -8,7 +8,7 @@ import pytest
 from headopt.head import load_head
 from headopt.laws.delimbing import CuttingCoefficients, branch_section_axes, cutting_force
 from headopt.params import load_parameter_set
-from headopt.sim.contact import CuttingTable
+from headopt.sim.core.cutting import CuttingTable
 from headopt.sim.trunk import TrunkProfile
 from headopt.trees import paper_standard_derivation, paper_standard_trunk
 from headopt.trees.flexuosity import sweep_cm_per_m

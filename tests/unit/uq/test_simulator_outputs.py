@@ -8,7 +8,7 @@ from headopt import uq
 from headopt.head import load_head
 from headopt.params import load_parameter_set
 from headopt.sim import KPI_NAMES, simulate
-from headopt.sim.result import HYDRAULIC_KPI_NAMES
+from headopt.sim.names import HYDRAULIC_KPI_NAMES
 from headopt.trees import generate_tree
 from headopt.uq import models
 

@@ -32,6 +32,7 @@ from joblib import Parallel, delayed
 from headopt.head import load_head
 from headopt.params import UnitError, UnknownNameError, parse_quantity
 from headopt.params.sets import data_dir
+from headopt.sim.names import DRIVES, HYDRAULIC_KPI_NAMES, KPI_NAMES
 from headopt.study.errors import Problem
 from headopt.study.kinds import KindResult, RunContext
 from headopt.study.kinds.common import PAPER_REFERENCE, check_parameter_ref, material_parameters
@@ -42,10 +43,6 @@ from headopt.trees.api import resolve_spec
 
 __all__ = ["check", "run", "used_fields", "KPI_NAMES", "HEAD_OVERRIDES", "RESERVED_CASE_NAMES",
            "build_head", "named_trunks", "harvest_rule", "simulator_drives", "case_kpi_names"]
-
-KPI_NAMES = ("delimbing_time_s", "mean_speed_m_s", "peak_power_kW", "mean_power_kW",
-             "peak_roller_torque_Nm", "energy_per_metre_kJ_m", "stalls", "slip_fraction",
-             "branches_uncut")
 
 #: head overrides a study may give, and their SI units
 HEAD_OVERRIDES = {
@@ -77,18 +74,11 @@ def case_kpi_names(drive: str) -> tuple[str, ...]:
     """
     if drive != "hydraulic":
         return KPI_NAMES
-    # costly (~0.5 s: headopt.sim loads numba), so only a run with a hydraulic case pays
-    from headopt.sim.result import HYDRAULIC_KPI_NAMES
-
     return KPI_NAMES + tuple(HYDRAULIC_KPI_NAMES)
 
 
 def simulator_drives() -> tuple[str, ...]:
     """The simulator's drive names (``headopt.sim.setup.DRIVES``)."""
-    # costly (~0.5 s: headopt.sim.setup loads numba through sim.contact), so only a
-    # simulation study's validation pays for it, when it checks its cases' drives
-    from headopt.sim.setup import DRIVES
-
     return tuple(DRIVES)
 
 

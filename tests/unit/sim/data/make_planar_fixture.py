@@ -5,7 +5,7 @@ This is NOT a measurement and NOT an independent reference: it records what
 slip, both heads, ideal and torque-limited drives, a 40-branch crooked trunk) so that a
 change to the step loop can be checked to give the same runs. It was first written by
 this script at commit ed2c4de, with the step loop still in Python; the numba-compiled
-loop (headopt.sim.planar_kernel) reproduced it bit for bit on the same machine. It was
+loop (headopt.sim.planar.kernel) reproduced it bit for bit on the same machine. It was
 regenerated on branch gripdefault (issue #16), when the grip law's compliant roller and
 knife-edge contact became the default (``Settings.roller_contact="grip"``) and the
 over-centre detector stopped flagging arms on their opening stop: both change the runs

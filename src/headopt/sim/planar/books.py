@@ -1,6 +1,6 @@
 """The planar model's step records and energy books.
 
-After each step the compiled loop (:mod:`headopt.sim.planar_kernel`) calls two Chipmunk
+After each step the compiled loop (:mod:`headopt.sim.planar.kernel`) calls two Chipmunk
 iterations (pymunk's batch functions, no Python per body or contact) that append every
 body's angle, position, velocity and angular velocity and every contact's bodies, total
 impulse, normal, points and distance to C arrays, and reads the motors' impulses (their
@@ -28,10 +28,10 @@ among its causes with no sampling error:
 The position correction of the pivots is not measured: its work is what is left in the
 books' residual. For the output samples the recorder also keeps each sample's states
 and each arm's contact sums (:class:`SampleRecords`), from which
-:mod:`headopt.sim.planar_measures` computes the per-arm columns.
+:mod:`headopt.sim.planar.measures` computes the per-arm columns.
 
 This room imports pymunk (its batch functions and cffi arrays) and the compiled
-reductions of :mod:`headopt.sim.planar_kernel`.
+reductions of :mod:`headopt.sim.planar.kernel`.
 """
 
 from __future__ import annotations
@@ -43,8 +43,8 @@ import pymunk
 from pymunk import batch
 from pymunk._chipmunk import ffi, lib
 
-from headopt.sim import planar_kernel as K
-from headopt.sim.records import new_items
+from headopt.sim.core.records import new_items
+from headopt.sim.planar import kernel as K
 
 __all__ = ["StepRecorder", "SampleRecords", "CHUNK"]
 
@@ -99,7 +99,7 @@ class _ArmDynamics(NamedTuple):
 class StepRecorder:
     """Per-step state of every body and every contact, recorded in C, reduced in numpy.
 
-    ``state`` (:meth:`attach`) is the compiled loop's :data:`~headopt.sim.planar_kernel.STATE`
+    ``state`` (:meth:`attach`) is the compiled loop's :data:`~headopt.sim.planar.kernel.STATE`
     record array, whose counters say how much of the record arrays is filled; ``I`` is an
     older name of its one record. The books are in ``books`` (J), the cutting work per
     branch in ``branch_energy`` and the largest motor torque in ``peak_motor``.

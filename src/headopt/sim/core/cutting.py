@@ -11,7 +11,7 @@ of the simulator low, each law is evaluated once at set-up on a grid and interpo
   ends of the cut); the interpolation error is checked in the tests against the law;
 * ``c_adh`` on a grid of trunk diameter × clamp force: the roller's
   :class:`headopt.head.performance.AdhesionTable` (built and scaled to the stresses in
-  :mod:`headopt.sim.setup`; the compiled planar loop reads its grid arrays).
+  :mod:`headopt.sim.core.scene`; the compiled planar loop reads its grid arrays).
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """The feed command and the stall monitor, shared by both fidelity levels.
 
 Compiled (numba) and inlined into the step loops of the planar model
-(:mod:`headopt.sim.planar_kernel`) and of the reduced model
-(:mod:`headopt.sim.reduced_kernel`), so both follow one definition:
+(:mod:`headopt.sim.planar.kernel`) and of the reduced model
+(:mod:`headopt.sim.reduced.kernel`), so both follow one definition:
 
 * the operator's speed command slews towards its target at a fixed rate;
 * the stall clock runs while the command asks for (nearly) full forward speed and a

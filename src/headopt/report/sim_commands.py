@@ -10,8 +10,8 @@ from pathlib import Path
 from headopt.head import load_head
 from headopt.params import parse_quantity
 from headopt.sim.api import simulate
+from headopt.sim.names import DRIVES
 from headopt.sim.result import StallPolicy
-from headopt.sim.setup import DRIVES
 from headopt.trees import generate_tree
 
 __all__ = ["register", "run_simulate", "write_outputs"]
@@ -61,7 +61,7 @@ def write_outputs(result, out: Path, *, animation: bool = True, extra_meta=None,
     """
     # matplotlib is costly to import (and only needed to write figures): the plots
     # module that imports it is loaded here, not when the CLI builds its parser
-    from headopt.sim.plots import animate, plot_time_histories
+    from headopt.report.run_plots import animate, plot_time_histories
 
     out.mkdir(parents=True, exist_ok=True)
 

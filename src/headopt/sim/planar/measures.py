@@ -1,6 +1,6 @@
 """The planar model's per-arm output measures and the flags its detectors read.
 
-From the records of the output samples (:class:`headopt.sim.planar_books.SampleRecords`)
+From the records of the output samples (:class:`headopt.sim.planar.books.SampleRecords`)
 and the online columns the compiled loop wrote, for all samples at once and with no
 state carried between calls:
 
@@ -9,14 +9,14 @@ state carried between calls:
   momentum balance), power, slip speed (the roller's surface speed against the trunk's
   at the contact, along the trunk's axis; with the grip law its sliding speed, that less
   the stick spring's elastic rate), traction and speed;
-* the flags of the detectors (:mod:`headopt.sim.detectors`): a roller slipping (slip and
+* the flags of the detectors (:mod:`headopt.sim.core.detectors`): a roller slipping (slip and
   command above the slip tolerance), an arm closing over centre (the tangential load's
   moment about its pivot closes it and has driven its normal force above ``lock_factor``
   × the cylinder's own clamp), a knife biting (the edge on the stem faces a surface that
   rises, over the look-ahead and relative to the edge's path, above its clearance angle).
 
-This room imports NumPy, :mod:`headopt.sim.setup` (the cylinder's static clamp) and the
-outline interpolation of :mod:`headopt.sim.planar_kernel`.
+This room imports NumPy, :mod:`headopt.sim.core.scene` (the cylinder's static clamp) and the
+outline interpolation of :mod:`headopt.sim.planar.kernel`.
 """
 
 from __future__ import annotations
@@ -25,9 +25,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from headopt.sim import planar_kernel as K
-from headopt.sim.planar_books import SampleRecords
-from headopt.sim.setup import static_clamps
+from headopt.sim.core.scene import static_clamps
+from headopt.sim.planar import kernel as K
+from headopt.sim.planar.books import SampleRecords
 
 __all__ = ["ArmView", "MeasureSettings", "ArmMeasures", "measure_arms"]
 

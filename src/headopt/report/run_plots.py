@@ -11,8 +11,8 @@ import os
 
 import numpy as np
 
+from headopt.sim.core.scene import rotate_about
 from headopt.sim.result import SimulationResult
-from headopt.sim.setup import rotate_about
 
 __all__ = ["plot_time_histories", "animate"]
 

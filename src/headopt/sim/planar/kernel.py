@@ -1,6 +1,6 @@
 """The planar model's step loop, compiled with numba, driving Chipmunk's C API.
 
-:func:`headopt.sim.planar.run_planar` sets up the space, the recorder and the arrays
+:func:`headopt.sim.planar.run.run_planar` sets up the space, the recorder and the arrays
 below, then calls :func:`advance`, which steps the space and runs everything that feeds
 back into the run, step by step and at each output sample, without Python in between:
 
@@ -21,11 +21,11 @@ The arithmetic is that of the former Python loop, with Chipmunk's own transforms
 recorded angle and position (bit-identical: checked in the tests), so a run gives the
 same numbers to the last bit.
 
-The loop's scalars are named records (:mod:`headopt.sim.records`): the run's
+The loop's scalars are named records (:mod:`headopt.sim.core.records`): the run's
 configuration (:data:`CONFIG`), its changing state (:data:`STATE`) and the outline
 window's bounds (:data:`WINDOW`); knives, rollers, branches and the cutting records are
 arrays of records; the variable-length arrays travel in the named tuples below. All are
-built by :mod:`headopt.sim.planar` (``run_planar``).
+built by :mod:`headopt.sim.planar.run` (``run_planar``).
 """
 
 from __future__ import annotations
@@ -36,11 +36,11 @@ from collections import namedtuple
 import numpy as np
 from numba import carray, njit
 
-from headopt.sim import chipmunk_c as C
-from headopt.sim.contact import table_force
-from headopt.sim.control import FULL_COMMAND_FRACTION, slew, stall_clock, stalled
-from headopt.sim.hydraulics import hydraulic_step
-from headopt.sim.records import record_type
+from headopt.sim.core.control import FULL_COMMAND_FRACTION, slew, stall_clock, stalled
+from headopt.sim.core.cutting import table_force
+from headopt.sim.core.hydraulics import hydraulic_step
+from headopt.sim.core.records import record_type
+from headopt.sim.planar import chipmunk as C
 
 __all__ = ["advance", "window_update", "free_segments", "split_cut_work", "local_to_world",
            "geom_many", "outline_at", "contact_records", "world_to_local", "CONFIG",
@@ -62,7 +62,7 @@ FP_NAMES = ("cpSpaceStep", "cpSpaceEachBody", "cpSpaceEachCachedArbiter",
             "pmSpaceArbiterIteratorFuncBatched", "cpShapeGetSpace", "cpShapeFree",
             "cpBodySetTorque")
 
-#: Columns of a body's record (pymunk's batch layout, :mod:`headopt.sim.planar_books`).
+#: Columns of a body's record (pymunk's batch layout, :mod:`headopt.sim.planar.books`).
 ANGLE, POS_X, POS_Y, VEL_X, VEL_Y, OMEGA = range(6)
 
 # ---- the run's configuration (read only in the loop), one record
@@ -85,7 +85,7 @@ trunk's row in the body records; ``n_columns``: online columns of the time serie
 grip_contact`, forces applied by the loop), 0 for rigid Chipmunk collisions; ``s_perp``:
 σ⊥ [Pa]; ``trunk_cog_*``: the trunk's centre of gravity in its frame; ``max_depth``: the
 roller penetration beyond which the run fails [m]; ``hydraulic``: 1 when the rollers
-are driven by :mod:`headopt.sim.hydraulics` (motor torque applied by the loop)."""
+are driven by :mod:`headopt.sim.core.hydraulics` (motor torque applied by the loop)."""
 
 # ---- what the loop changes, one record
 STATE = record_type(
@@ -115,7 +115,7 @@ ROLLER = record_type(floats=("side", "c_adh", "tip_radius", "m_n", "zeta_n", "k_
                              "h_prev", "delta", "normal", "p", "q", "torque"),
                      ints=("record", "shape", "motor", "body_id", "column", "body",
                            "arm_body", "arm_record"))
-"""A roller; with the grip law: its contact's constants (:class:`headopt.sim.grip_contact.
+"""A roller; with the grip law: its contact's constants (:class:`headopt.sim.core.grip.
 GripLaw`), the last penetration ``h_prev``, the stick spring's travel ``delta`` and the
 last normal force ``normal``; ``body``: the roller body's C address; with the hydraulic
 drive: the motor's pressure ``p``, valve flow ``q`` and torque (feed sense), the arm's
@@ -151,7 +151,7 @@ Bodies = namedtuple("Bodies", ["subframe_record", "subframe_damping", "pointers"
 Records = namedtuple("Records", ["step_ends", "motor_impulse", "cut_forces", "cut_shares",
                                  "sample_steps", "roller_forces", "knife_forces"])
 Grip = namedtuple("Grip", ["diameters", "area", "volume", "consts"])
-"""The grip law's table (:class:`headopt.sim.grip_contact.GripTable`): ``consts`` holds the
+"""The grip law's table (:class:`headopt.sim.core.grip.GripTable`): ``consts`` holds the
 depth step, the drum's slope and the spike height."""
 Output = namedtuple("Output", ["samples", "progress", "severed", "hydraulic"])
 """``samples`` (samples x columns): the online columns; ``progress``: the feed position
@@ -165,7 +165,7 @@ I_WLO, I_WHI, I_NCHUNK = "lo", "hi", "n_chunk"
 DONE_TIME, DONE_CHUNK, DONE_FAIL, DONE_STALL, DONE_END = range(5)
 FAIL_NONFINITE, FAIL_ANGLE, FAIL_PENETRATION, FAIL_KINETIC = 1, 2, 3, 4
 
-_AI, _AF, _BF = 3, 9, 6  # record strides (see headopt.sim.planar_books)
+_AI, _AF, _BF = 3, 9, 6  # record strides (see headopt.sim.planar.books)
 
 @njit(cache=True, inline="always")
 def local_to_world(c, s, tx, ty, x, y):
@@ -756,8 +756,8 @@ def advance(fp, config, state, window, cur, knives, rollers, branches, cutting, 
     (bodies x 6): the bodies' last recorded states; ``knives``, ``rollers``,
     ``branches``: :data:`KNIFE`, :data:`ROLLER`, :data:`BRANCH` records; then the named
     tuples of arrays (``grip``: the grip law's table, used when ``config.grip``; ``hyd``:
-    the :data:`headopt.sim.hydraulics.HYDRAULIC` record, used when ``config.hydraulic``). Returns
-    one of ``DONE_*``; the state is in the records.
+    the :data:`~headopt.sim.core.hydraulics.HYDRAULIC` record, used when
+    ``config.hydraulic``). Returns one of ``DONE_*``; the state is in the records.
     """
     cfg = config[0]
     st = state[0]
@@ -804,7 +804,7 @@ def advance(fp, config, state, window, cur, knives, rollers, branches, cutting, 
             if not cfg.hydraulic:
                 for j in range(nr):
                     C.call_v_pd(fp[FP_SET_RATE], rollers[j].motor, -rollers[j].side * rate)
-        # ---- the hydraulic drive (headopt.sim.hydraulics): the motors' torques over the
+        # ---- the hydraulic drive (headopt.sim.core.hydraulics): the motors' torques over the
         # step from the oil column's pressure, on the roller and (reaction) on its arm;
         # the feed sense of a roller's speed relative to its arm is side x (w_r - w_arm)
         if cfg.hydraulic:

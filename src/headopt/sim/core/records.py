@@ -1,6 +1,6 @@
 """Named records for the compiled kernels' state (one convention for both fidelity levels).
 
-Each numba kernel (:mod:`headopt.sim.planar_kernel`, :mod:`headopt.sim.reduced_kernel`)
+Each numba kernel (:mod:`headopt.sim.planar.kernel`, :mod:`headopt.sim.reduced.kernel`)
 takes its scalars as NumPy structured arrays of one element, found by field name:
 
 * ``config``: what the run is set up with (read only in the kernel);

@@ -3,18 +3,18 @@
 One source, two ways to run it: :func:`step_loop` is compiled to machine code on first
 use (and cached on disk next to this file), and :func:`interpreted_step_loop` is the very
 same Python source run by the interpreter, helpers included, which the tests use as an
-independent execution route. Its scalars are named records (:mod:`headopt.sim.records`):
+independent execution route. Its scalars are named records (:mod:`headopt.sim.core.records`):
 the configuration :data:`CONFIG`, the cuts :data:`CUT`, the event log :data:`EVENT`, the
 stall rows :data:`STALL_ROW` and the final state :data:`FINAL`.
 
 Nothing here is a force law: the cutting force comes in as the tables of
-:class:`headopt.sim.contact.CuttingTable` (the law tabulated once per branch) and is
-interpolated by :func:`headopt.sim.contact.table_force`; knife friction and roller
-adhesion come in as quasi-static tables along the feed (:mod:`headopt.sim.reduced`).
+:class:`headopt.sim.core.cutting.CuttingTable` (the law tabulated once per branch) and is
+interpolated by :func:`headopt.sim.core.cutting.table_force`; knife friction and roller
+adhesion come in as quasi-static tables along the feed (:mod:`headopt.sim.reduced.run`).
 
-The model is documented in :mod:`headopt.sim.reduced`. The loop fills preallocated
+The model is documented in :mod:`headopt.sim.reduced.run`. The loop fills preallocated
 arrays (samples, the per-step slip mode, an event log, the state of each cut) and writes
-its final state to its :data:`FINAL` record; :func:`headopt.sim.reduced.run_reduced`
+its final state to its :data:`FINAL` record; :func:`headopt.sim.reduced.run.run_reduced`
 turns them into the result tables.
 """
 
@@ -28,11 +28,11 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from headopt.sim import hydraulics
-from headopt.sim.contact import table_force
-from headopt.sim.control import slew, stall_clock, stalled
-from headopt.sim.hydraulics import hydraulic_step
-from headopt.sim.records import record_type
+from headopt.sim.core import hydraulics
+from headopt.sim.core.control import slew, stall_clock, stalled
+from headopt.sim.core.cutting import table_force
+from headopt.sim.core.hydraulics import hydraulic_step
+from headopt.sim.core.records import record_type
 
 __all__ = ["step_loop", "EV_BRANCH", "EV_STALL", "EV_BACKOFF", "END_TIME_LIMIT",
            "END_DELIMBED", "END_STALLED", "END_BLOWUP", "SAMPLE_ROWS", "CONFIG", "FINAL",
@@ -66,13 +66,13 @@ within the stall window below which the trunk is stalled [m]; ``stall_time`` the
 window [s]; ``stall_fraction`` command fraction of the feed speed above which the stall
 clock runs; ``back_speed`` (negative) [m/s], ``back_distance`` [m] of the operator
 policy; ``grip_stiffness`` [N/m], ``grip_damping`` [N s/m] of each roller's stick
-spring (:mod:`headopt.sim.grip_contact`'s tangential law); ``inv_h`` 1 / spacing of the
+spring (:mod:`headopt.sim.core.grip`'s tangential law); ``inv_h`` 1 / spacing of the
 quasi-static tables [1/m]; ``ramp_cut`` depth behind
 the deepest point within which a backed-off knife cuts again [m]; ``n_steps_max``,
 ``k_sample`` step budget and steps per sample; ``n_window`` samples in the stall window;
 ``policy_max`` operator attempts after a stall (-1: no policy, the first stall ends the
 run); ``n_knives``; ``hydraulic``: the rollers are driven by the hydraulic drive
-(:mod:`headopt.sim.hydraulics`, its parameters in the loop's ``hyd`` record) instead of a
+(:mod:`headopt.sim.core.hydraulics`, its parameters in the loop's ``hyd`` record) instead of a
 speed loop within ``torque_max``."""
 
 #: The final state of a run (written by the loop).
@@ -174,7 +174,7 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
     config : ndarray
         One :data:`CONFIG` record.
     hyd : ndarray
-        One :data:`headopt.sim.hydraulics.HYDRAULIC` record (read when
+        One :data:`headopt.sim.core.hydraulics.HYDRAULIC` record (read when
         ``config.hydraulic``; the rollers' circuits are identical, one state for all).
     feed : FeedTables
         Knife friction and per-roller adhesion limit along the feed [N].
@@ -515,7 +515,7 @@ _HYDRAULIC_HELPERS = ("valve_flow", "oil_column", "motor_torque", "oil_energy")
 def interpreted_step_loop():
     """:func:`step_loop`'s own source, run by the interpreter.
 
-    Its helpers (and the cutting tables' :func:`~headopt.sim.contact.table_force`) are
+    Its helpers (and the cutting tables' :func:`~headopt.sim.core.cutting.table_force`) are
     interpreted too: the tests' second execution route, independent of numba's code
     generation.
     """

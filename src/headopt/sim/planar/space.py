@@ -20,8 +20,8 @@ Two parts are written to be replaced on their own:
   ``knife_friction``.
 
 The trunk's outline is kept in the space only near the head (:class:`SegmentWindow`).
-This room imports pymunk, :mod:`headopt.sim.setup` (the linkage's poses) and the
-compiled window functions of :mod:`headopt.sim.planar_kernel`.
+This room imports pymunk, :mod:`headopt.sim.core.scene` (the linkage's poses) and the
+compiled window functions of :mod:`headopt.sim.planar.kernel`.
 """
 
 from __future__ import annotations
@@ -34,11 +34,11 @@ from typing import Any
 import numpy as np
 import pymunk
 
-from headopt.sim import chipmunk_c
-from headopt.sim import planar_kernel as K
-from headopt.sim.records import new_record
+from headopt.sim.core.records import new_record
+from headopt.sim.core.scene import Scene, arm_angle_for_tip_y, opening_sign, rotate_about
+from headopt.sim.planar import chipmunk
+from headopt.sim.planar import kernel as K
 from headopt.sim.result import Settings
-from headopt.sim.setup import Scene, arm_angle_for_tip_y, opening_sign, rotate_about
 
 __all__ = ["ArmState", "SegmentWindow", "build_space", "add_roller_drive",
            "add_contact_shape", "function_pointers", "EDGE_RADIUS", "WINDOW_MARGIN",
@@ -65,16 +65,16 @@ class SegmentWindow:
     """Keeps in the space only the outline segments near the head (cheap steps).
 
     The segment pairs are Chipmunk shapes made, added and removed by the compiled
-    :func:`headopt.sim.planar_kernel.window_update` (through Chipmunk's C API) when the
+    :func:`headopt.sim.planar.kernel.window_update` (through Chipmunk's C API) when the
     window first reaches them, so the set-up does not pay for the whole outline of a long
     trunk. Their addresses are in ``seg`` (0: not made yet); they are freed, out of their
     space first, when the window is collected, and the space and the trunk body are kept
-    alive until then. The window's bounds are its :data:`~headopt.sim.planar_kernel.WINDOW`
+    alive until then. The window's bounds are its :data:`~headopt.sim.planar.kernel.WINDOW`
     record ``window`` (``state`` is its one record, ``I`` an older name of it).
     """
 
     def __init__(self, space, body, sides: np.ndarray, s0: float, h: float):
-        chipmunk_c.check_calling_convention()
+        chipmunk.check_calling_convention()
         self.space = space
         self.pts = sides  # (2, points, 2): the outline's two sides in the trunk's frame
         self.seg = np.zeros((sides.shape[1] - 1, 2), dtype=np.int64)
@@ -82,8 +82,8 @@ class SegmentWindow:
         self.fp = function_pointers()
         # cpShapeFilter by value: group, then categories and mask in the second 8 bytes
         self.window = new_record(K.WINDOW, s0=s0, h=h, n_pairs=sides.shape[1] - 1,
-                                 space=chipmunk_c.address(space._space),
-                                 trunk=chipmunk_c.address(body._body), filter_group=0,
+                                 space=chipmunk.address(space._space),
+                                 trunk=chipmunk.address(body._body), filter_group=0,
                                  filter_bits=CAT_TRUNK | ((CAT_ROLLER | CAT_KNIFE) << 32))
         self.state = self.window[0]
 
@@ -99,7 +99,7 @@ class SegmentWindow:
 
 @functools.lru_cache(maxsize=1)
 def _function_pointer_tuple() -> tuple[int, ...]:
-    return tuple(chipmunk_c.function_address(n) for n in K.FP_NAMES)
+    return tuple(chipmunk.function_address(n) for n in K.FP_NAMES)
 
 
 def function_pointers() -> np.ndarray:
@@ -315,7 +315,7 @@ def build_space(scene: Scene, settings: Settings, grip: bool = False) -> dict[st
     settings : Settings
     grip : bool
         Rollers without a Chipmunk shape: their contact is the compiled loop's grip law
-        (:mod:`headopt.sim.grip_contact`).
+        (:mod:`headopt.sim.core.grip`).
 
     Returns
     -------

@@ -15,18 +15,13 @@ from headopt.head import performance
 from headopt.head.model import Arm, HarvesterHead
 from headopt.laws import feeding
 from headopt.params import UnknownNameError
-from headopt.sim.contact import CuttingTable, cutting_coefficients_from
-from headopt.sim.hydraulics import hydraulic_config
+from headopt.sim.core.cutting import CuttingTable, cutting_coefficients_from
+from headopt.sim.core.hydraulics import hydraulic_config
+from headopt.sim.names import DRIVES
 from headopt.sim.trunk import BranchSpec, TrunkProfile
 
 __all__ = ["Scene", "build_scene", "knife_start", "arm_angle_for_tip_y", "rotate_about",
-           "static_clamp",
-           "DRIVES"]
-
-DRIVES = ("torque_limited", "ideal", "hydraulic")
-"""The roller drives: ``torque_limited`` (speed held within the motor's torque limit),
-``ideal`` (the paper's idealisation: speed held at any torque) and ``hydraulic`` (the
-motors' oil circuit of the head's ``drive.hydraulic`` block, :mod:`headopt.sim.hydraulics`)."""
+           "static_clamp"]
 
 
 def rotate_about(point, centre, angle: float) -> tuple[float, float]:
@@ -280,7 +275,7 @@ class Scene:
 
     @property
     def hydraulic(self) -> np.ndarray | None:
-        """The :data:`headopt.sim.hydraulics.HYDRAULIC` record of the hydraulic drive.
+        """The :data:`headopt.sim.core.hydraulics.HYDRAULIC` record of the hydraulic drive.
 
         None for the other drives.
         """

@@ -4,7 +4,7 @@ A run adds its events (:data:`headopt.sim.result.EVENT_COLUMNS`) to an :class:`E
 as they are found, each with an optional ordering key; :meth:`EventLog.table` returns
 them in the order of their keys (ties in the order they were added), or as added when
 no key was given. :meth:`EventLog.add_episodes` adds the intervals of a detector
-(:mod:`headopt.sim.detectors`). A run that has its rows as columns already (the reduced
+(:mod:`headopt.sim.core.detectors`). A run that has its rows as columns already (the reduced
 model, whose kernel logs them into an array) builds the same table from
 :class:`EventRows` with :func:`event_table`, without a Python object per row.
 
@@ -26,8 +26,8 @@ try:  # pandas >= 3: a frame straight from its column blocks (public: pandas.api
 except ImportError:  # pandas 2: the DataFrame constructor
     create_dataframe_from_blocks = None
 
-from headopt.sim.detectors import Episodes
-from headopt.sim.result import EVENT_COLUMNS
+from headopt.sim.core.detectors import Episodes
+from headopt.sim.names import EVENT_COLUMNS
 
 __all__ = ["EventLog", "EventRows", "event_table", "joined", "taken"]
 

@@ -33,7 +33,7 @@ kernel books (``T ω_mid dt``) differs from the displaced work by the efficiency
 ``(1/η − 1) T ω_mid dt`` and the semi-implicit step's O(dt) discretisation term; the
 kernels keep the latter as the hydraulic books' own residual.
 
-Imports numba, math and :mod:`headopt.sim.records` only.
+Imports numba, math and :mod:`headopt.sim.core.records` only.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ import math
 
 from numba import njit
 
-from headopt.sim.records import new_record, record_type
+from headopt.sim.core.records import new_record, record_type
 
 __all__ = ["HYDRAULIC", "hydraulic_config", "valve_flow", "oil_column", "motor_torque",
            "hydraulic_step", "oil_energy"]

@@ -3,15 +3,15 @@
 :func:`run_planar` sets up a run, runs the compiled step loop and builds the result. The
 model's parts are rooms of their own:
 
-* :mod:`headopt.sim.planar_space`: the bodies, joints, drives, contact shapes and the
+* :mod:`headopt.sim.planar.space`: the bodies, joints, drives, contact shapes and the
   trunk's outline window (:func:`build_space`);
-* :mod:`headopt.sim.planar_kernel`: the compiled step loop (speed command, cutting law
+* :mod:`headopt.sim.planar.kernel`: the compiled step loop (speed command, cutting law
   at the knife edges, Chipmunk's step, the records, the samples, health checks, stall
   monitor and operator policy) and its named records;
-* :mod:`headopt.sim.planar_books`: the step records and the energy books;
-* :mod:`headopt.sim.planar_measures`: the per-arm output columns and the detectors'
-  flags; :mod:`headopt.sim.detectors`: the flags' episodes (slip, locking, biting);
-* :mod:`headopt.sim.events`: the event table.
+* :mod:`headopt.sim.planar.books`: the step records and the energy books;
+* :mod:`headopt.sim.planar.measures`: the per-arm output columns and the detectors'
+  flags; :mod:`headopt.sim.core.detectors`: the flags' episodes (slip, locking, biting);
+* :mod:`headopt.sim.core.events`: the event table.
 
 Contacts: roller circles and knife-edge circles collide with the trunk outline only. A
 roller's friction is the equivalent adhesion coefficient c_adh of the feeding law for
@@ -33,10 +33,9 @@ import pymunk
 
 from headopt.laws.delimbing import branch_section_axes
 from headopt.params import UnknownNameError
-from headopt.sim import chipmunk_c, detectors
-from headopt.sim import planar_kernel as K
-from headopt.sim.events import EventLog
-from headopt.sim.grip_contact import (
+from headopt.sim.core import detectors
+from headopt.sim.core.events import EventLog
+from headopt.sim.core.grip import (
     EDGE_DAMPING_RATIO,
     EDGE_FRICTION_SPEED,
     GripLaw,
@@ -45,15 +44,20 @@ from headopt.sim.grip_contact import (
     grip_law,
     grip_table,
 )
-from headopt.sim.hydraulics import HYDRAULIC, oil_energy
-from headopt.sim.planar_books import CHUNK, StepRecorder
-from headopt.sim.planar_measures import (
+from headopt.sim.core.hydraulics import HYDRAULIC, oil_energy
+from headopt.sim.core.records import new_items, new_record
+from headopt.sim.core.scene import Scene, opening_sign, static_clamps
+from headopt.sim.names import ROLLER_CONTACTS as _ROLLER_CONTACTS
+from headopt.sim.planar import chipmunk
+from headopt.sim.planar import kernel as K
+from headopt.sim.planar.books import CHUNK, StepRecorder
+from headopt.sim.planar.measures import (
     ArmView,
     MeasureSettings,
     measure_arms,
     outline_lookup,
 )
-from headopt.sim.planar_space import (
+from headopt.sim.planar.space import (
     CYLINDER_STIFFNESS_FRACTION,
     EDGE_RADIUS,
     WINDOW_MARGIN,
@@ -61,8 +65,6 @@ from headopt.sim.planar_space import (
     SegmentWindow,
     build_space,
 )
-from headopt.sim.records import new_items, new_record
-from headopt.sim.result import ROLLER_CONTACTS as _ROLLER_CONTACTS
 from headopt.sim.result import (
     Settings,
     SimulationResult,
@@ -72,7 +74,6 @@ from headopt.sim.result import (
     failed_result,
     hydraulic_kpis,
 )
-from headopt.sim.setup import Scene, opening_sign, static_clamps
 
 __all__ = ["run_planar", "build_space", "CYLINDER_STIFFNESS_FRACTION"]
 
@@ -96,7 +97,7 @@ class _Branch(NamedTuple):
 def _least_clamp(arm, roller_radius: float) -> float:
     """Lower bound of the clamp an arm's cylinder alone gives over its range [N].
 
-    :func:`headopt.sim.setup.static_clamps` on a fine grid of the arm's rotation between
+    :func:`headopt.sim.core.scene.static_clamps` on a fine grid of the arm's rotation between
     its stops (and 0.05 rad beyond, for the stops' compliance), less 1 % and 1 N for the
     grid; minus infinity if the clamp changes sign, is singular or varies by more than
     10^3 in the range (then no pose is excluded from the over-centre test).
@@ -237,7 +238,7 @@ def _hydraulic_books(scene: Scene, st, ki, w_motor: float) -> dict[str, float]:
 
 
 def _grip_law(scene: Scene, a, c_adh: float) -> GripLaw:
-    """A roller's grip-law constants (:func:`headopt.sim.grip_contact.grip_law`)."""
+    """A roller's grip-law constants (:func:`headopt.sim.core.grip.grip_law`)."""
     arm = a.arm
     tip_mass = effective_tip_mass(arm.mass, arm.inertia, arm.pivot, arm.tip, a.roller.mass)
     return grip_law(scene.roller, tip_mass=tip_mass, trunk_mass=scene.trunk.mass,
@@ -247,7 +248,7 @@ def _grip_law(scene: Scene, a, c_adh: float) -> GripLaw:
 
 
 class _KernelInputs(NamedTuple):
-    """Everything :func:`headopt.sim.planar_kernel.advance` takes, by name."""
+    """Everything :func:`headopt.sim.planar.kernel.advance` takes, by name."""
 
     fp: np.ndarray
     config: np.ndarray
@@ -285,9 +286,9 @@ def _config(scene, settings, stall_policy, rec, window, knives, n_col, n_steps_m
         n_steps_max=n_steps_max, n_window=n_window, first_knife=0 if knives else -1,
         policy=policy, max_attempts=stall_policy.max_attempts if policy else 0,
         space=window.state["space"], trunk=window.state["trunk"], trunk_record=rec.i_trunk,
-        n_bodies=rec.n, body_records=chipmunk_c.address(rec.bf),
-        body_data=chipmunk_c.address(rec.bdata), arbiter_floats=chipmunk_c.address(rec.af),
-        arbiter_ints=chipmunk_c.address(rec.ai), arbiter_data=chipmunk_c.address(rec.adata),
+        n_bodies=rec.n, body_records=chipmunk.address(rec.bf),
+        body_data=chipmunk.address(rec.bdata), arbiter_floats=chipmunk.address(rec.af),
+        arbiter_ints=chipmunk.address(rec.ai), arbiter_data=chipmunk.address(rec.adata),
         n_columns=n_col, grip=int(rec.grip), hydraulic=int(scene.drive == "hydraulic"),
         s_perp=scene.stress_perpendicular,
         trunk_cog_x=-scene.trunk.centre_of_mass[0], trunk_cog_y=scene.trunk.centre_of_mass[1],
@@ -351,7 +352,7 @@ def _kernel_inputs(scene, settings, stall_policy, built, rec, knives, rollers, c
                           edge_stiffness(scene.knives[a.component], scene.stress_perpendicular),
                           _series(effective_tip_mass(a.arm.mass, a.arm.inertia, a.arm.pivot,
                                                      a.arm.tip, 0.0), scene.trunk.mass), -1.0,
-                          rec.index[a.body.id], chipmunk_c.address(a.body._body), 1, 0,
+                          rec.index[a.body.id], chipmunk.address(a.body._body), 1, 0,
                           comps.index(a.component), 0 if a.side > 0 else 1, a.order,
                           first_column[a.name])
     roller_items = new_items(K.ROLLER, len(rollers))
@@ -361,10 +362,10 @@ def _kernel_inputs(scene, settings, stall_policy, built, rec, knives, rollers, c
                            law.normal_damping_ratio, law.tangential_stiffness,
                            law.tangential_damping, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                            rec.index[a.roller.id],
-                           chipmunk_c.address(a.shape._shape) if a.shape is not None else 0,
-                           chipmunk_c.address(a.motor._constraint), a.roller.id,
-                           first_column[a.name], chipmunk_c.address(a.roller._body),
-                           chipmunk_c.address(a.body._body), rec.index[a.body.id])
+                           chipmunk.address(a.shape._shape) if a.shape is not None else 0,
+                           chipmunk.address(a.motor._constraint), a.roller.id,
+                           first_column[a.name], chipmunk.address(a.roller._body),
+                           chipmunk.address(a.body._body), rec.index[a.body.id])
     branch_items, cutting = _cutting(scene, branches, comps)
     adh = scene.adhesion
     adhesion = K.Adhesion(np.asarray(adh.diameters, dtype=np.float64),
@@ -372,7 +373,7 @@ def _kernel_inputs(scene, settings, stall_policy, built, rec, knives, rollers, c
                           np.ascontiguousarray(adh.values, dtype=np.float64))
     bodies = K.Bodies(np.array([rec.index[sb.id] for _, sb, _ in subframes], dtype=np.int64),
                       np.array([sp.damping for _, _, sp in subframes], dtype=np.float64),
-                      np.array([chipmunk_c.address(b._body) for b in space.bodies],
+                      np.array([chipmunk.address(b._body) for b in space.bodies],
                                dtype=np.int64))
     n_rows = n_steps_max // k_sample + 2
     output = K.Output(np.zeros((n_rows, n_col)),
@@ -609,7 +610,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
         Recorded into the result.
     roller_contact : {"grip", "rigid"} or None
         The rollers' and knife edges' contact: the compliant grip law
-        (:mod:`headopt.sim.grip_contact`), or Chipmunk's rigid collision with friction
+        (:mod:`headopt.sim.core.grip`), or Chipmunk's rigid collision with friction
         c_adh; None: ``settings.roller_contact`` (default "grip").
 
     Returns

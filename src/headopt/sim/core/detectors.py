@@ -19,9 +19,9 @@ The criteria are those documented in :class:`headopt.sim.result.Settings`:
 
 Durations are added one sample at a time (``np.cumsum``: sequential, the same rounding
 as a running clock), so the times are those of a clock that ticks with the samples.
-The planar model runs all three on its output samples (:mod:`headopt.sim.planar_measures`);
+The planar model runs all three on its output samples (:mod:`headopt.sim.planar.measures`);
 the reduced model's slip is a mode of its integrator, logged per step by its kernel and
-turned into episodes by :func:`modes` (:mod:`headopt.sim.reduced`).
+turned into episodes by :func:`modes` (:mod:`headopt.sim.reduced.run`).
 
 This module imports NumPy and numba (one compiled scan, :func:`modes`).
 """

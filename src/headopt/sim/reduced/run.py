@@ -6,9 +6,9 @@ radius ``R`` whose motors hold the commanded speed within their torque limit (th
 semantics as the planar model's :class:`pymunk.SimpleMotor`: the torque is whatever
 makes the roller's speed reach the command in one step, clipped to the limit), or, with
 the ``hydraulic`` drive, apply the torque of their oil circuit
-(:mod:`headopt.sim.hydraulics`). Each roller grips the trunk through a stick spring
+(:mod:`headopt.sim.core.hydraulics`). Each roller grips the trunk through a stick spring
 with its damping (the planar model's tangential grip law,
-:func:`headopt.sim.grip_contact.grip_law`, at the nominal clamp: k_t = c_adh·N0 / the
+:func:`headopt.sim.core.grip.grip_law`, at the nominal clamp: k_t = c_adh·N0 / the
 stick displacement), capped at the adhesion limit, beyond which it slides and the spring
 is reset to the cap. That compliance is what makes the peaks converge in the time step:
 a rigid grip under a speed loop turned every re-grip into an impulse / dt. Forces along the
@@ -29,7 +29,7 @@ grip's losses and stored energy, kinetic energy) use the mid-step speeds so that
 close exactly in discrete time.
 
 For speed (large Monte Carlo runs) the step loop is compiled with numba
-(:mod:`headopt.sim.reduced_kernel`; ``Settings(compiled_reduced=False)`` runs the same
+(:mod:`headopt.sim.reduced.kernel`; ``Settings(compiled_reduced=False)`` runs the same
 source in the interpreter). Each branch's cutting table is interpolated in the ellipse
 angle, and the output columns that follow from the position (clamps, arm angles,
 ``c_adh``) are looked up from the quasi-static tables once at the end, for all samples
@@ -51,13 +51,14 @@ except ImportError:  # pandas 2: the DataFrame constructor
     create_dataframe_from_blocks = None
 
 from headopt.laws.delimbing import branch_section_axes
-from headopt.sim import detectors
-from headopt.sim.control import FULL_COMMAND_FRACTION
-from headopt.sim.events import EventRows, event_table, joined, taken
-from headopt.sim.grip_contact import grip_law
-from headopt.sim.hydraulics import HYDRAULIC, oil_energy
-from headopt.sim.records import interpreted, new_items, new_record
-from headopt.sim.reduced_kernel import (
+from headopt.sim.core import detectors
+from headopt.sim.core.control import FULL_COMMAND_FRACTION
+from headopt.sim.core.events import EventRows, event_table, joined, taken
+from headopt.sim.core.grip import grip_law
+from headopt.sim.core.hydraulics import HYDRAULIC, oil_energy
+from headopt.sim.core.records import interpreted, new_items, new_record
+from headopt.sim.core.scene import Scene, arm_angles_for_tip_y, stack_arms, static_clamps
+from headopt.sim.reduced.kernel import (
     CONFIG,
     CUT,
     END_BLOWUP,
@@ -86,7 +87,6 @@ from headopt.sim.result import (
     hydraulic_kpis,
     kpis_from_arrays,
 )
-from headopt.sim.setup import Scene, arm_angles_for_tip_y, stack_arms, static_clamps
 
 __all__ = ["run_reduced"]
 
@@ -127,7 +127,7 @@ class _Same:
 class _DistinctArms(NamedTuple):
     """A head's arms with the mirror images shared: the distinct ones as columns."""
 
-    stack: Any  #: :func:`~headopt.sim.setup.stack_arms` of the distinct arms
+    stack: Any  #: :func:`~headopt.sim.core.scene.stack_arms` of the distinct arms
     lead: np.ndarray  #: each one's tip ahead of the first knife [m] (a column)
     contact: np.ndarray  #: its contact radius: the roller's, 0 for a knife [m] (a column)
     limit: np.ndarray  #: its largest rotation either way [rad] (a column)
@@ -162,7 +162,7 @@ def _pose_tables(scene: Scene, s_grid: np.ndarray):
     another one at the same station sees the same stem: its clamp is the same and its
     rotation the opposite (the tests check this against the scalar linkage route arm by
     arm). The distinct arms are evaluated at once, one row each
-    (:func:`headopt.sim.setup.stack_arms`).
+    (:func:`headopt.sim.core.scene.stack_arms`).
     """
     arms = _distinct_arms(_Same(scene.head), scene.roller_radius)
     stack, lim = arms.stack, arms.limit
@@ -180,7 +180,7 @@ def _pose_tables(scene: Scene, s_grid: np.ndarray):
 class _Cuts(NamedTuple):
     """The branches each cut by the first knife of their side, sorted by start."""
 
-    items: np.ndarray  #: :data:`~headopt.sim.reduced_kernel.CUT` records
+    items: np.ndarray  #: :data:`~headopt.sim.reduced.kernel.CUT` records
     tables: np.ndarray  #: their cutting tables, one row per cut [N]
     branch: list  #: each cut's branch index
     knife: list  #: each cut's knife (the head's arm)
@@ -220,7 +220,7 @@ def _cuts(scene: Scene, knives) -> _Cuts:
 def _grip(scene: Scene):
     """The rollers' stick spring at the nominal clamp on the reference diameter.
 
-    It is the planar model's tangential grip law (:func:`headopt.sim.grip_contact.grip_law`).
+    It is the planar model's tangential grip law (:func:`headopt.sim.core.grip.grip_law`).
     """
     head = scene.head
     rarm = head.rollers[0]
@@ -373,7 +373,7 @@ def _feed_tables(scene: Scene, knives, rollers) -> _FeedTables:
 class _KernelRun(NamedTuple):
     """What the step loop filled: its final state, outputs and logs."""
 
-    final: dict  #: the :data:`~headopt.sim.reduced_kernel.FINAL` record's fields
+    final: dict  #: the :data:`~headopt.sim.reduced.kernel.FINAL` record's fields
     out: Outputs
     log_rows: np.ndarray  #: the event log's rows in use
     stall_rows: np.ndarray
@@ -456,7 +456,7 @@ def _hydraulic_books(scene: Scene, fin) -> dict[str, float]:
     The input (valve side) goes to the relief valves, the leakage, the compressed oil,
     the motors' efficiency loss and the shaft work ``motor_J``; what is left,
     ``hydraulic_residual_J``, is the semi-implicit coupling's O(dt) term
-    (:mod:`headopt.sim.hydraulics`).
+    (:mod:`headopt.sim.core.hydraulics`).
     """
     keys = ("hydraulic_input_J", "relief_losses_J", "leakage_losses_J", "oil_energy_J",
             "motor_losses_J", "hydraulic_residual_J")

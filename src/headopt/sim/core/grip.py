@@ -4,7 +4,7 @@ The feeding law's gripping model gives the clamp a roller's spikes carry at a sp
 h (the depth of the reference row's tip) on a trunk of diameter d: F = σ⊥·ΣA_t(h, d)
 (:func:`headopt.laws.feeding.roller_contact_areas`; paper Eq. 1–2). Read the other way
 round it is the contact's force–penetration curve, which the compiled loop
-(:mod:`headopt.sim.planar_kernel`) uses as the normal law of a compliant contact in
+(:mod:`headopt.sim.planar.kernel`) uses as the normal law of a compliant contact in
 place of a rigid Chipmunk collision. The curve is tabulated here once per roller, in
 areas (geometry only: σ⊥ multiplies it in the loop, so samples that vary the stresses
 share the table), from the law's own batch solve (:func:`headopt.laws.feeding.

@@ -1,6 +1,6 @@
 """Calls into Chipmunk's C API from numba-compiled code.
 
-The planar model's step loop (:mod:`headopt.sim.planar_kernel`) is compiled with numba
+The planar model's step loop (:mod:`headopt.sim.planar.kernel`) is compiled with numba
 and drives the Chipmunk library that pymunk ships, without going through Python for each
 call. Functions and objects are passed to the compiled code as integer addresses (taken
 from pymunk's cffi module); the intrinsics below cast an address to a function pointer of

@@ -1,0 +1,40 @@
+"""The simulator's names: its KPIs, drives, fidelities, contact models and event columns.
+
+The one definition of each; every layer that lists a simulator name imports it from here.
+This module imports nothing, so reading a name costs no simulator import (no pymunk, no
+numba): the study validator, the UQ and optimisation layers and the command line's start-up
+path read these names without loading a model.
+"""
+
+from __future__ import annotations
+
+__all__ = ["KPI_NAMES", "HYDRAULIC_KPI_NAMES", "EVENT_COLUMNS", "ROLLER_CONTACTS", "DRIVES",
+           "FIDELITIES"]
+
+#: The KPIs of every run, whatever the drive.
+KPI_NAMES = ("delimbing_time_s", "mean_speed_m_s", "peak_power_kW", "mean_power_kW",
+             "peak_roller_torque_Nm", "energy_per_metre_kJ_m", "stalls", "slip_fraction",
+             "branches_uncut")
+
+#: KPIs of the hydraulic drive (only in the KPIs of a run with ``drive="hydraulic"``):
+#: peak pressure across a roller motor [MPa], peak and mean hydraulic input power of all
+#: roller circuits (valve side, p·Q) [kW].
+HYDRAULIC_KPI_NAMES = ("peak_pressure_MPa", "peak_hydraulic_power_kW",
+                       "mean_hydraulic_power_kW")
+
+#: The columns of a run's event table.
+EVENT_COLUMNS = ("kind", "subject", "branch", "start_s", "end_s", "peak_force_N",
+                 "energy_J", "detail")
+
+#: The planar model's roller and knife-edge contact models (``Settings.roller_contact``):
+#: "grip", the gripping law's compliant force-penetration contact with a stick-slip
+#: traction and the knife edges' crushing compliance (:mod:`headopt.sim.core.grip`; the
+#: default); "rigid", Chipmunk's rigid collision with friction c_adh, whose peaks under the
+#: ideal drive scale as impulse / dt (kept to reproduce earlier runs).
+ROLLER_CONTACTS = ("grip", "rigid")
+
+#: The roller drives: ideal speed control, a torque-limited motor, a hydraulic circuit.
+DRIVES = ("torque_limited", "ideal", "hydraulic")
+
+#: The simulator's two models: the planar multibody model and the reduced model.
+FIDELITIES = ("planar", "reduced")
