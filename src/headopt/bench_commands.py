@@ -26,8 +26,6 @@ import time
 import traceback
 from pathlib import Path
 
-import numpy as np
-
 __all__ = ["find_bench_dir", "run_benchmarks", "write_bench_report", "register"]
 
 REQUIRED_KEYS = ("name", "value", "unit", "target", "meets_target", "peer")
@@ -63,7 +61,8 @@ def _clean(value):
         return {str(k): _clean(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [_clean(v) for v in value]
-    if isinstance(value, np.generic):
+    numpy = sys.modules.get("numpy")  # a numpy scalar exists only once numpy is loaded
+    if numpy is not None and isinstance(value, numpy.generic):
         value = value.item()
     if isinstance(value, float) and not math.isfinite(value):
         return None
@@ -131,9 +130,10 @@ def _cost_growth_figure(records: list[dict], path: Path) -> list[dict]:
               and len(r["series"].get("x", [])) >= 2]
     if not series:
         return []
-    # matplotlib (pyplot ~0.8 s) loads only when a cost-growth figure is drawn, not at
-    # every start of the command line
+    # matplotlib (pyplot ~0.8 s) and numpy load only when a cost-growth figure is drawn,
+    # not at every start of the command line
     import matplotlib
+    import numpy as np
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -28,7 +28,7 @@ PACKAGE = "headopt"
 # apart); the first package component after ``headopt`` names the room. The report
 # builders sit below the study runner, which calls them (they never read a study).
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("_versions",),  # the run-time dependency guard: imports nothing of headopt
+    ("_versions", "_lazy"),  # the dependency guard, lazy package names: import no headopt
     ("laws",),
     ("geometry",),
     ("params",),

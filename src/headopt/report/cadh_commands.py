@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import argparse
 
-from headopt.params import parse_quantity
-from headopt.report.cadh_map import plot_cadh_map
-
 __all__ = ["register"]
 
 
 def _handler(args: argparse.Namespace) -> int:
+    # costly to import (pint, pandas, matplotlib):
+    # loaded when the command runs, so that ``headopt --help`` stays fast
+    from headopt.params import parse_quantity
+    from headopt.report.cadh_map import plot_cadh_map
+
     force = parse_quantity(args.clamp_force, "N", where="--clamp-force")
     paths = plot_cadh_map(args.out, clamp_force=force)
     for kind, path in paths.items():

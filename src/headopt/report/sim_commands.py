@@ -7,12 +7,7 @@ import json
 import math
 from pathlib import Path
 
-from headopt.head import load_head
-from headopt.params import parse_quantity
-from headopt.sim.api import simulate
-from headopt.sim.names import DRIVES
-from headopt.sim.result import StallPolicy
-from headopt.trees import generate_tree
+from headopt.sim.names import DRIVES, FIDELITIES
 
 __all__ = ["register", "run_simulate", "write_outputs"]
 
@@ -30,7 +25,7 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, required=True, help="seed of the tree")
     p.add_argument("--speed", default="4 m/s", help="feed speed with unit, e.g. '4 m/s'")
     p.add_argument("--drive", choices=DRIVES, default="torque_limited")
-    p.add_argument("--fidelity", choices=("planar", "reduced"), default="planar")
+    p.add_argument("--fidelity", choices=FIDELITIES, default="planar")
     p.add_argument("--stall-retries", type=int, default=0,
                    help="operator policy: back off 0.3 m and attack again up to N times")
     p.add_argument("--no-animation", action="store_true", help="skip the GIF")
@@ -93,6 +88,13 @@ def write_outputs(result, out: Path, *, animation: bool = True, extra_meta=None,
 
 def run_simulate(args: argparse.Namespace) -> int:
     """Handler of ``headopt simulate``; returns the exit code."""
+    # costly to import (pint, scipy, pymunk, numba):
+    # loaded when the command runs, so that ``headopt --help`` stays fast
+    from headopt.head import load_head
+    from headopt.params import parse_quantity
+    from headopt.sim import StallPolicy, simulate
+    from headopt.trees import generate_tree
+
     speed = parse_quantity(args.speed, "m/s", where="--speed")
     head = load_head(args.head)
     tree = generate_tree(args.species, args.seed, levels=2)

@@ -18,18 +18,21 @@ release before any compiled module loads.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:
+from headopt._lazy import lazy_exports
+
+if TYPE_CHECKING:  # the names below load on first use (headopt._lazy)
     from headopt.head.model import load_head
     from headopt.sim.api import simulate
     from headopt.sim.names import FIDELITIES, KPI_NAMES
     from headopt.sim.result import Settings, SimulationResult, StallPolicy
     from headopt.sim.trunk import BranchSpec, TrunkProfile
 
-#: public name -> the module that defines it
-_PUBLIC = {
+__all__ = ["FIDELITIES", "KPI_NAMES", "BranchSpec", "Settings", "SimulationResult",
+           "StallPolicy", "TrunkProfile", "load_head", "simulate"]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
     "FIDELITIES": "headopt.sim.names",
     "KPI_NAMES": "headopt.sim.names",
     "BranchSpec": "headopt.sim.trunk",
@@ -39,25 +42,4 @@ _PUBLIC = {
     "TrunkProfile": "headopt.sim.trunk",
     "load_head": "headopt.head.model",
     "simulate": "headopt.sim.api",
-}
-
-__all__ = ["FIDELITIES", "KPI_NAMES", "BranchSpec", "Settings", "SimulationResult",
-           "StallPolicy", "TrunkProfile", "load_head", "simulate"]
-
-
-def __getattr__(name: str) -> Any:
-    """Load a public name (or a submodule) on first use."""
-    if name in _PUBLIC:
-        value = getattr(importlib.import_module(_PUBLIC[name]), name)
-        globals()[name] = value
-        return value
-    try:
-        return importlib.import_module(f"{__name__}.{name}")
-    except ModuleNotFoundError as exc:
-        if exc.name != f"{__name__}.{name}":
-            raise
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_PUBLIC))
+})

@@ -7,11 +7,7 @@ import sys
 
 import yaml
 
-from headopt.report.build import rebuild_report
 from headopt.study.errors import StudyRunError, StudyValidationError
-from headopt.study.outfolder import OutputFolderError
-from headopt.study.runner import run_study
-from headopt.study.validate import validate_study
 
 __all__ = ["register", "parse_set_options"]
 
@@ -31,6 +27,10 @@ def parse_set_options(items: list[str] | None) -> dict:
 
 
 def _validate(args: argparse.Namespace) -> int:
+    # costly to import (pydantic, pint, the study kinds):
+    # loaded when the command runs, so that ``headopt --help`` stays fast
+    from headopt.study.validate import validate_study
+
     try:
         vs = validate_study(args.study, parse_set_options(args.set))
     except StudyValidationError as exc:
@@ -41,6 +41,11 @@ def _validate(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    # costly to import (pandas, scipy, the study kinds):
+    # loaded when the command runs, so that ``headopt --help`` stays fast
+    from headopt.study.outfolder import OutputFolderError
+    from headopt.study.runner import run_study
+
     progress = None if args.quiet else (lambda m: print(f"[headopt] {m}", file=sys.stderr,
                                                          flush=True))
     try:
@@ -62,6 +67,10 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
+    # costly to import (pandas):
+    # loaded when the command runs, so that ``headopt --help`` stays fast
+    from headopt.report.build import rebuild_report
+
     path = rebuild_report(args.folder)
     print(path)
     return 0

@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from headopt.trees.api import generate_tree
-
 __all__ = ["register", "run_tree"]
 
 
@@ -36,6 +34,10 @@ def register(subparsers) -> None:
 
 def run_tree(args: argparse.Namespace) -> int:
     """Handler of ``headopt tree``; returns the exit code."""
+    # costly to import (scipy, pint):
+    # loaded when the command runs, so that ``headopt --help`` stays fast
+    from headopt.trees.api import generate_tree
+
     spec = args.species if args.species is not None else args.params
     tree = generate_tree(spec, args.seed, sweep_class=args.sweep_class, levels=args.levels,
                          harvest=True if args.as_harvested else None)
