@@ -47,7 +47,7 @@ from headopt.sim.core.grip import (
 from headopt.sim.core.hydraulics import HYDRAULIC, oil_energy
 from headopt.sim.core.records import new_items, new_record
 from headopt.sim.core.scene import Scene, opening_sign, static_clamps
-from headopt.sim.names import ROLLER_CONTACTS as _ROLLER_CONTACTS
+from headopt.sim.names import ROLLER_CONTACTS
 from headopt.sim.planar import chipmunk
 from headopt.sim.planar import kernel as K
 from headopt.sim.planar.books import CHUNK, StepRecorder
@@ -80,8 +80,6 @@ __all__ = ["run_planar", "build_space", "CYLINDER_STIFFNESS_FRACTION"]
 _CUT_RAMP = 0.001  # re-entry in a kerf: force ramps over 1 mm below the deepest point
 #: Steps of records reduced at once (read at each run; the tests make it small).
 _CHUNK = CHUNK
-#: The rollers' contact models (``Settings.roller_contact``; default "grip").
-ROLLER_CONTACTS = _ROLLER_CONTACTS
 # older names of the rooms' classes (the tests reach them through this module)
 _SegmentWindow, _StepRecorder, _ArmState = SegmentWindow, StepRecorder, ArmState
 
