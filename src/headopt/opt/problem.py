@@ -390,8 +390,43 @@ def problem_from_dict(doc: Any, where: str = "<dict>") -> DesignProblem:
     else:
         model = get_model(model_name)
     citations = {str(k): str(v) for k, v in (doc.get("citations") or {}).items()}
+    params = _fixed_parameters(doc, where, citations, problems)
+    population = _branch_population(doc.get("branch_population"), model, params,
+                                    set(doc.get("parameters") or {}), where, problems)
+    variables: dict[str, DesignVariable] = {}
+    for key, node in (doc.get("variables") or {}).items():
+        variable = _variable(str(key), node, f"{where}: variables.{key}", problems)
+        if variable is not None:
+            variables[str(key)] = variable
+    outputs = model.outputs if model is not None else {}
+    if model is not None:
+        _check_model_names(model, model_name, variables, params, where, problems)
+    constraints = {
+        str(key): _constraint(str(key), node, w, out, model is not None, outputs, params,
+                              citations, problems)
+        for key, node, w, out in _output_entries(doc, "constraints", _CON_KEYS, where,
+                                                 model is not None, outputs, problems)}
+    objectives = {
+        str(key): _objective(str(key), node, w, out, outputs, problems)
+        for key, node, w, out in _output_entries(doc, "objectives", _OBJ_KEYS, where,
+                                                 model is not None, outputs, problems)}
+    if not objectives:
+        problems.append(f"{where}: objectives: at least one objective is needed")
+    if problems:
+        raise DesignProblemError(f"{len(problems)} problem(s) in design problem:\n  "
+                                 + "\n  ".join(problems))
+    return DesignProblem(str(doc.get("name", Path(where).stem)), model_name, variables,
+                         constraints, objectives, params, citations,
+                         str(doc.get("description", "")), where,
+                         dict(doc.get("extra") or {}) | population)
 
-    # fixed parameters: parameter sets, then the file's own block on top
+
+def _fixed_parameters(doc: Mapping, where: str, citations: dict[str, str],
+                      problems: list[str]) -> dict[str, float]:
+    """The fixed parameters: the parameter sets, then the file's own block on top.
+
+    Adds the sets' citations to ``citations``.
+    """
     params: dict[str, float] = {}
     for set_name in doc.get("parameter_sets") or []:
         try:
@@ -411,136 +446,129 @@ def problem_from_dict(doc: Any, where: str = "<dict>") -> DesignProblem:
             problems.append(f"{w}: citation " + _unknown("citation key", str(node["citation"]),
                                                          citations))
         params[str(key)] = _quantity(node["value"], str(node["unit"]), w, problems)
+    return params
 
-    population = _branch_population(doc.get("branch_population"), model, params,
-                                    set(doc.get("parameters") or {}), where, problems)
 
-    variables: dict[str, DesignVariable] = {}
-    for key, node in (doc.get("variables") or {}).items():
-        w = f"{where}: variables.{key}"
-        if not isinstance(node, Mapping):
-            problems.append(f"{w}: expected a mapping")
-            continue
-        _check_keys(node, _VAR_KEYS, w, problems)
-        unit = str(node.get("unit", "1"))
-        integer = bool(node.get("integer", False))
-        values: tuple[float, ...] = ()
-        if "values" in node:
-            raw = node["values"]
-            if not integer:
-                problems.append(f"{w}: 'values' is only for integer variables")
-            if not isinstance(raw, list) or not raw:
-                problems.append(f"{w}.values: expected a non-empty list")
-                raw = []
-            vals = [_quantity(v, unit, f"{w}.values", problems) for v in raw]
-            if integer and any(np.isfinite(v) and v != round(v) for v in vals):
-                problems.append(f"{w}.values: integer variable with non-integer values {vals}")
-            values = tuple(sorted(vals))
-        if "lower" in node and "upper" in node:
-            lo = _quantity(node["lower"], unit, f"{w}.lower", problems)
-            hi = _quantity(node["upper"], unit, f"{w}.upper", problems)
-        elif values:
-            lo, hi = values[0], values[-1]
-        else:
-            problems.append(f"{w}: needs 'lower' and 'upper' (or 'values' if integer)")
-            continue
-        if np.isfinite(lo) and np.isfinite(hi) and not lo < hi:
-            problems.append(f"{w}: lower ({lo}) must be below upper ({hi}) [{unit}]")
-        if "reference" not in node:
-            problems.append(f"{w}: needs 'reference' (the reference head's value)")
-            ref = lo
-        else:
-            ref = _quantity(node["reference"], unit, f"{w}.reference", problems)
-            if np.isfinite(ref) and np.isfinite(lo) and np.isfinite(hi) and not lo <= ref <= hi:
-                problems.append(f"{w}: reference {ref} outside [{lo}, {hi}] [{unit}]")
-            if values and np.isfinite(ref) and ref not in values:
-                problems.append(f"{w}: reference {ref} is not one of values {list(values)}")
-        variables[str(key)] = DesignVariable(str(key), lo, hi, ref, unit, integer, values,
-                                             str(node.get("description", "")))
+def _variable(key: str, node: Any, w: str, problems: list[str]) -> DesignVariable | None:
+    """One design variable of the ``variables`` block (``None`` if it has no bounds)."""
+    if not isinstance(node, Mapping):
+        problems.append(f"{w}: expected a mapping")
+        return None
+    _check_keys(node, _VAR_KEYS, w, problems)
+    unit = str(node.get("unit", "1"))
+    integer = bool(node.get("integer", False))
+    values: tuple[float, ...] = ()
+    if "values" in node:
+        raw = node["values"]
+        if not integer:
+            problems.append(f"{w}: 'values' is only for integer variables")
+        if not isinstance(raw, list) or not raw:
+            problems.append(f"{w}.values: expected a non-empty list")
+            raw = []
+        vals = [_quantity(v, unit, f"{w}.values", problems) for v in raw]
+        if integer and any(np.isfinite(v) and v != round(v) for v in vals):
+            problems.append(f"{w}.values: integer variable with non-integer values {vals}")
+        values = tuple(sorted(vals))
+    if "lower" in node and "upper" in node:
+        lo = _quantity(node["lower"], unit, f"{w}.lower", problems)
+        hi = _quantity(node["upper"], unit, f"{w}.upper", problems)
+    elif values:
+        lo, hi = values[0], values[-1]
+    else:
+        problems.append(f"{w}: needs 'lower' and 'upper' (or 'values' if integer)")
+        return None
+    if np.isfinite(lo) and np.isfinite(hi) and not lo < hi:
+        problems.append(f"{w}: lower ({lo}) must be below upper ({hi}) [{unit}]")
+    if "reference" not in node:
+        problems.append(f"{w}: needs 'reference' (the reference head's value)")
+        ref = lo
+    else:
+        ref = _quantity(node["reference"], unit, f"{w}.reference", problems)
+        if np.isfinite(ref) and np.isfinite(lo) and np.isfinite(hi) and not lo <= ref <= hi:
+            problems.append(f"{w}: reference {ref} outside [{lo}, {hi}] [{unit}]")
+        if values and np.isfinite(ref) and ref not in values:
+            problems.append(f"{w}: reference {ref} is not one of values {list(values)}")
+    return DesignVariable(key, lo, hi, ref, unit, integer, values,
+                          str(node.get("description", "")))
 
-    outputs = model.outputs if model is not None else {}
-    if model is not None:
-        needed = set(model.design_names)
-        for name in needed - set(variables):
-            problems.append(f"{where}: variables: model {model_name!r} needs variable "
-                            f"{name!r}" + _hint(name, set(variables) - needed))
-        for name in set(variables) - needed:
-            problems.append(f"{where}: variables: " + _unknown("variable", name, needed))
-        for name in model.integer_names:
-            if name in variables and not variables[name].integer:
-                problems.append(f"{where}: variables.{name}: must be 'integer: true' "
-                                "(the model uses it as a count)")
-        for name in set(model.design_names) - set(model.integer_names):
-            if name in variables and variables[name].integer:
-                problems.append(f"{where}: variables.{name}: the model treats it as "
-                                "continuous; remove 'integer: true'")
-        for name in model.parameter_names:
+
+def _check_model_names(model, model_name: str, variables: Mapping[str, DesignVariable],
+                       params: Mapping[str, float], where: str, problems: list[str]) -> None:
+    """The variables and parameters are those the model needs, integer where it counts."""
+    needed = set(model.design_names)
+    for name in needed - set(variables):
+        problems.append(f"{where}: variables: model {model_name!r} needs variable "
+                        f"{name!r}" + _hint(name, set(variables) - needed))
+    for name in set(variables) - needed:
+        problems.append(f"{where}: variables: " + _unknown("variable", name, needed))
+    for name in model.integer_names:
+        if name in variables and not variables[name].integer:
+            problems.append(f"{where}: variables.{name}: must be 'integer: true' "
+                            "(the model uses it as a count)")
+    for name in set(model.design_names) - set(model.integer_names):
+        if name in variables and variables[name].integer:
+            problems.append(f"{where}: variables.{name}: the model treats it as "
+                            "continuous; remove 'integer: true'")
+    for name in model.parameter_names:
+        if name not in params:
+            problems.append(f"{where}: parameters: model {model_name!r} needs parameter "
+                            f"{name!r}" + _hint(name, set(params)))
+
+
+def _constraint(key: str, node: Mapping, w: str, out: str, has_model: bool,
+                outputs: Mapping[str, str], params: Mapping[str, float],
+                citations: Mapping[str, str], problems: list[str]) -> DesignConstraint:
+    """One entry of the ``constraints`` block (bounds may name a parameter: ``$name``)."""
+    unit = str(node.get("unit", outputs.get(out, "1")))
+    if has_model and out in outputs and unit != outputs[out]:
+        problems.append(f"{w}.unit: {unit!r} but output {out!r} is in {outputs[out]!r}")
+    lo, hi = -np.inf, np.inf
+
+    def bound(key: str) -> float:
+        raw = node[key]
+        if isinstance(raw, str) and raw.startswith("$"):
+            name = raw[1:]
             if name not in params:
-                problems.append(f"{where}: parameters: model {model_name!r} needs parameter "
-                                f"{name!r}" + _hint(name, set(params)))
+                problems.append(f"{w}.{key}: " + _unknown("parameter", name, params))
+                return float("nan")
+            return float(params[name])
+        return _quantity(raw, unit, f"{w}.{key}", problems)
 
-    constraints: dict[str, DesignConstraint] = {}
-    for key, node, w, out in _output_entries(doc, "constraints", _CON_KEYS, where,
-                                             model is not None, outputs, problems):
-        unit = str(node.get("unit", outputs.get(out, "1")))
-        if model is not None and out in outputs and unit != outputs[out]:
-            problems.append(f"{w}.unit: {unit!r} but output {out!r} is in {outputs[out]!r}")
-        lo, hi = -np.inf, np.inf
-
-        def bound(key: str, node=node, w=w, unit=unit) -> float:
-            raw = node[key]
-            if isinstance(raw, str) and raw.startswith("$"):
-                name = raw[1:]
-                if name not in params:
-                    problems.append(f"{w}.{key}: " + _unknown("parameter", name, params))
-                    return float("nan")
-                return float(params[name])
-            return _quantity(raw, unit, f"{w}.{key}", problems)
-
-        if "equal" in node:
-            if "lower" in node or "upper" in node:
-                problems.append(f"{w}: give either 'equal' or 'lower'/'upper'")
-            lo = hi = bound("equal")
-        if "lower" in node:
-            lo = bound("lower")
-        if "upper" in node:
-            hi = bound("upper")
-        if not ("equal" in node or "lower" in node or "upper" in node):
-            problems.append(f"{w}: needs 'upper', 'lower' or 'equal'")
-        if lo > hi:
-            problems.append(f"{w}: lower ({lo}) above upper ({hi})")
-        cit = str(node.get("citation", ""))
-        if cit and cit not in citations:
-            problems.append(f"{w}.citation: " + _unknown("citation key", cit, citations))
-        cscale = 0.0
-        if "scale" in node:
-            cscale = _quantity(node["scale"], unit, f"{w}.scale", problems)
-            if np.isfinite(cscale) and cscale <= 0:
-                problems.append(f"{w}.scale: must be > 0")
-        constraints[str(key)] = DesignConstraint(str(key), out, lo, hi, unit, cit,
-                                                 str(node.get("description", "")), cscale)
-
-    objectives: dict[str, DesignObjective] = {}
-    for key, node, w, out in _output_entries(doc, "objectives", _OBJ_KEYS, where,
-                                             model is not None, outputs, problems):
-        sense = str(node.get("sense", "minimize"))
-        if sense not in ("minimize", "maximize"):
-            problems.append(f"{w}.sense: " + _unknown("sense", sense, ["minimize", "maximize"]))
-        unit = outputs.get(out, str(node.get("unit", "1")))
-        scale = _quantity(node.get("scale", 1.0), unit, f"{w}.scale", problems)
-        if np.isfinite(scale) and scale <= 0:
+    if "equal" in node:
+        if "lower" in node or "upper" in node:
+            problems.append(f"{w}: give either 'equal' or 'lower'/'upper'")
+        lo = hi = bound("equal")
+    if "lower" in node:
+        lo = bound("lower")
+    if "upper" in node:
+        hi = bound("upper")
+    if not ("equal" in node or "lower" in node or "upper" in node):
+        problems.append(f"{w}: needs 'upper', 'lower' or 'equal'")
+    if lo > hi:
+        problems.append(f"{w}: lower ({lo}) above upper ({hi})")
+    cit = str(node.get("citation", ""))
+    if cit and cit not in citations:
+        problems.append(f"{w}.citation: " + _unknown("citation key", cit, citations))
+    cscale = 0.0
+    if "scale" in node:
+        cscale = _quantity(node["scale"], unit, f"{w}.scale", problems)
+        if np.isfinite(cscale) and cscale <= 0:
             problems.append(f"{w}.scale: must be > 0")
-        objectives[str(key)] = DesignObjective(str(key), out, sense, scale, unit,
-                                               str(node.get("description", "")))
-    if not objectives:
-        problems.append(f"{where}: objectives: at least one objective is needed")
-    if problems:
-        raise DesignProblemError(f"{len(problems)} problem(s) in design problem:\n  "
-                                 + "\n  ".join(problems))
-    return DesignProblem(str(doc.get("name", Path(where).stem)), model_name, variables,
-                         constraints, objectives, params, citations,
-                         str(doc.get("description", "")), where,
-                         dict(doc.get("extra") or {}) | population)
+    return DesignConstraint(key, out, lo, hi, unit, cit, str(node.get("description", "")),
+                            cscale)
+
+
+def _objective(key: str, node: Mapping, w: str, out: str, outputs: Mapping[str, str],
+               problems: list[str]) -> DesignObjective:
+    """One entry of the ``objectives`` block."""
+    sense = str(node.get("sense", "minimize"))
+    if sense not in ("minimize", "maximize"):
+        problems.append(f"{w}.sense: " + _unknown("sense", sense, ["minimize", "maximize"]))
+    unit = outputs.get(out, str(node.get("unit", "1")))
+    scale = _quantity(node.get("scale", 1.0), unit, f"{w}.scale", problems)
+    if np.isfinite(scale) and scale <= 0:
+        problems.append(f"{w}.scale: must be > 0")
+    return DesignObjective(key, out, sense, scale, unit, str(node.get("description", "")))
 
 
 def _output_entries(doc: Mapping, section: str, keys, where: str, check_outputs: bool,

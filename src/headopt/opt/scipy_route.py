@@ -273,136 +273,170 @@ def solve_differential_evolution(problem: DesignProblem, *,
     upper = np.array([len(v.choices()) - 1.0 if v.integer else v.upper for v in vars_])
     integrality = np.array([v.integer for v in vars_])
     layout0 = NLPLayout(problem, {v.name: v.reference for v in problem.integers})
-    weights = layout0.weights(objective)
-    objs = list(problem.objectives.values())
-    cons = list(problem.constraints.values())
-    count = {"n": 0}
-    cache: dict[bytes, dict[str, float]] = {}
-    batch = getattr(model, "batch_outputs", None) if statistic is None else None
-    choices = [np.asarray(v.choices(), dtype=float) if v.integer else None for v in vars_]
+    ev = _Evaluations(problem, model, layout0.weights(objective), statistic)
+    cons = ev.cons
+    constraints = []
+    if cons:
+        constraints.append(optimize.NonlinearConstraint(
+            ev.cvec, np.array([c.lower / c.scale for c in cons]),
+            np.array([c.upper / c.scale for c in cons])))
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(np.random.SeedSequence(seed))
+    vector = {"vectorized": True, "updating": "deferred"} if ev.batch is not None else {}
+    # with a batch model, polish by SLSQP on the NLP with the integers DE chose (numpy
+    # evaluations and finite differences, like solve_scipy): scipy's trust-constr
+    # polish on the 13-variable head problem ran out of its 1000 iterations (~270 s)
+    slsqp_polish = polish and ev.batch is not None
+    res = optimize.differential_evolution(ev.fun, list(zip(lower, upper, strict=True)),
+                                          constraints=constraints, integrality=integrality,
+                                          seed=rng, maxiter=maxiter, popsize=popsize, tol=tol,
+                                          polish=polish and not slsqp_polish, **vector)
+    wall = time.perf_counter() - t0
+    design = ev.design_of(res.x)
+    ints = {v.name: design[v.name] for v in problem.integers}
+    layout = NLPLayout(problem, ints)
+    w = layout.scale({k: design[k] for k in names})
+    out = finish_result(layout, "differential_evolution", w, bool(res.success),
+                        str(res.message), int(res.nit), {"model": ev.count}, wall, [],
+                        None, None, {"seed": seed, "integers": ints})
+    if slsqp_polish:
+        out = _polished(problem, objective, out, res, design, ints, seed, ev.count)
+        out.wall_time_s = time.perf_counter() - t0
+    return out
 
-    def design_of(z):
+
+class _Evaluations:
+    """The objective and constraint functions differential evolution calls.
+
+    One design at a time through ``model.numeric_outputs`` (a small cache of recent
+    designs), or a whole generation at a time through ``model.batch_outputs`` when the
+    model has it and no ``statistic`` replaces the objective. ``count`` is the number of
+    designs the model evaluated.
+    """
+
+    def __init__(self, problem: DesignProblem, model, weights,
+                 statistic: Callable[[Mapping[str, float]], float] | None) -> None:
+        self.problem, self.model, self.weights, self.statistic = problem, model, weights, \
+            statistic
+        self.vars_ = list(problem.variables.values())
+        self.objs = list(problem.objectives.values())
+        self.cons = list(problem.constraints.values())
+        self.count = 0
+        self.cache: dict[bytes, dict[str, float]] = {}
+        self.batch = getattr(model, "batch_outputs", None) if statistic is None else None
+        self.choices = [np.asarray(v.choices(), dtype=float) if v.integer else None
+                        for v in self.vars_]
+        self.last: dict[str, object] = {"key": None, "out": None}
+
+    def design_of(self, z) -> dict[str, float]:
+        """The design of one member ``z`` (integers by the index of their value)."""
         d = {}
-        for i, v in enumerate(vars_):
+        for i, v in enumerate(self.vars_):
             d[v.name] = v.choices()[int(round(z[i]))] if v.integer else float(z[i])
         return d
 
-    def outputs_of(z):
+    def outputs_of(self, z) -> dict[str, float]:
+        """The model outputs of one member (NaN where the laws reject the design)."""
         key = np.asarray(z, dtype=float).tobytes()
-        if key not in cache:
-            count["n"] += 1
-            if len(cache) > 256:
-                cache.clear()
+        if key not in self.cache:
+            self.count += 1
+            if len(self.cache) > 256:
+                self.cache.clear()
             try:
-                cache[key] = model.numeric_outputs(design_of(z), problem.parameters)
+                self.cache[key] = self.model.numeric_outputs(self.design_of(z),
+                                                             self.problem.parameters)
             except ValueError:  # the laws reject this design: it counts as infeasible
-                cache[key] = {name: float("nan") for name in model.outputs}
-        return cache[key]
+                self.cache[key] = {name: float("nan") for name in self.model.outputs}
+        return self.cache[key]
 
-    last: dict[str, object] = {"key": None, "out": None}
-
-    def batch_of(z):
+    def batch_of(self, z):
         """Outputs of the columns of z (N, S) in one vectorised model call."""
         key = (z.shape, z.tobytes())
-        if last["key"] != key:
-            count["n"] += z.shape[1]
+        if self.last["key"] != key:
+            self.count += z.shape[1]
             designs = {}
-            for i, v in enumerate(vars_):
+            for i, v in enumerate(self.vars_):
                 if v.integer:
-                    idx = np.clip(np.rint(z[i]).astype(int), 0, len(choices[i]) - 1)
-                    designs[v.name] = choices[i][idx]
+                    idx = np.clip(np.rint(z[i]).astype(int), 0, len(self.choices[i]) - 1)
+                    designs[v.name] = self.choices[i][idx]
                 else:
                     designs[v.name] = z[i]
             try:
-                out = batch(designs, problem.parameters)
+                out = self.batch(designs, self.problem.parameters)
             except ValueError:  # a design the laws reject (e.g. polish steps out of
                 # bounds): evaluate one by one, the rejected ones count as infeasible
                 cols = []
                 for j in range(z.shape[1]):
                     try:
-                        cols.append(batch({k: v[j:j + 1] for k, v in designs.items()},
-                                          problem.parameters))
+                        cols.append(self.batch({k: v[j:j + 1] for k, v in designs.items()},
+                                               self.problem.parameters))
                     except ValueError:
-                        cols.append({name: np.full(1, np.nan) for name in model.outputs})
+                        cols.append({name: np.full(1, np.nan)
+                                     for name in self.model.outputs})
                 out = {name: np.concatenate([c[name] for c in cols])
-                       for name in model.outputs}
-            last["key"], last["out"] = key, out
-        return last["out"]
+                       for name in self.model.outputs}
+            self.last["key"], self.last["out"] = key, out
+        return self.last["out"]
 
-    def fun(z):
-        if statistic is not None:
-            return float(statistic(design_of(z)))
-        if batch is not None:
-            z2 = np.asarray(z, dtype=float).reshape(len(vars_), -1)
+    def fun(self, z):
+        """The weighted objective (1e30 where the model gives no finite value)."""
+        weights, objs = self.weights, self.objs
+        if self.statistic is not None:
+            return float(self.statistic(self.design_of(z)))
+        if self.batch is not None:
+            z2 = np.asarray(z, dtype=float).reshape(len(self.vars_), -1)
             if z2.shape[1] == 0:  # scipy evaluates only the feasible members
                 return np.zeros(0)
-            out = batch_of(z2)
+            out = self.batch_of(z2)
             val = sum(weights[k] * o.sign * out[o.output] / o.scale for k, o in enumerate(objs))
             val = np.where(np.isfinite(val), val, 1e30)
             return float(val[0]) if np.ndim(z) == 1 else val
-        out = outputs_of(z)
+        out = self.outputs_of(z)
         val = sum(weights[k] * o.sign * out[o.output] / o.scale for k, o in enumerate(objs))
         return float(val) if np.isfinite(val) else 1e30
 
-    def cvec(z):
-        if batch is not None:
-            z2 = np.asarray(z, dtype=float).reshape(len(vars_), -1)
+    def cvec(self, z):
+        """The scaled constraint outputs (1e30 where the model gives no finite value)."""
+        cons = self.cons
+        if self.batch is not None:
+            z2 = np.asarray(z, dtype=float).reshape(len(self.vars_), -1)
             if z2.shape[1] == 0:
                 return np.zeros((len(cons), 0))
-            out = batch_of(z2)
+            out = self.batch_of(z2)
             vals = np.array([out[c.output] / c.scale for c in cons])
             vals = np.where(np.isfinite(vals), vals, 1e30)
             return vals[:, 0] if np.ndim(z) == 1 else vals
-        out = outputs_of(z)
+        out = self.outputs_of(z)
         vals = np.array([out[c.output] / c.scale for c in cons])
         # a rejected design violates every constraint by far
         return np.where(np.isfinite(vals), vals, 1e30)
 
-    constraints = []
-    if cons:
-        constraints.append(optimize.NonlinearConstraint(
-            cvec, np.array([c.lower / c.scale for c in cons]),
-            np.array([c.upper / c.scale for c in cons])))
-    t0 = time.perf_counter()
-    rng = np.random.default_rng(np.random.SeedSequence(seed))
-    vector = {"vectorized": True, "updating": "deferred"} if batch is not None else {}
-    # with a batch model, polish by SLSQP on the NLP with the integers DE chose (numpy
-    # evaluations and finite differences, like solve_scipy): scipy's trust-constr
-    # polish on the 13-variable head problem ran out of its 1000 iterations (~270 s)
-    slsqp_polish = polish and batch is not None
-    res = optimize.differential_evolution(fun, list(zip(lower, upper, strict=True)),
-                                          constraints=constraints, integrality=integrality,
-                                          seed=rng, maxiter=maxiter, popsize=popsize, tol=tol,
-                                          polish=polish and not slsqp_polish, **vector)
-    wall = time.perf_counter() - t0
-    design = design_of(res.x)
-    ints = {v.name: design[v.name] for v in problem.integers}
-    layout = NLPLayout(problem, ints)
-    w = layout.scale({k: design[k] for k in names})
-    out = finish_result(layout, "differential_evolution", w, bool(res.success),
-                        str(res.message), int(res.nit), {"model": count["n"]}, wall, [],
-                        None, None, {"seed": seed, "integers": ints})
-    if slsqp_polish:
-        # tol 1e-9: below it SLSQP's finite-difference line search tends to stop with
-        # "positive directional derivative" at an already converged point
-        local = solve_scipy(problem, method="slsqp", objective=objective,
-                            start={k: design[k] for k in names}, integers=ints, tol=1e-9,
-                            maxiter=200)
-        feasible = all(np.isfinite(v) for v in local.outputs.values()) and all(
-            c.satisfied for c in local.constraints)
-        # kept if SLSQP certified it, or if it is feasible and better than DE's best
-        # member (then the result keeps SLSQP's status and message)
-        if feasible and (
-                out.status != "optimal"
-                or _score(problem, local, objective) <= _score(problem, out, objective)):
-            local.method = "differential_evolution"
-            local.message = f"differential evolution ({res.message}) polished by SLSQP: " \
-                            f"{local.message}"
-            local.evaluations = {"model": count["n"],
-                                 **{f"polish_{k}": v for k, v in local.evaluations.items()}}
-            local.raw = dict(local.raw) | {"seed": seed, "unpolished_design": design,
-                                           "unpolished_objectives": dict(out.objectives)}
-            local.iterations = int(res.nit)
-            out = local
-        out.wall_time_s = time.perf_counter() - t0
+
+def _polished(problem: DesignProblem, objective, out: OptimisationResult, res, design,
+              ints, seed: int, count: int) -> OptimisationResult:
+    """Differential evolution's best member polished by SLSQP with its integers fixed.
+
+    The polished result is kept if SLSQP certified it, or if it is feasible and better
+    than the best member (then it keeps SLSQP's status and message); else ``out``.
+    """
+    names = list(problem.variables)
+    # tol 1e-9: below it SLSQP's finite-difference line search tends to stop with
+    # "positive directional derivative" at an already converged point
+    local = solve_scipy(problem, method="slsqp", objective=objective,
+                        start={k: design[k] for k in names}, integers=ints, tol=1e-9,
+                        maxiter=200)
+    feasible = all(np.isfinite(v) for v in local.outputs.values()) and all(
+        c.satisfied for c in local.constraints)
+    if feasible and (
+            out.status != "optimal"
+            or _score(problem, local, objective) <= _score(problem, out, objective)):
+        local.method = "differential_evolution"
+        local.message = f"differential evolution ({res.message}) polished by SLSQP: " \
+                        f"{local.message}"
+        local.evaluations = {"model": count,
+                             **{f"polish_{k}": v for k, v in local.evaluations.items()}}
+        local.raw = dict(local.raw) | {"seed": seed, "unpolished_design": design,
+                                       "unpolished_objectives": dict(out.objectives)}
+        local.iterations = int(res.nit)
+        return local
     return out

@@ -152,9 +152,6 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
     curve = params.level(level, "Curve")
     curve_back = params.level(level, "CurveBack")
     curve_v = params.level(level, "CurveV")
-    seg_splits = params.level(level, "SegSplits")
-    split_angle = params.level(level, "SplitAngle")
-    split_angle_v = params.level(level, "SplitAngleV")
     base_splits = int(params["0BaseSplits"]) if level == 0 else 0
     attraction = params["AttractionUp"] if level >= 2 else 0.0
     m = p0.shape[0]
@@ -162,32 +159,72 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
     x = _unit(x0.astype(float))
     z = _unit(z0.astype(float))
     y = _cross(z, x)
-    pts = np.zeros((m, K, 3))
-    pts[:, 0] = p0
+    if curve_v < 0:  # helix: no curve rule, no splits
+        return _helix_level(p0, x, y, z, length, S, K, curve_v)
+    stems = _LevelStems(x, y, z, np.zeros((m, K, 3)), np.zeros((m, S, 3)),
+                        np.zeros(m, dtype=int), np.full(m, -1, dtype=int), np.arange(m),
+                        z.copy())
+    stems.pts[:, 0] = p0
+    det = np.deg2rad(rules.segment_curve_angles(curve, curve_back, S))
+    seg_len = length / S
+    splits = _Splits(_clone_schedule(S, level, base_splits, params.level(level, "SegSplits")),
+                     S, level, fork_segment, params.level(level, "SplitAngle"),
+                     params.level(level, "SplitAngleV"), sub, rng)
+    if attraction != 0.0:
+        _grow_attracted(stems, splits, det, seg_len, S, sub, curve_v, attraction, rng)
+    else:
+        _grow_in_runs(stems, splits, det, seg_len, S, sub, curve_v, rng)
+    return (stems.pts, stems.xseg, stems.first, stems.clone_of, stems.src, stems.base_dir)
+
+
+@dataclass
+class _LevelStems:
+    """The growing stems of one level, one row per stem (clones appended as they split).
+
+    ``x, y, z``: each stem's current frame; ``pts`` (stems x nodes x 3) its nodes;
+    ``xseg`` (stems x segments x 3) the frame's x axis along each segment; ``first`` the
+    first node a clone owns; ``clone_of`` the row it was cloned from (-1: none); ``src``
+    the input stem each row belongs to; ``base_dir`` the direction at its own base.
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    pts: np.ndarray
+    xseg: np.ndarray
+    first: np.ndarray
+    clone_of: np.ndarray
+    src: np.ndarray
+    base_dir: np.ndarray
+
+
+def _helix_level(p0, x, y, z, length, S: int, K: int, curve_v: float):
+    """The stems of a helical level (``CurveV`` < 0): no curve rule, no splits."""
+    m = p0.shape[0]
     xseg = np.zeros((m, S, 3))
     first = np.zeros(m, dtype=int)
     clone_of = np.full(m, -1, dtype=int)
-    src = np.arange(m)  # which input stem each row belongs to
-    base_dir = z.copy()  # direction at the stem's own base (insertion direction)
-    if curve_v < 0:  # helix: no curve rule, no splits
-        radius_h = rules.helix_radius(length, S, curve_v)
-        t = np.linspace(0.0, 1.0, K)
-        theta = 2.0 * np.pi * S * t
-        lx = radius_h[:, None] * (np.cos(theta)[None, :] - 1.0)
-        ly = radius_h[:, None] * np.sin(theta)[None, :]
-        lz = length[:, None] * t[None, :]
-        pts = (p0[:, None, :] + lx[..., None] * x[:, None, :] + ly[..., None] * y[:, None, :]
-               + lz[..., None] * z[:, None, :])
-        xseg[:] = x[:, None, :]
-        tangent0 = _unit(pts[:, 1] - pts[:, 0])
-        return pts, xseg, first, clone_of, src, tangent0
-    det = np.deg2rad(rules.segment_curve_angles(curve, curve_back, S))
-    seg_len = length / S
+    src = np.arange(m)
+    radius_h = rules.helix_radius(length, S, curve_v)
+    t = np.linspace(0.0, 1.0, K)
+    theta = 2.0 * np.pi * S * t
+    lx = radius_h[:, None] * (np.cos(theta)[None, :] - 1.0)
+    ly = radius_h[:, None] * np.sin(theta)[None, :]
+    lz = length[:, None] * t[None, :]
+    pts = (p0[:, None, :] + lx[..., None] * x[:, None, :] + ly[..., None] * y[:, None, :]
+           + lz[..., None] * z[:, None, :])
+    xseg[:] = x[:, None, :]
+    tangent0 = _unit(pts[:, 1] - pts[:, 0])
+    return pts, xseg, first, clone_of, src, tangent0
 
-    # Clones made by each stem at the end of each segment. The carried rounding error is
-    # the same for every stem of the level (all start at 0, clones copy it), so the
-    # schedule is one whole number per segment (plus the forced fork of the trunk) and
-    # depends on no random draw.
+
+def _clone_schedule(S: int, level: int, base_splits: int, seg_splits: float) -> list[int]:
+    """Clones made by each stem at the end of each segment.
+
+    The carried rounding error is the same for every stem of the level (all start at 0,
+    clones copy it), so the schedule is one whole number per segment (plus the forced fork
+    of the trunk) and depends on no random draw.
+    """
     clones: list[int] = []
     carried = 0.0
     for k in range(S - 1):
@@ -198,23 +235,39 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
             whole = math.floor(wanted + 0.5)
             carried = wanted - whole
             clones.append(whole)
+    return clones
 
-    def split_counts(k: int, n: int) -> np.ndarray | None:
+
+@dataclass
+class _Splits:
+    """Where a level's stems split, and the split itself (its draws in documented order)."""
+
+    clones: list[int]
+    S: int
+    level: int
+    fork_segment: int
+    split_angle: float
+    split_angle_v: float
+    sub: int
+    rng: np.random.Generator
+
+    def counts(self, k: int, n: int) -> np.ndarray | None:
         """Clones of each of the ``n`` stems at the end of segment ``k``; None if none."""
-        if k >= S - 1:
+        if k >= self.S - 1:
             return None
-        forced = level == 0 and k == fork_segment
-        if clones[k] <= 0 and not forced:
+        forced = self.level == 0 and k == self.fork_segment
+        if self.clones[k] <= 0 and not forced:
             return None
-        nsplit = np.full(n, clones[k])
+        nsplit = np.full(n, self.clones[k])
         if forced:
             nsplit[0] = max(nsplit[0], 1)
         nsplit = np.minimum(nsplit, MAX_CLONES)
         return nsplit if np.any(nsplit > 0) else None
 
-    def split(k: int, nsplit: np.ndarray):
+    def split(self, st: _LevelStems, k: int, nsplit: np.ndarray) -> None:
         """Split the stems at the end of segment ``k`` (draws in the documented order)."""
-        nonlocal x, y, z, pts, xseg, first, clone_of, src, base_dir
+        rng = self.rng
+        x, y, z = st.x, st.y, st.z
         n = x.shape[0]
         rows = np.nonzero(nsplit > 0)[0]
         members = nsplit[rows] + 1
@@ -225,57 +278,67 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
         spread0 = np.repeat(rng.uniform(0.0, 360.0, rows.size), members)
         psi = np.deg2rad(spread0 + 360.0 * j / np.repeat(members, members)
                          + _uniform(rng, 20.0, mrow.size))
-        ang = np.deg2rad(np.maximum(split_angle + _uniform(rng, split_angle_v, mrow.size)
-                                    - decl, 0.0))
+        ang = np.deg2rad(np.maximum(self.split_angle
+                                    + _uniform(rng, self.split_angle_v, mrow.size) - decl,
+                                    0.0))
         fx, fy, fz = _rotate_about_z(x[mrow], y[mrow], z[mrow], psi)
         fx, fy, fz = _rotate_about_x(fx, fy, fz, ang)
         # the original keeps its row (turned); the clones are appended after all rows
         x[rows], y[rows], z[rows] = fx[starts], fy[starts], fz[starts]
         clone = j != 0
         idx = mrow[clone]
-        x = np.concatenate((x, fx[clone]))
-        y = np.concatenate((y, fy[clone]))
-        z = np.concatenate((z, fz[clone]))
-        pts = np.concatenate((pts, pts[idx]))
-        xseg = np.concatenate((xseg, xseg[idx]))
-        first = np.concatenate((first, np.full(idx.size, (k + 1) * sub)))
-        clone_of = np.concatenate((clone_of, idx))
-        src = np.concatenate((src, src[idx]))
-        base_dir = np.concatenate((base_dir, z[n:]))
+        st.x = np.concatenate((x, fx[clone]))
+        st.y = np.concatenate((y, fy[clone]))
+        st.z = np.concatenate((z, fz[clone]))
+        st.pts = np.concatenate((st.pts, st.pts[idx]))
+        st.xseg = np.concatenate((st.xseg, st.xseg[idx]))
+        st.first = np.concatenate((st.first, np.full(idx.size, (k + 1) * self.sub)))
+        st.clone_of = np.concatenate((st.clone_of, idx))
+        st.src = np.concatenate((st.src, st.src[idx]))
+        st.base_dir = np.concatenate((st.base_dir, st.z[n:]))
 
-    if attraction != 0.0:  # the frame turns up step by step: one node at a time
-        for k in range(S):
-            n = x.shape[0]
-            angle = det[k] + np.deg2rad(_uniform(rng, curve_v, n)) / S
-            step = seg_len[src] / sub
-            for i in range(sub):
-                x, y, z = _rotate_about_x(x, y, z, angle / sub)
-                decl = np.arccos(_clip(z[:, 2], -1, 1))
-                orient = np.arccos(_clip(y[:, 2], -1, 1))
-                up = attraction * decl * np.cos(orient) / S / sub
-                x, y, z = _rotate_about_x(x, y, z, up)
-                j = k * sub + i
-                pts[:, j + 1] = pts[:, j] + z * step[:, None]
-            xseg[:, k] = x
-            if k == S - 1:
-                break
-            nsplit = split_counts(k, n)
-            if nsplit is not None:
-                split(k, nsplit)
-        return pts, xseg, first, clone_of, src, base_dir
-    # Without attraction every segment turns about a fixed x axis, a uniform turn spread
-    # over its ``sub`` nodes. The segments between two splits grow together: their
-    # angle draws are taken at once (the same numbers, in the same order, as one draw
-    # per segment), the frame is carried from segment to segment, and the nodes follow
-    # by the same sums, in the same order, as node by node.
+
+def _grow_attracted(st: _LevelStems, splits: _Splits, det, seg_len, S: int, sub: int,
+                    curve_v: float, attraction: float, rng: np.random.Generator) -> None:
+    """Grow the stems whose frame turns up (``AttractionUp``) step by step, node by node."""
+    for k in range(S):
+        n = st.x.shape[0]
+        angle = det[k] + np.deg2rad(_uniform(rng, curve_v, n)) / S
+        step = seg_len[st.src] / sub
+        for i in range(sub):
+            x, y, z = _rotate_about_x(st.x, st.y, st.z, angle / sub)
+            decl = np.arccos(_clip(z[:, 2], -1, 1))
+            orient = np.arccos(_clip(y[:, 2], -1, 1))
+            up = attraction * decl * np.cos(orient) / S / sub
+            st.x, st.y, st.z = _rotate_about_x(x, y, z, up)
+            j = k * sub + i
+            st.pts[:, j + 1] = st.pts[:, j] + st.z * step[:, None]
+        st.xseg[:, k] = st.x
+        if k == S - 1:
+            break
+        nsplit = splits.counts(k, n)
+        if nsplit is not None:
+            splits.split(st, k, nsplit)
+
+
+def _grow_in_runs(st: _LevelStems, splits: _Splits, det, seg_len, S: int, sub: int,
+                  curve_v: float, rng: np.random.Generator) -> None:
+    """Grow the stems without attraction, a run of segments between two splits at once.
+
+    Every segment turns about a fixed x axis, a uniform turn spread over its ``sub`` nodes.
+    The segments between two splits grow together: their angle draws are taken at once
+    (the same numbers, in the same order, as one draw per segment), the frame is carried
+    from segment to segment, and the nodes follow by the same sums, in the same order, as
+    node by node.
+    """
     k = 0
     while k < S:
-        n = x.shape[0]
+        n = st.x.shape[0]
         e = k
-        nsplit = split_counts(e, n)
+        nsplit = splits.counts(e, n)
         while nsplit is None and e < S - 1:
             e += 1
-            nsplit = split_counts(e, n)
+            nsplit = splits.counts(e, n)
         run = e - k + 1
         angle = det[k:e + 1, None] + np.deg2rad(_uniform(rng, curve_v, (run, n))) / S
         th = np.arange(1, sub + 1)[None, None, :] * (angle / sub)[:, :, None]
@@ -283,6 +346,7 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
         sn = np.sin(th)
         ys = np.empty((run, n, 3))
         zs0 = np.empty((run, n, 3))
+        y, z = st.y, st.z
         if n == 1:  # one stem (a trunk): the same products in Python floats
             yl, zl = y[0].tolist(), z[0].tolist()
             for i, (ce, se) in enumerate(zip(c[:, 0, -1].tolist(), sn[:, 0, -1].tolist(),
@@ -296,18 +360,19 @@ def _grow_level(params: WeberPennParameters, level: int, p0, x0, z0, length, bas
                 ys[i], zs0[i] = y, z
                 ce, se = c[i, :, -1, None], sn[i, :, -1, None]
                 y, z = ce * y - se * z, ce * z + se * y
+        st.y, st.z = y, z
         zs = c[..., None] * zs0[:, :, None, :] + sn[..., None] * ys[:, :, None, :]
-        step = seg_len[src] / sub
+        step = seg_len[st.src] / sub
         walk = np.cumsum(zs * step[None, :, None, None], axis=2)
-        starts = np.cumsum(np.concatenate([pts[None, :, k * sub], walk[:-1, :, -1]]), axis=0)
+        starts = np.cumsum(np.concatenate([st.pts[None, :, k * sub], walk[:-1, :, -1]]),
+                           axis=0)
         nodes = starts[:, :, None, :] + walk
-        pts[:, k * sub + 1:(e + 1) * sub + 1] = nodes.transpose(1, 0, 2, 3).reshape(
+        st.pts[:, k * sub + 1:(e + 1) * sub + 1] = nodes.transpose(1, 0, 2, 3).reshape(
             n, run * sub, 3)
-        xseg[:, k:e + 1] = x[:, None, :]
+        st.xseg[:, k:e + 1] = st.x[:, None, :]
         if nsplit is not None:
-            split(e, nsplit)
+            splits.split(st, e, nsplit)
         k = e + 1
-    return pts, xseg, first, clone_of, src, base_dir
 
 
 def _radius_profile(params: WeberPennParameters, level: int, K: int, length, base_radius):
