@@ -48,7 +48,7 @@ from headopt.sim.core.hydraulics import HYDRAULIC, oil_energy
 from headopt.sim.core.records import new_items, new_record
 from headopt.sim.core.scene import Scene, opening_sign, static_clamps
 from headopt.sim.names import ROLLER_CONTACTS
-from headopt.sim.planar import chipmunk
+from headopt.sim.planar import chipmunk, step_loop
 from headopt.sim.planar import kernel as K
 from headopt.sim.planar.books import CHUNK, StepRecorder
 from headopt.sim.planar.measures import (
@@ -246,7 +246,7 @@ def _grip_law(scene: Scene, a, c_adh: float) -> GripLaw:
 
 
 class _KernelInputs(NamedTuple):
-    """Everything :func:`headopt.sim.planar.kernel.advance` takes, by name."""
+    """Everything :func:`headopt.sim.planar.step_loop.advance` takes, by name."""
 
     fp: np.ndarray
     config: np.ndarray
@@ -451,7 +451,7 @@ def _run_loop(ki: _KernelInputs, rec: StepRecorder, log: EventLog, arms, knives,
     n_ev = 0
     reason, failure, stalled = "time limit", None, False
     while True:
-        code = K.advance(*ki)
+        code = step_loop.advance(*ki)
         severed = ki.output.severed
         for e in range(n_ev, int(st["n_events"])):
             row = severed[e]

@@ -164,10 +164,10 @@ def _stall_rows(cuts, stall_rows, nst, ne):
 def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
     """Step the reduced model from rest until delimbed, stalled, blown up or timed out.
 
-    One loop over the steps with its state in local variables (split into functions
-    taking the cuts' arrays, it ran 10-15 % slower: the reduced model's speed is what the
-    UQ layer pays per sample); the rare event rows go through :func:`_log` and
-    :func:`_stall_rows`.
+    One loop over the steps with its state in local variables; the per-step work is in
+    helpers compiled into the loop (``inline="always"``: as functions called per step and
+    taking the cuts' arrays, it ran 10-15 % slower, and the reduced model's speed is what
+    the UQ layer pays per sample), each returning the state it changes.
 
     Parameters
     ----------
@@ -191,28 +191,15 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
         One :data:`FINAL` record: the final state and the books.
     """
     cfg = config[0]
-    dt = float(cfg.dt)
-    v_feed = float(cfg.v_feed)
-    n = int(cfg.n_rollers)
-    R = float(cfg.radius)
-    J = float(cfg.inertia)
-    m = float(cfg.mass)
-    tmax = float(cfg.torque_max)
-    accel = float(cfg.accel)
-    n_steps_max = int(cfg.n_steps_max)
-    k_sample = int(cfg.k_sample)
-    x_end = float(cfg.x_end)
-    slip_tol = float(cfg.slip_tol)
-    stall_dist = float(cfg.stall_dist)
-    n_window = int(cfg.n_window)
-    stall_time = float(cfg.stall_time)
-    stall_fraction = float(cfg.stall_fraction)
+    dt, v_feed, R, J = float(cfg.dt), float(cfg.v_feed), float(cfg.radius), float(cfg.inertia)
+    m, tmax, accel = float(cfg.mass), float(cfg.torque_max), float(cfg.accel)
+    n, n_k = int(cfg.n_rollers), int(cfg.n_knives)
+    n_steps_max, k_sample = int(cfg.n_steps_max), int(cfg.k_sample)
+    x_end, stall_dist, n_window = float(cfg.x_end), float(cfg.stall_dist), int(cfg.n_window)
+    stall_time, stall_fraction = float(cfg.stall_time), float(cfg.stall_fraction)
     policy_max = int(cfg.policy_max)
-    back_speed = float(cfg.back_speed)
-    back_distance = float(cfg.back_distance)
-    inv_h = float(cfg.inv_h)
-    n_k = int(cfg.n_knives)
-    ramp_cut = float(cfg.ramp_cut)
+    back_speed, back_distance = float(cfg.back_speed), float(cfg.back_distance)
+    k_t, c_t = float(cfg.grip_stiffness), float(cfg.grip_damping)
     hydraulic = bool(cfg.hydraulic)
     hc = hyd[0]
     h_qm, h_eta, h_prel, h_qmax = float(hc.q_m), float(hc.eta), float(hc.p_relief), \
@@ -220,60 +207,25 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
     h_stiff, h_leak, h_tau, h_vol, h_beta = float(hc.stiffness), float(hc.leak), \
         float(hc.tau), float(hc.volume), float(hc.beta)
     loss_factor = (1.0 / h_eta - 1.0) if hydraulic else 0.0
-    p_h = 0.0
-    q_h = 0.0
-    t_h = 0.0
-    w_in = 0.0
-    w_relief = 0.0
-    w_leak = 0.0
-    w_oil = 0.0
-    w_mloss = 0.0
-    peak_p = 0.0
-    fric, adh = feed.friction, feed.adhesion
-    samples, force_k, pen_k = out.samples, out.knife_force, out.knife_depth
-    slip_mode, slip_speed = out.slip_mode, out.slip_speed
-    c_x0, c_apar, pmax, severed, c_kk = cuts.x0, cuts.a_par, cuts.p_max, cuts.severed, \
-        cuts.knife
-    c_t0, c_t1, c_peak, c_energy = cuts.t0, cuts.t1, cuts.peak, cuts.energy
-    c_tab = cut_tables
-    k_t = float(cfg.grip_stiffness)
-    c_t = float(cfg.grip_damping)
-    delta = 0.0
-    n_cuts = c_x0.shape[0]
-    n_x = fric.shape[0]
+    p_h = q_h = t_h = 0.0
+    w_in = w_relief = w_leak = w_oil = w_mloss = peak_p = 0.0
+    samples, slip_mode, slip_speed = out.samples, out.slip_mode, out.slip_speed
+    n_cuts = cuts.x0.shape[0]
     t_sample = k_sample * dt
     per_knife = np.zeros(n_k)
     per_pen = np.zeros(n_k)
     live_c = np.zeros(max(n_cuts, 1), dtype=np.int64)
     live_f = np.zeros(max(n_cuts, 1))
-    X = 0.0
-    V = 0.0
-    w = 0.0
-    v_cmd = 0.0
+    X = V = w = v_cmd = delta = 0.0
     target = v_feed
-    back = False
-    slipping = False
+    back = slipping = False
     attempts = 0
-    stall_timer = 0.0
-    back_from = 0.0
+    stall_timer = back_from = 0.0
     end_code = END_TIME_LIMIT
-    w_motor = 0.0
-    w_cut = 0.0
-    w_fric = 0.0
-    w_slip = 0.0
-    peak_torque = 0.0
-    T = 0.0
+    w_motor = w_cut = w_fric = w_slip = peak_torque = T = 0.0
     sgn = 1.0
-    a_tr = 0.0
-    ptr = 0
-    n_eng = 0
-    ns = 0
-    ne = 0
-    nst = 0
-    step = 0
+    ptr = n_eng = ns = ne = nst = step = 0
     blowup_t = math.nan
-    v_new = 0.0
-    w_new = 0.0
     while step < n_steps_max:
         t = step * dt
         if v_cmd != target:
@@ -292,70 +244,18 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
             ap = p_h if p_h >= 0.0 else -p_h
             if ap > peak_p:
                 peak_p = ap
-        # ---- cutting force at X (forward, beyond the deepest point)
-        f_cut = 0.0
-        n_live = 0
-        for kk in range(n_k):
-            per_knife[kk] = 0.0
-            per_pen[kk] = 0.0
-        c = ptr
-        while c < n_cuts and c_x0[c] < X:
-            if not severed[c]:
-                p = X - c_x0[c]
-                if p < c_apar[c]:
-                    f = table_force(c_tab[c], c_apar[c], p) if p >= pmax[c] - ramp_cut else 0.0
-                    live_c[n_live] = c
-                    live_f[n_live] = f
-                    n_live += 1
-                    f_cut += f
-                    kk = c_kk[c]
-                    per_knife[kk] += f
-                    per_pen[kk] = p
-            c += 1
-        # ---- quasi-static friction and adhesion limit at X (linear in the table)
-        u = X * inv_h
-        if u <= 0.0:
-            f_fr = fric[0]
-            f_adh = adh[0]
-        else:
-            i = int(u)
-            if i >= n_x - 1:
-                f_fr = fric[n_x - 1]
-                f_adh = adh[n_x - 1]
-            else:
-                fu = u - i
-                f_fr = fric[i] + fu * (fric[i + 1] - fric[i])
-                f_adh = adh[i] + fu * (adh[i + 1] - adh[i])
+        f_cut, n_live = _cutting_force(X, ptr, cuts, cut_tables, float(cfg.ramp_cut),
+                                       per_knife, per_pen, live_c, live_f)
+        f_fr, f_adh = _feed_limits(X, float(cfg.inv_h), feed.friction, feed.adhesion)
         # the knives resist like Coulomb friction: the cut (forward only) and the knife
         # friction oppose motion and hold a stopped trunk up to their value
         fwd = f_cut + f_fr
         slip_mode[step] = 0
         slip_speed[step] = 0.0
-        # ---- the grip: a stick spring per roller with its damping, capped at the
-        # adhesion limit (then it slides and the spring is reset to the cap)
-        u_rel = w * R - V
-        f_t = k_t * delta + c_t * u_rel
         delta_before = delta
         was_slipping = slipping
-        if f_t > f_adh or f_t < -f_adh:
-            slipping = True
-            sgn = 1.0 if f_t > 0.0 else -1.0
-            f_t = sgn * f_adh
-            delta = sgn * f_adh / k_t if k_t > 0.0 else 0.0
-        else:
-            slipping = False
-        # ---- the drive: hydraulic torque, or the speed loop within its limit
-        if hydraulic:
-            T = t_h
-        else:
-            T = J * (w_cmd - w) / dt + f_t * R
-            if T > tmax:
-                T = tmax
-            elif T < -tmax:
-                T = -tmax
-        w_new = w + dt * (T - f_t * R) / J
-        if not hydraulic and T < tmax and T > -tmax:
-            w_new = w_cmd  # the speed loop holds the command exactly within its limit
+        f_t, delta, slipping, sgn = _grip(w * R - V, delta, sgn, k_t, c_t, f_adh)
+        T, w_new = _drive_torque(hydraulic, t_h, J, w_cmd, w, dt, f_t, R, tmax)
         # ---- the trunk, driven by the rollers' traction against the knives
         a_tr = _acceleration(n * f_t, V, fwd, f_fr, m, dt)
         v_new = V + a_tr * dt
@@ -367,32 +267,11 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
         elif was_slipping:
             slip_mode[step] = SLIP_MET  # the episode's end: a detector's interval
         traction_now = f_t
-        # ---- books with the mid-step speeds: the motor's work goes to the kinetic
-        # energies, the grip (its spring's stored energy, and what it dissipates: the
-        # traction's work on the relative motion less the spring's change, sliding and
-        # damping alike) and the knives. They close exactly in discrete time, except in
-        # a step where the resistances stop the trunk (they then do only the work that
-        # stops it): that step attributes the difference explicitly.
-        v_mid = 0.5 * (V + v_new)
-        w_mid = 0.5 * (w + w_new)
         x_new = X + v_new * dt
-        motor_step = n * T * w_mid * dt
+        motor_step, fric_step, slip_step, dcut, cut_scale, v_fwd = _step_books(
+            n, m, J, T, V, v_new, w, w_new, f_t, f_fr, f_cut, k_t, delta, delta_before,
+            u_mid, dt)
         w_mloss += loss_factor * motor_step
-        fric_step = f_fr * abs(v_mid) * dt
-        cut_scale = 1.0
-        v_fwd = v_mid if v_mid > 0.0 else 0.0
-        dcut = f_cut * v_fwd * dt
-        spring_step = 0.5 * n * k_t * (delta * delta - delta_before * delta_before)
-        slip_step = n * f_t * u_mid * dt - spring_step
-        ke_step = 0.5 * m * (v_new * v_new - V * V) + 0.5 * n * J * (w_new * w_new - w * w)
-        rest = motor_step - ke_step - spring_step - slip_step - fric_step - dcut
-        if abs(rest) > 1e-12 * (abs(motor_step) + abs(ke_step) + 1.0):
-            if fric_step + dcut > 0.0:
-                cut_scale = (fric_step + dcut + rest) / (fric_step + dcut)
-                fric_step *= cut_scale
-                dcut *= cut_scale
-            else:
-                slip_step += rest
         w_motor += motor_step
         w_fric += fric_step
         w_slip += slip_step
@@ -400,30 +279,11 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
         for j in range(n_live):
             c = live_c[j]
             f = live_f[j]
-            if f > c_peak[c]:
-                c_peak[c] = f
-            c_energy[c] += f * v_fwd * dt * cut_scale
-        # ---- start, deepen and finish cuts as X passes them
-        if ptr < n_cuts and c_x0[ptr] < x_new:
-            t_now = t + dt
-            c = ptr
-            while c < n_cuts and c_x0[c] < x_new:
-                if not severed[c]:
-                    p = x_new - c_x0[c]
-                    if c_t0[c] != c_t0[c]:
-                        c_t0[c] = t_now
-                        n_eng += 1
-                    if p > pmax[c]:
-                        pmax[c] = p
-                    if p >= c_apar[c]:
-                        severed[c] = True
-                        n_eng -= 1
-                        c_t1[c] = t_now
-                        ne = _log(log, ne, EV_BRANCH, c, step, c_t0[c], t_now, c_peak[c],
-                                  c_energy[c])
-                c += 1
-            while ptr < n_cuts and severed[ptr]:
-                ptr += 1
+            if f > cuts.peak[c]:
+                cuts.peak[c] = f
+            cuts.energy[c] += f * v_fwd * dt * cut_scale
+        if ptr < n_cuts and cuts.x0[ptr] < x_new:
+            ptr, n_eng, ne = _pass_cuts(cuts, log, ptr, n_eng, ne, x_new, t + dt, step)
         aT = T if T >= 0.0 else -T
         if aT > peak_torque:
             peak_torque = aT
@@ -437,22 +297,10 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
             break
         if step % k_sample:
             continue
-        # ---- sample
         t_now = step * dt
-        samples[0, ns] = t_now
-        samples[1, ns] = X
-        samples[2, ns] = V
-        samples[3, ns] = v_cmd
-        samples[4, ns] = T
-        samples[5, ns] = w
-        samples[6, ns] = w * R - V
-        samples[7, ns] = traction_now
-        samples[8, ns] = 1.0 if (slipping and abs(w * R - V) > slip_tol) else 0.0
-        samples[9, ns] = p_h
-        samples[10, ns] = q_h
-        for kk in range(n_k):
-            force_k[kk, ns] = per_knife[kk]
-            pen_k[kk, ns] = per_pen[kk]
+        _write_sample(out, ns, t_now, X, V, v_cmd, T, w, R, traction_now,
+                      1.0 if (slipping and abs(w * R - V) > cfg.slip_tol) else 0.0, p_h, q_h,
+                      per_knife, per_pen)
         ns += 1
         stall_timer = stall_clock(stall_timer, not back, v_cmd, stall_fraction * v_feed,
                                   n_eng > 0, t_sample)
@@ -479,34 +327,188 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
         if X >= x_end:
             end_code = END_DELIMBED
             break
-    fin = final[0]
-    fin.n_samples = ns
-    fin.n_events = ne
-    fin.n_stall_rows = nst
-    fin.steps = step
-    fin.end_code = end_code
-    fin.attempts = attempts
-    fin.X = X
-    fin.V = V
-    fin.omega = w
-    fin.motor_J = w_motor
-    fin.cut_J = w_cut
-    fin.friction_J = w_fric
-    fin.slip_J = w_slip
-    fin.delta = delta
-    fin.peak_torque = peak_torque
-    fin.blowup_time = blowup_t
-    fin.pressure = p_h
-    fin.flow = q_h
-    fin.hydraulic_input_J = w_in
-    fin.relief_J = w_relief
-    fin.leakage_J = w_leak
-    fin.oil_change_J = w_oil
-    fin.motor_losses_J = w_mloss
-    fin.peak_pressure = peak_p
+    _write_final(final[0], (ns, ne, nst, step, end_code, attempts),
+                 (X, V, w, delta, peak_torque, blowup_t, p_h, q_h, peak_p),
+                 (w_motor, w_cut, w_fric, w_slip, w_in, w_relief, w_leak, w_oil, w_mloss))
 
 
-_HELPERS = ("_acceleration", "_log", "_stall_rows", "table_force", "hydraulic_step")
+@njit(cache=True, inline="always")
+def _cutting_force(X, ptr, cuts, cut_tables, ramp_cut, per_knife, per_pen, live_c, live_f):
+    """The cutting force at feed X (forward, beyond each cut's deepest point).
+
+    Fills each knife's force and penetration and the live cuts' indices and forces;
+    returns the total force and the number of live cuts.
+    """
+    c_x0, c_apar, pmax, severed, c_kk = cuts.x0, cuts.a_par, cuts.p_max, cuts.severed, \
+        cuts.knife
+    n_cuts = c_x0.shape[0]
+    f_cut = 0.0
+    n_live = 0
+    for kk in range(per_knife.shape[0]):
+        per_knife[kk] = 0.0
+        per_pen[kk] = 0.0
+    c = ptr
+    while c < n_cuts and c_x0[c] < X:
+        if not severed[c]:
+            p = X - c_x0[c]
+            if p < c_apar[c]:
+                f = table_force(cut_tables[c], c_apar[c], p) if p >= pmax[c] - ramp_cut \
+                    else 0.0
+                live_c[n_live] = c
+                live_f[n_live] = f
+                n_live += 1
+                f_cut += f
+                kk = c_kk[c]
+                per_knife[kk] += f
+                per_pen[kk] = p
+        c += 1
+    return f_cut, n_live
+
+
+@njit(cache=True, inline="always")
+def _feed_limits(X, inv_h, fric, adh):
+    """Quasi-static knife friction and adhesion limit at X (linear in the tables)."""
+    n_x = fric.shape[0]
+    u = X * inv_h
+    if u <= 0.0:
+        return fric[0], adh[0]
+    i = int(u)
+    if i >= n_x - 1:
+        return fric[n_x - 1], adh[n_x - 1]
+    fu = u - i
+    return fric[i] + fu * (fric[i + 1] - fric[i]), adh[i] + fu * (adh[i + 1] - adh[i])
+
+
+@njit(cache=True, inline="always")
+def _grip(u_rel, delta, sgn, k_t, c_t, f_adh):
+    """The grip: a stick spring per roller with its damping, capped at the adhesion limit.
+
+    Beyond the cap it slides and the spring is reset to the cap. Returns the traction
+    per roller, the spring's travel, whether it slides and the sliding sense.
+    """
+    f_t = k_t * delta + c_t * u_rel
+    if f_t > f_adh or f_t < -f_adh:
+        sgn = 1.0 if f_t > 0.0 else -1.0
+        f_t = sgn * f_adh
+        delta = sgn * f_adh / k_t if k_t > 0.0 else 0.0
+        return f_t, delta, True, sgn
+    return f_t, delta, False, sgn
+
+
+@njit(cache=True, inline="always")
+def _drive_torque(hydraulic, t_h, J, w_cmd, w, dt, f_t, R, tmax):
+    """The roller torque (hydraulic, or the speed loop within its limit) and new speed."""
+    if hydraulic:
+        T = t_h
+    else:
+        T = J * (w_cmd - w) / dt + f_t * R
+        if T > tmax:
+            T = tmax
+        elif T < -tmax:
+            T = -tmax
+    w_new = w + dt * (T - f_t * R) / J
+    if not hydraulic and T < tmax and T > -tmax:
+        w_new = w_cmd  # the speed loop holds the command exactly within its limit
+    return T, w_new
+
+
+@njit(cache=True, inline="always")
+def _step_books(n, m, J, T, V, v_new, w, w_new, f_t, f_fr, f_cut, k_t, delta, delta_before,
+                u_mid, dt):
+    """One step of the energy books, with the mid-step speeds.
+
+    The motor's work goes to the kinetic energies, the grip (its spring's stored energy,
+    and what it dissipates: the traction's work on the relative motion less the spring's
+    change, sliding and damping alike) and the knives. They close exactly in discrete
+    time, except in a step where the resistances stop the trunk (they then do only the
+    work that stops it): that step attributes the difference explicitly. Returns the
+    motor's, the friction's, the slip's and the cut's work, the cut's scale and the
+    forward mid-step speed.
+    """
+    v_mid = 0.5 * (V + v_new)
+    w_mid = 0.5 * (w + w_new)
+    motor_step = n * T * w_mid * dt
+    fric_step = f_fr * abs(v_mid) * dt
+    cut_scale = 1.0
+    v_fwd = v_mid if v_mid > 0.0 else 0.0
+    dcut = f_cut * v_fwd * dt
+    spring_step = 0.5 * n * k_t * (delta * delta - delta_before * delta_before)
+    slip_step = n * f_t * u_mid * dt - spring_step
+    ke_step = 0.5 * m * (v_new * v_new - V * V) + 0.5 * n * J * (w_new * w_new - w * w)
+    rest = motor_step - ke_step - spring_step - slip_step - fric_step - dcut
+    if abs(rest) > 1e-12 * (abs(motor_step) + abs(ke_step) + 1.0):
+        if fric_step + dcut > 0.0:
+            cut_scale = (fric_step + dcut + rest) / (fric_step + dcut)
+            fric_step *= cut_scale
+            dcut *= cut_scale
+        else:
+            slip_step += rest
+    return motor_step, fric_step, slip_step, dcut, cut_scale, v_fwd
+
+
+@njit(cache=True, inline="always")
+def _pass_cuts(cuts, log, ptr, n_eng, ne, x_new, t_now, step):
+    """Start, deepen and finish the cuts the feed passes on its way to ``x_new``.
+
+    Returns the first cut not severed, the number engaged and the event log's length.
+    """
+    n_cuts = cuts.x0.shape[0]
+    c = ptr
+    while c < n_cuts and cuts.x0[c] < x_new:
+        if not cuts.severed[c]:
+            p = x_new - cuts.x0[c]
+            if cuts.t0[c] != cuts.t0[c]:
+                cuts.t0[c] = t_now
+                n_eng += 1
+            if p > cuts.p_max[c]:
+                cuts.p_max[c] = p
+            if p >= cuts.a_par[c]:
+                cuts.severed[c] = True
+                n_eng -= 1
+                cuts.t1[c] = t_now
+                ne = _log(log, ne, EV_BRANCH, c, step, cuts.t0[c], t_now, cuts.peak[c],
+                          cuts.energy[c])
+        c += 1
+    while ptr < n_cuts and cuts.severed[ptr]:
+        ptr += 1
+    return ptr, n_eng, ne
+
+
+@njit(cache=True, inline="always")
+def _write_sample(out, ns, t_now, X, V, v_cmd, T, w, R, traction, slipping, p_h, q_h,
+                  per_knife, per_pen):
+    """Sample ``ns``: its rows (:data:`SAMPLE_ROWS`) and each knife's force and depth."""
+    samples = out.samples
+    samples[0, ns] = t_now
+    samples[1, ns] = X
+    samples[2, ns] = V
+    samples[3, ns] = v_cmd
+    samples[4, ns] = T
+    samples[5, ns] = w
+    samples[6, ns] = w * R - V
+    samples[7, ns] = traction
+    samples[8, ns] = slipping
+    samples[9, ns] = p_h
+    samples[10, ns] = q_h
+    for kk in range(per_knife.shape[0]):
+        out.knife_force[kk, ns] = per_knife[kk]
+        out.knife_depth[kk, ns] = per_pen[kk]
+
+
+@njit(cache=True, inline="always")
+def _write_final(fin, counts, state, books):
+    """The :data:`FINAL` record: counts, final state and the books."""
+    fin.n_samples, fin.n_events, fin.n_stall_rows, fin.steps, fin.end_code, \
+        fin.attempts = counts
+    fin.X, fin.V, fin.omega, fin.delta, fin.peak_torque, fin.blowup_time, fin.pressure, \
+        fin.flow, fin.peak_pressure = state
+    fin.motor_J, fin.cut_J, fin.friction_J, fin.slip_J, fin.hydraulic_input_J, \
+        fin.relief_J, fin.leakage_J, fin.oil_change_J, fin.motor_losses_J = books
+
+
+_HELPERS = ("_acceleration", "_log", "_stall_rows", "_cutting_force", "_feed_limits", "_grip",
+            "_drive_torque", "_step_books", "_pass_cuts", "_write_sample", "_write_final",
+            "table_force", "hydraulic_step")
 #: The hydraulic step's own helpers (interpreted in its module's namespace).
 _HYDRAULIC_HELPERS = ("valve_flow", "oil_column", "motor_torque", "oil_energy")
 

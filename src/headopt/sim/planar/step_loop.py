@@ -1,0 +1,505 @@
+"""The planar model's compiled step loop: :func:`advance` and its per-step work.
+
+:func:`advance` steps the space and runs everything that feeds back into the run, step by
+step and at each output sample (:func:`headopt.sim.planar.kernel._sample`), without Python
+in between. Each step, in this order:
+
+1. the drive: the slew-limited speed command and the motors' rates (:func:`_drive`), or
+   the hydraulic motors' torques (:func:`_hydraulic_torques`);
+2. the cutting law at each armed knife edge (:func:`_cut_at_knives`): branch engagement,
+   penetration, F(p) from the branch's table with its unloading in the kerf
+   (:func:`_kerf_force`), the force pair on the trunk and the knife, severing at
+   ``p = Φ//``;
+3. with the grip law, the rollers' compliant contacts (:func:`_roller_grip`) and the knife
+   edges' crushing contacts (:func:`_edge_contacts`), each force pair applied and recorded
+   by one helper (:func:`_apply_pair`);
+4. Chipmunk's step and the records of bodies, contacts and motor impulses for the energy
+   books (:func:`_step_space`).
+
+The helpers are compiled into :func:`advance` (``inline="always"``), so the loop runs as
+one function (called per step, functions taking the records and arrays made the loop
+~10 % slower) and does the same IEEE operations in the same order as when it was written
+out in one body: a run gives the same numbers to the last bit. The records and constants
+are :mod:`headopt.sim.planar.kernel`'s.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import carray, njit
+
+from headopt.sim.core.control import slew
+from headopt.sim.core.cutting import table_force
+from headopt.sim.core.hydraulics import hydraulic_step
+from headopt.sim.planar import chipmunk as C
+from headopt.sim.planar.kernel import (
+    _BF,
+    ANGLE,
+    DONE_CHUNK,
+    DONE_TIME,
+    FAIL_PENETRATION,
+    FP_APPLY_FORCE,
+    FP_ARB_FN,
+    FP_BODY_FN,
+    FP_EACH_ARB,
+    FP_EACH_BODY,
+    FP_GET_IMPULSE,
+    FP_SET_RATE,
+    FP_SET_TORQUE,
+    FP_STEP,
+    N_RF,
+    OMEGA,
+    POS_X,
+    POS_Y,
+    RF_DAMP,
+    RF_FX,
+    RF_FY,
+    RF_N,
+    RF_SLIDE,
+    RF_SLIP,
+    RF_T,
+    RF_U,
+    RF_X,
+    RF_Y,
+    VEL_X,
+    VEL_Y,
+    _adhesion,
+    _edge,
+    _grip_area,
+    _sample,
+    _sample_tail,
+    local_to_world,
+    outline_at,
+    world_to_local,
+)
+
+__all__ = ["advance"]
+
+
+@njit(cache=True)
+def advance(fp, config, state, window, cur, knives, rollers, branches, cutting, outline,
+            adhesion, segments, bodies, records, output, grip, hyd):
+    """Step the run until a chunk of records is full, a stall, a failure or the end.
+
+    ``fp``: the C functions' addresses (:data:`~headopt.sim.planar.kernel.FP_NAMES`);
+    ``config``, ``state``, ``window``: one-element ``CONFIG``, ``STATE``, ``WINDOW``
+    arrays (:mod:`headopt.sim.planar.kernel`); ``cur`` (bodies x 6): the bodies' last
+    recorded states; ``knives``, ``rollers``, ``branches``: ``KNIFE``, ``ROLLER``,
+    ``BRANCH`` records; then the named tuples of arrays (``grip``: the grip law's table,
+    used when ``config.grip``; ``hyd``: the :data:`~headopt.sim.core.hydraulics.HYDRAULIC`
+    record, used when ``config.hydraulic``). Returns one of ``DONE_*``; the state is in
+    the records.
+    """
+    cfg = config[0]
+    st = state[0]
+    win = window[0]
+    cut_shares = records.cut_shares
+    dt = cfg.dt
+    nk = knives.shape[0]
+    width = cutting.by_side.shape[1]
+    if st.resume == 1:  # the rest of the sample that reported a stall
+        st.resume = 0
+        code = _sample_tail(cfg, st)
+        if code >= 0:
+            return code
+    while st.step < cfg.n_steps_max:
+        # a full chunk of records (or cutting records near their capacity) is reduced
+        if st.n_chunk >= cfg.chunk or st.n_part + nk * width > cut_shares.shape[0]:
+            return DONE_CHUNK
+        step = st.step
+        nch = st.n_chunk
+        t = step * dt
+        v_cmd = _drive(fp, cfg, st, rollers, dt)
+        if cfg.hydraulic:
+            _hydraulic_torques(fp, st, cur, rollers, hyd[0], v_cmd / cfg.roller_radius, dt)
+        _cut_at_knives(fp, cfg, st, win, cur, knives, branches, cutting, outline, records,
+                       output.severed, t, nch)
+        if cfg.grip:
+            _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline,
+                         records.roller_forces[nch], dt)
+            _edge_contacts(fp, cfg, st, win, cur, knives, outline, records.knife_forces[nch],
+                           dt)
+        _step_space(fp, cfg, st, cur, rollers, records, nch, dt)
+        step += 1
+        st.step = step
+        if step % cfg.steps_per_sample:
+            continue
+        code = _sample(fp, cfg, st, window, cur, knives, rollers, branches, cutting,
+                       outline, adhesion, segments, bodies, records, output)
+        if code >= 0:
+            return code
+    return DONE_TIME
+
+
+@njit(cache=True, inline="always")
+def _drive(fp, cfg, st, rollers, dt):
+    """The speed command after its slew; the motors' rates change only with it."""
+    v_cmd, target = st.v_cmd, st.target
+    if v_cmd != target:
+        v_cmd = slew(v_cmd, target, cfg.accel * dt)
+        st.v_cmd = v_cmd
+        rate = v_cmd / cfg.roller_radius
+        if not cfg.hydraulic:
+            for j in range(rollers.shape[0]):
+                C.call_v_pd(fp[FP_SET_RATE], rollers[j].motor, -rollers[j].side * rate)
+    return v_cmd
+
+
+@njit(cache=True, inline="always")
+def _hydraulic_torques(fp, st, cur, rollers, hy, w_cmd, dt):
+    """The hydraulic drive (:mod:`headopt.sim.core.hydraulics`) over one step.
+
+    The motors' torques from the oil column's pressure, on the roller and (reaction) on
+    its arm; the feed sense of a roller's speed relative to its arm is side x (w_r - w_arm).
+    """
+    for j in range(rollers.shape[0]):
+        rl = rollers[j]
+        w_rel = rl.side * (cur[rl.record, OMEGA] - cur[rl.arm_record, OMEGA])
+        p_new, q_new, torque, inp, rel, lk, oil = hydraulic_step(
+            rl.p, rl.q, w_cmd, w_rel, dt, hy.q_m, hy.eta, hy.p_relief, hy.q_max,
+            hy.stiffness, hy.leak, hy.tau, hy.volume, hy.beta)
+        rl.p, rl.q, rl.torque = p_new, q_new, torque
+        st.hyd_input += inp
+        st.hyd_relief += rel
+        st.hyd_leak += lk
+        st.hyd_oil += oil
+        if abs(p_new) > st.peak_pressure:
+            st.peak_pressure = abs(p_new)
+        C.call_v_pd(fp[FP_SET_TORQUE], rl.body, rl.side * torque)
+        C.call_v_pd(fp[FP_SET_TORQUE], rl.arm_body, -rl.side * torque)
+
+
+@njit(cache=True, inline="always")
+def _trunk_frame(cfg, cur):
+    """The trunk's rotation (cos, sin) and position, from its last record."""
+    itr = cfg.trunk_record
+    ta = cur[itr, ANGLE]
+    return math.cos(ta), math.sin(ta), cur[itr, POS_X], cur[itr, POS_Y]
+
+
+@njit(cache=True, inline="always")
+def _cut_at_knives(fp, cfg, st, win, cur, knives, branches, cutting, outline, records,
+                   severed_log, t, nch):
+    """The cutting law at the armed knives: the force pair of each on trunk and knife."""
+    nk = knives.shape[0]
+    any_armed = False
+    for k in range(nk):
+        if knives[k].armed:
+            any_armed = True
+            break
+    if not any_armed:
+        return
+    tca, tsa, ttx, tty = _trunk_frame(cfg, cur)
+    for k in range(nk):
+        knife = knives[k]
+        if not knife.armed:
+            continue
+        ewx, ewy, s, locy = _edge(cur, knife, tca, tsa, ttx, tty)
+        knife.s_prev = s
+        p0 = st.n_part
+        ftot = _knife_branches(cfg, st, win, knife, k, branches, cutting, outline,
+                               records.cut_shares, severed_log, s, locy, t)
+        knife.force = ftot
+        if ftot > 0.0:  # the force pair on the trunk and the knife, at the edge
+            fx, fy = ftot * tca, ftot * tsa
+            C.call_v_pdddd(fp[FP_APPLY_FORCE], cfg.trunk, -fx, -fy, ewx, ewy)
+            C.call_v_pdddd(fp[FP_APPLY_FORCE], knife.body, fx, fy, ewx, ewy)
+            c = st.n_cut
+            pair = records.cut_forces[c]
+            pair.step = nch
+            pair.knife = knife.record
+            pair.fx = fx
+            pair.fy = fy
+            pair.x = ewx
+            pair.y = ewy
+            pair.force = ftot
+            st.n_cut = c + 1
+        else:
+            st.n_part = p0  # (no share is recorded without a force)
+
+
+@njit(cache=True, inline="always")
+def _knife_branches(cfg, st, win, knife, k, branches, cutting, outline, cut_shares,
+                    severed_log, s, locy, t):
+    """The cutting force on one knife at station ``s``: the sum over its branches.
+
+    Passes the branches behind the edge, engages a branch the edge meets on the stem,
+    logs a branch cut through and records each branch's share of the force.
+    """
+    by_side = cutting.by_side
+    ftot = 0.0
+    knife.penetration = 0.0
+    side = knife.side
+    lst = knife.side_list
+    n_b = cutting.n_by_side[lst]
+    # the branches behind the edge are passed for good
+    i = knife.next_branch
+    while i < n_b and (branches[by_side[lst, i]].severed or
+                       branches[by_side[lst, i]].start
+                       + branches[by_side[lst, i]].a_par < s - 0.05):
+        if i == knife.next_branch:
+            knife.next_branch = i + 1
+        i += 1
+    i = knife.next_branch
+    while i < n_b and branches[by_side[lst, i]].start < s:
+        b = by_side[lst, i]
+        branch = branches[b]
+        i += 1
+        if branch.severed:
+            continue
+        owner = branch.knife
+        if owner < 0:  # engage it if the edge is on the stem
+            o, rr = outline_at(s, win.s0, win.h, outline.offset, outline.radius)
+            gap = side * (locy - o) - rr - cfg.edge_radius
+            if gap > max(branch.diameter, 0.05) or \
+                    s - branch.start > 0.5 * branch.a_par:
+                continue
+            branch.knife = k
+            branch.t_start = t
+            st.n_engaged += 1
+        elif owner != k:
+            continue
+        p = s - branch.start
+        if p >= branch.a_par:  # cut through: log it
+            branch.severed = 1
+            st.n_engaged -= 1
+            branch.t_end = t
+            e = st.n_events
+            logged = severed_log[e]
+            logged.knife_order = knife.order
+            logged.branch = b
+            logged.start = branch.t_start
+            logged.end = t
+            logged.peak = branch.peak
+            st.n_events = e + 1
+            continue
+        f = _kerf_force(cfg, knife, branch, cutting, b, p)
+        if f > branch.peak:
+            branch.peak = f
+        if f > 0.0:
+            q = st.n_part
+            share = cut_shares[q]
+            share.pair = st.n_cut
+            share.branch = b
+            share.force = f
+            st.n_part = q + 1
+        ftot += f
+    return ftot
+
+
+@njit(cache=True, inline="always")
+def _kerf_force(cfg, knife, branch, cutting, b, p):
+    """The cutting force on branch ``b`` at penetration ``p`` (its deepest kept).
+
+    Re-entering the kerf (the edge backed off below its deepest point), the force unloads
+    along a line, over ``cut_ramp`` or, on a compliant edge, over the edge's own elastic
+    give under that force, f / k_edge (the branch stays loaded while the crushed wood under
+    the edge springs back: f - k_edge·(p_max - p)).
+    """
+    pmax = branch.p_max
+    if p > pmax:
+        pmax = p
+        branch.p_max = p
+    knife.penetration = p
+    tab = cutting.table_row[b, knife.component]
+    f = table_force(cutting.tables[tab], cutting.table_axis[tab], p)
+    ramp = cfg.cut_ramp
+    give = ramp
+    if knife.k_edge > 0.0 and f > knife.k_edge * ramp:
+        give = f / knife.k_edge
+    if p < pmax - give:
+        f = 0.0
+    elif p < pmax:
+        f *= (p - pmax + give) / give
+    return f
+
+
+@njit(cache=True, inline="always")
+def _clear(rec):
+    """An empty contact record (no contact in this step)."""
+    for q in range(N_RF):
+        rec[q] = 0.0
+
+
+@njit(cache=True, inline="always")
+def _apply_pair(fp, body, trunk, rec, fx, fy, px, py, fn, ft, stored, damping, sliding,
+                slip):
+    """Apply a contact's force and its reaction, and write the step's contact record.
+
+    The force (fx, fy) at (px, py) acts on ``body``, its reaction on the trunk; ``rec`` gets
+    the columns ``RF_*`` (force, point, normal and traction parts, stored energy, damping
+    and sliding powers, sliding speed).
+    """
+    C.call_v_pdddd(fp[FP_APPLY_FORCE], body, fx, fy, px, py)
+    C.call_v_pdddd(fp[FP_APPLY_FORCE], trunk, -fx, -fy, px, py)
+    rec[RF_FX] = fx
+    rec[RF_FY] = fy
+    rec[RF_X] = px
+    rec[RF_Y] = py
+    rec[RF_N] = fn
+    rec[RF_T] = ft
+    rec[RF_U] = stored
+    rec[RF_DAMP] = damping
+    rec[RF_SLIDE] = sliding
+    rec[RF_SLIP] = slip
+
+
+@njit(cache=True, inline="always")
+def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforces, dt):
+    """The rollers' compliant contacts (the grip law), applied before the step.
+
+    ``rforces`` (rollers x ``N_RF``): this step's contact records.
+    """
+    itr = cfg.trunk_record
+    tca, tsa, ttx, tty = _trunk_frame(cfg, cur)
+    gx, gy = local_to_world(tca, tsa, ttx, tty, cfg.trunk_cog_x, cfg.trunk_cog_y)
+    w_t = cur[itr, OMEGA]
+    s_perp = cfg.s_perp
+    for j in range(rollers.shape[0]):
+        rl = rollers[j]
+        rr = rl.record
+        rec_j = rforces[j]
+        rcx, rcy = cur[rr, POS_X], cur[rr, POS_Y]
+        lx, ly = world_to_local(tca, tsa, ttx, tty, rcx, rcy)
+        o, rt = outline_at(-lx, win.s0, win.h, outline.offset, outline.radius)
+        side = rl.side
+        pen = rl.tip_radius + rt - side * (ly - o)
+        if pen <= 0.0:
+            rl.h_prev = -1.0
+            rl.delta = 0.0
+            rl.normal = 0.0
+            _clear(rec_j)
+            continue
+        if pen > cfg.max_depth and st.failure == 0:
+            st.failure = FAIL_PENETRATION
+        area, slope, vol = _grip_area(grip, 2.0 * rt, pen)
+        # penetration rate by the step's difference (0 at first touch: a contact
+        # that starts in the wood, as at the run's start, starts undamped)
+        hdot = (pen - rl.h_prev) / dt if rl.h_prev >= 0.0 else 0.0
+        rl.h_prev = pen
+        c_n = 2.0 * rl.zeta_n * math.sqrt(s_perp * slope * rl.m_n)
+        f_el = s_perp * area
+        fn = f_el + c_n * hdot
+        if fn < 0.0:
+            fn = 0.0
+        p_damp = (f_el - fn) * hdot  # the damping force's power on the contact
+        # the contact point: the trunk's surface below the roller's centre
+        px, py = local_to_world(tca, tsa, ttx, tty, lx, o + side * rt)
+        nx, ny = -tsa * side, tca * side  # from the trunk to the roller
+        w_r = cur[rr, OMEGA]
+        vrx = cur[rr, VEL_X] - w_r * (py - rcy)
+        vry = cur[rr, VEL_Y] + w_r * (px - rcx)
+        vtx = cur[itr, VEL_X] - w_t * (py - gy)
+        vty = cur[itr, VEL_Y] + w_t * (px - gx)
+        vs = (vrx - vtx) * tca + (vry - vty) * tsa  # slip along the trunk's axis
+        c = _adhesion(adhesion.diameters, adhesion.forces, adhesion.values,
+                      2.0 * rt, max(fn, 1.0))
+        rl.c_adh = c
+        lim = c * fn
+        k_t = rl.k_t
+        delta = rl.delta + vs * dt
+        ft = -(k_t * delta + rl.c_t * vs)
+        p_slide = 0.0
+        if ft > lim or ft < -lim:  # sliding: the traction at its limit
+            ft = lim if ft > 0.0 else -lim
+            delta = -ft / k_t
+            p_slide = ft * vs
+        else:
+            p_slide = -rl.c_t * vs * vs
+        sliding = vs - (delta - rl.delta) / dt
+        rl.delta = delta
+        rl.normal = fn
+        fx = fn * nx + ft * tca
+        fy = fn * ny + ft * tsa
+        _apply_pair(fp, rl.body, cfg.trunk, rec_j, fx, fy, px, py, fn, ft,
+                    s_perp * vol + 0.5 * k_t * delta * delta, p_damp, p_slide, sliding)
+
+
+@njit(cache=True, inline="always")
+def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, dt):
+    """The knife edges' compliant contacts, with the grip law only.
+
+    Crushing under the wedge, linear in the depth (:func:`headopt.sim.core.grip.
+    edge_stiffness`), linearly implicit on the tip's effective mass m (backward Euler of
+    m h'' = -F): F = (k h + (k dt + c) h') / (1 + (k dt + c) dt / m), stable at any step.
+    ``kforces`` (knives x ``N_RF``): this step's contact records.
+    """
+    itr = cfg.trunk_record
+    tca, tsa, ttx, tty = _trunk_frame(cfg, cur)
+    gx, gy = local_to_world(tca, tsa, ttx, tty, cfg.trunk_cog_x, cfg.trunk_cog_y)
+    w_t = cur[itr, OMEGA]
+    for k in range(knives.shape[0]):
+        knife = knives[k]
+        rec_k = kforces[k]
+        ewx, ewy, s, locy = _edge(cur, knife, tca, tsa, ttx, tty)
+        o, rt = outline_at(s, win.s0, win.h, outline.offset, outline.radius)
+        side = knife.side
+        pen = rt + cfg.edge_radius - side * (locy - o)
+        if pen <= 0.0:
+            knife.h_prev = -1.0
+            _clear(rec_k)
+            continue
+        if pen > cfg.max_penetration and st.failure == 0:
+            st.failure = FAIL_PENETRATION
+        knife.h_prev = pen
+        # the point: the surface below the edge's centre; normal trunk -> edge
+        px, py = local_to_world(tca, tsa, ttx, tty, -s, o + side * rt)
+        nx, ny = -tsa * side, tca * side
+        rk = knife.record
+        wk = cur[rk, OMEGA]
+        cgx, cgy = cur[rk, POS_X], cur[rk, POS_Y]
+        vkx = cur[rk, VEL_X] - wk * (py - cgy)
+        vky = cur[rk, VEL_Y] + wk * (px - cgx)
+        vtx = cur[itr, VEL_X] - w_t * (py - gy)
+        vty = cur[itr, VEL_Y] + w_t * (px - gx)
+        vs = (vkx - vtx) * tca + (vky - vty) * tsa
+        # the rate of penetration now (the implicit update needs the current
+        # velocity, not a lagged difference)
+        hdot = -((vkx - vtx) * nx + (vky - vty) * ny)
+        kk, m_tip = knife.k_edge, knife.m_tip
+        cc = 2.0 * cfg.edge_zeta * math.sqrt(kk * m_tip)
+        g = kk * dt + cc
+        fn = (kk * pen + g * hdot) / (1.0 + g * dt / m_tip)
+        if fn < 0.0:
+            fn = 0.0
+        fr = vs / cfg.edge_v_reg  # (``cut_ramp`` is the cutting law's)
+        if fr > 1.0:
+            fr = 1.0
+        elif fr < -1.0:
+            fr = -1.0
+        ft = -cfg.knife_mu * fn * fr
+        fx = fn * nx + ft * tca
+        fy = fn * ny + ft * tsa
+        _apply_pair(fp, knife.body, cfg.trunk, rec_k, fx, fy, px, py, fn, ft,
+                    0.5 * kk * pen * pen, (kk * pen - fn) * hdot, ft * vs, 0.0)
+
+
+@njit(cache=True, inline="always")
+def _step_space(fp, cfg, st, cur, rollers, records, nch, dt):
+    """Chipmunk's step, then the records of the step.
+
+    Every body and contact is recorded (in C) for the books, then the motors' impulses,
+    and the bodies' new states are read into ``cur``.
+    """
+    space = cfg.space
+    nr = rollers.shape[0]
+    C.call_v_pd(fp[FP_STEP], space, dt)
+    C.call_v_ppp(fp[FP_EACH_BODY], space, fp[FP_BODY_FN], cfg.body_data)
+    C.call_v_ppp(fp[FP_EACH_ARB], space, fp[FP_ARB_FN], cfg.arbiter_data)
+    records.step_ends[nch] = C.load_i32(cfg.arbiter_ints)
+    motor_impulse = records.motor_impulse
+    if cfg.hydraulic:
+        for j in range(nr):
+            motor_impulse[nch, j] = abs(rollers[j].torque) * dt
+    else:
+        for j in range(nr):
+            motor_impulse[nch, j] = C.call_d_p(fp[FP_GET_IMPULSE], rollers[j].motor)
+    bf = cfg.body_records
+    nbody = cfg.n_bodies
+    num = C.load_i32(bf)
+    last = carray(C.voidptr(C.load_i64(bf + 8) + 8 * (num - nbody * _BF)),
+                  (nbody, _BF), dtype=np.float64)
+    cur[:, :] = last
+    st.n_chunk = nch + 1
