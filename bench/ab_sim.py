@@ -39,8 +39,12 @@ import json, statistics, sys, time
 from headopt.head import load_head
 from headopt.sim import Settings, TrunkProfile, simulate
 from headopt.sim.api import _parameter_set
-from headopt.sim.planar.run import build_space, run_planar
-from headopt.sim.core.scene import build_scene
+try:
+    from headopt.sim.core.scene import build_scene
+    from headopt.sim.planar.run import build_space, run_planar
+except ImportError:  # a version before the rooms by model (sim/planar.py, sim/setup.py)
+    from headopt.sim.planar import build_space, run_planar
+    from headopt.sim.setup import build_scene
 
 n_runs, n_planar, drive = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
 trunk = TrunkProfile.synthetic_crooked(15.0, 40, 5)

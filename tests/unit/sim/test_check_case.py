@@ -111,7 +111,7 @@ def _grip_lever(head, clamp):
 
     The traction acts at the trunk's surface, at the spikes' depth h below the spike tips,
     so its lever is R_tip − h(N). h comes from inverting the gripping law
-    N = σ⊥·ΣA_t(h, d) (the paper's Eq. 1–2, tabulated by grip_contact.grip_table) at the
+    N = σ⊥·ΣA_t(h, d) (the paper's Eq. 1–2, tabulated by core.grip.grip_table) at the
     sample's clamp force. The clamp of each roller changes through the cut (54–61 kN), so
     the fixed radius of the rigid contact (``roller_radius_m``, the depth at the nominal
     clamp) is up to 2.3 % off here.

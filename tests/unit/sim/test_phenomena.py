@@ -85,7 +85,7 @@ def test_over_centre_locking_of_a_constructed_linkage(head, medium):
     pushes the trunk sideways until the right knife sits on its opening stop with up to
     74 kN on it. That is not over centre: the stop reacts that force, not a closing moment.
     The detector therefore leaves out arms on their opening stop
-    (``planar_measures._over_centre``); with rigid contacts the run ended before then.
+    (``planar.measures._over_centre``); with rigid contacts the run ended before then.
     """
     locking = head.with_arm("upper_knife_left", pivot=(-0.80, 0.05))
     res = simulate(locking, medium, feed_speed=2.0, drive="ideal")

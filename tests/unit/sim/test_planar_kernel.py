@@ -1,4 +1,4 @@
-"""The planar model's compiled step loop (headopt.sim.planar.kernel, chipmunk_c).
+"""The planar model's compiled step loop (headopt.sim.planar.step_loop, kernel, chipmunk).
 
 * the compiled loop reproduces its stored runs (fixture ``data/planar_runs.json``: first
   written at ed2c4de by the former Python loop, which the compiled loop matched bit for

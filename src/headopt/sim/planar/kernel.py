@@ -78,8 +78,8 @@ CONFIG = record_type(
 policy; ``space``, ``trunk``, ``body_records``, ``body_data``, ``arbiter_*``: C addresses
 (the space, the trunk body, pymunk's batch arrays and their data); ``trunk_record``: the
 trunk's row in the body records; ``n_columns``: online columns of the time series;
-``grip``: 1 when the rollers' contacts are the compliant grip law (:mod:`headopt.sim.
-grip_contact`, forces applied by the loop), 0 for rigid Chipmunk collisions; ``s_perp``:
+``grip``: 1 when the rollers' contacts are the compliant grip law (:mod:`headopt.sim.core.
+grip`, forces applied by the loop), 0 for rigid Chipmunk collisions; ``s_perp``:
 σ⊥ [Pa]; ``trunk_cog_*``: the trunk's centre of gravity in its frame; ``max_depth``: the
 roller penetration beyond which the run fails [m]; ``hydraulic``: 1 when the rollers
 are driven by :mod:`headopt.sim.core.hydraulics` (motor torque applied by the loop)."""
