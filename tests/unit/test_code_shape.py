@@ -35,11 +35,6 @@ MAX_MODULE_LINES = 800
 
 # Functions over MAX_FUNCTION_LINES, "module:qualified name" -> why it may stay (for now).
 LONG_FUNCTIONS: dict[str, str] = {
-    # the planar model's compiled step loop: one numba function over Chipmunk's C calls;
-    # split in a later change (into inlined helpers over a named state record)
-    "headopt.sim.planar.kernel:advance": "split in a later change",
-    # the reduced model's compiled step loop, likewise
-    "headopt.sim.reduced.kernel:step_loop": "split in a later change",
     # being edited by another change (resumable stores) at the time of writing
     "headopt.study.kinds.simulation:run": "split in a later change",
 }
@@ -50,8 +45,6 @@ LARGE_MODULES: dict[str, str] = {
     "headopt.laws.feeding": "split in a later change",
     # the delimbing laws (knife-branch cutting, Eq. 3-4 and the section geometry)
     "headopt.laws.delimbing": "split in a later change",
-    # the planar step loop and its records; goes below 800 lines with the loop's split
-    "headopt.sim.planar.kernel": "split in a later change",
 }
 
 # Public names defined in two or more modules by one protocol, name -> the modules' prefix.

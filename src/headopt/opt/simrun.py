@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from headopt.head.linkage import static_clamp
 from headopt.head.model import HarvesterHead, load_head
 from headopt.opt.head_model import HarvesterHeadModel
 from headopt.opt.problem import DesignProblem
@@ -25,8 +26,8 @@ from headopt.uq.execution import PointModel, evaluate
 from headopt.uq.inputs import InputSpace
 from headopt.uq.samplers import SampleSet
 
-__all__ = ["SIM_KPIS", "sim_parameters", "design_head", "TreeSet", "simulate_designs",
-           "simulate_one"]
+__all__ = ["SIM_KPIS", "sim_parameters", "design_head", "DesignedHead", "TreeSet",
+           "simulate_designs", "simulate_one"]
 
 #: simulator KPIs recorded per tree (``stall_probability``: 1 if the tree stalled, else 0;
 #: ``delimbing_time_per_metre_s_m``: the run's delimbing time over the length it fed, the
@@ -67,26 +68,10 @@ def design_head(problem: DesignProblem, design: Mapping[str, float],
     headopt.head.model.HarvesterHead
         A head whose ``roller_geometry`` and ``knife_geometry`` return the design's.
     """
-    # the simulator package (pymunk, numba kernels: ~0.4 s to import) loads only when a
-    # design is verified, not with every ``import headopt.opt``
-    from headopt.sim.core.scene import static_clamp
-
     model = HarvesterHeadModel()
     d = {k: float(v) for k, v in design.items()}
     roller = model.roller(d, problem.parameters)
     knife = model.knife(d, problem.parameters)
-
-    @dataclass(frozen=True)
-    class DesignedHead(HarvesterHead):
-        design_roller: Any = None
-        design_knife: Any = None
-
-        def roller_geometry(self, name=None):  # noqa: D102 - the design's roller
-            return self.design_roller
-
-        def knife_geometry(self, name):  # noqa: D102 - the design's knife
-            return self.design_knife
-
     head = load_head(base)
     fields_ = {f: getattr(head, f) for f in head.__dataclass_fields__}
     head = DesignedHead(**fields_, design_roller=roller, design_knife=knife)
@@ -98,6 +83,28 @@ def design_head(problem: DesignProblem, design: Mapping[str, float],
     arms = tuple(replace(a, cylinder=replace(a.cylinder, pressure=pressure))
                  if a.kind == "roller" else a for a in head.arms)
     return replace(head, arms=arms)
+
+
+@dataclass(frozen=True)
+class DesignedHead(HarvesterHead):
+    """A head whose roller and knife are a design's, not parts named in the data files.
+
+    Attributes
+    ----------
+    design_roller : RollerGeometry
+        What :meth:`roller_geometry` returns, whatever the name.
+    design_knife : KnifeGeometry
+        What :meth:`knife_geometry` returns, whatever the name.
+    """
+
+    design_roller: Any = None
+    design_knife: Any = None
+
+    def roller_geometry(self, name=None):  # noqa: D102 - the design's roller
+        return self.design_roller
+
+    def knife_geometry(self, name):  # noqa: D102 - the design's knife
+        return self.design_knife
 
 
 @dataclass(frozen=True)

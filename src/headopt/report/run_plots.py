@@ -11,7 +11,7 @@ import os
 
 import numpy as np
 
-from headopt.sim.core.scene import rotate_about
+from headopt.head.linkage import rotate_about
 from headopt.sim.result import SimulationResult
 
 __all__ = ["plot_time_histories", "animate"]

@@ -4,8 +4,8 @@ from pathlib import Path
 import pytest
 
 from headopt.head import HeadError, available_heads, heads_dir, load_head
+from headopt.head.linkage import arm_angle_for_tip_y, rotate_about, static_clamp
 from headopt.params import UnknownNameError
-from headopt.sim.core.scene import arm_angle_for_tip_y, rotate_about, static_clamp
 
 
 def test_shipped_heads_load():

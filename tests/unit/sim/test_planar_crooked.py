@@ -119,7 +119,7 @@ def test_over_centre_shortcut_bound_is_below_every_pose(name):
     clamp of every pose the arm can take (its stops and 0.05 rad beyond), or a lock
     could be missed. Checked on 400 random poses per arm against the scalar law."""
     from headopt.head import load_head
-    from headopt.sim.core.scene import opening_sign, static_clamp
+    from headopt.head.linkage import opening_sign, static_clamp
     from headopt.sim.planar.run import _least_clamp
 
     rng = np.random.default_rng(3)

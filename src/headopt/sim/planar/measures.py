@@ -25,7 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from headopt.sim.core.scene import static_clamps
+from headopt.head.linkage import static_clamps
 from headopt.sim.planar import kernel as K
 from headopt.sim.planar.books import SampleRecords
 

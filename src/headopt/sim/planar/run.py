@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 import pymunk
 
+from headopt.head.linkage import opening_sign, static_clamps
 from headopt.laws.delimbing import branch_section_axes
 from headopt.params import UnknownNameError
 from headopt.sim.core import detectors
@@ -46,7 +47,7 @@ from headopt.sim.core.grip import (
 )
 from headopt.sim.core.hydraulics import HYDRAULIC, oil_energy
 from headopt.sim.core.records import new_items, new_record
-from headopt.sim.core.scene import Scene, opening_sign, static_clamps
+from headopt.sim.core.scene import Scene
 from headopt.sim.names import ROLLER_CONTACTS
 from headopt.sim.planar import chipmunk, step_loop
 from headopt.sim.planar import kernel as K
@@ -95,7 +96,7 @@ class _Branch(NamedTuple):
 def _least_clamp(arm, roller_radius: float) -> float:
     """Lower bound of the clamp an arm's cylinder alone gives over its range [N].
 
-    :func:`headopt.sim.core.scene.static_clamps` on a fine grid of the arm's rotation between
+    :func:`headopt.head.linkage.static_clamps` on a fine grid of the arm's rotation between
     its stops (and 0.05 rad beyond, for the stops' compliance), less 1 % and 1 N for the
     grid; minus infinity if the clamp changes sign, is singular or varies by more than
     10^3 in the range (then no pose is excluded from the over-centre test).

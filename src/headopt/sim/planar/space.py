@@ -34,8 +34,9 @@ from typing import Any
 import numpy as np
 import pymunk
 
+from headopt.head.linkage import arm_angle_for_tip_y, opening_sign, rotate_about
 from headopt.sim.core.records import new_record
-from headopt.sim.core.scene import Scene, arm_angle_for_tip_y, opening_sign, rotate_about
+from headopt.sim.core.scene import Scene
 from headopt.sim.planar import chipmunk
 from headopt.sim.planar import kernel as K
 from headopt.sim.result import Settings

@@ -200,13 +200,10 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
     policy_max = int(cfg.policy_max)
     back_speed, back_distance = float(cfg.back_speed), float(cfg.back_distance)
     k_t, c_t = float(cfg.grip_stiffness), float(cfg.grip_damping)
+    ramp_cut, inv_h, slip_tol = float(cfg.ramp_cut), float(cfg.inv_h), float(cfg.slip_tol)
     hydraulic = bool(cfg.hydraulic)
     hc = hyd[0]
-    h_qm, h_eta, h_prel, h_qmax = float(hc.q_m), float(hc.eta), float(hc.p_relief), \
-        float(hc.q_max)
-    h_stiff, h_leak, h_tau, h_vol, h_beta = float(hc.stiffness), float(hc.leak), \
-        float(hc.tau), float(hc.volume), float(hc.beta)
-    loss_factor = (1.0 / h_eta - 1.0) if hydraulic else 0.0
+    loss_factor = (1.0 / float(hc.eta) - 1.0) if hydraulic else 0.0
     p_h = q_h = t_h = 0.0
     w_in = w_relief = w_leak = w_oil = w_mloss = peak_p = 0.0
     samples, slip_mode, slip_speed = out.samples, out.slip_mode, out.slip_speed
@@ -232,28 +229,17 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
             v_cmd = slew(v_cmd, target, accel * dt)
         w_cmd = v_cmd / R
         if hydraulic:
-            # the oil column over this step with the roller's speed at its start; its
-            # new pressure's torque acts over the step (semi-implicit: see hydraulics)
-            p_h, q_h, t_h, in_j, rel_j, leak_j, oil_j = hydraulic_step(
-                p_h, q_h, w_cmd, w, dt, h_qm, h_eta, h_prel, h_qmax, h_stiff, h_leak,
-                h_tau, h_vol, h_beta)
-            w_in += n * in_j
-            w_relief += n * rel_j
-            w_leak += n * leak_j
-            w_oil += n * oil_j
-            ap = p_h if p_h >= 0.0 else -p_h
-            if ap > peak_p:
-                peak_p = ap
-        f_cut, n_live = _cutting_force(X, ptr, cuts, cut_tables, float(cfg.ramp_cut),
-                                       per_knife, per_pen, live_c, live_f)
-        f_fr, f_adh = _feed_limits(X, float(cfg.inv_h), feed.friction, feed.adhesion)
+            p_h, q_h, t_h, w_in, w_relief, w_leak, w_oil, peak_p = _oil_step(
+                hc, p_h, q_h, w_cmd, w, dt, n, w_in, w_relief, w_leak, w_oil, peak_p)
+        f_cut, n_live = _cutting_force(X, ptr, cuts, cut_tables, ramp_cut, per_knife, per_pen,
+                                       live_c, live_f)
+        f_fr, f_adh = _feed_limits(X, inv_h, feed.friction, feed.adhesion)
         # the knives resist like Coulomb friction: the cut (forward only) and the knife
         # friction oppose motion and hold a stopped trunk up to their value
         fwd = f_cut + f_fr
         slip_mode[step] = 0
         slip_speed[step] = 0.0
-        delta_before = delta
-        was_slipping = slipping
+        delta_before, was_slipping = delta, slipping
         f_t, delta, slipping, sgn = _grip(w * R - V, delta, sgn, k_t, c_t, f_adh)
         T, w_new = _drive_torque(hydraulic, t_h, J, w_cmd, w, dt, f_t, R, tmax)
         # ---- the trunk, driven by the rollers' traction against the knives
@@ -276,12 +262,7 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
         w_fric += fric_step
         w_slip += slip_step
         w_cut += dcut
-        for j in range(n_live):
-            c = live_c[j]
-            f = live_f[j]
-            if f > cuts.peak[c]:
-                cuts.peak[c] = f
-            cuts.energy[c] += f * v_fwd * dt * cut_scale
+        _cut_energies(cuts, live_c, live_f, n_live, v_fwd, dt, cut_scale)
         if ptr < n_cuts and cuts.x0[ptr] < x_new:
             ptr, n_eng, ne = _pass_cuts(cuts, log, ptr, n_eng, ne, x_new, t + dt, step)
         aT = T if T >= 0.0 else -T
@@ -299,7 +280,7 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
             continue
         t_now = step * dt
         _write_sample(out, ns, t_now, X, V, v_cmd, T, w, R, traction_now,
-                      1.0 if (slipping and abs(w * R - V) > cfg.slip_tol) else 0.0, p_h, q_h,
+                      1.0 if (slipping and abs(w * R - V) > slip_tol) else 0.0, p_h, q_h,
                       per_knife, per_pen)
         ns += 1
         stall_timer = stall_clock(stall_timer, not back, v_cmd, stall_fraction * v_feed,
@@ -330,6 +311,39 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
     _write_final(final[0], (ns, ne, nst, step, end_code, attempts),
                  (X, V, w, delta, peak_torque, blowup_t, p_h, q_h, peak_p),
                  (w_motor, w_cut, w_fric, w_slip, w_in, w_relief, w_leak, w_oil, w_mloss))
+
+
+@njit(cache=True, inline="always")
+def _oil_step(hc, p_h, q_h, w_cmd, w, dt, n, w_in, w_relief, w_leak, w_oil, peak_p):
+    """The hydraulic drive's oil column over one step, and its books for ``n`` rollers.
+
+    With the roller's speed at the step's start; the new pressure's torque acts over the
+    step (semi-implicit: see :mod:`headopt.sim.core.hydraulics`). Returns the pressure,
+    flow and torque, the books and the peak pressure.
+    """
+    p_h, q_h, t_h, in_j, rel_j, leak_j, oil_j = hydraulic_step(
+        p_h, q_h, w_cmd, w, dt, float(hc.q_m), float(hc.eta), float(hc.p_relief),
+        float(hc.q_max), float(hc.stiffness), float(hc.leak), float(hc.tau),
+        float(hc.volume), float(hc.beta))
+    w_in += n * in_j
+    w_relief += n * rel_j
+    w_leak += n * leak_j
+    w_oil += n * oil_j
+    ap = p_h if p_h >= 0.0 else -p_h
+    if ap > peak_p:
+        peak_p = ap
+    return p_h, q_h, t_h, w_in, w_relief, w_leak, w_oil, peak_p
+
+
+@njit(cache=True, inline="always")
+def _cut_energies(cuts, live_c, live_f, n_live, v_fwd, dt, cut_scale):
+    """Each live cut's peak force and its share of the step's cutting work."""
+    for j in range(n_live):
+        c = live_c[j]
+        f = live_f[j]
+        if f > cuts.peak[c]:
+            cuts.peak[c] = f
+        cuts.energy[c] += f * v_fwd * dt * cut_scale
 
 
 @njit(cache=True, inline="always")
@@ -506,9 +520,9 @@ def _write_final(fin, counts, state, books):
         fin.relief_J, fin.leakage_J, fin.oil_change_J, fin.motor_losses_J = books
 
 
-_HELPERS = ("_acceleration", "_log", "_stall_rows", "_cutting_force", "_feed_limits", "_grip",
-            "_drive_torque", "_step_books", "_pass_cuts", "_write_sample", "_write_final",
-            "table_force", "hydraulic_step")
+_HELPERS = ("_acceleration", "_log", "_stall_rows", "_oil_step", "_cut_energies",
+            "_cutting_force", "_feed_limits", "_grip", "_drive_torque", "_step_books",
+            "_pass_cuts", "_write_sample", "_write_final", "table_force", "hydraulic_step")
 #: The hydraulic step's own helpers (interpreted in its module's namespace).
 _HYDRAULIC_HELPERS = ("valve_flow", "oil_column", "motor_torque", "oil_energy")
 

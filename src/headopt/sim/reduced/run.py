@@ -50,6 +50,7 @@ try:  # pandas >= 3: a frame straight from its column blocks (public: pandas.api
 except ImportError:  # pandas 2: the DataFrame constructor
     create_dataframe_from_blocks = None
 
+from headopt.head.linkage import arm_angles_for_tip_y, stack_arms, static_clamps
 from headopt.laws.delimbing import branch_section_axes
 from headopt.sim.core import detectors
 from headopt.sim.core.control import FULL_COMMAND_FRACTION
@@ -57,7 +58,7 @@ from headopt.sim.core.events import EventRows, event_table, joined, taken
 from headopt.sim.core.grip import grip_law
 from headopt.sim.core.hydraulics import HYDRAULIC, oil_energy
 from headopt.sim.core.records import interpreted, new_items, new_record
-from headopt.sim.core.scene import Scene, arm_angles_for_tip_y, stack_arms, static_clamps
+from headopt.sim.core.scene import Scene
 from headopt.sim.reduced.kernel import (
     CONFIG,
     CUT,
@@ -127,7 +128,7 @@ class _Same:
 class _DistinctArms(NamedTuple):
     """A head's arms with the mirror images shared: the distinct ones as columns."""
 
-    stack: Any  #: :func:`~headopt.sim.core.scene.stack_arms` of the distinct arms
+    stack: Any  #: :func:`~headopt.head.linkage.stack_arms` of the distinct arms
     lead: np.ndarray  #: each one's tip ahead of the first knife [m] (a column)
     contact: np.ndarray  #: its contact radius: the roller's, 0 for a knife [m] (a column)
     limit: np.ndarray  #: its largest rotation either way [rad] (a column)
@@ -162,7 +163,7 @@ def _pose_tables(scene: Scene, s_grid: np.ndarray):
     another one at the same station sees the same stem: its clamp is the same and its
     rotation the opposite (the tests check this against the scalar linkage route arm by
     arm). The distinct arms are evaluated at once, one row each
-    (:func:`headopt.sim.core.scene.stack_arms`).
+    (:func:`headopt.head.linkage.stack_arms`).
     """
     arms = _distinct_arms(_Same(scene.head), scene.roller_radius)
     stack, lim = arms.stack, arms.limit
