@@ -164,10 +164,10 @@ def _stall_rows(cuts, stall_rows, nst, ne):
 def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
     """Step the reduced model from rest until delimbed, stalled, blown up or timed out.
 
-    One loop over the steps with its state in local variables; the per-step work is in
-    helpers compiled into the loop (``inline="always"``: as functions called per step and
-    taking the cuts' arrays, it ran 10-15 % slower, and the reduced model's speed is what
-    the UQ layer pays per sample), each returning the state it changes.
+    One loop over local state. Scalar work (grip, drive, books, oil step) and rare work
+    (cuts finished, a stall) are helpers compiled into it (``inline="always"``); the
+    cutting force walks the cuts' arrays every step and is written out here (as a helper
+    taking the arrays it ran ~3x slower: each one is counted in and out every step).
 
     Parameters
     ----------
@@ -190,39 +190,27 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
     final : ndarray
         One :data:`FINAL` record: the final state and the books.
     """
-    cfg = config[0]
-    dt, v_feed, R, J = float(cfg.dt), float(cfg.v_feed), float(cfg.radius), float(cfg.inertia)
-    m, tmax, accel = float(cfg.mass), float(cfg.torque_max), float(cfg.accel)
-    n, n_k = int(cfg.n_rollers), int(cfg.n_knives)
-    n_steps_max, k_sample = int(cfg.n_steps_max), int(cfg.k_sample)
-    x_end, stall_dist, n_window = float(cfg.x_end), float(cfg.stall_dist), int(cfg.n_window)
-    stall_time, stall_fraction = float(cfg.stall_time), float(cfg.stall_fraction)
-    policy_max = int(cfg.policy_max)
-    back_speed, back_distance = float(cfg.back_speed), float(cfg.back_distance)
-    k_t, c_t = float(cfg.grip_stiffness), float(cfg.grip_damping)
-    ramp_cut, inv_h, slip_tol = float(cfg.ramp_cut), float(cfg.inv_h), float(cfg.slip_tol)
-    hydraulic = bool(cfg.hydraulic)
+    (dt, v_feed, R, J, m, tmax, accel, n, n_k, n_steps_max, k_sample, x_end, stall_dist,
+     n_window, stall_time, stall_fraction, k_t, c_t, ramp_cut, inv_h, slip_tol,
+     hydraulic) = _settings(config[0])
     hc = hyd[0]
     loss_factor = (1.0 / float(hc.eta) - 1.0) if hydraulic else 0.0
-    p_h = q_h = t_h = 0.0
-    w_in = w_relief = w_leak = w_oil = w_mloss = peak_p = 0.0
+    p_h = q_h = t_h = w_in = w_relief = w_leak = w_oil = w_mloss = peak_p = 0.0
+    fric, adh = feed.friction, feed.adhesion
     samples, slip_mode, slip_speed = out.samples, out.slip_mode, out.slip_speed
-    n_cuts = cuts.x0.shape[0]
-    t_sample = k_sample * dt
-    per_knife = np.zeros(n_k)
-    per_pen = np.zeros(n_k)
-    live_c = np.zeros(max(n_cuts, 1), dtype=np.int64)
-    live_f = np.zeros(max(n_cuts, 1))
-    X = V = w = v_cmd = delta = 0.0
-    target = v_feed
-    back = slipping = False
-    attempts = 0
-    stall_timer = back_from = 0.0
+    c_x0, c_apar, pmax, severed, c_kk = cuts.x0, cuts.a_par, cuts.p_max, cuts.severed, \
+        cuts.knife
+    cv = (c_x0, c_apar, pmax, severed, c_kk, cuts.t0, cuts.t1, cuts.peak, cuts.energy)
+    c_peak, c_energy = cv[7], cv[8]
+    n_cuts, t_sample = c_x0.shape[0], k_sample * dt
+    per_knife, per_pen = np.zeros(n_k), np.zeros(n_k)
+    live_c, live_f = np.zeros(max(n_cuts, 1), dtype=np.int64), np.zeros(max(n_cuts, 1))
+    X = V = w = v_cmd = delta = stall_timer = back_from = w_motor = w_cut = 0.0
+    w_fric = w_slip = peak_torque = T = 0.0
+    target, back, slipping, attempts = v_feed, False, False, 0
     end_code = END_TIME_LIMIT
-    w_motor = w_cut = w_fric = w_slip = peak_torque = T = 0.0
-    sgn = 1.0
     ptr = n_eng = ns = ne = nst = step = 0
-    blowup_t = math.nan
+    sgn, blowup_t = 1.0, math.nan
     while step < n_steps_max:
         t = step * dt
         if v_cmd != target:
@@ -231,9 +219,27 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
         if hydraulic:
             p_h, q_h, t_h, w_in, w_relief, w_leak, w_oil, peak_p = _oil_step(
                 hc, p_h, q_h, w_cmd, w, dt, n, w_in, w_relief, w_leak, w_oil, peak_p)
-        f_cut, n_live = _cutting_force(X, ptr, cuts, cut_tables, ramp_cut, per_knife, per_pen,
-                                       live_c, live_f)
-        f_fr, f_adh = _feed_limits(X, inv_h, feed.friction, feed.adhesion)
+        # ---- cutting force at X (forward, beyond the deepest point)
+        f_cut, n_live = 0.0, 0
+        for kk in range(n_k):
+            per_knife[kk] = 0.0
+            per_pen[kk] = 0.0
+        c = ptr
+        while c < n_cuts and c_x0[c] < X:
+            if not severed[c]:
+                p = X - c_x0[c]
+                if p < c_apar[c]:
+                    f = table_force(cut_tables[c], c_apar[c], p) if p >= pmax[c] - ramp_cut \
+                        else 0.0
+                    live_c[n_live] = c
+                    live_f[n_live] = f
+                    n_live += 1
+                    f_cut += f
+                    kk = c_kk[c]
+                    per_knife[kk] += f
+                    per_pen[kk] = p
+            c += 1
+        f_fr, f_adh = _feed_limits(X, inv_h, fric, adh)
         # the knives resist like Coulomb friction: the cut (forward only) and the knife
         # friction oppose motion and hold a stopped trunk up to their value
         fwd = f_cut + f_fr
@@ -262,15 +268,18 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
         w_fric += fric_step
         w_slip += slip_step
         w_cut += dcut
-        _cut_energies(cuts, live_c, live_f, n_live, v_fwd, dt, cut_scale)
-        if ptr < n_cuts and cuts.x0[ptr] < x_new:
-            ptr, n_eng, ne = _pass_cuts(cuts, log, ptr, n_eng, ne, x_new, t + dt, step)
+        for j in range(n_live):
+            c = live_c[j]
+            f = live_f[j]
+            if f > c_peak[c]:
+                c_peak[c] = f
+            c_energy[c] += f * v_fwd * dt * cut_scale
+        if ptr < n_cuts and c_x0[ptr] < x_new:
+            ptr, n_eng, ne = _pass_cuts(cv, log, ptr, n_eng, ne, x_new, t + dt, step)
         aT = T if T >= 0.0 else -T
         if aT > peak_torque:
             peak_torque = aT
-        X = x_new
-        V = v_new
-        w = w_new
+        X, V, w = x_new, v_new, w_new
         step += 1
         if (X + V + w) * 0.0 != 0.0:  # NaN or infinity in the state
             end_code = END_BLOWUP
@@ -285,24 +294,15 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
         ns += 1
         stall_timer = stall_clock(stall_timer, not back, v_cmd, stall_fraction * v_feed,
                                   n_eng > 0, t_sample)
-        i_then = ns - 1 - n_window
-        x_then = samples[1, i_then] if i_then >= 0 else 0.0
+        x_then = samples[1, ns - 1 - n_window] if ns - 1 - n_window >= 0 else 0.0
         if stalled(stall_timer, stall_time, X - x_then, stall_dist):
-            first, peak, nst = _stall_rows(cuts, stall_rows, nst, ne)
-            ne = _log(log, ne, EV_STALL, first, step - 1, t_now - stall_timer, t_now, peak,
-                      math.nan)
-            stall_timer = 0.0
-            if attempts < policy_max:
-                attempts += 1
-                back = True
-                target = back_speed
-                back_from = X
-                ne = _log(log, ne, EV_BACKOFF, attempts, step - 1, t_now, math.nan,
-                          math.nan, math.nan)
-            else:
+            stall_timer, ne, nst, attempts, back, target, back_from, stop = _on_stall(
+                config[0], cuts, stall_rows, log, nst, ne, step, t_now, stall_timer,
+                attempts, X, back, target, back_from)
+            if stop:
                 end_code = END_STALLED
                 break
-        if back and back_from - X >= back_distance:
+        if back and back_from - X >= float(config[0].back_distance):
             back = False
             target = v_feed
         if X >= x_end:
@@ -311,6 +311,37 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
     _write_final(final[0], (ns, ne, nst, step, end_code, attempts),
                  (X, V, w, delta, peak_torque, blowup_t, p_h, q_h, peak_p),
                  (w_motor, w_cut, w_fric, w_slip, w_in, w_relief, w_leak, w_oil, w_mloss))
+
+
+@njit(cache=True, inline="always")
+def _settings(cfg):
+    """The loop's settings from its :data:`CONFIG` record, as local scalars."""
+    return (float(cfg.dt), float(cfg.v_feed), float(cfg.radius), float(cfg.inertia),
+            float(cfg.mass), float(cfg.torque_max), float(cfg.accel), int(cfg.n_rollers),
+            int(cfg.n_knives), int(cfg.n_steps_max), int(cfg.k_sample), float(cfg.x_end),
+            float(cfg.stall_dist), int(cfg.n_window), float(cfg.stall_time),
+            float(cfg.stall_fraction), float(cfg.grip_stiffness), float(cfg.grip_damping),
+            float(cfg.ramp_cut), float(cfg.inv_h), float(cfg.slip_tol), bool(cfg.hydraulic))
+
+
+@njit(cache=True, inline="always")
+def _on_stall(cfg, cuts, stall_rows, log, nst, ne, step, t_now, stall_timer, attempts, X,
+              back, target, back_from):
+    """A stall: its event and engaged cuts, then the operator policy's back-off or the end.
+
+    Returns the reset stall clock, the event log's and the stall rows' lengths, the
+    attempts, the back-off state (backing, target speed, where it started) and whether
+    the run ends here.
+    """
+    first, peak, nst = _stall_rows(cuts, stall_rows, nst, ne)
+    ne = _log(log, ne, EV_STALL, first, step - 1, t_now - stall_timer, t_now, peak,
+              math.nan)
+    if attempts < int(cfg.policy_max):
+        attempts += 1
+        ne = _log(log, ne, EV_BACKOFF, attempts, step - 1, t_now, math.nan, math.nan,
+                  math.nan)
+        return 0.0, ne, nst, attempts, True, float(cfg.back_speed), X, False
+    return 0.0, ne, nst, attempts, back, target, back_from, True
 
 
 @njit(cache=True, inline="always")
@@ -333,50 +364,6 @@ def _oil_step(hc, p_h, q_h, w_cmd, w, dt, n, w_in, w_relief, w_leak, w_oil, peak
     if ap > peak_p:
         peak_p = ap
     return p_h, q_h, t_h, w_in, w_relief, w_leak, w_oil, peak_p
-
-
-@njit(cache=True, inline="always")
-def _cut_energies(cuts, live_c, live_f, n_live, v_fwd, dt, cut_scale):
-    """Each live cut's peak force and its share of the step's cutting work."""
-    for j in range(n_live):
-        c = live_c[j]
-        f = live_f[j]
-        if f > cuts.peak[c]:
-            cuts.peak[c] = f
-        cuts.energy[c] += f * v_fwd * dt * cut_scale
-
-
-@njit(cache=True, inline="always")
-def _cutting_force(X, ptr, cuts, cut_tables, ramp_cut, per_knife, per_pen, live_c, live_f):
-    """The cutting force at feed X (forward, beyond each cut's deepest point).
-
-    Fills each knife's force and penetration and the live cuts' indices and forces;
-    returns the total force and the number of live cuts.
-    """
-    c_x0, c_apar, pmax, severed, c_kk = cuts.x0, cuts.a_par, cuts.p_max, cuts.severed, \
-        cuts.knife
-    n_cuts = c_x0.shape[0]
-    f_cut = 0.0
-    n_live = 0
-    for kk in range(per_knife.shape[0]):
-        per_knife[kk] = 0.0
-        per_pen[kk] = 0.0
-    c = ptr
-    while c < n_cuts and c_x0[c] < X:
-        if not severed[c]:
-            p = X - c_x0[c]
-            if p < c_apar[c]:
-                f = table_force(cut_tables[c], c_apar[c], p) if p >= pmax[c] - ramp_cut \
-                    else 0.0
-                live_c[n_live] = c
-                live_f[n_live] = f
-                n_live += 1
-                f_cut += f
-                kk = c_kk[c]
-                per_knife[kk] += f
-                per_pen[kk] = p
-        c += 1
-    return f_cut, n_live
 
 
 @njit(cache=True, inline="always")
@@ -461,29 +448,32 @@ def _step_books(n, m, J, T, V, v_new, w, w_new, f_t, f_fr, f_cut, k_t, delta, de
 
 
 @njit(cache=True, inline="always")
-def _pass_cuts(cuts, log, ptr, n_eng, ne, x_new, t_now, step):
+def _pass_cuts(cv, log, ptr, n_eng, ne, x_new, t_now, step):
     """Start, deepen and finish the cuts the feed passes on its way to ``x_new``.
 
-    Returns the first cut not severed, the number engaged and the event log's length.
+    ``cv``: the cuts' fields. Returns the first cut not severed, the number engaged and
+    the event log's length.
     """
-    n_cuts = cuts.x0.shape[0]
+    c_x0, c_apar, pmax, severed = cv[0], cv[1], cv[2], cv[3]
+    c_t0, c_t1, c_peak, c_energy = cv[5], cv[6], cv[7], cv[8]
+    n_cuts = c_x0.shape[0]
     c = ptr
-    while c < n_cuts and cuts.x0[c] < x_new:
-        if not cuts.severed[c]:
-            p = x_new - cuts.x0[c]
-            if cuts.t0[c] != cuts.t0[c]:
-                cuts.t0[c] = t_now
+    while c < n_cuts and c_x0[c] < x_new:
+        if not severed[c]:
+            p = x_new - c_x0[c]
+            if c_t0[c] != c_t0[c]:
+                c_t0[c] = t_now
                 n_eng += 1
-            if p > cuts.p_max[c]:
-                cuts.p_max[c] = p
-            if p >= cuts.a_par[c]:
-                cuts.severed[c] = True
+            if p > pmax[c]:
+                pmax[c] = p
+            if p >= c_apar[c]:
+                severed[c] = True
                 n_eng -= 1
-                cuts.t1[c] = t_now
-                ne = _log(log, ne, EV_BRANCH, c, step, cuts.t0[c], t_now, cuts.peak[c],
-                          cuts.energy[c])
+                c_t1[c] = t_now
+                ne = _log(log, ne, EV_BRANCH, c, step, c_t0[c], t_now, c_peak[c],
+                          c_energy[c])
         c += 1
-    while ptr < n_cuts and cuts.severed[ptr]:
+    while ptr < n_cuts and severed[ptr]:
         ptr += 1
     return ptr, n_eng, ne
 
@@ -520,9 +510,9 @@ def _write_final(fin, counts, state, books):
         fin.relief_J, fin.leakage_J, fin.oil_change_J, fin.motor_losses_J = books
 
 
-_HELPERS = ("_acceleration", "_log", "_stall_rows", "_oil_step", "_cut_energies",
-            "_cutting_force", "_feed_limits", "_grip", "_drive_torque", "_step_books",
-            "_pass_cuts", "_write_sample", "_write_final", "table_force", "hydraulic_step")
+_HELPERS = ("_acceleration", "_log", "_stall_rows", "_settings", "_on_stall", "_oil_step",
+            "_feed_limits", "_grip", "_drive_torque", "_step_books", "_pass_cuts",
+            "_write_sample", "_write_final", "table_force", "hydraulic_step")
 #: The hydraulic step's own helpers (interpreted in its module's namespace).
 _HYDRAULIC_HELPERS = ("valve_flow", "oil_column", "motor_torque", "oil_energy")
 
