@@ -120,7 +120,7 @@ PAPER_FIGURES: tuple[dict[str, Any], ...] = (
      "moves_high": ("the roller circuit's relief valve (data/heads/kesla25rh_like.yaml, "
                     "drive.hydraulic.relief_pressure, 35 MPa after McEwan et al. 2016) caps "
                     "the pressure: a peak above it is a fault of the oil-column integration "
-                    "(headopt.sim.core.hydraulics), not of the head.")},
+                    "(headopt.sim.hydraulics), not of the head.")},
     {"figure": "peak hydraulic power, hydraulic drive", "kpi": "peak_hydraulic_power_kW",
      "paper": "at most ~190-210 kW of hydraulic input to the whole head (320-360 l/min at "
               "35 MPa)", "citation": HYDRAULIC_SOURCE, "target": "hydraulic",
