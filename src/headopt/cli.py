@@ -22,7 +22,7 @@ from headopt.errors import InputError
 COMMAND_MODULES = [
     "headopt.study.commands",  # run, validate, report
     "headopt.trees.commands",  # tree
-    "headopt.sim.commands",  # simulate
+    "headopt.report.sim_commands",  # simulate
     "headopt.calibration.commands",  # calibrate
     "headopt.report.cadh_commands",  # cadh-map
     "headopt.bench_commands",  # bench

@@ -28,8 +28,9 @@ PACKAGE = "headopt"
 # apart); the first package component after ``headopt`` names the room. The report
 # builders sit below the study runner, which calls them (they never read a study).
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("_versions",),  # the run-time dependency guard: imports nothing of headopt
-    ("errors",),  # input errors and the closest-name helper: imports nothing of headopt
+    # the dependency guard, lazy package names, input errors and the closest-name helper:
+    # none imports anything of headopt
+    ("_versions", "_lazy", "errors"),
     ("laws",),
     ("geometry",),
     ("params",),

@@ -340,35 +340,7 @@ def read_records(path: str | Path, schema: Schema | str) -> RecordTable:
     if idx >= len(lines):
         raise RecordError([RecordProblem(fname, None, None, "no header row")])
     header_line = idx + 1
-    names: list[str] = []
-    units: list[str | None] = []
-    for cell in lines[idx]:
-        m = _HEADER.match(cell)
-        if m is None:
-            problems.append(RecordProblem(fname, header_line, cell,
-                                          "cannot read column name; expected 'name' or "
-                                          "'name [unit]'"))
-            names.append(cell.strip())
-            units.append(None)
-        else:
-            names.append(m.group(1))
-            units.append(m.group(2))
-    idx += 1
-    # optional units row
-    if idx < len(lines) and lines[idx] and lines[idx][0].strip().lower() in ("units", "unit"):
-        row_units = lines[idx]
-        for j, name in enumerate(names):
-            if j == 0:
-                continue
-            cell = row_units[j].strip() if j < len(row_units) else ""
-            if units[j] is not None and cell and cell != units[j]:
-                problems.append(RecordProblem(fname, idx + 1, name,
-                                              f"unit {cell!r} in the units row disagrees with "
-                                              f"{units[j]!r} in the header"))
-            if units[j] is None:
-                units[j] = cell
-        idx += 1
-    first_data = idx
+    names, units, first_data = _header(lines, idx, fname, problems)
     # header checks
     known = set(schema.names)
     position: dict[str, int] = {}
@@ -453,6 +425,45 @@ def read_records(path: str | Path, schema: Schema | str) -> RecordTable:
     if problems:
         raise RecordError(problems)
     return RecordTable(path, schema, frame, comments)
+
+
+def _header(lines: list[list[str]], idx: int, fname: str, problems: list[RecordProblem]
+            ) -> tuple[list[str], list[str | None], int]:
+    """Column names and units of the header row ``idx`` (and of an optional units row).
+
+    Returns the names, the units (None where none is given) and the index of the first
+    data row; problems are appended to ``problems``.
+    """
+    header_line = idx + 1
+    names: list[str] = []
+    units: list[str | None] = []
+    for cell in lines[idx]:
+        m = _HEADER.match(cell)
+        if m is None:
+            problems.append(RecordProblem(fname, header_line, cell,
+                                          "cannot read column name; expected 'name' or "
+                                          "'name [unit]'"))
+            names.append(cell.strip())
+            units.append(None)
+        else:
+            names.append(m.group(1))
+            units.append(m.group(2))
+    idx += 1
+    # optional units row
+    if idx < len(lines) and lines[idx] and lines[idx][0].strip().lower() in ("units", "unit"):
+        row_units = lines[idx]
+        for j, name in enumerate(names):
+            if j == 0:
+                continue
+            cell = row_units[j].strip() if j < len(row_units) else ""
+            if units[j] is not None and cell and cell != units[j]:
+                problems.append(RecordProblem(fname, idx + 1, name,
+                                              f"unit {cell!r} in the units row disagrees with "
+                                              f"{units[j]!r} in the header"))
+            if units[j] is None:
+                units[j] = cell
+        idx += 1
+    return names, units, idx
 
 
 def _example_unit(lines: list[list[str]], first_data: int, j: int, unit: str) -> str:

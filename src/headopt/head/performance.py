@@ -1,6 +1,6 @@
 """The head performance model: one definition of each quantity built on the laws.
 
-The simulator set-up (:mod:`headopt.sim.setup`, :mod:`headopt.sim.contact`), the UQ
+The simulator set-up (:mod:`headopt.sim.core.scene`, :mod:`headopt.sim.core.cutting`), the UQ
 models (:mod:`headopt.uq.models`) and the optimiser (:mod:`headopt.opt.head_model`,
 :mod:`headopt.opt.robust`) all read these functions; none of them re-derives a radius,
 a feed capacity, a peak cutting force or a stall margin of its own. Each function takes
@@ -334,7 +334,7 @@ class AdhesionTable:
         4096 loads uniform to the capacity) worst 5.1e-5 at trunks 0.1–0.8 m for the
         UQ tests' roller, up to 3.5e-4 for the reference roller at a 0.1 m trunk.
         ``F_e,max`` is ``c_adh·F_s`` of that value. The compiled planar loop
-        (:func:`headopt.sim.planar_kernel._adhesion`) is the same arithmetic on
+        (:func:`headopt.sim.planar.kernel._adhesion`) is the same arithmetic on
         :attr:`diameters`, :attr:`clamp_forces` and :attr:`values`.
     Interpolation rule (h0, :meth:`depth_at`)
         Linear in ln q (h0 grows about as √q until the spikes bottom out), linear in d

@@ -3,28 +3,43 @@
 ``simulate(head, trunk, feed_speed=..., fidelity="planar"|"reduced", drive=...)`` returns
 a :class:`SimulationResult` with KPIs, a time series and an event table.
 
-Importing this package first checks the versions of pymunk, numba and llvmlite
-(:mod:`headopt._versions`): the compiled planar loop relies on their private internals, so
-an untested release is refused here, before any of its modules is imported. Then numba is
-given a cache folder if neither the sources' nor the user's is writable
-(:mod:`headopt.sim.numba_cache`).
+The package is laid out by model: :mod:`headopt.sim.planar` (the multibody model),
+:mod:`headopt.sim.reduced` (the one-axis model), :mod:`headopt.sim.core` (what both share)
+and, here, the public face (:mod:`~headopt.sim.api`, :mod:`~headopt.sim.result`,
+:mod:`~headopt.sim.trunk`, :mod:`~headopt.sim.bucking`, :mod:`~headopt.sim.names`).
+
+Importing this package is cheap: its public names load on first use (PEP 562), so
+``import headopt.sim`` or ``from headopt.sim.names import KPI_NAMES`` imports neither
+pymunk nor numba. The versions of pymunk, numba and llvmlite are checked
+(:mod:`headopt._versions`) where the compiled models are imported
+(:mod:`headopt.sim.core`), so ``from headopt.sim import simulate`` refuses an untested
+release before any compiled module loads.
 """
 
-from headopt._versions import check_supported
+from __future__ import annotations
 
-for _package in ("pymunk", "numba", "llvmlite"):
-    check_supported(_package)
+from typing import TYPE_CHECKING
 
-from pathlib import Path  # noqa: E402
+from headopt._lazy import lazy_exports
 
-from headopt.sim.numba_cache import ensure_cache_dir  # noqa: E402
-
-ensure_cache_dir(Path(__file__).resolve().parent)  # before any kernel is decorated
-
-from headopt.head.model import load_head  # noqa: E402  (after the version check)
-from headopt.sim.api import FIDELITIES, simulate  # noqa: E402
-from headopt.sim.result import KPI_NAMES, Settings, SimulationResult, StallPolicy  # noqa: E402
-from headopt.sim.trunk import BranchSpec, TrunkProfile  # noqa: E402
+if TYPE_CHECKING:  # the names below load on first use (headopt._lazy)
+    from headopt.head.model import load_head
+    from headopt.sim.api import simulate
+    from headopt.sim.names import FIDELITIES, KPI_NAMES
+    from headopt.sim.result import Settings, SimulationResult, StallPolicy
+    from headopt.sim.trunk import BranchSpec, TrunkProfile
 
 __all__ = ["FIDELITIES", "KPI_NAMES", "BranchSpec", "Settings", "SimulationResult",
            "StallPolicy", "TrunkProfile", "load_head", "simulate"]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "FIDELITIES": "headopt.sim.names",
+    "KPI_NAMES": "headopt.sim.names",
+    "BranchSpec": "headopt.sim.trunk",
+    "Settings": "headopt.sim.result",
+    "SimulationResult": "headopt.sim.result",
+    "StallPolicy": "headopt.sim.result",
+    "TrunkProfile": "headopt.sim.trunk",
+    "load_head": "headopt.head.model",
+    "simulate": "headopt.sim.api",
+})

@@ -290,7 +290,7 @@ class CadhMapSpec(_Strict):
 class Case(_Strict):
     """One simulated case: a head (set + overrides), a drive, a feed speed, a trunk.
 
-    ``drive`` names one of the simulator's drives (``headopt.sim.setup.DRIVES``, checked
+    ``drive`` names one of the simulator's drives (``headopt.sim.names.DRIVES``, checked
     when the study is validated). ``trunk`` names a trunk of ``headopt/data/trunks`` (e.g.
     ``paper_standard``) the case runs on instead of the study's tree population.
     """
@@ -361,7 +361,7 @@ class SensitivitySpec(_Strict):
     rollers: int = Field(default=2, ge=1, le=8)
     #: c_adh route of the UQ adapter: the law for every sample, or its tabulated equilibrium
     method: Literal["law", "table"] = "law"
-    #: simulator model: the roller drive (a name of ``headopt.sim.setup.DRIVES``, checked
+    #: simulator model: the roller drive (a name of ``headopt.sim.names.DRIVES``, checked
     #: when the study is validated) and the feed speed (unless sampled)
     drive: str = Field(default="torque_limited", min_length=1)
     feed_speed: PositiveSpeed | None = None

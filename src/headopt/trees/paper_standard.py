@@ -12,7 +12,7 @@ the one diameter Φ* whose peak cutting force is 28 kN with the paper's Table 2 
     max over p in [0, Φ//] of F(p; Φ*, 90°, knife, k's) = 28 kN,
 
 ``F`` being :func:`headopt.laws.delimbing.cutting_force`, the law the simulator tabulates
-(``headopt.sim.contact.CuttingTable``), and its maximum the one peak search of every layer,
+(``headopt.sim.core.cutting.CuttingTable``), and its maximum the one peak search of every layer,
 :func:`headopt.head.performance.peak_cutting_force`. Φ* is a root of that equation (Brent's method),
 not a value tuned against a simulated result; the mean delimbing force over the branches
 is then 28 kN by construction. The trunk's length, taper, sweep and branch layout are not

@@ -360,7 +360,7 @@ def check(study: Study, doc: YamlDocument) -> list[Problem]:
 
 
 def _drive_problems(spec: SensitivitySpec, doc: YamlDocument) -> list[Problem]:
-    """The drive is one of ``headopt.sim.setup.DRIVES`` (closest name on a typo)."""
+    """The drive is one of ``headopt.sim.names.DRIVES`` (closest name on a typo)."""
     drives = simulator_drives()
     if spec.drive in drives:
         return []

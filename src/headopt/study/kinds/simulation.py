@@ -1,7 +1,7 @@
 """Study kinds ``simulation`` and ``design_comparison``: named cases on the same trees.
 
 Each case is a head (named set + overrides), a drive (a name of
-``headopt.sim.setup.DRIVES``: ``ideal`` speed control, ``torque_limited``...) and a feed
+``headopt.sim.names.DRIVES``: ``ideal`` speed control, ``torque_limited``...) and a feed
 speed; every case runs on the same generated trees (as grown, or as harvested: the
 merchantable stem of :meth:`headopt.trees.Tree.as_harvested`), so a comparison
 (one-piece against articulated frame, ideal against torque-limited drive) differs only
@@ -33,6 +33,7 @@ from joblib import Parallel, delayed
 from headopt.head import load_head
 from headopt.params import UnitError, UnknownNameError, parse_quantity
 from headopt.params.sets import data_dir
+from headopt.sim.names import DRIVES, HYDRAULIC_KPI_NAMES, KPI_NAMES
 from headopt.study.errors import Problem, unknown_name_problem
 from headopt.study.kinds import KindResult, RunContext
 from headopt.study.kinds.common import (
@@ -48,10 +49,6 @@ from headopt.trees.api import resolve_spec
 
 __all__ = ["check", "run", "used_fields", "KPI_NAMES", "HEAD_OVERRIDES", "RESERVED_CASE_NAMES",
            "build_head", "named_trunks", "harvest_rule", "simulator_drives", "case_kpi_names"]
-
-KPI_NAMES = ("delimbing_time_s", "mean_speed_m_s", "peak_power_kW", "mean_power_kW",
-             "peak_roller_torque_Nm", "energy_per_metre_kJ_m", "stalls", "slip_fraction",
-             "branches_uncut")
 
 #: head overrides a study may give, and their SI units
 HEAD_OVERRIDES = {
@@ -84,18 +81,11 @@ def case_kpi_names(drive: str) -> tuple[str, ...]:
     """
     if drive != "hydraulic":
         return KPI_NAMES
-    # costly (~0.5 s: headopt.sim loads numba), so only a run with a hydraulic case pays
-    from headopt.sim.result import HYDRAULIC_KPI_NAMES
-
     return KPI_NAMES + tuple(HYDRAULIC_KPI_NAMES)
 
 
 def simulator_drives() -> tuple[str, ...]:
-    """The simulator's drive names (``headopt.sim.setup.DRIVES``)."""
-    # costly (~0.5 s: headopt.sim.setup loads numba through sim.contact), so only a
-    # simulation study's validation pays for it, when it checks its cases' drives
-    from headopt.sim.setup import DRIVES
-
+    """The simulator's drive names (``headopt.sim.names.DRIVES``)."""
     return tuple(DRIVES)
 
 

@@ -1,14 +1,13 @@
-"""The planar model's step loop, compiled with numba, driving Chipmunk's C API.
+"""The planar model's compiled loop: its records, geometry and per-sample work.
 
-:func:`headopt.sim.planar.run_planar` sets up the space, the recorder and the arrays
-below, then calls :func:`advance`, which steps the space and runs everything that feeds
-back into the run, step by step and at each output sample, without Python in between:
+:func:`headopt.sim.planar.run.run_planar` sets up the space, the recorder and the arrays
+below, then calls :func:`headopt.sim.planar.step_loop.advance`, which steps the space and
+runs everything that feeds back into the run, step by step (there) and at each output
+sample (here, :func:`_sample`), without Python in between:
 
-* per step: the slew-limited speed command and the motors' rates; the cutting law at
-  each armed knife edge (branch engagement, penetration, F(p) from the branch's table,
-  the force pair on the trunk and the knife, severing at ``p = Φ//``); Chipmunk's step;
-  the records of bodies and contacts for the energy books (pymunk's batch functions,
-  called from here) and the motors' impulses;
+* per step (:mod:`headopt.sim.planar.step_loop`): the slew-limited speed command and the
+  motors' rates; the cutting law at each armed knife edge; the grip law's contacts;
+  Chipmunk's step; the records of bodies and contacts for the energy books;
 * per sample: the health checks (finite state, trunk rotation, penetration, kinetic
   energy), the rollers' c_adh from their clamp and the local diameter, the knives'
   stations and arming, the outline window, the online columns of the time series, the
@@ -21,11 +20,11 @@ The arithmetic is that of the former Python loop, with Chipmunk's own transforms
 recorded angle and position (bit-identical: checked in the tests), so a run gives the
 same numbers to the last bit.
 
-The loop's scalars are named records (:mod:`headopt.sim.records`): the run's
+The loop's scalars are named records (:mod:`headopt.sim.core.records`): the run's
 configuration (:data:`CONFIG`), its changing state (:data:`STATE`) and the outline
 window's bounds (:data:`WINDOW`); knives, rollers, branches and the cutting records are
 arrays of records; the variable-length arrays travel in the named tuples below. All are
-built by :mod:`headopt.sim.planar` (``run_planar``).
+built by :mod:`headopt.sim.planar.run` (``run_planar``).
 """
 
 from __future__ import annotations
@@ -36,13 +35,11 @@ from collections import namedtuple
 import numpy as np
 from numba import carray, njit
 
-from headopt.sim import chipmunk_c as C
-from headopt.sim.contact import table_force
-from headopt.sim.control import FULL_COMMAND_FRACTION, slew, stall_clock, stalled
-from headopt.sim.hydraulics import hydraulic_step
-from headopt.sim.records import record_type
+from headopt.sim.core.control import FULL_COMMAND_FRACTION, stall_clock, stalled
+from headopt.sim.core.records import record_type
+from headopt.sim.planar import chipmunk as C
 
-__all__ = ["advance", "window_update", "free_segments", "split_cut_work", "local_to_world",
+__all__ = ["window_update", "free_segments", "split_cut_work", "local_to_world",
            "geom_many", "outline_at", "contact_records", "world_to_local", "CONFIG",
            "STATE", "WINDOW", "KNIFE", "ROLLER", "BRANCH", "CUT_FORCE", "CUT_SHARE",
            "SEVERED", "Outline", "Adhesion", "Cutting", "Segments", "Bodies", "Records", "Grip",
@@ -62,7 +59,7 @@ FP_NAMES = ("cpSpaceStep", "cpSpaceEachBody", "cpSpaceEachCachedArbiter",
             "pmSpaceArbiterIteratorFuncBatched", "cpShapeGetSpace", "cpShapeFree",
             "cpBodySetTorque")
 
-#: Columns of a body's record (pymunk's batch layout, :mod:`headopt.sim.planar_books`).
+#: Columns of a body's record (pymunk's batch layout, :mod:`headopt.sim.planar.books`).
 ANGLE, POS_X, POS_Y, VEL_X, VEL_Y, OMEGA = range(6)
 
 # ---- the run's configuration (read only in the loop), one record
@@ -81,11 +78,11 @@ CONFIG = record_type(
 policy; ``space``, ``trunk``, ``body_records``, ``body_data``, ``arbiter_*``: C addresses
 (the space, the trunk body, pymunk's batch arrays and their data); ``trunk_record``: the
 trunk's row in the body records; ``n_columns``: online columns of the time series;
-``grip``: 1 when the rollers' contacts are the compliant grip law (:mod:`headopt.sim.
-grip_contact`, forces applied by the loop), 0 for rigid Chipmunk collisions; ``s_perp``:
+``grip``: 1 when the rollers' contacts are the compliant grip law (:mod:`headopt.sim.core.
+grip`, forces applied by the loop), 0 for rigid Chipmunk collisions; ``s_perp``:
 σ⊥ [Pa]; ``trunk_cog_*``: the trunk's centre of gravity in its frame; ``max_depth``: the
 roller penetration beyond which the run fails [m]; ``hydraulic``: 1 when the rollers
-are driven by :mod:`headopt.sim.hydraulics` (motor torque applied by the loop)."""
+are driven by :mod:`headopt.sim.core.hydraulics` (motor torque applied by the loop)."""
 
 # ---- what the loop changes, one record
 STATE = record_type(
@@ -115,7 +112,7 @@ ROLLER = record_type(floats=("side", "c_adh", "tip_radius", "m_n", "zeta_n", "k_
                              "h_prev", "delta", "normal", "p", "q", "torque"),
                      ints=("record", "shape", "motor", "body_id", "column", "body",
                            "arm_body", "arm_record"))
-"""A roller; with the grip law: its contact's constants (:class:`headopt.sim.grip_contact.
+"""A roller; with the grip law: its contact's constants (:class:`headopt.sim.core.grip.
 GripLaw`), the last penetration ``h_prev``, the stick spring's travel ``delta`` and the
 last normal force ``normal``; ``body``: the roller body's C address; with the hydraulic
 drive: the motor's pressure ``p``, valve flow ``q`` and torque (feed sense), the arm's
@@ -151,7 +148,7 @@ Bodies = namedtuple("Bodies", ["subframe_record", "subframe_damping", "pointers"
 Records = namedtuple("Records", ["step_ends", "motor_impulse", "cut_forces", "cut_shares",
                                  "sample_steps", "roller_forces", "knife_forces"])
 Grip = namedtuple("Grip", ["diameters", "area", "volume", "consts"])
-"""The grip law's table (:class:`headopt.sim.grip_contact.GripTable`): ``consts`` holds the
+"""The grip law's table (:class:`headopt.sim.core.grip.GripTable`): ``consts`` holds the
 depth step, the drum's slope and the spike height."""
 Output = namedtuple("Output", ["samples", "progress", "severed", "hydraulic"])
 """``samples`` (samples x columns): the online columns; ``progress``: the feed position
@@ -165,7 +162,7 @@ I_WLO, I_WHI, I_NCHUNK = "lo", "hi", "n_chunk"
 DONE_TIME, DONE_CHUNK, DONE_FAIL, DONE_STALL, DONE_END = range(5)
 FAIL_NONFINITE, FAIL_ANGLE, FAIL_PENETRATION, FAIL_KINETIC = 1, 2, 3, 4
 
-_AI, _AF, _BF = 3, 9, 6  # record strides (see headopt.sim.planar_books)
+_AI, _AF, _BF = 3, 9, 6  # record strides (see headopt.sim.planar.books)
 
 @njit(cache=True, inline="always")
 def local_to_world(c, s, tx, ty, x, y):
@@ -744,363 +741,3 @@ def _sample_tail(cfg, st):
     if st.s_upper >= cfg.end_s:
         return DONE_END
     return -1
-
-
-@njit(cache=True)
-def advance(fp, config, state, window, cur, knives, rollers, branches, cutting, outline,
-            adhesion, segments, bodies, records, output, grip, hyd):
-    """Step the run until a chunk of records is full, a stall, a failure or the end.
-
-    ``fp``: the C functions' addresses (:data:`FP_NAMES`); ``config``, ``state``,
-    ``window``: one-element :data:`CONFIG`, :data:`STATE`, :data:`WINDOW` arrays; ``cur``
-    (bodies x 6): the bodies' last recorded states; ``knives``, ``rollers``,
-    ``branches``: :data:`KNIFE`, :data:`ROLLER`, :data:`BRANCH` records; then the named
-    tuples of arrays (``grip``: the grip law's table, used when ``config.grip``; ``hyd``:
-    the :data:`headopt.sim.hydraulics.HYDRAULIC` record, used when ``config.hydraulic``). Returns
-    one of ``DONE_*``; the state is in the records.
-    """
-    cfg = config[0]
-    st = state[0]
-    win = window[0]
-    by_side, n_by_side = cutting.by_side, cutting.n_by_side
-    tables, table_axis, table_row = cutting.tables, cutting.table_axis, cutting.table_row
-    off, rad = outline.offset, outline.radius
-    step_ends, motor_impulse = records.step_ends, records.motor_impulse
-    cut_forces, cut_shares = records.cut_forces, records.cut_shares
-    severed_log = output.severed
-    dt = cfg.dt
-    R = cfg.roller_radius
-    accel = cfg.accel
-    space = cfg.space
-    trunk = cfg.trunk
-    itr = cfg.trunk_record
-    nbody = cfg.n_bodies
-    ks = cfg.steps_per_sample
-    chunk = cfg.chunk
-    nk = knives.shape[0]
-    nr = rollers.shape[0]
-    s0, h = win.s0, win.h
-    edge, ramp = cfg.edge_radius, cfg.cut_ramp
-    if st.resume == 1:  # the rest of the sample that reported a stall
-        st.resume = 0
-        code = _sample_tail(cfg, st)
-        if code >= 0:
-            return code
-    while st.step < cfg.n_steps_max:
-        # a full chunk of records (or cutting records near their capacity) is reduced
-        if st.n_chunk >= chunk or st.n_part + nk * by_side.shape[1] > cut_shares.shape[0]:
-            return DONE_CHUNK
-        step = st.step
-        nch = st.n_chunk
-        t = step * dt
-        # The per-step work is written out in this loop, not in functions: called per
-        # step, functions taking the records and arrays made the loop ~10 % slower.
-        # ---- the drive: speed command (slew-limited); motor rates only change with it
-        v_cmd, target = st.v_cmd, st.target
-        if v_cmd != target:
-            v_cmd = slew(v_cmd, target, accel * dt)
-            st.v_cmd = v_cmd
-            rate = v_cmd / R
-            if not cfg.hydraulic:
-                for j in range(nr):
-                    C.call_v_pd(fp[FP_SET_RATE], rollers[j].motor, -rollers[j].side * rate)
-        # ---- the hydraulic drive (headopt.sim.hydraulics): the motors' torques over the
-        # step from the oil column's pressure, on the roller and (reaction) on its arm;
-        # the feed sense of a roller's speed relative to its arm is side x (w_r - w_arm)
-        if cfg.hydraulic:
-            hy = hyd[0]
-            w_cmd = v_cmd / R
-            for j in range(nr):
-                rl = rollers[j]
-                w_rel = rl.side * (cur[rl.record, OMEGA] - cur[rl.arm_record, OMEGA])
-                p_new, q_new, torque, inp, rel, lk, oil = hydraulic_step(
-                    rl.p, rl.q, w_cmd, w_rel, dt, hy.q_m, hy.eta, hy.p_relief, hy.q_max,
-                    hy.stiffness, hy.leak, hy.tau, hy.volume, hy.beta)
-                rl.p, rl.q, rl.torque = p_new, q_new, torque
-                st.hyd_input += inp
-                st.hyd_relief += rel
-                st.hyd_leak += lk
-                st.hyd_oil += oil
-                if abs(p_new) > st.peak_pressure:
-                    st.peak_pressure = abs(p_new)
-                C.call_v_pd(fp[FP_SET_TORQUE], rl.body, rl.side * torque)
-                C.call_v_pd(fp[FP_SET_TORQUE], rl.arm_body, -rl.side * torque)
-        # ---- the cutting law at the armed knives (contact of the edges with branches)
-        any_armed = False
-        for k in range(nk):
-            if knives[k].armed:
-                any_armed = True
-                break
-        if any_armed:
-            ta = cur[itr, ANGLE]
-            tca, tsa = math.cos(ta), math.sin(ta)
-            ttx, tty = cur[itr, POS_X], cur[itr, POS_Y]
-            for k in range(nk):
-                knife = knives[k]
-                if not knife.armed:
-                    continue
-                ewx, ewy, s, locy = _edge(cur, knife, tca, tsa, ttx, tty)
-                knife.s_prev = s
-                ftot = 0.0
-                knife.penetration = 0.0
-                side = knife.side
-                lst = knife.side_list
-                n_b = n_by_side[lst]
-                p0 = st.n_part
-                # the branches behind the edge are passed for good
-                i = knife.next_branch
-                while i < n_b and (branches[by_side[lst, i]].severed or
-                                   branches[by_side[lst, i]].start
-                                   + branches[by_side[lst, i]].a_par < s - 0.05):
-                    if i == knife.next_branch:
-                        knife.next_branch = i + 1
-                    i += 1
-                i = knife.next_branch
-                while i < n_b and branches[by_side[lst, i]].start < s:
-                    b = by_side[lst, i]
-                    branch = branches[b]
-                    i += 1
-                    if branch.severed:
-                        continue
-                    owner = branch.knife
-                    if owner < 0:  # engage it if the edge is on the stem
-                        o, rr = outline_at(s, s0, h, off, rad)
-                        gap = side * (locy - o) - rr - edge
-                        if gap > max(branch.diameter, 0.05) or \
-                                s - branch.start > 0.5 * branch.a_par:
-                            continue
-                        branch.knife = k
-                        branch.t_start = t
-                        st.n_engaged += 1
-                    elif owner != k:
-                        continue
-                    p = s - branch.start
-                    if p >= branch.a_par:  # cut through: log it
-                        branch.severed = 1
-                        st.n_engaged -= 1
-                        branch.t_end = t
-                        e = st.n_events
-                        logged = severed_log[e]
-                        logged.knife_order = knife.order
-                        logged.branch = b
-                        logged.start = branch.t_start
-                        logged.end = t
-                        logged.peak = branch.peak
-                        st.n_events = e + 1
-                        continue
-                    pmax = branch.p_max
-                    if p > pmax:
-                        pmax = p
-                        branch.p_max = p
-                    knife.penetration = p
-                    tab = table_row[b, knife.component]
-                    f = table_force(tables[tab], table_axis[tab], p)
-                    # re-entering the kerf (the edge backed off below its deepest point):
-                    # the force unloads along a line, over ``ramp`` or, on a compliant
-                    # edge, over the edge's own elastic give under that force, f / k_edge
-                    # (the branch stays loaded while the crushed wood under the edge
-                    # springs back: f - k_edge·(p_max - p))
-                    give = ramp
-                    if knife.k_edge > 0.0 and f > knife.k_edge * ramp:
-                        give = f / knife.k_edge
-                    if p < pmax - give:
-                        f = 0.0
-                    elif p < pmax:
-                        f *= (p - pmax + give) / give
-                    if f > branch.peak:
-                        branch.peak = f
-                    if f > 0.0:
-                        q = st.n_part
-                        share = cut_shares[q]
-                        share.pair = st.n_cut
-                        share.branch = b
-                        share.force = f
-                        st.n_part = q + 1
-                    ftot += f
-                knife.force = ftot
-                if ftot > 0.0:  # the force pair on the trunk and the knife, at the edge
-                    fx, fy = ftot * tca, ftot * tsa
-                    C.call_v_pdddd(fp[FP_APPLY_FORCE], trunk, -fx, -fy, ewx, ewy)
-                    C.call_v_pdddd(fp[FP_APPLY_FORCE], knife.body, fx, fy, ewx, ewy)
-                    c = st.n_cut
-                    pair = cut_forces[c]
-                    pair.step = nch
-                    pair.knife = knife.record
-                    pair.fx = fx
-                    pair.fy = fy
-                    pair.x = ewx
-                    pair.y = ewy
-                    pair.force = ftot
-                    st.n_cut = c + 1
-                else:
-                    st.n_part = p0  # (no share is recorded without a force)
-        # ---- the rollers' compliant contacts (the grip law), applied before the step
-        if cfg.grip:
-            rforces = records.roller_forces
-            ta = cur[itr, ANGLE]
-            tca, tsa = math.cos(ta), math.sin(ta)
-            ttx, tty = cur[itr, POS_X], cur[itr, POS_Y]
-            gx, gy = local_to_world(tca, tsa, ttx, tty, cfg.trunk_cog_x, cfg.trunk_cog_y)
-            w_t = cur[itr, OMEGA]
-            s_perp = cfg.s_perp
-            for j in range(nr):
-                rl = rollers[j]
-                rr = rl.record
-                rec_j = rforces[nch, j]
-                rcx, rcy = cur[rr, POS_X], cur[rr, POS_Y]
-                lx, ly = world_to_local(tca, tsa, ttx, tty, rcx, rcy)
-                o, rt = outline_at(-lx, s0, h, off, rad)
-                side = rl.side
-                pen = rl.tip_radius + rt - side * (ly - o)
-                if pen <= 0.0:
-                    rl.h_prev = -1.0
-                    rl.delta = 0.0
-                    rl.normal = 0.0
-                    for q in range(N_RF):
-                        rec_j[q] = 0.0
-                    continue
-                if pen > cfg.max_depth and st.failure == 0:
-                    st.failure = FAIL_PENETRATION
-                area, slope, vol = _grip_area(grip, 2.0 * rt, pen)
-                # penetration rate by the step's difference (0 at first touch: a contact
-                # that starts in the wood, as at the run's start, starts undamped)
-                hdot = (pen - rl.h_prev) / dt if rl.h_prev >= 0.0 else 0.0
-                rl.h_prev = pen
-                c_n = 2.0 * rl.zeta_n * math.sqrt(s_perp * slope * rl.m_n)
-                f_el = s_perp * area
-                fn = f_el + c_n * hdot
-                if fn < 0.0:
-                    fn = 0.0
-                p_damp = (f_el - fn) * hdot  # the damping force's power on the contact
-                # the contact point: the trunk's surface below the roller's centre
-                px, py = local_to_world(tca, tsa, ttx, tty, lx, o + side * rt)
-                nx, ny = -tsa * side, tca * side  # from the trunk to the roller
-                w_r = cur[rr, OMEGA]
-                vrx = cur[rr, VEL_X] - w_r * (py - rcy)
-                vry = cur[rr, VEL_Y] + w_r * (px - rcx)
-                vtx = cur[itr, VEL_X] - w_t * (py - gy)
-                vty = cur[itr, VEL_Y] + w_t * (px - gx)
-                vs = (vrx - vtx) * tca + (vry - vty) * tsa  # slip along the trunk's axis
-                c = _adhesion(adhesion.diameters, adhesion.forces, adhesion.values,
-                              2.0 * rt, max(fn, 1.0))
-                rl.c_adh = c
-                lim = c * fn
-                k_t = rl.k_t
-                delta = rl.delta + vs * dt
-                ft = -(k_t * delta + rl.c_t * vs)
-                p_slide = 0.0
-                if ft > lim or ft < -lim:  # sliding: the traction at its limit
-                    ft = lim if ft > 0.0 else -lim
-                    delta = -ft / k_t
-                    p_slide = ft * vs
-                else:
-                    p_slide = -rl.c_t * vs * vs
-                sliding = vs - (delta - rl.delta) / dt
-                rl.delta = delta
-                rl.normal = fn
-                fx = fn * nx + ft * tca
-                fy = fn * ny + ft * tsa
-                C.call_v_pdddd(fp[FP_APPLY_FORCE], rl.body, fx, fy, px, py)
-                C.call_v_pdddd(fp[FP_APPLY_FORCE], trunk, -fx, -fy, px, py)
-                rec_j[RF_FX] = fx
-                rec_j[RF_FY] = fy
-                rec_j[RF_X] = px
-                rec_j[RF_Y] = py
-                rec_j[RF_N] = fn
-                rec_j[RF_T] = ft
-                rec_j[RF_U] = s_perp * vol + 0.5 * k_t * delta * delta
-                rec_j[RF_DAMP] = p_damp
-                rec_j[RF_SLIDE] = p_slide
-                rec_j[RF_SLIP] = sliding
-        # ---- the knife edges' compliant contacts (crushing under the wedge, linear in
-        # the depth: grip_contact.edge_stiffness), with the grip law only. Linearly
-        # implicit on the tip's effective mass m (backward Euler of m h'' = -F):
-        # F = (k h + (k dt + c) h') / (1 + (k dt + c) dt / m), stable at any step.
-        if cfg.grip:
-            kforces = records.knife_forces
-            ta = cur[itr, ANGLE]
-            tca, tsa = math.cos(ta), math.sin(ta)
-            ttx, tty = cur[itr, POS_X], cur[itr, POS_Y]
-            gx, gy = local_to_world(tca, tsa, ttx, tty, cfg.trunk_cog_x, cfg.trunk_cog_y)
-            w_t = cur[itr, OMEGA]
-            for k in range(nk):
-                knife = knives[k]
-                rec_k = kforces[nch, k]
-                ewx, ewy, s, locy = _edge(cur, knife, tca, tsa, ttx, tty)
-                o, rt = outline_at(s, s0, h, off, rad)
-                side = knife.side
-                pen = rt + edge - side * (locy - o)
-                if pen <= 0.0:
-                    knife.h_prev = -1.0
-                    for q in range(N_RF):
-                        rec_k[q] = 0.0
-                    continue
-                if pen > cfg.max_penetration and st.failure == 0:
-                    st.failure = FAIL_PENETRATION
-                knife.h_prev = pen
-                # the point: the surface below the edge's centre; normal trunk -> edge
-                px, py = local_to_world(tca, tsa, ttx, tty, -s, o + side * rt)
-                nx, ny = -tsa * side, tca * side
-                rk = knife.record
-                wk = cur[rk, OMEGA]
-                cgx, cgy = cur[rk, POS_X], cur[rk, POS_Y]
-                vkx = cur[rk, VEL_X] - wk * (py - cgy)
-                vky = cur[rk, VEL_Y] + wk * (px - cgx)
-                vtx = cur[itr, VEL_X] - w_t * (py - gy)
-                vty = cur[itr, VEL_Y] + w_t * (px - gx)
-                vs = (vkx - vtx) * tca + (vky - vty) * tsa
-                # the rate of penetration now (the implicit update needs the current
-                # velocity, not a lagged difference)
-                hdot = -((vkx - vtx) * nx + (vky - vty) * ny)
-                kk, m_tip = knife.k_edge, knife.m_tip
-                cc = 2.0 * cfg.edge_zeta * math.sqrt(kk * m_tip)
-                g = kk * dt + cc
-                fn = (kk * pen + g * hdot) / (1.0 + g * dt / m_tip)
-                if fn < 0.0:
-                    fn = 0.0
-                fr = vs / cfg.edge_v_reg  # (``ramp`` is the cutting law's)
-                if fr > 1.0:
-                    fr = 1.0
-                elif fr < -1.0:
-                    fr = -1.0
-                ft = -cfg.knife_mu * fn * fr
-                fx = fn * nx + ft * tca
-                fy = fn * ny + ft * tsa
-                C.call_v_pdddd(fp[FP_APPLY_FORCE], knife.body, fx, fy, px, py)
-                C.call_v_pdddd(fp[FP_APPLY_FORCE], trunk, -fx, -fy, px, py)
-                rec_k[RF_FX] = fx
-                rec_k[RF_FY] = fy
-                rec_k[RF_X] = px
-                rec_k[RF_Y] = py
-                rec_k[RF_N] = fn
-                rec_k[RF_T] = ft
-                rec_k[RF_U] = 0.5 * kk * pen * pen
-                rec_k[RF_DAMP] = (kk * pen - fn) * hdot
-                rec_k[RF_SLIDE] = ft * vs
-                rec_k[RF_SLIP] = 0.0
-        # ---- step, then record every body and contact (in C) for the books
-        C.call_v_pd(fp[FP_STEP], space, dt)
-        C.call_v_ppp(fp[FP_EACH_BODY], space, fp[FP_BODY_FN], cfg.body_data)
-        C.call_v_ppp(fp[FP_EACH_ARB], space, fp[FP_ARB_FN], cfg.arbiter_data)
-        step_ends[nch] = C.load_i32(cfg.arbiter_ints)
-        if cfg.hydraulic:
-            for j in range(nr):
-                motor_impulse[nch, j] = abs(rollers[j].torque) * dt
-        else:
-            for j in range(nr):
-                motor_impulse[nch, j] = C.call_d_p(fp[FP_GET_IMPULSE], rollers[j].motor)
-        bf = cfg.body_records
-        num = C.load_i32(bf)
-        last = carray(C.voidptr(C.load_i64(bf + 8) + 8 * (num - nbody * _BF)),
-                      (nbody, _BF), dtype=np.float64)
-        cur[:, :] = last
-        st.n_chunk = nch + 1
-        step += 1
-        st.step = step
-        if step % ks:
-            continue
-        code = _sample(fp, cfg, st, window, cur, knives, rollers, branches, cutting,
-                       outline, adhesion, segments, bodies, records, output)
-        if code >= 0:
-            return code
-    return DONE_TIME

@@ -1,0 +1,538 @@
+"""The step loop of the reduced axial model, compiled with numba.
+
+One source, two ways to run it: :func:`step_loop` is compiled to machine code on first
+use (and cached on disk next to this file), and :func:`interpreted_step_loop` is the very
+same Python source run by the interpreter, helpers included, which the tests use as an
+independent execution route. Its scalars are named records (:mod:`headopt.sim.core.records`):
+the configuration :data:`CONFIG`, the cuts :data:`CUT`, the event log :data:`EVENT`, the
+stall rows :data:`STALL_ROW` and the final state :data:`FINAL`.
+
+Nothing here is a force law: the cutting force comes in as the tables of
+:class:`headopt.sim.core.cutting.CuttingTable` (the law tabulated once per branch) and is
+interpolated by :func:`headopt.sim.core.cutting.table_force`; knife friction and roller
+adhesion come in as quasi-static tables along the feed (:mod:`headopt.sim.reduced.run`).
+
+The model is documented in :mod:`headopt.sim.reduced.run`. The loop fills preallocated
+arrays (samples, the per-step slip mode, an event log, the state of each cut) and writes
+its final state to its :data:`FINAL` record; :func:`headopt.sim.reduced.run.run_reduced`
+turns them into the result tables.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import types
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from headopt.sim.core import hydraulics
+from headopt.sim.core.control import slew, stall_clock, stalled
+from headopt.sim.core.cutting import table_force
+from headopt.sim.core.hydraulics import hydraulic_step
+from headopt.sim.core.records import record_type
+
+__all__ = ["step_loop", "EV_BRANCH", "EV_STALL", "EV_BACKOFF", "END_TIME_LIMIT",
+           "END_DELIMBED", "END_STALLED", "END_BLOWUP", "SAMPLE_ROWS", "CONFIG", "FINAL",
+           "CUT", "EVENT", "STALL_ROW", "FeedTables", "Outputs", "SLIP_ON", "SLIP_MET",
+           "interpreted_step_loop"]
+
+#: Event-log kinds.
+EV_BRANCH, EV_STALL, EV_BACKOFF = 0, 2, 3
+#: Codes of the per-step slip record: slipping, slipping until the surfaces met.
+SLIP_ON, SLIP_MET = 1, 2
+#: End codes.
+END_TIME_LIMIT, END_DELIMBED, END_STALLED, END_BLOWUP = 0, 1, 2, 3
+#: Rows of the sample array: time, feed X, speed V, command, torque per roller,
+#: roller speed, slip speed, traction per roller, slipping flag (0/1), the hydraulic
+#: drive's pressure [Pa] and valve flow [m^3/s] per roller (0 for the other drives).
+SAMPLE_ROWS = 11
+
+#: The run's configuration (read only).
+CONFIG = record_type(
+    floats=("dt", "v_feed", "radius", "inertia", "mass", "torque_max", "accel", "x_end",
+            "slip_tol", "stall_dist", "stall_time", "stall_fraction", "back_speed",
+            "back_distance", "inv_h", "ramp_cut", "grip_stiffness", "grip_damping"),
+    ints=("n_rollers", "n_steps_max", "k_sample", "n_window", "policy_max", "n_knives"),
+    flags=("hydraulic",))
+"""``dt`` time step [s]; ``v_feed`` commanded feed speed [m/s]; ``radius``, ``inertia``
+effective roller radius [m] and roller inertia [kg m^2]; ``mass`` trunk mass [kg];
+``torque_max`` torque limit per roller [N m] (inf for the ideal drive); ``accel`` slew
+rate of the command [m/s^2]; ``x_end`` feed at which delimbing ends [m]; ``slip_tol``
+slip speed above which a sample is flagged slipping [m/s]; ``stall_dist`` progress
+within the stall window below which the trunk is stalled [m]; ``stall_time`` the stall
+window [s]; ``stall_fraction`` command fraction of the feed speed above which the stall
+clock runs; ``back_speed`` (negative) [m/s], ``back_distance`` [m] of the operator
+policy; ``grip_stiffness`` [N/m], ``grip_damping`` [N s/m] of each roller's stick
+spring (:mod:`headopt.sim.core.grip`'s tangential law); ``inv_h`` 1 / spacing of the
+quasi-static tables [1/m]; ``ramp_cut`` depth behind
+the deepest point within which a backed-off knife cuts again [m]; ``n_steps_max``,
+``k_sample`` step budget and steps per sample; ``n_window`` samples in the stall window;
+``policy_max`` operator attempts after a stall (-1: no policy, the first stall ends the
+run); ``n_knives``; ``hydraulic``: the rollers are driven by the hydraulic drive
+(:mod:`headopt.sim.core.hydraulics`, its parameters in the loop's ``hyd`` record) instead of a
+speed loop within ``torque_max``."""
+
+#: The final state of a run (written by the loop).
+FINAL = record_type(
+    floats=("X", "V", "omega", "motor_J", "cut_J", "friction_J", "slip_J", "peak_torque",
+            "blowup_time", "pressure", "flow", "hydraulic_input_J", "relief_J", "leakage_J",
+            "oil_change_J", "motor_losses_J", "peak_pressure", "delta"),
+    ints=("n_samples", "n_events", "n_stall_rows", "steps", "end_code", "attempts"))
+
+#: One cut (a branch in its knife), sorted by start: its start feed ``x0`` and depth Φ//
+#: ``a_par`` [m], knife; its deepest penetration [m], start and end [s], peak force [N],
+#: energy [J] and whether it is severed (outputs).
+CUT = record_type(floats=("x0", "a_par", "p_max", "t0", "t1", "peak", "energy"),
+                  ints=("knife",), flags=("severed",))
+#: A row of the event log: kind (``EV_*``), cut index or attempt, the step it happened
+#: in, times [s], peak force [N], energy [J].
+EVENT = record_type(floats=("t0", "t1", "peak", "energy"), ints=("kind", "index", "step"))
+#: A cut engaged at a stall: the stall's event row, the cut, its depth [m].
+STALL_ROW = record_type(floats=("depth",), ints=("event", "cut"))
+
+#: Knife friction and per-roller adhesion limit along the feed [N].
+FeedTables = namedtuple("FeedTables", ["friction", "adhesion"])
+#: Sample rows (:data:`SAMPLE_ROWS`), force and penetration per knife (knives x samples);
+#: per step, the slip mode (0, :data:`SLIP_ON`, :data:`SLIP_MET`) and the slip speed
+#: (written for the steps in the mode only).
+Outputs = namedtuple("Outputs", ["samples", "knife_force", "knife_depth", "slip_mode",
+                                 "slip_speed"])
+
+
+@njit(cache=True)
+def _acceleration(drive, v, forward_resist, friction, mass, dt):
+    """Acceleration under a drive force against Coulomb-like resistances.
+
+    Moving forward the cut and the knife friction resist; moving back only the
+    friction (the knife leaves its kerf); a stopped trunk stays stopped unless the drive
+    overcomes the resistance of the direction it pushes. A step that would reverse the
+    motion stops the trunk instead (returned as the acceleration that brings it to 0).
+    """
+    eps = 1e-9
+    if v > eps:
+        a = (drive - forward_resist) / mass
+        if v + a * dt < 0.0:
+            a = -v / dt
+        return a
+    if v < -eps:
+        a = (drive + friction) / mass
+        if v + a * dt > 0.0:
+            a = -v / dt
+        return a
+    if drive > forward_resist:
+        return (drive - forward_resist) / mass
+    if drive < -friction:
+        return (drive + friction) / mass
+    return -v / dt
+
+
+@njit(cache=True, inline="always")
+def _log(log, ne, kind, index, step, t0, t1, peak, energy):
+    row = log[ne]
+    row.kind = kind
+    row.index = index
+    row.step = step
+    row.t0 = t0
+    row.t1 = t1
+    row.peak = peak
+    row.energy = energy
+    return ne + 1
+
+
+@njit(cache=True, inline="always")
+def _stall_rows(cuts, stall_rows, nst, ne):
+    """The cuts engaged at a stall (rows of event ``ne``); the first one and the peak."""
+    first = -1
+    peak = 0.0
+    for c in range(cuts.x0.shape[0]):
+        if not cuts.severed[c] and cuts.t0[c] == cuts.t0[c]:
+            if first < 0:
+                first = c
+            peak = max(peak, cuts.peak[c])
+            row = stall_rows[nst]
+            row.event = ne
+            row.cut = c
+            row.depth = cuts.p_max[c]
+            nst += 1
+    return first, peak, nst
+
+
+@njit(cache=True)
+def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
+    """Step the reduced model from rest until delimbed, stalled, blown up or timed out.
+
+    One loop over local state. Scalar work (grip, drive, books, oil step) and rare work
+    (cuts finished, a stall) are helpers compiled into it (``inline="always"``); the
+    cutting force walks the cuts' arrays every step and is written out here (as a helper
+    taking the arrays it ran ~3x slower: each one is counted in and out every step).
+
+    Parameters
+    ----------
+    config : ndarray
+        One :data:`CONFIG` record.
+    hyd : ndarray
+        One :data:`headopt.sim.core.hydraulics.HYDRAULIC` record (read when
+        ``config.hydraulic``; the rollers' circuits are identical, one state for all).
+    feed : FeedTables
+        Knife friction and per-roller adhesion limit along the feed [N].
+    cuts : ndarray
+        :data:`CUT` records, sorted by start (their outputs filled in).
+    cut_tables : ndarray
+        Cutting tables, one row per cut [N].
+    out : Outputs
+        Sample rows, force and penetration per knife, per-step slip mode and speed.
+    log, stall_rows : ndarray
+        :data:`EVENT` and :data:`STALL_ROW` records: the event log in order of
+        occurrence, the cuts engaged at each stall.
+    final : ndarray
+        One :data:`FINAL` record: the final state and the books.
+    """
+    (dt, v_feed, R, J, m, tmax, accel, n, n_k, n_steps_max, k_sample, x_end, stall_dist,
+     n_window, stall_time, stall_fraction, k_t, c_t, ramp_cut, inv_h, slip_tol,
+     hydraulic) = _settings(config[0])
+    hc = hyd[0]
+    loss_factor = (1.0 / float(hc.eta) - 1.0) if hydraulic else 0.0
+    p_h = q_h = t_h = w_in = w_relief = w_leak = w_oil = w_mloss = peak_p = 0.0
+    fric, adh = feed.friction, feed.adhesion
+    samples, slip_mode, slip_speed = out.samples, out.slip_mode, out.slip_speed
+    c_x0, c_apar, pmax, severed, c_kk = cuts.x0, cuts.a_par, cuts.p_max, cuts.severed, \
+        cuts.knife
+    cv = (c_x0, c_apar, pmax, severed, c_kk, cuts.t0, cuts.t1, cuts.peak, cuts.energy)
+    c_peak, c_energy = cv[7], cv[8]
+    n_cuts, t_sample = c_x0.shape[0], k_sample * dt
+    per_knife, per_pen = np.zeros(n_k), np.zeros(n_k)
+    live_c, live_f = np.zeros(max(n_cuts, 1), dtype=np.int64), np.zeros(max(n_cuts, 1))
+    X = V = w = v_cmd = delta = stall_timer = back_from = w_motor = w_cut = 0.0
+    w_fric = w_slip = peak_torque = T = 0.0
+    target, back, slipping, attempts = v_feed, False, False, 0
+    end_code = END_TIME_LIMIT
+    ptr = n_eng = ns = ne = nst = step = 0
+    sgn, blowup_t = 1.0, math.nan
+    while step < n_steps_max:
+        t = step * dt
+        if v_cmd != target:
+            v_cmd = slew(v_cmd, target, accel * dt)
+        w_cmd = v_cmd / R
+        if hydraulic:
+            p_h, q_h, t_h, w_in, w_relief, w_leak, w_oil, peak_p = _oil_step(
+                hc, p_h, q_h, w_cmd, w, dt, n, w_in, w_relief, w_leak, w_oil, peak_p)
+        # ---- cutting force at X (forward, beyond the deepest point)
+        f_cut, n_live = 0.0, 0
+        for kk in range(n_k):
+            per_knife[kk] = 0.0
+            per_pen[kk] = 0.0
+        c = ptr
+        while c < n_cuts and c_x0[c] < X:
+            if not severed[c]:
+                p = X - c_x0[c]
+                if p < c_apar[c]:
+                    f = table_force(cut_tables[c], c_apar[c], p) if p >= pmax[c] - ramp_cut \
+                        else 0.0
+                    live_c[n_live] = c
+                    live_f[n_live] = f
+                    n_live += 1
+                    f_cut += f
+                    kk = c_kk[c]
+                    per_knife[kk] += f
+                    per_pen[kk] = p
+            c += 1
+        f_fr, f_adh = _feed_limits(X, inv_h, fric, adh)
+        # the knives resist like Coulomb friction: the cut (forward only) and the knife
+        # friction oppose motion and hold a stopped trunk up to their value
+        fwd = f_cut + f_fr
+        slip_mode[step] = 0
+        slip_speed[step] = 0.0
+        delta_before, was_slipping = delta, slipping
+        f_t, delta, slipping, sgn = _grip(w * R - V, delta, sgn, k_t, c_t, f_adh)
+        T, w_new = _drive_torque(hydraulic, t_h, J, w_cmd, w, dt, f_t, R, tmax)
+        # ---- the trunk, driven by the rollers' traction against the knives
+        a_tr = _acceleration(n * f_t, V, fwd, f_fr, m, dt)
+        v_new = V + a_tr * dt
+        u_mid = 0.5 * (w + w_new) * R - 0.5 * (V + v_new)
+        delta = delta + u_mid * dt
+        if slipping:
+            slip_mode[step] = SLIP_ON
+            slip_speed[step] = abs(w_new * R - v_new)
+        elif was_slipping:
+            slip_mode[step] = SLIP_MET  # the episode's end: a detector's interval
+        traction_now = f_t
+        x_new = X + v_new * dt
+        motor_step, fric_step, slip_step, dcut, cut_scale, v_fwd = _step_books(
+            n, m, J, T, V, v_new, w, w_new, f_t, f_fr, f_cut, k_t, delta, delta_before,
+            u_mid, dt)
+        w_mloss += loss_factor * motor_step
+        w_motor += motor_step
+        w_fric += fric_step
+        w_slip += slip_step
+        w_cut += dcut
+        for j in range(n_live):
+            c = live_c[j]
+            f = live_f[j]
+            if f > c_peak[c]:
+                c_peak[c] = f
+            c_energy[c] += f * v_fwd * dt * cut_scale
+        if ptr < n_cuts and c_x0[ptr] < x_new:
+            ptr, n_eng, ne = _pass_cuts(cv, log, ptr, n_eng, ne, x_new, t + dt, step)
+        aT = T if T >= 0.0 else -T
+        if aT > peak_torque:
+            peak_torque = aT
+        X, V, w = x_new, v_new, w_new
+        step += 1
+        if (X + V + w) * 0.0 != 0.0:  # NaN or infinity in the state
+            end_code = END_BLOWUP
+            blowup_t = t
+            break
+        if step % k_sample:
+            continue
+        t_now = step * dt
+        _write_sample(out, ns, t_now, X, V, v_cmd, T, w, R, traction_now,
+                      1.0 if (slipping and abs(w * R - V) > slip_tol) else 0.0, p_h, q_h,
+                      per_knife, per_pen)
+        ns += 1
+        stall_timer = stall_clock(stall_timer, not back, v_cmd, stall_fraction * v_feed,
+                                  n_eng > 0, t_sample)
+        x_then = samples[1, ns - 1 - n_window] if ns - 1 - n_window >= 0 else 0.0
+        if stalled(stall_timer, stall_time, X - x_then, stall_dist):
+            stall_timer, ne, nst, attempts, back, target, back_from, stop = _on_stall(
+                config[0], cuts, stall_rows, log, nst, ne, step, t_now, stall_timer,
+                attempts, X, back, target, back_from)
+            if stop:
+                end_code = END_STALLED
+                break
+        if back and back_from - X >= float(config[0].back_distance):
+            back = False
+            target = v_feed
+        if X >= x_end:
+            end_code = END_DELIMBED
+            break
+    _write_final(final[0], (ns, ne, nst, step, end_code, attempts),
+                 (X, V, w, delta, peak_torque, blowup_t, p_h, q_h, peak_p),
+                 (w_motor, w_cut, w_fric, w_slip, w_in, w_relief, w_leak, w_oil, w_mloss))
+
+
+@njit(cache=True, inline="always")
+def _settings(cfg):
+    """The loop's settings from its :data:`CONFIG` record, as local scalars."""
+    return (float(cfg.dt), float(cfg.v_feed), float(cfg.radius), float(cfg.inertia),
+            float(cfg.mass), float(cfg.torque_max), float(cfg.accel), int(cfg.n_rollers),
+            int(cfg.n_knives), int(cfg.n_steps_max), int(cfg.k_sample), float(cfg.x_end),
+            float(cfg.stall_dist), int(cfg.n_window), float(cfg.stall_time),
+            float(cfg.stall_fraction), float(cfg.grip_stiffness), float(cfg.grip_damping),
+            float(cfg.ramp_cut), float(cfg.inv_h), float(cfg.slip_tol), bool(cfg.hydraulic))
+
+
+@njit(cache=True, inline="always")
+def _on_stall(cfg, cuts, stall_rows, log, nst, ne, step, t_now, stall_timer, attempts, X,
+              back, target, back_from):
+    """A stall: its event and engaged cuts, then the operator policy's back-off or the end.
+
+    Returns the reset stall clock, the event log's and the stall rows' lengths, the
+    attempts, the back-off state (backing, target speed, where it started) and whether
+    the run ends here.
+    """
+    first, peak, nst = _stall_rows(cuts, stall_rows, nst, ne)
+    ne = _log(log, ne, EV_STALL, first, step - 1, t_now - stall_timer, t_now, peak,
+              math.nan)
+    if attempts < int(cfg.policy_max):
+        attempts += 1
+        ne = _log(log, ne, EV_BACKOFF, attempts, step - 1, t_now, math.nan, math.nan,
+                  math.nan)
+        return 0.0, ne, nst, attempts, True, float(cfg.back_speed), X, False
+    return 0.0, ne, nst, attempts, back, target, back_from, True
+
+
+@njit(cache=True, inline="always")
+def _oil_step(hc, p_h, q_h, w_cmd, w, dt, n, w_in, w_relief, w_leak, w_oil, peak_p):
+    """The hydraulic drive's oil column over one step, and its books for ``n`` rollers.
+
+    With the roller's speed at the step's start; the new pressure's torque acts over the
+    step (semi-implicit: see :mod:`headopt.sim.core.hydraulics`). Returns the pressure,
+    flow and torque, the books and the peak pressure.
+    """
+    p_h, q_h, t_h, in_j, rel_j, leak_j, oil_j = hydraulic_step(
+        p_h, q_h, w_cmd, w, dt, float(hc.q_m), float(hc.eta), float(hc.p_relief),
+        float(hc.q_max), float(hc.stiffness), float(hc.leak), float(hc.tau),
+        float(hc.volume), float(hc.beta))
+    w_in += n * in_j
+    w_relief += n * rel_j
+    w_leak += n * leak_j
+    w_oil += n * oil_j
+    ap = p_h if p_h >= 0.0 else -p_h
+    if ap > peak_p:
+        peak_p = ap
+    return p_h, q_h, t_h, w_in, w_relief, w_leak, w_oil, peak_p
+
+
+@njit(cache=True, inline="always")
+def _feed_limits(X, inv_h, fric, adh):
+    """Quasi-static knife friction and adhesion limit at X (linear in the tables)."""
+    n_x = fric.shape[0]
+    u = X * inv_h
+    if u <= 0.0:
+        return fric[0], adh[0]
+    i = int(u)
+    if i >= n_x - 1:
+        return fric[n_x - 1], adh[n_x - 1]
+    fu = u - i
+    return fric[i] + fu * (fric[i + 1] - fric[i]), adh[i] + fu * (adh[i + 1] - adh[i])
+
+
+@njit(cache=True, inline="always")
+def _grip(u_rel, delta, sgn, k_t, c_t, f_adh):
+    """The grip: a stick spring per roller with its damping, capped at the adhesion limit.
+
+    Beyond the cap it slides and the spring is reset to the cap. Returns the traction
+    per roller, the spring's travel, whether it slides and the sliding sense.
+    """
+    f_t = k_t * delta + c_t * u_rel
+    if f_t > f_adh or f_t < -f_adh:
+        sgn = 1.0 if f_t > 0.0 else -1.0
+        f_t = sgn * f_adh
+        delta = sgn * f_adh / k_t if k_t > 0.0 else 0.0
+        return f_t, delta, True, sgn
+    return f_t, delta, False, sgn
+
+
+@njit(cache=True, inline="always")
+def _drive_torque(hydraulic, t_h, J, w_cmd, w, dt, f_t, R, tmax):
+    """The roller torque (hydraulic, or the speed loop within its limit) and new speed."""
+    if hydraulic:
+        T = t_h
+    else:
+        T = J * (w_cmd - w) / dt + f_t * R
+        if T > tmax:
+            T = tmax
+        elif T < -tmax:
+            T = -tmax
+    w_new = w + dt * (T - f_t * R) / J
+    if not hydraulic and T < tmax and T > -tmax:
+        w_new = w_cmd  # the speed loop holds the command exactly within its limit
+    return T, w_new
+
+
+@njit(cache=True, inline="always")
+def _step_books(n, m, J, T, V, v_new, w, w_new, f_t, f_fr, f_cut, k_t, delta, delta_before,
+                u_mid, dt):
+    """One step of the energy books, with the mid-step speeds.
+
+    The motor's work goes to the kinetic energies, the grip (its spring's stored energy,
+    and what it dissipates: the traction's work on the relative motion less the spring's
+    change, sliding and damping alike) and the knives. They close exactly in discrete
+    time, except in a step where the resistances stop the trunk (they then do only the
+    work that stops it): that step attributes the difference explicitly. Returns the
+    motor's, the friction's, the slip's and the cut's work, the cut's scale and the
+    forward mid-step speed.
+    """
+    v_mid = 0.5 * (V + v_new)
+    w_mid = 0.5 * (w + w_new)
+    motor_step = n * T * w_mid * dt
+    fric_step = f_fr * abs(v_mid) * dt
+    cut_scale = 1.0
+    v_fwd = v_mid if v_mid > 0.0 else 0.0
+    dcut = f_cut * v_fwd * dt
+    spring_step = 0.5 * n * k_t * (delta * delta - delta_before * delta_before)
+    slip_step = n * f_t * u_mid * dt - spring_step
+    ke_step = 0.5 * m * (v_new * v_new - V * V) + 0.5 * n * J * (w_new * w_new - w * w)
+    rest = motor_step - ke_step - spring_step - slip_step - fric_step - dcut
+    if abs(rest) > 1e-12 * (abs(motor_step) + abs(ke_step) + 1.0):
+        if fric_step + dcut > 0.0:
+            cut_scale = (fric_step + dcut + rest) / (fric_step + dcut)
+            fric_step *= cut_scale
+            dcut *= cut_scale
+        else:
+            slip_step += rest
+    return motor_step, fric_step, slip_step, dcut, cut_scale, v_fwd
+
+
+@njit(cache=True, inline="always")
+def _pass_cuts(cv, log, ptr, n_eng, ne, x_new, t_now, step):
+    """Start, deepen and finish the cuts the feed passes on its way to ``x_new``.
+
+    ``cv``: the cuts' fields. Returns the first cut not severed, the number engaged and
+    the event log's length.
+    """
+    c_x0, c_apar, pmax, severed = cv[0], cv[1], cv[2], cv[3]
+    c_t0, c_t1, c_peak, c_energy = cv[5], cv[6], cv[7], cv[8]
+    n_cuts = c_x0.shape[0]
+    c = ptr
+    while c < n_cuts and c_x0[c] < x_new:
+        if not severed[c]:
+            p = x_new - c_x0[c]
+            if c_t0[c] != c_t0[c]:
+                c_t0[c] = t_now
+                n_eng += 1
+            if p > pmax[c]:
+                pmax[c] = p
+            if p >= c_apar[c]:
+                severed[c] = True
+                n_eng -= 1
+                c_t1[c] = t_now
+                ne = _log(log, ne, EV_BRANCH, c, step, c_t0[c], t_now, c_peak[c],
+                          c_energy[c])
+        c += 1
+    while ptr < n_cuts and severed[ptr]:
+        ptr += 1
+    return ptr, n_eng, ne
+
+
+@njit(cache=True, inline="always")
+def _write_sample(out, ns, t_now, X, V, v_cmd, T, w, R, traction, slipping, p_h, q_h,
+                  per_knife, per_pen):
+    """Sample ``ns``: its rows (:data:`SAMPLE_ROWS`) and each knife's force and depth."""
+    samples = out.samples
+    samples[0, ns] = t_now
+    samples[1, ns] = X
+    samples[2, ns] = V
+    samples[3, ns] = v_cmd
+    samples[4, ns] = T
+    samples[5, ns] = w
+    samples[6, ns] = w * R - V
+    samples[7, ns] = traction
+    samples[8, ns] = slipping
+    samples[9, ns] = p_h
+    samples[10, ns] = q_h
+    for kk in range(per_knife.shape[0]):
+        out.knife_force[kk, ns] = per_knife[kk]
+        out.knife_depth[kk, ns] = per_pen[kk]
+
+
+@njit(cache=True, inline="always")
+def _write_final(fin, counts, state, books):
+    """The :data:`FINAL` record: counts, final state and the books."""
+    fin.n_samples, fin.n_events, fin.n_stall_rows, fin.steps, fin.end_code, \
+        fin.attempts = counts
+    fin.X, fin.V, fin.omega, fin.delta, fin.peak_torque, fin.blowup_time, fin.pressure, \
+        fin.flow, fin.peak_pressure = state
+    fin.motor_J, fin.cut_J, fin.friction_J, fin.slip_J, fin.hydraulic_input_J, \
+        fin.relief_J, fin.leakage_J, fin.oil_change_J, fin.motor_losses_J = books
+
+
+_HELPERS = ("_acceleration", "_log", "_stall_rows", "_settings", "_on_stall", "_oil_step",
+            "_feed_limits", "_grip", "_drive_torque", "_step_books", "_pass_cuts",
+            "_write_sample", "_write_final", "table_force", "hydraulic_step")
+#: The hydraulic step's own helpers (interpreted in its module's namespace).
+_HYDRAULIC_HELPERS = ("valve_flow", "oil_column", "motor_torque", "oil_energy")
+
+
+@functools.lru_cache(maxsize=1)
+def interpreted_step_loop():
+    """:func:`step_loop`'s own source, run by the interpreter.
+
+    Its helpers (and the cutting tables' :func:`~headopt.sim.core.cutting.table_force`) are
+    interpreted too: the tests' second execution route, independent of numba's code
+    generation.
+    """
+    space = dict(globals())
+    hyd_space = dict(vars(hydraulics))
+    for name in _HYDRAULIC_HELPERS:
+        fn = hyd_space[name].py_func
+        hyd_space[name] = types.FunctionType(fn.__code__, hyd_space, name, fn.__defaults__)
+    for name in _HELPERS:
+        fn = space[name].py_func
+        home = hyd_space if name == "hydraulic_step" else space
+        space[name] = types.FunctionType(fn.__code__, home, name, fn.__defaults__)
+    fn = step_loop.py_func
+    return types.FunctionType(fn.__code__, space, "step_loop", fn.__defaults__)
