@@ -47,6 +47,10 @@ CASES = {
     "sobol": ("sobol", {"sampler.n": 64, "sampler.bootstrap": 50, "execution.workers": 1,
                         "execution.chunk_size": 64}, "192:SIGINT"),
     "optimisation": ("optimise", OPT, "7:SIGINT"),
+    # the simulator as a per-sample UQ model: one row per simulated sample
+    "monte_carlo": ("monte_carlo", {"sampler.n": 6, "execution.workers": 1}, "3:SIGTERM"),
+    "morris": ("morris", {"sampler.n": 8, "sampler.bootstrap": 50, "execution.workers": 1,
+                          "execution.chunk_size": 10}, "20:SIGINT"),
 }
 # robust_optimisation runs the optimisation kind's code (run_design_study) with a robust
 # solve first, whose SLSQP alone takes ~1.5 min even on 4 scenarios; its store is tested
