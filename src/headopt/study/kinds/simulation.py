@@ -443,6 +443,7 @@ def run(study: Study, ctx: RunContext) -> KindResult:
     # runs, not when it is validated
     import matplotlib.pyplot as plt
 
+    from headopt.report.paper_figures import paper_figures
     from headopt.report.simulation import (
         HYDRAULIC_SOURCE,
         KESLA_SOURCE,
@@ -600,10 +601,9 @@ def run(study: Study, ctx: RunContext) -> KindResult:
                        "case": r.compared_case or None, "simulated": _finite(r.simulated),
                        "met": r.met}
             for r in side.itertuples()}
-        summary["paper"] = {"peak_roller_torque_Nm": "> 5000 (ideal speed control)",
-                            "peak_power_kW": 130.0, "mean_power_kW": 41.0,
-                            "motor_limit_Nm": 2500.0, "installed_power_kW": "75-100",
-                            "blocks": "never (ideal speed control)"}
+        summary["paper"] = {key: {"text": fig.text, "relation": fig.relation,
+                                  "value": fig.in_kpi_unit(), "citation": fig.citation}
+                            for key, fig in paper_figures().items()}
         notes.append("The paper's figures (peak roller torque above 5000 N·m with ideal "
                      "speed control, power peaks of about 130 kW, about 41 kW on average, "
                      "75-100 kW announced for the Kesla 25RH, the manufacturer's 2500 N·m "
