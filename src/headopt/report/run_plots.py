@@ -79,8 +79,12 @@ def mark_events(axes, events) -> None:
 
 def plot_time_histories(res: SimulationResult, path: str | os.PathLike,
                         torque_limit: float | None = 2500.0,
-                        relief_pressure: float | None = None) -> None:
-    """Write the Fig. 17-like figure: knife forces, power and roller torques vs time.
+                        relief_pressure: float | None = None, *, paper: bool = False) -> None:
+    """Write the Fig. 17-like figure of one run to a PNG file.
+
+    The figure is the report's one time-history figure
+    (:func:`headopt.report.simulation.time_history_figure`), titled with the run's head,
+    trunk, speed, drive and model.
 
     Parameters
     ----------
@@ -92,6 +96,8 @@ def plot_time_histories(res: SimulationResult, path: str | os.PathLike,
     relief_pressure : float, optional
         Relief pressure drawn on the hydraulic panel [Pa] (a hydraulic run: a
         ``total_hydraulic_power_kW`` column gives the figure a fourth panel).
+    paper : bool
+        Draw the paper's reported figures as reference lines.
     """
     # matplotlib is optional for the library and costly to import: loaded on first use,
     # with the file backend
@@ -100,51 +106,10 @@ def plot_time_histories(res: SimulationResult, path: str | os.PathLike,
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    ts = res.timeseries
-    hydraulic = "total_hydraulic_power_kW" in ts.columns and len(ts) > 0
-    fig, axes = plt.subplots(4 if hydraulic else 3, 1, figsize=(9, 11 if hydraulic else 8.5),
-                             sharex=True)
-    t = ts["time_s"].to_numpy() if len(ts) else np.zeros(0)
-    ax = axes[0]
-    for col in [c for c in ts.columns if c.startswith("force_")]:
-        ax.plot(t, ts[col].to_numpy() / 1e3, lw=0.9,
-                label=col[len("force_"):-len("_N")].replace("_", " "))
-    ax.set_ylabel("knife force [kN]")
-    ax.set_title("(a) force at the knife/branch contacts", fontsize=10, loc="left")
-    ax.legend(fontsize=7, ncol=2)
-    ax = axes[1]
-    ax.plot(t, ts["total_power_kW"].to_numpy() if len(ts) else t, color="k", lw=1.0,
-            label="total")
-    for col in [c for c in ts.columns if c.startswith("power_")]:
-        ax.plot(t, ts[col].to_numpy(), lw=0.7, alpha=0.7,
-                label=col[len("power_"):-len("_kW")].replace("_", " "))
-    ax.set_ylabel("power [kW]")
-    ax.set_title("(b) power of the roller motors", fontsize=10, loc="left")
-    ax.legend(fontsize=7)
-    ax = axes[2]
-    for col in [c for c in ts.columns if c.startswith("torque_")]:
-        ax.plot(t, ts[col].to_numpy(), lw=0.9,
-                label=col[len("torque_"):-len("_Nm")].replace("_", " "))
-    if torque_limit:
-        ax.axhline(torque_limit, color="r", ls="--", lw=0.8, label=f"{torque_limit:g} N·m")
-    ax.set_ylabel("roller torque [N·m]")
-    ax.set_xlabel("time [s]")
-    ax.set_title("(c) torque at the rollers", fontsize=10, loc="left")
-    ax.legend(fontsize=7)
-    if hydraulic:
-        ax.set_xlabel("")
-        draw_hydraulic_panel(axes[3], ts, relief_pressure)
-    mark_events(axes, res.events)
-    k = res.kpis
-    fig.suptitle(_title(res) + "\n" + (
-        f"peak torque {k['peak_roller_torque_Nm']:.0f} N·m, peak power "
-        f"{k['peak_power_kW']:.0f} kW, mean power {k['mean_power_kW']:.1f} kW, stalls "
-        f"{k['stalls']:.0f}, uncut {k['branches_uncut']:.0f}" if res.ok else
-        f"FAILED: {res.failure_reason}") + (
-        f"\npeak pressure {k['peak_pressure_MPa']:.1f} MPa, peak / mean hydraulic power "
-        f"{k['peak_hydraulic_power_kW']:.0f} / {k['mean_hydraulic_power_kW']:.1f} kW"
-        if res.ok and "peak_pressure_MPa" in k else ""), fontsize=9)
-    fig.tight_layout()
+    from headopt.report.simulation import time_history_figure
+
+    fig = time_history_figure(res, title=_title(res), torque_limit=torque_limit,
+                              paper=paper, relief_pressure=relief_pressure)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
