@@ -257,6 +257,12 @@ class HarvesterHead:
         File the head was read from.
     citations : dict
         Citation key to text.
+    design_roller : RollerGeometry or None
+        A designed roller (spikes, rows, diameter...) that every roller arm mounts instead
+        of the part its ``component`` names in the parameter sets (an optimum, a
+        parameter study's point); None: the named parts.
+    design_knife : KnifeGeometry or None
+        Likewise a designed knife that every knife arm mounts.
     """
 
     name: str
@@ -271,6 +277,8 @@ class HarvesterHead:
     saw: tuple[float, float]
     source: str = ""
     citations: dict[str, str] = field(default_factory=dict)
+    design_roller: RollerGeometry | None = None
+    design_knife: KnifeGeometry | None = None
 
     def arm(self, name: str) -> Arm:
         """Return the arm called ``name`` (``UnknownNameError`` names the closest)."""
@@ -307,13 +315,21 @@ class HarvesterHead:
         """Resolve a roller name into a :class:`headopt.laws.feeding.RollerGeometry`.
 
         The roller's fields come from the ``rollers`` parameter set and its spike type
-        from ``rollers.extra.default_spike`` in the ``spikes`` set.
+        from ``rollers.extra.default_spike`` in the ``spikes`` set; a head with a
+        ``design_roller`` returns that roller for every name.
         """
+        if self.design_roller is not None:
+            return self.design_roller
         return _roller_geometry(name or self.rollers[0].component, _mtime("rollers"),
                                 _mtime("spikes"))
 
     def knife_geometry(self, name: str):
-        """Resolve a knife name into a :class:`headopt.laws.delimbing.KnifeGeometry`."""
+        """Resolve a knife name into a :class:`headopt.laws.delimbing.KnifeGeometry`.
+
+        A head with a ``design_knife`` returns that knife for every name.
+        """
+        if self.design_knife is not None:
+            return self.design_knife
         return _knife_geometry(name, _mtime("knives"))
 
 

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from headopt.head.linkage import static_clamp
-from headopt.head.model import HarvesterHead, load_head
+from headopt.head.model import load_head
 from headopt.opt.head_model import HeadDesignModel
 from headopt.opt.problem import DesignProblem
 from headopt.trees import generate_population
@@ -27,7 +27,7 @@ from headopt.uq.execution import PointModel, evaluate
 from headopt.uq.inputs import InputSpace
 from headopt.uq.samplers import SampleSet
 
-__all__ = ["SIM_KPIS", "sim_parameters", "design_head", "DesignedHead", "TreeSet",
+__all__ = ["SIM_KPIS", "sim_parameters", "design_head", "TreeSet",
            "simulate_designs", "simulate_one"]
 
 #: simulator KPIs recorded per tree (``stall_probability``: 1 if the tree stalled, else 0;
@@ -76,9 +76,7 @@ def design_head(problem: DesignProblem, design: Mapping[str, float],
     d = {k: float(v) for k, v in design.items()}
     roller = model.roller(d, problem.parameters)
     knife = model.knife(d, problem.parameters)
-    head = load_head(base)
-    fields_ = {f: getattr(head, f) for f in head.__dataclass_fields__}
-    head = DesignedHead(**fields_, design_roller=roller, design_knife=knife)
+    head = replace(load_head(base), design_roller=roller, design_knife=knife)
     rarm = head.rollers[0]
     drum_r = roller.tip_radius
     clamp0 = static_clamp(rarm, 0.0, drum_r)
@@ -87,28 +85,6 @@ def design_head(problem: DesignProblem, design: Mapping[str, float],
     arms = tuple(replace(a, cylinder=replace(a.cylinder, pressure=pressure))
                  if a.kind == "roller" else a for a in head.arms)
     return replace(head, arms=arms)
-
-
-@dataclass(frozen=True)
-class DesignedHead(HarvesterHead):
-    """A head whose roller and knife are a design's, not parts named in the data files.
-
-    Attributes
-    ----------
-    design_roller : RollerGeometry
-        What :meth:`roller_geometry` returns, whatever the name.
-    design_knife : KnifeGeometry
-        What :meth:`knife_geometry` returns, whatever the name.
-    """
-
-    design_roller: Any = None
-    design_knife: Any = None
-
-    def roller_geometry(self, name=None):  # noqa: D102 - the design's roller
-        return self.design_roller
-
-    def knife_geometry(self, name):  # noqa: D102 - the design's knife
-        return self.design_knife
 
 
 @dataclass(frozen=True)
