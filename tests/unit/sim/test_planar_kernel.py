@@ -49,12 +49,6 @@ FIX = _fixture_module()
 STORED = json.loads((DATA / "planar_runs.json").read_text())["runs"]
 
 
-def _close(a, b, rel=1e-9, abs_=1e-9):
-    if a is None or b is None:
-        return a is None and b is None
-    return math.isclose(a, b, rel_tol=rel, abs_tol=abs_)
-
-
 @pytest.fixture(scope="module")
 def current():
     return {name: FIX.record(run()) for name, run in FIX.cases().items()}
@@ -62,27 +56,8 @@ def current():
 
 @pytest.mark.parametrize("name", sorted(STORED))
 def test_compiled_loop_reproduces_the_python_loop(name, current):
-    ref, new = STORED[name], current[name]
-    assert new["ok"] == ref["ok"] and new["rows"] == ref["rows"]
-    assert list(new["columns"]) == list(ref["columns"])
-    for col, rc in ref["columns"].items():
-        nc = new["columns"][col]
-        assert _close(nc["sum"], rc["sum"]), col
-        got = [float(x) for x in nc["sample"]]
-        want = [float(x) for x in rc["sample"]]
-        assert np.allclose(got, want, rtol=1e-9, atol=1e-12, equal_nan=True), col
-    for k, v in ref["kpis"].items():
-        assert _close(new["kpis"][k], v), k
-    # the books are summed per chunk of records: the same to rounding
-    for k, v in ref["energy"].items():
-        assert _close(new["energy"][k], v, rel=1e-9, abs_=1e-6), k
-    assert len(new["events"]) == len(ref["events"])
-    for e_new, e_ref in zip(new["events"], ref["events"], strict=True):
-        for k, v in e_ref.items():
-            if isinstance(v, float) or v is None:
-                assert _close(e_new[k], v, abs_=1e-6), (k, e_ref)
-            else:
-                assert e_new[k] == v, (k, e_ref)
+    # the books are summed per chunk of records: the same to rounding (see differences)
+    assert FIX.differences(STORED[name], current[name]) == []
 
 
 _ANGLE = st.floats(-20.0, 20.0, allow_nan=False)

@@ -37,8 +37,8 @@ FIXTURE = HERE / "planar_runs.json"
 STEP = 17
 
 
-def cases():
-    """name -> zero-argument callable returning a SimulationResult."""
+def cases(fidelity: str = "planar"):
+    """name -> zero-argument callable returning a SimulationResult of model ``fidelity``."""
     from headopt.head import load_head
     from headopt.sim import BranchSpec, StallPolicy, TrunkProfile, simulate
 
@@ -48,21 +48,24 @@ def cases():
     def one(d):
         return TrunkProfile.straight_cylinder(5.0, 0.3, branches=[BranchSpec(1.8, 1.0, d, perp)])
 
+    def run(*args, **kwargs):
+        return simulate(*args, fidelity=fidelity, **kwargs)
+
     two = TrunkProfile.straight_cylinder(6.0, 0.3, branches=[
         BranchSpec(1.8, 1.0, 0.02, perp), BranchSpec(2.6, -1.0, 0.03, np.pi / 3)])
     crooked = TrunkProfile.synthetic_crooked(15.0, 40, 5)  # bench/bench_sim.py's trunk
     return {
-        "crooked_torque_limited": lambda: simulate("kesla25rh_like", crooked, feed_speed=4.0),
-        "crooked_ideal": lambda: simulate("kesla25rh_like", crooked, feed_speed=4.0,
-                                          drive="ideal"),
-        "crooked_articulated": lambda: simulate("articulated", crooked, feed_speed=4.0),
-        "stall": lambda: simulate(head, one(0.09), feed_speed=4.0, drive="torque_limited"),
-        "operator_policy": lambda: simulate(
+        "crooked_torque_limited": lambda: run("kesla25rh_like", crooked, feed_speed=4.0),
+        "crooked_ideal": lambda: run("kesla25rh_like", crooked, feed_speed=4.0,
+                                     drive="ideal"),
+        "crooked_articulated": lambda: run("articulated", crooked, feed_speed=4.0),
+        "stall": lambda: run(head, one(0.09), feed_speed=4.0, drive="torque_limited"),
+        "operator_policy": lambda: run(
             head, one(0.09), feed_speed=4.0, drive="torque_limited",
             stall_policy=StallPolicy(back_distance=0.2, max_attempts=2)),
-        "slip": lambda: simulate(head.with_cylinder_pressure("roller", 4e6), one(0.04),
-                                 feed_speed=2.0, drive="ideal"),
-        "two_branches": lambda: simulate(head, two, feed_speed=5.0, drive="ideal"),
+        "slip": lambda: run(head.with_cylinder_pressure("roller", 4e6), one(0.04),
+                            feed_speed=2.0, drive="ideal"),
+        "two_branches": lambda: run(head, two, feed_speed=5.0, drive="ideal"),
     }
 
 
@@ -85,6 +88,44 @@ def record(res) -> dict:
     return {"ok": bool(res.ok), "kpis": {k: _num(v) for k, v in res.kpis.items()},
             "energy": {k: _num(v) for k, v in res.energy.items()}, "rows": len(ts),
             "columns": cols, "events": events}
+
+
+def _close(a, b, rel=1e-9, abs_=1e-9) -> bool:
+    if a is None or b is None:
+        return a is None and b is None
+    return math.isclose(a, b, rel_tol=rel, abs_tol=abs_)
+
+
+def differences(ref: dict, new: dict) -> list[str]:
+    """Where a run's record departs from the stored one (empty: the same run).
+
+    Time series sums and samples, KPIs and event times to 1e-9 relative; the energy books,
+    summed per chunk of records, to 1e-9 relative or 1e-6 J; everything else exactly.
+    """
+    if new["ok"] != ref["ok"] or new["rows"] != ref["rows"]:
+        return [f"ok/rows {new['ok']}/{new['rows']} != {ref['ok']}/{ref['rows']}"]
+    if list(new["columns"]) != list(ref["columns"]):
+        return ["columns differ"]
+    out = []
+    for col, rc in ref["columns"].items():
+        nc = new["columns"][col]
+        got = [float(x) for x in nc["sample"]]
+        want = [float(x) for x in rc["sample"]]
+        if not _close(nc["sum"], rc["sum"]) or not np.allclose(got, want, rtol=1e-9,
+                                                                 atol=1e-12, equal_nan=True):
+            out.append(f"column {col}")
+    out += [f"kpi {k}" for k, v in ref["kpis"].items() if not _close(new["kpis"][k], v)]
+    out += [f"energy {k}" for k, v in ref["energy"].items()
+            if not _close(new["energy"][k], v, rel=1e-9, abs_=1e-6)]
+    if len(new["events"]) != len(ref["events"]):
+        return [*out, f"{len(new['events'])} events != {len(ref['events'])}"]
+    for e_new, e_ref in zip(new["events"], ref["events"], strict=True):
+        for k, v in e_ref.items():
+            same = (_close(e_new[k], v, abs_=1e-6) if isinstance(v, float) or v is None
+                    else e_new[k] == v)
+            if not same:
+                out.append(f"event {e_ref}: {k}")
+    return out
 
 
 def main() -> int:

@@ -1,0 +1,70 @@
+"""Write ``reduced_runs.json``: a regression fixture of the reduced model's outputs.
+
+This is NOT a measurement and NOT an independent reference: it records what the reduced
+(one-axis) model of ``headopt.sim`` produced for the planar fixture's cases
+(``make_planar_fixture.py``: stall, operator policy, slip, both heads, ideal and
+torque-limited drives, a 40-branch crooked trunk), plus the hydraulic drive and a bucked
+as-harvested oak, so that a change to the reduced loop can be checked to give the same
+runs. It was first written at the commit that moved the simulator into rooms by model
+(sim/reduced/), whose refactors changed no number (compare_runs.py). Regenerate it only
+when a change of the results is intended::
+
+    python tests/unit/sim/data/make_reduced_fixture.py
+
+Stored as the planar fixture is (its ``record``): each time-series column by the SHA-256
+of its float64 bytes, its sum and every 17th value in full precision; KPIs, energy books
+and the event table in full.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import platform
+import sys
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+FIXTURE = HERE / "reduced_runs.json"
+
+
+def _planar_fixture():
+    spec = importlib.util.spec_from_file_location("make_planar_fixture",
+                                                  HERE / "make_planar_fixture.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+PLANAR = _planar_fixture()
+record = PLANAR.record
+
+
+def cases():
+    """name -> zero-argument callable returning a reduced-model SimulationResult."""
+    from headopt.sim import TrunkProfile, simulate
+    from headopt.trees import generate_tree
+
+    out = PLANAR.cases(fidelity="reduced")
+    crooked = TrunkProfile.synthetic_crooked(15.0, 40, 5)
+    out["crooked_hydraulic"] = lambda: simulate("kesla25rh_like", crooked, feed_speed=4.0,
+                                                fidelity="reduced", drive="hydraulic")
+    oak = generate_tree("oak", seed=33, levels=2).as_harvested()
+    out["bucked_oak_seed_33"] = lambda: simulate("kesla25rh_like", oak, feed_speed=4.0,
+                                            fidelity="reduced")
+    return out
+
+
+def main() -> int:
+    out = {"about": __doc__.split("\n\n")[1].replace("\n", " "),
+           "machine": f"{platform.system()} {platform.machine()}, numpy {np.__version__}",
+           "runs": {name: record(run()) for name, run in cases().items()}}
+    FIXTURE.write_text(json.dumps(out, indent=1) + "\n")
+    print(f"wrote {FIXTURE}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
