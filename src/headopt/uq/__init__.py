@@ -22,6 +22,7 @@ from headopt.uq.analysis import (
 from headopt.uq.calibrated import load_calibrated_inputs, reference_inputs
 from headopt.uq.execution import (
     EvaluationFailure,
+    ExecutionOptions,
     PointModel,
     SensitivityStudy,
     StudyResults,
@@ -59,6 +60,7 @@ from headopt.uq.store import ResultStore, StoreCorruptedError
 __all__ = [
     "Categorical",
     "EvaluationFailure",
+    "ExecutionOptions",
     "Fixed",
     "InputSpace",
     "JointNormal",

@@ -26,6 +26,7 @@ goes on. A vectorised chunk that raises is re-run sample by sample to find the c
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import importlib.metadata
 import inspect
 import os
@@ -49,6 +50,7 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
+from headopt.errors import UnknownNameError
 from headopt.params import closest_name
 from headopt.uq.analysis import morris_indices, sobol_indices
 from headopt.uq.inputs import InputSpace, UncertainInput, fingerprint, sample_seed_sequence
@@ -58,6 +60,7 @@ from headopt.uq.store import ResultStore, evaluation_keys
 
 __all__ = [
     "EvaluationFailure",
+    "ExecutionOptions",
     "FAILURE_KEY",
     "VectorModel",
     "PointModel",
@@ -391,17 +394,15 @@ def adaptive_chunk(seconds: float, samples: int) -> int:
     return int(min(max(size, PROBE_CHUNK), DEFAULT_VECTOR_CHUNK))
 
 
-def evaluate(model: Model, samples: SampleSet, *, store: str | os.PathLike | None = None,
-             workers: int = 1, backend: str = "loky", scheduler: Any = None,
-             chunk_size: int | None = None, progress: bool = False) -> StudyResults:
-    """Evaluate ``model`` on every sample, in parallel, resuming from a store.
+@dataclass(frozen=True)
+class ExecutionOptions:
+    """Where and how a UQ entry point evaluates its samples: the one execution record.
 
-    Parameters
+    :func:`evaluate`, :func:`run_monte_carlo`, :func:`run_sobol` and :func:`run_morris`
+    take one (``execution=``) or its fields as keywords (``workers=2``).
+
+    Attributes
     ----------
-    model : VectorModel or PointModel
-        The model.
-    samples : SampleSet
-        The design (from :func:`headopt.uq.sample` and friends).
     store : path, optional
         SQLite results store; samples already in it are read, not recomputed; new
         evaluations are written as each task completes.
@@ -416,14 +417,61 @@ def evaluate(model: Model, samples: SampleSet, *, store: str | os.PathLike | Non
         chunk of :data:`PROBE_CHUNK` samples is timed and the others sized to take about
         :data:`TARGET_CHUNK_S` each (:func:`adaptive_chunk`, at most
         :data:`DEFAULT_VECTOR_CHUNK`), so an interrupt loses seconds, not the run.
-    progress : bool
-        Show a rich progress bar.
+    progress : bool, optional
+        Show a rich progress bar (None: the entry point's default; off for
+        :func:`evaluate`, on for the ``run_*`` studies).
+    """
+
+    store: str | os.PathLike | None = None
+    workers: int = 1
+    backend: str = "loky"
+    scheduler: Any = None
+    chunk_size: int | None = None
+    progress: bool | None = None
+
+    @classmethod
+    def of(cls, execution: ExecutionOptions | None, options: Mapping[str, Any]
+           ) -> ExecutionOptions:
+        """``execution`` with the keyword ``options`` applied (unknown names refused)."""
+        base = execution if execution is not None else cls()
+        if not isinstance(base, cls):
+            raise TypeError(f"execution must be an ExecutionOptions, got {type(base).__name__}")
+        fields = [f.name for f in dataclasses.fields(cls)]
+        unknown = [k for k in options if k not in fields]
+        if unknown:
+            raise UnknownNameError("execution option", unknown, fields)
+        return dataclasses.replace(base, **options)
+
+
+def _with_progress(execution: ExecutionOptions | None, options: Mapping[str, Any]
+                   ) -> ExecutionOptions:
+    """The ``run_*`` studies show progress unless told not to."""
+    ex = ExecutionOptions.of(execution, options)
+    return ex if ex.progress is not None else dataclasses.replace(ex, progress=True)
+
+
+def evaluate(model: Model, samples: SampleSet, *, execution: ExecutionOptions | None = None,
+             **options: Any) -> StudyResults:
+    """Evaluate ``model`` on every sample, in parallel, resuming from a store.
+
+    Parameters
+    ----------
+    model : VectorModel or PointModel
+        The model.
+    samples : SampleSet
+        The design (from :func:`headopt.uq.sample` and friends).
+    execution : ExecutionOptions, optional
+        Store, workers, backend, scheduler, chunk size and progress; ``**options``
+        replace its fields (``workers=2``).
 
     Returns
     -------
     StudyResults
         One row per sample and the study metadata.
     """
+    ex = ExecutionOptions.of(execution, options)
+    store, workers, backend, scheduler = ex.store, ex.workers, ex.backend, ex.scheduler
+    chunk_size, progress = ex.chunk_size, bool(ex.progress)
     _check_model(model, samples)
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
@@ -532,9 +580,8 @@ def evaluate(model: Model, samples: SampleSet, *, store: str | os.PathLike | Non
 
 
 def run_monte_carlo(model: Model, inputs: InputSpace | Iterable[UncertainInput], n: int,
-                    seed: int, *, sampler: str = "mc", store: str | os.PathLike | None = None,
-                    workers: int = 1, backend: str = "loky", scheduler: Any = None,
-                    chunk_size: int | None = None, progress: bool = True) -> StudyResults:
+                    seed: int, *, sampler: str = "mc", execution: ExecutionOptions | None = None,
+                    **options: Any) -> StudyResults:
     """Monte Carlo (or LHS, or scrambled Sobol QMC) study of a model.
 
     Parameters
@@ -549,7 +596,7 @@ def run_monte_carlo(model: Model, inputs: InputSpace | Iterable[UncertainInput],
         Root seed [-].
     sampler : {"mc", "lhs", "sobol"}
         Design.
-    store, workers, backend, scheduler, chunk_size, progress
+    execution, **options
         As for :func:`evaluate`.
 
     Returns
@@ -558,8 +605,7 @@ def run_monte_carlo(model: Model, inputs: InputSpace | Iterable[UncertainInput],
         Rows per sample and metadata.
     """
     samples = sample(as_space(inputs), n, seed, method=sampler)
-    return evaluate(model, samples, store=store, workers=workers, backend=backend,
-                    scheduler=scheduler, chunk_size=chunk_size, progress=progress)
+    return evaluate(model, samples, execution=_with_progress(execution, options))
 
 
 @dataclass
@@ -574,9 +620,8 @@ def run_sobol(model: Model, inputs: InputSpace | Iterable[UncertainInput], n_bas
               seed: int, *, outputs: Sequence[str] | None = None,
               calc_second_order: bool = True, groups: Mapping[str, Sequence[str]] | None = None,
               num_resamples: int = 1000, conf_level: float = 0.95,
-              store: str | os.PathLike | None = None, workers: int = 1, backend: str = "loky",
-              scheduler: Any = None, chunk_size: int | None = None,
-              progress: bool = True) -> SensitivityStudy:
+              execution: ExecutionOptions | None = None,
+              **options: Any) -> SensitivityStudy:
     """Sobol indices (first, total, second order) with bootstrap intervals.
 
     Parameters
@@ -599,7 +644,7 @@ def run_sobol(model: Model, inputs: InputSpace | Iterable[UncertainInput], n_bas
         Bootstrap resamples [-].
     conf_level : float
         Confidence level of the intervals [-].
-    store, workers, backend, scheduler, chunk_size, progress
+    execution, **options
         As for :func:`evaluate`.
 
     Returns
@@ -611,8 +656,7 @@ def run_sobol(model: Model, inputs: InputSpace | Iterable[UncertainInput], n_bas
     if groups:
         space = space.regroup(groups)
     samples = saltelli_sample(space, n_base, seed, calc_second_order=calc_second_order)
-    res = evaluate(model, samples, store=store, workers=workers, backend=backend,
-                   scheduler=scheduler, chunk_size=chunk_size, progress=progress)
+    res = evaluate(model, samples, execution=_with_progress(execution, options))
     wanted = list(outputs) if outputs else list(model.outputs)
     indices = {k: sobol_indices(res, k, num_resamples=num_resamples, conf_level=conf_level)
                for k in wanted}
@@ -623,9 +667,8 @@ def run_morris(model: Model, inputs: InputSpace | Iterable[UncertainInput], traj
                seed: int, *, outputs: Sequence[str] | None = None, num_levels: int = 4,
                tail: float = 0.01, groups: Mapping[str, Sequence[str]] | None = None,
                num_resamples: int = 1000, conf_level: float = 0.95,
-               store: str | os.PathLike | None = None, workers: int = 1, backend: str = "loky",
-               scheduler: Any = None, chunk_size: int | None = None,
-               progress: bool = True) -> SensitivityStudy:
+               execution: ExecutionOptions | None = None,
+               **options: Any) -> SensitivityStudy:
     """Morris screening: μ, μ* (with bootstrap interval) and σ of elementary effects.
 
     Parameters
@@ -648,7 +691,7 @@ def run_morris(model: Model, inputs: InputSpace | Iterable[UncertainInput], traj
         Grouped inputs.
     num_resamples, conf_level
         Bootstrap of μ*.
-    store, workers, backend, scheduler, chunk_size, progress
+    execution, **options
         As for :func:`evaluate`.
 
     Returns
@@ -660,8 +703,7 @@ def run_morris(model: Model, inputs: InputSpace | Iterable[UncertainInput], traj
     if groups:
         space = space.regroup(groups)
     samples = morris_sample(space, trajectories, seed, num_levels=num_levels, tail=tail)
-    res = evaluate(model, samples, store=store, workers=workers, backend=backend,
-                   scheduler=scheduler, chunk_size=chunk_size, progress=progress)
+    res = evaluate(model, samples, execution=_with_progress(execution, options))
     wanted = list(outputs) if outputs else list(model.outputs)
     indices = {k: morris_indices(res, k, num_resamples=num_resamples, conf_level=conf_level)
                for k in wanted}

@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 
 from headopt import uq
+from headopt.errors import UnknownNameError
 from headopt.uq.execution import FAILURE_KEY
 from headopt.uq.testfunctions import ishigami, ishigami_model, ishigami_space
 
@@ -168,3 +169,18 @@ def test_bad_arguments():
     with pytest.raises(ValueError, match="uses_stream"):
         uq.run_monte_carlo(uq.PointModel(fragile, ("y",), uses_stream=True), ishigami_space(),
                            10, 1)
+
+
+def test_one_execution_record_for_every_entry_point(tmp_path):
+    ex = uq.ExecutionOptions(store=tmp_path / "s.sqlite", chunk_size=50, progress=False)
+    a = uq.run_monte_carlo(ishigami_model(), ishigami_space(), 200, 9, execution=ex)
+    # the record's fields as keywords, and a keyword over a record, mean the same
+    b = uq.run_monte_carlo(ishigami_model(), ishigami_space(), 200, 9, execution=ex,
+                           store=None)
+    pd.testing.assert_frame_equal(a.frame.drop(columns=["elapsed_s", "reused"]),
+                                  b.frame.drop(columns=["elapsed_s", "reused"]))
+    again = uq.run_monte_carlo(ishigami_model(), ishigami_space(), 200, 9, execution=ex)
+    assert again.frame["reused"].all()  # the record's store was used
+    with pytest.raises(UnknownNameError, match="did you mean 'workers'"):
+        uq.run_monte_carlo(ishigami_model(), ishigami_space(), 10, 1, worker=2)
+    assert uq.ExecutionOptions.of(None, {"workers": 2}).progress is None

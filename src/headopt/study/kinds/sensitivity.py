@@ -58,6 +58,7 @@ from headopt.uq import (
 from headopt.uq.analysis import exceedance_probability
 from headopt.uq.branches import branch_inputs
 from headopt.uq.calibrated import CALIBRATED_SET
+from headopt.uq.execution import ExecutionOptions
 from headopt.uq.models import (
     HYDRAULIC_SIMULATOR_OUTPUTS,
     SIMULATOR_OUTPUTS,
@@ -536,10 +537,9 @@ def run(study: Study, ctx: RunContext) -> KindResult:
     inputs = build_inputs(study)
     outputs = list(study.outputs) or list(model_outputs(spec))
     ex = study.execution
-    common: dict[str, Any] = {"store": store_file(ctx),
-                              "workers": ex.workers, "scheduler": ex.scheduler,
-                              "chunk_size": ex.chunk_size,
-                              "progress": False}
+    common = {"execution": ExecutionOptions(store=store_file(ctx), workers=ex.workers,
+                                            scheduler=ex.scheduler, chunk_size=ex.chunk_size,
+                                            progress=False)}
     ctx.progress(f"{study.kind}: model {spec.model}, {inputs.dim} inputs, n = {sampler.n}")
     tables: dict[str, pd.DataFrame] = {}
     figures: dict[str, Any] = {}
