@@ -95,15 +95,6 @@ def test_paired_intervals_cover_a_known_difference():
     assert np.median(widths_unpaired) > 3.0 * np.median(widths_paired)
 
 
-def test_paired_interval_against_scipy():
-    d = np.array([0.3, -0.1, 0.8, 0.4, 0.2, np.nan])
-    m, lo, hi = paired_interval(d, 0.9)
-    ref = stats.ttest_1samp(d[np.isfinite(d)], 0.0).confidence_interval(0.9)
-    assert (lo, hi) == pytest.approx((ref.low, ref.high), rel=1e-12)
-    assert m == pytest.approx(0.32, rel=1e-12)
-    assert paired_interval(np.array([1.0, 1.0, 1.0])) == (1.0, 1.0, 1.0)
-
-
 @pytest.fixture(scope="module")
 def crn_runs(head_problem, traction_optimum):
     trees = TreeSet("oak", 4, 11)

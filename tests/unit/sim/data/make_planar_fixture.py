@@ -128,13 +128,18 @@ def differences(ref: dict, new: dict) -> list[str]:
     return out
 
 
-def main() -> int:
-    out = {"about": __doc__.split("\n\n")[1].replace("\n", " "),
+def write_fixture(path: Path, about: str, runs: dict) -> int:
+    """Run every case of ``runs`` (name -> callable) and write their records to ``path``."""
+    out = {"about": about.split("\n\n")[1].replace("\n", " "),
            "machine": f"{platform.system()} {platform.machine()}, numpy {np.__version__}",
-           "runs": {name: record(run()) for name, run in cases().items()}}
-    FIXTURE.write_text(json.dumps(out, indent=1) + "\n")
-    print(f"wrote {FIXTURE}")
+           "runs": {name: record(run()) for name, run in runs.items()}}
+    path.write_text(json.dumps(out, indent=1) + "\n")
+    print(f"wrote {path}")
     return 0
+
+
+def main() -> int:
+    return write_fixture(FIXTURE, __doc__, cases())
 
 
 if __name__ == "__main__":

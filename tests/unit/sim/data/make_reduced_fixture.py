@@ -19,12 +19,8 @@ and the event table in full.
 from __future__ import annotations
 
 import importlib.util
-import json
-import platform
 import sys
 from pathlib import Path
-
-import numpy as np
 
 HERE = Path(__file__).resolve().parent
 FIXTURE = HERE / "reduced_runs.json"
@@ -58,12 +54,7 @@ def cases():
 
 
 def main() -> int:
-    out = {"about": __doc__.split("\n\n")[1].replace("\n", " "),
-           "machine": f"{platform.system()} {platform.machine()}, numpy {np.__version__}",
-           "runs": {name: record(run()) for name, run in cases().items()}}
-    FIXTURE.write_text(json.dumps(out, indent=1) + "\n")
-    print(f"wrote {FIXTURE}")
-    return 0
+    return PLANAR.write_fixture(FIXTURE, __doc__, cases())
 
 
 if __name__ == "__main__":
