@@ -58,8 +58,6 @@ PROTOCOL_NAMES: dict[str, str] = {
 
 # Public names defined in two modules for two things, name -> why it may stay (for now).
 NAME_COLLISIONS: dict[str, str] = {
-    # opt's design-model base class and the UQ layer's evaluation-model protocol
-    "Model": "renamed in a later change",
 }
 
 

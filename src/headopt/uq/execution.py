@@ -176,7 +176,8 @@ class PointModel(_ModelBase):
     kind: str = field(default="point", init=False)
 
 
-Model = VectorModel | PointModel
+#: a UQ model: vectorised over samples, or evaluated one sample at a time
+UQModel = VectorModel | PointModel
 
 
 def _reason(exc: BaseException) -> str:
@@ -231,7 +232,7 @@ def _scalar(v: Any) -> Any:
     return v
 
 
-def _vector_block(model: Model, values: dict[str, np.ndarray], rows: np.ndarray,
+def _vector_block(model: UQModel, values: dict[str, np.ndarray], rows: np.ndarray,
                   outputs: np.ndarray, reasons: list, elapsed: np.ndarray) -> None:
     """Evaluate rows of a chunk; if the call raises, bisect to isolate the culprits."""
     t0 = time.perf_counter()
@@ -253,7 +254,7 @@ def _vector_block(model: Model, values: dict[str, np.ndarray], rows: np.ndarray,
         reasons[i] = r[j]
 
 
-def _run_task(model: Model, values: dict[str, np.ndarray], index: np.ndarray,
+def _run_task(model: UQModel, values: dict[str, np.ndarray], index: np.ndarray,
               root_seed: int) -> tuple:
     """Evaluate one chunk; returns (index, outputs, reasons, elapsed, pid)."""
     n = len(index)
@@ -450,7 +451,7 @@ def _with_progress(execution: ExecutionOptions | None, options: Mapping[str, Any
     return ex if ex.progress is not None else dataclasses.replace(ex, progress=True)
 
 
-def evaluate(model: Model, samples: SampleSet, *, execution: ExecutionOptions | None = None,
+def evaluate(model: UQModel, samples: SampleSet, *, execution: ExecutionOptions | None = None,
              **options: Any) -> StudyResults:
     """Evaluate ``model`` on every sample, in parallel, resuming from a store.
 
@@ -579,7 +580,7 @@ def evaluate(model: Model, samples: SampleSet, *, execution: ExecutionOptions | 
     return StudyResults(frame, metadata, samples)
 
 
-def run_monte_carlo(model: Model, inputs: InputSpace | Iterable[UncertainInput], n: int,
+def run_monte_carlo(model: UQModel, inputs: InputSpace | Iterable[UncertainInput], n: int,
                     seed: int, *, sampler: str = "mc", execution: ExecutionOptions | None = None,
                     **options: Any) -> StudyResults:
     """Monte Carlo (or LHS, or scrambled Sobol QMC) study of a model.
@@ -616,7 +617,7 @@ class SensitivityStudy:
     indices: dict[str, Any]
 
 
-def run_sobol(model: Model, inputs: InputSpace | Iterable[UncertainInput], n_base: int,
+def run_sobol(model: UQModel, inputs: InputSpace | Iterable[UncertainInput], n_base: int,
               seed: int, *, outputs: Sequence[str] | None = None,
               calc_second_order: bool = True, groups: Mapping[str, Sequence[str]] | None = None,
               num_resamples: int = 1000, conf_level: float = 0.95,
@@ -663,7 +664,7 @@ def run_sobol(model: Model, inputs: InputSpace | Iterable[UncertainInput], n_bas
     return SensitivityStudy(res, indices)
 
 
-def run_morris(model: Model, inputs: InputSpace | Iterable[UncertainInput], trajectories: int,
+def run_morris(model: UQModel, inputs: InputSpace | Iterable[UncertainInput], trajectories: int,
                seed: int, *, outputs: Sequence[str] | None = None, num_levels: int = 4,
                tail: float = 0.01, groups: Mapping[str, Sequence[str]] | None = None,
                num_resamples: int = 1000, conf_level: float = 0.95,
