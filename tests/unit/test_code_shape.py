@@ -41,8 +41,6 @@ LONG_FUNCTIONS: dict[str, str] = {
 
 # Modules over MAX_MODULE_LINES, module -> why it may stay (for now).
 LARGE_MODULES: dict[str, str] = {
-    # the delimbing laws (knife-branch cutting, Eq. 3-4 and the section geometry)
-    "headopt.laws.delimbing": "split in a later change",
 }
 
 # Public names defined in two or more modules by one protocol, name -> the modules' prefix.

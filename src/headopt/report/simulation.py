@@ -23,8 +23,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from headopt.report.panels import draw_hydraulic_panel, mark_events
 from headopt.report.paper_figures import paper_figures
-from headopt.report.run_plots import draw_hydraulic_panel, mark_events
 from headopt.uq.intervals import binomial_interval, paired_t_interval
 
 __all__ = ["PAPER_FIG17", "PAPER_FIG17_SOURCE", "PAPER_FIGURES", "PAPER_HYDRAULIC",
@@ -48,10 +48,9 @@ PAPER_FIG17: dict[str, tuple[str, float, str]] = {
 _PAPER = "paper §4.2"
 KESLA_SOURCE = "Kesla Oyj (2013), Kesla 25RH data, as cited in paper §4.2"
 
-#: the outside figure the hydraulic drive's KPIs are set beside (DESIGN.md §9)
+#: the outside figure the hydraulic drive's KPIs are set beside
 HYDRAULIC_SOURCE = ("McEwan, Magagnotti & Spinelli (2016), Silva Fennica 50(2) id 1448, "
-                    "Table 1: Waratah HTH616C, oil flow 320-360 l/min at 35 MPa maximum "
-                    "(DESIGN.md §9)")
+                    "Table 1: Waratah HTH616C, oil flow 320-360 l/min at 35 MPa maximum")
 #: the most hydraulic power such a head can take in: 360 l/min at 35 MPa [kW]
 WARATAH_MAX_HYDRAULIC_KW = 360e-3 / 60.0 * 35e6 / 1e3
 #: the hydraulic KPIs' outside figures (KPI name -> text), for the comparison table
@@ -68,7 +67,7 @@ PAPER_HYDRAULIC: dict[str, str] = {
 #: ``"torque_limited"`` = paper_standard with the 2500 N·m motors, ``"hydraulic"`` =
 #: paper_standard with the hydraulic drive, ``"population"`` = the
 #: as-harvested trees with the 2500 N·m motors), the KPI (``stall_probability``: from
-#: :func:`stall_probability`), the target band (issue 17: within 2x of the paper; None:
+#: :func:`stall_probability`), the target band (within 2x of the paper; None:
 #: shown, not judged) and, for a missed band, the assumption that moves the figure.
 PAPER_FIGURES: tuple[dict[str, Any], ...] = (
     {"figure": "peak roller torque, ideal speed control", "kpi": "peak_roller_torque_Nm",
@@ -84,7 +83,7 @@ PAPER_FIGURES: tuple[dict[str, Any], ...] = (
          "branches varied about their mean. "
          "The assumption that moves it is paper_standard's uniform branch diameter (a "
          "spread about the same 28 kN mean raises the peak); second, the roller contact "
-         "and drive model (issue 16) that sets how fast the speed controller answers.")},
+         "and drive model that sets how fast the speed controller answers.")},
     {"figure": "peak power, ideal speed control", "kpi": "peak_power_kW",
      "paper": "about 130 kW", "citation": f"{_PAPER}, Fig. 16b",
      "target": "ideal", "band": (65.0, 260.0), "unit": "kW"},
@@ -146,7 +145,8 @@ PAPER_FIGURES: tuple[dict[str, Any], ...] = (
      "unit": "N·m"},
     {"figure": "stall probability, as-harvested population, 2,500 N·m motors",
      "kpi": "stall_probability",
-     "paper": "none (the paper simulates one trunk)", "citation": "issue 17 target",
+     "paper": "none (the paper simulates one trunk)",
+     "citation": "headopt's target: a population the head sometimes stalls on",
      "target": "population", "band": "open01", "unit": "-",
      "moves_low": ("no fed stem carries a branch the head cannot pass. The head stalls "
                    "only where a branch's cutting work exceeds what the motors add to the "

@@ -249,7 +249,8 @@ class TrunkProfile:
         diameter : float
             Stem diameter [m].
         density : float
-            Green density [kg/m³]; default fresh oak, about 1080 kg/m³ (DESIGN.md §8).
+            Green density [kg/m³]; default fresh oak, about 1080 kg/m³ (green density =
+            specific gravity × 1000 × (1 + moisture content), Wood Handbook FPL-GTR-190).
         branches : iterable of BranchSpec
             Branches.
         stations : int

@@ -2,7 +2,7 @@
 
 A single-grip head processes the merchantable stem: the operator tops the tree at a
 minimum top diameter, or lower where the crown breaks up, at the first fork or the first
-limb the knives cannot take (DESIGN.md §9; a fork or a large branch costs single-grip
+limb the knives cannot take (a fork or a large branch costs single-grip
 harvester productivity 15-20 %, Labelle et al. 2016, Croatian Journal of Forest
 Engineering). :class:`HarvestRule` states the three criteria; :func:`find_stem_end`
 applies them to a generated tree and returns a :class:`StemEnd` (position along the main

@@ -238,7 +238,7 @@ def test_the_time_histories_mark_each_bucking_stop():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from headopt.report.run_plots import mark_events
+    from headopt.report.panels import mark_events
 
     res = simulate(HEAD, _cylinder_with_a_top_branch(0.045), feed_speed=4.0,
                    fidelity="reduced")

@@ -609,7 +609,7 @@ def run(study: Study, ctx: RunContext) -> KindResult:
                      "75-100 kW announced for the Kesla 25RH, the manufacturer's 2500 N·m "
                      "per roller, and a model that never blocks in a branch) are set beside "
                      "the simulated ones in the paper_side_by_side table, each with its "
-                     "citation, the target band (issue 17: within 2x of the paper) and "
+                     "citation, the target band (within 2x of the paper) and "
                      "whether it is met; no constant was tuned to match them.")
         if targets["hydraulic"] is not None:
             notes.append(
