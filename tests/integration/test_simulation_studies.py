@@ -76,7 +76,7 @@ def test_reference_delimbing_sets_the_paper_beside_each_case(tmp_path, capsys):
     from headopt.report.simulation import PAPER_FIGURES
 
     assert list(side["figure"]) == [f["figure"] for f in PAPER_FIGURES]
-    assert side["citation"].str.contains("paper|Kesla|issue|McEwan").all()
+    assert side["citation"].str.contains("paper|Kesla|headopt's target|McEwan").all()
     by = side.set_index("figure")
     for fig in PAPER_FIGURES:
         row = by.loc[fig["figure"]]

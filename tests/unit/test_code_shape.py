@@ -35,8 +35,6 @@ MAX_MODULE_LINES = 800
 
 # Functions over MAX_FUNCTION_LINES, "module:qualified name" -> why it may stay (for now).
 LONG_FUNCTIONS: dict[str, str] = {
-    # being edited by another change (resumable stores) at the time of writing
-    "headopt.study.kinds.simulation:run": "split in a later change",
 }
 
 # Modules over MAX_MODULE_LINES, module -> why it may stay (for now).

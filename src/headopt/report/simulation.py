@@ -16,6 +16,7 @@ the same trees with a paired t-interval.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -31,7 +32,8 @@ __all__ = ["PAPER_FIG17", "PAPER_FIG17_SOURCE", "PAPER_FIGURES", "PAPER_HYDRAULI
            "HYDRAULIC_SOURCE", "KESLA_SOURCE", "WARATAH_MAX_HYDRAULIC_KW", "STALL_INTERVAL_METHOD",
            "time_history_figure", "paper_comparison_table", "paper_side_by_side",
            "stall_probability", "stem_end_line", "population_figure", "paired_differences",
-           "difference_figure"]
+           "difference_figure", "harvest_note", "case_notes", "paper_notes",
+           "comparison_note", "kpi_comparison_figure"]
 
 PAPER_FIG17_SOURCE = ("Modelling and simulation of an harvester head mechanism (ECOMEF), "
                       "§4.2, Figs. 16-17: reference head, ideal speed control of the rollers; "
@@ -533,5 +535,111 @@ def difference_figure(diff: pd.DataFrame, baseline: str):
     ax.set_yticks(y, labels, fontsize=7)
     ax.set_xlabel(f"difference against {baseline} [% of its mean] (95 % CI, paired by tree)")
     ax.grid(alpha=0.3, axis="x")
+    fig.tight_layout()
+    return fig
+
+
+def harvest_note(rule: Any, count: int, species: str, seed: int,
+                 reasons: Mapping[str, int]) -> str:
+    """The report's paragraph on how the population's stems were topped and bucked."""
+    return (
+        f"Trees are fed as harvested: {count} {species} stems (root seed {seed}) topped at "
+        f"the first of a {1000 * rule.top_diameter_m:.0f} mm top diameter, a trunk branch of "
+        + ("no size" if math.isinf(rule.crown_break_branch_diameter_m) else
+           f"{1000 * rule.crown_break_branch_diameter_m:.0f} mm or more")
+        + (", the first fork" if rule.stop_at_fork else "")
+        + " (the stem_ends table gives each stem's end, diameter and reason: "
+        + ", ".join(f"{k} {v}" for k, v in sorted(reasons.items())) + ")"
+        + ("" if rule.log_length_m is None else
+           f", and fed log by log: {rule.log_length_m:g} m logs, a stop and "
+           "cross-cut after each, the rest of the stem fed again from rest (the "
+           "kpis table's logs and stall_log_cut_m columns: logs fed, and where "
+           "the log that stalled began)")
+        + ". Rule: "
+        + "; ".join(f"{k}: {v}" for k, v in rule.citations.items()) + ".")
+
+
+def case_notes(name: str, rec: Mapping[str, Any], population: pd.DataFrame | None,
+               method: str) -> list[str]:
+    """A case's notes: its stems' largest branches (population runs) and its P(stall).
+
+    Parameters
+    ----------
+    name : str
+        The case.
+    rec : mapping
+        Its :func:`stall_probability` record.
+    population : pandas.DataFrame or None
+        Its successful population runs (columns ``stalls``, ``max_branch_diameter_m``);
+        None for a case on a named trunk.
+    method : str
+        The binomial interval's name.
+    """
+    notes = []
+    if population is not None:
+        big = (float(population["max_branch_diameter_m"].max()) if len(population)
+               else float("nan"))
+        passed = population[population["stalls"] < 0.5]["max_branch_diameter_m"]
+        stalled = population[population["stalls"] > 0.5]["max_branch_diameter_m"]
+        notes.append(
+            f"Case {name}: the largest branch on any fed stem is {1000 * big:.0f} mm; "
+            + (f"the stalled stems' largest branches are {1000 * stalled.min():.0f}-"
+               f"{1000 * stalled.max():.0f} mm, " if len(stalled) else "no stem stalled, ")
+            + (f"the passed stems' {1000 * passed.min():.0f}-{1000 * passed.max():.0f} "
+               "mm." if len(passed) else "no stem passed."))
+    if rec["n"] > 1:
+        notes.append(
+            f"Case {name}: {rec['stalled']} of {rec['n']} stems stalled, P(stall) = "
+            f"{rec['probability']:.3f}, {100 * rec['conf_level']:.0f} % "
+            f"{method.capitalize()} score interval "
+            f"[{rec['lower']:.3f}, {rec['upper']:.3f}].")
+    return notes
+
+
+def paper_notes(side: pd.DataFrame, hydraulic_case: str | None) -> list[str]:
+    """The notes that set the simulation beside the paper (and the hydraulic references)."""
+    notes = ["The paper's figures (peak roller torque above 5000 N·m with ideal "
+             "speed control, power peaks of about 130 kW, about 41 kW on average, "
+             "75-100 kW announced for the Kesla 25RH, the manufacturer's 2500 N·m "
+             "per roller, and a model that never blocks in a branch) are set beside "
+             "the simulated ones in the paper_side_by_side table, each with its "
+             "citation, the target band (within 2x of the paper) and "
+             "whether it is met; no constant was tuned to match them."]
+    if hydraulic_case is not None:
+        notes.append(
+            f"Case {hydraulic_case} (hydraulic drive): its peak pressure and peak "
+            "hydraulic input power are set beside the Waratah HTH616C's 35 MPa and "
+            "320-360 l/min (at most ~190-210 kW to the whole head; "
+            f"{HYDRAULIC_SOURCE}) and the Kesla 25RH's announced 75-100 kW ({KESLA_SOURCE}); "
+            "its shaft figures beside the paper's ideal-control ones. Both Waratah "
+            "bands hold by construction when the head file's relief pressure and "
+            "pump flow lie within the Waratah figures (the relief valve caps the "
+            "pressure, the pump flow the valve flow): they check the oil circuit's "
+            "integration, not the design. The time-history figure's panel (d) shows "
+            "the motor pressures and the hydraulic input power.")
+    for r in side.itertuples():
+        if r.met is False:
+            notes.append(f"Missed: {r.figure} = {r.simulated:.4g} on case "
+                         f"{r.compared_case} (paper: {r.paper}; target {r.target_band})"
+                         f". What moves it: {r.if_missed}")
+    return notes
+
+
+def comparison_note(baseline: str, n_pairs: int) -> str:
+    """How a design comparison's differences are formed."""
+    return (f"Differences are paired by tree (case minus {baseline}), with a 95 % "
+            f"Student t-interval on the mean over {n_pairs} tree(s); with fewer than "
+            "two successful pairs no interval is given.")
+
+
+def kpi_comparison_figure(summary: Mapping[str, Any], cases: Sequence[str],
+                          kpis: Sequence[str]):
+    """Bars of each KPI's mean, one bar per case."""
+    fig, axes = plt.subplots(1, len(kpis), figsize=(2.0 * len(kpis), 4), squeeze=False)
+    for ax, k in zip(axes[0], kpis, strict=True):
+        means = [summary[n][k] for n in cases]
+        ax.bar(range(len(means)), means)
+        ax.set_xticks(range(len(means)), list(cases), rotation=60, ha="right", fontsize=7)
+        ax.set_title(k, fontsize=7)
     fig.tight_layout()
     return fig

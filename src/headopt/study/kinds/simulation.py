@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import math
 from collections import Counter
 from pathlib import Path
 from typing import Any
@@ -433,6 +432,56 @@ def _paper_targets(spec: SimulationSpec) -> dict[str, str | None]:
             "population": first(lambda c: c.trunk is None and c.drive == "torque_limited")}
 
 
+def _kpi_table(spec, jobs, results, fed, kpi_names):
+    """One row per (case, tree): what was fed, how it ended, the KPIs; failures warned."""
+    rows, warnings = [], []
+    # every KPI column of the table (a case without a KPI, e.g. the hydraulic ones on
+    # another drive, has NaN there)
+    columns = tuple(dict.fromkeys(k for names in kpi_names.values() for k in names))
+    by_case: dict[str, list[tuple[int, Any]]] = {name: [] for name in spec.cases}
+    for (name, i), res in zip(jobs, results, strict=True):
+        row: dict[str, Any] = {"case": name, "tree": i,
+                               "trunk": spec.cases[name].trunk or "population",
+                               "ok": bool(res.ok), "failure_reason": res.failure_reason or "",
+                               **_trunk_row(fed[name][i], res), **_log_row(res),
+                               "wall_time_s": float(res.meta.get("wall_time_s", float("nan")))}
+        row.update({k: float(res.kpis.get(k, float("nan"))) for k in columns})
+        rows.append(row)
+        if not res.ok:
+            warnings.append(f"case {name}, tree {i}: simulation failed ({res.failure_reason})")
+        by_case[name].append((i, res))
+    return pd.DataFrame(rows), by_case, warnings
+
+
+def _traces(study, spec, heads, by_case, time_history_figure):
+    """Each case's plotted run (its first stalled stem, else its first): figure, series."""
+    figures, tables, warnings = {}, {}, []
+    for name, runs in by_case.items():
+        if not runs:
+            continue
+        # the trace of the first stalled stem (if any), else of the first one
+        i, res = next(((i, r) for i, r in runs if r.ok and r.kpis.get("stalls", 0) > 0.5),
+                      runs[0])
+        head = heads[name]
+        case = spec.cases[name]
+        limit = head.drive.max_torque_per_roller if case.drive == "torque_limited" else None
+        relief = None
+        if case.drive == "hydraulic":
+            limit = head.drive.hydraulic.max_torque
+            relief = head.drive.hydraulic.relief_pressure
+        figures[f"time_histories_{name}"] = time_history_figure(
+            res, title=_case_title(name, case, head, res, i), torque_limit=limit,
+            paper=study.kind == "simulation", relief_pressure=relief)
+        tables[f"timeseries_{name}_tree{i}"] = res.timeseries
+        tables[f"events_{name}_tree{i}"] = res.events
+        for kind in ("stall", "locking", "biting"):
+            count = int((res.events["kind"] == kind).sum()) if len(res.events) else 0
+            if count:
+                warnings.append(f"case {name}, tree {i}: {count} {kind} event(s) detected "
+                                "(see the events table and the shaded spans of the figure)")
+    return figures, tables, warnings
+
+
 def run(study: Study, ctx: RunContext) -> KindResult:
     """Simulate every case on its trees.
 
@@ -441,17 +490,18 @@ def run(study: Study, ctx: RunContext) -> KindResult:
     """
     # the figures and tables (pyplot, scipy.stats: ~2 s to import) load when the study
     # runs, not when it is validated
-    import matplotlib.pyplot as plt
-
     from headopt.report.paper_figures import paper_figures
     from headopt.report.simulation import (
-        HYDRAULIC_SOURCE,
-        KESLA_SOURCE,
         PAPER_FIG17_SOURCE,
         STALL_INTERVAL_METHOD,
+        case_notes,
+        comparison_note,
         difference_figure,
+        harvest_note,
+        kpi_comparison_figure,
         paired_differences,
         paper_comparison_table,
+        paper_notes,
         paper_side_by_side,
         population_figure,
         stall_probability,
@@ -472,24 +522,8 @@ def run(study: Study, ctx: RunContext) -> KindResult:
     kwargs = {name: _sim_kwargs(case, spec, study.fidelity, params)
               for name, case in spec.cases.items()}
     results, reused = _simulate_jobs(jobs, heads, fed, kwargs, study.execution.workers, ctx)
-    rows, warnings = [], []
     kpi_names = {name: case_kpi_names(c.drive) for name, c in spec.cases.items()}
-    # every KPI column of the table (a case without a KPI, e.g. the hydraulic ones on
-    # another drive, has NaN there)
-    columns = tuple(dict.fromkeys(k for names in kpi_names.values() for k in names))
-    by_case: dict[str, list[tuple[int, Any]]] = {name: [] for name in spec.cases}
-    for (name, i), res in zip(jobs, results, strict=True):
-        row: dict[str, Any] = {"case": name, "tree": i,
-                               "trunk": spec.cases[name].trunk or "population",
-                               "ok": bool(res.ok), "failure_reason": res.failure_reason or "",
-                               **_trunk_row(fed[name][i], res), **_log_row(res),
-                               "wall_time_s": float(res.meta.get("wall_time_s", float("nan")))}
-        row.update({k: float(res.kpis.get(k, float("nan"))) for k in columns})
-        rows.append(row)
-        if not res.ok:
-            warnings.append(f"case {name}, tree {i}: simulation failed ({res.failure_reason})")
-        by_case[name].append((i, res))
-    table = pd.DataFrame(rows)
+    table, by_case, warnings = _kpi_table(spec, jobs, results, fed, kpi_names)
     summary: dict[str, Any] = {}
     for name in spec.cases:
         sub = table[(table["case"] == name) & table["ok"]]
@@ -527,64 +561,18 @@ def run(study: Study, ctx: RunContext) -> KindResult:
                   "max_branch_diameter_m", "max_branch_section_m"]])
         tables["stem_ends"] = ends.reset_index(drop=True)
         if rule is not None:
-            notes.append(
-                f"Trees are fed as harvested: {len(trees)} {t.species} stems (root seed "
-                f"{summary['population']['seed']}) topped at the first of a "
-                f"{1000 * rule.top_diameter_m:.0f} mm top diameter, a trunk branch of "
-                + ("no size" if math.isinf(rule.crown_break_branch_diameter_m) else
-                   f"{1000 * rule.crown_break_branch_diameter_m:.0f} mm or more")
-                + (", the first fork" if rule.stop_at_fork else "")
-                + " (the stem_ends table gives each stem's end, diameter and reason: "
-                + ", ".join(f"{k} {v}" for k, v in sorted(reasons.items())) + ")"
-                + ("" if rule.log_length_m is None else
-                   f", and fed log by log: {rule.log_length_m:g} m logs, a stop and "
-                   "cross-cut after each, the rest of the stem fed again from rest (the "
-                   "kpis table's logs and stall_log_cut_m columns: logs fed, and where "
-                   "the log that stalled began)")
-                + ". Rule: "
-                + "; ".join(f"{k}: {v}" for k, v in rule.citations.items()) + ".")
+            notes.append(harvest_note(rule, len(trees), t.species,
+                                      summary["population"]["seed"], reasons))
     for name in spec.cases:
-        rec = stall_p[name]
-        if spec.cases[name].trunk is None and len(trees):
-            sub = table[(table["case"] == name) & table["ok"]]
-            big = float(sub["max_branch_diameter_m"].max()) if len(sub) else float("nan")
-            passed = sub[sub["stalls"] < 0.5]["max_branch_diameter_m"]
-            stalled = sub[sub["stalls"] > 0.5]["max_branch_diameter_m"]
-            notes.append(
-                f"Case {name}: the largest branch on any fed stem is {1000 * big:.0f} mm; "
-                + (f"the stalled stems' largest branches are {1000 * stalled.min():.0f}-"
-                   f"{1000 * stalled.max():.0f} mm, " if len(stalled) else "no stem stalled, ")
-                + (f"the passed stems' {1000 * passed.min():.0f}-{1000 * passed.max():.0f} "
-                   "mm." if len(passed) else "no stem passed."))
-        if rec["n"] > 1:
-            notes.append(
-                f"Case {name}: {rec['stalled']} of {rec['n']} stems stalled, P(stall) = "
-                f"{rec['probability']:.3f}, {100 * rec['conf_level']:.0f} % "
-                f"{STALL_INTERVAL_METHOD.capitalize()} score interval "
-                f"[{rec['lower']:.3f}, {rec['upper']:.3f}].")
-    for name, runs in by_case.items():
-        if not runs:
-            continue
-        # the trace of the first stalled stem (if any), else of the first one
-        i, res = next(((i, r) for i, r in runs if r.ok and r.kpis.get("stalls", 0) > 0.5),
-                      runs[0])
-        head = heads[name]
-        case = spec.cases[name]
-        limit = head.drive.max_torque_per_roller if case.drive == "torque_limited" else None
-        relief = None
-        if case.drive == "hydraulic":
-            limit = head.drive.hydraulic.max_torque
-            relief = head.drive.hydraulic.relief_pressure
-        figures[f"time_histories_{name}"] = time_history_figure(
-            res, title=_case_title(name, case, head, res, i), torque_limit=limit,
-            paper=study.kind == "simulation", relief_pressure=relief)
-        tables[f"timeseries_{name}_tree{i}"] = res.timeseries
-        tables[f"events_{name}_tree{i}"] = res.events
-        for kind in ("stall", "locking", "biting"):
-            count = int((res.events["kind"] == kind).sum()) if len(res.events) else 0
-            if count:
-                warnings.append(f"case {name}, tree {i}: {count} {kind} event(s) detected "
-                                "(see the events table and the shaded spans of the figure)")
+        on_population = spec.cases[name].trunk is None and len(trees)
+        sub = table[(table["case"] == name) & table["ok"]]
+        notes += case_notes(name, stall_p[name], sub if on_population else None,
+                            STALL_INTERVAL_METHOD)
+    trace_figures, trace_tables, trace_warnings = _traces(study, spec, heads, by_case,
+                                                          time_history_figure)
+    figures.update(trace_figures)
+    tables.update(trace_tables)
+    warnings += trace_warnings
     if trees:
         pop = table[table["trunk"] == "population"]
         for name in [n for n, c in spec.cases.items() if c.trunk is None][:1]:
@@ -604,30 +592,7 @@ def run(study: Study, ctx: RunContext) -> KindResult:
         summary["paper"] = {key: {"text": fig.text, "relation": fig.relation,
                                   "value": fig.in_kpi_unit(), "citation": fig.citation}
                             for key, fig in paper_figures().items()}
-        notes.append("The paper's figures (peak roller torque above 5000 N·m with ideal "
-                     "speed control, power peaks of about 130 kW, about 41 kW on average, "
-                     "75-100 kW announced for the Kesla 25RH, the manufacturer's 2500 N·m "
-                     "per roller, and a model that never blocks in a branch) are set beside "
-                     "the simulated ones in the paper_side_by_side table, each with its "
-                     "citation, the target band (within 2x of the paper) and "
-                     "whether it is met; no constant was tuned to match them.")
-        if targets["hydraulic"] is not None:
-            notes.append(
-                f"Case {targets['hydraulic']} (hydraulic drive): its peak pressure and peak "
-                "hydraulic input power are set beside the Waratah HTH616C's 35 MPa and "
-                "320-360 l/min (at most ~190-210 kW to the whole head; "
-                f"{HYDRAULIC_SOURCE}) and the Kesla 25RH's announced 75-100 kW ({KESLA_SOURCE}); "
-                "its shaft figures beside the paper's ideal-control ones. Both Waratah "
-                "bands hold by construction when the head file's relief pressure and "
-                "pump flow lie within the Waratah figures (the relief valve caps the "
-                "pressure, the pump flow the valve flow): they check the oil circuit's "
-                "integration, not the design. The time-history figure's panel (d) shows "
-                "the motor pressures and the hydraulic input power.")
-        for r in side.itertuples():
-            if r.met is False:
-                notes.append(f"Missed: {r.figure} = {r.simulated:.4g} on case "
-                             f"{r.compared_case} (paper: {r.paper}; target {r.target_band})"
-                             f". What moves it: {r.if_missed}")
+        notes += paper_notes(side, targets["hydraulic"])
     tables["kpis"] = table
     # the page shows the tables in this order: the paper side by side, the stems, the
     # KPIs, then the traces
@@ -647,23 +612,13 @@ def run(study: Study, ctx: RunContext) -> KindResult:
             for case in spec.cases if case != baseline}
         figures["differences"] = difference_figure(diff, baseline)
         n_pairs = int(diff["n_pairs"].min()) if len(diff) else 0
-        notes.append(f"Differences are paired by tree (case minus {baseline}), with a 95 % "
-                     f"Student t-interval on the mean over {n_pairs} tree(s); with fewer than "
-                     "two successful pairs no interval is given.")
+        notes.append(comparison_note(baseline, n_pairs))
         if n_pairs < 2:
             warnings.append("fewer than two paired trees: the differences have no "
                             "confidence interval; increase trees.count")
     if len(spec.cases) > 1:
-        kpis = [k for k in KPI_NAMES if k in table.columns]
-        fig, axes = plt.subplots(1, len(kpis), figsize=(2.0 * len(kpis), 4), squeeze=False)
-        for ax, k in zip(axes[0], kpis, strict=True):
-            means = [summary[n][k] for n in spec.cases]
-            ax.bar(range(len(means)), means)
-            ax.set_xticks(range(len(means)), list(spec.cases), rotation=60, ha="right",
-                          fontsize=7)
-            ax.set_title(k, fontsize=7)
-        fig.tight_layout()
-        figures["kpi_comparison"] = fig
+        figures["kpi_comparison"] = kpi_comparison_figure(
+            summary, list(spec.cases), [k for k in KPI_NAMES if k in table.columns])
     return KindResult(tables=tables, figures=figures, summary=summary, warnings=warnings,
                       references=[PAPER_REFERENCE, PAPER_FIG17_SOURCE,
                                   "Trees: Weber, J. & Penn, J. (1995) Creation and rendering "
