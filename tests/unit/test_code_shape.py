@@ -34,12 +34,11 @@ MAX_FUNCTION_LINES = 150
 MAX_MODULE_LINES = 800
 
 # Functions over MAX_FUNCTION_LINES, "module:qualified name" -> why it may stay (for now).
-LONG_FUNCTIONS: dict[str, str] = {
-}
+# Empty: a new entry needs its reason, and the test fails on an entry no longer needed.
+LONG_FUNCTIONS: dict[str, str] = {}
 
 # Modules over MAX_MODULE_LINES, module -> why it may stay (for now).
-LARGE_MODULES: dict[str, str] = {
-}
+LARGE_MODULES: dict[str, str] = {}
 
 # Public names defined in two or more modules by one protocol, name -> the modules' prefix.
 PROTOCOL_NAMES: dict[str, str] = {
@@ -53,8 +52,7 @@ PROTOCOL_NAMES: dict[str, str] = {
 }
 
 # Public names defined in two modules for two things, name -> why it may stay (for now).
-NAME_COLLISIONS: dict[str, str] = {
-}
+NAME_COLLISIONS: dict[str, str] = {}
 
 
 def module_files(root: Path = SOURCE) -> dict[str, Path]:
