@@ -98,10 +98,19 @@ def assert_same_result(a, b) -> None:
     assert a.warnings == b.warnings and a.notes == b.notes
 
 
-@pytest.mark.parametrize("kind", [pytest.param(k, marks=pytest.mark.slow)
-                                  if k == "optimisation" else k for k in CASES])
-def test_an_interrupted_study_resumes_to_the_uninterrupted_result(kind, tmp_path, monkeypatch):
-    name, sets, hook = CASES[kind]
+#: further interrupt points: the first unit, and late in the run
+MORE_POINTS = {"simulation": ["1:SIGINT", "5:SIGTERM"], "sobol": ["64:SIGTERM", "448:SIGINT"],
+               "monte_carlo": ["1:SIGINT", "5:SIGINT"]}
+POINTS = [(k, CASES[k][2]) for k in CASES] + [(k, h) for k, hs in MORE_POINTS.items()
+                                              for h in hs]
+
+
+@pytest.mark.parametrize("kind,hook", [pytest.param(k, h, marks=pytest.mark.slow)
+                                       if k == "optimisation" else (k, h) for k, h in POINTS],
+                         ids=[f"{k}-{h}" for k, h in POINTS])
+def test_an_interrupted_study_resumes_to_the_uninterrupted_result(kind, hook, tmp_path,
+                                                                   monkeypatch):
+    name, sets, _ = CASES[kind]
     study = validate_study(ROOT / "studies" / f"{name}.yaml", sets).study
     assert study.kind == kind
     rows, signame = hook.split(":")
