@@ -340,7 +340,8 @@ def _progress_bar(enabled: bool, total: int, description: str):
 
 #: joblib's warning when a result generator is closed early (an interrupt): the study
 #: says itself what it stored, in one line
-UNUSED_TASKS_WARNING = r"\d+ tasks have been successfully executed +but not used"
+UNUSED_TASKS_WARNING = (r"\d+ tasks (have been successfully executed +but not used|which were "
+                        r"still being processed by the workers have been cancelled)")
 
 
 @contextlib.contextmanager
