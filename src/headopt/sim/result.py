@@ -103,8 +103,8 @@ class Settings:
         Delimbing ends when the upper knives pass the last branch by this distance [m].
     roller_contact : {"grip", "rigid"}
         Planar model only: the rollers' and knife edges' contact (:data:`ROLLER_CONTACTS`).
-        "grip" (default): the gripping law's compliant contact, converged in dt (issue
-        #16); "rigid": Chipmunk's rigid collision as before issue #16. The reduced model
+        "grip" (default): the gripping law's compliant contact, converged in dt;
+        "rigid": Chipmunk's rigid collision, the former default. The reduced model
         ignores it (its grip is always the law's stick spring).
     bucking : bool
         Feed a harvested stem that carries a log length (``TrunkProfile.meta

@@ -16,9 +16,9 @@ citations:
     rollers, 2500 N.m per roller motor limit, 22x14 spikes, 24-48 rows, 4/5-5/6 spikes,
     roller diameters 150-350 mm (Table 1, §4.2).
   stud_marks: >
-    DESIGN.md §8: feed-roller stud marks in logs reported up to about 9 mm deep with
-    standard rollers and 7 mm with a debarking set-up (spruce); used as the wood-damage
-    limit on the reference spike depth.
+    Labelle, Breinig & Spinelli (2019), European Journal of Forest Research: feed-roller
+    stud marks in spruce logs 8.7 mm deep with standard rollers and 6.7 mm with a
+    debarking set-up; used as the wood-damage limit on the reference spike depth.
   knives: "src/headopt/data/parameters/knives.yaml (plain knife: alpha 10 deg, beta 30 deg, e 8 mm)."
   assumption: >
     headopt modelling assumption for this design problem (no source gives it): plausible

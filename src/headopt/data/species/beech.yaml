@@ -11,8 +11,8 @@ citations:
     (via src/headopt/data/parameters/wood_handbook_green.yaml).'
   wp: Weber, J. and Penn, J. (1995). Creation and rendering of realistic trees. SIGGRAPH '95, 119-128
     (parameter meaning; base values adapted from the Arbaro quaking-aspen/black-oak style sets).
-  design: 'headopt DESIGN.md §8: fresh oak density about 1080 kg/m3 (green density = SG x 1000 x
-    (1 + MC)).'
+  design: 'Kretschmann (2010), Wood Handbook FPL-GTR-190, ch. 5: fresh oak density about 1080
+    kg/m3 (green density = SG x 1000 x (1 + MC)).'
   assumption: 'headopt assumption: a plausible value for European high-forest hardwood, chosen by
     the generator''s authors, NOT a measured or published figure; replace with inventory data when
     available.'
@@ -36,7 +36,7 @@ citations:
   nutto_transfer: 'ASSUMPTION anchored in nutto2013: the measured Eucalyptus grandis branch
     diameters (lognormal of mean 17.8 mm, sd 5.9 mm, lower bound 7.3 mm) transferred to this
     fine-branched hardwood; the upper bound is a headopt assumption. No published branch-diameter
-    distribution of this species on harvested stems was found (DESIGN.md §9).'
+    distribution of this species on harvested stems was found.'
   top_transfer: 'ASSUMPTION: the oak figure of crojfe2018 (13.3 cm mean top diameter over bark of
     the last log) used for this hardwood too.'
   crown_break: 'ASSUMPTION: a limb of 60 mm or more (about half the 13.3 cm top diameter) ends the

@@ -11,8 +11,8 @@ citations:
     (via src/headopt/data/parameters/wood_handbook_green.yaml).'
   wp: Weber, J. and Penn, J. (1995). Creation and rendering of realistic trees. SIGGRAPH '95, 119-128
     (parameter meaning; base values adapted from the Arbaro quaking-aspen/black-oak style sets).
-  design: 'headopt DESIGN.md §8: fresh oak density about 1080 kg/m3 (green density = SG x 1000 x
-    (1 + MC)).'
+  design: 'Kretschmann (2010), Wood Handbook FPL-GTR-190, ch. 5: fresh oak density about 1080
+    kg/m3 (green density = SG x 1000 x (1 + MC)).'
   assumption: 'headopt assumption: a plausible value for European high-forest hardwood, chosen by
     the generator''s authors, NOT a measured or published figure; replace with inventory data when
     available.'
@@ -35,7 +35,7 @@ citations:
     variation (5.9/17.8 = 0.33) and lower bound (7.3 mm) of the measured Eucalyptus grandis
     branches, with a mean of 22 mm and an upper bound of 100 mm chosen by headopt for this
     coarser-branched hardwood. No published branch-diameter distribution of this species on
-    harvested stems was found (DESIGN.md §9).'
+    harvested stems was found.'
   crown_break: 'ASSUMPTION: a limb of 60 mm or more (about half the 13.3 cm top diameter) ends the
     merchantable stem below it; with the shipped plain knife and the paper''s Table 2 k''s its
     peak cutting force exceeds 100 kN (headopt.laws.delimbing), over three times the paper''s

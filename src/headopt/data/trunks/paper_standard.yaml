@@ -23,12 +23,12 @@ citations:
     trees, Croatian Journal of Forest Engineering 39(2) (2018): mean top diameter of the
     last oak log 13.3 cm over bark (Ponsse H7 head).
   grading: >
-    Log grading (German/Bavarian practice, DESIGN.md §8): sweep as the largest deviation
+    Log grading (German/Bavarian practice): sweep as the largest deviation
     from the chord in cm per metre, bends split at inflection points; classes <= 2,
     2-4, > 4 cm/m. 3 cm/m is the middle of the 2-4 cm/m class.
   design: >
-    headopt DESIGN.md §8: fresh oak density about 1080 kg/m3 (green density =
-    SG x 1000 x (1 + MC), white oak SG 0.60, MC 0.80).
+    Kretschmann (2010), Wood Handbook FPL-GTR-190, ch. 5 (specific gravity) with green
+    density = SG x 1000 x (1 + MC): fresh oak about 1080 kg/m3 (white oak SG 0.60, MC 0.80).
   assumption: >
     headopt assumption: the paper does not give the standard trunk's dimensions; a
     plausible merchantable oak stem, chosen by headopt, not measured.

@@ -155,7 +155,7 @@ def _over_centre(a: ArmView, rec: SampleRecords, c: _Contact, rel, tang, rvx, rv
     normal force above lock_factor x the cylinder's own clamp. An arm on its opening
     stop is not over centre: there the stop, not the closing moment, reacts the normal
     force (a trunk pushed sideways onto a fully opened arm, e.g. by the opposite arm
-    locking; seen with the compliant grip law, issue #16).
+    locking; seen with the compliant grip law).
     """
     st1 = rec.after
     test = c.has & (c.normal > a.lock_floor)
