@@ -104,8 +104,11 @@ class Settings:
         Time for the speed command to ramp from 0 to the feed speed [s].
     max_time : float or None
         Time limit [s]; None: 3 × (length / feed speed) + 5 s.
-    iterations : int
-        Chipmunk solver iterations per step.
+    iterations : int or None
+        Chipmunk solver iterations per step; None (default): the planar model's own for
+        its roller contact (:data:`headopt.sim.planar.space.SOLVER_ITERATIONS`: 10 with
+        the rigid contacts, whose collisions the solver resolves; 4 with the grip law,
+        whose solver holds only the joints and the motors).
     stall_speed_fraction : float
         Stall: over the last ``stall_time`` the trunk advanced less than this fraction
         of what the feed speed would give, with a knife in a branch (net progress, so
@@ -195,7 +198,7 @@ class Settings:
     sample_rate: float = 100.0
     ramp_time: float = 0.25
     max_time: float | None = None
-    iterations: int = 10
+    iterations: int | None = None
     stall_speed_fraction: float = 0.1
     stall_time: float = 0.3
     slip_speed_fraction: float = 0.05
@@ -229,6 +232,8 @@ class Settings:
         problems = []
         if self.dt is not None and not (self.dt > 0 and self.dt <= 0.01):
             problems.append(f"dt must lie in (0, 0.01] s, got {self.dt!r}")
+        if self.iterations is not None and not self.iterations >= 1:
+            problems.append(f"iterations must be >= 1, got {self.iterations!r}")
         if self.sample_rate <= 0:
             problems.append(f"sample_rate must be > 0 Hz, got {self.sample_rate!r}")
         elif self.dt is not None:

@@ -27,8 +27,8 @@ from pymunk._chipmunk import ffi, lib
 
 __all__ = ["address", "function_address", "check_calling_convention", "call_v_pd",
            "call_d_p", "call_v_ppp", "call_v_pp", "call_p_pp", "call_p_p", "call_v_p",
-           "call_v_pdddd",
-           "call_p_pddddd", "call_v_pii", "load_i32", "store_i32", "load_i64", "voidptr"]
+           "call_v_pdddd", "call_p_pddddd", "call_v_pii", "load_i32", "store_i32", "load_i64",
+           "load_f64", "voidptr"]
 
 _I8P = ir.IntType(8).as_pointer()
 _F64 = ir.DoubleType()
@@ -180,6 +180,17 @@ def load_i64(typingctx, addr):
 
     def codegen(context, builder, signature, args):
         ptr = builder.inttoptr(args[0], _I64.as_pointer())
+        return builder.load(ptr)
+    return sig, codegen
+
+
+@intrinsic
+def load_f64(typingctx, addr):
+    """The C ``double`` at an address."""
+    sig = types.float64(types.int64)
+
+    def codegen(context, builder, signature, args):
+        ptr = builder.inttoptr(args[0], _F64.as_pointer())
         return builder.load(ptr)
     return sig, codegen
 

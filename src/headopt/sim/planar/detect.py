@@ -130,9 +130,9 @@ def detect(fp, cfg, st, window, cur, knives, rollers, branches, cutting, outline
     v_ax = cur[itr, VEL_X] * tca + cur[itr, VEL_Y] * tsa
     slipping = False
     if cfg.grip:  # the grip law's sliding speed of this step (measures' slip flag)
-        rf = records.roller_forces[st.n_chunk - 1]
+        rf, last = records.roller_forces, st.n_chunk - 1
         for j in range(rollers.shape[0]):
-            if rf[j, RF_N] > 0.0 and abs(rf[j, RF_SLIP]) > cfg.slip_tol:
+            if rf[last, j, RF_N] > 0.0 and abs(rf[last, j, RF_SLIP]) > cfg.slip_tol:
                 slipping = True
     else:
         deepest, r_jn, r_mx, r_my, r_n = _roller_contacts(cfg, st, rollers, records)
@@ -144,7 +144,7 @@ def detect(fp, cfg, st, window, cur, knives, rollers, branches, cutting, outline
         st.n_slip += 1
     s_min, s_max = _arm_knives(cfg, st, cur, knives, branches, cutting, v_ax,
                                tca, tsa, ttx, tty)
-    if s_min < math.inf:
+    if s_min < math.inf and win.shapes:
         w = cfg.window_margin
         lo, hi = window_bounds(win, s_min - 2 * w, s_max + w)
         if lo != win.lo or hi != win.hi:

@@ -115,7 +115,11 @@ knives let pass and are below again, :func:`_fed_back`)."""
 # ---- the outline window (bounds of the segment pairs in the space), one record
 WINDOW = record_type(floats=("s0", "h"),
                      ints=("n_pairs", "lo", "hi", "space", "trunk", "filter_group",
-                           "filter_bits"))
+                           "filter_bits", "shapes"))
+"""``shapes``: 1 when the outline's segments are Chipmunk shapes in the space (the rigid
+contacts collide with them), 0 with the grip law, whose contacts the compiled loop computes
+from the outline's arrays: no segment is made and the window stays empty (a trunk body
+without shapes, so Chipmunk's step does no collision work)."""
 
 # ---- items: one record per knife, roller, branch, cutting force pair and share
 KNIFE = record_type(floats=("side", "tip_x", "tip_y", "s_prev", "force", "penetration",
@@ -218,7 +222,7 @@ def world_to_local(c, s, tx, ty, x, y):
     return c * x + s * y + ((-s) * ty - tx * c), (-s) * x + c * y + (tx * s - c * ty)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def outline_at(s, s0, h, off, rad):
     """Offset and radius of the outline (grid from s0, step h) at trunk station s."""
     o, r, _, _ = outline_slope_at(s, s0, h, off, rad)
@@ -271,7 +275,7 @@ def geom_many(s, s0, h, off, rad):
     return o, r
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _locate(grid, x):
     n = len(grid)
     if x <= grid[0]:
@@ -282,7 +286,7 @@ def _locate(grid, x):
     return lo, (x - grid[lo]) / (grid[lo + 1] - grid[lo])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _adhesion(ad_d, ad_f, ad_c, d, f):
     """c_adh by :meth:`headopt.head.performance.AdhesionTable.evaluate`'s rule.
 
@@ -361,6 +365,8 @@ def window_update(fp, window, segments, s_min, s_max):
     and hence its contact order).
     """
     win = window[0]
+    if win.shapes == 0:
+        return False
     seg = segments.shapes
     lo, hi = window_bounds(win, s_min, s_max)
     old_lo, old_hi = win.lo, win.hi

@@ -43,7 +43,7 @@ from headopt.sim.result import Settings
 
 __all__ = ["ArmState", "SegmentWindow", "build_space", "add_roller_drive",
            "add_contact_shape", "function_pointers", "EDGE_RADIUS", "WINDOW_MARGIN",
-           "CYLINDER_STIFFNESS_FRACTION"]
+           "CYLINDER_STIFFNESS_FRACTION", "SOLVER_ITERATIONS"]
 
 CAT_TRUNK, CAT_ROLLER, CAT_KNIFE = 0b001, 0b010, 0b100  # collision categories
 EDGE_RADIUS = 0.003  # radius of a knife edge's circle [m]
@@ -52,6 +52,13 @@ EDGE_RADIUS = 0.003  # radius of a knife edge's circle [m]
 #: cylinder's line as the linkage moves and is computed by Chipmunk, not in Python.
 CYLINDER_STIFFNESS_FRACTION = 0.1
 WINDOW_MARGIN = 0.35  # trunk outline kept in the space this far beyond the outer stations [m]
+#: Chipmunk's solver iterations per step by roller contact (``Settings.iterations`` None).
+#: The rigid contacts are collisions the solver resolves (Chipmunk's default, 10); with
+#: the grip law it holds only the pivots and the roller motors (a frame-arm pivot, an
+#: arm-roller pivot and a motor on each roller arm, one pivot on each knife arm), warm
+#: started from the last step's impulses: at 0.25 ms 4 iterations moved the 15 m
+#: benchmark trunk's KPIs by < 1e-5 against 10, and halved Chipmunk's step.
+SOLVER_ITERATIONS = {"rigid": 10, "grip": 4}
 
 
 class ArmState:
@@ -71,10 +78,14 @@ class SegmentWindow:
     trunk. Their addresses are in ``seg`` (0: not made yet); they are freed, out of their
     space first, when the window is collected, and the space and the trunk body are kept
     alive until then. The window's bounds are its :data:`~headopt.sim.planar.kernel.WINDOW`
-    record ``window`` (``state`` is its one record, ``I`` an older name of it).
+    record ``window`` (``state`` is its one record, ``I`` an older name of it). With
+    ``shapes`` False (the grip law's contacts, computed by the compiled loop from the
+    outline's arrays) no segment is made: the window keeps the outline's grid for the
+    loop and leaves the space without trunk shapes.
     """
 
-    def __init__(self, space, body, sides: np.ndarray, s0: float, h: float):
+    def __init__(self, space, body, sides: np.ndarray, s0: float, h: float,
+                 shapes: bool = True):
         chipmunk.check_calling_convention()
         self.space = space
         self.pts = sides  # (2, points, 2): the outline's two sides in the trunk's frame
@@ -85,7 +96,8 @@ class SegmentWindow:
         self.window = new_record(K.WINDOW, s0=s0, h=h, n_pairs=sides.shape[1] - 1,
                                  space=chipmunk.address(space._space),
                                  trunk=chipmunk.address(body._body), filter_group=0,
-                                 filter_bits=CAT_TRUNK | ((CAT_ROLLER | CAT_KNIFE) << 32))
+                                 filter_bits=CAT_TRUNK | ((CAT_ROLLER | CAT_KNIFE) << 32),
+                                 shapes=int(shapes))
         self.state = self.window[0]
 
     @property
@@ -124,9 +136,12 @@ def outline(trunk, step):
     return s, trunk.offset_at(s), trunk.radius_at(s)
 
 
-def _new_space(settings: Settings) -> pymunk.Space:
+def _new_space(settings: Settings, grip: bool) -> pymunk.Space:
     space = pymunk.Space()
-    space.iterations = int(settings.iterations)
+    iterations = settings.iterations
+    if iterations is None:
+        iterations = SOLVER_ITERATIONS["grip" if grip else "rigid"]
+    space.iterations = int(iterations)
     space.gravity = (0.0, 0.0)
     space.collision_slop = 5e-4
     # a contact that separates is forgotten at once: Chipmunk re-activates a cached
@@ -139,11 +154,14 @@ def _new_space(settings: Settings) -> pymunk.Space:
     return space
 
 
-def _add_trunk(space: pymunk.Space, scene: Scene, settings: Settings):
+def _add_trunk(space: pymunk.Space, scene: Scene, settings: Settings, grip: bool):
     """The trunk body and its outline window.
 
     Placed with its upper knives' station at ``start_s`` and the centreline at the
-    roller station on the head axis.
+    roller station on the head axis. With the grip law nothing collides with the
+    outline (rollers and knife edges have no Chipmunk shape), so its segments are not
+    made: Chipmunk's step then does no spatial-index work for them (about half its cost
+    with a 2 m window of 5 cm segments).
     """
     head, trunk = scene.head, scene.trunk
     # trunk body: local x = -s (butt at the origin, top towards -x), local y = offset
@@ -168,7 +186,8 @@ def _add_trunk(space: pymunk.Space, scene: Scene, settings: Settings):
     for k, sign in enumerate((1.0, -1.0)):
         sides[k, :, 0] = -s_g
         sides[k, :, 1] = off_g + sign * r_g
-    window = SegmentWindow(space, body, sides, float(s_g[0]), float(s_g[1] - s_g[0]))
+    window = SegmentWindow(space, body, sides, float(s_g[0]), float(s_g[1] - s_g[0]),
+                           shapes=not grip)
     weakref.finalize(window, _free_segments, space, body, window.seg)
     window.update(s_lo - WINDOW_MARGIN - 0.5, s_up + WINDOW_MARGIN)
     return body, (s_g, off_g, r_g), window
@@ -322,8 +341,9 @@ def build_space(scene: Scene, settings: Settings, grip: bool = False) -> dict[st
     scene : Scene
     settings : Settings
     grip : bool
-        Rollers without a Chipmunk shape: their contact is the compiled loop's grip law
-        (:mod:`headopt.sim.core.grip`).
+        Rollers and knife edges without a Chipmunk shape: their contacts are the compiled
+        loop's grip law (:mod:`headopt.sim.core.grip`) and edge law, and the trunk's
+        outline has no segment in the space either.
 
     Returns
     -------
@@ -333,8 +353,8 @@ def build_space(scene: Scene, settings: Settings, grip: bool = False) -> dict[st
         ``window`` (:class:`SegmentWindow`).
     """
     settings = settings.for_model("planar")  # dt None: the planar model's default
-    space = _new_space(settings)
-    body, outline_grid, window = _add_trunk(space, scene, settings)
+    space = _new_space(settings, grip)
+    body, outline_grid, window = _add_trunk(space, scene, settings, grip)
     parents, subframes = _add_subframes(space, scene.head)
     arms = [_add_arm(space, scene, arm, parents.get(arm.station, space.static_body), body,
                      order, grip) for order, arm in enumerate(scene.head.arms)]

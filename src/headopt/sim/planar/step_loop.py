@@ -32,8 +32,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-from numba import carray, njit
+from numba import njit
 
 from headopt.sim.core.control import coulomb_direction, slew
 from headopt.sim.core.cutting import table_force
@@ -143,10 +142,10 @@ def advance(fp, config, state, window, cur, knives, rollers, branches, cutting, 
             _ground_drag(fp, cfg, st, cur, dt)
         if cfg.grip:
             _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline,
-                         records.roller_forces[nch], dt)
-            _edge_contacts(fp, cfg, st, win, cur, knives, outline, records.knife_forces[nch],
+                         records.roller_forces, nch, dt)
+            _edge_contacts(fp, cfg, st, win, cur, knives, outline, records.knife_forces, nch,
                            dt)
-            _arm_stops(fp, cur, bodies.stops, records.stop_torque[nch], dt)
+            _arm_stops(fp, cur, bodies.stops, records.stop_torque, nch, dt)
         _step_space(fp, cfg, st, cur, rollers, records, nch, dt)
         step += 1
         st.step = step
@@ -411,34 +410,36 @@ def _kerf_force(cfg, knife, branch, cutting, b, p, half):
 
 
 @njit(cache=True, inline="always")
-def _clear(rec):
-    """An empty contact record (no contact in this step)."""
+def _clear(rec, nch, j):
+    """An empty contact record (no contact in step ``nch``) in row ``j``."""
     for q in range(N_RF):
-        rec[q] = 0.0
+        rec[nch, j, q] = 0.0
 
 
 @njit(cache=True, inline="always")
-def _apply_pair(fp, body, trunk, rec, fx, fy, px, py, fn, ft, nx, ny, stored, stored_t,
-                slip):
+def _apply_pair(fp, body, trunk, rec, nch, j, fx, fy, px, py, fn, ft, nx, ny, stored,
+                stored_t, slip):
     """Apply a contact's force and its reaction, and write the step's contact record.
 
-    The force (fx, fy) at (px, py) acts on ``body``, its reaction on the trunk; ``rec`` gets
-    the columns ``RF_*`` (force, point, normal and traction parts, the unit normal (nx, ny),
-    the normal and tangential stored energies, sliding speed).
+    The force (fx, fy) at (px, py) acts on ``body``, its reaction on the trunk; row ``j`` of
+    step ``nch`` of ``rec`` (steps x items x ``N_RF``; indexed, not a row view, which
+    would cost a reference count each step) gets the columns ``RF_*`` (force, point,
+    normal and traction parts, the unit normal (nx, ny), the normal and tangential stored
+    energies, sliding speed).
     """
     C.call_v_pdddd(fp[FP_APPLY_FORCE], body, fx, fy, px, py)
     C.call_v_pdddd(fp[FP_APPLY_FORCE], trunk, -fx, -fy, px, py)
-    rec[RF_FX] = fx
-    rec[RF_FY] = fy
-    rec[RF_X] = px
-    rec[RF_Y] = py
-    rec[RF_N] = fn
-    rec[RF_T] = ft
-    rec[RF_NX] = nx
-    rec[RF_NY] = ny
-    rec[RF_U] = stored
-    rec[RF_UT] = stored_t
-    rec[RF_SLIP] = slip
+    rec[nch, j, RF_FX] = fx
+    rec[nch, j, RF_FY] = fy
+    rec[nch, j, RF_X] = px
+    rec[nch, j, RF_Y] = py
+    rec[nch, j, RF_N] = fn
+    rec[nch, j, RF_T] = ft
+    rec[nch, j, RF_NX] = nx
+    rec[nch, j, RF_NY] = ny
+    rec[nch, j, RF_U] = stored
+    rec[nch, j, RF_UT] = stored_t
+    rec[nch, j, RF_SLIP] = slip
 
 
 @njit(cache=True, inline="always")
@@ -477,12 +478,13 @@ def _surface_frame(tca, tsa, ttx, tty, lx, ly, side, g, gap):
 
 
 @njit(cache=True, inline="always")
-def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforces, dt):
+def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforces, nch,
+                 dt):
     """The rollers' compliant contacts (the grip law), applied before the step.
 
     The normal force on the surface's local normal, the traction on its tangent
-    (:func:`_surface_frame`). ``rforces`` (rollers x ``N_RF``): this step's contact
-    records.
+    (:func:`_surface_frame`). ``rforces[nch]`` (rollers x ``N_RF``): this step's
+    contact records.
     """
     itr = cfg.trunk_record
     tca, tsa, ttx, tty = _trunk_frame(cfg, cur)
@@ -492,7 +494,6 @@ def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforce
     for j in range(rollers.shape[0]):
         rl = rollers[j]
         rr = rl.record
-        rec_j = rforces[j]
         rcx, rcy = cur[rr, POS_X], cur[rr, POS_Y]
         lx, ly = world_to_local(tca, tsa, ttx, tty, rcx, rcy)
         side = rl.side
@@ -501,7 +502,7 @@ def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforce
             rl.h_prev = -1.0
             rl.delta = 0.0
             rl.normal = 0.0
-            _clear(rec_j)
+            _clear(rforces, nch, j)
             continue
         if pen > cfg.max_depth and st.failure == 0:
             st.failure = FAIL_PENETRATION
@@ -538,19 +539,19 @@ def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforce
         rl.normal = fn
         fx = fn * nx + ft * tx
         fy = fn * ny + ft * ty
-        _apply_pair(fp, rl.body, cfg.trunk, rec_j, fx, fy, px, py, fn, ft, nx, ny,
+        _apply_pair(fp, rl.body, cfg.trunk, rforces, nch, j, fx, fy, px, py, fn, ft, nx, ny,
                     s_perp * vol, 0.5 * k_t * delta * delta, sliding)
 
 
 @njit(cache=True, inline="always")
-def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, dt):
+def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, nch, dt):
     """The knife edges' compliant contacts, with the grip law only.
 
     Crushing under the wedge, linear in the depth (:func:`headopt.sim.core.grip.
     edge_stiffness`), linearly implicit on the tip's effective mass m (backward Euler of
     m h'' = -F): F = (k h + (k dt + c) h') / (1 + (k dt + c) dt / m), stable at any step,
     F the part across the axis of the force on the surface's local normal, the friction
-    on its tangent (:func:`_surface_frame`). ``kforces`` (knives x ``N_RF``): this
+    on its tangent (:func:`_surface_frame`). ``kforces[nch]`` (knives x ``N_RF``): this
     step's contact records.
     """
     itr = cfg.trunk_record
@@ -559,13 +560,12 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, dt):
     w_t = cur[itr, OMEGA]
     for k in range(knives.shape[0]):
         knife = knives[k]
-        rec_k = kforces[k]
         ewx, ewy, s, locy = _edge(cur, knife, tca, tsa, ttx, tty)
         side = knife.side
         pen, rt, g, gap = _surface_depth(-s, locy, side, cfg.edge_radius, win, outline)
         if pen <= 0.0:
             knife.h_prev = -1.0
-            _clear(rec_k)
+            _clear(kforces, nch, k)
             continue
         q, nx, ny, tx, ty, px, py = _surface_frame(tca, tsa, ttx, tty, -s, locy, side, g, gap)
         if pen > cfg.max_penetration and st.failure == 0:
@@ -595,8 +595,8 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, dt):
         ft = -cfg.knife_mu * fn * fr
         fx = fn * nx + ft * tx
         fy = fn * ny + ft * ty
-        _apply_pair(fp, knife.body, cfg.trunk, rec_k, fx, fy, px, py, fn, ft, nx, ny,
-                    0.5 * kk * pen * pen, 0.0, 0.0)
+        _apply_pair(fp, knife.body, cfg.trunk, kforces, nch, k, fx, fy, px, py, fn, ft, nx,
+                    ny, 0.5 * kk * pen * pen, 0.0, 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -622,12 +622,12 @@ def _couple(fp, body, x, y, torque):
 
 
 @njit(cache=True, inline="always")
-def _arm_stops(fp, cur, stops, torques, dt):
+def _arm_stops(fp, cur, stops, torques, nch, dt):
     """The arms' compliant rotation stops (grip law), each on its arm and its parent.
 
     Beyond a stop (the arm's rotation relative to its parent outside ``lo``..``hi``) a
     one-sided spring and dashpot about the pivot (:func:`_implicit_spring` on the arm's
-    inertia about its pivot) pushes it back; ``torques``: this step's torque on each arm.
+    inertia about its pivot) pushes it back; ``torques[nch]``: this step's torque on each arm.
     """
     for j in range(stops.shape[0]):
         sp = stops[j]
@@ -641,7 +641,7 @@ def _arm_stops(fp, cur, stops, torques, dt):
             tq = -_implicit_spring(sp.k, sp.c, sp.inertia, rel - sp.hi, w, dt)
         elif rel < sp.lo:
             tq = _implicit_spring(sp.k, sp.c, sp.inertia, sp.lo - rel, -w, dt)
-        torques[j] = tq
+        torques[nch, j] = tq
         if tq != 0.0:
             _couple(fp, sp.body, cur[r, POS_X], cur[r, POS_Y], tq)
             if pr >= 0:
@@ -671,7 +671,8 @@ def _step_space(fp, cfg, st, cur, rollers, records, nch, dt):
     bf = cfg.body_records
     nbody = cfg.n_bodies
     num = C.load_i32(bf)
-    last = carray(C.voidptr(C.load_i64(bf + 8) + 8 * (num - nbody * _BF)),
-                  (nbody, _BF), dtype=np.float64)
-    cur[:, :] = last
+    last = C.load_i64(bf + 8) + 8 * (num - nbody * _BF)  # the step's body records
+    for i in range(nbody):
+        for c in range(_BF):
+            cur[i, c] = C.load_f64(last + 8 * (i * _BF + c))
     st.n_chunk = nch + 1
