@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from numba import carray, njit
 
 from headopt.sim.core.control import coulomb_direction, slew
 from headopt.sim.core.cutting import table_force
@@ -48,6 +48,7 @@ from headopt.sim.core.hydraulics import (
 )
 from headopt.sim.core.surface import depth_slope
 from headopt.sim.planar import chipmunk as C
+from headopt.sim.planar import kernel as K
 from headopt.sim.planar.detect import _policy_tail, detect
 from headopt.sim.planar.kernel import (
     _BF,
@@ -109,6 +110,10 @@ def advance(fp, config, state, window, cur, knives, rollers, branches, cutting, 
     of the rollers' oil supply, used when ``config.hydraulic``). Returns one of
     ``DONE_*``; the state is in the records.
     """
+    (fp, window, cur, knives, rollers, branches, cutting, outline, adhesion, segments,
+     bodies, records, output, grip) = _unowned_inputs(
+        fp, window, cur, knives, rollers, branches, cutting, outline, adhesion, segments,
+        bodies, records, output, grip)
     cfg = config[0]
     st = state[0]
     win = window[0]
@@ -156,6 +161,44 @@ def advance(fp, config, state, window, cur, knives, rollers, branches, cutting, 
         if code >= 0:
             return code
     return DONE_TIME
+
+
+@njit(cache=True, inline="always")
+def _unowned(a):
+    """A view of array ``a`` without a reference count (its owner outlives it).
+
+    Each helper inlined into :func:`advance` binds its array arguments anew, and numba
+    counts a reference to each array (every array of a named tuple) at each binding:
+    some 170 atomic increments and as many decrements a step, ~15 % of a step at
+    0.25 ms. A view made by ``carray`` has no owner to count (its increments test a null
+    pointer); :func:`advance`'s arguments own the memory for the whole call.
+    """
+    if not a.flags.c_contiguous:
+        raise ValueError("the planar loop's arrays must be C-contiguous")
+    return carray(C.voidptr(a.ctypes.data), a.shape, a.dtype)
+
+
+@njit(cache=True, inline="always")
+def _unowned_inputs(fp, window, cur, knives, rollers, branches, cutting, outline, adhesion,
+                    segments, bodies, records, output, grip):
+    """:func:`advance`'s array arguments as views without reference counts (:func:`_unowned`)."""
+    u = _unowned
+    return (u(fp), u(window), u(cur), u(knives), u(rollers), u(branches),
+            K.Cutting(u(cutting.by_side), u(cutting.n_by_side), u(cutting.tables),
+                      u(cutting.table_axis), u(cutting.table_row)),
+            K.Outline(u(outline.offset), u(outline.radius)),
+            K.Adhesion(u(adhesion.diameters), u(adhesion.forces), u(adhesion.values)),
+            K.Segments(u(segments.shapes), u(segments.points)),
+            K.Bodies(u(bodies.subframe_record), u(bodies.subframe_damping),
+                     u(bodies.pointers), u(bodies.stops)),
+            K.Records(u(records.step_ends), u(records.motor_impulse), u(records.cut_forces),
+                      u(records.cut_shares), u(records.sample_steps),
+                      u(records.roller_forces), u(records.knife_forces),
+                      u(records.contact), u(records.hydraulic_power),
+                      u(records.stop_torque)),
+            K.Output(u(output.samples), u(output.progress), u(output.severed),
+                     u(output.hydraulic)),
+            K.Grip(u(grip.diameters), u(grip.area), u(grip.volume), u(grip.consts)))
 
 
 @njit(cache=True, inline="always")
