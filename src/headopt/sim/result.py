@@ -105,10 +105,10 @@ class Settings:
     max_time : float or None
         Time limit [s]; None: 3 × (length / feed speed) + 5 s.
     iterations : int or None
-        Chipmunk solver iterations per step; None (default): the planar model's own for
-        its roller contact (:data:`headopt.sim.planar.space.SOLVER_ITERATIONS`: 10 with
-        the rigid contacts, whose collisions the solver resolves; 4 with the grip law,
-        whose solver holds only the joints and the motors).
+        Chipmunk solver iterations per step; None (default): the planar model's own
+        (:func:`headopt.sim.planar.space.solver_iterations`: 10, and with the grip law,
+        whose solver holds only the joints and the motors, 10 per millisecond of step
+        below 1 ms, at least 4: 4 at the default 0.25 ms).
     stall_speed_fraction : float
         Stall: over the last ``stall_time`` the trunk advanced less than this fraction
         of what the feed speed would give, with a knife in a branch (net progress, so

@@ -43,7 +43,7 @@ from headopt.sim.result import Settings
 
 __all__ = ["ArmState", "SegmentWindow", "build_space", "add_roller_drive",
            "add_contact_shape", "function_pointers", "EDGE_RADIUS", "WINDOW_MARGIN",
-           "CYLINDER_STIFFNESS_FRACTION", "SOLVER_ITERATIONS"]
+           "CYLINDER_STIFFNESS_FRACTION", "SOLVER_ITERATIONS", "solver_iterations"]
 
 CAT_TRUNK, CAT_ROLLER, CAT_KNIFE = 0b001, 0b010, 0b100  # collision categories
 EDGE_RADIUS = 0.003  # radius of a knife edge's circle [m]
@@ -52,13 +52,18 @@ EDGE_RADIUS = 0.003  # radius of a knife edge's circle [m]
 #: cylinder's line as the linkage moves and is computed by Chipmunk, not in Python.
 CYLINDER_STIFFNESS_FRACTION = 0.1
 WINDOW_MARGIN = 0.35  # trunk outline kept in the space this far beyond the outer stations [m]
-#: Chipmunk's solver iterations per step by roller contact (``Settings.iterations`` None).
-#: The rigid contacts are collisions the solver resolves (Chipmunk's default, 10); with
-#: the grip law it holds only the pivots and the roller motors (a frame-arm pivot, an
-#: arm-roller pivot and a motor on each roller arm, one pivot on each knife arm), warm
-#: started from the last step's impulses: at 0.25 ms 4 iterations moved the 15 m
-#: benchmark trunk's KPIs by < 1e-5 against 10, and halved Chipmunk's step.
-SOLVER_ITERATIONS = {"rigid": 10, "grip": 4}
+#: Chipmunk's solver iterations per step (``Settings.iterations`` None): Chipmunk's default
+#: (10) at the 1 ms step the model was first tuned at, and with the rigid contacts (the
+#: collisions the solver resolves) at every step. With the grip law the solver holds only
+#: the pivots and the roller motors (on each roller arm a frame-arm pivot, an arm-roller
+#: pivot and a motor; a pivot on each knife arm), warm started from the last step's
+#: impulses, so what is left after a fixed number of iterations is a share of the
+#: impulses' change over a step, which scales with the step: 10 per millisecond of
+#: step, at least ``SOLVER_ITERATIONS_MIN`` (4 at the default 0.25 ms step: the eight
+#: reference oaks' KPIs with each drive moved by <= 0.8 % against 10, every outcome the
+#: same, and Chipmunk's step cost halved).
+SOLVER_ITERATIONS = 10
+SOLVER_ITERATIONS_MIN = 4
 
 
 class ArmState:
@@ -136,12 +141,23 @@ def outline(trunk, step):
     return s, trunk.offset_at(s), trunk.radius_at(s)
 
 
+def solver_iterations(settings: Settings, grip: bool) -> int:
+    """Chipmunk's solver iterations per step.
+
+    ``settings.iterations``, or if None the model's own (:data:`SOLVER_ITERATIONS`): 10,
+    and with the grip law below a 1 ms step 10 per millisecond of step, at least
+    :data:`SOLVER_ITERATIONS_MIN`.
+    """
+    if settings.iterations is not None:
+        return int(settings.iterations)
+    if not grip or settings.dt >= 1e-3:
+        return SOLVER_ITERATIONS
+    return max(SOLVER_ITERATIONS_MIN, math.ceil(SOLVER_ITERATIONS * settings.dt / 1e-3))
+
+
 def _new_space(settings: Settings, grip: bool) -> pymunk.Space:
     space = pymunk.Space()
-    iterations = settings.iterations
-    if iterations is None:
-        iterations = SOLVER_ITERATIONS["grip" if grip else "rigid"]
-    space.iterations = int(iterations)
+    space.iterations = solver_iterations(settings, grip)
     space.gravity = (0.0, 0.0)
     space.collision_slop = 5e-4
     # a contact that separates is forgotten at once: Chipmunk re-activates a cached
