@@ -106,9 +106,9 @@ class Settings:
         Time limit [s]; None: 3 × (length / feed speed) + 5 s.
     iterations : int or None
         Chipmunk solver iterations per step; None (default): the planar model's own
-        (:func:`headopt.sim.planar.space.solver_iterations`: 10, and with the grip law,
-        whose solver holds only the joints and the motors, 10 per millisecond of step
-        below 1 ms, at least 4: 4 at the default 0.25 ms).
+        (:func:`headopt.sim.planar.space.solver_iterations`: 10, and 4 with the grip
+        law, whose solver holds only the joints and the motors, at steps up to the
+        default 0.25 ms).
     stall_speed_fraction : float
         Stall: over the last ``stall_time`` the trunk advanced less than this fraction
         of what the feed speed would give, with a knife in a branch (net progress, so

@@ -53,17 +53,18 @@ EDGE_RADIUS = 0.003  # radius of a knife edge's circle [m]
 CYLINDER_STIFFNESS_FRACTION = 0.1
 WINDOW_MARGIN = 0.35  # trunk outline kept in the space this far beyond the outer stations [m]
 #: Chipmunk's solver iterations per step (``Settings.iterations`` None): Chipmunk's default
-#: (10) at the 1 ms step the model was first tuned at, and with the rigid contacts (the
-#: collisions the solver resolves) at every step. With the grip law the solver holds only
-#: the pivots and the roller motors (on each roller arm a frame-arm pivot, an arm-roller
-#: pivot and a motor; a pivot on each knife arm), warm started from the last step's
-#: impulses, so what is left after a fixed number of iterations is a share of the
-#: impulses' change over a step, which scales with the step: 10 per millisecond of
-#: step, at least ``SOLVER_ITERATIONS_MIN`` (4 at the default 0.25 ms step: the eight
-#: reference oaks' KPIs with each drive moved by <= 0.8 % against 10, every outcome the
-#: same, and Chipmunk's step cost halved).
+#: (10), with the rigid contacts (the collisions the solver resolves) at every step. With
+#: the grip law the solver holds only the pivots and the roller motors (on each roller arm
+#: a frame-arm pivot, an arm-roller pivot and a motor; a pivot on each knife arm), warm
+#: started from the last step's impulses, so what a fixed number of iterations leaves is
+#: a share of the impulses' change over one step, smaller at a finer step: at steps up to
+#: ``FINE_STEP`` (the default 0.25 ms) it takes ``FINE_STEP_ITERATIONS``. At 0.25 ms, 4
+#: against 10 moved the eight reference oaks' KPIs with each drive by <= 0.8 %, every
+#: outcome the same, and halved Chipmunk's step. Coarser steps keep 10: at 0.5 ms, 5
+#: iterations turned as-harvested oak 33's torque-limited run (a near-tangency of its
+#: stall, see docs/simulator.md) from stalled to not.
 SOLVER_ITERATIONS = 10
-SOLVER_ITERATIONS_MIN = 4
+FINE_STEP, FINE_STEP_ITERATIONS = 2.5e-4, 4
 
 
 class ArmState:
@@ -144,15 +145,14 @@ def outline(trunk, step):
 def solver_iterations(settings: Settings, grip: bool) -> int:
     """Chipmunk's solver iterations per step.
 
-    ``settings.iterations``, or if None the model's own (:data:`SOLVER_ITERATIONS`): 10,
-    and with the grip law below a 1 ms step 10 per millisecond of step, at least
-    :data:`SOLVER_ITERATIONS_MIN`.
+    ``settings.iterations``, or if None the model's own: :data:`SOLVER_ITERATIONS`, and
+    with the grip law at steps up to :data:`FINE_STEP` :data:`FINE_STEP_ITERATIONS`.
     """
     if settings.iterations is not None:
         return int(settings.iterations)
-    if not grip or settings.dt >= 1e-3:
-        return SOLVER_ITERATIONS
-    return max(SOLVER_ITERATIONS_MIN, math.ceil(SOLVER_ITERATIONS * settings.dt / 1e-3))
+    if grip and settings.dt <= FINE_STEP * (1.0 + 1e-9):
+        return FINE_STEP_ITERATIONS
+    return SOLVER_ITERATIONS
 
 
 def _new_space(settings: Settings, grip: bool) -> pymunk.Space:
