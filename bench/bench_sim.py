@@ -11,7 +11,8 @@ built directly as a TrunkProfile so the run delimbs it whole; labelled synthetic
 at 4 m/s by the reference head with its 2500 N*m drive. Real-time factor = simulated
 time / wall time of ``simulate`` (set-up included, after one warm-up run that fills the
 caches of head files, parameter sets and law tables). The Chipmunk comparison steps the
-same pymunk space with nothing in Python but the step call.
+same pymunk space (the grip law's: no contact shapes, the compiled loop applies the
+contacts) with nothing in Python but the step call.
 """
 
 from __future__ import annotations
@@ -69,7 +70,7 @@ def _step_costs(trunk: TrunkProfile, repeats: int) -> tuple[float, float]:
     fulls, bares = [], []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        built = build_space(scene, settings)
+        built = build_space(scene, settings, grip=True)  # the run's scene (grip law)
         t_build = time.perf_counter() - t0
         t0 = time.perf_counter()
         res = run_planar(scene, settings, None, {})
