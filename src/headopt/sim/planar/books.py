@@ -616,6 +616,32 @@ def _pair_sums(rf, ib, it, cog, v_mid, w_mid, ax, ay, dt, moment, jx_all, jy_all
     return dt * work_n, dt * work_t, dt * push
 
 
+@njit(cache=True)
+def _chunk_motion(st, i_trunk, gx, gy, c, s):
+    """The centres of gravity and mid-step velocities of a chunk's body records ``st``.
+
+    ``c``, ``s``: the trunk's cos and sin at each record. The operations (and their
+    order) of ``pos.copy()`` with the trunk's offset ``c·gx - s·gy``, ``s·gx + c·gy``
+    added, and ``0.5 * (v[1:] + v[:-1])``, without numpy's temporaries.
+    """
+    m1, n = st.shape[0], st.shape[1]
+    cog = np.empty((m1, n, 2))
+    v_mid = np.empty((max(m1 - 1, 0), n, 2))
+    w_mid = np.empty((max(m1 - 1, 0), n))
+    for k in range(m1):
+        for b in range(n):
+            cog[k, b, 0] = st[k, b, 1]
+            cog[k, b, 1] = st[k, b, 2]
+        cog[k, i_trunk, 0] += c[k] * gx - s[k] * gy
+        cog[k, i_trunk, 1] += s[k] * gx + c[k] * gy
+    for k in range(m1 - 1):
+        for b in range(n):
+            v_mid[k, b, 0] = 0.5 * (st[k + 1, b, 3] + st[k, b, 3])
+            v_mid[k, b, 1] = 0.5 * (st[k + 1, b, 4] + st[k, b, 4])
+            w_mid[k, b] = 0.5 * (st[k + 1, b, 5] + st[k, b, 5])
+    return cog, v_mid, w_mid
+
+
 class _ChunkMotion:
     """The bodies' motion over a chunk of steps (m + 1 records of m steps)."""
 
@@ -623,16 +649,14 @@ class _ChunkMotion:
 
     def __init__(self, st: np.ndarray, i_trunk: int, trunk_cog) -> None:
         self.st = st
-        self.ang, pos = st[:, :, 0], st[:, :, 1:3]
+        self.ang = st[:, :, 0]
         self.vel, self.w = st[:, :, 3:5], st[:, :, 5]
-        cog = pos.copy()  # centres of gravity: only the trunk's is off its origin
         c, s = np.cos(self.ang[:, i_trunk]), np.sin(self.ang[:, i_trunk])
-        gx, gy = trunk_cog
-        cog[:, i_trunk, 0] += c * gx - s * gy
-        cog[:, i_trunk, 1] += s * gx + c * gy
+        # centres of gravity (only the trunk's is off its origin) and the mid-step
+        # velocities (m, n, 2) and (m, n), compiled: the same operations as numpy's
+        cog, self.v_mid, self.w_mid = _chunk_motion(st, i_trunk, float(trunk_cog[0]),
+                                                    float(trunk_cog[1]), c, s)
         self.cog = cog
-        self.v_mid = 0.5 * (self.vel[1:] + self.vel[:-1])  # (m, n, 2)
-        self.w_mid = 0.5 * (self.w[1:] + self.w[:-1])
         self.cg = cog[1:]  # centres of gravity during each step (positions move first)
 
 
