@@ -144,9 +144,9 @@ def advance(fp, config, state, window, cur, knives, rollers, branches, cutting, 
         if cfg.grip:
             _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline,
                          records.roller_forces[nch], dt)
-            _edge_contacts(fp, cfg, st, win, cur, knives, bodies.stops, outline,
-                           records.knife_forces[nch], dt)
-            _arm_stops(fp, cfg, cur, bodies.stops, knives, records.stop_torque[nch], dt)
+            _edge_contacts(fp, cfg, st, win, cur, knives, outline, records.knife_forces[nch],
+                           dt)
+            _arm_stops(fp, cur, bodies.stops, records.stop_torque[nch], dt)
         _step_space(fp, cfg, st, cur, rollers, records, nch, dt)
         step += 1
         st.step = step
@@ -543,15 +543,15 @@ def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforce
 
 
 @njit(cache=True, inline="always")
-def _edge_contacts(fp, cfg, st, win, cur, knives, stops, outline, kforces, dt):
+def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, dt):
     """The knife edges' compliant contacts, with the grip law only.
 
     Crushing under the wedge, linear in the depth (:func:`headopt.sim.core.grip.
-    edge_stiffness`), on the tip's effective mass m, of second order in the step and
-    stable at any step (:func:`stop_spring`, with the arm's stop when the arm is beyond
-    it), F the part across the axis of the force on the surface's local normal, the
-    friction on its tangent (:func:`_surface_frame`). ``stops``: the arms' stops;
-    ``kforces`` (knives x ``N_RF``): this step's contact records.
+    edge_stiffness`), linearly implicit on the tip's effective mass m (backward Euler of
+    m h'' = -F): F = (k h + (k dt + c) h') / (1 + (k dt + c) dt / m), stable at any step,
+    F the part across the axis of the force on the surface's local normal, the friction
+    on its tangent (:func:`_surface_frame`). ``kforces`` (knives x ``N_RF``): this
+    step's contact records.
     """
     itr = cfg.trunk_record
     tca, tsa, ttx, tty = _trunk_frame(cfg, cur)
@@ -579,14 +579,13 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, stops, outline, kforces, dt):
         vtx = cur[itr, VEL_X] - w_t * (py - gy)
         vty = cur[itr, VEL_Y] + w_t * (px - gx)
         vs = (vkx - vtx) * tx + (vky - vty) * ty
-        # the rate of the depth now (the spring's update needs the current velocity,
+        # the rate of the depth now (the implicit update needs the current velocity,
         # not a lagged difference): -(g, side)·v in the trunk's frame, sec φ x the
         # approach speed on the normal
         hdot = -q * ((vkx - vtx) * nx + (vky - vty) * ny)
         kk, m_tip = knife.k_edge, knife.m_tip
         cc = 2.0 * cfg.edge_zeta * math.sqrt(kk * m_tip)
-        f_across = stop_spring(kk, cc, m_tip, pen, hdot, dt,
-                               _stop_load(stops, cur, rk, dt))
+        f_across = _implicit_spring(kk, cc, m_tip, pen, hdot, dt)
         fn = f_across * q
         fr = vs / cfg.edge_v_reg  # (``cut_ramp`` is the cutting law's)
         if fr > 1.0:
@@ -601,65 +600,18 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, stops, outline, kforces, dt):
 
 
 @njit(cache=True, inline="always")
-def stop_spring_load(k, c, m, dt):
-    """A spring-dashpot's share (k dt² / 4 + c dt / 2) / m of its mass's implicit update."""
-    return (0.25 * k * dt + 0.5 * c) * dt / m
+def _implicit_spring(k, c, m, x, xdot, dt):
+    """A one-sided spring-dashpot's force, linearly implicit on the mass ``m`` it stops.
 
-
-@njit(cache=True, inline="always")
-def stop_spring(k, c, m, x, xdot, dt, other):
-    """A one-sided spring-dashpot's force on the mass ``m`` it stops, of second order.
-
-    Chipmunk steps a body by symplectic Euler (v += F dt / m, then x += v dt): ``x`` is
-    the state at the step's start, ``xdot`` the velocity of the step before (the
-    half-step's of the leapfrog scheme that is). The spring is read at the step's
-    middle in velocity, trapezoidal in position (Newmark's average acceleration), so
-    with v the new velocity F = k x + c xdot + (k dt / 4 + c / 2)(v - xdot) dt / dt,
-    v - xdot = -F dt / m: F = (k x + c x') / (1 + (k dt² / 4 + c dt / 2) / m), of second
-    order, without numerical damping and stable at any step. ``other``: the other
-    springs' :func:`stop_spring_load` on the same mass this step (a knife edge crushing
-    while its arm is on its stop: their sum is the combined spring's update, stable as
-    one). (Backward Euler, F = (k x + (k dt + c) x') / (1 + (k dt + c) dt / m), damped
-    every impact at first order in the step.)
-
-    No tension (F >= 0). In the step that follows the contact's start (0 < x < x' dt:
-    it began τ = x / x' ago) the force the step stands for starts at the contact, with
-    the dashpot's jump c x' there: F + c x' (τ - dt / 2) / dt, the step's share of it
-    (else each impact's impulse is off by up to c x' dt / 2: first order).
+    Backward Euler of m x'' = -F for F = k x + c x': F = (k x + (k dt + c) x') /
+    (1 + (k dt + c) dt / m), stable at any step; no tension (F >= 0). ``x`` the
+    penetration, ``xdot`` its current rate (the knife edges' crushing, the arms' stops).
     """
-    f = (k * x + c * xdot) / (1.0 + stop_spring_load(k, c, m, dt) + other)
-    if 0.0 < x < xdot * dt:
-        f += c * (x / dt - 0.5 * xdot)
+    kc = k * dt + c
+    f = (k * x + kc * xdot) / (1.0 + kc * dt / m)
     if f < 0.0:
         f = 0.0
     return f
-
-
-@njit(cache=True, inline="always")
-def _stop_load(stops, cur, record, dt):
-    """The :func:`stop_spring_load` of the stop of the arm ``record`` when it is beyond it."""
-    for j in range(stops.shape[0]):
-        sp = stops[j]
-        if sp.record != record:
-            continue
-        rel = cur[record, ANGLE]
-        if sp.parent_record >= 0:
-            rel -= cur[sp.parent_record, ANGLE]
-        if rel > sp.hi or rel < sp.lo:
-            return stop_spring_load(sp.k, sp.c, sp.inertia, dt)
-    return 0.0
-
-
-@njit(cache=True, inline="always")
-def _edge_load(cfg, knives, record, dt):
-    """The :func:`stop_spring_load` of the knife edges on the arm ``record`` in contact."""
-    d = 0.0
-    for k in range(knives.shape[0]):
-        knife = knives[k]
-        if knife.record == record and knife.h_prev >= 0.0:
-            kk, m_tip = knife.k_edge, knife.m_tip
-            d += stop_spring_load(kk, 2.0 * cfg.edge_zeta * math.sqrt(kk * m_tip), m_tip, dt)
-    return d
 
 
 @njit(cache=True, inline="always")
@@ -670,13 +622,12 @@ def _couple(fp, body, x, y, torque):
 
 
 @njit(cache=True, inline="always")
-def _arm_stops(fp, cfg, cur, stops, knives, torques, dt):
+def _arm_stops(fp, cur, stops, torques, dt):
     """The arms' compliant rotation stops (grip law), each on its arm and its parent.
 
     Beyond a stop (the arm's rotation relative to its parent outside ``lo``..``hi``) a
-    one-sided spring and dashpot about the pivot (:func:`stop_spring` on the arm's
-    inertia about its pivot, with the arm's knife edges in contact) pushes it back;
-    ``torques``: this step's torque on each arm.
+    one-sided spring and dashpot about the pivot (:func:`_implicit_spring` on the arm's
+    inertia about its pivot) pushes it back; ``torques``: this step's torque on each arm.
     """
     for j in range(stops.shape[0]):
         sp = stops[j]
@@ -687,11 +638,9 @@ def _arm_stops(fp, cfg, cur, stops, knives, torques, dt):
             w -= cur[pr, OMEGA]
         tq = 0.0
         if rel > sp.hi:
-            tq = -stop_spring(sp.k, sp.c, sp.inertia, rel - sp.hi, w, dt,
-                              _edge_load(cfg, knives, r, dt))
+            tq = -_implicit_spring(sp.k, sp.c, sp.inertia, rel - sp.hi, w, dt)
         elif rel < sp.lo:
-            tq = stop_spring(sp.k, sp.c, sp.inertia, sp.lo - rel, -w, dt,
-                             _edge_load(cfg, knives, r, dt))
+            tq = _implicit_spring(sp.k, sp.c, sp.inertia, sp.lo - rel, -w, dt)
         torques[j] = tq
         if tq != 0.0:
             _couple(fp, sp.body, cur[r, POS_X], cur[r, POS_Y], tq)
