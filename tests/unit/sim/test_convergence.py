@@ -77,7 +77,11 @@ def changes(case: str, fidelity: str, drive: str) -> tuple[dict, dict, dict]:
 #: 51.4 -> 46.6 kW). Where the steps part: at 0.345 s the stem's sideways drift drives it
 #: into the lower right knife (clamp 57.0 / 63.0 kN at 0.25 / 0.0625 ms, 4.2 kN with the
 #: ideal drive), an impact that converges at first order; after it the runs' branch
-#: contacts differ (docs/simulator.md, Drives).
+#: contacts differ (docs/simulator.md, Drives). The peak is the first step of branch
+#: 12's window (1.789 s), where the torque carried in from before it is larger than
+#: anything in the window (1,187 / 1,041 / 1,081 N·m in the 10 ms before, at 0.25 /
+#: 0.125 / 0.0625 ms; bench/peak_windows.py); a second-order stop and edge update left
+#: it unconverged (883 / 983 / 1,052 N·m) and blew the case up at 1 ms.
 _OPEN = {("planar", "hydraulic", "paper_standard"): "one supply's peaks"}
 
 

@@ -141,7 +141,9 @@ _CONVERGING = [(c, d) for c in ("benchmark", "paper_standard")
                if (c, d) != ("paper_standard", "hydraulic")]
 # one supply: the start-up's peak power (t = 0.34 s, the ramp at the cut-off's torque)
 # moved 88.5 -> 83.0 -> 78.1 -> 75.2 kW from 1 to 0.125 ms (mean power 21.2-21.4 kW); the
-# branch contacts' peaks 1,435 -> 1,187 N·m and 61.7 -> 52.0 kW from 1 to 0.25 ms
+# branch contacts' peaks 1,435 -> 1,187 N·m and 61.7 -> 52.0 kW from 1 to 0.25 ms; from
+# 0.25 ms the peak is the first step of a window, the torque carried in from before it
+# (docs/simulator.md, Drives: a second-order stop update does not converge it)
 _CONVERGING += [pytest.param("paper_standard", "hydraulic", marks=pytest.mark.xfail(
     strict=True, reason="the parallel circuit's peaks move 17-21 % "
                         "(docs/simulator.md, Drives)"))]
