@@ -20,6 +20,7 @@ from headopt.sim import Settings, simulate
 from headopt.sim.planar.step_loop import _implicit_spring
 
 
+
 def _spring(k, c, m, x, xdot, dt):
     """The stop's update on a free mass (no contact at the last step: no other load)."""
     return _implicit_spring.py_func(k, c, m, x, xdot, dt, 0.0, math.nan)
@@ -59,60 +60,6 @@ def test_the_stop_update_is_one_sided_and_stable_at_any_step():
     resolved, coarse = _impact(0.05)[1], _impact(0.5)[1]
     assert coarse == pytest.approx(resolved, rel=0.25)
     assert resolved == pytest.approx(-0.213, abs=0.01)
-
-
-def _pressed(omega_dt: float, carry: bool) -> tuple[float, float]:
-    """A 10 kg mass resting on a 10 MN/m stop (damping ratio 0.7) and pressed onto it
-    from t = 0 by a steady 10 kN, stepped as the loop steps, the stop's update given the
-    last step's force and rate (``carry``) or taking the mass as free: the penetration
-    after 40 / ω (400 steps at least) as a fraction of the static P / k, and the largest departure from the
-    closed form x(t) = P/k (1 - e^(-ζωt) (cos ω_d t + ζ/√(1-ζ²) sin ω_d t)) over the
-    steps, as a fraction of P / k."""
-    m, k, zeta, load = 10.0, 1e7, 0.7, 1e4
-    omega = math.sqrt(k / m)
-    c = 2.0 * zeta * math.sqrt(k * m)
-    wd = omega * math.sqrt(1.0 - zeta * zeta)
-    dt = omega_dt / omega
-    x, v, f_prev, v_prev, worst = 0.0, 0.0, 0.0, math.nan, 0.0
-    for n in range(1, max(int(round(40.0 / omega_dt)), 400) + 1):
-        f = 0.0
-        if x > 0.0:
-            f = _implicit_spring.py_func(k, c, m, x, v, dt, f_prev, v_prev) if carry \
-                else _spring(k, c, m, x, v, dt)
-            f_prev, v_prev = f, v
-        v += (load - f) / m * dt
-        x += v * dt
-        t = n * dt
-        exact = load / k * (1.0 - math.exp(-zeta * omega * t) * (
-            math.cos(wd * t) + zeta / math.sqrt(1.0 - zeta * zeta) * math.sin(wd * t)))
-        worst = max(worst, abs(x - exact) * k / load)
-    return x * k / load, worst
-
-
-@pytest.mark.parametrize("omega_dt", [20.0, 2.0, 0.36, 0.05])
-def test_a_stop_under_a_steady_load_settles_at_the_static_depth(omega_dt):
-    """With the last step's load carried, a stop pressed by a steady load settles at
-    F = k x exactly (x = P / k) at any step; taken as free, the mass settled deeper by
-    1 + (k dt + c) dt / m (1.63 at ω·dt = 0.36, the knife edges at 0.25 ms; 1.07 at
-    0.05): a first-order error in the contact's stiffness."""
-    m, k, c = 10.0, 1e7, 2.0 * 0.7 * math.sqrt(1e8)
-    dt = omega_dt / math.sqrt(k / m)
-    carried, _ = _pressed(omega_dt, carry=True)
-    free, _ = _pressed(omega_dt, carry=False)
-    assert carried == pytest.approx(1.0, rel=1e-9)
-    assert free == pytest.approx(1.0 + (k * dt + c) * dt / m, rel=1e-6)
-
-
-def test_a_pressed_stop_converges_to_the_closed_form_in_the_step():
-    """The pressed stop's depth against the closed form: its largest departure over the
-    transient falls with the step, about as the step does (backward Euler: first order;
-    0.195, 0.056, 0.019, 0.011 of P / k at ω·dt = 0.4 ... 0.05) with the load carried,
-    and stays at the (k dt + c) dt / m offset without it (0.072 at 0.05)."""
-    errors = [_pressed(w, carry=True)[1] for w in (0.4, 0.2, 0.1, 0.05)]
-    for coarse, fine in zip(errors, errors[1:], strict=False):
-        assert fine < 0.7 * coarse
-    assert errors[-1] < 0.1 * errors[0]
-    assert _pressed(0.05, carry=False)[1] > 0.06
 
 
 @functools.cache

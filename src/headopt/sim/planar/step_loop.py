@@ -613,11 +613,10 @@ def _implicit_spring(k, c, m, x, xdot, dt, f_prev, v_prev):
     crushing, the arms' stops). P, the rest of the load on the mass along x, is the last
     step's: P = m (x' - x'_prev) / dt + F_prev from the last step's rate ``v_prev`` and
     force ``f_prev`` (NaN ``v_prev``: not in contact then, P = 0). Without P (the mass
-    taken as free) a contact held by a steady load settled at F = k x / (1 + (k dt + c)
-    dt / m) and crept as a spring and dashpot that much softer: the knife edges by 1.63
-    at 0.25 ms, the stops by 1.10-1.33 (a first-order error the arms' and the stem's slow
-    drifts integrate). With P: F = k x at rest, F = k (x + x' dt) + c x' in a steady
-    creep (the backward Euler's one-step lead), and a free impact (P = 0) as before.
+    taken as free) a contact held by a steady load P settled at F = k x / (1 + (k dt +
+    c) dt / m) and crept with damping (k dt + c) / (1 + ...): first order in the step
+    (the knife edges 38 % soft at 0.25 ms); with it F = k x at rest, F = k x + c x' in a
+    steady creep, and a free impact (P = 0) is stepped as before.
     """
     kc = k * dt + c
     v = xdot
