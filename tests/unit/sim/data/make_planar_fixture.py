@@ -28,10 +28,7 @@ along the edge's travel over the step (second order in dt). Regenerated again wh
 knife lifted off the stem began to cut the branch where its edge is (the branch's section
 that far up its axis, a stub as long as the lift) and to let it pass uncut beyond the
 branch's diameter and 5 cm; the planar model's default step became 0.25 ms, and the
-cases here pass 1 ms, the step they were recorded at. Regenerated again when the
-stops' and knife edges' backward Euler began to take the rest of the load on the mass
-from the last step (exact at rest and in a steady creep, where the mass taken as free
-had made the contact soft by 1 + (k dt + c) dt / m). Regenerate it only when a
+cases here pass 1 ms, the step they were recorded at. Regenerate it only when a
 change of the results is intended::
 
     python tests/unit/sim/data/make_planar_fixture.py
