@@ -19,11 +19,7 @@ import pytest
 from headopt.sim import Settings, simulate
 from headopt.sim.planar.step_loop import _implicit_spring
 
-
-
-def _spring(k, c, m, x, xdot, dt):
-    """The stop's update on a free mass (no contact at the last step: no other load)."""
-    return _implicit_spring.py_func(k, c, m, x, xdot, dt, 0.0, math.nan)
+_spring = _implicit_spring.py_func
 
 
 def _impact(omega_dt: float) -> tuple[float, float]:

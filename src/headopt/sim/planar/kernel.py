@@ -119,7 +119,7 @@ WINDOW = record_type(floats=("s0", "h"),
 
 # ---- items: one record per knife, roller, branch, cutting force pair and share
 KNIFE = record_type(floats=("side", "tip_x", "tip_y", "s_prev", "force", "penetration",
-                            "k_edge", "m_tip", "h_prev", "f_prev", "v_prev"),
+                            "k_edge", "m_tip", "h_prev"),
                     ints=("record", "body", "armed", "next_branch", "component",
                           "side_list", "order", "column"))
 ROLLER = record_type(floats=("side", "c_adh", "tip_radius", "m_n", "zeta_n", "k_t", "c_t",
@@ -139,13 +139,12 @@ sense), the arm's C address ``arm_body`` and record ``arm_record``."""
 #: rate).
 RF_FX, RF_FY, RF_X, RF_Y, RF_N, RF_T, RF_NX, RF_NY, RF_U, RF_UT, RF_SLIP = range(11)
 N_RF = 11
-STOP = record_type(floats=("lo", "hi", "k", "c", "inertia", "f_prev", "v_prev"),
+STOP = record_type(floats=("lo", "hi", "k", "c", "inertia"),
                    ints=("record", "body", "parent_record", "parent"))
 """An arm's compliant rotation stops (grip law): its rotation relative to its parent
 between ``lo`` and ``hi``, beyond them a one-sided spring ``k`` and dashpot ``c`` about
-the pivot, linearly implicit on the arm's ``inertia`` about its pivot (``f_prev``,
-``v_prev``: the last step's torque and rate beyond it, NaN rate when within its stops);
-``body``/``parent``: C addresses (``parent`` 0 for the static frame, ``parent_record`` -1)."""
+the pivot, linearly implicit on the arm's ``inertia`` about its pivot; ``body``/``parent``:
+C addresses (``parent`` 0 for the static frame, ``parent_record`` -1)."""
 BRANCH = record_type(floats=("start", "a_par", "diameter", "p_max", "peak", "t_start",
                              "t_end", "lift", "cot"),
                      ints=("severed", "knife", "meeting"))

@@ -333,7 +333,7 @@ def _kernel_inputs(scene, settings, stall_policy, built, rec, knives, rollers, c
                           edge_stiffness(scene.knives[a.component], scene.stress_perpendicular),
                           _series(effective_tip_mass(a.arm.mass, a.arm.inertia, a.arm.pivot,
                                                      a.arm.tip, 0.0), scene.trunk.mass), -1.0,
-                          0.0, math.nan, rec.index[a.body.id], chipmunk.address(a.body._body), 1, 0,
+                          rec.index[a.body.id], chipmunk.address(a.body._body), 1, 0,
                           comps.index(a.component), 0 if a.side > 0 else 1, a.order,
                           first_column[a.name])
     roller_items = new_items(K.ROLLER, len(rollers))
@@ -388,7 +388,7 @@ def _stops(settings: Settings, arms, rec: StepRecorder) -> np.ndarray:
         k = settings.stop_stiffness * L2
         c = 2.0 * settings.stop_damping_ratio * math.sqrt(k * a.stop_inertia)
         dynamic = a.parent.body_type == pymunk.Body.DYNAMIC
-        items[j] = (a.lo, a.hi, k, c, a.stop_inertia, 0.0, math.nan, rec.index[a.body.id],
+        items[j] = (a.lo, a.hi, k, c, a.stop_inertia, rec.index[a.body.id],
                     chipmunk.address(a.body._body),
                     rec.index[a.parent.id] if dynamic else -1,
                     chipmunk.address(a.parent._body) if dynamic else 0)

@@ -565,7 +565,6 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, dt):
         pen, rt, g, gap = _surface_depth(-s, locy, side, cfg.edge_radius, win, outline)
         if pen <= 0.0:
             knife.h_prev = -1.0
-            knife.v_prev = math.nan
             _clear(rec_k)
             continue
         q, nx, ny, tx, ty, px, py = _surface_frame(tca, tsa, ttx, tty, -s, locy, side, g, gap)
@@ -586,10 +585,7 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, dt):
         hdot = -q * ((vkx - vtx) * nx + (vky - vty) * ny)
         kk, m_tip = knife.k_edge, knife.m_tip
         cc = 2.0 * cfg.edge_zeta * math.sqrt(kk * m_tip)
-        f_across = _implicit_spring(kk, cc, m_tip, pen, hdot, dt, knife.f_prev,
-                                    knife.v_prev)
-        knife.f_prev = f_across
-        knife.v_prev = hdot
+        f_across = _implicit_spring(kk, cc, m_tip, pen, hdot, dt)
         fn = f_across * q
         fr = vs / cfg.edge_v_reg  # (``cut_ramp`` is the cutting law's)
         if fr > 1.0:
@@ -604,25 +600,15 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, dt):
 
 
 @njit(cache=True, inline="always")
-def _implicit_spring(k, c, m, x, xdot, dt, f_prev, v_prev):
+def _implicit_spring(k, c, m, x, xdot, dt):
     """A one-sided spring-dashpot's force, linearly implicit on the mass ``m`` it stops.
 
-    Backward Euler of m x'' = P - F for F = k x + c x': F = (k x + (k dt + c) v) /
-    (1 + (k dt + c) dt / m) with v = x' + P dt / m, stable at any step; no tension
-    (F >= 0). ``x`` the penetration, ``xdot`` its current rate (the knife edges'
-    crushing, the arms' stops). P, the rest of the load on the mass along x, is the last
-    step's: P = m (x' - x'_prev) / dt + F_prev from the last step's rate ``v_prev`` and
-    force ``f_prev`` (NaN ``v_prev``: not in contact then, P = 0). Without P (the mass
-    taken as free) a contact held by a steady load P settled at F = k x / (1 + (k dt +
-    c) dt / m) and crept with damping (k dt + c) / (1 + ...): first order in the step
-    (the knife edges 38 % soft at 0.25 ms); with it F = k x at rest, F = k x + c x' in a
-    steady creep, and a free impact (P = 0) is stepped as before.
+    Backward Euler of m x'' = -F for F = k x + c x': F = (k x + (k dt + c) x') /
+    (1 + (k dt + c) dt / m), stable at any step; no tension (F >= 0). ``x`` the
+    penetration, ``xdot`` its current rate (the knife edges' crushing, the arms' stops).
     """
     kc = k * dt + c
-    v = xdot
-    if v_prev == v_prev:  # in contact at the last step: its load carries on
-        v = 2.0 * xdot - v_prev + f_prev * dt / m
-    f = (k * x + kc * v) / (1.0 + kc * dt / m)
+    f = (k * x + kc * xdot) / (1.0 + kc * dt / m)
     if f < 0.0:
         f = 0.0
     return f
@@ -652,15 +638,9 @@ def _arm_stops(fp, cur, stops, torques, dt):
             w -= cur[pr, OMEGA]
         tq = 0.0
         if rel > sp.hi:
-            tq = -_implicit_spring(sp.k, sp.c, sp.inertia, rel - sp.hi, w, dt, sp.f_prev,
-                                   sp.v_prev)
-            sp.f_prev, sp.v_prev = -tq, w
+            tq = -_implicit_spring(sp.k, sp.c, sp.inertia, rel - sp.hi, w, dt)
         elif rel < sp.lo:
-            tq = _implicit_spring(sp.k, sp.c, sp.inertia, sp.lo - rel, -w, dt, sp.f_prev,
-                                  sp.v_prev)
-            sp.f_prev, sp.v_prev = tq, -w
-        else:
-            sp.v_prev = math.nan
+            tq = _implicit_spring(sp.k, sp.c, sp.inertia, sp.lo - rel, -w, dt)
         torques[j] = tq
         if tq != 0.0:
             _couple(fp, sp.body, cur[r, POS_X], cur[r, POS_Y], tq)
