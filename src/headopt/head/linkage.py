@@ -17,7 +17,7 @@ import numpy as np
 from headopt.head.model import Arm
 
 __all__ = ["rotate_about", "arm_angle_for_tip_y", "arm_angles_for_tip_y", "stack_arms",
-           "static_clamps", "opening_sign", "static_clamp"]
+           "static_clamps", "opening_sign", "static_clamp", "static_cut_holds"]
 
 
 def rotate_about(point, centre, angle: float) -> tuple[float, float]:
@@ -96,14 +96,11 @@ def stack_arms(arms) -> SimpleNamespace:
             force=col([c.force for c in cyls])))
 
 
-def static_clamps(arm: Arm, angles: np.ndarray, roller_radius: float = 0.0) -> np.ndarray:
-    """Vectorised :func:`static_clamp` over arm rotations [N].
+def _cylinder_moment(arm: Arm, c, s):
+    """The cylinder's moment about the pivot at a pose of cosine ``c``, sine ``s`` [N m].
 
-    The arm's coordinates may be arrays broadcast against ``angles``, as for
-    :func:`arm_angles_for_tip_y`.
+    Also the tip's offsets from the pivot in that pose (x, y) [m].
     """
-    ang = np.asarray(angles, dtype=float)
-    c, s = np.cos(ang), np.sin(ang)
     cyl = arm.cylinder
     px, py = arm.pivot
     ax, ay = cyl.arm_anchor[0] - px, cyl.arm_anchor[1] - py
@@ -113,8 +110,51 @@ def static_clamps(arm: Arm, angles: np.ndarray, roller_radius: float = 0.0) -> n
     fx, fy = cyl.force * dx / length, cyl.force * dy / length
     m_cyl = (bx - px) * fy - (by - py) * fx
     tx, ty = arm.tip[0] - px, arm.tip[1] - py
-    cx = c * tx - s * ty
+    return m_cyl, c * tx - s * ty, s * tx + c * ty
+
+
+def static_clamps(arm: Arm, angles: np.ndarray, roller_radius: float = 0.0) -> np.ndarray:
+    """Vectorised :func:`static_clamp` over arm rotations [N].
+
+    The arm's coordinates may be arrays broadcast against ``angles``, as for
+    :func:`arm_angles_for_tip_y`.
+    """
+    ang = np.asarray(angles, dtype=float)
+    m_cyl, cx, _ = _cylinder_moment(arm, np.cos(ang), np.sin(ang))
     return -m_cyl / (cx * arm.side)
+
+
+def static_cut_holds(arm: Arm, angles: np.ndarray) -> np.ndarray:
+    """The cutting force a knife arm holds on the stem at its poses, by moment balance [N].
+
+    A cutting force F along the trunk's axis (+x, the sense the trunk feeds in) at the
+    edge has the moment -F·y_t about the pivot, y_t the edge's offset from the pivot
+    across the axis in the pose; the clamp cylinder's moment M_cyl closes the arm, and the
+    stem's reaction on the edge, N = -(M_cyl - F·y_t) / (x_t·side), falls to 0 at
+    F_hold = M_cyl / y_t: a larger force opens the arm off the stem (the quasi-static
+    criterion; the planar model's arm dynamics open it by the same moments). Infinite
+    where the cutting force's moment closes the arm (F_hold <= 0 with the cylinder
+    closing it) and 0 where the cylinder does not close it. Vectorised like
+    :func:`static_clamps`.
+
+    Parameters
+    ----------
+    arm : Arm
+        The knife arm (its coordinates may be arrays, as :func:`stack_arms` makes).
+    angles : array_like
+        Rotations of the arm from its reference pose [rad].
+
+    Returns
+    -------
+    ndarray
+        F_hold [N].
+    """
+    ang = np.asarray(angles, dtype=float)
+    m_cyl, cx, ty = _cylinder_moment(arm, np.cos(ang), np.sin(ang))
+    closing = -m_cyl / (cx * arm.side) > 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        hold = np.where(ty != 0.0, m_cyl / np.where(ty != 0.0, ty, 1.0), np.inf)
+    return np.where(closing, np.where(hold > 0.0, hold, np.inf), 0.0)
 
 
 def opening_sign(arm: Arm) -> float:

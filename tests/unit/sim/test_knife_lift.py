@@ -14,19 +14,18 @@ stalled cut got through within the stall window changed with the step (as-harves
 from __future__ import annotations
 
 import functools
-from types import SimpleNamespace
 
 import pytest
 
 from headopt.sim import Settings, simulate
 from headopt.sim.api import as_trunk
-from headopt.sim.planar.step_loop import _off_stem
+from headopt.sim.core.cutting import off_stem
 
-_off = _off_stem.py_func
+_off = off_stem.py_func
 
 
 def test_off_the_stem_is_beyond_the_branch_diameter_and_five_centimetres():
-    thin, thick = SimpleNamespace(diameter=0.02), SimpleNamespace(diameter=0.08)
+    thin, thick = 0.02, 0.08  # the branches' diameters [m]
     assert not _off(-0.003, thin)  # pressed into the stem
     assert not _off(0.05, thin) and _off(0.0501, thin)
     assert not _off(0.08, thick) and _off(0.0801, thick)

@@ -97,7 +97,8 @@ _RADIUS, _EDGE = 0.15, 0.002  # the stem's radius, the edge's radius [m]
 
 def _one_knife_and_branch(monkeypatch, theta: float, diameter: float):
     """The compiled loop's records for one knife in one branch on a straight stem."""
-    for name in ("_log_end", "_off_stem", "_kerf_force"):  # the interpreter's functions
+    # the interpreter's functions
+    for name in ("_log_end", "off_stem", "lifted_penetration", "kerf_reentry", "_kerf_force"):
         monkeypatch.setattr(step_loop, name, getattr(step_loop, name).py_func)
     cfg = interpreted(new_record(K.CONFIG, edge_radius=_EDGE, cut_ramp=1e-3))[0]
     st = interpreted(new_record(K.STATE, n_engaged=1))[0]

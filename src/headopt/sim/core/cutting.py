@@ -26,7 +26,55 @@ from numba import njit
 from headopt.head import performance
 from headopt.laws import delimbing
 
-__all__ = ["CuttingTable", "cutting_coefficients_from", "table_force"]
+__all__ = ["CuttingTable", "cutting_coefficients_from", "table_force", "off_stem",
+           "lifted_penetration", "kerf_reentry", "PASS_LIFT_MIN", "EDGE_RADIUS"]
+
+#: The radius of a knife edge's circle [m]: the planar model's edge shape, whose centre is
+#: the arm's tip; the reduced model's knife hold puts the tip that far off the stem.
+EDGE_RADIUS = 0.003
+#: The least lift off the stem surface beyond which a knife lets any branch pass [m]
+#: (:func:`off_stem`).
+PASS_LIFT_MIN = 0.05
+
+
+@njit(cache=True, inline="always")
+def off_stem(gap, diameter):
+    """Whether an edge ``gap`` [m] off the stem surface is off the stem for a branch.
+
+    Farther from the surface than the branch's ``diameter`` [m] (and
+    :data:`PASS_LIFT_MIN`), a knife neither engages the branch nor goes on cutting it: the
+    paper's knives cut on the stem, and a knife its arm has lifted off it (the cutting
+    force's moment about the pivot beyond the clamp's) lets the branch pass uncut. Both
+    models' rule.
+    """
+    return gap > max(diameter, PASS_LIFT_MIN)
+
+
+@njit(cache=True, inline="always")
+def lifted_penetration(travel, lift, cot):
+    """A knife's penetration in a branch [m] with its edge lifted off the stem.
+
+    ``travel`` [m]: the edge's station less the branch section's start on the stem;
+    lifted ``lift`` [m] off the stem surface the edge meets the branch's section that far
+    up its axis, shifted along the stem by lift·cot θ_b (``cot`` = cot θ_b, θ_b the
+    insertion angle): p = travel - lift·cot θ_b. Both models' rule.
+    """
+    return travel - lift * cot
+
+
+@njit(cache=True, inline="always")
+def kerf_reentry(force, p, p_max, give):
+    """The cutting force re-entering a kerf: ``force`` [N] at penetration ``p`` [m].
+
+    Below the deepest point ``p_max`` the force unloads along a line over ``give`` [m]
+    (0 below ``p_max - give``): the branch stays loaded while the crushed wood under the
+    edge springs back. Both models' re-entry law.
+    """
+    if p < p_max - give:
+        return 0.0
+    if p < p_max:
+        return force * ((p - p_max + give) / give)
+    return force
 
 _N_THETA = 513
 _THETA_GRID = np.linspace(0.0, np.pi, _N_THETA)

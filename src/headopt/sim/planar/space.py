@@ -35,6 +35,7 @@ import numpy as np
 import pymunk
 
 from headopt.head.linkage import arm_angle_for_tip_y, opening_sign, rotate_about
+from headopt.sim.core.cutting import EDGE_RADIUS
 from headopt.sim.core.records import new_record
 from headopt.sim.core.scene import Scene
 from headopt.sim.planar import chipmunk
@@ -46,7 +47,6 @@ __all__ = ["ArmState", "SegmentWindow", "build_space", "add_roller_drive",
            "CYLINDER_STIFFNESS_FRACTION"]
 
 CAT_TRUNK, CAT_ROLLER, CAT_KNIFE = 0b001, 0b010, 0b100  # collision categories
-EDGE_RADIUS = 0.003  # radius of a knife edge's circle [m]
 #: A clamp cylinder fed at constant pressure is a preloaded spring whose force changes by
 #: this fraction of p*A per metre of rod travel (1 % per 100 mm): the force follows the
 #: cylinder's line as the linkage moves and is computed by Chipmunk, not in Python.

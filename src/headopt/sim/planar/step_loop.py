@@ -36,7 +36,7 @@ import numpy as np
 from numba import carray, njit
 
 from headopt.sim.core.control import coulomb_direction, slew
-from headopt.sim.core.cutting import table_force
+from headopt.sim.core.cutting import kerf_reentry, lifted_penetration, off_stem, table_force
 from headopt.sim.core.hydraulics import (
     B_INPUT,
     M_DP,
@@ -305,14 +305,14 @@ def _knife_branches(cfg, st, win, knife, k, branches, cutting, outline, cut_shar
         lift = max(gap, 0.0)
         # the edge cuts the branch where it is: lifted off the stem it meets the branch's
         # section that far up its axis, shifted along the stem by lift·cot θ_b
-        p = s - branch.start - lift * branch.cot
+        p = lifted_penetration(s - branch.start, lift, branch.cot)
         if owner < 0:  # engage it if the edge is on the stem
-            if _off_stem(gap, branch) or p > 0.5 * branch.a_par:
+            if off_stem(gap, branch.diameter) or p > 0.5 * branch.a_par:
                 continue
             branch.knife = k
             branch.t_start = t
             st.n_engaged += 1
-        elif _off_stem(gap, branch):
+        elif off_stem(gap, branch.diameter):
             # pushed off the stem (its arm opened against the clamp): the branch
             # passes the knife uncut, the edge does not cut it at its base from there
             # (unless a back-off feeds the stem back below it: kernel._fed_back)
@@ -362,18 +362,6 @@ def _log_end(st, severed_log, knife, branch, b, t):
 
 
 @njit(cache=True, inline="always")
-def _off_stem(gap, branch):
-    """Whether an edge ``gap`` [m] off the stem surface is off the stem for ``branch``.
-
-    Farther from the surface than the branch's diameter (and 5 cm), a knife neither
-    engages the branch nor goes on cutting it: the paper's knives cut on the stem, and a
-    knife its arm has lifted off it (the cutting force's moment about the pivot beyond the
-    clamp's) lets the branch pass uncut.
-    """
-    return gap > max(branch.diameter, 0.05)
-
-
-@njit(cache=True, inline="always")
 def _kerf_force(cfg, knife, branch, cutting, b, p, half):
     """The cutting force on branch ``b`` at penetration ``p`` (its deepest kept).
 
@@ -403,11 +391,7 @@ def _kerf_force(cfg, knife, branch, cutting, b, p, half):
     give = ramp
     if knife.k_edge > 0.0 and f > knife.k_edge * ramp:
         give = f / knife.k_edge
-    if p < pmax - give:
-        f = 0.0
-    elif p < pmax:
-        f *= (p - pmax + give) / give
-    return f
+    return kerf_reentry(f, p, pmax, give)
 
 
 @njit(cache=True, inline="always")

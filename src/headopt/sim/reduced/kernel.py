@@ -30,7 +30,7 @@ from numba import njit, prange
 
 from headopt.sim.core import hydraulics
 from headopt.sim.core.control import STARTUP_SPEED_FRACTION, braked, slew, stall_clock, stalled
-from headopt.sim.core.cutting import table_force
+from headopt.sim.core.cutting import kerf_reentry, lifted_penetration, off_stem, table_force
 from headopt.sim.core.hydraulics import (
     B_INPUT,
     M_DP,
@@ -43,13 +43,16 @@ from headopt.sim.core.hydraulics import (
 )
 from headopt.sim.core.records import record_type
 
-__all__ = ["step_loop", "EV_BRANCH", "EV_STALL", "EV_BACKOFF", "END_TIME_LIMIT",
+__all__ = ["step_loop", "EV_BRANCH", "EV_PASSED", "EV_STALL", "EV_BACKOFF", "END_TIME_LIMIT",
            "END_DELIMBED", "END_STALLED", "END_BLOWUP", "SAMPLE_ROWS", "CONFIG", "FINAL",
            "CUT", "EVENT", "STALL_ROW", "FeedTables", "Outputs", "SLIP_ON", "SLIP_MET",
            "interpreted_step_loop", "step_loops", "step_loops_parallel"]
 
-#: Event-log kinds.
-EV_BRANCH, EV_STALL, EV_BACKOFF = 0, 2, 3
+#: Event-log kinds: a branch cut through, let pass by its knife lifted off the stem, a
+#: stall, an operator's back-off.
+EV_BRANCH, EV_PASSED, EV_STALL, EV_BACKOFF = 0, 1, 2, 3
+#: The lift's search: its step [m] and the bisection's halvings of a bracket.
+_LIFT_STEP, _LIFT_HALVINGS = 1e-3, 30
 #: Codes of the per-step slip record: slipping, slipping until the surfaces met.
 SLIP_ON, SLIP_MET = 1, 2
 #: End codes.
@@ -66,7 +69,7 @@ CONFIG = record_type(
     floats=("dt", "v_feed", "radius", "inertia", "mass", "torque_max", "accel", "x_end",
             "slip_tol", "stall_dist", "stall_time", "stall_fraction", "back_speed",
             "back_distance", "inv_h", "ramp_cut", "grip_stiffness", "grip_damping",
-            "ramp_time", "ground_drag"),
+            "ramp_time", "ground_drag", "inv_dy"),
     ints=("n_rollers", "n_steps_max", "k_sample", "n_window", "policy_max", "n_knives",
           "tail_steps"),
     flags=("hydraulic", "brake"))
@@ -80,8 +83,9 @@ window [s]; ``stall_fraction`` command fraction of the feed speed above which th
 clock runs; ``back_speed`` (negative) [m/s], ``back_distance`` [m] of the operator
 policy; ``grip_stiffness`` [N/m], ``grip_damping`` [N s/m] of each roller's stick
 spring (:mod:`headopt.sim.core.grip`'s tangential law); ``inv_h`` 1 / spacing of the
-quasi-static tables [1/m]; ``ramp_cut`` depth behind
-the deepest point within which a backed-off knife cuts again [m]; ``n_steps_max``,
+quasi-static tables [1/m]; ``inv_dy`` 1 / spacing of the knives' hold tables in the
+height of their edge [1/m]; ``ramp_cut`` the give of a kerf re-entered below its
+deepest point (:func:`headopt.sim.core.cutting.kerf_reentry`) [m]; ``n_steps_max``,
 ``k_sample`` step budget and steps per sample; ``n_window`` steps in the stall window;
 ``ramp_time`` the speed ramp from rest, the start-up of the peaks [s]; ``tail_steps``
 steps a branch contact's window extends past the cut
@@ -108,18 +112,26 @@ circuits' input power [W], in the branch contacts' windows (a knife in a branch 
 the steps in which the rollers slip; ``ground_J`` the ground drag's work."""
 
 #: One cut (a branch in its knife), sorted by start: its start feed ``x0`` and depth Φ//
-#: ``a_par`` [m], knife; its deepest penetration [m], start and end [s], peak force [N],
-#: energy [J] and whether it is severed (outputs).
-CUT = record_type(floats=("x0", "a_par", "p_max", "t0", "t1", "peak", "energy"),
-                  ints=("knife",), flags=("severed",))
+#: ``a_par`` [m], the branch's diameter [m] and cot θ_b of its insertion angle, knife;
+#: its deepest penetration [m], start and end [s], peak force [N], energy [J], the stub
+#: it left (its knife's lift as it cut through) [m], whether it is done with (``severed``:
+#: cut through, or let pass by its knife lifted off the stem, ``passed``) (outputs).
+CUT = record_type(floats=("x0", "a_par", "diameter", "cot", "p_max", "t0", "t1", "peak",
+                          "energy", "stub"),
+                  ints=("knife",), flags=("severed", "passed"))
 #: A row of the event log: kind (``EV_*``), cut index or attempt, the step it happened
-#: in, times [s], peak force [N], energy [J].
-EVENT = record_type(floats=("t0", "t1", "peak", "energy"), ints=("kind", "index", "step"))
+#: in, times [s], peak force [N], energy [J]; a branch's deepest penetration and its
+#: knife's lift off the stem [m] as it was cut through or let pass.
+EVENT = record_type(floats=("t0", "t1", "peak", "energy", "depth", "lift"),
+                    ints=("kind", "index", "step"))
 #: A cut engaged at a stall: the stall's event row, the cut, its depth [m].
 STALL_ROW = record_type(floats=("depth",), ints=("event", "cut"))
 
-#: Knife friction and per-roller adhesion limit along the feed [N].
-FeedTables = namedtuple("FeedTables", ["friction", "adhesion"])
+#: Knife friction and per-roller adhesion limit along the feed [N]; each knife's stem
+#: radius along the feed (knives x stations) [m] and the cutting force it holds on the stem
+#: against the height of its edge off the axis (knives x heights, spacing ``1/inv_dy``)
+#: [N] (:func:`headopt.head.linkage.static_cut_holds`).
+FeedTables = namedtuple("FeedTables", ["friction", "adhesion", "knife_radius", "hold"])
 #: Sample rows (:data:`SAMPLE_ROWS`), force and penetration per knife (knives x samples;
 #: the penetration where the sample's step read the cutting law, mid-step); per step,
 #: the slip mode (0, :data:`SLIP_ON`, :data:`SLIP_MET`) and the slip speed (written for
@@ -156,7 +168,7 @@ def _acceleration(drive, v, forward_resist, friction, mass, dt):
 
 
 @njit(cache=True, inline="always")
-def _log(log, ne, kind, index, step, t0, t1, peak, energy):
+def _log(log, ne, kind, index, step, t0, t1, peak, energy, depth=math.nan, lift=math.nan):
     row = log[ne]
     row.kind = kind
     row.index = index
@@ -165,6 +177,8 @@ def _log(log, ne, kind, index, step, t0, t1, peak, energy):
     row.t1 = t1
     row.peak = peak
     row.energy = energy
+    row.depth = depth
+    row.lift = lift
     return ne + 1
 
 
@@ -222,15 +236,17 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
      hydraulic, f_ground, brake) = _settings(config[0])
     t_h = 0.0
     fric, adh = feed.friction, feed.adhesion
+    inv_dy = float(config[0].inv_dy)
     slip_mode, slip_speed = out.slip_mode, out.slip_speed
-    c_x0, c_apar, pmax, severed, c_kk = cuts.x0, cuts.a_par, cuts.p_max, cuts.severed, \
-        cuts.knife
-    cv = (c_x0, c_apar, pmax, severed, c_kk, cuts.t0, cuts.t1, cuts.peak, cuts.energy)
+    c_x0, severed = cuts.x0, cuts.severed
+    cv = (c_x0, cuts.a_par, cuts.p_max, severed, cuts.knife, cuts.t0, cuts.t1, cuts.peak,
+          cuts.energy, cuts.diameter, cuts.cot, cuts.stub, cuts.passed)
     c_peak, c_energy = cv[7], cv[8]
     n_cuts, ramp_time, tail_steps = c_x0.shape[0], config[0].ramp_time, config[0].tail_steps
     pk, ring = np.zeros(6), np.zeros(n_window)  # the peaks, the stall window's feed
     hist, met = np.zeros(6), -1.0  # :func:`_window_start`'s values; where a knife met
     per_knife, per_pen = np.zeros(n_k), np.zeros(n_k)
+    lift = np.zeros(n_k)  # each knife's lift off the stem surface [m]
     live_c, live_f = np.zeros(max(n_cuts, 1), dtype=np.int64), np.zeros(max(n_cuts, 1))
     X = V = w = v_cmd = delta = stall_timer = back_from = w_motor = w_cut = 0.0
     w_fric = w_slip = w_ground = T = 0.0
@@ -248,27 +264,18 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
             e_in = hyd.books[B_INPUT]
             t_h = _oil_step(hyd, w_cmd, w, dt)
             p_in = (hyd.books[B_INPUT] - e_in) / dt
-        # ---- cutting force, the law read mid-step at X + V dt / 2 (beyond the deepest)
-        f_cut, n_live = 0.0, 0
-        for kk in range(n_k):
-            per_knife[kk] = 0.0
-            per_pen[kk] = 0.0
-        c, half = ptr, 0.5 * V * dt if V > 0.0 else 0.0
+        # ---- cutting force, the law read mid-step at X + V dt / 2 (beyond the deepest),
+        # each knife lifted off the stem as far as its clamp's hold needs
+        half = 0.5 * V * dt if V > 0.0 else 0.0
+        n_live = 0
+        c = ptr
         while c < n_cuts and c_x0[c] < X + half:
             if not severed[c]:
-                p = X - c_x0[c]
-                if p < c_apar[c]:
-                    q = min(p + half, c_apar[c])  # (the depth recorded: where it is read)
-                    f = table_force(cut_tables[c], c_apar[c], q) if q >= pmax[c] - ramp_cut \
-                        else 0.0
-                    live_c[n_live] = c
-                    live_f[n_live] = f
-                    n_live += 1
-                    f_cut += f
-                    kk = c_kk[c]
-                    per_knife[kk] += f
-                    per_pen[kk] = q
+                live_c[n_live] = c
+                n_live += 1
             c += 1
+        f_cut = _cut_forces(cv, cut_tables, live_c, live_f, n_live, lift, per_knife, per_pen,
+                            feed.knife_radius, feed.hold, X, half, inv_h, inv_dy, ramp_cut)
         f_fr, f_adh = _feed_limits(X, inv_h, fric, adh, f_ground)  # knives and ground
         # the knives resist like Coulomb friction: the cut (forward only) and the knife
         # friction oppose motion and hold a stopped trunk up to their value
@@ -304,7 +311,8 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
         _track_peaks(pk, step < contact_end and not startup, startup, abs(T), motor_step / dt,
                      p_in)
         _book_cuts(live_c, live_f, n_live, c_peak, c_energy, v_fwd, dt, cut_scale)
-        ptr, n_eng, ne, met_now = _pass_cuts(cv, log, ptr, n_eng, ne, X, x_new, t + dt, step) \
+        ptr, n_eng, ne, met_now = _pass_cuts(cv, lift, log, ptr, n_eng, ne, X, x_new, t + dt,
+                                             step) \
             if ptr < n_cuts and c_x0[ptr] < x_new else (ptr, n_eng, ne, -1.0)
         met = _window_start(pk, hist, opened, met, met_now, abs(T), motor_step / dt, p_in)
         X, V, w = min(x_new, x_end), v_new, w_new  # the end (a log's mark) met in the step
@@ -332,6 +340,7 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
         if back and back_from - X >= float(config[0].back_distance):
             back = False
             target = v_feed
+            ptr = _meet_again(cv, X, ptr)
         if X >= x_end:
             end_code = END_DELIMBED
             break
@@ -524,39 +533,197 @@ def _step_books(n, m, J, T, V, v_new, w, w_new, f_t, f_fr, f_cut, k_t, delta, de
 
 
 @njit(cache=True, inline="always")
-def _pass_cuts(cv, log, ptr, n_eng, ne, x_old, x_new, t_now, step):
-    """Start, deepen and finish the cuts the feed passes on its way from ``x_old`` to ``x_new``.
+def _pass_cuts(cv, lift, log, ptr, n_eng, ne, x_old, x_new, t_now, step):
+    """Start and finish the cuts the feed passes on its way from ``x_old`` to ``x_new``.
 
-    ``cv``: the cuts' fields. Returns the first cut not severed, the number engaged, the
-    event log's length and where in the step a knife first met a branch (the fraction of
-    the step's travel; -1 if none did).
+    ``cv``: the cuts' fields; ``lift``: each knife's lift off the stem over the step. A
+    cut is through where its penetration with its knife's lift
+    (:func:`headopt.sim.core.cutting.lifted_penetration`) reaches Φ// (the stub it leaves:
+    the lift), and a cut its knife was lifted off (``passed``) is let pass. Returns the
+    first cut not done with, the number engaged, the event log's length and where in the
+    step a knife first met a branch (the fraction of the step's travel; -1 if none did).
     """
-    c_x0, c_apar, pmax, severed = cv[0], cv[1], cv[2], cv[3]
+    c_x0, c_apar, pmax, severed, c_kk = cv[0], cv[1], cv[2], cv[3], cv[4]
     c_t0, c_t1, c_peak, c_energy = cv[5], cv[6], cv[7], cv[8]
+    c_cot, c_stub, passed = cv[10], cv[11], cv[12]
     n_cuts = c_x0.shape[0]
     c = ptr
     met = -1.0
     while c < n_cuts and c_x0[c] < x_new:
         if not severed[c]:
-            p = x_new - c_x0[c]
+            g = lift[c_kk[c]]
+            p = lifted_penetration(x_new - c_x0[c], g, c_cot[c])
             if c_t0[c] != c_t0[c]:
                 c_t0[c] = t_now
                 n_eng += 1
                 theta = (c_x0[c] - x_old) / (x_new - x_old) if x_new > x_old else 0.0
                 theta = min(max(theta, 0.0), 1.0)
                 met = theta if met < 0.0 else min(met, theta)
-            if p > pmax[c]:
-                pmax[c] = p
-            if p >= c_apar[c]:
+            if passed[c]:
                 severed[c] = True
                 n_eng -= 1
                 c_t1[c] = t_now
+                ne = _log(log, ne, EV_PASSED, c, step, c_t0[c], t_now, c_peak[c],
+                          c_energy[c], pmax[c], g)
+            elif p >= c_apar[c]:
+                severed[c] = True
+                n_eng -= 1
+                c_t1[c] = t_now
+                c_stub[c] = g
                 ne = _log(log, ne, EV_BRANCH, c, step, c_t0[c], t_now, c_peak[c],
-                          c_energy[c])
+                          c_energy[c], c_apar[c], g)
         c += 1
     while ptr < n_cuts and severed[ptr]:
         ptr += 1
     return ptr, n_eng, ne, met
+
+
+@njit(cache=True, inline="always")
+def _meet_again(cv, X, ptr):
+    """At a back-off's end: the cuts let pass whose section starts ahead of the knife.
+
+    A branch a lifted knife let pass stays on the stem; fed back below it, the knife
+    meets it anew on the re-attack, as on the first attack (from 0 at its base). Returns
+    the first cut not done with.
+    """
+    c_x0, pmax, severed = cv[0], cv[2], cv[3]
+    c_t0, c_t1, c_peak, c_energy, passed = cv[5], cv[6], cv[7], cv[8], cv[12]
+    for c in range(c_x0.shape[0]):
+        if passed[c] and c_x0[c] > X:
+            passed[c] = False
+            severed[c] = False
+            pmax[c] = 0.0
+            c_t0[c] = math.nan
+            c_t1[c] = math.nan
+            c_peak[c] = 0.0
+            c_energy[c] = 0.0
+            ptr = min(ptr, c)
+    return ptr
+
+
+@njit(cache=True, inline="always")
+def _table_at(row, u):
+    """A table's value at the fractional index ``u`` (linear, constant beyond its ends)."""
+    n = row.shape[0]
+    if u <= 0.0:
+        return row[0]
+    i = int(u)
+    if i >= n - 1:
+        return row[n - 1]
+    return row[i] + (u - i) * (row[i + 1] - row[i])
+
+
+@njit(cache=True, inline="always")
+def _knife_force(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, out):
+    """The cutting force on knife ``kk`` lifted ``g`` off the stem: the sum over its cuts.
+
+    Each of its live cuts (``live_c``) at its penetration with the lift
+    (:func:`headopt.sim.core.cutting.lifted_penetration`) half a step ahead, re-entering
+    its kerf below its deepest point by :func:`headopt.sim.core.cutting.kerf_reentry`;
+    none on a branch the lift is off the stem for (:func:`headopt.sim.core.cutting.
+    off_stem`). ``out`` (the live cuts' forces) is written when given, with each cut's
+    deepest penetration and the cuts it lets pass; returns the force and the knife's
+    penetration (the last cut's, where it is read).
+    """
+    c_x0, c_apar, pmax, c_kk = cv[0], cv[1], cv[2], cv[4]
+    c_diam, c_cot, passed = cv[9], cv[10], cv[12]
+    tot = 0.0
+    pen = 0.0
+    for j in range(n_live):
+        c = live_c[j]
+        if c_kk[c] != kk:
+            continue
+        f = 0.0
+        off = off_stem(g, c_diam[c])
+        if not off:
+            q = min(lifted_penetration(X - c_x0[c], g, c_cot[c]) + half, c_apar[c])
+            q = max(q, 0.0)
+            f = kerf_reentry(table_force(cut_tables[c], c_apar[c], q), q, pmax[c], ramp)
+            pen = q
+            if out is not None:
+                if q > pmax[c]:
+                    pmax[c] = q
+        if out is not None:
+            out[j] = f
+            if off:
+                passed[c] = True
+        tot += f
+    return tot, pen
+
+
+@njit(cache=True, inline="always")
+def _excess(a, g):
+    """The cutting force beyond the clamp's hold at lift ``g`` (``a``: :func:`_lift`'s)."""
+    cv, cut_tables, live_c, n_live, kk, X, half, ramp, hold_row, r, inv_dy = a
+    return _knife_force(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, None)[0] \
+        - _table_at(hold_row, (r + g) * inv_dy)
+
+
+@njit(cache=True)
+def _lift(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, hold_row, r, inv_dy):
+    """The lift of knife ``kk`` off the stem at which its clamp holds its cut [m].
+
+    Quasi-static: the cutting force F(g) the knife's cuts give at lift ``g``
+    (:func:`_knife_force`) is at most the force its clamp holds with its edge that high
+    (``hold_row``, against the edge's height ``r + g`` off the axis, ``r`` the stem's
+    radius under it). From the lift ``g`` it had, the knife rides up while F(g) exceeds
+    the hold and closes back towards the stem while it does not, to where they balance
+    (searched in steps of :data:`_LIFT_STEP`, then bisected), or to the stem.
+    """
+    a = (cv, cut_tables, live_c, n_live, kk, X, half, ramp, hold_row, r, inv_dy)
+    if _excess(a, g) > 0.0:
+        lo = g
+        hi = g + _LIFT_STEP
+        while _excess(a, hi) > 0.0:
+            lo = hi
+            hi = hi + _LIFT_STEP
+    else:
+        hi = g
+        lo = max(g - _LIFT_STEP, 0.0)
+        while hi > 0.0 and _excess(a, lo) <= 0.0:
+            hi = lo
+            lo = max(lo - _LIFT_STEP, 0.0)
+        if hi <= 0.0:
+            return 0.0
+    for _ in range(_LIFT_HALVINGS):
+        mid = 0.5 * (lo + hi)
+        if _excess(a, mid) > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
+@njit(cache=True, inline="always")
+def _cut_forces(cv, cut_tables, live_c, live_f, n_live, lift, per_knife, per_pen, knife_r,
+                hold, X, half, inv_h, inv_dy, ramp):
+    """The live cuts' forces over the step, each knife at its lift (:func:`_lift`).
+
+    Writes each live cut's force (``live_f``), each knife's force and penetration and
+    lift; returns the total cutting force [N].
+    """
+    c_kk = cv[4]
+    f_cut = 0.0
+    for kk in range(per_knife.shape[0]):
+        per_knife[kk] = 0.0
+        per_pen[kk] = 0.0
+        mine = False
+        for j in range(n_live):
+            if c_kk[live_c[j]] == kk:
+                mine = True
+                break
+        if not mine:
+            lift[kk] = 0.0  # no branch in it: the clamp closes it on the stem
+            continue
+        r = _table_at(knife_r[kk], X * inv_h)
+        g = _lift(cv, cut_tables, live_c, n_live, kk, lift[kk], X, half, ramp, hold[kk], r,
+                  inv_dy)
+        lift[kk] = g
+        f, pen = _knife_force(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, live_f)
+        per_knife[kk] = f
+        per_pen[kk] = pen
+        f_cut += f
+    return f_cut
 
 
 @njit(cache=True, inline="always")
@@ -664,9 +831,12 @@ def _write_final(fin, counts, state, pk, books):
 
 _HELPERS = ("_acceleration", "_log", "_stall_rows", "_settings", "_command", "_on_stall",
             "_oil_step", "_feed_limits", "_grip", "_drive_torque", "_step_books", "_pass_cuts",
+            "_meet_again", "_table_at", "_knife_force", "_excess", "_lift", "_cut_forces",
             "_write_sample", "_book_cuts", "_progress", "_track_peaks", "_window_start",
             "_write_final",
-            "table_force", "circuit_step")
+            "table_force", "off_stem", "lifted_penetration", "kerf_reentry", "circuit_step")
+#: The shared cutting helpers, which call no other compiled function.
+_LEAF_HELPERS = ("off_stem", "lifted_penetration", "kerf_reentry")
 #: The circuit step's own helpers (interpreted in its module's namespace).
 _HYDRAULIC_HELPERS = ("valve_flow", "motor_torque", "oil_energy", "_ends", "_node_step")
 
@@ -686,6 +856,9 @@ def interpreted_step_loop():
         hyd_space[name] = types.FunctionType(fn.__code__, hyd_space, name, fn.__defaults__)
     for name in _HELPERS:
         fn = space[name].py_func
+        if name in _LEAF_HELPERS:  # they call no helper: run in their own module
+            space[name] = fn
+            continue
         home = hyd_space if name == "circuit_step" else space
         space[name] = types.FunctionType(fn.__code__, home, name, fn.__defaults__)
     fn = step_loop.py_func

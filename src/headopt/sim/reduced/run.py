@@ -45,10 +45,17 @@ from typing import Any, NamedTuple
 import numpy as np
 import pandas as pd
 
-from headopt.head.linkage import arm_angles_for_tip_y, stack_arms, static_clamps
+from headopt.head.linkage import (
+    arm_angles_for_tip_y,
+    opening_sign,
+    stack_arms,
+    static_clamps,
+    static_cut_holds,
+)
 from headopt.laws.delimbing import branch_section_axes
 from headopt.sim.core import detectors
 from headopt.sim.core.control import FULL_COMMAND_FRACTION
+from headopt.sim.core.cutting import EDGE_RADIUS
 from headopt.sim.core.events import ClosedRows, EventRows, closed_table, joined, taken
 from headopt.sim.core.grip import grip_law, response_time
 from headopt.sim.core.hydraulics import B_PEAK, Circuit, hydraulic_books, new_circuit
@@ -62,6 +69,7 @@ from headopt.sim.reduced.kernel import (
     END_STALLED,
     END_TIME_LIMIT,
     EV_BRANCH,
+    EV_PASSED,
     EV_STALL,
     EVENT,
     FINAL,
@@ -86,10 +94,11 @@ from headopt.sim.result import (
     hydraulic_kpis,
     run_kpis,
     series_frame,
+    stub_kpis,
 )
 
 __all__ = ["run_reduced", "prepare_reduced", "finish_reduced", "PreparedRun", "table_pairs",
-           "feed_limits", "FeedLimits", "feed_tables_together"]
+           "feed_limits", "FeedLimits", "feed_tables_together", "hold_tables"]
 
 
 def _mirror_key(arm, roller_radius: float) -> tuple:
@@ -231,7 +240,9 @@ def _cuts(scene: Scene, knives) -> _Cuts:
     items["x0"] = x0[by_start]
     items["a_par"] = a_par[by_start]
     items["knife"] = [knife_index[k.name] for k in knife]
-    items["t0"] = items["t1"] = math.nan
+    items["diameter"] = spec[branch, 2]
+    items["cot"] = 1.0 / np.tan(spec[branch, 3])
+    items["t0"] = items["t1"] = items["stub"] = math.nan
     tables = (np.array([scene.tables[key].values_array for key in keys]) if keys
               else np.zeros((0, 2)))
     return _Cuts(items, tables, branch, knife, (spec[branch, 2] * 1e3).tolist(),
@@ -275,7 +286,7 @@ def _config(scene: Scene, settings: Settings, stall_policy: StallPolicy | None, 
         stall_time=settings.stall_time, stall_fraction=FULL_COMMAND_FRACTION,
         back_speed=-stall_policy.back_speed_fraction * V_feed if stall_policy else 0.0,
         back_distance=stall_policy.back_distance if stall_policy else 0.0,
-        inv_h=1.0 / h, ramp_cut=1e-3, n_rollers=n_rollers,
+        inv_h=1.0 / h, inv_dy=1.0 / _HOLD_DY, ramp_cut=1e-3, n_rollers=n_rollers,
         n_steps_max=n_steps_max, k_sample=settings.steps_per_sample,
         n_window=max(1, int(round(settings.stall_time / settings.dt))),
         ramp_time=settings.ramp_time,
@@ -289,7 +300,7 @@ def _config(scene: Scene, settings: Settings, stall_policy: StallPolicy | None, 
 
 
 #: The kernel's event kinds by name (any other kind is an operator's back-off).
-_KIND_NAMES = {EV_BRANCH: "branch", EV_STALL: "stall"}
+_KIND_NAMES = {EV_BRANCH: "branch", EV_PASSED: "branch_passed", EV_STALL: "stall"}
 
 
 def _stall_detail(cuts: _Cuts, stall_rows: np.ndarray, e: int) -> str:
@@ -314,7 +325,14 @@ def _kernel_rows(cuts: _Cuts, rows: np.ndarray, stall_rows: np.ndarray, policy_m
     for e, (kind, i) in enumerate(zip(kinds, index, strict=True)):
         if kind == EV_BRANCH:
             subject[e], branch[e] = cuts.knife[i].name, cuts.branch[i]
-            detail[e] = f"diameter {cuts.diameter_mm[i]:.0f} mm"
+            lift = float(rows["lift"][e])
+            detail[e] = f"diameter {cuts.diameter_mm[i]:.0f} mm" + (
+                f", stub {lift * 1e3:.0f} mm" if lift > 0.0 else "")
+        elif kind == EV_PASSED:
+            subject[e], branch[e] = cuts.knife[i].name, cuts.branch[i]
+            detail[e] = (f"reached p = {float(rows['depth'][e]) * 1e3:.0f} of "
+                         f"{cuts.items['a_par'][i] * 1e3:.0f} mm, the knife "
+                         f"{float(rows['lift'][e]) * 1e3:.0f} mm off the stem")
         elif kind == EV_STALL:
             if i >= 0:
                 subject[e], branch[e] = cuts.knife[i].name, cuts.branch[i]
@@ -389,6 +407,8 @@ class _FeedTables(NamedTuple):
     cadh: np.ndarray  #: the rollers' c_adh
     friction: np.ndarray  #: the knives' friction [N]
     adhesion: np.ndarray  #: the adhesion limit per roller [N]
+    knife_radius: np.ndarray  #: the stem's radius under each knife (knives x stations) [m]
+    hold: np.ndarray  #: each knife's hold against its edge's height (:func:`hold_tables`)
 
 
 class FeedLimits(NamedTuple):
@@ -464,8 +484,49 @@ def feed_tables_together(scenes: list[Scene]) -> list[_FeedTables]:
     out = []
     for scene, lim in zip(scenes, limits, strict=True):
         pose_rows = np.array([v for a in scene.head.arms for v in lim.poses[a.name][:2]])
+        radius = np.array([0.5 * lim.poses[a.name][2] for a in scene.head.knives]).reshape(
+            len(scene.head.knives), -1)
         out.append(_FeedTables(h, pose_rows, lim.adhesion_coefficient, lim.friction,
-                               lim.adhesion))
+                               lim.adhesion, radius, hold_tables(scene.head)))
+    return out
+
+
+#: The spacing of the knives' hold tables in the height of the edge off the axis [m], their
+#: top [m] and the value standing for a hold without bound (an arm on its opening stop, or
+#: one the cutting force closes) [N].
+_HOLD_DY, _HOLD_TOP, _HOLD_BOUNDLESS = 1e-3, 0.6, 1e12
+
+
+def hold_tables(head) -> np.ndarray:
+    """The cutting force each knife holds on the stem against its edge's height [N].
+
+    Rows: the head's knives; columns: the edge's height off the trunk's axis, 0 to
+    :data:`_HOLD_TOP` in steps of :data:`_HOLD_DY` (the arm's tip, the edge circle's
+    centre, :data:`~headopt.sim.core.cutting.EDGE_RADIUS` higher). The moment balance of
+    :func:`headopt.head.linkage.static_cut_holds` at the pose that puts the edge there;
+    beyond the opening stop (or out of reach) the stop holds it
+    (:data:`_HOLD_BOUNDLESS`), below the closing one the arm rests on that stop.
+    """
+    return _hold_tables(SameObject(head))
+
+
+@functools.lru_cache(maxsize=64)
+def _hold_tables(head: SameObject) -> np.ndarray:
+    knives = head.obj.knives
+    y = np.arange(0.0, _HOLD_TOP + 0.5 * _HOLD_DY, _HOLD_DY)
+    if not knives:
+        return np.zeros((0, y.size))
+    stack = stack_arms(knives)
+    sign = np.array([[opening_sign(a)] for a in knives])
+    open_lim = np.array([[a.open_limit] for a in knives])
+    close_lim = np.array([[a.close_limit] for a in knives])
+    ang = arm_angles_for_tip_y(stack, stack.side * (y[None, :] + EDGE_RADIUS))
+    opening = np.where(np.isnan(ang), np.inf, ang * sign)  # out of reach: opened beyond
+    beyond = opening > open_lim
+    ang_c = np.where(beyond, 0.0, np.maximum(opening, -close_lim) * sign)
+    hold = np.where(beyond, np.inf, static_cut_holds(stack, ang_c))
+    out = np.where(np.isfinite(hold), hold, _HOLD_BOUNDLESS)
+    out.setflags(write=False)
     return out
 
 
@@ -526,7 +587,9 @@ def prepare_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy 
                   np.empty((n_k, ns_max)), np.empty(n_steps_max, dtype=np.int8),
                   np.empty(n_steps_max))
     feed = FeedTables(np.ascontiguousarray(tables.friction, dtype=float),
-                      np.ascontiguousarray(tables.adhesion, dtype=float))
+                      np.ascontiguousarray(tables.adhesion, dtype=float),
+                      np.ascontiguousarray(tables.knife_radius, dtype=float),
+                      np.ascontiguousarray(tables.hold, dtype=float))
     log_rows = new_items(EVENT, n_ev_max, zeroed=False)
     stall_rows = new_items(STALL_ROW, n_st_max, zeroed=False)
     final = new_record(FINAL)
@@ -654,7 +717,13 @@ def finish_reduced(prepared: PreparedRun, meta: dict[str, Any]) -> SimulationRes
                     distance=max(float(fin["X"]), 0.0), peaks=peaks,
                     slip_fraction=int(fin["n_slip"]) / max(int(fin["steps"]), 1),
                     stalls=n_stalls, n_branches=len(trunk.branches),
-                    n_cut=int(np.count_nonzero(cuts.items["severed"])))
+                    n_cut=int(np.count_nonzero(cuts.items["severed"] & ~cuts.items["passed"])))
+    cut_through = np.flatnonzero(cuts.items["severed"] & ~cuts.items["passed"])
+    stubs = sorted((cuts.branch[c], float(g)) for c, g in
+                   zip(cut_through.tolist(), cuts.items["stub"][cut_through].tolist(),
+                       strict=True))
+    meta["stubs"] = [{"branch": b, "stub_m": g} for b, g in stubs]
+    kpis.update(stub_kpis([g for _, g in stubs]))
     if scene.drive == "hydraulic":
         kpis.update(hydraulic_kpis(float(run.circuit.books[B_PEAK]), peaks,
                                    energy["hydraulic_input_J"], t_end))
