@@ -17,7 +17,8 @@ import numpy as np
 from headopt.head.model import Arm
 
 __all__ = ["rotate_about", "arm_angle_for_tip_y", "arm_angles_for_tip_y", "stack_arms",
-           "static_clamps", "opening_sign", "static_clamp", "static_cut_holds"]
+           "static_clamps", "opening_sign", "static_clamp", "static_cut_holds",
+           "static_traction_gains"]
 
 
 def rotate_about(point, centre, angle: float) -> tuple[float, float]:
@@ -155,6 +156,37 @@ def static_cut_holds(arm: Arm, angles: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         hold = np.where(ty != 0.0, m_cyl / np.where(ty != 0.0, ty, 1.0), np.inf)
     return np.where(closing, np.where(hold > 0.0, hold, np.inf), 0.0)
+
+
+def static_traction_gains(arm: Arm, angles: np.ndarray, roller_radius: float = 0.0
+                          ) -> np.ndarray:
+    """How much a roller arm's clamp grows with its traction, by moment balance [-].
+
+    The trunk's reaction on a roller driving it in +x (the sense it feeds in) is -T along
+    the axis at the contact, the roller's radius from its axis towards the trunk; its
+    moment about the arm's pivot, -T·y_c (y_c the contact's offset from the pivot across
+    the axis), adds to the cylinder's, and the stem's normal reaction balances both:
+    N = N_static + k·T with k = -y_c / (x_t·side) (x_t the tip's offset along the
+    axis). k > 0: the traction closes the arm (it self-energises while pulling and eases
+    while pushing back). Vectorised like :func:`static_clamps`.
+
+    Parameters
+    ----------
+    arm : Arm
+        The roller arm (its coordinates may be arrays, as :func:`stack_arms` makes).
+    angles : array_like
+        Rotations of the arm from its reference pose [rad].
+    roller_radius : float or ndarray
+        Contact radius of the roller [m].
+
+    Returns
+    -------
+    ndarray
+        dN/dT [-].
+    """
+    ang = np.asarray(angles, dtype=float)
+    _, cx, ty = _cylinder_moment(arm, np.cos(ang), np.sin(ang))
+    return -(ty - arm.side * roller_radius) / (cx * arm.side)
 
 
 def opening_sign(arm: Arm) -> float:

@@ -127,11 +127,13 @@ EVENT = record_type(floats=("t0", "t1", "peak", "energy", "depth", "lift"),
 #: A cut engaged at a stall: the stall's event row, the cut, its depth [m].
 STALL_ROW = record_type(floats=("depth",), ints=("event", "cut"))
 
-#: Knife friction and per-roller adhesion limit along the feed [N]; each knife's stem
+#: Knife friction and per-roller adhesion limit along the feed, pulling and pushing back
+#: (the roller arms self-energised by their traction) [N]; each knife's stem
 #: radius along the feed (knives x stations) [m] and the cutting force it holds on the stem
 #: against the height of its edge off the axis (knives x heights, spacing ``1/inv_dy``)
 #: [N] (:func:`headopt.head.linkage.static_cut_holds`).
-FeedTables = namedtuple("FeedTables", ["friction", "adhesion", "knife_radius", "hold"])
+FeedTables = namedtuple("FeedTables", ["friction", "adhesion", "adhesion_back",
+                                       "knife_radius", "hold"])
 #: Sample rows (:data:`SAMPLE_ROWS`), force and penetration per knife (knives x samples;
 #: the penetration where the sample's step read the cutting law, mid-step); per step,
 #: the slip mode (0, :data:`SLIP_ON`, :data:`SLIP_MET`) and the slip speed (written for
@@ -235,7 +237,7 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
      n_window, stall_time, stall_fraction, k_t, c_t, ramp_cut, inv_h, slip_tol,
      hydraulic, f_ground, brake) = _settings(config[0])
     t_h = 0.0
-    fric, adh = feed.friction, feed.adhesion
+    fric, adh, adh_back = feed.friction, feed.adhesion, feed.adhesion_back
     inv_dy = float(config[0].inv_dy)
     slip_mode, slip_speed = out.slip_mode, out.slip_speed
     c_x0, severed = cuts.x0, cuts.severed
@@ -277,13 +279,15 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
         f_cut = _cut_forces(cv, cut_tables, live_c, live_f, n_live, lift, per_knife, per_pen,
                             feed.knife_radius, feed.hold, X, half, inv_h, inv_dy, ramp_cut)
         f_fr, f_adh = _feed_limits(X, inv_h, fric, adh, f_ground)  # knives and ground
+        f_adh_back = _table_at(adh_back, X * inv_h)
         # the knives resist like Coulomb friction: the cut (forward only) and the knife
         # friction oppose motion and hold a stopped trunk up to their value
         fwd = f_cut + f_fr
         slip_mode[step] = 0
         slip_speed[step] = 0.0
         delta_before, was_slipping = delta, slipping
-        f_t, delta, slipping, sgn = _grip(w * R - V, delta, sgn, k_t, c_t, f_adh, dt)
+        f_t, delta, slipping, sgn = _grip(w * R - V, delta, sgn, k_t, c_t, f_adh, f_adh_back,
+                                          dt)
         T, w_new = _drive_torque(hydraulic, t_h, J, w_cmd, w, dt, f_t, R, tmax)
         # ---- the trunk, driven by the rollers' traction against the knives
         a_tr = _acceleration(n * f_t, V, fwd, f_fr, m, dt)
@@ -460,8 +464,10 @@ def _feed_limits(X, inv_h, fric, adh, ground):
 
 
 @njit(cache=True, inline="always")
-def _grip(u_rel, delta, sgn, k_t, c_t, f_adh, dt):
+def _grip(u_rel, delta, sgn, k_t, c_t, f_adh, f_back, dt):
     """The grip: a stick spring per roller with its damping, capped at the adhesion limit.
+
+    ``f_adh`` the limit pulling, ``f_back`` pushing back [N].
 
     The spring is read mid-step: its travel at the step's start plus half a step at the
     start's slip rate ``u_rel`` (the loop advances the travel by the mid-step slip rate;
@@ -471,10 +477,10 @@ def _grip(u_rel, delta, sgn, k_t, c_t, f_adh, dt):
     traction per roller, the spring's travel, whether it slides and the sliding sense.
     """
     f_t = k_t * (delta + 0.5 * u_rel * dt) + c_t * u_rel
-    if f_t > f_adh or f_t < -f_adh:
+    if f_t > f_adh or f_t < -f_back:
         sgn = 1.0 if f_t > 0.0 else -1.0
-        f_t = sgn * f_adh
-        delta = sgn * f_adh / k_t if k_t > 0.0 else 0.0
+        f_t = f_adh if f_t > 0.0 else -f_back
+        delta = f_t / k_t if k_t > 0.0 else 0.0
         return f_t, delta, True, sgn
     return f_t, delta, False, sgn
 

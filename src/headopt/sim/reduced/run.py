@@ -51,6 +51,7 @@ from headopt.head.linkage import (
     stack_arms,
     static_clamps,
     static_cut_holds,
+    static_traction_gains,
 )
 from headopt.laws.delimbing import branch_section_axes
 from headopt.sim.core import detectors
@@ -181,11 +182,13 @@ def _pose_tables_many(scenes: list[Scene], grids: list[np.ndarray]) -> list[dict
         ang_c = np.minimum(np.maximum(np.where(out_of_reach, 0.0, ang), -lim), lim)  # clip
         clamp = np.where(inside, np.maximum(static_clamps(stack, ang_c, arms.contact), 0.0),
                          0.0)
+        gain = static_traction_gains(stack, ang_c, arms.contact)
         d = 2.0 * r
         ends = np.cumsum([len(grids[k]) for k in members]).tolist()
         for k, start, end in zip(members, [0, *ends[:-1]], ends, strict=True):
             c, a, dk = clamp[:, start:end], ang_c[:, start:end], d[:, start:end]
-            out[k] = {arm.name: (c[j], -a[j] if mirrored else a[j], dk[j])
+            gk = gain[:, start:end]
+            out[k] = {arm.name: (c[j], -a[j] if mirrored else a[j], dk[j], gk[j])
                       for arm, j, mirrored in zip(head.obj.arms, arms.row, arms.mirrored,
                                                   strict=True)}
     return out
@@ -407,6 +410,8 @@ class _FeedTables(NamedTuple):
     cadh: np.ndarray  #: the rollers' c_adh
     friction: np.ndarray  #: the knives' friction [N]
     adhesion: np.ndarray  #: the adhesion limit per roller [N]
+    adhesion_forward: np.ndarray  #: the same, self-energised, pulling (:func:`_energised`)
+    adhesion_back: np.ndarray  #: the same, pushing back [N]
     knife_radius: np.ndarray  #: the stem's radius under each knife (knives x stations) [m]
     hold: np.ndarray  #: each knife's hold against its edge's height (:func:`hold_tables`)
 
@@ -414,7 +419,9 @@ class _FeedTables(NamedTuple):
 class FeedLimits(NamedTuple):
     """The quasi-static feed limits at stations of the upper knives (arrays, SI)."""
 
-    poses: dict  #: arm name -> (clamp [N], rotation [rad], stem diameter under it [m])
+    poses: dict  #: arm name -> (clamp [N], rotation [rad], stem diameter under it [m],
+    #: the clamp's growth with a roller's traction, :func:`~headopt.head.linkage.
+    #: static_traction_gains` [-])
     adhesion_coefficient: np.ndarray  #: the rollers' c_adh [-]
     friction: np.ndarray  #: the knives' Coulomb friction mu * sum N_k [N]
     adhesion: np.ndarray  #: the adhesion limit per roller c_adh * N_r [N]
@@ -486,9 +493,39 @@ def feed_tables_together(scenes: list[Scene]) -> list[_FeedTables]:
         pose_rows = np.array([v for a in scene.head.arms for v in lim.poses[a.name][:2]])
         radius = np.array([0.5 * lim.poses[a.name][2] for a in scene.head.knives]).reshape(
             len(scene.head.knives), -1)
+        roller = lim.poses[scene.head.rollers[0].name]
+        forward, back = _energised(scene.adhesion, roller[2], roller[0], roller[3])
         out.append(_FeedTables(h, pose_rows, lim.adhesion_coefficient, lim.friction,
-                               lim.adhesion, radius, hold_tables(scene.head)))
+                               lim.adhesion, forward, back, radius, hold_tables(scene.head)))
     return out
+
+
+#: The fixed-point iterations of :func:`_energised`, and the least 1 - c_adh·k it takes
+#: (a roller arm that would lock itself: its clamp 1 / this times the cylinder's).
+_ENERGISING_ITERATIONS, _ENERGISING_FLOOR = 4, 0.1
+
+
+def _energised(adhesion, diameter, clamp, gain):
+    """The adhesion limits per roller with the arm self-energised by its traction [N].
+
+    Quasi-static: the clamp is N = N0 + k·T (N0 the cylinder's, k
+    :func:`~headopt.head.linkage.static_traction_gains`) and at the limit the traction is
+    T = ±c_adh(d, N)·N, so pulling N = N0 / (1 - c_adh·k) and pushing back
+    N = N0 / (1 + c_adh·k) (fixed-point iterations on c_adh's dependence on N, as the
+    planar model's arm dynamics set its clamp and its c_adh from the measured clamp).
+    Returns the limits pulling and pushing back.
+    """
+    n = clamp.size
+    d2 = np.concatenate((diameter, diameter))
+    sense = np.concatenate((np.full(n, -1.0), np.full(n, 1.0)))  # 1 - c k, 1 + c k
+    n0 = np.concatenate((clamp, clamp))
+    k2 = np.concatenate((gain, gain))
+    normal = n0
+    for _ in range(_ENERGISING_ITERATIONS):
+        c = adhesion.evaluate(d2, np.maximum(normal, 1.0))
+        normal = n0 / np.maximum(1.0 + sense * c * k2, _ENERGISING_FLOOR)
+    limit = np.where(n0 > 0, adhesion.evaluate(d2, np.maximum(normal, 1.0)) * normal, 0.0)
+    return limit[:n], limit[n:]
 
 
 #: The spacing of the knives' hold tables in the height of the edge off the axis [m], their
@@ -587,7 +624,8 @@ def prepare_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy 
                   np.empty((n_k, ns_max)), np.empty(n_steps_max, dtype=np.int8),
                   np.empty(n_steps_max))
     feed = FeedTables(np.ascontiguousarray(tables.friction, dtype=float),
-                      np.ascontiguousarray(tables.adhesion, dtype=float),
+                      np.ascontiguousarray(tables.adhesion_forward, dtype=float),
+                      np.ascontiguousarray(tables.adhesion_back, dtype=float),
                       np.ascontiguousarray(tables.knife_radius, dtype=float),
                       np.ascontiguousarray(tables.hold, dtype=float))
     log_rows = new_items(EVENT, n_ev_max, zeroed=False)
