@@ -69,7 +69,7 @@ CONFIG = record_type(
     floats=("dt", "v_feed", "radius", "inertia", "mass", "torque_max", "accel", "x_end",
             "slip_tol", "stall_dist", "stall_time", "stall_fraction", "back_speed",
             "back_distance", "inv_h", "ramp_cut", "grip_stiffness", "grip_damping",
-            "ramp_time", "ground_drag", "inv_dy"),
+            "ramp_time", "ground_drag", "inv_dy", "knife_mu"),
     ints=("n_rollers", "n_steps_max", "k_sample", "n_window", "policy_max", "n_knives",
           "tail_steps"),
     flags=("hydraulic", "brake"))
@@ -84,7 +84,8 @@ clock runs; ``back_speed`` (negative) [m/s], ``back_distance`` [m] of the operat
 policy; ``grip_stiffness`` [N/m], ``grip_damping`` [N s/m] of each roller's stick
 spring (:mod:`headopt.sim.core.grip`'s tangential law); ``inv_h`` 1 / spacing of the
 quasi-static tables [1/m]; ``inv_dy`` 1 / spacing of the knives' hold tables in the
-height of their edge [1/m]; ``ramp_cut`` the give of a kerf re-entered below its
+height of their edge [1/m]; ``knife_mu`` the knives' friction coefficient (a cutting
+knife's clamp on the stem eases by the cut's moment, :func:`_cut_forces`); ``ramp_cut`` the give of a kerf re-entered below its
 deepest point (:func:`headopt.sim.core.cutting.kerf_reentry`) [m]; ``n_steps_max``,
 ``k_sample`` step budget and steps per sample; ``n_window`` steps in the stall window;
 ``ramp_time`` the speed ramp from rest, the start-up of the peaks [s]; ``tail_steps``
@@ -131,9 +132,10 @@ STALL_ROW = record_type(floats=("depth",), ints=("event", "cut"))
 #: (the roller arms self-energised by their traction) [N]; each knife's stem
 #: radius along the feed (knives x stations) [m] and the cutting force it holds on the stem
 #: against the height of its edge off the axis (knives x heights, spacing ``1/inv_dy``)
-#: [N] (:func:`headopt.head.linkage.static_cut_holds`).
+#: [N] (:func:`headopt.head.linkage.static_cut_holds`); each knife's clamp on the stem along
+#: the feed (knives x stations) [N].
 FeedTables = namedtuple("FeedTables", ["friction", "adhesion", "adhesion_back",
-                                       "knife_radius", "hold"])
+                                       "knife_radius", "hold", "knife_clamp"])
 #: Sample rows (:data:`SAMPLE_ROWS`), force and penetration per knife (knives x samples;
 #: the penetration where the sample's step read the cutting law, mid-step); per step,
 #: the slip mode (0, :data:`SLIP_ON`, :data:`SLIP_MET`) and the slip speed (written for
@@ -247,7 +249,7 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
     n_cuts, ramp_time, tail_steps = c_x0.shape[0], config[0].ramp_time, config[0].tail_steps
     pk, ring = np.zeros(6), np.zeros(n_window)  # the peaks, the stall window's feed
     hist, met = np.zeros(6), -1.0  # :func:`_window_start`'s values; where a knife met
-    per_knife, per_pen = np.zeros(n_k), np.zeros(n_k)
+    per_knife, per_pen, per_ease = np.zeros(n_k), np.zeros(n_k), np.zeros(n_k)
     lift = np.zeros(n_k)  # each knife's lift off the stem surface [m]
     live_c, live_f = np.zeros(max(n_cuts, 1), dtype=np.int64), np.zeros(max(n_cuts, 1))
     X = V = w = v_cmd = delta = stall_timer = back_from = w_motor = w_cut = 0.0
@@ -276,9 +278,10 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
                 live_c[n_live] = c
                 n_live += 1
             c += 1
-        f_cut = _cut_forces(cv, cut_tables, live_c, live_f, n_live, lift, per_knife, per_pen,
-                            feed.knife_radius, feed.hold, X, half, inv_h, inv_dy, ramp_cut)
+        f_cut, eased = _cut_forces(cv, cut_tables, live_c, live_f, n_live, lift, per_knife,
+                                   per_pen, per_ease, feed, X, half, inv_h, inv_dy, ramp_cut)
         f_fr, f_adh = _feed_limits(X, inv_h, fric, adh, f_ground)  # knives and ground
+        f_fr -= float(config[0].knife_mu) * eased  # the cutting knives' clamps eased
         f_adh_back = _table_at(adh_back, X * inv_h)
         # the knives resist like Coulomb friction: the cut (forward only) and the knife
         # friction oppose motion and hold a stopped trunk up to their value
@@ -701,16 +704,21 @@ def _lift(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, hold_row, r, inv
 
 
 @njit(cache=True, inline="always")
-def _cut_forces(cv, cut_tables, live_c, live_f, n_live, lift, per_knife, per_pen, knife_r,
-                hold, X, half, inv_h, inv_dy, ramp):
+def _cut_forces(cv, cut_tables, live_c, live_f, n_live, lift, per_knife, per_pen, per_ease,
+                feed, X, half, inv_h, inv_dy, ramp):
     """The live cuts' forces over the step, each knife at its lift (:func:`_lift`).
 
-    Writes each live cut's force (``live_f``), each knife's force and penetration and
-    lift; returns the total cutting force [N].
+    Writes each live cut's force (``live_f``), each knife's force, penetration, lift and
+    how much its clamp on the stem eases: by the same moment balance as its hold
+    (:func:`headopt.head.linkage.static_cut_holds`), N = N_static·(1 - F / F_hold), 0
+    lifted off the stem. Returns the total cutting force and the clamps' easing [N].
     """
     c_kk = cv[4]
+    knife_r, hold = feed.knife_radius, feed.hold
     f_cut = 0.0
+    eased = 0.0
     for kk in range(per_knife.shape[0]):
+        per_ease[kk] = 0.0
         per_knife[kk] = 0.0
         per_pen[kk] = 0.0
         mine = False
@@ -729,7 +737,11 @@ def _cut_forces(cv, cut_tables, live_c, live_f, n_live, lift, per_knife, per_pen
         per_knife[kk] = f
         per_pen[kk] = pen
         f_cut += f
-    return f_cut
+        n_static = _table_at(feed.knife_clamp[kk], X * inv_h)
+        f_hold = _table_at(hold[kk], (r + g) * inv_dy)
+        per_ease[kk] = n_static if f >= f_hold else n_static * (f / f_hold)
+        eased += per_ease[kk]
+    return f_cut, eased
 
 
 @njit(cache=True, inline="always")

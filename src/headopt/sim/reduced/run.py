@@ -299,7 +299,7 @@ def _config(scene: Scene, settings: Settings, stall_policy: StallPolicy | None, 
         tail_steps=int(round(response_time(scene.trunk.mass,
                                            n_rollers * grip.tangential_stiffness)
                              / settings.dt)),
-        ground_drag=scene.ground_drag, brake=scene.brake)
+        ground_drag=scene.ground_drag, brake=scene.brake, knife_mu=scene.head.knife_friction)
 
 
 #: The kernel's event kinds by name (any other kind is an operator's back-off).
@@ -414,6 +414,7 @@ class _FeedTables(NamedTuple):
     adhesion_back: np.ndarray  #: the same, pushing back [N]
     knife_radius: np.ndarray  #: the stem's radius under each knife (knives x stations) [m]
     hold: np.ndarray  #: each knife's hold against its edge's height (:func:`hold_tables`)
+    knife_clamp: np.ndarray  #: each knife's clamp on the stem (knives x stations) [N]
 
 
 class FeedLimits(NamedTuple):
@@ -495,8 +496,11 @@ def feed_tables_together(scenes: list[Scene]) -> list[_FeedTables]:
             len(scene.head.knives), -1)
         roller = lim.poses[scene.head.rollers[0].name]
         forward, back = _energised(scene.adhesion, roller[2], roller[0], roller[3])
+        clamp = np.array([lim.poses[a.name][0] for a in scene.head.knives]).reshape(
+            len(scene.head.knives), -1)
         out.append(_FeedTables(h, pose_rows, lim.adhesion_coefficient, lim.friction,
-                               lim.adhesion, forward, back, radius, hold_tables(scene.head)))
+                               lim.adhesion, forward, back, radius, hold_tables(scene.head),
+                               clamp))
     return out
 
 
@@ -627,7 +631,8 @@ def prepare_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy 
                       np.ascontiguousarray(tables.adhesion_forward, dtype=float),
                       np.ascontiguousarray(tables.adhesion_back, dtype=float),
                       np.ascontiguousarray(tables.knife_radius, dtype=float),
-                      np.ascontiguousarray(tables.hold, dtype=float))
+                      np.ascontiguousarray(tables.hold, dtype=float),
+                      np.ascontiguousarray(tables.knife_clamp, dtype=float))
     log_rows = new_items(EVENT, n_ev_max, zeroed=False)
     stall_rows = new_items(STALL_ROW, n_st_max, zeroed=False)
     final = new_record(FINAL)
