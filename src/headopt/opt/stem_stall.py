@@ -14,9 +14,10 @@ This module states the same question in closed form, per stem, from the same law
    its full length.
 2. At each branch (the near edge of its section reaching the first knife of its side) the
    rollers push ``n·min(c_adh·N_r, T_max/r)`` (:func:`~headopt.head.performance.
-   feed_capacity`; c_adh and N_r, and the knives' friction ``μ ΣN_k``, are the reduced
-   model's quasi-static values at that station, :func:`headopt.sim.reduced.run.
-   feed_limits`; r the drive radius of :func:`~headopt.head.performance.
+   feed_capacity`; c_adh and N_r, with N_r the clamp of the roller arms self-energised by
+   their traction, and the knives' friction ``μ ΣN_k``, are the reduced model's
+   quasi-static values at that station, :func:`headopt.sim.reduced.run.feed_limits`'
+   ``adhesion_forward``; r the drive radius of :func:`~headopt.head.performance.
    effective_roller_radius`); what is left after the knives' friction and the ground's
    drag is ``F_a``.
 3. The cut needs the work ``W = ∫ max(F(p) − F_a, 0) dp`` beyond that push
@@ -218,10 +219,11 @@ def _log_records(scene, cuts, near, log, feed_speed, settings, policy
     station = np.maximum(near, scene.start_s)
     lim = feed_limits(scene, station)
     t_max, r = scene.max_torque, scene.drive_radius
-    push = n * performance.feed_capacity(lim.adhesion, t_max, r)
+    grip = lim.adhesion_forward  # the roller arms self-energised by their traction
+    push = n * performance.feed_capacity(grip, t_max, r)
     avail = push - lim.friction - scene.ground_drag
     mass = performance.carried_mass(scene.trunk.mass, head.drive.roller_inertia, r, n,
-                                    lim.adhesion, t_max)
+                                    grip, t_max)
     accel = np.minimum(feed_speed / settings.ramp_time,
                        np.maximum(avail, 0.0) / mass)
     d = station - scene.start_s
@@ -243,7 +245,7 @@ def _log_records(scene, cuts, near, log, feed_speed, settings, policy
         work[m] = performance.cut_excess_work(a_par, a_perp, scene.knives[comp],
                                               scene.coefficients, avail[m])
     attacks = performance.attacks_needed(work, e1, er)
-    limited = t_max / r <= lim.adhesion
+    limited = t_max / r <= grip
     return [{"log": log, "branch": int(i), "d_m": float(d[k]), "available_N": float(avail[k]),
              "work_J": float(work[k]), "first_J": float(e1[k]), "reattack_J": float(er[k]),
              "attacks": float(attacks[k]), "motor_limited": bool(limited[k])}

@@ -425,7 +425,11 @@ class FeedLimits(NamedTuple):
     #: static_traction_gains` [-])
     adhesion_coefficient: np.ndarray  #: the rollers' c_adh [-]
     friction: np.ndarray  #: the knives' Coulomb friction mu * sum N_k [N]
-    adhesion: np.ndarray  #: the adhesion limit per roller c_adh * N_r [N]
+    adhesion: np.ndarray  #: the adhesion limit per roller c_adh * N_r [N] (N_r the cylinder's)
+    #: the adhesion limit per roller with the arm self-energised by its traction, pulling
+    #: (the feed's) and pushing back [N] (:func:`_energised`)
+    adhesion_forward: np.ndarray
+    adhesion_back: np.ndarray
 
 
 def feed_limits(scene: Scene, stations) -> FeedLimits:
@@ -433,7 +437,8 @@ def feed_limits(scene: Scene, stations) -> FeedLimits:
 
     The reduced model's quasi-static tables along the feed (each arm's clamp from its
     linkage at the stem under it, :func:`_pose_tables`; c_adh from the scene's table at
-    the first roller's clamp and diameter); the closed-form stall of a stem
+    the first roller's clamp and diameter; the limits with the roller arms self-energised
+    by their traction, :func:`_energised`); the closed-form stall of a stem
     (:mod:`headopt.opt.stem_stall`) reads the same values at its branches.
 
     Parameters
@@ -471,7 +476,9 @@ def _feed_limits_many(scenes: list[Scene], grids: list[np.ndarray]) -> list[Feed
             start += len(roll_clamp)
             fric = head.knife_friction * sum(poses[k][a.name][0] for a in head.knives)
             adh = np.where(roll_clamp > 0, cadh * roll_clamp, 0.0)
-            out[k] = FeedLimits(poses[k], cadh, fric, adh)
+            roller = poses[k][head.rollers[0].name]
+            forward, back = _energised(table.obj, roller[2], roll_clamp, roller[3])
+            out[k] = FeedLimits(poses[k], cadh, fric, adh, forward, back)
     return out
 
 
@@ -494,13 +501,11 @@ def feed_tables_together(scenes: list[Scene]) -> list[_FeedTables]:
         pose_rows = np.array([v for a in scene.head.arms for v in lim.poses[a.name][:2]])
         radius = np.array([0.5 * lim.poses[a.name][2] for a in scene.head.knives]).reshape(
             len(scene.head.knives), -1)
-        roller = lim.poses[scene.head.rollers[0].name]
-        forward, back = _energised(scene.adhesion, roller[2], roller[0], roller[3])
         clamp = np.array([lim.poses[a.name][0] for a in scene.head.knives]).reshape(
             len(scene.head.knives), -1)
         out.append(_FeedTables(h, pose_rows, lim.adhesion_coefficient, lim.friction,
-                               lim.adhesion, forward, back, radius, hold_tables(scene.head),
-                               clamp))
+                               lim.adhesion, lim.adhesion_forward, lim.adhesion_back, radius,
+                               hold_tables(scene.head), clamp))
     return out
 
 
