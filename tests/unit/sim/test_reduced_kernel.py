@@ -13,7 +13,7 @@ from headopt.sim.api import _parameter_set
 from headopt.sim.core import events
 from headopt.sim.core.cutting import CuttingTable, table_force
 from headopt.sim.core.scene import build_scene
-from headopt.sim.reduced.run import _pose_tables
+from headopt.sim.reduced.arms import _pose_tables
 from headopt.sim.result import NO_REATTACK
 
 

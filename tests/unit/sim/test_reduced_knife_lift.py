@@ -31,7 +31,7 @@ from headopt.head.linkage import (
 )
 from headopt.sim import BranchSpec, Settings, TrunkProfile, simulate, simulate_many
 from headopt.sim.core.cutting import EDGE_RADIUS, PASS_LIFT_MIN
-from headopt.sim.reduced.run import _HOLD_DY, hold_tables
+from headopt.sim.reduced.arms import _HOLD_DY, hold_tables
 
 BASE = load_head("kesla25rh_like")
 RADIUS, BRANCH_D = 0.1, 0.04  # the stem's radius, the branch's diameter [m]

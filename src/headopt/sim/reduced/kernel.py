@@ -30,7 +30,7 @@ from numba import njit, prange
 
 from headopt.sim.core import hydraulics
 from headopt.sim.core.control import STARTUP_SPEED_FRACTION, braked, slew, stall_clock, stalled
-from headopt.sim.core.cutting import kerf_reentry, lifted_penetration, off_stem, table_force
+from headopt.sim.core.cutting import lifted_penetration
 from headopt.sim.core.hydraulics import (
     B_INPUT,
     M_DP,
@@ -42,6 +42,8 @@ from headopt.sim.core.hydraulics import (
     circuit_step,
 )
 from headopt.sim.core.records import record_type
+from headopt.sim.reduced import lift
+from headopt.sim.reduced.lift import _cut_forces, _meet_again, _table_at
 
 __all__ = ["step_loop", "EV_BRANCH", "EV_PASSED", "EV_STALL", "EV_BACKOFF", "END_TIME_LIMIT",
            "END_DELIMBED", "END_STALLED", "END_BLOWUP", "SAMPLE_ROWS", "CONFIG", "FINAL",
@@ -51,8 +53,6 @@ __all__ = ["step_loop", "EV_BRANCH", "EV_PASSED", "EV_STALL", "EV_BACKOFF", "END
 #: Event-log kinds: a branch cut through, let pass by its knife lifted off the stem, a
 #: stall, an operator's back-off.
 EV_BRANCH, EV_PASSED, EV_STALL, EV_BACKOFF = 0, 1, 2, 3
-#: The lift's search: its step [m] and the bisection's halvings of a bracket.
-_LIFT_STEP, _LIFT_HALVINGS = 1e-3, 30
 #: Codes of the per-step slip record: slipping, slipping until the surfaces met.
 SLIP_ON, SLIP_MET = 1, 2
 #: End codes.
@@ -85,8 +85,9 @@ policy; ``grip_stiffness`` [N/m], ``grip_damping`` [N s/m] of each roller's stic
 spring (:mod:`headopt.sim.core.grip`'s tangential law); ``inv_h`` 1 / spacing of the
 quasi-static tables [1/m]; ``inv_dy`` 1 / spacing of the knives' hold tables in the
 height of their edge [1/m]; ``knife_mu`` the knives' friction coefficient (a cutting
-knife's clamp on the stem eases by the cut's moment, :func:`_cut_forces`); ``ramp_cut`` the give of a kerf re-entered below its
-deepest point (:func:`headopt.sim.core.cutting.kerf_reentry`) [m]; ``n_steps_max``,
+knife's clamp on the stem eases by the cut's moment, :func:`_cut_forces`); ``ramp_cut``
+the give of a kerf re-entered below its deepest point
+(:func:`headopt.sim.core.cutting.kerf_reentry`) [m]; ``n_steps_max``,
 ``k_sample`` step budget and steps per sample; ``n_window`` steps in the stall window;
 ``ramp_time`` the speed ramp from rest, the start-up of the peaks [s]; ``tail_steps``
 steps a branch contact's window extends past the cut
@@ -588,163 +589,6 @@ def _pass_cuts(cv, lift, log, ptr, n_eng, ne, x_old, x_new, t_now, step):
 
 
 @njit(cache=True, inline="always")
-def _meet_again(cv, X, ptr):
-    """At a back-off's end: the cuts let pass whose section starts ahead of the knife.
-
-    A branch a lifted knife let pass stays on the stem; fed back below it, the knife
-    meets it anew on the re-attack, as on the first attack (from 0 at its base). Returns
-    the first cut not done with.
-    """
-    c_x0, pmax, severed = cv[0], cv[2], cv[3]
-    c_t0, c_t1, c_peak, c_energy, passed = cv[5], cv[6], cv[7], cv[8], cv[12]
-    for c in range(c_x0.shape[0]):
-        if passed[c] and c_x0[c] > X:
-            passed[c] = False
-            severed[c] = False
-            pmax[c] = 0.0
-            c_t0[c] = math.nan
-            c_t1[c] = math.nan
-            c_peak[c] = 0.0
-            c_energy[c] = 0.0
-            ptr = min(ptr, c)
-    return ptr
-
-
-@njit(cache=True, inline="always")
-def _table_at(row, u):
-    """A table's value at the fractional index ``u`` (linear, constant beyond its ends)."""
-    n = row.shape[0]
-    if u <= 0.0:
-        return row[0]
-    i = int(u)
-    if i >= n - 1:
-        return row[n - 1]
-    return row[i] + (u - i) * (row[i + 1] - row[i])
-
-
-@njit(cache=True, inline="always")
-def _knife_force(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, out):
-    """The cutting force on knife ``kk`` lifted ``g`` off the stem: the sum over its cuts.
-
-    Each of its live cuts (``live_c``) at its penetration with the lift
-    (:func:`headopt.sim.core.cutting.lifted_penetration`) half a step ahead, re-entering
-    its kerf below its deepest point by :func:`headopt.sim.core.cutting.kerf_reentry`;
-    none on a branch the lift is off the stem for (:func:`headopt.sim.core.cutting.
-    off_stem`). ``out`` (the live cuts' forces) is written when given, with each cut's
-    deepest penetration and the cuts it lets pass; returns the force and the knife's
-    penetration (the last cut's, where it is read).
-    """
-    c_x0, c_apar, pmax, c_kk = cv[0], cv[1], cv[2], cv[4]
-    c_diam, c_cot, passed = cv[9], cv[10], cv[12]
-    tot = 0.0
-    pen = 0.0
-    for j in range(n_live):
-        c = live_c[j]
-        if c_kk[c] != kk:
-            continue
-        f = 0.0
-        off = off_stem(g, c_diam[c])
-        if not off:
-            q = min(lifted_penetration(X - c_x0[c], g, c_cot[c]) + half, c_apar[c])
-            q = max(q, 0.0)
-            f = kerf_reentry(table_force(cut_tables[c], c_apar[c], q), q, pmax[c], ramp)
-            pen = q
-            if out is not None:
-                if q > pmax[c]:
-                    pmax[c] = q
-        if out is not None:
-            out[j] = f
-            if off:
-                passed[c] = True
-        tot += f
-    return tot, pen
-
-
-@njit(cache=True, inline="always")
-def _excess(a, g):
-    """The cutting force beyond the clamp's hold at lift ``g`` (``a``: :func:`_lift`'s)."""
-    cv, cut_tables, live_c, n_live, kk, X, half, ramp, hold_row, r, inv_dy = a
-    return _knife_force(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, None)[0] \
-        - _table_at(hold_row, (r + g) * inv_dy)
-
-
-@njit(cache=True)
-def _lift(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, hold_row, r, inv_dy):
-    """The lift of knife ``kk`` off the stem at which its clamp holds its cut [m].
-
-    Quasi-static: the cutting force F(g) the knife's cuts give at lift ``g``
-    (:func:`_knife_force`) is at most the force its clamp holds with its edge that high
-    (``hold_row``, against the edge's height ``r + g`` off the axis, ``r`` the stem's
-    radius under it). From the lift ``g`` it had, the knife rides up while F(g) exceeds
-    the hold and closes back towards the stem while it does not, to where they balance
-    (searched in steps of :data:`_LIFT_STEP`, then bisected), or to the stem.
-    """
-    a = (cv, cut_tables, live_c, n_live, kk, X, half, ramp, hold_row, r, inv_dy)
-    if _excess(a, g) > 0.0:
-        lo = g
-        hi = g + _LIFT_STEP
-        while _excess(a, hi) > 0.0:
-            lo = hi
-            hi = hi + _LIFT_STEP
-    else:
-        hi = g
-        lo = max(g - _LIFT_STEP, 0.0)
-        while hi > 0.0 and _excess(a, lo) <= 0.0:
-            hi = lo
-            lo = max(lo - _LIFT_STEP, 0.0)
-        if hi <= 0.0:
-            return 0.0
-    for _ in range(_LIFT_HALVINGS):
-        mid = 0.5 * (lo + hi)
-        if _excess(a, mid) > 0.0:
-            lo = mid
-        else:
-            hi = mid
-    return hi
-
-
-@njit(cache=True, inline="always")
-def _cut_forces(cv, cut_tables, live_c, live_f, n_live, lift, per_knife, per_pen, per_ease,
-                feed, X, half, inv_h, inv_dy, ramp):
-    """The live cuts' forces over the step, each knife at its lift (:func:`_lift`).
-
-    Writes each live cut's force (``live_f``), each knife's force, penetration, lift and
-    how much its clamp on the stem eases: by the same moment balance as its hold
-    (:func:`headopt.head.linkage.static_cut_holds`), N = N_static·(1 - F / F_hold), 0
-    lifted off the stem. Returns the total cutting force and the clamps' easing [N].
-    """
-    c_kk = cv[4]
-    knife_r, hold = feed.knife_radius, feed.hold
-    f_cut = 0.0
-    eased = 0.0
-    for kk in range(per_knife.shape[0]):
-        per_ease[kk] = 0.0
-        per_knife[kk] = 0.0
-        per_pen[kk] = 0.0
-        mine = False
-        for j in range(n_live):
-            if c_kk[live_c[j]] == kk:
-                mine = True
-                break
-        if not mine:
-            lift[kk] = 0.0  # no branch in it: the clamp closes it on the stem
-            continue
-        r = _table_at(knife_r[kk], X * inv_h)
-        g = _lift(cv, cut_tables, live_c, n_live, kk, lift[kk], X, half, ramp, hold[kk], r,
-                  inv_dy)
-        lift[kk] = g
-        f, pen = _knife_force(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, live_f)
-        per_knife[kk] = f
-        per_pen[kk] = pen
-        f_cut += f
-        n_static = _table_at(feed.knife_clamp[kk], X * inv_h)
-        f_hold = _table_at(hold[kk], (r + g) * inv_dy)
-        per_ease[kk] = n_static if f >= f_hold else n_static * (f / f_hold)
-        eased += per_ease[kk]
-    return f_cut, eased
-
-
-@njit(cache=True, inline="always")
 def _write_sample(out, ns, t_now, X, V, v_cmd, T, w, R, traction, slipping, hyd,
                   per_knife, per_pen):
     """Sample ``ns``: its rows (:data:`SAMPLE_ROWS`) and each knife's force and depth.
@@ -849,12 +693,13 @@ def _write_final(fin, counts, state, pk, books):
 
 _HELPERS = ("_acceleration", "_log", "_stall_rows", "_settings", "_command", "_on_stall",
             "_oil_step", "_feed_limits", "_grip", "_drive_torque", "_step_books", "_pass_cuts",
-            "_meet_again", "_table_at", "_knife_force", "_excess", "_lift", "_cut_forces",
+            "_meet_again", "_table_at", "_cut_forces",
             "_write_sample", "_book_cuts", "_progress", "_track_peaks", "_window_start",
-            "_write_final",
-            "table_force", "off_stem", "lifted_penetration", "kerf_reentry", "circuit_step")
-#: The shared cutting helpers, which call no other compiled function.
-_LEAF_HELPERS = ("off_stem", "lifted_penetration", "kerf_reentry")
+            "_write_final", "lifted_penetration", "circuit_step")
+#: The shared cutting helpers, which call no other compiled function (run as they are).
+_LEAF_HELPERS = ("off_stem", "lifted_penetration", "kerf_reentry", "table_force")
+#: The lift's helpers (interpreted in their module's namespace).
+_LIFT_HELPERS = ("_meet_again", "_table_at", "_knife_force", "_excess", "_lift", "_cut_forces")
 #: The circuit step's own helpers (interpreted in its module's namespace).
 _HYDRAULIC_HELPERS = ("valve_flow", "motor_torque", "oil_energy", "_ends", "_node_step")
 
@@ -869,6 +714,12 @@ def interpreted_step_loop():
     """
     space = dict(globals())
     hyd_space = dict(vars(hydraulics))
+    lift_space = dict(vars(lift))
+    for name in _LEAF_HELPERS:
+        lift_space[name] = lift_space[name].py_func
+    for name in _LIFT_HELPERS:
+        fn = lift_space[name].py_func
+        lift_space[name] = types.FunctionType(fn.__code__, lift_space, name, fn.__defaults__)
     for name in _HYDRAULIC_HELPERS:
         fn = hyd_space[name].py_func
         hyd_space[name] = types.FunctionType(fn.__code__, hyd_space, name, fn.__defaults__)
@@ -876,6 +727,9 @@ def interpreted_step_loop():
         fn = space[name].py_func
         if name in _LEAF_HELPERS:  # they call no helper: run in their own module
             space[name] = fn
+            continue
+        if name in _LIFT_HELPERS:
+            space[name] = lift_space[name]
             continue
         home = hyd_space if name == "circuit_step" else space
         space[name] = types.FunctionType(fn.__code__, home, name, fn.__defaults__)

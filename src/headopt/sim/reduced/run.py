@@ -18,10 +18,33 @@ the knives ``μ Σ N_k`` with the quasi-static clamp ``N_k`` of each knife's lin
 local diameter, and the adhesion limit of each roller ``c_adh(d, N_r) N_r`` (feeding
 law) beyond which it slips.
 
+The arms' moments about their pivots, quasi-statically (:mod:`headopt.head.linkage`):
+
+* a roller arm self-energises: the trunk's reaction on a pulling roller adds to its
+  cylinder's closing moment, N_r = N0 + k·T (:func:`~headopt.head.linkage.
+  static_traction_gains`), so its adhesion limit pulling is c_adh·N0 / (1 - c_adh·k),
+  pushing back c_adh·N0 / (1 + c_adh·k) (:func:`_energised`);
+* a knife arm is held shut by its cylinder only: the cutting force it holds on the stem
+  is the one whose moment about the pivot balances the cylinder's (:func:`~headopt.head.
+  linkage.static_cut_holds`, tabulated against the edge's height, :func:`hold_tables`).
+  A cut whose force would exceed it lifts the knife up the branch until they balance,
+  the penetration p = s - start - g·cot θ_b of the planar model
+  (:func:`headopt.sim.core.cutting.lifted_penetration`); the knife closes back on the
+  stem as the force falls; lifted beyond the branch's diameter (and 5 cm,
+  :func:`headopt.sim.core.cutting.off_stem`) it lets the branch pass uncut
+  (``branch_passed``), and a back-off that takes it below the branch's section meets the
+  branch anew on the re-attack. The stub of a branch cut through is the lift as it
+  went through (``meta["stubs"]``, the stub KPIs). A cutting knife's clamp on the stem,
+  and its friction, ease by the cut's moment (0 lifted).
+
 What it leaves out against the planar model: lateral and rotational motion of the
-trunk (crook), arm dynamics and the self-energising of roller arms by the traction
-(the clamp is the cylinder's quasi-static value), and the compliance of the knives'
-contact (their cutting force is continuous in the penetration, so it needs none).
+trunk (crook), the arms' inertia and compliance (the planar knife arm, 40 kg, opens
+against its own inertia too, so it holds short cuts beyond the quasi-static hold: on oak
+33 (ideal drive) its 5 passed branches peak at 29-61 kN, the reduced model's 8 at
+27-38 kN; past the pose
+where the cutting force's line meets the pivot only its momentum opens it farther), the
+clamps' push along a tapered stem, and the compliance of the knives' contact (their
+cutting force is continuous in the penetration, so it needs none).
 
 Time stepping is semi-implicit Euler with a fixed step (the grip's displacement advances
 with the mid-step slip speed); the books (motor work, cutting work, friction losses, the
@@ -45,23 +68,21 @@ from typing import Any, NamedTuple
 import numpy as np
 import pandas as pd
 
-from headopt.head.linkage import (
-    arm_angles_for_tip_y,
-    opening_sign,
-    stack_arms,
-    static_clamps,
-    static_cut_holds,
-    static_traction_gains,
-)
 from headopt.laws.delimbing import branch_section_axes
 from headopt.sim.core import detectors
 from headopt.sim.core.control import FULL_COMMAND_FRACTION
-from headopt.sim.core.cutting import EDGE_RADIUS
 from headopt.sim.core.events import ClosedRows, EventRows, closed_table, joined, taken
 from headopt.sim.core.grip import grip_law, response_time
 from headopt.sim.core.hydraulics import B_PEAK, Circuit, hydraulic_books, new_circuit
 from headopt.sim.core.records import interpreted, new_items, new_record
 from headopt.sim.core.scene import SameObject, Scene
+from headopt.sim.reduced.arms import (
+    _HOLD_DY,
+    FeedLimits,
+    _feed_limits_many,
+    feed_limits,
+    hold_tables,
+)
 from headopt.sim.reduced.kernel import (
     CONFIG,
     CUT,
@@ -100,98 +121,6 @@ from headopt.sim.result import (
 
 __all__ = ["run_reduced", "prepare_reduced", "finish_reduced", "PreparedRun", "table_pairs",
            "feed_limits", "FeedLimits", "feed_tables_together", "hold_tables"]
-
-
-def _mirror_key(arm, roller_radius: float) -> tuple:
-    """The arm's linkage with y mirrored to its +y side.
-
-    Arms with equal keys are mirror images: the clamp is the same, the rotation opposite.
-    """
-    def m(p):
-        return (float(p[0]), float(p[1]) * arm.side)
-
-    c = arm.cylinder
-    return (arm.kind, m(arm.pivot), m(arm.tip), m(c.frame_anchor), m(c.arm_anchor),
-            float(c.force), max(arm.open_limit, arm.close_limit),
-            roller_radius if arm.kind == "roller" else 0.0)
-
-
-class _DistinctArms(NamedTuple):
-    """A head's arms with the mirror images shared: the distinct ones as columns."""
-
-    stack: Any  #: :func:`~headopt.head.linkage.stack_arms` of the distinct arms
-    lead: np.ndarray  #: each one's tip ahead of the first knife [m] (a column)
-    contact: np.ndarray  #: its contact radius: the roller's, 0 for a knife [m] (a column)
-    limit: np.ndarray  #: its largest rotation either way [rad] (a column)
-    row: tuple  #: each arm of the head: the row of its distinct arm
-    mirrored: tuple  #: each arm of the head: the mirror image of that row's arm
-
-
-@functools.lru_cache(maxsize=64)
-def _distinct_arms(head: SameObject, roller_radius: float) -> _DistinctArms:
-    """The :class:`_DistinctArms` of a head (made once per head and roller radius)."""
-    arms = head.obj.arms
-    x_first = head.obj.knives[0].tip[0]
-    rows: dict[tuple, int] = {}
-    unique = []
-    for a in arms:
-        key = _mirror_key(a, roller_radius)
-        if key not in rows:
-            rows[key] = len(unique)
-            unique.append(a)
-    row = tuple(rows[_mirror_key(a, roller_radius)] for a in arms)
-    return _DistinctArms(
-        stack_arms(unique), np.array([[a.tip[0] - x_first] for a in unique]),
-        np.array([[roller_radius if a.kind == "roller" else 0.0] for a in unique]),
-        np.array([[max(a.open_limit, a.close_limit)] for a in unique]), row,
-        tuple(a.side != unique[k].side for a, k in zip(arms, row, strict=True)))
-
-
-def _pose_tables(scene: Scene, s_grid: np.ndarray):
-    """Clamp force and arm angle of every arm at each station of the trunk (quasi-static).
-
-    The trunk's axis is straight in this model, so an arm that is the mirror image of
-    another one at the same station sees the same stem: its clamp is the same and its
-    rotation the opposite (the tests check this against the scalar linkage route arm by
-    arm). The distinct arms are evaluated at once, one row each
-    (:func:`headopt.head.linkage.stack_arms`): :func:`_pose_tables_many` of one scene.
-    """
-    return _pose_tables_many([scene], [s_grid])[0]
-
-
-def _pose_tables_many(scenes: list[Scene], grids: list[np.ndarray]) -> list[dict]:
-    """:func:`_pose_tables` of many scenes at their stations (1-D arrays) [m].
-
-    The scenes of one head and contact radius are evaluated together, their stations
-    side by side in one linkage evaluation (elementwise: each table is the one its scene
-    alone gives).
-    """
-    groups: dict[tuple, list[int]] = {}
-    for k, scene in enumerate(scenes):
-        groups.setdefault((SameObject(scene.head), scene.roller_radius), []).append(k)
-    out: list[dict] = [{} for _ in scenes]
-    for (head, radius), members in groups.items():
-        arms = _distinct_arms(head, radius)
-        stack, lim = arms.stack, arms.limit
-        # the stem under each arm
-        r = np.concatenate([scenes[k].trunk.radius_at(grids[k][None, :] - arms.lead)
-                            for k in members], axis=1)
-        ang = arm_angles_for_tip_y(stack, stack.side * (r + arms.contact))
-        out_of_reach = np.isnan(ang)
-        inside = np.abs(np.where(out_of_reach, 10.0, ang)) <= lim
-        ang_c = np.minimum(np.maximum(np.where(out_of_reach, 0.0, ang), -lim), lim)  # clip
-        clamp = np.where(inside, np.maximum(static_clamps(stack, ang_c, arms.contact), 0.0),
-                         0.0)
-        gain = static_traction_gains(stack, ang_c, arms.contact)
-        d = 2.0 * r
-        ends = np.cumsum([len(grids[k]) for k in members]).tolist()
-        for k, start, end in zip(members, [0, *ends[:-1]], ends, strict=True):
-            c, a, dk = clamp[:, start:end], ang_c[:, start:end], d[:, start:end]
-            gk = gain[:, start:end]
-            out[k] = {arm.name: (c[j], -a[j] if mirrored else a[j], dk[j], gk[j])
-                      for arm, j, mirrored in zip(head.obj.arms, arms.row, arms.mirrored,
-                                                  strict=True)}
-    return out
 
 
 class _Cuts(NamedTuple):
@@ -417,71 +346,6 @@ class _FeedTables(NamedTuple):
     knife_clamp: np.ndarray  #: each knife's clamp on the stem (knives x stations) [N]
 
 
-class FeedLimits(NamedTuple):
-    """The quasi-static feed limits at stations of the upper knives (arrays, SI)."""
-
-    poses: dict  #: arm name -> (clamp [N], rotation [rad], stem diameter under it [m],
-    #: the clamp's growth with a roller's traction, :func:`~headopt.head.linkage.
-    #: static_traction_gains` [-])
-    adhesion_coefficient: np.ndarray  #: the rollers' c_adh [-]
-    friction: np.ndarray  #: the knives' Coulomb friction mu * sum N_k [N]
-    adhesion: np.ndarray  #: the adhesion limit per roller c_adh * N_r [N] (N_r the cylinder's)
-    #: the adhesion limit per roller with the arm self-energised by its traction, pulling
-    #: (the feed's) and pushing back [N] (:func:`_energised`)
-    adhesion_forward: np.ndarray
-    adhesion_back: np.ndarray
-
-
-def feed_limits(scene: Scene, stations) -> FeedLimits:
-    """Knife friction and adhesion limit per roller with the upper knives at ``stations``.
-
-    The reduced model's quasi-static tables along the feed (each arm's clamp from its
-    linkage at the stem under it, :func:`_pose_tables`; c_adh from the scene's table at
-    the first roller's clamp and diameter; the limits with the roller arms self-energised
-    by their traction, :func:`_energised`); the closed-form stall of a stem
-    (:mod:`headopt.opt.stem_stall`) reads the same values at its branches.
-
-    Parameters
-    ----------
-    scene : Scene
-    stations : array_like
-        Stations of the upper knives [m from the butt].
-    """
-    return _feed_limits_many([scene], [np.asarray(stations, dtype=float)])[0]
-
-
-def _feed_limits_many(scenes: list[Scene], grids: list[np.ndarray]) -> list[FeedLimits]:
-    """:func:`feed_limits` of many scenes, each at its stations (1-D arrays) [m].
-
-    The poses of one head together (:func:`_pose_tables_many`), c_adh of one table
-    together (elementwise: each scene's limits are the ones it alone gives).
-    """
-    poses = _pose_tables_many(scenes, grids)
-    groups: dict[SameObject, list[int]] = {}
-    for k, scene in enumerate(scenes):
-        groups.setdefault(SameObject(scene.adhesion), []).append(k)
-    out: list[FeedLimits] = [None] * len(scenes)  # type: ignore[list-item]
-    for table, members in groups.items():
-        clamps, diameters = [], []
-        for k in members:
-            roller = scenes[k].head.rollers[0].name
-            clamps.append(poses[k][roller][0])
-            diameters.append(poses[k][roller][2])
-        cadh_all = table.obj.evaluate(np.concatenate(diameters),
-                                      np.maximum(np.concatenate(clamps), 1.0))
-        start = 0
-        for k, roll_clamp in zip(members, clamps, strict=True):
-            head = scenes[k].head
-            cadh = cadh_all[start:start + len(roll_clamp)]
-            start += len(roll_clamp)
-            fric = head.knife_friction * sum(poses[k][a.name][0] for a in head.knives)
-            adh = np.where(roll_clamp > 0, cadh * roll_clamp, 0.0)
-            roller = poses[k][head.rollers[0].name]
-            forward, back = _energised(table.obj, roller[2], roll_clamp, roller[3])
-            out[k] = FeedLimits(poses[k], cadh, fric, adh, forward, back)
-    return out
-
-
 #: The spacing of the feed tables along X [m].
 _FEED_STEP = 0.02
 
@@ -506,73 +370,6 @@ def feed_tables_together(scenes: list[Scene]) -> list[_FeedTables]:
         out.append(_FeedTables(h, pose_rows, lim.adhesion_coefficient, lim.friction,
                                lim.adhesion, lim.adhesion_forward, lim.adhesion_back, radius,
                                hold_tables(scene.head), clamp))
-    return out
-
-
-#: The fixed-point iterations of :func:`_energised`, and the least 1 - c_adh·k it takes
-#: (a roller arm that would lock itself: its clamp 1 / this times the cylinder's).
-_ENERGISING_ITERATIONS, _ENERGISING_FLOOR = 4, 0.1
-
-
-def _energised(adhesion, diameter, clamp, gain):
-    """The adhesion limits per roller with the arm self-energised by its traction [N].
-
-    Quasi-static: the clamp is N = N0 + k·T (N0 the cylinder's, k
-    :func:`~headopt.head.linkage.static_traction_gains`) and at the limit the traction is
-    T = ±c_adh(d, N)·N, so pulling N = N0 / (1 - c_adh·k) and pushing back
-    N = N0 / (1 + c_adh·k) (fixed-point iterations on c_adh's dependence on N, as the
-    planar model's arm dynamics set its clamp and its c_adh from the measured clamp).
-    Returns the limits pulling and pushing back.
-    """
-    n = clamp.size
-    d2 = np.concatenate((diameter, diameter))
-    sense = np.concatenate((np.full(n, -1.0), np.full(n, 1.0)))  # 1 - c k, 1 + c k
-    n0 = np.concatenate((clamp, clamp))
-    k2 = np.concatenate((gain, gain))
-    normal = n0
-    for _ in range(_ENERGISING_ITERATIONS):
-        c = adhesion.evaluate(d2, np.maximum(normal, 1.0))
-        normal = n0 / np.maximum(1.0 + sense * c * k2, _ENERGISING_FLOOR)
-    limit = np.where(n0 > 0, adhesion.evaluate(d2, np.maximum(normal, 1.0)) * normal, 0.0)
-    return limit[:n], limit[n:]
-
-
-#: The spacing of the knives' hold tables in the height of the edge off the axis [m], their
-#: top [m] and the value standing for a hold without bound (an arm on its opening stop, or
-#: one the cutting force closes) [N].
-_HOLD_DY, _HOLD_TOP, _HOLD_BOUNDLESS = 1e-3, 0.6, 1e12
-
-
-def hold_tables(head) -> np.ndarray:
-    """The cutting force each knife holds on the stem against its edge's height [N].
-
-    Rows: the head's knives; columns: the edge's height off the trunk's axis, 0 to
-    :data:`_HOLD_TOP` in steps of :data:`_HOLD_DY` (the arm's tip, the edge circle's
-    centre, :data:`~headopt.sim.core.cutting.EDGE_RADIUS` higher). The moment balance of
-    :func:`headopt.head.linkage.static_cut_holds` at the pose that puts the edge there;
-    beyond the opening stop (or out of reach) the stop holds it
-    (:data:`_HOLD_BOUNDLESS`), below the closing one the arm rests on that stop.
-    """
-    return _hold_tables(SameObject(head))
-
-
-@functools.lru_cache(maxsize=64)
-def _hold_tables(head: SameObject) -> np.ndarray:
-    knives = head.obj.knives
-    y = np.arange(0.0, _HOLD_TOP + 0.5 * _HOLD_DY, _HOLD_DY)
-    if not knives:
-        return np.zeros((0, y.size))
-    stack = stack_arms(knives)
-    sign = np.array([[opening_sign(a)] for a in knives])
-    open_lim = np.array([[a.open_limit] for a in knives])
-    close_lim = np.array([[a.close_limit] for a in knives])
-    ang = arm_angles_for_tip_y(stack, stack.side * (y[None, :] + EDGE_RADIUS))
-    opening = np.where(np.isnan(ang), np.inf, ang * sign)  # out of reach: opened beyond
-    beyond = opening > open_lim
-    ang_c = np.where(beyond, 0.0, np.maximum(opening, -close_lim) * sign)
-    hold = np.where(beyond, np.inf, static_cut_holds(stack, ang_c))
-    out = np.where(np.isfinite(hold), hold, _HOLD_BOUNDLESS)
-    out.setflags(write=False)
     return out
 
 
