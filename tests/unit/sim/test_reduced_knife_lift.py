@@ -98,12 +98,15 @@ def test_the_hold_has_no_bound_where_the_cut_closes_the_arm():
 def test_the_traction_gain_by_virtual_work(radius):
     """N side dy_c + (-T) dx_c + F_c dL = 0 for the contact rigid with the arm (the motor
     locked): dN/dT = dx_c / (side dy_c)."""
-    roller_radius = 0.15
+    roller_radius, h = 0.15, 1e-7
     for arm in BASE.rollers:
         angle = arm_angle_for_tip_y(arm, arm.side * (radius + roller_radius))
-        _, d_tip = _virtual_work(arm, angle)  # the contact moves with the axis
+        axis = rotate_about(arm.tip, arm.pivot, angle)
+        contact = (axis[0], axis[1] - arm.side * roller_radius)  # on the stem's surface
+        ahead, behind = (rotate_about(contact, arm.pivot, e) for e in (h, -h))
+        dx, dy = ((a - b) / (2 * h) for a, b in zip(ahead, behind, strict=True))
         gain = float(static_traction_gains(arm, np.array([angle]), roller_radius)[0])
-        assert gain == pytest.approx(d_tip[0] / (arm.side * d_tip[1]), rel=1e-6)
+        assert gain == pytest.approx(dx / (arm.side * dy), rel=1e-6)
         assert gain > 0  # pulling closes the arm: it self-energises
 
 
