@@ -17,7 +17,14 @@ crown attached, ground drag, braking to the log mark: the bucked oak moved);
 regenerated when the reduced loop's feed began to advance by the mid-step speed, the
 cutting law and the grip spring to be read mid-step, a log's feed to end at its mark
 and a branch contact's window to open where the knife met the branch (every run moved,
-its KPIs by < 0.7 %, the start-up peaks by up to 3.6 %). Regenerate it only when a
+its KPIs by < 0.7 %, the start-up peaks by up to 3.6 %); regenerated when the reduced
+model's knives began to lift off the stem (quasi-static: the clamp's hold by moment
+balance, the planar model's pass rule) and its roller arms to self-energise by their
+traction (every run moved: the crooked trunk's knives let 6 of its 40 branches pass, its
+slip fraction fell from 8 % to 0; the stalled 90 mm branch's energy per metre fell from
+58.4 to 11.6 kJ/m, the rollers no longer slipping against it; the 4 MPa "slip" case
+stalls and cannot back off, its rollers' grip pushing back, c_adh·N0 / (1 + c_adh·k),
+below the knives' friction; every run gained the stub KPIs). Regenerate it only when a
 change of the results is intended::
 
     python tests/unit/sim/data/make_reduced_fixture.py
