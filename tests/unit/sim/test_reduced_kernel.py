@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from headopt.head.linkage import arm_angle_for_tip_y, static_clamp
+from headopt.head.linkage import arm_angle_for_tip_y, static_clamp, static_traction_gains
 from headopt.sim import BranchSpec, Settings, StallPolicy, TrunkProfile, simulate
 from headopt.sim import result as sim_result
 from headopt.sim.api import _parameter_set
@@ -108,7 +108,7 @@ def test_pose_tables_match_the_scalar_linkage_route(head_name, variant):
     x_first = head.knives[0].tip[0]
     R = scene.roller_radius
     for arm in head.arms:
-        clamp, angle, diameter = tables[arm.name]
+        clamp, angle, diameter, gain = tables[arm.name]
         rr = R if arm.kind == "roller" else 0.0
         lim = max(arm.open_limit, arm.close_limit)
         for k, sk in enumerate(s_grid):
@@ -120,6 +120,8 @@ def test_pose_tables_match_the_scalar_linkage_route(head_name, variant):
                 continue
             assert angle[k] == pytest.approx(a, abs=1e-12)
             assert clamp[k] == pytest.approx(max(static_clamp(arm, a, rr), 0.0), rel=1e-9)
+            assert gain[k] == pytest.approx(
+                float(static_traction_gains(arm, np.array([a]), rr)[0]), rel=1e-9)
 
 
 def test_compiled_table_force_is_the_interpreted_one(head):

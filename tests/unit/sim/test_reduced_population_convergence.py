@@ -75,16 +75,19 @@ def test_reduced_kpis_and_outcomes_converge_on_a_bucked_oak(stem, drive):
     assert not bad, f"stem {stem}/{drive}: changes >= {BOUND:.0%} from 1 to 0.25 ms: {bad}"
 
 
-def test_a_stall_that_converges_is_the_same_branch_at_every_step():
-    """Stem 33, ideal drive: the first stall is on branch 11 at every step (branch 9,
-    where the 1 ms run stalled before, is cut through as at 0.125 ms)."""
-    firsts = []
+def test_the_knives_cut_and_let_pass_the_same_branches_at_every_step():
+    """Stem 33, ideal drive: its knives lift off the stem and let the same branches pass
+    (and cut the same ones) at every step, and no branch stalls the head (before the
+    knife lift it stalled on branch 11 at every step, and on branch 9 at 1 ms before the
+    mid-step feed)."""
+    seen = []
     for dt in STEPS:
         ev = _run(33, "ideal", dt).events
-        stalls = ev[ev.kind == "stall"]
-        assert len(stalls) > 0
-        firsts.append(int(stalls.branch.iloc[0]))
-    assert firsts == [11] * len(STEPS), firsts
+        assert not (ev.kind == "stall").any()
+        seen.append((sorted(ev.branch[ev.kind == "branch_passed"].astype(int)),
+                     sorted(ev.branch[ev.kind == "branch"].astype(int))))
+    assert all(x == seen[0] for x in seen), seen
+    assert len(seen[0][0]) >= 5  # the reference head's knives do let branches pass
 
 
 @pytest.mark.parametrize("dt", STEPS)
