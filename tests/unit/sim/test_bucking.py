@@ -117,11 +117,13 @@ def test_a_bucked_run_accounts_for_every_log_and_every_branch(seed):
     ev = res.events
     cut = ev.loc[ev["kind"] == "branch", "branch"].to_numpy(dtype=int)
     uncut = ev.loc[ev["kind"] == "branch_uncut", "branch"].to_numpy(dtype=int)
-    # every branch of the stem is cut once or reported uncut once, never both
+    passed = ev.loc[ev["kind"] == "branch_passed", "branch"].to_numpy(dtype=int)
+    # every branch of the stem is cut once, let pass by a lifted knife or reported uncut
+    # once, never cut and uncut both
     assert len(set(cut)) == len(cut) and len(set(uncut)) == len(uncut)
     assert set(cut).isdisjoint(uncut)
-    assert set(cut) | set(uncut) == set(range(len(trunk.branches)))
-    assert k["branches_uncut"] == len(uncut)
+    assert set(cut) | set(uncut) | set(passed) == set(range(len(trunk.branches)))
+    assert k["branches_uncut"] == len(trunk.branches) - len(cut)
     assert (ev["kind"] == "buck").sum() == len(ran) - 1
     assert (ev["kind"] == "end").sum() == 1
     assert sum(lg["severed"] for lg in ran) == len(cut)

@@ -116,7 +116,7 @@ def test_logs_read_before_the_join_join_as_logs_left_unread():
     arrays). Logs whose tables were read before the join (the frames' route) give the
     same joined result, bit for bit: here with the head's re-attacks, whose time lost is
     read from the joined series."""
-    trunk = _oak(2)
+    trunk = _oak(1)
     one = functools.partial(api._one_feed, HEAD, feed_speed=4.0, fidelity="reduced",
                             drive="torque_limited", params=api._parameter_set("paper_reference"),
                             settings=Settings(dt=1e-3), stall_policy=StallPolicy.of_head(HEAD))

@@ -16,7 +16,7 @@ from headopt.laws.ground import STANDARD_GRAVITY, ground_drag_force, ground_supp
 from headopt.sim import BranchSpec, Settings, TrunkProfile, simulate
 from headopt.sim.core.control import BRAKE_CREEP_FRACTION
 from headopt.sim.core.scene import build_scene, knife_start
-from headopt.sim.names import KPI_NAMES, OUTCOME_KPI_NAMES, TIME_KPI_NAMES
+from headopt.sim.names import KPI_NAMES, OUTCOME_KPI_NAMES, STUB_KPI_NAMES, TIME_KPI_NAMES
 from headopt.sim.result import NO_REATTACK, StallPolicy, outcome_kpis
 from headopt.sim.trunk import ATTACHED_TOP, HELD_TOP
 from headopt.uq.intervals import wilson
@@ -42,13 +42,13 @@ def _with_top(trunk: TrunkProfile, mass: float, centre_s: float, inertia: float 
 def test_every_run_reports_the_outcome_and_time_kpis():
     res = simulate(HEAD, _branchy(0.03), feed_speed=4.0, fidelity="reduced", dt=1e-3)
     assert set(OUTCOME_KPI_NAMES + TIME_KPI_NAMES) <= set(res.kpis)
-    assert set(res.kpis) == set(KPI_NAMES)
+    assert set(res.kpis) == set(KPI_NAMES) | set(STUB_KPI_NAMES)  # its knives may lift
 
 
 def test_a_stall_cleared_by_a_reattack_is_a_first_attack_stall_not_cannot_process():
-    # a 60 mm branch at 4 m/s: the first attack stalls, the head's re-attack (its file's
+    # a 70 mm branch at 4 m/s: the first attack stalls, the head's re-attack (its file's
     # processing block: 0.5 m back, 3 attempts) passes it
-    res = simulate(HEAD, _branchy(0.06), feed_speed=4.0, fidelity="reduced", dt=1e-3)
+    res = simulate(HEAD, _branchy(0.07), feed_speed=4.0, fidelity="reduced", dt=1e-3)
     k = res.kpis
     assert res.meta["stall_policy"] == vars(StallPolicy.of_head(load_head(HEAD)))
     assert k["stalls"] >= 1 and k["first_attack_stall"] == 1.0
@@ -58,7 +58,7 @@ def test_a_stall_cleared_by_a_reattack_is_a_first_attack_stall_not_cannot_proces
     # reverse speed (0.3 s + 0.5 m / 2 m/s)
     assert k["reattack_time_s"] > k["attempts"] * (0.3 + 0.5 / 2.0)
     # without re-attack the same stem cannot be processed
-    once = simulate(HEAD, _branchy(0.06), feed_speed=4.0, fidelity="reduced",
+    once = simulate(HEAD, _branchy(0.07), feed_speed=4.0, fidelity="reduced",
                     stall_policy=NO_REATTACK, dt=1e-3)
     assert once.kpis["first_attack_stall"] == 1.0 and once.kpis["cannot_process"] == 1.0
     assert once.kpis["attempts"] == 0.0 and once.kpis["reattack_time_s"] == 0.0

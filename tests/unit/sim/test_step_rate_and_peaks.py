@@ -48,7 +48,7 @@ def test_kpis_do_not_depend_on_the_output_rate(fidelity, drive):
     coarse, fine = _two_rates(fidelity, drive)
     assert coarse.ok and fine.ok
     names = set(KPI_NAMES) | (set(HYDRAULIC_KPI_NAMES) if drive == "hydraulic" else set())
-    names |= set(STUB_KPI_NAMES) if fidelity == "planar" else set()  # its knives lift
+    names |= set(STUB_KPI_NAMES)  # the knives lift off the stem in both models
     assert set(coarse.kpis) == names
     _same(coarse.kpis, fine.kpis)
     _same(coarse.energy, fine.energy, atol=1e-9)  # (a residual may be 0 to rounding)
