@@ -22,7 +22,7 @@ __all__ = ["KERNEL_MODULES", "needs_compile", "prepare", "warm_up", "COMPILE_EST
 #: the modules holding each model's compiled functions
 KERNEL_MODULES = {
     "planar": ("headopt.sim.planar.kernel", "headopt.sim.planar.step_loop"),
-    "reduced": ("headopt.sim.reduced.kernel",),
+    "reduced": ("headopt.sim.reduced.kernel", "headopt.sim.reduced.lift"),
 }
 
 #: rough compile time of each model's kernels on two busy cores [s] (measured with
