@@ -31,7 +31,24 @@ from headopt.sim.core.detectors import Episodes
 from headopt.sim.names import EVENT_COLUMNS
 
 __all__ = ["EventLog", "EventRows", "ClosedRows", "event_table", "closed_table", "joined",
-           "taken", "rows_of"]
+           "taken", "rows_of", "stub_text", "reached_text"]
+
+
+def stub_text(stub: float) -> str:
+    """The detail of a severed branch's stub [m] (none when cut on the stem)."""
+    return f", stub {stub * 1e3:.0f} mm" if stub > 0.0 else ""
+
+
+def reached_text(p_max: float, a_par: float, lift: float = math.nan) -> str:
+    """How far a branch was cut, and how far off the stem its knife was lifted.
+
+    ``p_max`` its deepest penetration and ``a_par`` its Φ// [m]; ``lift`` [m] (NaN: not
+    said).
+    """
+    text = f"reached p = {p_max * 1e3:.0f} of {a_par * 1e3:.0f} mm"
+    if lift == lift:
+        text += f", the knife {lift * 1e3:.0f} mm off the stem"
+    return text
 
 #: The string dtype pandas infers for text columns (``str`` in pandas 3, object before).
 _STR = pd.Series(["text"]).dtype

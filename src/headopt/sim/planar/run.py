@@ -35,7 +35,7 @@ from headopt.head.linkage import opening_sign, static_clamps
 from headopt.laws.delimbing import branch_section_axes
 from headopt.params import UnknownNameError
 from headopt.sim.core import detectors
-from headopt.sim.core.events import EventLog
+from headopt.sim.core.events import EventLog, reached_text, stub_text
 from headopt.sim.core.grip import (
     GripLaw,
     edge_stiffness,
@@ -450,11 +450,6 @@ def _meetings(stall_policy: StallPolicy | None) -> int:
     return 1 + (stall_policy.max_attempts if stall_policy is not None else 0)
 
 
-def _stub_text(stub: float) -> str:
-    """The detail of a severed branch's stub (none when cut on the stem)."""
-    return f", stub {stub * 1e3:.0f} mm" if stub > 0.0 else ""
-
-
 def _again_text(meeting: int) -> str:
     """The detail of a branch met again after it passed a lifted knife."""
     return f", met again after passing ({meeting + 1}. meeting)" if meeting > 0 else ""
@@ -462,10 +457,7 @@ def _again_text(meeting: int) -> str:
 
 def _uncut_text(p_max: float, b, meeting: int, lift: float = math.nan) -> str:
     """How far a branch left uncut was cut, and how far off the stem its knife was lifted."""
-    text = f"reached p = {p_max * 1e3:.0f} of {b.a_par * 1e3:.0f} mm"
-    if lift == lift:
-        text += f", the knife {lift * 1e3:.0f} mm off the stem"
-    return text + _again_text(meeting)
+    return reached_text(p_max, b.a_par, lift) + _again_text(meeting)
 
 
 def _log_ends(log: EventLog, row, arms, branches, branch_rows: dict, stubs: dict) -> None:
@@ -476,7 +468,7 @@ def _log_ends(log: EventLog, row, arms, branches, branch_rows: dict, stubs: dict
     if int(row["kind"]) == 1:
         stubs[bi] = float(row["stub"])
         detail = (f"diameter {branches[bi].spec.diameter * 1e3:.0f} mm"
-                  + _stub_text(float(row["stub"])) + _again_text(m))
+                  + stub_text(float(row["stub"])) + _again_text(m))
         kind = "branch"
     else:
         detail = _uncut_text(float(row["p_max"]), branches[bi], m, float(row["stub"]))

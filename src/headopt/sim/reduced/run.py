@@ -71,7 +71,15 @@ import pandas as pd
 from headopt.laws.delimbing import branch_section_axes
 from headopt.sim.core import detectors
 from headopt.sim.core.control import FULL_COMMAND_FRACTION
-from headopt.sim.core.events import ClosedRows, EventRows, closed_table, joined, taken
+from headopt.sim.core.events import (
+    ClosedRows,
+    EventRows,
+    closed_table,
+    joined,
+    reached_text,
+    stub_text,
+    taken,
+)
 from headopt.sim.core.grip import grip_law, response_time
 from headopt.sim.core.hydraulics import B_PEAK, Circuit, hydraulic_books, new_circuit
 from headopt.sim.core.records import interpreted, new_items, new_record
@@ -258,13 +266,11 @@ def _kernel_rows(cuts: _Cuts, rows: np.ndarray, stall_rows: np.ndarray, policy_m
         if kind == EV_BRANCH:
             subject[e], branch[e] = cuts.knife[i].name, cuts.branch[i]
             lift = float(rows["lift"][e])
-            detail[e] = f"diameter {cuts.diameter_mm[i]:.0f} mm" + (
-                f", stub {lift * 1e3:.0f} mm" if lift > 0.0 else "")
+            detail[e] = f"diameter {cuts.diameter_mm[i]:.0f} mm" + stub_text(lift)
         elif kind == EV_PASSED:
             subject[e], branch[e] = cuts.knife[i].name, cuts.branch[i]
-            detail[e] = (f"reached p = {float(rows['depth'][e]) * 1e3:.0f} of "
-                         f"{cuts.items['a_par'][i] * 1e3:.0f} mm, the knife "
-                         f"{float(rows['lift'][e]) * 1e3:.0f} mm off the stem")
+            detail[e] = reached_text(float(rows["depth"][e]),
+                                     float(cuts.items["a_par"][i]), float(rows["lift"][e]))
         elif kind == EV_STALL:
             if i >= 0:
                 subject[e], branch[e] = cuts.knife[i].name, cuts.branch[i]
@@ -316,7 +322,7 @@ def _closing_rows(cuts: _Cuts, t_end: float, done_reason: str) -> EventRows:
     uncut = items[left]
     c_uncut = left.tolist()
     t0 = uncut["t0"].tolist()
-    p_mm, a_mm = ((uncut[k] * 1e3).tolist() for k in ("p_max", "a_par"))
+    p_m, a_m = (uncut[k].tolist() for k in ("p_max", "a_par"))
     n_none = len(cuts.no_knife)
     nan, nan_n = [math.nan], [math.nan] * n_none
     return EventRows(
@@ -327,7 +333,7 @@ def _closing_rows(cuts: _Cuts, t_end: float, done_reason: str) -> EventRows:
         np.array(t0 + nan_n + [t_end]), np.array(nan * len(t0) + nan_n + [t_end]),
         np.array(uncut["peak"].tolist() + [0.0] * n_none + nan),
         np.array(uncut["energy"].tolist() + [0.0] * n_none + nan),
-        [f"reached p = {p:.0f} of {a:.0f} mm" for p, a in zip(p_mm, a_mm, strict=True)]
+        [reached_text(p, a) for p, a in zip(p_m, a_m, strict=True)]
         + ["no knife on its side"] * n_none + [done_reason])
 
 
