@@ -18,10 +18,33 @@ the knives ``μ Σ N_k`` with the quasi-static clamp ``N_k`` of each knife's lin
 local diameter, and the adhesion limit of each roller ``c_adh(d, N_r) N_r`` (feeding
 law) beyond which it slips.
 
+The arms' moments about their pivots, quasi-statically (:mod:`headopt.head.linkage`):
+
+* a roller arm self-energises: the trunk's reaction on a pulling roller adds to its
+  cylinder's closing moment, N_r = N0 + k·T (:func:`~headopt.head.linkage.
+  static_traction_gains`), so its adhesion limit pulling is c_adh·N0 / (1 - c_adh·k),
+  pushing back c_adh·N0 / (1 + c_adh·k) (:func:`_energised`);
+* a knife arm is held shut by its cylinder only: the cutting force it holds on the stem
+  is the one whose moment about the pivot balances the cylinder's (:func:`~headopt.head.
+  linkage.static_cut_holds`, tabulated against the edge's height, :func:`hold_tables`).
+  A cut whose force would exceed it lifts the knife up the branch until they balance,
+  the penetration p = s - start - g·cot θ_b of the planar model
+  (:func:`headopt.sim.core.cutting.lifted_penetration`); the knife closes back on the
+  stem as the force falls; lifted beyond the branch's diameter (and 5 cm,
+  :func:`headopt.sim.core.cutting.off_stem`) it lets the branch pass uncut
+  (``branch_passed``), and a back-off that takes it below the branch's section meets the
+  branch anew on the re-attack. The stub of a branch cut through is the lift as it
+  went through (``meta["stubs"]``, the stub KPIs). A cutting knife's clamp on the stem,
+  and its friction, ease by the cut's moment (0 lifted).
+
 What it leaves out against the planar model: lateral and rotational motion of the
-trunk (crook), arm dynamics and the self-energising of roller arms by the traction
-(the clamp is the cylinder's quasi-static value), and the compliance of the knives'
-contact (their cutting force is continuous in the penetration, so it needs none).
+trunk (crook), the arms' inertia and compliance (the planar knife arm, 40 kg, opens
+against its own inertia too, so it holds short cuts beyond the quasi-static hold: on oak
+33 (ideal drive) its 5 passed branches peak at 29-61 kN, the reduced model's 8 at
+27-38 kN; past the pose
+where the cutting force's line meets the pivot only its momentum opens it farther), the
+clamps' push along a tapered stem, and the compliance of the knives' contact (their
+cutting force is continuous in the penetration, so it needs none).
 
 Time stepping is semi-implicit Euler with a fixed step (the grip's displacement advances
 with the mid-step slip speed); the books (motor work, cutting work, friction losses, the
@@ -45,15 +68,29 @@ from typing import Any, NamedTuple
 import numpy as np
 import pandas as pd
 
-from headopt.head.linkage import arm_angles_for_tip_y, stack_arms, static_clamps
 from headopt.laws.delimbing import branch_section_axes
 from headopt.sim.core import detectors
 from headopt.sim.core.control import FULL_COMMAND_FRACTION
-from headopt.sim.core.events import ClosedRows, EventRows, closed_table, joined, taken
+from headopt.sim.core.events import (
+    ClosedRows,
+    EventRows,
+    closed_table,
+    joined,
+    reached_text,
+    stub_text,
+    taken,
+)
 from headopt.sim.core.grip import grip_law, response_time
 from headopt.sim.core.hydraulics import B_PEAK, Circuit, hydraulic_books, new_circuit
 from headopt.sim.core.records import interpreted, new_items, new_record
 from headopt.sim.core.scene import SameObject, Scene
+from headopt.sim.reduced.arms import (
+    _HOLD_DY,
+    FeedLimits,
+    _feed_limits_many,
+    feed_limits,
+    hold_tables,
+)
 from headopt.sim.reduced.kernel import (
     CONFIG,
     CUT,
@@ -62,6 +99,7 @@ from headopt.sim.reduced.kernel import (
     END_STALLED,
     END_TIME_LIMIT,
     EV_BRANCH,
+    EV_PASSED,
     EV_STALL,
     EVENT,
     FINAL,
@@ -86,100 +124,11 @@ from headopt.sim.result import (
     hydraulic_kpis,
     run_kpis,
     series_frame,
+    stub_kpis,
 )
 
 __all__ = ["run_reduced", "prepare_reduced", "finish_reduced", "PreparedRun", "table_pairs",
-           "feed_limits", "FeedLimits", "feed_tables_together"]
-
-
-def _mirror_key(arm, roller_radius: float) -> tuple:
-    """The arm's linkage with y mirrored to its +y side.
-
-    Arms with equal keys are mirror images: the clamp is the same, the rotation opposite.
-    """
-    def m(p):
-        return (float(p[0]), float(p[1]) * arm.side)
-
-    c = arm.cylinder
-    return (arm.kind, m(arm.pivot), m(arm.tip), m(c.frame_anchor), m(c.arm_anchor),
-            float(c.force), max(arm.open_limit, arm.close_limit),
-            roller_radius if arm.kind == "roller" else 0.0)
-
-
-class _DistinctArms(NamedTuple):
-    """A head's arms with the mirror images shared: the distinct ones as columns."""
-
-    stack: Any  #: :func:`~headopt.head.linkage.stack_arms` of the distinct arms
-    lead: np.ndarray  #: each one's tip ahead of the first knife [m] (a column)
-    contact: np.ndarray  #: its contact radius: the roller's, 0 for a knife [m] (a column)
-    limit: np.ndarray  #: its largest rotation either way [rad] (a column)
-    row: tuple  #: each arm of the head: the row of its distinct arm
-    mirrored: tuple  #: each arm of the head: the mirror image of that row's arm
-
-
-@functools.lru_cache(maxsize=64)
-def _distinct_arms(head: SameObject, roller_radius: float) -> _DistinctArms:
-    """The :class:`_DistinctArms` of a head (made once per head and roller radius)."""
-    arms = head.obj.arms
-    x_first = head.obj.knives[0].tip[0]
-    rows: dict[tuple, int] = {}
-    unique = []
-    for a in arms:
-        key = _mirror_key(a, roller_radius)
-        if key not in rows:
-            rows[key] = len(unique)
-            unique.append(a)
-    row = tuple(rows[_mirror_key(a, roller_radius)] for a in arms)
-    return _DistinctArms(
-        stack_arms(unique), np.array([[a.tip[0] - x_first] for a in unique]),
-        np.array([[roller_radius if a.kind == "roller" else 0.0] for a in unique]),
-        np.array([[max(a.open_limit, a.close_limit)] for a in unique]), row,
-        tuple(a.side != unique[k].side for a, k in zip(arms, row, strict=True)))
-
-
-def _pose_tables(scene: Scene, s_grid: np.ndarray):
-    """Clamp force and arm angle of every arm at each station of the trunk (quasi-static).
-
-    The trunk's axis is straight in this model, so an arm that is the mirror image of
-    another one at the same station sees the same stem: its clamp is the same and its
-    rotation the opposite (the tests check this against the scalar linkage route arm by
-    arm). The distinct arms are evaluated at once, one row each
-    (:func:`headopt.head.linkage.stack_arms`): :func:`_pose_tables_many` of one scene.
-    """
-    return _pose_tables_many([scene], [s_grid])[0]
-
-
-def _pose_tables_many(scenes: list[Scene], grids: list[np.ndarray]) -> list[dict]:
-    """:func:`_pose_tables` of many scenes at their stations (1-D arrays) [m].
-
-    The scenes of one head and contact radius are evaluated together, their stations
-    side by side in one linkage evaluation (elementwise: each table is the one its scene
-    alone gives).
-    """
-    groups: dict[tuple, list[int]] = {}
-    for k, scene in enumerate(scenes):
-        groups.setdefault((SameObject(scene.head), scene.roller_radius), []).append(k)
-    out: list[dict] = [{} for _ in scenes]
-    for (head, radius), members in groups.items():
-        arms = _distinct_arms(head, radius)
-        stack, lim = arms.stack, arms.limit
-        # the stem under each arm
-        r = np.concatenate([scenes[k].trunk.radius_at(grids[k][None, :] - arms.lead)
-                            for k in members], axis=1)
-        ang = arm_angles_for_tip_y(stack, stack.side * (r + arms.contact))
-        out_of_reach = np.isnan(ang)
-        inside = np.abs(np.where(out_of_reach, 10.0, ang)) <= lim
-        ang_c = np.minimum(np.maximum(np.where(out_of_reach, 0.0, ang), -lim), lim)  # clip
-        clamp = np.where(inside, np.maximum(static_clamps(stack, ang_c, arms.contact), 0.0),
-                         0.0)
-        d = 2.0 * r
-        ends = np.cumsum([len(grids[k]) for k in members]).tolist()
-        for k, start, end in zip(members, [0, *ends[:-1]], ends, strict=True):
-            c, a, dk = clamp[:, start:end], ang_c[:, start:end], d[:, start:end]
-            out[k] = {arm.name: (c[j], -a[j] if mirrored else a[j], dk[j])
-                      for arm, j, mirrored in zip(head.obj.arms, arms.row, arms.mirrored,
-                                                  strict=True)}
-    return out
+           "feed_limits", "FeedLimits", "feed_tables_together", "hold_tables"]
 
 
 class _Cuts(NamedTuple):
@@ -231,7 +180,9 @@ def _cuts(scene: Scene, knives) -> _Cuts:
     items["x0"] = x0[by_start]
     items["a_par"] = a_par[by_start]
     items["knife"] = [knife_index[k.name] for k in knife]
-    items["t0"] = items["t1"] = math.nan
+    items["diameter"] = spec[branch, 2]
+    items["cot"] = 1.0 / np.tan(spec[branch, 3])
+    items["t0"] = items["t1"] = items["stub"] = math.nan
     tables = (np.array([scene.tables[key].values_array for key in keys]) if keys
               else np.zeros((0, 2)))
     return _Cuts(items, tables, branch, knife, (spec[branch, 2] * 1e3).tolist(),
@@ -275,7 +226,7 @@ def _config(scene: Scene, settings: Settings, stall_policy: StallPolicy | None, 
         stall_time=settings.stall_time, stall_fraction=FULL_COMMAND_FRACTION,
         back_speed=-stall_policy.back_speed_fraction * V_feed if stall_policy else 0.0,
         back_distance=stall_policy.back_distance if stall_policy else 0.0,
-        inv_h=1.0 / h, ramp_cut=1e-3, n_rollers=n_rollers,
+        inv_h=1.0 / h, inv_dy=1.0 / _HOLD_DY, ramp_cut=1e-3, n_rollers=n_rollers,
         n_steps_max=n_steps_max, k_sample=settings.steps_per_sample,
         n_window=max(1, int(round(settings.stall_time / settings.dt))),
         ramp_time=settings.ramp_time,
@@ -285,11 +236,11 @@ def _config(scene: Scene, settings: Settings, stall_policy: StallPolicy | None, 
         tail_steps=int(round(response_time(scene.trunk.mass,
                                            n_rollers * grip.tangential_stiffness)
                              / settings.dt)),
-        ground_drag=scene.ground_drag, brake=scene.brake)
+        ground_drag=scene.ground_drag, brake=scene.brake, knife_mu=scene.head.knife_friction)
 
 
 #: The kernel's event kinds by name (any other kind is an operator's back-off).
-_KIND_NAMES = {EV_BRANCH: "branch", EV_STALL: "stall"}
+_KIND_NAMES = {EV_BRANCH: "branch", EV_PASSED: "branch_passed", EV_STALL: "stall"}
 
 
 def _stall_detail(cuts: _Cuts, stall_rows: np.ndarray, e: int) -> str:
@@ -314,7 +265,12 @@ def _kernel_rows(cuts: _Cuts, rows: np.ndarray, stall_rows: np.ndarray, policy_m
     for e, (kind, i) in enumerate(zip(kinds, index, strict=True)):
         if kind == EV_BRANCH:
             subject[e], branch[e] = cuts.knife[i].name, cuts.branch[i]
-            detail[e] = f"diameter {cuts.diameter_mm[i]:.0f} mm"
+            lift = float(rows["lift"][e])
+            detail[e] = f"diameter {cuts.diameter_mm[i]:.0f} mm" + stub_text(lift)
+        elif kind == EV_PASSED:
+            subject[e], branch[e] = cuts.knife[i].name, cuts.branch[i]
+            detail[e] = reached_text(float(rows["depth"][e]),
+                                     float(cuts.items["a_par"][i]), float(rows["lift"][e]))
         elif kind == EV_STALL:
             if i >= 0:
                 subject[e], branch[e] = cuts.knife[i].name, cuts.branch[i]
@@ -366,7 +322,7 @@ def _closing_rows(cuts: _Cuts, t_end: float, done_reason: str) -> EventRows:
     uncut = items[left]
     c_uncut = left.tolist()
     t0 = uncut["t0"].tolist()
-    p_mm, a_mm = ((uncut[k] * 1e3).tolist() for k in ("p_max", "a_par"))
+    p_m, a_m = (uncut[k].tolist() for k in ("p_max", "a_par"))
     n_none = len(cuts.no_knife)
     nan, nan_n = [math.nan], [math.nan] * n_none
     return EventRows(
@@ -377,7 +333,7 @@ def _closing_rows(cuts: _Cuts, t_end: float, done_reason: str) -> EventRows:
         np.array(t0 + nan_n + [t_end]), np.array(nan * len(t0) + nan_n + [t_end]),
         np.array(uncut["peak"].tolist() + [0.0] * n_none + nan),
         np.array(uncut["energy"].tolist() + [0.0] * n_none + nan),
-        [f"reached p = {p:.0f} of {a:.0f} mm" for p, a in zip(p_mm, a_mm, strict=True)]
+        [reached_text(p, a) for p, a in zip(p_m, a_m, strict=True)]
         + ["no knife on its side"] * n_none + [done_reason])
 
 
@@ -389,62 +345,11 @@ class _FeedTables(NamedTuple):
     cadh: np.ndarray  #: the rollers' c_adh
     friction: np.ndarray  #: the knives' friction [N]
     adhesion: np.ndarray  #: the adhesion limit per roller [N]
-
-
-class FeedLimits(NamedTuple):
-    """The quasi-static feed limits at stations of the upper knives (arrays, SI)."""
-
-    poses: dict  #: arm name -> (clamp [N], rotation [rad], stem diameter under it [m])
-    adhesion_coefficient: np.ndarray  #: the rollers' c_adh [-]
-    friction: np.ndarray  #: the knives' Coulomb friction mu * sum N_k [N]
-    adhesion: np.ndarray  #: the adhesion limit per roller c_adh * N_r [N]
-
-
-def feed_limits(scene: Scene, stations) -> FeedLimits:
-    """Knife friction and adhesion limit per roller with the upper knives at ``stations``.
-
-    The reduced model's quasi-static tables along the feed (each arm's clamp from its
-    linkage at the stem under it, :func:`_pose_tables`; c_adh from the scene's table at
-    the first roller's clamp and diameter); the closed-form stall of a stem
-    (:mod:`headopt.opt.stem_stall`) reads the same values at its branches.
-
-    Parameters
-    ----------
-    scene : Scene
-    stations : array_like
-        Stations of the upper knives [m from the butt].
-    """
-    return _feed_limits_many([scene], [np.asarray(stations, dtype=float)])[0]
-
-
-def _feed_limits_many(scenes: list[Scene], grids: list[np.ndarray]) -> list[FeedLimits]:
-    """:func:`feed_limits` of many scenes, each at its stations (1-D arrays) [m].
-
-    The poses of one head together (:func:`_pose_tables_many`), c_adh of one table
-    together (elementwise: each scene's limits are the ones it alone gives).
-    """
-    poses = _pose_tables_many(scenes, grids)
-    groups: dict[SameObject, list[int]] = {}
-    for k, scene in enumerate(scenes):
-        groups.setdefault(SameObject(scene.adhesion), []).append(k)
-    out: list[FeedLimits] = [None] * len(scenes)  # type: ignore[list-item]
-    for table, members in groups.items():
-        clamps, diameters = [], []
-        for k in members:
-            roller = scenes[k].head.rollers[0].name
-            clamps.append(poses[k][roller][0])
-            diameters.append(poses[k][roller][2])
-        cadh_all = table.obj.evaluate(np.concatenate(diameters),
-                                      np.maximum(np.concatenate(clamps), 1.0))
-        start = 0
-        for k, roll_clamp in zip(members, clamps, strict=True):
-            head = scenes[k].head
-            cadh = cadh_all[start:start + len(roll_clamp)]
-            start += len(roll_clamp)
-            fric = head.knife_friction * sum(poses[k][a.name][0] for a in head.knives)
-            adh = np.where(roll_clamp > 0, cadh * roll_clamp, 0.0)
-            out[k] = FeedLimits(poses[k], cadh, fric, adh)
-    return out
+    adhesion_forward: np.ndarray  #: the same, self-energised, pulling (:func:`_energised`)
+    adhesion_back: np.ndarray  #: the same, pushing back [N]
+    knife_radius: np.ndarray  #: the stem's radius under each knife (knives x stations) [m]
+    hold: np.ndarray  #: each knife's hold against its edge's height (:func:`hold_tables`)
+    knife_clamp: np.ndarray  #: each knife's clamp on the stem (knives x stations) [N]
 
 
 #: The spacing of the feed tables along X [m].
@@ -464,8 +369,13 @@ def feed_tables_together(scenes: list[Scene]) -> list[_FeedTables]:
     out = []
     for scene, lim in zip(scenes, limits, strict=True):
         pose_rows = np.array([v for a in scene.head.arms for v in lim.poses[a.name][:2]])
+        radius = np.array([0.5 * lim.poses[a.name][2] for a in scene.head.knives]).reshape(
+            len(scene.head.knives), -1)
+        clamp = np.array([lim.poses[a.name][0] for a in scene.head.knives]).reshape(
+            len(scene.head.knives), -1)
         out.append(_FeedTables(h, pose_rows, lim.adhesion_coefficient, lim.friction,
-                               lim.adhesion))
+                               lim.adhesion, lim.adhesion_forward, lim.adhesion_back, radius,
+                               hold_tables(scene.head), clamp))
     return out
 
 
@@ -526,7 +436,11 @@ def prepare_reduced(scene: Scene, settings: Settings, stall_policy: StallPolicy 
                   np.empty((n_k, ns_max)), np.empty(n_steps_max, dtype=np.int8),
                   np.empty(n_steps_max))
     feed = FeedTables(np.ascontiguousarray(tables.friction, dtype=float),
-                      np.ascontiguousarray(tables.adhesion, dtype=float))
+                      np.ascontiguousarray(tables.adhesion_forward, dtype=float),
+                      np.ascontiguousarray(tables.adhesion_back, dtype=float),
+                      np.ascontiguousarray(tables.knife_radius, dtype=float),
+                      np.ascontiguousarray(tables.hold, dtype=float),
+                      np.ascontiguousarray(tables.knife_clamp, dtype=float))
     log_rows = new_items(EVENT, n_ev_max, zeroed=False)
     stall_rows = new_items(STALL_ROW, n_st_max, zeroed=False)
     final = new_record(FINAL)
@@ -654,7 +568,13 @@ def finish_reduced(prepared: PreparedRun, meta: dict[str, Any]) -> SimulationRes
                     distance=max(float(fin["X"]), 0.0), peaks=peaks,
                     slip_fraction=int(fin["n_slip"]) / max(int(fin["steps"]), 1),
                     stalls=n_stalls, n_branches=len(trunk.branches),
-                    n_cut=int(np.count_nonzero(cuts.items["severed"])))
+                    n_cut=int(np.count_nonzero(cuts.items["severed"] & ~cuts.items["passed"])))
+    cut_through = np.flatnonzero(cuts.items["severed"] & ~cuts.items["passed"])
+    stubs = sorted((cuts.branch[c], float(g)) for c, g in
+                   zip(cut_through.tolist(), cuts.items["stub"][cut_through].tolist(),
+                       strict=True))
+    meta["stubs"] = [{"branch": b, "stub_m": g} for b, g in stubs]
+    kpis.update(stub_kpis([g for _, g in stubs]))
     if scene.drive == "hydraulic":
         kpis.update(hydraulic_kpis(float(run.circuit.books[B_PEAK]), peaks,
                                    energy["hydraulic_input_J"], t_end))
