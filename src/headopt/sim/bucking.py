@@ -17,10 +17,14 @@ last cross-cut with the branches not yet severed, and joins them into one result
   the saw's cross-cuts count in the processing time KPIs, not in the clock), positions
   along the stem (``trunk_position_m``) on one axis, a ``log`` column names the log, and
   a ``buck`` event marks each cross-cut;
-- branch indices are those of the whole stem; a branch whose cut was under way when its
-  log reached the mark (its far edge beyond the knives) stays on the next log, which
-  starts with the knives inside its section; a branch neither severed nor reached is
-  reported uncut;
+- branch indices are those of the whole stem (the ``branch`` column and the branches an
+  event's text names); a branch a knife was in when its log reached the mark (the run's
+  own contact state, its ``meta["cuts_in_progress"]``: in the planar model a knife lifted
+  off the stem cuts higher up the branch's axis, so that can be a branch whose far edge
+  is behind the knives' station) stays on the next log, which starts with that knife in
+  it at the penetration it had (:mod:`headopt.sim.core.carry`), and one neither severed,
+  let pass nor reached is reported uncut (:func:`carried_over`, the one rule for both
+  models);
 - the KPIs are those of :func:`headopt.sim.result.run_kpis` over the joined run (the one
   KPI definition): times, distances and the motor work add up, peaks are the largest of
   any log, the slip fraction is the share of all the logs' steps; the stall outcome,
@@ -28,7 +32,8 @@ last cross-cut with the branches not yet severed, and joins them into one result
   joined run, with one cross-cut of the head's ``processing.cross_cut_time`` per stop;
 - the energy books add up per key; ``meta["logs"]`` records each log (cut, length fed,
   held and stem mass, ground drag, distance from the knives to the next branch at the
-  restart, time, stalls, branches) and ``geometry["logs"]`` each log's outline.
+  restart, the cuts carried into it, time, stalls, branches) and ``geometry["logs"]``
+  each log's outline.
 
 What the head holds at each restart is the stem above the cut with the top and crown
 still attached (:meth:`TrunkProfile.above` of a :meth:`TrunkProfile.held` stem): their
@@ -44,6 +49,7 @@ length (its run hit the time limit: rollers that could not move the stem that fa
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
@@ -51,6 +57,7 @@ import numpy as np
 import pandas as pd
 
 # create_dataframe_from_blocks: pandas' own (>= 3), None with pandas 2
+from headopt.sim.core.carry import CARRIED_CUTS, CUTS_IN_PROGRESS
 from headopt.sim.core.events import (
     ClosedRows,
     EventRows,
@@ -75,7 +82,7 @@ from headopt.sim.result import (
 )
 from headopt.sim.trunk import TrunkProfile
 
-__all__ = ["feed_by_logs", "log_feed", "drive_feed", "LogRun"]
+__all__ = ["feed_by_logs", "log_feed", "drive_feed", "LogRun", "carried_over"]
 
 #: Runs one feed of a trunk: ``(trunk, feed_length or None, dt) -> SimulationResult``
 #: (``None``: until the knives pass its last branch; ``dt`` the time step [s]).
@@ -132,12 +139,45 @@ def _log_rows(result: SimulationResult, *, take: bool = False,
     return rows
 
 
-def _severed(result: SimulationResult, index_map: list[int]) -> set[int]:
-    """Stem indices of the branches a log's run severed (its ``branch`` events)."""
+def _severed(result: SimulationResult, index_map: list[int]) -> tuple[set[int], set[int]]:
+    """Stem indices of the branches a log's run severed and let pass.
+
+    Its ``branch`` and ``branch_passed`` events (a branch a knife lifted off the stem
+    let pass is behind it for good, as in one pass).
+    """
     if not _has_events(result):
-        return set()
+        return set(), set()
     rows = _log_rows(result, closing=False)  # the closing rows sever nothing
-    return _of_kind(np.array(rows.kind, dtype=object), rows.branch, "branch", index_map)
+    kinds = np.array(rows.kind, dtype=object)
+    return (_of_kind(kinds, rows.branch, "branch", index_map),
+            _of_kind(kinds, rows.branch, "branch_passed", index_map))
+
+
+def _in_knives(result: SimulationResult, index_map: list[int]) -> dict[int, dict[str, Any]]:
+    """The cuts a log's run ended with a knife in, by stem branch index.
+
+    Its own contact state (:data:`headopt.sim.core.carry.CUTS_IN_PROGRESS`), each record
+    under the stem's branch number.
+    """
+    return {index_map[c["branch"]]: dict(c, branch=index_map[c["branch"]])
+            for c in result.meta.get(CUTS_IN_PROGRESS, ())}
+
+
+def carried_over(n_branches: int, upper: list[float], station: float, done: set[int],
+                 in_knife: dict[int, dict[str, Any]]) -> list[int]:
+    """The stem's branches the log after a bucking stop carries (stem indices, in order).
+
+    The one rule for both models: every branch not severed or let pass (``done``) that a
+    knife was in when the last log reached its mark (``in_knife``: that run's own contact
+    state, :func:`_in_knives`), and every other whose far edge (``upper``, each branch's
+    ``upper_end``) lies beyond the knives' ``station`` at the restart: ahead of them, or
+    across them where no knife was cutting it. A knife lifted off the stem cuts a branch
+    higher up its axis (the planar model), so it can be in a branch whose far edge is
+    behind its station; the reduced model's knives stay on the stem, where a knife is in
+    a branch exactly when the branch lies across its station, and the two parts agree.
+    """
+    return [i for i in range(n_branches) if i not in done
+            and (i in in_knife or upper[i] > station)]
 
 
 def _has_events(result: SimulationResult) -> bool:
@@ -187,19 +227,16 @@ def drive_feed(feed, run: LogRun) -> SimulationResult:
         return stop.value
 
 
-def _knife_to_branch(trunk: TrunkProfile, severed: set[int], station: float,
-                     upper: list[float] | None = None) -> float | None:
-    """Distance from the knives at ``station`` to the nearest branch not severed [m].
+def _knife_to_branch(trunk: TrunkProfile, kept: list[int], station: float,
+                     upper: list[float], in_knife: dict[int, dict[str, Any]]) -> float | None:
+    """Distance from the knives at ``station`` to the nearest branch ``kept`` [m].
 
-    To the near edge of its section (centre less half Φ//); negative for a branch
-    straddling the knives at a restart. None if no branch lies ahead or across.
-    ``upper``: each branch's ``upper_end``, if known already.
+    To the near edge of its section (centre less half Φ//); for a cut carried over the
+    stop, minus its penetration (``in_knife``), and negative too for a branch straddling
+    the knives at a restart. None if no branch lies ahead or across.
     """
-    if upper is None:
-        upper = [b.upper_end for b in trunk.branches]
-    gaps = [2.0 * b.position - u - station
-            for i, (b, u) in enumerate(zip(trunk.branches, upper, strict=True))
-            if i not in severed and u > station]
+    gaps = [-in_knife[i]["p_m"] if i in in_knife
+            else 2.0 * trunk.branches[i].position - upper[i] - station for i in kept]
     return float(min(gaps)) if gaps else None
 
 
@@ -260,20 +297,27 @@ def log_feed(trunk: TrunkProfile, log_length: float, *, dt: float, knife_start: 
     if not (np.isfinite(log_length) and log_length > 0):
         raise ValueError(f"log_length must be a finite length > 0 m, got {log_length!r}")
     severed: set[int] = set()
+    passed: set[int] = set()  # let pass by a knife lifted off the stem (and not cut)
+    in_knife: dict[int, dict[str, Any]] = {}  # the cuts the last log ended in
     logs: list[dict[str, Any]] = []
     parts: list[tuple[SimulationResult, list[int], float, float]] = []
     cut = 0.0
     # a bound the loop cannot pass (every log but the last feeds ~log_length)
     max_logs = int(np.ceil(trunk.length / log_length)) + 2
     upper = [b.upper_end for b in trunk.branches]  # each branch's far end [m]
+    n_branches = len(trunk.branches)
     while True:
-        # the branches not severed whose far edge is beyond the knives: one the knives
-        # were inside when the last log reached its mark is met again, mid-section
-        ahead = [i for i, b in enumerate(trunk.branches) if i not in severed
-                 and (cut == 0.0 or upper[i] > cut + knife_start)]
-        gap = _knife_to_branch(trunk, severed, cut + knife_start, upper)
-        piece = trunk if cut == 0.0 else trunk.above(cut, [trunk.branches[i] for i in ahead])
-        index_map = list(range(len(trunk.branches))) if cut == 0.0 else ahead
+        # the branches ahead of the knives, and the cuts the last log ended in, each met
+        # again where the knife was in it
+        index_map = list(range(n_branches)) if cut == 0.0 else carried_over(
+            n_branches, upper, cut + knife_start, (severed | passed) - set(in_knife),
+            in_knife)
+        gap = _knife_to_branch(trunk, index_map, cut + knife_start, upper, in_knife)
+        piece = trunk if cut == 0.0 else trunk.above(cut, [trunk.branches[i]
+                                                           for i in index_map])
+        if in_knife:  # the knives in them at the restart (the piece's branch numbers)
+            piece.meta[CARRIED_CUTS] = {j: dict(in_knife[i], branch=j)
+                                        for j, i in enumerate(index_map) if i in in_knife}
         rest = float(trunk.s[-1]) - cut - knife_start  # stem beyond the knives [m]
         final = rest <= log_length
         try:
@@ -284,18 +328,21 @@ def log_feed(trunk: TrunkProfile, log_length: float, *, dt: float, knife_start: 
             logs.append({"log": len(logs), "cut_m": cut, "skipped": str(exc)})
             break
         fed = _distance(res) if res.ok else 0.0
-        got = _severed(res, index_map) if res.ok else set()
+        got, let_pass = _severed(res, index_map) if res.ok else (set(), set())
         severed |= got
+        passed |= let_pass
         logs.append({"log": len(logs), "cut_m": cut, "fed_m": fed,
                      "mass_kg": float(piece.mass),
                      "stem_mass_kg": float(piece.meta.get("stem_mass_kg", piece.mass)),
                      "ground_drag_N": res.meta.get("ground_drag_N"),
                      "knife_to_branch_m": gap,
+                     "carried_cuts": [in_knife[i] for i in sorted(in_knife)],
                      "time_s": res.kpis["delimbing_time_s"],
                      "stalls": res.kpis["stalls"], "branches": len(index_map),
                      "severed": len(got), "end_reason": res.meta.get("end_reason"),
                      "dt_s": step})
         parts.append((res, index_map, cut, fed))
+        in_knife = _in_knives(res, index_map) if res.ok else {}
         # the next log follows only a log fed to its end: a stall, a time limit (a
         # stem the rollers could not move that far) or a failure ends the stem's feed,
         # and so does a log that ended short of its mark, where the rollers ran out of
@@ -495,18 +542,42 @@ def _event_rows(events: pd.DataFrame) -> EventRows:
                      cells[:, 7].tolist())
 
 
+#: A branch named in an event's text by its run's number ("branch 3 at p = ...").
+_NAMED_BRANCH = re.compile(r"\bbranch (\d+)\b")
+
+
+def _stem_text(detail: str, index_map: list[int]) -> str:
+    """An event's text with the branches it names by the log's numbers given the stem's."""
+    if "branch " not in detail:
+        return detail
+
+    def number(m: re.Match) -> str:
+        i = int(m.group(1))
+        return f"branch {index_map[i]}" if i < len(index_map) else m.group(0)
+
+    return _NAMED_BRANCH.sub(number, detail)
+
+
 def _rows(rows: EventRows, keep: np.ndarray, clock: float,
           index_map: list[int]) -> EventRows:
-    """A log's kept event rows, times on the joined clock, branches of the whole stem."""
+    """A log's kept event rows, times on the joined clock, branches of the whole stem.
+
+    The one place a log's branch numbers become the stem's: the ``branch`` column and
+    the branches the texts name (:func:`_stem_text`).
+    """
     branch = rows.branch[keep]
     lut = np.asarray(index_map, dtype=np.int64)
     inside = (branch >= 0) & (branch < len(lut))
     stem = np.full(branch.shape, -1, dtype=np.int64)
     stem[inside] = lut[branch[inside]]
     pick = np.flatnonzero(keep).tolist()
+    # the log's numbers are the stem's when it carries every branch (the first log)
+    same = not index_map or index_map[-1] == len(index_map) - 1
+    detail = [rows.detail[i] if same else _stem_text(rows.detail[i], index_map)
+              for i in pick]
     return EventRows([rows.kind[i] for i in pick], [rows.subject[i] for i in pick], stem,
                      rows.start[keep] + clock, rows.end[keep] + clock, rows.peak[keep],
-                     rows.energy[keep], [rows.detail[i] for i in pick])
+                     rows.energy[keep], detail)
 
 
 def _marks(kind: str, subject: str, branches: list[int], at: float,

@@ -277,10 +277,16 @@ def test_a_branch_in_the_knives_at_a_bucking_stop_is_cut_after_the_restart(fidel
     trunk.meta["log_length_m"] = 2.5
     res = simulate(HEAD, trunk, feed_speed=4.0, fidelity=fidelity, settings=Settings(dt=dt))
     assert res.ok
-    # the stop lands within a millimetre of the branchless stem's (the cut slows the feed)
-    gap = res.meta["logs"][1]["knife_to_branch_m"]
-    assert gap == pytest.approx(-0.012 + station - knife_start(HEAD)
-                                - res.meta["logs"][1]["cut_m"], abs=1e-9)
+    # the stop lands within a millimetre of the branchless stem's (the cut slows the feed);
+    # the distance to the branch is minus the penetration the run ended with (its contact
+    # state), in the reduced model the nominal station's to 1e-9 m, in the planar model
+    # within 0.1 mm of it (the edge's own station and its lift off the stem)
+    log = res.meta["logs"][1]
+    gap = log["knife_to_branch_m"]
+    (cut,) = log["carried_cuts"]
+    assert gap == -cut["p_m"]
+    assert gap == pytest.approx(-0.012 + station - knife_start(HEAD) - log["cut_m"],
+                                abs=1e-9 if fidelity == "reduced" else 1e-4)
     assert -0.013 < gap < -0.011
     ev = res.events
     assert ((ev["kind"] == "branch") & (ev["branch"] == 0)).sum() == 1

@@ -97,7 +97,7 @@ _RADIUS, _EDGE = 0.15, 0.002  # the stem's radius, the edge's radius [m]
 
 def _one_knife_and_branch(monkeypatch, theta: float, diameter: float):
     """The compiled loop's records for one knife in one branch on a straight stem."""
-    for name in ("_log_end", "_off_stem", "_kerf_force"):  # the interpreter's functions
+    for name in ("_log_end", "_off_stem", "_kerf_force", "_seat"):  # the interpreter's
         monkeypatch.setattr(step_loop, name, getattr(step_loop, name).py_func)
     cfg = interpreted(new_record(K.CONFIG, edge_radius=_EDGE, cut_ramp=1e-3))[0]
     st = interpreted(new_record(K.STATE, n_engaged=1))[0]
@@ -107,7 +107,7 @@ def _one_knife_and_branch(monkeypatch, theta: float, diameter: float):
     branches = interpreted(new_items(K.BRANCH, 1))
     a_par = diameter / math.sin(theta)  # the section's axis along the stem
     branches[0] = (1.0, a_par, diameter, 0.5 * a_par, 9e3, 0.25, math.nan, math.nan,
-                   1.0 / math.tan(theta), 0, 0, 0)  # engaged by knife 0, half cut
+                   1.0 / math.tan(theta), math.nan, math.nan, 0, 0, 0)  # knife 0, half cut
     cutting = K.Cutting(np.zeros((2, 1), dtype=np.int64), np.array([1, 0]),
                         np.zeros((1, 8)), np.array([a_par]), np.zeros((1, 1), dtype=np.int64))
     outline = K.Outline(np.zeros(11), np.full(11, _RADIUS))

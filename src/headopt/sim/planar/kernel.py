@@ -146,11 +146,15 @@ between ``lo`` and ``hi``, beyond them a one-sided spring ``k`` and dashpot ``c`
 the pivot, linearly implicit on the arm's ``inertia`` about its pivot; ``body``/``parent``:
 C addresses (``parent`` 0 for the static frame, ``parent_record`` -1)."""
 BRANCH = record_type(floats=("start", "a_par", "diameter", "p_max", "peak", "t_start",
-                             "t_end", "lift", "cot"),
+                             "t_end", "lift", "cot", "p", "carry"),
                      ints=("severed", "knife", "meeting"))
 """A branch: ``severed`` 0 not (yet), 1 cut through, 2 let pass by its knife ``knife``
 lifted off the stem; ``meeting``: how many times a knife has met it again after letting it
-pass (fed back below it on a back-off, :func:`_meet_again`)."""
+pass (fed back below it on a back-off, :func:`_meet_again`); ``p`` and ``lift``: while a
+knife is in it, the penetration and the edge's lift off the stem at its last step (the
+cut in progress a run ends with); ``carry``: NaN, or the penetration of a cut carried
+over a bucking stop, at which its knife ``knife`` meets it on its first step
+(:func:`headopt.sim.planar.step_loop._seat`)."""
 CUT_FORCE = record_type(floats=("fx", "fy", "x", "y", "force"), ints=("step", "knife"))
 """A cutting force pair: +F on the knife arm (record ``knife``), -F on the trunk, at the
 edge (x, y), in step ``step`` of the chunk; ``force`` its magnitude."""

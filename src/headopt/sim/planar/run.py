@@ -35,6 +35,7 @@ from headopt.head.linkage import opening_sign, static_clamps
 from headopt.laws.delimbing import branch_section_axes
 from headopt.params import UnknownNameError
 from headopt.sim.core import detectors
+from headopt.sim.core.carry import carried_cuts, cut_in_progress
 from headopt.sim.core.events import EventLog
 from headopt.sim.core.grip import (
     GripLaw,
@@ -283,13 +284,25 @@ def _kinetic_limit(scene: Scene) -> float:
     return 50.0 * (0.5 * scene.trunk.mass * (2.0 * scene.feed_speed) ** 2 + 1e4)
 
 
-def _cutting(scene: Scene, branches: list[_Branch], comps: list[str]):
-    """The branch records, the side lists and the cutting tables of the compiled loop."""
+def _cutting(scene: Scene, branches: list[_Branch], comps: list[str], knives: list[str]):
+    """The branch records, the side lists and the cutting tables of the compiled loop.
+
+    ``knives``: the knives' names in the loop's order. A cut carried over a bucking stop
+    (:func:`headopt.sim.core.carry.carried_cuts`) starts with its knife in the branch: its
+    penetration to seat, its deepest and its peak so far (step_loop's ``_seat``).
+    """
     nb = len(branches)
     items = new_items(K.BRANCH, nb)
+    carried = carried_cuts(scene.trunk)
     for b in branches:
         items[b.index] = (b.start, b.a_par, b.spec.diameter, 0.0, 0.0, math.nan, math.nan,
-                          math.nan, 1.0 / math.tan(b.spec.insertion_angle), 0, -1, 0)
+                          math.nan, 1.0 / math.tan(b.spec.insertion_angle), math.nan,
+                          math.nan, 0, -1, 0)
+        cut = carried.get(b.index)
+        if cut is not None:
+            item = items[b.index]
+            item["carry"], item["p_max"] = cut["p_m"], cut["p_max_m"]
+            item["peak"], item["knife"] = cut["peak_N"], knives.index(cut["knife"])
     by_side = np.zeros((2, max(nb, 1)), dtype=np.int64)
     n_by_side = np.zeros(2, dtype=np.int64)
     for q, side in enumerate((1.0, -1.0)):
@@ -347,7 +360,7 @@ def _kernel_inputs(scene, settings, stall_policy, built, rec, knives, rollers, c
                            chipmunk.address(a.motor._constraint), a.roller.id,
                            first_column[a.name], chipmunk.address(a.roller._body),
                            chipmunk.address(a.body._body), rec.index[a.body.id])
-    branch_items, cutting = _cutting(scene, branches, comps)
+    branch_items, cutting = _cutting(scene, branches, comps, [a.name for a in knives])
     adh = scene.adhesion
     adhesion = K.Adhesion(np.asarray(adh.diameters, dtype=np.float64),
                           np.asarray(adh.clamp_forces, dtype=np.float64),
@@ -402,6 +415,19 @@ class _Outcome(NamedTuple):
     stalled: bool
     branch_rows: dict  #: (branch index, meeting) -> its row in the event log
     stubs: dict  #: branch index -> the stub its cut left [m] (the branches cut)
+
+
+def _in_progress(items: np.ndarray, knives) -> list[dict[str, Any]]:
+    """The cuts the run ended with a knife in (:func:`headopt.sim.core.carry.cut_in_progress`).
+
+    A branch its knife is in and has neither cut through nor let pass; its penetration
+    and the edge's lift at the last step (a carried cut not met yet: its own).
+    """
+    return [cut_in_progress(i, knives[int(it["knife"])].name,
+                            float(it["carry"] if it["carry"] == it["carry"] else it["p"]),
+                            float(it["p_max"]), float(it["lift"]) if it["lift"] == it["lift"]
+                            else 0.0, float(it["peak"]))
+            for i, it in enumerate(items) if int(it["knife"]) >= 0 and not int(it["severed"])]
 
 
 def _arbiter_deeper(rec: StepRecorder, limit: float) -> bool:
@@ -723,6 +749,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     ev = log.table()  # chronological, as they happened
     meta = dict(meta)
     meta.update(stubs=[{"branch": bi, "stub_m": g} for bi, g in sorted(outcome.stubs.items())],
+                cuts_in_progress=_in_progress(items, knives),
                 end_reason=outcome.reason, stalled=outcome.stalled,
                 attempts=int(st["attempts"]), roller_radius_m=R,
                 nominal_roller_clamp_N=scene.nominal_roller_clamp)

@@ -303,6 +303,8 @@ def _knife_branches(cfg, st, win, knife, k, branches, cutting, outline, cut_shar
         o, rr = outline_at(s, win.s0, win.h, outline.offset, outline.radius)
         gap = side * (locy - o) - rr - cfg.edge_radius
         lift = max(gap, 0.0)
+        if branch.carry == branch.carry:  # a cut carried over a bucking stop
+            _seat(st, branch, s, lift, t)
         # the edge cuts the branch where it is: lifted off the stem it meets the branch's
         # section that far up its axis, shifted along the stem by lift·cot θ_b
         p = s - branch.start - lift * branch.cot
@@ -322,6 +324,8 @@ def _knife_branches(cfg, st, win, knife, k, branches, cutting, outline, cut_shar
             st.n_engaged -= 1
             _log_end(st, severed_log, knife, branch, b, t)
             continue
+        branch.p = p  # the cut in progress, as a run that ends here leaves it
+        branch.lift = lift
         if p >= branch.a_par:  # cut through: log it, with the stub the edge's lift leaves
             branch.severed = 1
             st.n_engaged -= 1
@@ -342,6 +346,23 @@ def _knife_branches(cfg, st, win, knife, k, branches, cutting, outline, cut_shar
             st.n_part = q + 1
         ftot += f
     return ftot
+
+
+@njit(cache=True, inline="always")
+def _seat(st, branch, s, lift, t):
+    """A cut carried over a bucking stop, met by its knife on its first step at time ``t``.
+
+    The run starts from rest with the knife ``branch.knife`` in the branch at the
+    penetration the last log's run ended with (``branch.carry``): its section is placed
+    where the edge, at station ``s`` and ``lift`` off the stem, is that far into it (the
+    knife's arm starts at its rest pose, not at the lift the cut had opened it to), and
+    the cut goes on from there as in one pass: cut through, passed or stalled on. Its
+    deepest penetration and peak force are the last log's (set with ``carry``).
+    """
+    branch.start = s - lift * branch.cot - branch.carry
+    branch.carry = math.nan
+    branch.t_start = t
+    st.n_engaged += 1
 
 
 @njit(cache=True, inline="always")

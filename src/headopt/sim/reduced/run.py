@@ -48,6 +48,7 @@ import pandas as pd
 from headopt.head.linkage import arm_angles_for_tip_y, stack_arms, static_clamps
 from headopt.laws.delimbing import branch_section_axes
 from headopt.sim.core import detectors
+from headopt.sim.core.carry import carried_cuts, cut_in_progress
 from headopt.sim.core.control import FULL_COMMAND_FRACTION
 from headopt.sim.core.events import ClosedRows, EventRows, closed_table, joined, taken
 from headopt.sim.core.grip import grip_law, response_time
@@ -222,8 +223,14 @@ def _cuts(scene: Scene, knives) -> _Cuts:
     a_par = np.broadcast_to(np.asarray(branch_section_axes(spec[:, 2], spec[:, 3])[0],
                                        dtype=float).reshape(-1), (len(b_all),))[cut]
     x0 = spec[cut, 0] - 0.5 * a_par - scene.start_s
+    # a cut carried over a bucking stop: the knife that far into it at the start (X = 0)
+    carried = carried_cuts(scene.trunk)
+    on_side = np.flatnonzero(cut)
+    for c, i in enumerate(on_side.tolist() if carried else ()):
+        if i in carried:
+            x0[c] = -carried[i]["p_m"]
     by_start = np.argsort(x0, kind="stable")  # a stable sort: ties in branch order
-    branch = np.flatnonzero(cut)[by_start].tolist()
+    branch = on_side[by_start].tolist()
     knife = [first[b_all[i].side] for i in branch]
     keys = [(i, k.component) for i, k in zip(branch, knife, strict=True)]
     scene.prepare_tables(keys)
@@ -232,6 +239,10 @@ def _cuts(scene: Scene, knives) -> _Cuts:
     items["a_par"] = a_par[by_start]
     items["knife"] = [knife_index[k.name] for k in knife]
     items["t0"] = items["t1"] = math.nan
+    for c, i in enumerate(branch if carried else ()):  # its deepest and its peak so far
+        if i in carried:
+            items["p_max"][c], items["peak"][c] = (carried[i]["p_max_m"],
+                                                  carried[i]["peak_N"])
     tables = (np.array([scene.tables[key].values_array for key in keys]) if keys
               else np.zeros((0, 2)))
     return _Cuts(items, tables, branch, knife, (spec[branch, 2] * 1e3).tolist(),
@@ -575,6 +586,20 @@ def _event_rows(cuts: _Cuts, run: _KernelRun, done_reason: str, dt: float) -> Cl
     return ClosedRows(rows, functools.partial(_closing_rows, cuts, steps * dt, done_reason))
 
 
+def _in_progress(cuts: _Cuts, x_end: float) -> list[dict[str, Any]]:
+    """The cuts the run ended with a knife in (:func:`headopt.sim.core.carry.cut_in_progress`).
+
+    Met and not severed, at the penetration ``x_end - x0`` of the feed's end ``x_end``;
+    the knives stay on the stem (lift 0).
+    """
+    items = cuts.items
+    live = np.flatnonzero((items["t0"] == items["t0"]) & ~items["severed"]
+                          & (items["x0"] < x_end)).tolist()
+    return [cut_in_progress(cuts.branch[c], cuts.knife[c].name, x_end - float(items["x0"][c]),
+                            float(items["p_max"][c]), 0.0, float(items["peak"][c]))
+            for c in live]
+
+
 def _energy(scene: Scene, n: int, fin, grip_stiffness: float,
             circuit: Circuit) -> dict[str, float]:
     """The books of the run [J] (they close exactly in discrete time); ``n`` rollers."""
@@ -644,6 +669,7 @@ def finish_reduced(prepared: PreparedRun, meta: dict[str, Any]) -> SimulationRes
     meta = dict(meta)
     meta.update(end_reason=done_reason, stalled=end_code == END_STALLED,
                 attempts=int(fin["attempts"]), roller_radius_m=R,
+                cuts_in_progress=_in_progress(cuts, float(fin["X"])),
                 nominal_roller_clamp_N=scene.nominal_roller_clamp)
     n_stalls = int(np.count_nonzero(run.log_rows["kind"] == EV_STALL))
     energy = _energy(scene, n, fin, run.grip_stiffness, run.circuit)
