@@ -7,8 +7,12 @@ verification's draws) in the planar model at 0.25 ms, with the knife cylinders' 
 ``knife_clamp_pressure`` set to each value given (the head's is an assumption, 16 MPa on
 ``kesla25rh_like``). Printed per pressure: the stems the head cannot process, the
 one-sided 95 % Clopper-Pearson upper bound of that share, the branches left uncut per
-stem, and the branches a bucking restart dropped (``branch_uncut`` rows "behind the
-knives at a bucking stop" between a cross-cut and the knives' station at its restart).
+stem, the cuts carried over a bucking stop (a knife in the branch when its log reached
+the mark: how many, how many of them with the branch's far edge behind where the edge
+was, on the stem surface, which only a lifted knife's cut can be, and how many of those
+were then cut through), and the branches the knives of a log went over without a cut
+(``branch_uncut`` rows "gone over by the knives": a knife off the stem over them, left
+behind at the stop).
 Run from the repository root after ``headopt run studies/robust.yaml --reports-dir DIR``:
 
     python bench/robust_knife_clamp.py DIR/robust/summary.json --mpa 16 24 32
@@ -18,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 from pathlib import Path
 
@@ -31,24 +36,28 @@ from headopt.uq.intervals import clopper_pearson_upper
 
 #: the robust study's root seed, its verification's offset and its trees
 STUDY_SEED, HELD_OUT, TREES = 20261213, 7919, 128
-#: a dropped branch lies between a cross-cut and the knives' station after it, this much
-#: beyond it allowed (the knives' arms swing) [m]
-STOP_SLACK = 0.2
 
 
 def _one(problem, design, trunk, wood):
     res = simulate_one(problem, design, trunk, fidelity="planar", dt=2.5e-4, wood=wood)
     ev = res.events
-    dropped = 0
+    gone = carried = behind = finished = 0
     if len(ev):
         detail = ev["detail"].fillna("").astype(str)
-        cuts = detail[ev["kind"] == "buck"].str.extract(r"at ([0-9.]+) m")[0].astype(float)
-        reach = float(res.meta.get("feed_start_m", 0.0)) + STOP_SLACK
-        lost = ev[(ev["kind"] == "branch_uncut") & detail.str.contains("bucking stop")]
-        for b in lost["branch"].astype(int):
-            pos = trunk.branches[b].position
-            dropped += bool(((cuts < pos) & (pos <= cuts + reach)).any())
-    return res.kpis["cannot_process"], res.kpis["branches_uncut"], dropped
+        gone = int(((ev["kind"] == "branch_uncut") & detail.str.contains("gone over")).sum())
+        cut = set(ev.loc[ev["kind"] == "branch", "branch"].astype(int))
+        for log in res.meta.get("logs", []):
+            for c in log.get("carried_cuts", ()):
+                carried += 1
+                b = trunk.branches[c["branch"]]
+                # the edge past the far edge of the branch's section at the stem surface,
+                # inside it only by its lift: p + g cot θ_b >= Φ// (= 2 (upper - centre))
+                if c["p_m"] + c["lift_m"] / math.tan(b.insertion_angle) >= \
+                        2.0 * (b.upper_end - b.position):
+                    behind += 1
+                    finished += c["branch"] in cut
+    return (res.kpis["cannot_process"], res.kpis["branches_uncut"], gone, carried, behind,
+            finished)
 
 
 def main() -> None:
@@ -78,7 +87,10 @@ def main() -> None:
             print(f"{name}, knife clamp {mpa:g} MPa: cannot process {k} of {TREES} "
                   f"(stems {np.flatnonzero(rows[:, 0] > 0.5).tolist()}), upper bound "
                   f"{clopper_pearson_upper(k, TREES):.4f}; uncut {rows[:, 1].mean():.2f} "
-                  f"per stem; {int(rows[:, 2].sum())} dropped at a bucking stop; "
+                  f"per stem; cuts carried over a stop {int(rows[:, 3].sum())}, "
+                  f"{int(rows[:, 4].sum())} of them behind the edge on the stem, "
+                  f"{int(rows[:, 5].sum())} of those cut through; "
+                  f"{int(rows[:, 2].sum())} gone over uncut; "
                   f"{time.perf_counter() - t0:.0f} s", flush=True)
 
 

@@ -299,6 +299,7 @@ def log_feed(trunk: TrunkProfile, log_length: float, *, dt: float, knife_start: 
     severed: set[int] = set()
     passed: set[int] = set()  # let pass by a knife lifted off the stem (and not cut)
     in_knife: dict[int, dict[str, Any]] = {}  # the cuts the last log ended in
+    gone: dict[int, int] = {}  # branches a log's knives went over uncut -> that log
     logs: list[dict[str, Any]] = []
     parts: list[tuple[SimulationResult, list[int], float, float]] = []
     cut = 0.0
@@ -309,9 +310,13 @@ def log_feed(trunk: TrunkProfile, log_length: float, *, dt: float, knife_start: 
     while True:
         # the branches ahead of the knives, and the cuts the last log ended in, each met
         # again where the knife was in it
+        done = (severed | passed) - set(in_knife)
         index_map = list(range(n_branches)) if cut == 0.0 else carried_over(
-            n_branches, upper, cut + knife_start, (severed | passed) - set(in_knife),
-            in_knife)
+            n_branches, upper, cut + knife_start, done, in_knife)
+        if parts:  # the last log's branches it neither carries on nor met: gone over
+            kept = set(index_map)
+            gone.update((i, len(logs) - 1) for i in parts[-1][1]
+                        if i not in done and i not in kept)
         gap = _knife_to_branch(trunk, index_map, cut + knife_start, upper, in_knife)
         piece = trunk if cut == 0.0 else trunk.above(cut, [trunk.branches[i]
                                                            for i in index_map])
@@ -355,7 +360,7 @@ def log_feed(trunk: TrunkProfile, log_length: float, *, dt: float, knife_start: 
         cut = cut + start + fed - knife_start
         if cut >= trunk.s[-1] or len(logs) > max_logs:
             break
-    result = _join(parts, trunk, severed, logs, log_length)
+    result = _join(parts, trunk, severed, logs, log_length, gone)
     if result.ok:
         k = result.kpis
         result.kpis.update(_outcome_kpis(
@@ -589,11 +594,21 @@ def _marks(kind: str, subject: str, branches: list[int], at: float,
                      list(details))
 
 
-def _shifted_events(parts, trunk: TrunkProfile, severed: set[int]) -> EventRows | None:
+def _uncut_text(trunk: TrunkProfile, i: int, gone: dict[int, int]) -> str:
+    """Why a branch no log's run reports was left uncut (``gone``: see :func:`_join`)."""
+    at = f"branch {i} at {trunk.branches[i].position:.2f} m"
+    if i in gone:
+        return (f"{at}: gone over by the knives in log {gone[i]} without a cut (a knife "
+                "off the stem, or none on its side), behind them at the bucking stop")
+    return f"{at}: not reached"
+
+
+def _shifted_events(parts, trunk: TrunkProfile, severed: set[int],
+                    gone: dict[int, int]) -> EventRows | None:
     """The logs' events on one clock (None: no event at all).
 
     A ``buck`` row per cross-cut, one ``end``, and a ``branch_uncut`` row for every
-    branch of the stem left uncut.
+    branch of the stem left uncut (:func:`_uncut_text`).
     """
     clocks = _clocks(parts)
     last = len(parts) - 1
@@ -616,9 +631,8 @@ def _shifted_events(parts, trunk: TrunkProfile, severed: set[int]) -> EventRows 
                 f"stop and cross-cut at {parts[k + 1][2]:.2f} m from the butt"]))
     lost = [i for i in range(len(trunk.branches)) if i not in severed and i not in reported]
     if lost:
-        pieces.append(_marks("branch_uncut", "", lost, float(clocks[-1]), [
-            f"branch {i} at {trunk.branches[i].position:.2f} m: not reached, or behind the "
-            "knives at a bucking stop" for i in lost]))
+        pieces.append(_marks("branch_uncut", "", lost, float(clocks[-1]),
+                             [_uncut_text(trunk, i, gone) for i in lost]))
     return joined(pieces) if pieces else None
 
 
@@ -652,7 +666,12 @@ def _joined_kpis(parts, trunk: TrunkProfile, severed: set[int],
 
 
 def _join(parts, trunk: TrunkProfile, severed: set[int], logs: list[dict[str, Any]],
-          log_length: float) -> SimulationResult:
+          log_length: float, gone: dict[int, int] | None = None) -> SimulationResult:
+    """The logs' runs as one result (see the module docstring).
+
+    ``gone``: the branches a log's knives went over without cutting, letting pass or
+    being in them at its stop, by that log (behind the knives at the restart: not carried).
+    """
     first, final = parts[0][0], parts[-1][0]
     meta = dict(first.meta)
     meta.update(final.meta)
@@ -661,7 +680,7 @@ def _join(parts, trunk: TrunkProfile, severed: set[int], logs: list[dict[str, An
                 feed_start_m=first.meta.get("feed_start_m"), log_length_m=float(log_length),
                 logs=logs, attempts=sum(int(p[0].meta.get("attempts", 0)) for p in parts))
     ts = _shifted_series(parts)
-    rows = _shifted_events(parts, trunk, severed)
+    rows = _shifted_events(parts, trunk, severed, gone or {})
     geometry = dict(first.geometry)
     geometry["logs"] = [p[0].geometry for p in parts]
     bad = next((p[0] for p in parts if not p[0].ok), None)
