@@ -128,3 +128,25 @@ def test_an_event_text_names_the_stems_branches():
         "branch 4 at p = 12/16 mm, branch 7 at p = 3/20 mm"
     assert _stem_text("diameter 20 mm, stub 3 mm", [4, 7]) == "diameter 20 mm, stub 3 mm"
     assert _stem_text("branch 2 at p = 1/2 mm", [4, 7]) == "branch 2 at p = 1/2 mm"
+
+
+def test_a_branch_the_knives_went_over_uncut_is_reported_with_its_log():
+    """A head with knives on the left only (reduced model): a right-hand branch of the
+    first log is gone over by its knives without a cut and left behind at the stop; the
+    joined run reports it uncut with that log, the left-hand one cut."""
+    import dataclasses
+
+    one_sided = dataclasses.replace(HEAD, arms=tuple(
+        a for a in HEAD.arms if not (a.kind == "knife" and a.side < 0)))
+    trunk = _cylinder(12.0, [BranchSpec(2.0, -1.0, 0.012, math.pi / 2),
+                             BranchSpec(2.2, 1.0, 0.012, math.pi / 2)])
+    res = simulate(one_sided, trunk, feed_speed=4.0, fidelity="reduced",
+                   settings=Settings(dt=1e-3))
+    assert res.ok and len(res.meta["logs"]) > 2
+    ev = res.events
+    uncut = ev[ev["kind"] == "branch_uncut"]
+    assert uncut["branch"].tolist() == [0]
+    assert uncut["detail"].iloc[0].startswith(
+        "branch 0 at 2.00 m: gone over by the knives in log 0 without a cut")
+    assert ((ev["kind"] == "branch") & (ev["branch"] == 1)).sum() == 1
+    assert res.kpis["branches_uncut"] == 1
