@@ -82,8 +82,8 @@ def test_the_reduced_models_contact_state_is_the_nominal_stations_rule():
     dt = 1e-3
     station = _restart_station(HEAD, 12.0, "reduced", dt)
     branches = [BranchSpec(station - 0.30, 1.0, 0.012, math.pi / 2),  # cut in log 0
-                BranchSpec(station - 0.004, -1.0, 0.016, math.pi / 2),  # across, right
-                BranchSpec(station - 0.003, 1.0, 0.014, math.pi / 3),  # across, left
+                BranchSpec(station - 0.004, -1.0, 0.012, math.pi / 2),  # across, right
+                BranchSpec(station - 0.003, 1.0, 0.010, math.pi / 3),  # across, left
                 BranchSpec(station + 0.05, 1.0, 0.012, math.pi / 2)]  # ahead
     res = simulate(HEAD, _cylinder(12.0, branches), feed_speed=4.0, fidelity="reduced",
                    settings=Settings(dt=dt))

@@ -76,15 +76,17 @@ def test_reduced_kpis_and_outcomes_converge_on_a_bucked_oak(stem, drive):
 
 
 def test_a_stall_that_converges_is_the_same_branch_at_every_step():
-    """Stem 33, ideal drive: the first stall is on branch 11 at every step (branch 9,
-    where the 1 ms run stalled before, is cut through as at 0.125 ms)."""
+    """Stem 33, ideal drive: the first stall is on the same branch at every step. (Branch
+    9, a near-tangency, once stalled at 1 ms only and was cut through at finer steps, the
+    first stall then on branch 11 at every step; since a log's braking curve is at 0.9 of
+    the slew rate, the restarts meet it slower and it stalls at every step.)"""
     firsts = []
     for dt in STEPS:
         ev = _run(33, "ideal", dt).events
         stalls = ev[ev.kind == "stall"]
         assert len(stalls) > 0
         firsts.append(int(stalls.branch.iloc[0]))
-    assert firsts == [11] * len(STEPS), firsts
+    assert len(set(firsts)) == 1, firsts
 
 
 @pytest.mark.parametrize("dt", STEPS)

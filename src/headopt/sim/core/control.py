@@ -6,7 +6,8 @@ Compiled (numba) and inlined into the step loops of the planar model
 
 * the operator's speed command slews towards its target at a fixed rate, and on a feed
   that stops at a mark (a log length, the stem's end) its target follows the braking
-  curve that stops there at that rate (:func:`braked`);
+  curve that stops there at a margin below that rate (:func:`braked`), so that a command
+  which falls behind the curve catches up with it;
 * the stall clock runs while the command asks for (nearly) full forward speed and a
   branch is engaged; a stall is declared when it has run for ``stall_time`` and the
   trunk advanced less than ``stall_distance`` over that window;
@@ -20,7 +21,8 @@ import math
 
 from numba import njit
 
-__all__ = ["FULL_COMMAND_FRACTION", "STARTUP_SPEED_FRACTION", "BRAKE_CREEP_FRACTION", "slew",
+__all__ = ["FULL_COMMAND_FRACTION", "STARTUP_SPEED_FRACTION", "BRAKE_CREEP_FRACTION",
+           "BRAKE_RATE_FRACTION", "slew",
            "braked", "stall_clock", "stalled", "coulomb_direction"]
 
 #: The stall clock runs only while the command is at least this fraction of the feed speed.
@@ -37,18 +39,28 @@ STARTUP_SPEED_FRACTION = 0.99
 BRAKE_CREEP_FRACTION = 0.05
 
 
+#: The braking curve toward a mark decelerates at this fraction of the drive's slew rate:
+#: the curve falls at that rate for a trunk on it, faster for a trunk overrunning it on
+#: its springs, and the command, slewed at the full rate, catches up with it while the
+#: trunk is less than 1 / 0.9 - 1 = 11 % faster than the curve. (At the full rate a
+#: command behind the curve never caught up, by more at a coarser step: on as-harvested
+#: oak 33 of the reference population the first log reached its mark at 0.44 m/s at 1 ms
+#: and at the creep at 0.0625 ms.)
+BRAKE_RATE_FRACTION = 0.9
+
+
 @njit(cache=True, inline="always")
 def braked(v_full, accel, remaining):
     """The forward command that stops at a mark ``remaining`` ahead [m/s].
 
-    The braking curve ``sqrt(2 a d)`` of the drive's slew rate ``accel`` [m/s²] at the
-    distance ``d`` [m] left, within [creep, ``v_full``] (creep:
-    :data:`BRAKE_CREEP_FRACTION` of ``v_full``).
+    The braking curve ``sqrt(2 f a d)`` of the drive's slew rate ``accel`` [m/s²] less a
+    margin (f: :data:`BRAKE_RATE_FRACTION`) at the distance ``d`` [m] left, within
+    [creep, ``v_full``] (creep: :data:`BRAKE_CREEP_FRACTION` of ``v_full``).
     """
     creep = BRAKE_CREEP_FRACTION * v_full
     if remaining <= 0.0:
         return creep
-    return min(v_full, max(math.sqrt(2.0 * accel * remaining), creep))
+    return min(v_full, max(math.sqrt(2.0 * BRAKE_RATE_FRACTION * accel * remaining), creep))
 
 
 @njit(cache=True, inline="always")

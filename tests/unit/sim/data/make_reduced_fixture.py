@@ -17,8 +17,11 @@ crown attached, ground drag, braking to the log mark: the bucked oak moved);
 regenerated when the reduced loop's feed began to advance by the mid-step speed, the
 cutting law and the grip spring to be read mid-step, a log's feed to end at its mark
 and a branch contact's window to open where the knife met the branch (every run moved,
-its KPIs by < 0.7 %, the start-up peaks by up to 3.6 %). Regenerate it only when a
-change of the results is intended::
+its KPIs by < 0.7 %, the start-up peaks by up to 3.6 %); regenerated when a feed braking
+to a log mark began to follow a curve at 0.9 of the drive's slew rate, which the slewed
+command catches up with (the bucked oak moved: delimbing time +3.4 %, time per metre
++1.4 %, mean power -3.6 %, energy per metre -0.3 %; the other runs feed to no mark).
+Regenerate it only when a change of the results is intended::
 
     python tests/unit/sim/data/make_reduced_fixture.py
 
