@@ -24,8 +24,11 @@ traction (every run moved: the crooked trunk's knives let 6 of its 40 branches p
 slip fraction fell from 8 % to 0; the stalled 90 mm branch's energy per metre fell from
 58.4 to 11.6 kJ/m, the rollers no longer slipping against it; the 4 MPa "slip" case
 stalls and cannot back off, its rollers' grip pushing back, c_adh·N0 / (1 + c_adh·k),
-below the knives' friction; every run gained the stub KPIs). Regenerate it only when a
-change of the results is intended::
+below the knives' friction; every run gained the stub KPIs); and when a feed braking
+to a log mark began to follow a curve at 0.9 of the drive's slew rate, which the slewed
+command catches up with (the bucked oak moved: delimbing time +3.4 %, time per metre
++1.4 %, mean power -3.6 %, energy per metre -0.3 %; the other runs feed to no mark).
+Regenerate it only when a change of the results is intended::
 
     python tests/unit/sim/data/make_reduced_fixture.py
 
