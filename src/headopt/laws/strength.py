@@ -37,6 +37,7 @@ All laws run on numpy arrays and on CasADi symbols.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 
 import numpy as np
@@ -163,9 +164,11 @@ def spike_root_bending_stress(force, spike_diameter, lever_arm):
     return force * lever_arm / spike_section_modulus(spike_diameter)
 
 
+@functools.lru_cache(maxsize=8)
 def _gauss_legendre(nodes: int):
+    """Gauss-Legendre nodes and weights on [0, 1] (fixed data: made once per count)."""
     x, w = np.polynomial.legendre.leggauss(nodes)
-    return [float(v) for v in 0.5 * (1.0 + x)], [float(v) for v in 0.5 * w]
+    return tuple(float(v) for v in 0.5 * (1.0 + x)), tuple(float(v) for v in 0.5 * w)
 
 
 def frontal_area_lever_arm(depth, spike_height, frontal_area: Callable, nodes: int = 16,

@@ -13,10 +13,13 @@ Chunks are blocks of the global sample index (``[c·chunk, (c+1)·chunk)``), nev
 derived from the worker count. Each chunk is committed to the store as it finishes. A
 vector model given no chunk size has its chunks sized by time (:func:`adaptive_chunk`:
 a first small chunk is timed, the others take about two seconds each), so an interrupt
-loses only the chunks in flight. Every sample's result depends only on its inputs and
-its stream, never on the samples sharing its chunk (a vector model computes each sample
-on its own: a requirement, tested for headopt's models): results are bit-identical for
-any chunk size, any number of workers and any backend.
+loses only the chunks in flight; a study whose rest takes more than half a second is cut
+into :data:`MIN_CHUNKS` chunks at least (a pool shares it), the timed chunk at most one
+such share. Both rules read the samples' time and count, never the workers. Every
+sample's result depends only on its inputs and its stream, never on the samples sharing
+its chunk (a vector model computes each sample on its own: a requirement, tested for
+headopt's models): results are bit-identical for any chunk size, any number of workers
+and any backend.
 
 A sample *fails* if its evaluation raises, returns a non-finite output, or lacks an
 output; it is recorded with its reason (``status="failed"``) and counted, and the study
@@ -76,6 +79,13 @@ PROBE_CHUNK = 64
 #: time one chunk of a vector model should take [s]: a chunk is stored when it finishes,
 #: so an interrupt loses at most the chunks in flight (workers x this)
 TARGET_CHUNK_S = 2.0
+#: a vector model's chunks after its timed one: at least this many when the rest of the
+#: study takes longer than :data:`SHARED_STUDY_S` (so a pool of workers shares a short
+#: study instead of one worker taking it whole), and the timed chunk at most its share
+MIN_CHUNKS = 8
+#: time [s] of the rest of a study (by the timed chunk) beyond which it is cut into
+#: :data:`MIN_CHUNKS` chunks at least
+SHARED_STUDY_S = 0.5
 #: a vectorised model may return, under this key, one failure reason per sample
 #: (``None`` or ``""`` where the sample is fine): those samples are recorded as failed
 #: with that reason, whatever their other outputs.
@@ -430,9 +440,11 @@ class ExecutionOptions:
         A dask.distributed scheduler address (or client): use joblib's dask backend.
     chunk_size : int, optional
         Samples per task [-]. Default: 1 for point models; for vector models a first
-        chunk of :data:`PROBE_CHUNK` samples is timed and the others sized to take about
-        :data:`TARGET_CHUNK_S` each (:func:`adaptive_chunk`, at most
-        :data:`DEFAULT_VECTOR_CHUNK`), so an interrupt loses seconds, not the run.
+        chunk of :data:`PROBE_CHUNK` samples (at most 1/:data:`MIN_CHUNKS` of the study)
+        is timed and the others sized to take about :data:`TARGET_CHUNK_S` each
+        (:func:`adaptive_chunk`, at most :data:`DEFAULT_VECTOR_CHUNK`), so an interrupt
+        loses seconds, not the run; a rest longer than :data:`SHARED_STUDY_S` is cut
+        into :data:`MIN_CHUNKS` chunks at least, so that the workers share it.
     progress : bool or headopt.progress.Reporter, optional
         Show the evaluations' progress (a live bar with elapsed time and ETA on a
         terminal, a summary line otherwise; :mod:`headopt.progress`) on stderr (True),
@@ -553,14 +565,19 @@ def evaluate(model: UQModel, samples: SampleSet, *, execution: ExecutionOptions 
         t_eval = time.perf_counter()
         with reporter.task(f"evaluations of {model.name}", len(pending)) as step:
             advance = functools.partial(_advance, step)
-            if adaptive and len(pending) > PROBE_CHUNK:
+            n_probe = min(PROBE_CHUNK, -(-len(pending) // MIN_CHUNKS))
+            if adaptive and len(pending) > n_probe:
                 # time a first small chunk here, then size the others to about
                 # TARGET_CHUNK_S each: an interrupt loses at most the chunks in flight
-                probe, pending = pending[:PROBE_CHUNK], pending[PROBE_CHUNK:]
+                probe, pending = pending[:n_probe], pending[n_probe:]
                 t_p = time.perf_counter()
                 advance(absorb(_run_task(model, samples.subset(probe), probe,
                                          samples.root_seed)))
-                chunk_size = adaptive_chunk(time.perf_counter() - t_p, len(probe))
+                t_p = time.perf_counter() - t_p
+                chunk_size = adaptive_chunk(t_p, len(probe))
+                if t_p / len(probe) * len(pending) > SHARED_STUDY_S:
+                    # a study worth a pool is cut into MIN_CHUNKS at least
+                    chunk_size = min(chunk_size, -(-len(pending) // MIN_CHUNKS))
             chunk_id = pending // chunk_size
             blocks = np.split(pending, np.flatnonzero(np.diff(chunk_id)) + 1) \
                 if len(pending) else []

@@ -46,7 +46,7 @@ from headopt.sim.core.records import record_type
 __all__ = ["step_loop", "EV_BRANCH", "EV_STALL", "EV_BACKOFF", "END_TIME_LIMIT",
            "END_DELIMBED", "END_STALLED", "END_BLOWUP", "SAMPLE_ROWS", "CONFIG", "FINAL",
            "CUT", "EVENT", "STALL_ROW", "FeedTables", "Outputs", "SLIP_ON", "SLIP_MET",
-           "interpreted_step_loop", "step_loops", "step_loops_parallel"]
+           "interpreted_step_loop", "step_loops_parallel"]
 
 #: Event-log kinds.
 EV_BRANCH, EV_STALL, EV_BACKOFF = 0, 2, 3
@@ -339,21 +339,12 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
                  (X, V, w, delta, blowup_t, w_ground), pk, (w_motor, w_cut, w_fric, w_slip))
 
 
-@njit(cache=True)
-def step_loops(runs):
-    """:func:`step_loop` on each run of a batch, one after the other, in one compiled call.
-
-    ``runs``: a ``numba.typed.List`` of each run's arguments as one tuple (in
-    :func:`step_loop`'s order). Each run's outputs depend on its own arguments only.
-    """
-    for i in range(len(runs)):
-        a = runs[i]
-        step_loop(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8])
-
-
 @njit(cache=True, parallel=True)
 def step_loops_parallel(runs):
-    """:func:`step_loops` with the runs shared among numba's threads (``prange``).
+    """:func:`step_loop` on each run of a batch, shared among numba's threads (``prange``).
+
+    ``runs``: a ``numba.typed.List`` of each run's arguments as one tuple (in
+    :func:`step_loop`'s order).
 
     The runs share no state, so each one's numbers are those of :func:`step_loop`
     whatever the number of threads.
