@@ -185,16 +185,14 @@ class CuttingTable:
                 coefficients.k_x, coefficients.k_z, coefficients.k_edge)))
         force = np.asarray(delimbing.cutting_force(p, ap, aq, knife, per_row), dtype=float)
         force = np.broadcast_to(force, p.shape)
-        energy = np.asarray(delimbing.cut_energy(a_par, a_perp, knife, coefficients),
-                            dtype=float).reshape(-1)
-        energy = np.broadcast_to(energy, a_par.shape)
-        peaks = np.asarray(performance.peak_cutting_force(a_par, a_perp, knife,
-                                                          coefficients)[0]).reshape(-1)
+        # the energies and peaks of all of them when one is first read (the step loops
+        # read neither; the law's peak search is the larger part of a whole tree's tables)
+        group = _Summaries(a_par, a_perp, knife, coefficients)
         out = []
         for k in range(d.size):
             # the forces as a list when read (tabulated as an array: the step loops')
-            tab = cls(float(a_par[k]), float(a_perp[k]), _ListOf(force[k]), float(energy[k]),
-                      float(peaks[k]))
+            tab = cls(float(a_par[k]), float(a_perp[k]), _ListOf(force[k]),
+                      _Later(group, k), _Later(group, k))
             tab.__dict__["_values_array"] = force[k]
             out.append(tab)
         return out
@@ -250,4 +248,66 @@ class _Values:
         obj.__dict__["values"] = value
 
 
+class _Summaries:
+    """The energies and peaks of one :meth:`CuttingTable.build_many` call's branches.
+
+    Made at once on the first read of any of them, by the same vectorised calls of
+    :func:`headopt.laws.delimbing.cut_energy` and
+    :func:`headopt.head.performance.peak_cutting_force` that an eager build makes (both
+    elementwise: each value is the one its branch alone gives).
+    """
+
+    __slots__ = ("args", "energy", "peak")
+
+    def __init__(self, a_par, a_perp, knife, coefficients) -> None:
+        self.args = (a_par, a_perp, knife, coefficients)
+        self.energy = self.peak = None
+
+    def value(self, name: str, k: int) -> float:
+        """Branch ``k``'s ``energy`` [J] or ``peak`` [N]."""
+        if self.peak is None:
+            a_par, a_perp, knife, coefficients = self.args
+            energy = np.asarray(delimbing.cut_energy(a_par, a_perp, knife, coefficients),
+                                dtype=float).reshape(-1)
+            self.energy = np.broadcast_to(energy, a_par.shape)
+            self.peak = np.asarray(performance.peak_cutting_force(
+                a_par, a_perp, knife, coefficients)[0]).reshape(-1)
+        return float(getattr(self, name)[k])
+
+
+class _Later:
+    """A table's energy or peak still in its :class:`_Summaries` (row ``k``)."""
+
+    __slots__ = ("group", "k")
+
+    def __init__(self, group: _Summaries, k: int) -> None:
+        self.group, self.k = group, k
+
+
+class _Summary:
+    """:attr:`CuttingTable.energy` or :attr:`CuttingTable.peak`, as given or made when read.
+
+    From its :class:`_Summaries` on the first read.
+    """
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        try:
+            value = obj.__dict__[self.name]
+        except KeyError:
+            raise AttributeError(self.name) from None
+        if type(value) is _Later:
+            value = obj.__dict__[self.name] = value.group.value(self.name, value.k)
+        return value
+
+    def __set__(self, obj, value) -> None:
+        obj.__dict__[self.name] = value
+
+
 CuttingTable.values = _Values()  # type: ignore[assignment]
+CuttingTable.energy = _Summary("energy")  # type: ignore[assignment]
+CuttingTable.peak = _Summary("peak")  # type: ignore[assignment]

@@ -46,7 +46,6 @@ import numpy as np
 import pandas as pd
 
 from headopt.head.linkage import arm_angles_for_tip_y, stack_arms, static_clamps
-from headopt.laws.delimbing import branch_section_axes
 from headopt.sim.core import detectors
 from headopt.sim.core.control import FULL_COMMAND_FRACTION
 from headopt.sim.core.events import ClosedRows, EventRows, closed_table, joined, taken
@@ -219,14 +218,17 @@ def _cuts(scene: Scene, knives) -> _Cuts:
     spec = np.array([(b.position, b.side, b.diameter, b.insertion_angle) for b in b_all],
                     dtype=float).reshape(-1, 4)
     cut = np.array([b.side in first for b in b_all], dtype=bool)
-    a_par = np.broadcast_to(np.asarray(branch_section_axes(spec[:, 2], spec[:, 3])[0],
-                                       dtype=float).reshape(-1), (len(b_all),))[cut]
+    cut_index = np.flatnonzero(cut).tolist()
+    keys = [(i, first[b_all[i].side].component) for i in cut_index]
+    scene.prepare_tables(keys)
+    # Φ// of each cut branch: its table's (branch_section_axes, the law's elementwise)
+    a_par = np.array([scene.tables[key].axis_parallel for key in keys], dtype=float)
     x0 = spec[cut, 0] - 0.5 * a_par - scene.start_s
     by_start = np.argsort(x0, kind="stable")  # a stable sort: ties in branch order
-    branch = np.flatnonzero(cut)[by_start].tolist()
+    order = by_start.tolist()
+    branch = [cut_index[j] for j in order]
     knife = [first[b_all[i].side] for i in branch]
-    keys = [(i, k.component) for i, k in zip(branch, knife, strict=True)]
-    scene.prepare_tables(keys)
+    keys = [keys[j] for j in order]
     items = new_items(CUT, len(branch))
     items["x0"] = x0[by_start]
     items["a_par"] = a_par[by_start]
