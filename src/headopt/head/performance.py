@@ -134,7 +134,9 @@ def front_surface_arm(depth, roller):
         return spike_frontal_area(y, r["spike_diameter"], r["spike_height"],
                                   r["front_cut_angle"], r["back_cut_angle"])
 
-    return frontal_area_lever_arm(depth, r["spike_height"], frontal)
+    # a roller of numbers: the quadrature's nodes in one call of the law
+    at_once = all(type(v) in (float, int, np.float64) for v in r.values())
+    return frontal_area_lever_arm(depth, r["spike_height"], frontal, at_once=at_once)
 
 
 def effective_roller_radius(depth, roller):

@@ -172,7 +172,7 @@ def _gauss_legendre(nodes: int):
 
 
 def frontal_area_lever_arm(depth, spike_height, frontal_area: Callable, nodes: int = 16,
-                           breakpoint=None):
+                           breakpoint=None, *, at_once: bool = False):
     """Distance from the spike root to the centroid of the embedded frontal area.
 
     With ``A_f(y)`` the frontal area of the part within ``y`` of the tip, the strip at
@@ -200,6 +200,10 @@ def frontal_area_lever_arm(depth, spike_height, frontal_area: Callable, nodes: i
         Gauss-Legendre points per piece.
     breakpoint : array_like or casadi.SX, optional
         Depth where ``A_f`` changes form [m]; None for a single piece.
+    at_once : bool
+        ``frontal_area`` takes a 1-D array of depths (numbers: a scalar ``depth``,
+        ``spike_height`` and ``breakpoint``): the nodes go in one call, elementwise the
+        same values as one call each, summed in the same order.
 
     Returns
     -------
@@ -214,11 +218,20 @@ def frontal_area_lever_arm(depth, spike_height, frontal_area: Callable, nodes: i
                          f"spike_height={spike_height!r}")
     u, w = _gauss_legendre(nodes)
     y1 = depth if breakpoint is None else bk.fmin(bk.fmax(breakpoint, 0.0), depth)
+    at_once = at_once and np.ndim(depth) == 0 and not bk.is_symbolic(
+        depth, spike_height, breakpoint)
+    if at_once:  # the areas of all nodes of a piece in one call
+        ua = np.asarray(u)
+        areas = frontal_area(y1 * ua * ua)
+    else:
+        areas = [frontal_area(y1 * ui * ui) for ui in u]
     integral = 0.0
-    for ui, wi in zip(u, w, strict=True):
-        integral = integral + wi * frontal_area(y1 * ui * ui) * 2.0 * ui * y1
+    for ui, wi, area in zip(u, w, areas, strict=True):
+        integral = integral + wi * area * 2.0 * ui * y1
     if breakpoint is not None:
         rest = depth - y1
-        for ui, wi in zip(u, w, strict=True):
-            integral = integral + wi * frontal_area(y1 + rest * ui) * rest
+        areas = frontal_area(y1 + rest * np.asarray(u)) if at_once else [
+            frontal_area(y1 + rest * ui) for ui in u]
+        for wi, area in zip(w, areas, strict=True):
+            integral = integral + wi * area * rest
     return spike_height - depth + integral / frontal_area(depth)

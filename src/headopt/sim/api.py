@@ -11,7 +11,7 @@ from typing import Any
 
 from headopt.head.model import HarvesterHead, load_head
 from headopt.params import UnknownNameError, load_parameter_set
-from headopt.sim.bucking import drive_feed, log_feed
+from headopt.sim.bucking import drive_feed, log_feed, source_outcome_kpis
 from headopt.sim.core.scene import Scene, build_scene, knife_start
 from headopt.sim.names import FIDELITIES
 from headopt.sim.planar.run import run_planar
@@ -21,7 +21,6 @@ from headopt.sim.result import (
     SimulationResult,
     StallPolicy,
     failed_result,
-    outcome_kpis,
 )
 from headopt.sim.trunk import TrunkProfile
 
@@ -121,9 +120,8 @@ def _stem_feed(head: HarvesterHead, trunk_p: TrunkProfile, settings: Settings):
     if log_length is None or not settings.bucking or settings.feed_length is not None:
         result = yield trunk_p, settings.feed_length, settings.dt
         if result.ok:
-            result.kpis.update(outcome_kpis(
-                result.events, result.timeseries, result.meta.get("end_reason"),
-                delimbing_time=result.kpis["delimbing_time_s"],
+            result.kpis.update(source_outcome_kpis(
+                result, delimbing_time=result.kpis["delimbing_time_s"],
                 distance=result.kpis["mean_speed_m_s"] * result.kpis["delimbing_time_s"]))
         return result
     t0 = time.perf_counter()

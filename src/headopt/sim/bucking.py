@@ -75,7 +75,7 @@ from headopt.sim.result import (
 )
 from headopt.sim.trunk import TrunkProfile
 
-__all__ = ["feed_by_logs", "log_feed", "drive_feed", "LogRun"]
+__all__ = ["feed_by_logs", "log_feed", "drive_feed", "LogRun", "source_outcome_kpis"]
 
 #: Runs one feed of a trunk: ``(trunk, feed_length or None, dt) -> SimulationResult``
 #: (``None``: until the knives pass its last branch; ``dt`` the time step [s]).
@@ -311,7 +311,7 @@ def log_feed(trunk: TrunkProfile, log_length: float, *, dt: float, knife_start: 
     result = _join(parts, trunk, severed, logs, log_length)
     if result.ok:
         k = result.kpis
-        result.kpis.update(_outcome_kpis(
+        result.kpis.update(source_outcome_kpis(
             result, delimbing_time=k["delimbing_time_s"],
             distance=k["mean_speed_m_s"] * k["delimbing_time_s"],
             cross_cuts=len(parts) - 1, cross_cut_time=cross_cut_time))
@@ -622,15 +622,26 @@ def _join(parts, trunk: TrunkProfile, severed: set[int], logs: list[dict[str, An
                             events=ev, energy=energy, meta=meta, geometry=geometry)
 
 
-def _outcome_kpis(result: SimulationResult, **kw: Any) -> dict[str, float]:
-    """:func:`headopt.sim.result.outcome_kpis` of a joined run.
+def source_outcome_kpis(result: SimulationResult, **kw: Any) -> dict[str, float]:
+    """:func:`headopt.sim.result.outcome_kpis` of a run (one pass or joined logs).
 
-    From its tables' sources while the tables are not made (the same arrays).
+    From its tables' sources while the tables are not made (the same arrays: the event
+    rows, the series' float rows); from the tables otherwise. ``kw``: the KPIs' other
+    arguments (``delimbing_time``, ``distance``, ...).
     """
     rows, series = table_source(result, "events"), table_source(result, "timeseries")
     end = result.meta.get("end_reason")
-    if isinstance(rows, EventRows) and isinstance(series, _JoinedSeries):
+    if isinstance(rows, ClosedRows):
+        rows = rows.rows()
+    column = None
+    if isinstance(series, _JoinedSeries):
+        column = series.column
+    elif isinstance(series, SeriesBlocks):
+        def column(name: str) -> np.ndarray:
+            return series.floats[int(np.searchsorted(series.float_places,
+                                                     series.columns.get_loc(name)))]
+    if isinstance(rows, EventRows) and column is not None:
         return outcome_kpis_of(
             np.array(rows.kind, dtype=object), lambda: (rows.start, rows.end),
-            lambda: (series.column("time_s"), series.column("trunk_position_m")), end, **kw)
+            lambda: (column("time_s"), column("trunk_position_m")), end, **kw)
     return outcome_kpis(result.events, result.timeseries, end, **kw)
