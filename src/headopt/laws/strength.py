@@ -218,8 +218,8 @@ def frontal_area_lever_arm(depth, spike_height, frontal_area: Callable, nodes: i
                          f"spike_height={spike_height!r}")
     u, w = _gauss_legendre(nodes)
     y1 = depth if breakpoint is None else bk.fmin(bk.fmax(breakpoint, 0.0), depth)
-    at_once = at_once and np.ndim(depth) == 0 and not bk.is_symbolic(
-        depth, spike_height, breakpoint)
+    at_once = at_once and not bk.is_symbolic(depth, spike_height, breakpoint) \
+        and np.ndim(depth) == 0
     if at_once:  # the areas of all nodes of a piece in one call
         ua = np.asarray(u)
         areas = frontal_area(y1 * ua * ua)
