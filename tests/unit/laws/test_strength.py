@@ -151,6 +151,30 @@ def test_lever_arm_of_an_elliptical_spike_against_quadrature():
         frontal_area_lever_arm(0.014, hs, area, breakpoint=a_f), rel=1e-5)
 
 
+def test_lever_arm_with_the_nodes_at_once_is_the_same_number():
+    # the law on all the nodes of a piece in one call: elementwise the same areas, summed
+    # in the same order, so every bit equal (with and without the breakpoint); symbolic
+    # depths take the one-call-per-node route whatever is asked
+    from headopt.laws.feeding import spike_frontal_area
+
+    hs, d, phi1 = 0.014, 0.022, 30 * DEG
+    a_f = d / 2 * math.tan(phi1)
+
+    def area(y):
+        return spike_frontal_area(y, d, hs, phi1, 60 * DEG)
+
+    for h in np.linspace(1e-4, hs, 57).tolist():
+        for bp in (None, a_f):
+            one = frontal_area_lever_arm(h, hs, area, breakpoint=bp)
+            once = frontal_area_lever_arm(h, hs, area, breakpoint=bp, at_once=True)
+            assert np.float64(once).tobytes() == np.float64(one).tobytes()
+    hsym = ca.SX.sym("h")
+    f = ca.Function("arm", [hsym], [frontal_area_lever_arm(hsym, hs, area, breakpoint=a_f,
+                                                           at_once=True)])
+    assert float(f(0.009)) == pytest.approx(
+        frontal_area_lever_arm(0.009, hs, area, breakpoint=a_f), rel=1e-13)
+
+
 def test_numpy_casadi_and_gradients():
     x = ca.SX.sym("x", 5)  # force, web, rib, rib width, spike diameter
     k_sym = KnifeGeometry(10 * DEG, 30 * DEG, 50 * DEG, thickness=x[1], rib_pitch=0.02,

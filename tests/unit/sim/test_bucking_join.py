@@ -151,3 +151,26 @@ def test_a_result_with_tables_not_made_pickles_with_them_made():
     pd.testing.assert_frame_equal(back.timeseries, res.timeseries, check_exact=True)
     pd.testing.assert_frame_equal(back.events, res.events, check_exact=True)
     assert back.kpis == res.kpis
+
+
+def test_outcome_kpis_from_the_sources_are_those_of_the_tables():
+    # a one-pass run that stalls and backs off: its outcome KPIs, read from the event
+    # rows and series blocks before any table is made, equal those of the tables
+    from headopt.sim import simulate
+    from headopt.sim.bucking import source_outcome_kpis
+    from headopt.sim.result import outcome_kpis
+    from headopt.sim.trunk import BranchSpec, TrunkProfile
+
+    trunk = TrunkProfile.straight_cylinder(6.0, 0.3, branches=[
+        BranchSpec(2.5, 1.0, 0.09, 1.2), BranchSpec(3.5, -1.0, 0.03, 1.0)])
+    res = simulate(HEAD, trunk, feed_speed=4.0, fidelity="reduced",
+                   stall_policy=StallPolicy(max_attempts=2))
+    kw = {"delimbing_time": res.kpis["delimbing_time_s"],
+          "distance": res.kpis["mean_speed_m_s"] * res.kpis["delimbing_time_s"]}
+    assert table_source(res, "events") is not None
+    fast = source_outcome_kpis(res, **kw)
+    assert table_source(res, "events") is not None  # still not made
+    slow = outcome_kpis(res.events, res.timeseries, res.meta.get("end_reason"), **kw)
+    assert fast == slow
+    assert fast["attempts"] >= 1 and fast["first_attack_stall"] == 1.0
+    assert {k: res.kpis[k] for k in fast} == fast
