@@ -69,6 +69,18 @@ class BranchSpec:
         return self.position + 0.5 * self.diameter / math.sin(self.insertion_angle)
 
 
+def _spec(position: float, side: float, diameter: float, angle: float) -> BranchSpec:
+    """``BranchSpec(position, side, diameter, angle)``, made without ``__init__``.
+
+    The frozen dataclass' ``__init__`` only sets the fields, at a cost a stem's many
+    branches notice.
+    """
+    spec = object.__new__(BranchSpec)
+    spec.__dict__.update(position=position, side=side, diameter=diameter,
+                         insertion_angle=angle)
+    return spec
+
+
 def _moved(branch: BranchSpec, position: float) -> BranchSpec:
     """``branch`` at another position: ``BranchSpec(position, side, diameter, angle)``.
 
@@ -147,7 +159,12 @@ class TrunkProfile:
             elif (rad <= 0).any():
                 problems.append(f"radius must be > 0 everywhere (min {rad.min()})")
         problems += _body_problems(self.mass, self.inertia)
-        for i, b in enumerate(self.branches):
+        # one pass over the branches; the one that names the culprits only if one fails
+        fine = all((side == 1.0 or side == -1.0) and diameter > 0
+                   and 0 < angle <= _MAX_INSERTION_ANGLE
+                   for side, diameter, angle in [(b.side, b.diameter, b.insertion_angle)
+                                                 for b in self.branches])
+        for i, b in enumerate(() if fine else self.branches):
             side, diameter, angle = b.side, b.diameter, b.insertion_angle
             if side != 1.0 and side != -1.0:
                 problems.append(f"branches[{i}].side must be +1 or -1, got {b.side!r}")
@@ -324,13 +341,12 @@ class TrunkProfile:
         branches = []
         for b in planar.branches:
             side = float(getattr(b, "side", 1.0))
-            branches.append(BranchSpec(
-                position=float(getattr(b, "position", getattr(b, "position_m", np.nan))),
-                side=1.0 if side >= 0 else -1.0, diameter=float(getattr(b, "diameter",
-                                                                       getattr(b, "diameter_m",
-                                                                               np.nan))),
-                insertion_angle=float(getattr(b, "insertion_angle",
-                                              getattr(b, "insertion_angle_rad", np.nan)))))
+            branches.append(_spec(
+                float(getattr(b, "position", getattr(b, "position_m", np.nan))),
+                1.0 if side >= 0 else -1.0,
+                float(getattr(b, "diameter", getattr(b, "diameter_m", np.nan))),
+                float(getattr(b, "insertion_angle",
+                              getattr(b, "insertion_angle_rad", np.nan)))))
         mass = float(planar.mass_kg)
         # the centre of mass of the volume distribution (radius only: uniform density)
         density = mass / max(float(np.sum(np.pi * 0.5 * (radius[1:] ** 2 + radius[:-1] ** 2)
