@@ -35,6 +35,7 @@ import numpy as np
 import pymunk
 
 from headopt.head.linkage import arm_angle_for_tip_y, opening_sign, rotate_about
+from headopt.sim.core.cutting import EDGE_RADIUS
 from headopt.sim.core.records import new_record
 from headopt.sim.core.scene import Scene
 from headopt.sim.planar import chipmunk
@@ -43,15 +44,27 @@ from headopt.sim.result import Settings
 
 __all__ = ["ArmState", "SegmentWindow", "build_space", "add_roller_drive",
            "add_contact_shape", "function_pointers", "EDGE_RADIUS", "WINDOW_MARGIN",
-           "CYLINDER_STIFFNESS_FRACTION"]
+           "CYLINDER_STIFFNESS_FRACTION", "SOLVER_ITERATIONS", "solver_iterations"]
 
 CAT_TRUNK, CAT_ROLLER, CAT_KNIFE = 0b001, 0b010, 0b100  # collision categories
-EDGE_RADIUS = 0.003  # radius of a knife edge's circle [m]
 #: A clamp cylinder fed at constant pressure is a preloaded spring whose force changes by
 #: this fraction of p*A per metre of rod travel (1 % per 100 mm): the force follows the
 #: cylinder's line as the linkage moves and is computed by Chipmunk, not in Python.
 CYLINDER_STIFFNESS_FRACTION = 0.1
 WINDOW_MARGIN = 0.35  # trunk outline kept in the space this far beyond the outer stations [m]
+#: Chipmunk's solver iterations per step (``Settings.iterations`` None): Chipmunk's default
+#: (10), with the rigid contacts (the collisions the solver resolves) at every step. With
+#: the grip law the solver holds only the pivots and the roller motors (on each roller arm
+#: a frame-arm pivot, an arm-roller pivot and a motor; a pivot on each knife arm), warm
+#: started from the last step's impulses, so what a fixed number of iterations leaves is
+#: a share of the impulses' change over one step, smaller at a finer step: at steps up to
+#: ``FINE_STEP`` (the default 0.25 ms) it takes ``FINE_STEP_ITERATIONS``. At 0.25 ms, 4
+#: against 10 moved the eight reference oaks' KPIs with each drive by <= 0.8 %, every
+#: outcome the same, and halved Chipmunk's step. Coarser steps keep 10: at 0.5 ms, 5
+#: iterations turned as-harvested oak 33's torque-limited run (a near-tangency of its
+#: stall, see docs/simulator.md) from stalled to not.
+SOLVER_ITERATIONS = 10
+FINE_STEP, FINE_STEP_ITERATIONS = 2.5e-4, 4
 
 
 class ArmState:
@@ -71,10 +84,14 @@ class SegmentWindow:
     trunk. Their addresses are in ``seg`` (0: not made yet); they are freed, out of their
     space first, when the window is collected, and the space and the trunk body are kept
     alive until then. The window's bounds are its :data:`~headopt.sim.planar.kernel.WINDOW`
-    record ``window`` (``state`` is its one record, ``I`` an older name of it).
+    record ``window`` (``state`` is its one record, ``I`` an older name of it). With
+    ``shapes`` False (the grip law's contacts, computed by the compiled loop from the
+    outline's arrays) no segment is made: the window keeps the outline's grid for the
+    loop and leaves the space without trunk shapes.
     """
 
-    def __init__(self, space, body, sides: np.ndarray, s0: float, h: float):
+    def __init__(self, space, body, sides: np.ndarray, s0: float, h: float,
+                 shapes: bool = True):
         chipmunk.check_calling_convention()
         self.space = space
         self.pts = sides  # (2, points, 2): the outline's two sides in the trunk's frame
@@ -85,7 +102,8 @@ class SegmentWindow:
         self.window = new_record(K.WINDOW, s0=s0, h=h, n_pairs=sides.shape[1] - 1,
                                  space=chipmunk.address(space._space),
                                  trunk=chipmunk.address(body._body), filter_group=0,
-                                 filter_bits=CAT_TRUNK | ((CAT_ROLLER | CAT_KNIFE) << 32))
+                                 filter_bits=CAT_TRUNK | ((CAT_ROLLER | CAT_KNIFE) << 32),
+                                 shapes=int(shapes))
         self.state = self.window[0]
 
     @property
@@ -124,9 +142,22 @@ def outline(trunk, step):
     return s, trunk.offset_at(s), trunk.radius_at(s)
 
 
-def _new_space(settings: Settings) -> pymunk.Space:
+def solver_iterations(settings: Settings, grip: bool) -> int:
+    """Chipmunk's solver iterations per step.
+
+    ``settings.iterations``, or if None the model's own: :data:`SOLVER_ITERATIONS`, and
+    with the grip law at steps up to :data:`FINE_STEP` :data:`FINE_STEP_ITERATIONS`.
+    """
+    if settings.iterations is not None:
+        return int(settings.iterations)
+    if grip and settings.dt <= FINE_STEP * (1.0 + 1e-9):
+        return FINE_STEP_ITERATIONS
+    return SOLVER_ITERATIONS
+
+
+def _new_space(settings: Settings, grip: bool) -> pymunk.Space:
     space = pymunk.Space()
-    space.iterations = int(settings.iterations)
+    space.iterations = solver_iterations(settings, grip)
     space.gravity = (0.0, 0.0)
     space.collision_slop = 5e-4
     # a contact that separates is forgotten at once: Chipmunk re-activates a cached
@@ -139,11 +170,14 @@ def _new_space(settings: Settings) -> pymunk.Space:
     return space
 
 
-def _add_trunk(space: pymunk.Space, scene: Scene, settings: Settings):
+def _add_trunk(space: pymunk.Space, scene: Scene, settings: Settings, grip: bool):
     """The trunk body and its outline window.
 
     Placed with its upper knives' station at ``start_s`` and the centreline at the
-    roller station on the head axis.
+    roller station on the head axis. With the grip law nothing collides with the
+    outline (rollers and knife edges have no Chipmunk shape), so its segments are not
+    made: Chipmunk's step then does no spatial-index work for them (about half its cost
+    with a 2 m window of 5 cm segments).
     """
     head, trunk = scene.head, scene.trunk
     # trunk body: local x = -s (butt at the origin, top towards -x), local y = offset
@@ -168,7 +202,8 @@ def _add_trunk(space: pymunk.Space, scene: Scene, settings: Settings):
     for k, sign in enumerate((1.0, -1.0)):
         sides[k, :, 0] = -s_g
         sides[k, :, 1] = off_g + sign * r_g
-    window = SegmentWindow(space, body, sides, float(s_g[0]), float(s_g[1] - s_g[0]))
+    window = SegmentWindow(space, body, sides, float(s_g[0]), float(s_g[1] - s_g[0]),
+                           shapes=not grip)
     weakref.finalize(window, _free_segments, space, body, window.seg)
     window.update(s_lo - WINDOW_MARGIN - 0.5, s_up + WINDOW_MARGIN)
     return body, (s_g, off_g, r_g), window
@@ -322,8 +357,9 @@ def build_space(scene: Scene, settings: Settings, grip: bool = False) -> dict[st
     scene : Scene
     settings : Settings
     grip : bool
-        Rollers without a Chipmunk shape: their contact is the compiled loop's grip law
-        (:mod:`headopt.sim.core.grip`).
+        Rollers and knife edges without a Chipmunk shape: their contacts are the compiled
+        loop's grip law (:mod:`headopt.sim.core.grip`) and edge law, and the trunk's
+        outline has no segment in the space either.
 
     Returns
     -------
@@ -333,8 +369,8 @@ def build_space(scene: Scene, settings: Settings, grip: bool = False) -> dict[st
         ``window`` (:class:`SegmentWindow`).
     """
     settings = settings.for_model("planar")  # dt None: the planar model's default
-    space = _new_space(settings)
-    body, outline_grid, window = _add_trunk(space, scene, settings)
+    space = _new_space(settings, grip)
+    body, outline_grid, window = _add_trunk(space, scene, settings, grip)
     parents, subframes = _add_subframes(space, scene.head)
     arms = [_add_arm(space, scene, arm, parents.get(arm.station, space.static_body), body,
                      order, grip) for order, arm in enumerate(scene.head.arms)]

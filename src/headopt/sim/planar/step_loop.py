@@ -32,11 +32,10 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import carray, njit
 
 from headopt.sim.core.control import coulomb_direction, slew
-from headopt.sim.core.cutting import table_force
+from headopt.sim.core.cutting import kerf_reentry, lifted_penetration, off_stem, table_force
 from headopt.sim.core.hydraulics import (
     B_INPUT,
     M_DP,
@@ -49,6 +48,7 @@ from headopt.sim.core.hydraulics import (
 )
 from headopt.sim.core.surface import depth_slope
 from headopt.sim.planar import chipmunk as C
+from headopt.sim.planar import kernel as K
 from headopt.sim.planar.detect import _policy_tail, detect
 from headopt.sim.planar.kernel import (
     _BF,
@@ -110,6 +110,10 @@ def advance(fp, config, state, window, cur, knives, rollers, branches, cutting, 
     of the rollers' oil supply, used when ``config.hydraulic``). Returns one of
     ``DONE_*``; the state is in the records.
     """
+    (fp, window, cur, knives, rollers, branches, cutting, outline, adhesion, segments,
+     bodies, records, output, grip) = _unowned_inputs(
+        fp, window, cur, knives, rollers, branches, cutting, outline, adhesion, segments,
+        bodies, records, output, grip)
     cfg = config[0]
     st = state[0]
     win = window[0]
@@ -143,10 +147,10 @@ def advance(fp, config, state, window, cur, knives, rollers, branches, cutting, 
             _ground_drag(fp, cfg, st, cur, dt)
         if cfg.grip:
             _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline,
-                         records.roller_forces[nch], dt)
-            _edge_contacts(fp, cfg, st, win, cur, knives, outline, records.knife_forces[nch],
+                         records.roller_forces, nch, dt)
+            _edge_contacts(fp, cfg, st, win, cur, knives, outline, records.knife_forces, nch,
                            dt)
-            _arm_stops(fp, cur, bodies.stops, records.stop_torque[nch], dt)
+            _arm_stops(fp, cur, bodies.stops, records.stop_torque, nch, dt)
         _step_space(fp, cfg, st, cur, rollers, records, nch, dt)
         step += 1
         st.step = step
@@ -157,6 +161,44 @@ def advance(fp, config, state, window, cur, knives, rollers, branches, cutting, 
         if code >= 0:
             return code
     return DONE_TIME
+
+
+@njit(cache=True, inline="always")
+def _unowned(a):
+    """A view of array ``a`` without a reference count (its owner outlives it).
+
+    Each helper inlined into :func:`advance` binds its array arguments anew, and numba
+    counts a reference to each array (every array of a named tuple) at each binding:
+    some 170 atomic increments and as many decrements a step, ~15 % of a step at
+    0.25 ms. A view made by ``carray`` has no owner to count (its increments test a null
+    pointer); :func:`advance`'s arguments own the memory for the whole call.
+    """
+    if not a.flags.c_contiguous:
+        raise ValueError("the planar loop's arrays must be C-contiguous")
+    return carray(C.voidptr(a.ctypes.data), a.shape, a.dtype)
+
+
+@njit(cache=True, inline="always")
+def _unowned_inputs(fp, window, cur, knives, rollers, branches, cutting, outline, adhesion,
+                    segments, bodies, records, output, grip):
+    """:func:`advance`'s array arguments as views without reference counts (:func:`_unowned`)."""
+    u = _unowned
+    return (u(fp), u(window), u(cur), u(knives), u(rollers), u(branches),
+            K.Cutting(u(cutting.by_side), u(cutting.n_by_side), u(cutting.tables),
+                      u(cutting.table_axis), u(cutting.table_row)),
+            K.Outline(u(outline.offset), u(outline.radius)),
+            K.Adhesion(u(adhesion.diameters), u(adhesion.forces), u(adhesion.values)),
+            K.Segments(u(segments.shapes), u(segments.points)),
+            K.Bodies(u(bodies.subframe_record), u(bodies.subframe_damping),
+                     u(bodies.pointers), u(bodies.stops)),
+            K.Records(u(records.step_ends), u(records.motor_impulse), u(records.cut_forces),
+                      u(records.cut_shares), u(records.sample_steps),
+                      u(records.roller_forces), u(records.knife_forces),
+                      u(records.contact), u(records.hydraulic_power),
+                      u(records.stop_torque)),
+            K.Output(u(output.samples), u(output.progress), u(output.severed),
+                     u(output.hydraulic)),
+            K.Grip(u(grip.diameters), u(grip.area), u(grip.volume), u(grip.consts)))
 
 
 @njit(cache=True, inline="always")
@@ -305,14 +347,14 @@ def _knife_branches(cfg, st, win, knife, k, branches, cutting, outline, cut_shar
         lift = max(gap, 0.0)
         # the edge cuts the branch where it is: lifted off the stem it meets the branch's
         # section that far up its axis, shifted along the stem by lift·cot θ_b
-        p = s - branch.start - lift * branch.cot
+        p = lifted_penetration(s - branch.start, lift, branch.cot)
         if owner < 0:  # engage it if the edge is on the stem
-            if _off_stem(gap, branch) or p > 0.5 * branch.a_par:
+            if off_stem(gap, branch.diameter) or p > 0.5 * branch.a_par:
                 continue
             branch.knife = k
             branch.t_start = t
             st.n_engaged += 1
-        elif _off_stem(gap, branch):
+        elif off_stem(gap, branch.diameter):
             # pushed off the stem (its arm opened against the clamp): the branch
             # passes the knife uncut, the edge does not cut it at its base from there
             # (unless a back-off feeds the stem back below it: kernel._fed_back)
@@ -362,18 +404,6 @@ def _log_end(st, severed_log, knife, branch, b, t):
 
 
 @njit(cache=True, inline="always")
-def _off_stem(gap, branch):
-    """Whether an edge ``gap`` [m] off the stem surface is off the stem for ``branch``.
-
-    Farther from the surface than the branch's diameter (and 5 cm), a knife neither
-    engages the branch nor goes on cutting it: the paper's knives cut on the stem, and a
-    knife its arm has lifted off it (the cutting force's moment about the pivot beyond the
-    clamp's) lets the branch pass uncut.
-    """
-    return gap > max(branch.diameter, 0.05)
-
-
-@njit(cache=True, inline="always")
 def _kerf_force(cfg, knife, branch, cutting, b, p, half):
     """The cutting force on branch ``b`` at penetration ``p`` (its deepest kept).
 
@@ -403,42 +433,40 @@ def _kerf_force(cfg, knife, branch, cutting, b, p, half):
     give = ramp
     if knife.k_edge > 0.0 and f > knife.k_edge * ramp:
         give = f / knife.k_edge
-    if p < pmax - give:
-        f = 0.0
-    elif p < pmax:
-        f *= (p - pmax + give) / give
-    return f
+    return kerf_reentry(f, p, pmax, give)
 
 
 @njit(cache=True, inline="always")
-def _clear(rec):
-    """An empty contact record (no contact in this step)."""
+def _clear(rec, nch, j):
+    """An empty contact record (no contact in step ``nch``) in row ``j``."""
     for q in range(N_RF):
-        rec[q] = 0.0
+        rec[nch, j, q] = 0.0
 
 
 @njit(cache=True, inline="always")
-def _apply_pair(fp, body, trunk, rec, fx, fy, px, py, fn, ft, nx, ny, stored, stored_t,
-                slip):
+def _apply_pair(fp, body, trunk, rec, nch, j, fx, fy, px, py, fn, ft, nx, ny, stored,
+                stored_t, slip):
     """Apply a contact's force and its reaction, and write the step's contact record.
 
-    The force (fx, fy) at (px, py) acts on ``body``, its reaction on the trunk; ``rec`` gets
-    the columns ``RF_*`` (force, point, normal and traction parts, the unit normal (nx, ny),
-    the normal and tangential stored energies, sliding speed).
+    The force (fx, fy) at (px, py) acts on ``body``, its reaction on the trunk; row ``j`` of
+    step ``nch`` of ``rec`` (steps x items x ``N_RF``; indexed, not a row view, which
+    would cost a reference count each step) gets the columns ``RF_*`` (force, point,
+    normal and traction parts, the unit normal (nx, ny), the normal and tangential stored
+    energies, sliding speed).
     """
     C.call_v_pdddd(fp[FP_APPLY_FORCE], body, fx, fy, px, py)
     C.call_v_pdddd(fp[FP_APPLY_FORCE], trunk, -fx, -fy, px, py)
-    rec[RF_FX] = fx
-    rec[RF_FY] = fy
-    rec[RF_X] = px
-    rec[RF_Y] = py
-    rec[RF_N] = fn
-    rec[RF_T] = ft
-    rec[RF_NX] = nx
-    rec[RF_NY] = ny
-    rec[RF_U] = stored
-    rec[RF_UT] = stored_t
-    rec[RF_SLIP] = slip
+    rec[nch, j, RF_FX] = fx
+    rec[nch, j, RF_FY] = fy
+    rec[nch, j, RF_X] = px
+    rec[nch, j, RF_Y] = py
+    rec[nch, j, RF_N] = fn
+    rec[nch, j, RF_T] = ft
+    rec[nch, j, RF_NX] = nx
+    rec[nch, j, RF_NY] = ny
+    rec[nch, j, RF_U] = stored
+    rec[nch, j, RF_UT] = stored_t
+    rec[nch, j, RF_SLIP] = slip
 
 
 @njit(cache=True, inline="always")
@@ -477,12 +505,13 @@ def _surface_frame(tca, tsa, ttx, tty, lx, ly, side, g, gap):
 
 
 @njit(cache=True, inline="always")
-def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforces, dt):
+def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforces, nch,
+                 dt):
     """The rollers' compliant contacts (the grip law), applied before the step.
 
     The normal force on the surface's local normal, the traction on its tangent
-    (:func:`_surface_frame`). ``rforces`` (rollers x ``N_RF``): this step's contact
-    records.
+    (:func:`_surface_frame`). ``rforces[nch]`` (rollers x ``N_RF``): this step's
+    contact records.
     """
     itr = cfg.trunk_record
     tca, tsa, ttx, tty = _trunk_frame(cfg, cur)
@@ -492,7 +521,6 @@ def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforce
     for j in range(rollers.shape[0]):
         rl = rollers[j]
         rr = rl.record
-        rec_j = rforces[j]
         rcx, rcy = cur[rr, POS_X], cur[rr, POS_Y]
         lx, ly = world_to_local(tca, tsa, ttx, tty, rcx, rcy)
         side = rl.side
@@ -501,7 +529,7 @@ def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforce
             rl.h_prev = -1.0
             rl.delta = 0.0
             rl.normal = 0.0
-            _clear(rec_j)
+            _clear(rforces, nch, j)
             continue
         if pen > cfg.max_depth and st.failure == 0:
             st.failure = FAIL_PENETRATION
@@ -538,19 +566,19 @@ def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforce
         rl.normal = fn
         fx = fn * nx + ft * tx
         fy = fn * ny + ft * ty
-        _apply_pair(fp, rl.body, cfg.trunk, rec_j, fx, fy, px, py, fn, ft, nx, ny,
+        _apply_pair(fp, rl.body, cfg.trunk, rforces, nch, j, fx, fy, px, py, fn, ft, nx, ny,
                     s_perp * vol, 0.5 * k_t * delta * delta, sliding)
 
 
 @njit(cache=True, inline="always")
-def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, dt):
+def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, nch, dt):
     """The knife edges' compliant contacts, with the grip law only.
 
     Crushing under the wedge, linear in the depth (:func:`headopt.sim.core.grip.
     edge_stiffness`), linearly implicit on the tip's effective mass m (backward Euler of
     m h'' = -F): F = (k h + (k dt + c) h') / (1 + (k dt + c) dt / m), stable at any step,
     F the part across the axis of the force on the surface's local normal, the friction
-    on its tangent (:func:`_surface_frame`). ``kforces`` (knives x ``N_RF``): this
+    on its tangent (:func:`_surface_frame`). ``kforces[nch]`` (knives x ``N_RF``): this
     step's contact records.
     """
     itr = cfg.trunk_record
@@ -559,13 +587,12 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, dt):
     w_t = cur[itr, OMEGA]
     for k in range(knives.shape[0]):
         knife = knives[k]
-        rec_k = kforces[k]
         ewx, ewy, s, locy = _edge(cur, knife, tca, tsa, ttx, tty)
         side = knife.side
         pen, rt, g, gap = _surface_depth(-s, locy, side, cfg.edge_radius, win, outline)
         if pen <= 0.0:
             knife.h_prev = -1.0
-            _clear(rec_k)
+            _clear(kforces, nch, k)
             continue
         q, nx, ny, tx, ty, px, py = _surface_frame(tca, tsa, ttx, tty, -s, locy, side, g, gap)
         if pen > cfg.max_penetration and st.failure == 0:
@@ -595,8 +622,8 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, dt):
         ft = -cfg.knife_mu * fn * fr
         fx = fn * nx + ft * tx
         fy = fn * ny + ft * ty
-        _apply_pair(fp, knife.body, cfg.trunk, rec_k, fx, fy, px, py, fn, ft, nx, ny,
-                    0.5 * kk * pen * pen, 0.0, 0.0)
+        _apply_pair(fp, knife.body, cfg.trunk, kforces, nch, k, fx, fy, px, py, fn, ft, nx,
+                    ny, 0.5 * kk * pen * pen, 0.0, 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -622,12 +649,12 @@ def _couple(fp, body, x, y, torque):
 
 
 @njit(cache=True, inline="always")
-def _arm_stops(fp, cur, stops, torques, dt):
+def _arm_stops(fp, cur, stops, torques, nch, dt):
     """The arms' compliant rotation stops (grip law), each on its arm and its parent.
 
     Beyond a stop (the arm's rotation relative to its parent outside ``lo``..``hi``) a
     one-sided spring and dashpot about the pivot (:func:`_implicit_spring` on the arm's
-    inertia about its pivot) pushes it back; ``torques``: this step's torque on each arm.
+    inertia about its pivot) pushes it back; ``torques[nch]``: this step's torque on each arm.
     """
     for j in range(stops.shape[0]):
         sp = stops[j]
@@ -641,7 +668,7 @@ def _arm_stops(fp, cur, stops, torques, dt):
             tq = -_implicit_spring(sp.k, sp.c, sp.inertia, rel - sp.hi, w, dt)
         elif rel < sp.lo:
             tq = _implicit_spring(sp.k, sp.c, sp.inertia, sp.lo - rel, -w, dt)
-        torques[j] = tq
+        torques[nch, j] = tq
         if tq != 0.0:
             _couple(fp, sp.body, cur[r, POS_X], cur[r, POS_Y], tq)
             if pr >= 0:
@@ -671,7 +698,8 @@ def _step_space(fp, cfg, st, cur, rollers, records, nch, dt):
     bf = cfg.body_records
     nbody = cfg.n_bodies
     num = C.load_i32(bf)
-    last = carray(C.voidptr(C.load_i64(bf + 8) + 8 * (num - nbody * _BF)),
-                  (nbody, _BF), dtype=np.float64)
-    cur[:, :] = last
+    last = C.load_i64(bf + 8) + 8 * (num - nbody * _BF)  # the step's body records
+    for i in range(nbody):
+        for c in range(_BF):
+            cur[i, c] = C.load_f64(last + 8 * (i * _BF + c))
     st.n_chunk = nch + 1

@@ -30,7 +30,7 @@ from numba import njit, prange
 
 from headopt.sim.core import hydraulics
 from headopt.sim.core.control import STARTUP_SPEED_FRACTION, braked, slew, stall_clock, stalled
-from headopt.sim.core.cutting import table_force
+from headopt.sim.core.cutting import lifted_penetration
 from headopt.sim.core.hydraulics import (
     B_INPUT,
     M_DP,
@@ -42,14 +42,17 @@ from headopt.sim.core.hydraulics import (
     circuit_step,
 )
 from headopt.sim.core.records import record_type
+from headopt.sim.reduced import lift
+from headopt.sim.reduced.lift import _cut_forces, _meet_again, _table_at
 
-__all__ = ["step_loop", "EV_BRANCH", "EV_STALL", "EV_BACKOFF", "END_TIME_LIMIT",
+__all__ = ["step_loop", "EV_BRANCH", "EV_PASSED", "EV_STALL", "EV_BACKOFF", "END_TIME_LIMIT",
            "END_DELIMBED", "END_STALLED", "END_BLOWUP", "SAMPLE_ROWS", "CONFIG", "FINAL",
            "CUT", "EVENT", "STALL_ROW", "FeedTables", "Outputs", "SLIP_ON", "SLIP_MET",
            "interpreted_step_loop", "step_loops_parallel"]
 
-#: Event-log kinds.
-EV_BRANCH, EV_STALL, EV_BACKOFF = 0, 2, 3
+#: Event-log kinds: a branch cut through, let pass by its knife lifted off the stem, a
+#: stall, an operator's back-off.
+EV_BRANCH, EV_PASSED, EV_STALL, EV_BACKOFF = 0, 1, 2, 3
 #: Codes of the per-step slip record: slipping, slipping until the surfaces met.
 SLIP_ON, SLIP_MET = 1, 2
 #: End codes.
@@ -66,7 +69,7 @@ CONFIG = record_type(
     floats=("dt", "v_feed", "radius", "inertia", "mass", "torque_max", "accel", "x_end",
             "slip_tol", "stall_dist", "stall_time", "stall_fraction", "back_speed",
             "back_distance", "inv_h", "ramp_cut", "grip_stiffness", "grip_damping",
-            "ramp_time", "ground_drag"),
+            "ramp_time", "ground_drag", "inv_dy", "knife_mu"),
     ints=("n_rollers", "n_steps_max", "k_sample", "n_window", "policy_max", "n_knives",
           "tail_steps"),
     flags=("hydraulic", "brake"))
@@ -80,8 +83,11 @@ window [s]; ``stall_fraction`` command fraction of the feed speed above which th
 clock runs; ``back_speed`` (negative) [m/s], ``back_distance`` [m] of the operator
 policy; ``grip_stiffness`` [N/m], ``grip_damping`` [N s/m] of each roller's stick
 spring (:mod:`headopt.sim.core.grip`'s tangential law); ``inv_h`` 1 / spacing of the
-quasi-static tables [1/m]; ``ramp_cut`` depth behind
-the deepest point within which a backed-off knife cuts again [m]; ``n_steps_max``,
+quasi-static tables [1/m]; ``inv_dy`` 1 / spacing of the knives' hold tables in the
+height of their edge [1/m]; ``knife_mu`` the knives' friction coefficient (a cutting
+knife's clamp on the stem eases by the cut's moment, :func:`_cut_forces`); ``ramp_cut``
+the give of a kerf re-entered below its deepest point
+(:func:`headopt.sim.core.cutting.kerf_reentry`) [m]; ``n_steps_max``,
 ``k_sample`` step budget and steps per sample; ``n_window`` steps in the stall window;
 ``ramp_time`` the speed ramp from rest, the start-up of the peaks [s]; ``tail_steps``
 steps a branch contact's window extends past the cut
@@ -108,18 +114,29 @@ circuits' input power [W], in the branch contacts' windows (a knife in a branch 
 the steps in which the rollers slip; ``ground_J`` the ground drag's work."""
 
 #: One cut (a branch in its knife), sorted by start: its start feed ``x0`` and depth Φ//
-#: ``a_par`` [m], knife; its deepest penetration [m], start and end [s], peak force [N],
-#: energy [J] and whether it is severed (outputs).
-CUT = record_type(floats=("x0", "a_par", "p_max", "t0", "t1", "peak", "energy"),
-                  ints=("knife",), flags=("severed",))
+#: ``a_par`` [m], the branch's diameter [m] and cot θ_b of its insertion angle, knife;
+#: its deepest penetration [m], start and end [s], peak force [N], energy [J], the stub
+#: it left (its knife's lift as it cut through) [m], whether it is done with (``severed``:
+#: cut through, or let pass by its knife lifted off the stem, ``passed``) (outputs).
+CUT = record_type(floats=("x0", "a_par", "diameter", "cot", "p_max", "t0", "t1", "peak",
+                          "energy", "stub"),
+                  ints=("knife",), flags=("severed", "passed"))
 #: A row of the event log: kind (``EV_*``), cut index or attempt, the step it happened
-#: in, times [s], peak force [N], energy [J].
-EVENT = record_type(floats=("t0", "t1", "peak", "energy"), ints=("kind", "index", "step"))
+#: in, times [s], peak force [N], energy [J]; a branch's deepest penetration and its
+#: knife's lift off the stem [m] as it was cut through or let pass.
+EVENT = record_type(floats=("t0", "t1", "peak", "energy", "depth", "lift"),
+                    ints=("kind", "index", "step"))
 #: A cut engaged at a stall: the stall's event row, the cut, its depth [m].
 STALL_ROW = record_type(floats=("depth",), ints=("event", "cut"))
 
-#: Knife friction and per-roller adhesion limit along the feed [N].
-FeedTables = namedtuple("FeedTables", ["friction", "adhesion"])
+#: Knife friction and per-roller adhesion limit along the feed, pulling and pushing back
+#: (the roller arms self-energised by their traction) [N]; each knife's stem
+#: radius along the feed (knives x stations) [m] and the cutting force it holds on the stem
+#: against the height of its edge off the axis (knives x heights, spacing ``1/inv_dy``)
+#: [N] (:func:`headopt.head.linkage.static_cut_holds`); each knife's clamp on the stem along
+#: the feed (knives x stations) [N].
+FeedTables = namedtuple("FeedTables", ["friction", "adhesion", "adhesion_back",
+                                       "knife_radius", "hold", "knife_clamp"])
 #: Sample rows (:data:`SAMPLE_ROWS`), force and penetration per knife (knives x samples;
 #: the penetration where the sample's step read the cutting law, mid-step); per step,
 #: the slip mode (0, :data:`SLIP_ON`, :data:`SLIP_MET`) and the slip speed (written for
@@ -156,7 +173,7 @@ def _acceleration(drive, v, forward_resist, friction, mass, dt):
 
 
 @njit(cache=True, inline="always")
-def _log(log, ne, kind, index, step, t0, t1, peak, energy):
+def _log(log, ne, kind, index, step, t0, t1, peak, energy, depth=math.nan, lift=math.nan):
     row = log[ne]
     row.kind = kind
     row.index = index
@@ -165,6 +182,8 @@ def _log(log, ne, kind, index, step, t0, t1, peak, energy):
     row.t1 = t1
     row.peak = peak
     row.energy = energy
+    row.depth = depth
+    row.lift = lift
     return ne + 1
 
 
@@ -221,16 +240,18 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
      n_window, stall_time, stall_fraction, k_t, c_t, ramp_cut, inv_h, slip_tol,
      hydraulic, f_ground, brake) = _settings(config[0])
     t_h = 0.0
-    fric, adh = feed.friction, feed.adhesion
+    fric, adh, adh_back = feed.friction, feed.adhesion, feed.adhesion_back
+    inv_dy = float(config[0].inv_dy)
     slip_mode, slip_speed = out.slip_mode, out.slip_speed
-    c_x0, c_apar, pmax, severed, c_kk = cuts.x0, cuts.a_par, cuts.p_max, cuts.severed, \
-        cuts.knife
-    cv = (c_x0, c_apar, pmax, severed, c_kk, cuts.t0, cuts.t1, cuts.peak, cuts.energy)
+    c_x0, severed = cuts.x0, cuts.severed
+    cv = (c_x0, cuts.a_par, cuts.p_max, severed, cuts.knife, cuts.t0, cuts.t1, cuts.peak,
+          cuts.energy, cuts.diameter, cuts.cot, cuts.stub, cuts.passed)
     c_peak, c_energy = cv[7], cv[8]
     n_cuts, ramp_time, tail_steps = c_x0.shape[0], config[0].ramp_time, config[0].tail_steps
     pk, ring = np.zeros(6), np.zeros(n_window)  # the peaks, the stall window's feed
     hist, met = np.zeros(6), -1.0  # :func:`_window_start`'s values; where a knife met
-    per_knife, per_pen = np.zeros(n_k), np.zeros(n_k)
+    per_knife, per_pen, per_ease = np.zeros(n_k), np.zeros(n_k), np.zeros(n_k)
+    lift = np.zeros(n_k)  # each knife's lift off the stem surface [m]
     live_c, live_f = np.zeros(max(n_cuts, 1), dtype=np.int64), np.zeros(max(n_cuts, 1))
     X = V = w = v_cmd = delta = stall_timer = back_from = w_motor = w_cut = 0.0
     w_fric = w_slip = w_ground = T = 0.0
@@ -248,35 +269,29 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
             e_in = hyd.books[B_INPUT]
             t_h = _oil_step(hyd, w_cmd, w, dt)
             p_in = (hyd.books[B_INPUT] - e_in) / dt
-        # ---- cutting force, the law read mid-step at X + V dt / 2 (beyond the deepest)
-        f_cut, n_live = 0.0, 0
-        for kk in range(n_k):
-            per_knife[kk] = 0.0
-            per_pen[kk] = 0.0
-        c, half = ptr, 0.5 * V * dt if V > 0.0 else 0.0
+        # ---- cutting force, the law read mid-step at X + V dt / 2 (beyond the deepest),
+        # each knife lifted off the stem as far as its clamp's hold needs
+        half = 0.5 * V * dt if V > 0.0 else 0.0
+        n_live = 0
+        c = ptr
         while c < n_cuts and c_x0[c] < X + half:
             if not severed[c]:
-                p = X - c_x0[c]
-                if p < c_apar[c]:
-                    q = min(p + half, c_apar[c])  # (the depth recorded: where it is read)
-                    f = table_force(cut_tables[c], c_apar[c], q) if q >= pmax[c] - ramp_cut \
-                        else 0.0
-                    live_c[n_live] = c
-                    live_f[n_live] = f
-                    n_live += 1
-                    f_cut += f
-                    kk = c_kk[c]
-                    per_knife[kk] += f
-                    per_pen[kk] = q
+                live_c[n_live] = c
+                n_live += 1
             c += 1
+        f_cut, eased = _cut_forces(cv, cut_tables, live_c, live_f, n_live, lift, per_knife,
+                                   per_pen, per_ease, feed, X, half, inv_h, inv_dy, ramp_cut)
         f_fr, f_adh = _feed_limits(X, inv_h, fric, adh, f_ground)  # knives and ground
+        f_fr -= float(config[0].knife_mu) * eased  # the cutting knives' clamps eased
+        f_adh_back = _table_at(adh_back, X * inv_h)
         # the knives resist like Coulomb friction: the cut (forward only) and the knife
         # friction oppose motion and hold a stopped trunk up to their value
         fwd = f_cut + f_fr
         slip_mode[step] = 0
         slip_speed[step] = 0.0
         delta_before, was_slipping = delta, slipping
-        f_t, delta, slipping, sgn = _grip(w * R - V, delta, sgn, k_t, c_t, f_adh, dt)
+        f_t, delta, slipping, sgn = _grip(w * R - V, delta, sgn, k_t, c_t, f_adh, f_adh_back,
+                                          dt)
         T, w_new = _drive_torque(hydraulic, t_h, J, w_cmd, w, dt, f_t, R, tmax)
         # ---- the trunk, driven by the rollers' traction against the knives
         a_tr = _acceleration(n * f_t, V, fwd, f_fr, m, dt)
@@ -304,7 +319,8 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
         _track_peaks(pk, step < contact_end and not startup, startup, abs(T), motor_step / dt,
                      p_in)
         _book_cuts(live_c, live_f, n_live, c_peak, c_energy, v_fwd, dt, cut_scale)
-        ptr, n_eng, ne, met_now = _pass_cuts(cv, log, ptr, n_eng, ne, X, x_new, t + dt, step) \
+        ptr, n_eng, ne, met_now = _pass_cuts(cv, lift, log, ptr, n_eng, ne, X, x_new, t + dt,
+                                             step) \
             if ptr < n_cuts and c_x0[ptr] < x_new else (ptr, n_eng, ne, -1.0)
         met = _window_start(pk, hist, opened, met, met_now, abs(T), motor_step / dt, p_in)
         X, V, w = min(x_new, x_end), v_new, w_new  # the end (a log's mark) met in the step
@@ -332,6 +348,7 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
         if back and back_from - X >= float(config[0].back_distance):
             back = False
             target = v_feed
+            ptr = _meet_again(cv, X, ptr)
         if X >= x_end:
             end_code = END_DELIMBED
             break
@@ -442,8 +459,10 @@ def _feed_limits(X, inv_h, fric, adh, ground):
 
 
 @njit(cache=True, inline="always")
-def _grip(u_rel, delta, sgn, k_t, c_t, f_adh, dt):
+def _grip(u_rel, delta, sgn, k_t, c_t, f_adh, f_back, dt):
     """The grip: a stick spring per roller with its damping, capped at the adhesion limit.
+
+    ``f_adh`` the limit pulling, ``f_back`` pushing back [N].
 
     The spring is read mid-step: its travel at the step's start plus half a step at the
     start's slip rate ``u_rel`` (the loop advances the travel by the mid-step slip rate;
@@ -453,10 +472,10 @@ def _grip(u_rel, delta, sgn, k_t, c_t, f_adh, dt):
     traction per roller, the spring's travel, whether it slides and the sliding sense.
     """
     f_t = k_t * (delta + 0.5 * u_rel * dt) + c_t * u_rel
-    if f_t > f_adh or f_t < -f_adh:
+    if f_t > f_adh or f_t < -f_back:
         sgn = 1.0 if f_t > 0.0 else -1.0
-        f_t = sgn * f_adh
-        delta = sgn * f_adh / k_t if k_t > 0.0 else 0.0
+        f_t = f_adh if f_t > 0.0 else -f_back
+        delta = f_t / k_t if k_t > 0.0 else 0.0
         return f_t, delta, True, sgn
     return f_t, delta, False, sgn
 
@@ -515,35 +534,45 @@ def _step_books(n, m, J, T, V, v_new, w, w_new, f_t, f_fr, f_cut, k_t, delta, de
 
 
 @njit(cache=True, inline="always")
-def _pass_cuts(cv, log, ptr, n_eng, ne, x_old, x_new, t_now, step):
-    """Start, deepen and finish the cuts the feed passes on its way from ``x_old`` to ``x_new``.
+def _pass_cuts(cv, lift, log, ptr, n_eng, ne, x_old, x_new, t_now, step):
+    """Start and finish the cuts the feed passes on its way from ``x_old`` to ``x_new``.
 
-    ``cv``: the cuts' fields. Returns the first cut not severed, the number engaged, the
-    event log's length and where in the step a knife first met a branch (the fraction of
-    the step's travel; -1 if none did).
+    ``cv``: the cuts' fields; ``lift``: each knife's lift off the stem over the step. A
+    cut is through where its penetration with its knife's lift
+    (:func:`headopt.sim.core.cutting.lifted_penetration`) reaches Φ// (the stub it leaves:
+    the lift), and a cut its knife was lifted off (``passed``) is let pass. Returns the
+    first cut not done with, the number engaged, the event log's length and where in the
+    step a knife first met a branch (the fraction of the step's travel; -1 if none did).
     """
-    c_x0, c_apar, pmax, severed = cv[0], cv[1], cv[2], cv[3]
+    c_x0, c_apar, pmax, severed, c_kk = cv[0], cv[1], cv[2], cv[3], cv[4]
     c_t0, c_t1, c_peak, c_energy = cv[5], cv[6], cv[7], cv[8]
+    c_cot, c_stub, passed = cv[10], cv[11], cv[12]
     n_cuts = c_x0.shape[0]
     c = ptr
     met = -1.0
     while c < n_cuts and c_x0[c] < x_new:
         if not severed[c]:
-            p = x_new - c_x0[c]
+            g = lift[c_kk[c]]
+            p = lifted_penetration(x_new - c_x0[c], g, c_cot[c])
             if c_t0[c] != c_t0[c]:
                 c_t0[c] = t_now
                 n_eng += 1
                 theta = (c_x0[c] - x_old) / (x_new - x_old) if x_new > x_old else 0.0
                 theta = min(max(theta, 0.0), 1.0)
                 met = theta if met < 0.0 else min(met, theta)
-            if p > pmax[c]:
-                pmax[c] = p
-            if p >= c_apar[c]:
+            if passed[c]:
                 severed[c] = True
                 n_eng -= 1
                 c_t1[c] = t_now
+                ne = _log(log, ne, EV_PASSED, c, step, c_t0[c], t_now, c_peak[c],
+                          c_energy[c], pmax[c], g)
+            elif p >= c_apar[c]:
+                severed[c] = True
+                n_eng -= 1
+                c_t1[c] = t_now
+                c_stub[c] = g
                 ne = _log(log, ne, EV_BRANCH, c, step, c_t0[c], t_now, c_peak[c],
-                          c_energy[c])
+                          c_energy[c], c_apar[c], g)
         c += 1
     while ptr < n_cuts and severed[ptr]:
         ptr += 1
@@ -655,9 +684,13 @@ def _write_final(fin, counts, state, pk, books):
 
 _HELPERS = ("_acceleration", "_log", "_stall_rows", "_settings", "_command", "_on_stall",
             "_oil_step", "_feed_limits", "_grip", "_drive_torque", "_step_books", "_pass_cuts",
+            "_meet_again", "_table_at", "_cut_forces",
             "_write_sample", "_book_cuts", "_progress", "_track_peaks", "_window_start",
-            "_write_final",
-            "table_force", "circuit_step")
+            "_write_final", "lifted_penetration", "circuit_step")
+#: The shared cutting helpers, which call no other compiled function (run as they are).
+_LEAF_HELPERS = ("off_stem", "lifted_penetration", "kerf_reentry", "table_force")
+#: The lift's helpers (interpreted in their module's namespace).
+_LIFT_HELPERS = ("_meet_again", "_table_at", "_knife_force", "_excess", "_lift", "_cut_forces")
 #: The circuit step's own helpers (interpreted in its module's namespace).
 _HYDRAULIC_HELPERS = ("valve_flow", "motor_torque", "oil_energy", "_ends", "_node_step")
 
@@ -672,11 +705,23 @@ def interpreted_step_loop():
     """
     space = dict(globals())
     hyd_space = dict(vars(hydraulics))
+    lift_space = dict(vars(lift))
+    for name in _LEAF_HELPERS:
+        lift_space[name] = lift_space[name].py_func
+    for name in _LIFT_HELPERS:
+        fn = lift_space[name].py_func
+        lift_space[name] = types.FunctionType(fn.__code__, lift_space, name, fn.__defaults__)
     for name in _HYDRAULIC_HELPERS:
         fn = hyd_space[name].py_func
         hyd_space[name] = types.FunctionType(fn.__code__, hyd_space, name, fn.__defaults__)
     for name in _HELPERS:
         fn = space[name].py_func
+        if name in _LEAF_HELPERS:  # they call no helper: run in their own module
+            space[name] = fn
+            continue
+        if name in _LIFT_HELPERS:
+            space[name] = lift_space[name]
+            continue
         home = hyd_space if name == "circuit_step" else space
         space[name] = types.FunctionType(fn.__code__, home, name, fn.__defaults__)
     fn = step_loop.py_func
