@@ -172,18 +172,23 @@ def _feed_limits_many(scenes: list[Scene], grids: list[np.ndarray]) -> list[Feed
             roller = scenes[k].head.rollers[0].name
             clamps.append(poses[k][roller][0])
             diameters.append(poses[k][roller][2])
-        cadh_all = table.obj.evaluate(np.concatenate(diameters),
-                                      np.maximum(np.concatenate(clamps), 1.0))
+        all_clamps = np.concatenate(clamps)
+        all_diameters = np.concatenate(diameters)
+        cadh_all = table.obj.evaluate(all_diameters, np.maximum(all_clamps, 1.0))
+        # the self-energised limits of all of them in one fixed-point pass (elementwise)
+        gains = np.concatenate([poses[k][scenes[k].head.rollers[0].name][3]
+                                for k in members])
+        forward_all, back_all = _energised(table.obj, all_diameters, all_clamps, gains)
         start = 0
         for k, roll_clamp in zip(members, clamps, strict=True):
             head = scenes[k].head
-            cadh = cadh_all[start:start + len(roll_clamp)]
-            start += len(roll_clamp)
+            end = start + len(roll_clamp)
+            cadh = cadh_all[start:end]
             fric = head.knife_friction * sum(poses[k][a.name][0] for a in head.knives)
             adh = np.where(roll_clamp > 0, cadh * roll_clamp, 0.0)
-            roller = poses[k][head.rollers[0].name]
-            forward, back = _energised(table.obj, roller[2], roll_clamp, roller[3])
-            out[k] = FeedLimits(poses[k], cadh, fric, adh, forward, back)
+            out[k] = FeedLimits(poses[k], cadh, fric, adh, forward_all[start:end],
+                                back_all[start:end])
+            start = end
     return out
 
 
