@@ -551,8 +551,9 @@ class AdhesionTable:
         if len(grid) == 1:
             i = np.zeros(np.shape(trunk_diameter), dtype=np.intp)
             return i, i, 0.0
-        d = np.clip(np.asarray(trunk_diameter, dtype=float), grid[0], grid[-1])
-        i = np.clip(np.searchsorted(grid, d, side="right") - 1, 0, len(grid) - 2)
+        # np.minimum(np.maximum(...)): np.clip's arithmetic without its wrapper's cost
+        d = np.minimum(np.maximum(np.asarray(trunk_diameter, dtype=float), grid[0]), grid[-1])
+        i = np.minimum(np.maximum(np.searchsorted(grid, d, side="right") - 1, 0), len(grid) - 2)
         return i, i + 1, (d - grid[i]) / (grid[i + 1] - grid[i])
 
     def evaluate(self, trunk_diameter, clamp_force, stress_perpendicular=None,
@@ -584,8 +585,8 @@ class AdhesionTable:
         grid = self.clamp_forces
         f_in, d_in = np.broadcast_arrays(f_in, np.asarray(trunk_diameter, dtype=float))
         i, i1, u = self._rows(d_in)
-        f = np.clip(f_in, grid[0], grid[-1])
-        j = np.clip(np.searchsorted(grid, f, side="right") - 1, 0, len(grid) - 2)
+        f = np.minimum(np.maximum(f_in, grid[0]), grid[-1])
+        j = np.minimum(np.maximum(np.searchsorted(grid, f, side="right") - 1, 0), len(grid) - 2)
         v = (f - grid[j]) / (grid[j + 1] - grid[j])
         c = self.values
         out = ((1 - u) * (1 - v) * c[i, j] + u * (1 - v) * c[i1, j]
