@@ -17,6 +17,7 @@ from reportcheck import check_report
 from scipy import stats
 
 from headopt.cli import main
+from headopt.uq.intervals import paired_share_interval
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -52,7 +53,12 @@ def test_effects_and_levels_follow_from_the_runs(report):
     for row in effects.itertuples():
         d = (by[row.case][row.kpi] - by["baseline"][row.kpi]).to_numpy()
         assert row.mean_difference == pytest.approx(d.mean(), rel=1e-12, abs=1e-12)
-        if d.std(ddof=1) > 0:
+        if row.interval == "exact paired share":  # a 0/1 KPI: counted from the stems
+            assert set(np.unique(d)) <= {-1.0, 0.0, 1.0}
+            _, lo, hi = paired_share_interval(int(np.sum(d > 0)), int(np.sum(d < 0)), d.size)
+            assert (row.ci_low, row.ci_high) == pytest.approx((lo, hi), rel=1e-12, abs=1e-15)
+        elif d.std(ddof=1) > 0:
+            assert row.interval == "paired t"
             half = stats.t.ppf(0.975, d.size - 1) * d.std(ddof=1) / np.sqrt(d.size)
             assert row.ci_high - row.ci_low == pytest.approx(2 * half, rel=1e-9)
     share = levels[levels["kpi"] == "stall_probability"].set_index("design")

@@ -656,6 +656,8 @@ class SensitivityStudy:
 
     results: StudyResults
     indices: dict[str, Any]
+    #: outputs with the same value in every sample (no indices exist), by that value
+    constant: dict[str, float] = field(default_factory=dict)
 
 
 def run_sobol(model: UQModel, inputs: InputSpace | Iterable[UncertainInput], n_base: int,
@@ -700,9 +702,15 @@ def run_sobol(model: UQModel, inputs: InputSpace | Iterable[UncertainInput], n_b
     samples = saltelli_sample(space, n_base, seed, calc_second_order=calc_second_order)
     res = evaluate(model, samples, execution=_with_progress(execution, options))
     wanted = list(outputs) if outputs else list(model.outputs)
-    indices = {k: sobol_indices(res, k, num_resamples=num_resamples, conf_level=conf_level)
-               for k in wanted}
-    return SensitivityStudy(res, indices)
+    indices, constant = {}, {}
+    for k in wanted:
+        y = res.frame[k].to_numpy(dtype=float)
+        if y.size and np.all(y == y[0]):  # the same in every sample: no variance to share
+            constant[k] = float(y[0])
+        else:
+            indices[k] = sobol_indices(res, k, num_resamples=num_resamples,
+                                       conf_level=conf_level)
+    return SensitivityStudy(res, indices, constant)
 
 
 def run_morris(model: UQModel, inputs: InputSpace | Iterable[UncertainInput], trajectories: int,

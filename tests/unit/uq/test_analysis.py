@@ -65,6 +65,22 @@ def test_sobol_refuses_designs_with_failures():
         uq.run_sobol(model, ishigami_space(), 256, 1, progress=False)
 
 
+def test_a_constant_output_is_named_with_its_value_and_the_others_get_indices():
+    """An output that is the same in every sample (a motor at its torque limit throughout)
+    has no Sobol indices; the study names it with its value and analyses the rest."""
+    model = uq.VectorModel(lambda x: {"y": x["x1"] + x["x2"],
+                                      "limit": np.full(x["x1"].shape, 2500.0)},
+                           ("y", "limit"), name="limited")
+    study = uq.run_sobol(model, ishigami_space(), 256, 2, calc_second_order=False,
+                         num_resamples=100, progress=False)
+    assert study.constant == {"limit": 2500.0}
+    assert set(study.indices) == {"y"}
+    idx = study.indices["y"]
+    assert idx.ST[2] < 0.05 and idx.ST[0] > 0.3  # x3 does not enter y
+    with pytest.raises(ValueError, match="constant"):  # asked for alone, it still refuses
+        uq.sobol_indices(study.results, "limit")
+
+
 def test_morris_of_a_linear_function_is_exact():
     space = uq.InputSpace([uq.Marginal(f"x{i}", "uniform", {"loc": 0.0, "scale": 1.0})
                            for i in (1, 2, 3)])

@@ -664,6 +664,10 @@ def run(study: Study, ctx: RunContext) -> KindResult:
                                 "half-width above 0.1; increase sampler.n")
             if not np.all(np.isfinite(frame[["S1", "ST"]].to_numpy())):
                 warnings.append(f"Sobol indices of {out} are not finite (constant output?)")
+        for out, value in sens.constant.items():
+            warnings.append(f"{out} is {value:.6g} in every sample: it varies with no input, "
+                            "so it has no Sobol indices")
+            summary[f"sobol_{out}"] = {"constant": value}
     else:
         sens = run_morris(model, inputs, sampler.n, study.seed, outputs=outputs,
                           num_levels=sampler.levels, num_resamples=sampler.bootstrap, **common)
