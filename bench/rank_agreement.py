@@ -13,7 +13,10 @@ head's 0.5 m back-off, 3 attempts) is taken by
 - with ``--planar``, the planar model at 0.25 ms (the verification's fidelity),
 
 and the Spearman rank correlation of the designs' shares between them is printed (and
-written as JSON with ``--json``). Run from the repository root:
+written as JSON with ``--json``), with a 95 % interval from a paired bootstrap over the
+stems (:data:`BOOTSTRAP` resamples of the stems, the same resample for every design and
+every model: the spread of ρ that the finite set of stems leaves). Run from the
+repository root:
 
     python bench/rank_agreement.py --designs 16 --stems 24            # closed form, reduced
     python bench/rank_agreement.py --designs 16 --stems 16 --planar   # and planar
@@ -38,6 +41,8 @@ RANGES = {"motor_max_torque": (1000.0, 6000.0), "clamp_pressure": (8e6, 24e6),
 POPULATION = {"species": "oak", "seed": 20261213, "sweep_class": "2-4", "levels": 2,
               "harvest": True}
 OUTCOMES = ("first_attack_stall", "cannot_process")
+#: stem resamples of the bootstrap interval of ρ, and its seed
+BOOTSTRAP, BOOTSTRAP_SEED = 2000, 20261224
 
 
 def designs(n: int, seed: int = DESIGN_SEED) -> list[dict[str, float]]:
@@ -60,26 +65,28 @@ def stems(n: int, seed: int | None = None) -> list:
 
 
 def closed_form_shares(heads, trees, params) -> np.ndarray:
-    """Shares (designs x :data:`OUTCOMES`) by the closed form per stem."""
+    """Outcomes (designs x stems x :data:`OUTCOMES`, 0/1) by the closed form per stem."""
     from headopt.opt.stem_stall import stem_stall
 
     out = []
     for h in heads:
         s = stem_stall(h, trees, params=params)
-        out.append([s.share(k) for k in OUTCOMES])
+        out.append(np.column_stack([np.asarray(getattr(s, k), dtype=float)
+                                    for k in OUTCOMES]))
     return np.array(out)
 
 
 def simulated_shares(heads, trees, params, *, fidelity: str, dt: float) -> np.ndarray:
-    """Shares (designs x :data:`OUTCOMES`) by the simulator (torque-limited, 4 m/s)."""
+    """Outcomes (designs x stems x :data:`OUTCOMES`, 0/1) by the simulator (torque-limited,
+    4 m/s)."""
     from headopt.sim import simulate
 
     out = []
     for h in heads:
         k = np.array([[simulate(h, t, feed_speed=4.0, fidelity=fidelity, dt=dt,
                                 params=params).kpis[o] for o in OUTCOMES] for t in trees])
-        out.append(k.mean(axis=0))
-    return np.array(out)
+        out.append(k)
+    return np.array(out, dtype=float)
 
 
 def spearman(a: np.ndarray, b: np.ndarray) -> float:
@@ -87,6 +94,34 @@ def spearman(a: np.ndarray, b: np.ndarray) -> float:
     if np.ptp(a) == 0 or np.ptp(b) == 0:
         return float("nan")
     return float(stats.spearmanr(a, b).statistic)
+
+
+def spearman_interval(a: np.ndarray, b: np.ndarray, level: float = 0.95) -> list[float]:
+    """Paired stem bootstrap interval of ρ between two models' shares.
+
+    ``a``, ``b``: outcomes (designs x stems, 0/1) of one outcome by two models on the same
+    stems; each resample draws the stems with replacement, the same for both models and
+    every design, and ρ of the resampled shares is taken; the interval is the percentile
+    one at ``level`` over the resamples where ρ is defined.
+    """
+    rng = np.random.default_rng(BOOTSTRAP_SEED)
+    n = a.shape[1]
+    rho = []
+    for _ in range(BOOTSTRAP):
+        idx = rng.integers(0, n, n)
+        rho.append(spearman(a[:, idx].mean(axis=1), b[:, idx].mean(axis=1)))
+    rho = np.array(rho)
+    rho = rho[np.isfinite(rho)]
+    q = (1 - level) / 2
+    return [float(np.quantile(rho, q)), float(np.quantile(rho, 1 - q))]
+
+
+def _agreement(res: dict, name: str, x: np.ndarray, y: np.ndarray) -> None:
+    """ρ and its bootstrap interval of each outcome between two models, into ``res``."""
+    for j, o in enumerate(OUTCOMES):
+        res[f"spearman_{name}_{o}"] = spearman(x[:, :, j].mean(axis=1),
+                                               y[:, :, j].mean(axis=1))
+        res[f"interval_{name}_{o}"] = spearman_interval(x[:, :, j], y[:, :, j])
 
 
 def main(argv=None) -> dict:
@@ -113,24 +148,26 @@ def main(argv=None) -> dict:
     t0 = time.perf_counter()
     red = simulated_shares(heads, trees, params, fidelity="reduced", dt=1e-3)
     res["time_reduced_s"] = time.perf_counter() - t0
-    res["closed_form"], res["reduced"] = cf.tolist(), red.tolist()
-    for j, o in enumerate(OUTCOMES):
-        res[f"spearman_closed_form_reduced_{o}"] = spearman(cf[:, j], red[:, j])
+    res["closed_form"], res["reduced"] = cf.mean(axis=1).tolist(), red.mean(axis=1).tolist()
+    res["per_stem"] = {"closed_form": cf.astype(int).tolist(), "reduced": red.astype(int).tolist()}
+    _agreement(res, "closed_form_reduced", cf, red)
     if args.planar:
         t0 = time.perf_counter()
         pl = simulated_shares(heads, trees, params, fidelity="planar", dt=2.5e-4)
         res["time_planar_s"] = time.perf_counter() - t0
-        res["planar"] = pl.tolist()
-        for j, o in enumerate(OUTCOMES):
-            res[f"spearman_reduced_planar_{o}"] = spearman(red[:, j], pl[:, j])
-            res[f"spearman_closed_form_planar_{o}"] = spearman(cf[:, j], pl[:, j])
+        res["planar"] = pl.mean(axis=1).tolist()
+        res["per_stem"]["planar"] = pl.astype(int).tolist()
+        _agreement(res, "reduced_planar", red, pl)
+        _agreement(res, "closed_form_planar", cf, pl)
     for k, v in res.items():
         if k.startswith(("spearman", "time")):
-            print(f"{k}: {v:.3f}")
+            print(f"{k}: {v:.3f}" + (" [{:.3f}, {:.3f}]".format(*res[k.replace("spearman",
+                                     "interval")]) if k.startswith("spearman") else ""))
     print("shares (first attack, cannot process): closed form | reduced"
           + (" | planar" if args.planar else ""))
     for i in range(len(ds)):
-        row = f"{i:2d} {cf[i, 0]:.3f} {cf[i, 1]:.3f} | {red[i, 0]:.3f} {red[i, 1]:.3f}"
+        c, r = res["closed_form"][i], res["reduced"][i]
+        row = f"{i:2d} {c[0]:.3f} {c[1]:.3f} | {r[0]:.3f} {r[1]:.3f}"
         if args.planar:
             row += f" | {res['planar'][i][0]:.3f} {res['planar'][i][1]:.3f}"
         print(row)
