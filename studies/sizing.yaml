@@ -1,6 +1,6 @@
 # Sizing the roller drive: the smallest roller motor torque against the roller clamp
 # pressure for a cannot-process share at most alpha = 0.05, on the simulator (reduced
-# model; ~6 min on 2 free cores, 13 min on a loaded machine).
+# model; ~2-4 min on 2 cores).
 #   headopt run studies/sizing.yaml   ->  reports/sizing/
 name: sizing
 description: >
@@ -14,11 +14,12 @@ description: >
   bounds, and the sized head's loads: clamp and cylinder force, spike and blade bending
   stress against the steel's allowables, installed hydraulic power (relief pressure x
   the pump flow for the feed speed). Where the target is out of reach the curve says
-  how far: the lowest share of the range at each pressure. On this roller the share
-  stops at 7 of 64 stems from 24 MPa and 4 kN·m on (the same seven stems, the rollers
-  slipping, their peak torque below the motors' limit): grip, not the actuators, is
-  what is missing, and a 5 % target needs the roller itself changed (spikes, rows,
-  diameter; see studies/robust.yaml).
+  how far: the lowest share of the range at each pressure. On this roller 4 kN·m meets
+  the target at every pressure (2 of 64 stems at 12 and 16 MPa, 1 of 64 from 20 MPa),
+  and 6 kN·m shows it at 95 % from 16 MPa (none of 64, upper bound 0.046): the knives,
+  held by their clamp cylinders, let the largest branches pass uncut rather than stall
+  the head (their count is in the runs table), and the self-energised roller arms grip
+  harder as they pull.
 kind: parameter_study
 seed: 20261213
 parameters: {set: paper_reference}

@@ -26,7 +26,7 @@ __all__ = ["kpi_levels", "effect_figure", "design_map_figure", "value_label", "S
            "sizing_curve", "sizing_figure"]
 
 #: KPIs that are a 0/1 outcome per stem (their mean is a share, Wilson interval)
-SHARE_KPIS = ("stall_probability",)
+SHARE_KPIS = ("stall_probability", "first_attack_stall", "cannot_process")
 
 
 def value_label(name: str) -> str:

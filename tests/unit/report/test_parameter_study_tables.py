@@ -84,3 +84,22 @@ def test_levels_give_the_share_with_wilson_and_means_with_t():
     t_half = stats.t.ppf(0.975, N - 1) * x.std(ddof=1) / np.sqrt(N)
     assert mean["mean"] == pytest.approx(1.0, rel=1e-15)
     assert mean["high"] - mean["low"] == pytest.approx(2 * t_half, rel=1e-12)
+
+
+def test_the_outcome_shares_get_wilson_intervals_inside_zero_and_one():
+    """cannot_process and first_attack_stall are 0/1 per stem, as stall_probability is:
+    their levels are shares with the Wilson interval, never a t interval below 0 (1 of 20
+    stems: the t interval's lower end would be -0.05)."""
+    table, _ = _tables()
+    table["cannot_process"] = table["stall_probability"]
+    table["first_attack_stall"] = table["stall_probability"]
+    lv = kpi_levels(table, ["stall_probability", "cannot_process", "first_attack_stall"])
+    lv = lv.set_index(["design", "kpi"])
+    for kpi in ("cannot_process", "first_attack_stall"):
+        for design in ("d000", "d005"):
+            got, ref = lv.loc[(design, kpi)], lv.loc[(design, "stall_probability")]
+            assert got["interval"] == "wilson"
+            assert (got["mean"], got["low"], got["high"]) == (ref["mean"], ref["low"],
+                                                              ref["high"])
+        row = lv.loc[("d005", kpi)]  # 1 of 20
+        assert 0.0 < row["low"] < row["mean"] == 1 / N < row["high"] < 1.0
