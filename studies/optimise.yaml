@@ -16,10 +16,10 @@ optimisation: {problem: harvester_head, method: ipopt, pareto_points: 8}
 # CMA-ES runs of 8 generations (the restart doubles the population, IPOP), as many runs
 # as 12 generations on 64 trees. The best candidate is accepted only if it beats the
 # start on 64 fresh oaks (another seed; paired interval of the objective below zero) in
-# the planar model at 0.25 ms, the verification's fidelity: the reduced model ranks head
-# designs by their first-attack share as the planar model does (Spearman 0.99 over 16
-# designs, bench/rank_agreement.py, docs/optimisation.md) but not quite by their
-# cannot-process share (0.77: its re-attacks fail more often on low-torque designs).
+# the planar model at 0.25 ms, the verification's fidelity. The reduced model ranks head
+# designs as the planar model does (Spearman 0.99 on the first-attack share, 0.97 on the
+# cannot-process share, over 16 designs on 48 stems: bench/rank_agreement.py,
+# docs/optimisation.md); the re-test guards the winner's own numbers.
 simulated_design:
   trees: 32
   species: oak

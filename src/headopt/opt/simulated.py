@@ -33,10 +33,10 @@ start only if the paired comparison there shows it better (:func:`retest_compari
 per-stem objective difference's paired interval below zero, and the objective lower);
 otherwise the start design is kept and the result says why. Fidelity: the search runs
 where it is affordable (the reduced model), and the re-test may run in the verification's
-(``retest_fidelity="planar"``): the reduced model does not rank head designs as the
-planar model does (Spearman 0.47 on the first-attack share, 0.71 on the cannot-process
-share over 16 designs, ``bench/rank_agreement.py``, docs/optimisation.md), so a winner
-of the reduced search is accepted only where the planar model shows it better.
+(``retest_fidelity="planar"``): the reduced model ranks head designs as the planar
+model does (Spearman 0.99 on the first-attack share, 0.97 on the cannot-process share
+over 16 designs on 48 stems, ``bench/rank_agreement.py``, docs/optimisation.md), and the
+re-test in the planar model checks the winner's own numbers before it is accepted.
 
 Variables are mapped to [0, 1] by their bounds; integers stay at the start design's
 values. Evaluation of a generation goes through :func:`headopt.uq.evaluate` (joblib,

@@ -18,6 +18,7 @@ except ImportError:  # pandas 2: the DataFrame constructor
     create_dataframe_from_blocks = None
 
 from headopt.params import UnknownNameError
+from headopt.sim.lazy import MadeOnRead, Pending
 from headopt.sim.names import (
     DEFAULT_DT,
     EVENT_COLUMNS,
@@ -307,7 +308,7 @@ class SimulationResult:
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
 
-class _Deferred:
+class _Deferred(Pending):
     """A result's table not made yet: what it is made of, and how (``make(source)``)."""
 
     __slots__ = ("source", "make")
@@ -315,33 +316,14 @@ class _Deferred:
     def __init__(self, source: Any, make: Any) -> None:
         self.source, self.make = source, make
 
-
-class _TableField:
-    """A :class:`SimulationResult` table (``timeseries``, ``events``) as given.
-
-    Or made on its first read from what a run gave in its place (:func:`deferred`).
-    """
-
-    def __init__(self, name: str) -> None:
-        self.name = name
-
-    def __get__(self, obj: Any, owner: Any = None) -> Any:
-        if obj is None:
-            return self
-        try:
-            value = obj.__dict__[self.name]
-        except KeyError:
-            raise AttributeError(self.name) from None
-        if type(value) is _Deferred:
-            value = obj.__dict__[self.name] = value.make(value.source)
-        return value
-
-    def __set__(self, obj: Any, value: Any) -> None:
-        obj.__dict__[self.name] = value
+    def made(self, name: str) -> Any:
+        """The table, made of its source."""
+        return self.make(self.source)
 
 
-SimulationResult.timeseries = _TableField("timeseries")  # type: ignore[assignment]
-SimulationResult.events = _TableField("events")  # type: ignore[assignment]
+# each table as given, or made on its first read from what a run gave in its place
+SimulationResult.timeseries = MadeOnRead("timeseries")  # type: ignore[assignment]
+SimulationResult.events = MadeOnRead("events")  # type: ignore[assignment]
 
 
 def deferred(source: Any, make: Any) -> Any:

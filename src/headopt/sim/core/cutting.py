@@ -25,6 +25,7 @@ from numba import njit
 
 from headopt.head import performance
 from headopt.laws import delimbing
+from headopt.sim.lazy import MadeOnRead, Pending
 
 __all__ = ["CuttingTable", "cutting_coefficients_from", "table_force", "off_stem",
            "lifted_penetration", "kerf_reentry", "PASS_LIFT_MIN", "EDGE_RADIUS"]
@@ -323,7 +324,7 @@ class _Summaries:
         return float(getattr(self, name)[k])
 
 
-class _Later:
+class _Later(Pending):
     """A table's energy or peak still in its :class:`_Summaries` (row ``k``)."""
 
     __slots__ = ("group", "k")
@@ -331,31 +332,12 @@ class _Later:
     def __init__(self, group: _Summaries, k: int) -> None:
         self.group, self.k = group, k
 
-
-class _Summary:
-    """:attr:`CuttingTable.energy` or :attr:`CuttingTable.peak`, as given or made when read.
-
-    From its :class:`_Summaries` on the first read.
-    """
-
-    def __init__(self, name: str) -> None:
-        self.name = name
-
-    def __get__(self, obj, owner=None):
-        if obj is None:
-            return self
-        try:
-            value = obj.__dict__[self.name]
-        except KeyError:
-            raise AttributeError(self.name) from None
-        if type(value) is _Later:
-            value = obj.__dict__[self.name] = value.group.value(self.name, value.k)
-        return value
-
-    def __set__(self, obj, value) -> None:
-        obj.__dict__[self.name] = value
+    def made(self, name: str) -> float:
+        """The energy or peak (``name``) of row ``k``, from the group's arrays."""
+        return self.group.value(name, self.k)
 
 
 CuttingTable.values = _Values()  # type: ignore[assignment]
-CuttingTable.energy = _Summary("energy")  # type: ignore[assignment]
-CuttingTable.peak = _Summary("peak")  # type: ignore[assignment]
+# each as given, or made when first read from its group (:class:`_Summaries`)
+CuttingTable.energy = MadeOnRead("energy")  # type: ignore[assignment]
+CuttingTable.peak = MadeOnRead("peak")  # type: ignore[assignment]
