@@ -1,6 +1,6 @@
 # Sizing the roller drive: the smallest roller motor torque against the roller clamp
 # pressure for a cannot-process share at most alpha = 0.05, on the simulator (reduced
-# model; ~2-4 min on 2 cores).
+# model; ~1 min on 2 free cores, ~4 min on a busy machine).
 #   headopt run studies/sizing.yaml   ->  reports/sizing/
 name: sizing
 description: >
