@@ -7,19 +7,20 @@ which the first read makes and keeps; a value set later replaces it.
 
 from __future__ import annotations
 
+import abc
 from typing import Any
 
 __all__ = ["Pending", "MadeOnRead"]
 
 
-class Pending:
-    """A field's value not made yet; :meth:`made` makes it."""
+class Pending(abc.ABC):
+    """A field's value not made yet; :meth:`made` makes it (each kind says how)."""
 
     __slots__ = ()
 
-    def made(self, name: str) -> Any:  # pragma: no cover - every kind defines it
+    @abc.abstractmethod
+    def made(self, name: str) -> Any:
         """The value of the field ``name`` this stands for."""
-        raise NotImplementedError
 
 
 class MadeOnRead:
