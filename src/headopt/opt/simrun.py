@@ -12,6 +12,7 @@ design sees the same trees (common random numbers).
 from __future__ import annotations
 
 import functools
+import math
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -24,7 +25,7 @@ from headopt.head.model import load_head
 from headopt.opt.head_model import HeadDesignModel
 from headopt.opt.problem import DesignProblem
 from headopt.params import UnknownNameError
-from headopt.sim.names import OUTCOME_KPI, REDUCED_RUNS_PER_TASK, STALL_OUTCOMES
+from headopt.sim.names import OUTCOME_KPI, REDUCED_RUNS_PER_TASK, STALL_OUTCOMES, UNFED_LENGTH
 from headopt.trees import generate_population
 from headopt.uq.execution import FAILURE_KEY, PointModel, VectorModel, evaluate, failure_reason
 from headopt.uq.inputs import InputSpace
@@ -42,8 +43,10 @@ __all__ = ["SIM_KPIS", "WOOD_PARAMETERS", "sim_parameters", "design_head",
 SIM_KPIS = ("stall_probability", "stalls", "energy_per_metre_kJ_m", "delimbing_time_s",
             "delimbing_time_per_metre_s_m", "branches_uncut", "peak_roller_torque_Nm")
 
-#: fed lengths below this count as this in the time per metre [m] (a run that hardly moved)
-MIN_FED_LENGTH = 1e-3
+#: the per-metre KPIs of :data:`SIM_KPIS`: undefined (NaN) where the head fed the stem
+#: less than :data:`headopt.sim.names.UNFED_LENGTH`; the designs' means are over the
+#: stems that define them
+PER_METRE_SIM_KPIS = ("energy_per_metre_kJ_m", "delimbing_time_per_metre_s_m")
 
 #: a branchless stem is fed its length less this [m] (see :func:`simulate_one`)
 BRANCHLESS_END = 0.3
@@ -287,8 +290,8 @@ def _sample_kpis(res: Any, stall_outcome: str) -> dict[str, float]:
            if k not in ("stall_probability", "delimbing_time_per_metre_s_m")}
     out["stall_probability"] = float(res.kpis[OUTCOME_KPI[stall_outcome]] > 0.5)
     fed = res.kpis["mean_speed_m_s"] * res.kpis["delimbing_time_s"]
-    out["delimbing_time_per_metre_s_m"] = float(res.kpis["delimbing_time_s"]
-                                                / max(fed, MIN_FED_LENGTH))
+    out["delimbing_time_per_metre_s_m"] = (float(res.kpis["delimbing_time_s"] / fed)
+                                           if fed >= UNFED_LENGTH else math.nan)
     return out
 
 
@@ -378,10 +381,11 @@ def simulate_designs(problem: DesignProblem, designs: Sequence[Mapping[str, floa
         # a chunk's stems side by side (one compiled loop, tables built together); each
         # sample's numbers those of its own run
         model = VectorModel(functools.partial(_simulate_chunk, **options), SIM_KPIS,
-                            name=name, parameters=described)
+                            name=name, parameters=described, undefined=PER_METRE_SIM_KPIS)
     else:
         model = PointModel(functools.partial(_simulate_point, fidelity=fidelity, **options),
-                           SIM_KPIS, name=name, parameters=described)
+                           SIM_KPIS, name=name, parameters=described,
+                           undefined=PER_METRE_SIM_KPIS)
     # a task is one run on the planar model (~1 s each), a few on the reduced one, so an
     # interrupt loses seconds of work; results do not depend on the chunking
     chunk = 1 if fidelity == "planar" else min(nt, REDUCED_RUNS_PER_TASK)

@@ -86,7 +86,9 @@ class StemStall:
     branches : list of dict
         Per branch cut: stem, log, branch, distance from the log's start ``d_m``, push
         left ``available_N``, excess work ``work_J``, ``first_J``, ``reattack_J``, new
-        attacks ``attacks``, whether the motors limit the push ``motor_limited``.
+        attacks ``attacks``, whether the motors limit the push ``motor_limited``. A log
+        the push cannot start (see :func:`_start_stalls`) has one record with branch -1
+        and ``attacks`` inf.
     """
 
     first_attack_stall: np.ndarray
@@ -207,16 +209,42 @@ def _stem_branches(head, trunk, params, feed_speed, drive, settings, policy
     return logs
 
 
+def _start_stalls(avail: float, mass: float, feed_speed: float, settings: Any) -> bool:
+    """Whether the stall monitor stops a log's feed at its start, before any branch.
+
+    The push left after the knives' friction and the ground's drag, ``avail`` [N],
+    accelerates the carried ``mass`` [kg] from rest at ``min(V / ramp_time, avail / m)``
+    up to the feed speed V; the simulator's monitor declares a stall where, over its
+    window of ``stall_time`` after the command reaches V (at ``ramp_time``), the stem
+    advances less than ``stall_speed_fraction · V · stall_time``. A re-attack meets the
+    same push from rest, so such a log cannot be processed.
+    """
+    if avail <= 0.0:
+        return True
+    accel = min(feed_speed / settings.ramp_time, avail / mass)
+    t_full = feed_speed / accel
+
+    def fed(t: float) -> float:
+        if t <= t_full:
+            return 0.5 * accel * t * t
+        return 0.5 * feed_speed * t_full + feed_speed * (t - t_full)
+
+    t0 = settings.ramp_time
+    advance = fed(t0 + settings.stall_time) - fed(t0)
+    return advance < settings.stall_speed_fraction * feed_speed * settings.stall_time
+
+
 def _log_records(scene, cuts, near, log, feed_speed, settings, policy
                  ) -> list[dict[str, float]]:
     """The closed-form record of each branch one log's feed cuts (vectorised)."""
     from headopt.sim.reduced.run import feed_limits
 
-    if not cuts:
-        return []
     head = scene.head
     n = len(head.rollers)
-    station = np.maximum(near, scene.start_s)
+    # the log's start and each branch: a log the push cannot move at its start (the
+    # knives' friction and the ground's drag above it) stalls its first attack, with or
+    # without a branch, and no re-attack moves it
+    station = np.concatenate([[scene.start_s], np.maximum(near, scene.start_s)])
     lim = feed_limits(scene, station)
     t_max, r = scene.max_torque, scene.drive_radius
     grip = lim.adhesion_forward  # the roller arms self-energised by their traction
@@ -224,6 +252,13 @@ def _log_records(scene, cuts, near, log, feed_speed, settings, policy
     avail = push - lim.friction - scene.ground_drag
     mass = performance.carried_mass(scene.trunk.mass, head.drive.roller_inertia, r, n,
                                     grip, t_max)
+    if _start_stalls(float(avail[0]), float(mass[0]), feed_speed, settings):
+        return [{"log": log, "branch": -1, "d_m": 0.0, "available_N": float(avail[0]),
+                 "work_J": math.inf, "first_J": 0.0, "reattack_J": 0.0,
+                 "attacks": math.inf, "motor_limited": bool(t_max / r <= grip[0])}]
+    if not cuts:
+        return []
+    station, grip, avail, mass = station[1:], grip[1:], avail[1:], mass[1:]
     accel = np.minimum(feed_speed / settings.ramp_time,
                        np.maximum(avail, 0.0) / mass)
     d = station - scene.start_s

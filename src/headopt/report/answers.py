@@ -42,7 +42,8 @@ def _kpis(kpis: Mapping[str, Any], names) -> str:
         v = kpis.get(k)
         if isinstance(v, (int, float)):
             scale, unit, words = _SHOWN[k]
-            parts.append(f"{words} {sig(v * scale)} {unit}")
+            parts.append(f"{words} {sig(v * scale)} {unit}" if v == v
+                         else f"{words} per metre undefined (the head did not feed the stem)")
     return ", ".join(parts)
 
 
@@ -296,9 +297,13 @@ def sensitivity_answer(summary: Mapping[str, Any]) -> list[str]:
         scale, unit, bare = engineering_unit(out)
         bare = "stalls per stem" if out == "stalls" else bare
         unit = f" {unit}" if unit else ""
+        undefined = int(st.get("n_undefined", 0))
+        over = (f"{counted(int(st.get('n', 0)), 'sample')} that define it; undefined in "
+                f"{undefined}: stems the head did not feed" if undefined
+                else counted(int(st.get("n", 0)), "sample"))
         lines.append(f"{bare}: mean {sig(st.get('mean', float('nan')) * scale)}"
                      + _interval(st.get("mean_lower"), st.get("mean_upper"), scale)
-                     + f"{unit} (95 %, {counted(int(st.get('n', 0)), 'sample')}).")
+                     + f"{unit} (95 %, {over}).")
     lines = shares + lines
     for out, est in exceedance.items():
         if out in shares_said:

@@ -13,7 +13,7 @@ from headopt.head.model import HarvesterHead, load_head
 from headopt.params import UnknownNameError, load_parameter_set
 from headopt.sim.bucking import drive_feed, log_feed, source_outcome_kpis
 from headopt.sim.core.scene import Scene, build_scene, knife_start
-from headopt.sim.names import FIDELITIES
+from headopt.sim.names import FIDELITIES, PER_METRE_KPI_NAMES
 from headopt.sim.planar.run import run_planar
 from headopt.sim.reduced.run import run_reduced
 from headopt.sim.result import (
@@ -181,10 +181,15 @@ def feed_setup(head: HarvesterHead, trunk_p: TrunkProfile, feed_length: float | 
 
 
 def checked_feed(result: SimulationResult, wall_time: float) -> SimulationResult:
-    """A feed's result with its run's time [s]; failed if a KPI is not finite."""
+    """A feed's result with its run's time [s]; failed if a KPI is not finite.
+
+    The per-metre KPIs of a feed that moved the stem less than
+    :data:`~headopt.sim.names.UNFED_LENGTH` are undefined (NaN), not a failure.
+    """
     result.meta["wall_time_s"] = wall_time
     if result.ok:
-        bad = [k for k, v in result.kpis.items() if not math.isfinite(v)]
+        bad = [k for k, v in result.kpis.items() if not math.isfinite(v)
+               and not (k in PER_METRE_KPI_NAMES and math.isnan(v))]
         if bad:
             result = failed_result(f"non-finite KPI(s) {bad}", result.meta, result.timeseries,
                                    result.events)

@@ -34,6 +34,18 @@ OUTCOME_KPI_NAMES = ("first_attack_stall", "cannot_process", "attempts", "reatta
 #: ``processing.cross_cut_time`` each), ``time_per_metre_s_m`` that over the length fed.
 TIME_KPI_NAMES = ("cross_cuts", "processing_time_s", "time_per_metre_s_m")
 
+#: The KPIs taken per metre fed. A run that fed the stem less than :data:`UNFED_LENGTH`
+#: leaves them undefined (NaN): a stem the rollers cannot move has no energy or time per
+#: metre (dividing by the few micrometres its springs give made them ~1e11); it counts
+#: in the stall and cannot-process shares, and the statistics of these KPIs are over the
+#: stems that define them, saying how many did not.
+PER_METRE_KPI_NAMES = ("energy_per_metre_kJ_m", "time_per_metre_s_m")
+
+#: A run that fed the stem less than this has not fed it [m] (one centimetre: the
+#: grip's spring travel and the trunk's settling stay well below it; a stem that moves
+#: at all at full command moves metres).
+UNFED_LENGTH = 0.01
+
 #: The KPIs of every run, whatever the drive. The peaks are taken from the per-step
 #: values: ``peak_roller_torque_Nm`` (the largest torque of a roller) and ``peak_power_kW``
 #: (the largest total motor power of the rollers) while a knife is in a branch after the

@@ -25,6 +25,7 @@ from headopt.sim.names import (
     KPI_NAMES,
     ROLLER_CONTACTS,
     STUB_KPI_NAMES,
+    UNFED_LENGTH,
 )
 
 __all__ = ["StallPolicy", "NO_REATTACK", "Settings", "SimulationResult", "RunPeaks",
@@ -412,7 +413,8 @@ def run_kpis(*, motor_work: float, duration: float, distance: float, peaks: RunP
     duration : float
         Delimbing time (start of feed to end of run) [s].
     distance : float
-        Distance fed [m].
+        Distance fed [m]; below :data:`~headopt.sim.names.UNFED_LENGTH` the per-metre
+        KPIs are undefined (NaN).
     peaks : RunPeaks
         The per-step peaks (fields ``torque``, ``power``, ``startup_torque``,
         ``startup_power`` [N·m, W]): the
@@ -431,7 +433,7 @@ def run_kpis(*, motor_work: float, duration: float, distance: float, peaks: RunP
         KPI name → value (:data:`KPI_NAMES`): ``peak_roller_torque_Nm`` and
         ``peak_power_kW`` are the branch-contact peaks, ``startup_peak_*`` the start-up's.
     """
-    dist = max(distance, 1e-9)
+    fed = distance >= UNFED_LENGTH  # else the per-metre KPIs are undefined
     dur = max(duration, 1e-9)
     return {
         "delimbing_time_s": float(duration),
@@ -439,7 +441,7 @@ def run_kpis(*, motor_work: float, duration: float, distance: float, peaks: RunP
         "peak_power_kW": float(peaks.power) / 1e3,
         "mean_power_kW": float(motor_work / dur / 1e3),
         "peak_roller_torque_Nm": float(peaks.torque),
-        "energy_per_metre_kJ_m": float(motor_work / dist / 1e3),
+        "energy_per_metre_kJ_m": float(motor_work / distance / 1e3) if fed else math.nan,
         "stalls": float(stalls),
         "slip_fraction": float(slip_fraction),
         "branches_uncut": float(n_branches - n_cut),
@@ -550,7 +552,8 @@ def outcome_kpis_of(kinds: np.ndarray, events: Callable[[], tuple], ts: Callable
             "attempts": float(np.count_nonzero(kinds == "backoff")),
             "reattack_time_s": float(_reattack_time(kinds, events, ts)),
             "cross_cuts": float(cross_cuts), "processing_time_s": processing,
-            "time_per_metre_s_m": processing / max(float(distance), 1e-9)}
+            "time_per_metre_s_m": processing / float(distance)
+            if distance >= UNFED_LENGTH else math.nan}
 
 
 

@@ -33,12 +33,25 @@ __all__ = [
     "binomial_interval",
     "exceedance_probability",
     "summarize",
+    "UndefinedOutputError",
     "convergence",
     "SobolIndices",
     "MorrisIndices",
     "sobol_indices",
     "morris_indices",
 ]
+
+
+class UndefinedOutputError(ValueError):
+    """An index estimator met an output undefined (NaN) in some samples of its design.
+
+    ``output`` and ``count``: which, and in how many samples.
+    """
+
+    def __init__(self, message: str, output: str, count: int) -> None:
+        super().__init__(message)
+        self.output = output
+        self.count = count
 
 
 def _finite(values: Any, what: str) -> np.ndarray:
@@ -130,7 +143,9 @@ def summarize(results: StudyResults | pd.DataFrame, outputs: list[str] | None = 
     Returns
     -------
     pandas.DataFrame
-        One row per output: ``n``, ``n_failed``, ``mean``, ``mean_lower``,
+        One row per output: ``n`` (the successful samples in which it is defined),
+        ``n_failed``, ``n_undefined`` (successful samples that leave it undefined:
+        :attr:`StudyResults.undefined`), ``mean``, ``mean_lower``,
         ``mean_upper``, ``std``, ``std_lower``, ``std_upper``, ``min``, ``max`` and
         ``q<level>`` / ``q<level>_lower`` / ``q<level>_upper``.
     """
@@ -143,13 +158,19 @@ def summarize(results: StudyResults | pd.DataFrame, outputs: list[str] | None = 
             raise ValueError("summarize(DataFrame) needs the output names")
         names = list(outputs)
     ok = frame["status"] == "ok" if "status" in frame else pd.Series(True, index=frame.index)
+    undefined = results.undefined if isinstance(results, StudyResults) else ()
     rows = []
     for name in names:
-        x = np.sort(_finite(frame.loc[ok, name], f"summarize({name!r})"))
+        x = frame.loc[ok, name].to_numpy(dtype=float)
+        n_undefined = int(np.isnan(x).sum()) if name in undefined else 0
+        if n_undefined:
+            x = x[~np.isnan(x)]
+        x = np.sort(_finite(x, f"summarize({name!r})"))
         n = x.size
         mean = float(x.mean())
         std = float(x.std(ddof=1)) if n > 1 else float("nan")
         row: dict[str, Any] = {"output": name, "n": n, "n_failed": int((~ok).sum()),
+                               "n_undefined": n_undefined,
                                "mean": mean, "std": std, "min": float(x[0]),
                                "max": float(x[-1])}
         if n > 1:
@@ -237,6 +258,11 @@ def _complete_output(results: StudyResults, output: str, method: str) -> np.ndar
         raise ValueError(f"{failed} of {results.samples.n} evaluations failed (see "
                          "StudyResults.failures()); the estimator needs every row of the "
                          "design: fix the model or its input ranges")
+    undefined = results.n_undefined(output)
+    if undefined:
+        raise UndefinedOutputError(
+            f"{output} is undefined in {undefined} of {results.samples.n} samples; the "
+            "estimator needs it in every row of the design", output, undefined)
     return results.values(output, ok_only=False)
 
 

@@ -111,6 +111,7 @@ class _ModelBase:
     version: str = "1"
     required: tuple[str, ...] = ()
     validate: Callable[[set[str]], None] | None = None
+    undefined: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         outs = (self.outputs,) if isinstance(self.outputs, str) else tuple(self.outputs)
@@ -120,12 +121,23 @@ class _ModelBase:
         if not self.name:
             object.__setattr__(self, "name", _callable_name(self.function))
         object.__setattr__(self, "required", tuple(self.required))
+        undefined = tuple(self.undefined)
+        stray = [k for k in undefined if k not in outs]
+        if stray:
+            raise UnknownNameError("output that may be undefined", stray[0], outs)
+        object.__setattr__(self, "undefined", undefined)
 
     def describe(self) -> dict[str, Any]:
-        """JSON-able description (name, kind, outputs, fixed parameters, version)."""
-        return {"name": self.name, "kind": self.kind, "outputs": list(self.outputs),
-                "parameters": dict(self.parameters), "version": self.version,
-                "uses_stream": self.uses_stream}
+        """JSON-able description (name, kind, outputs, fixed parameters, version).
+
+        With ``undefined``, the outputs that may be NaN in a successful sample.
+        """
+        out = {"name": self.name, "kind": self.kind, "outputs": list(self.outputs),
+               "parameters": dict(self.parameters), "version": self.version,
+               "uses_stream": self.uses_stream}
+        if self.undefined:
+            out["undefined"] = list(self.undefined)
+        return out
 
     def fingerprint(self) -> str:
         """sha256 of the description: part of every store key."""
@@ -156,6 +168,11 @@ class VectorModel(_ModelBase):
     validate : callable, optional
         ``validate(input_names)`` raises ``ValueError`` if the model cannot run on these
         inputs (checked before anything runs, so a setup error is not 10⁵ failures).
+    undefined : tuple of str
+        Outputs that may be NaN in a successful sample: undefined there (a simulated
+        stem's per-metre KPIs where the head fed none of it). Such a sample counts in the
+        other outputs' statistics and is left out of that output's, which say how many
+        it was defined for; NaN in any other output fails the sample.
     """
 
     kind: str = field(default="vector", init=False)
@@ -174,7 +191,7 @@ class PointModel(_ModelBase):
         Raise :class:`EvaluationFailure` (or anything) to fail the sample with a reason.
     outputs : sequence of str
         Output names.
-    name, parameters, version, required
+    name, parameters, version, required, validate, undefined
         As for :class:`VectorModel`.
     uses_stream : bool
         Pass ``numpy.random.Generator`` on the sample's own stream as second argument.
@@ -197,9 +214,12 @@ def failure_reason(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}{where}"
 
 
-def _check_outputs(outputs: Mapping[str, Any], names: Sequence[str], n: int
-                   ) -> tuple[np.ndarray, list[str | None]]:
-    """Outputs as an n × k float matrix plus a failure reason per sample (or None)."""
+def _check_outputs(outputs: Mapping[str, Any], names: Sequence[str], n: int,
+                   undefined: Sequence[str] = ()) -> tuple[np.ndarray, list[str | None]]:
+    """Outputs as an n × k float matrix plus a failure reason per sample (or None).
+
+    NaN in an output of ``undefined`` is kept as undefined, not a failure.
+    """
     out = np.full((n, len(names)), np.nan)
     reasons: list[str | None] = [None] * n
     if not isinstance(outputs, Mapping):
@@ -224,6 +244,9 @@ def _check_outputs(outputs: Mapping[str, Any], names: Sequence[str], n: int
             return out, [f"output {k!r} has shape {col.shape}, expected ({n},)"] * n
         out[:, j] = col
     bad = ~np.isfinite(out)
+    for j, k in enumerate(names):
+        if k in undefined:
+            bad[:, j] &= ~np.isnan(out[:, j])
     for i in np.flatnonzero(bad.any(axis=1)).tolist():
         which = [f"{names[j]}={float(out[i, j])!r}" for j in np.flatnonzero(bad[i]).tolist()]
         reasons[i] = "non-finite output: " + ", ".join(which)
@@ -247,7 +270,8 @@ def _vector_block(model: UQModel, values: dict[str, np.ndarray], rows: np.ndarra
     t0 = time.perf_counter()
     part = {k: v[rows] for k, v in values.items()}
     try:
-        o, r = _check_outputs(model.function(part), model.outputs, len(rows))
+        o, r = _check_outputs(model.function(part), model.outputs, len(rows),
+                              model.undefined)
     except Exception as exc:  # noqa: BLE001 - a failed sample is recorded, not fatal
         if len(rows) == 1:
             reasons[int(rows[0])] = failure_reason(exc)
@@ -306,7 +330,7 @@ def _run_task(model: UQModel, values: dict[str, np.ndarray], index: np.ndarray,
             if isinstance(res, Mapping):
                 res = {k: np.asarray(res[k], dtype=float).reshape(-1) for k in names
                        if k in res}
-            o, r = _check_outputs(res, names, 1)
+            o, r = _check_outputs(res, names, 1, model.undefined)
             outputs[i], reasons[i] = o[0], r[0]
         except Exception as exc:  # noqa: BLE001 - a failed sample is recorded, not fatal
             reasons[i] = failure_reason(exc)
@@ -658,6 +682,9 @@ class SensitivityStudy:
     indices: dict[str, Any]
     #: outputs with the same value in every sample (no indices exist), by that value
     constant: dict[str, float] = field(default_factory=dict)
+    #: outputs undefined in some samples of the design (no indices: the estimators need
+    #: every row), by the number of those samples
+    undefined: dict[str, int] = field(default_factory=dict)
 
 
 def run_sobol(model: UQModel, inputs: InputSpace | Iterable[UncertainInput], n_base: int,
@@ -702,15 +729,17 @@ def run_sobol(model: UQModel, inputs: InputSpace | Iterable[UncertainInput], n_b
     samples = saltelli_sample(space, n_base, seed, calc_second_order=calc_second_order)
     res = evaluate(model, samples, execution=_with_progress(execution, options))
     wanted = list(outputs) if outputs else list(model.outputs)
-    indices, constant = {}, {}
+    indices, constant, undefined = {}, {}, {}
     for k in wanted:
         y = res.frame[k].to_numpy(dtype=float)
-        if y.size and np.all(y == y[0]):  # the same in every sample: no variance to share
+        if k in res.undefined and res.n_undefined(k):
+            undefined[k] = res.n_undefined(k)
+        elif y.size and np.all(y == y[0]):  # the same in every sample: no variance to share
             constant[k] = float(y[0])
         else:
             indices[k] = sobol_indices(res, k, num_resamples=num_resamples,
                                        conf_level=conf_level)
-    return SensitivityStudy(res, indices, constant)
+    return SensitivityStudy(res, indices, constant, undefined)
 
 
 def run_morris(model: UQModel, inputs: InputSpace | Iterable[UncertainInput], trajectories: int,
@@ -755,6 +784,8 @@ def run_morris(model: UQModel, inputs: InputSpace | Iterable[UncertainInput], tr
     samples = morris_sample(space, trajectories, seed, num_levels=num_levels, tail=tail)
     res = evaluate(model, samples, execution=_with_progress(execution, options))
     wanted = list(outputs) if outputs else list(model.outputs)
+    undefined = {k: res.n_undefined(k) for k in wanted
+                 if k in res.undefined and res.n_undefined(k)}
     indices = {k: morris_indices(res, k, num_resamples=num_resamples, conf_level=conf_level)
-               for k in wanted}
-    return SensitivityStudy(res, indices)
+               for k in wanted if k not in undefined}
+    return SensitivityStudy(res, indices, undefined=undefined)

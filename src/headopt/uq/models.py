@@ -49,6 +49,7 @@ from headopt.params import UnknownNameError, load_parameter_set
 # (absent from the other drives' models, not NaN: in a UQ frame NaN marks a failed sample)
 from headopt.sim.names import HYDRAULIC_KPI_NAMES as HYDRAULIC_SIMULATOR_OUTPUTS
 from headopt.sim.names import KPI_NAMES as SIMULATOR_OUTPUTS
+from headopt.sim.names import PER_METRE_KPI_NAMES
 from headopt.trees import HarvestRule, generate_tree
 from headopt.uq.execution import (
     FAILURE_KEY,
@@ -679,9 +680,12 @@ def simulator_model(head, *, fidelity: str = "reduced", drive: str = "torque_lim
                  "options": {k: repr(v) for k, v in options.items()},
                  "simulate": getattr(simulate, "__qualname__", "headopt.sim.simulate"),
                  "make_tree": getattr(make_tree, "__qualname__", "headopt.trees.generate_tree")}
+    # a stem the head fed none of leaves its per-metre KPIs undefined
+    undefined = tuple(k for k in outputs if k in PER_METRE_KPI_NAMES)
     if batch and fidelity == "reduced" and simulate is None:
         return VectorModel(_SimulatorBatch(function), outputs, name=f"headopt.sim.{fidelity}",
                            parameters=described, required=required,
-                           validate=function.validate)
+                           validate=function.validate, undefined=undefined)
     return PointModel(function, outputs, name=f"headopt.sim.{fidelity}",
-                      parameters=described, required=required, validate=function.validate)
+                      parameters=described, required=required, validate=function.validate,
+                      undefined=undefined)

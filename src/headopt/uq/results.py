@@ -57,9 +57,27 @@ class StudyResults:
         """Failed samples with their reasons."""
         return self.frame.loc[self.frame["status"] == "failed", ["sample_index", "reason"]]
 
-    def values(self, output: str, *, ok_only: bool = True) -> np.ndarray:
-        """One output as an array (successful samples only by default)."""
+    @property
+    def undefined(self) -> tuple[str, ...]:
+        """Outputs the model may leave undefined (NaN) in a successful sample."""
+        return tuple(self.metadata["model"].get("undefined", ()))
+
+    def n_undefined(self, output: str) -> int:
+        """Successful samples in which ``output`` is undefined (NaN)."""
         if output not in self.frame.columns or output not in self.outputs:
             raise UnknownNameError("output", output, self.outputs)
-        frame = self.ok if ok_only else self.frame
-        return frame[output].to_numpy(dtype=float)
+        return int(self.ok[output].isna().sum())
+
+    def values(self, output: str, *, ok_only: bool = True) -> np.ndarray:
+        """One output as an array.
+
+        By default the successful samples in which it is defined (an output the model
+        may leave undefined, :attr:`undefined`, drops its NaN: :meth:`n_undefined`
+        counts them); with ``ok_only=False`` every row as it is.
+        """
+        if output not in self.frame.columns or output not in self.outputs:
+            raise UnknownNameError("output", output, self.outputs)
+        if not ok_only:
+            return self.frame[output].to_numpy(dtype=float)
+        x = self.ok[output].to_numpy(dtype=float)
+        return x[~np.isnan(x)] if output in self.undefined else x

@@ -8,9 +8,10 @@ Compiled (numba) and inlined into the step loops of the planar model
   that stops at a mark (a log length, the stem's end) its target follows the braking
   curve that stops there at a margin below that rate (:func:`braked`), so that a command
   which falls behind the curve catches up with it;
-* the stall clock runs while the command asks for (nearly) full forward speed and a
-  branch is engaged; a stall is declared when it has run for ``stall_time`` and the
-  trunk advanced less than ``stall_distance`` over that window;
+* the stall clock runs while the command asks for (nearly) full forward speed, a branch
+  in a knife or not (a stem whose drag the rollers cannot overcome stalls the head as a
+  branch does); a stall is declared when it has run for ``stall_time`` and the trunk
+  advanced less than ``stall_distance`` over that window;
 * the start-up of a run from rest, over which the peaks are reported apart from the
   branch contacts' (:data:`STARTUP_SPEED_FRACTION`).
 """
@@ -23,7 +24,7 @@ from numba import njit
 
 __all__ = ["FULL_COMMAND_FRACTION", "STARTUP_SPEED_FRACTION", "BRAKE_CREEP_FRACTION",
            "BRAKE_RATE_FRACTION", "slew",
-           "braked", "stall_clock", "stalled", "coulomb_direction"]
+           "braked", "stall_clock", "clock_time", "stalled", "coulomb_direction"]
 
 #: The stall clock runs only while the command is at least this fraction of the feed speed.
 FULL_COMMAND_FRACTION = 0.99
@@ -85,11 +86,23 @@ def slew(v_cmd, target, step):
 def stall_clock(timer, forward, v_cmd, v_full, engaged, tick):
     """The stall clock after a tick: runs while feeding forward at ``v_full``.
 
-    ``tick``: its increment, in the clock's unit (1 when it counts steps).
+    ``tick``: its increment, in the clock's unit (1 when it counts steps). It runs
+    whether a branch is in a knife (``engaged``) or not: a stem the rollers cannot move at
+    full command stalls the head too. Its sign says which: positive with a branch,
+    negative without, and it restarts from 0 when that changes, so a branch's stall
+    window starts when the branch is met (:func:`clock_time` is its magnitude).
     """
-    if forward and v_cmd >= v_full and engaged:
-        return timer + tick
-    return 0.0
+    if not (forward and v_cmd >= v_full):
+        return 0.0
+    if engaged:
+        return (timer if timer > 0.0 else 0.0) + tick
+    return (timer if timer < 0.0 else 0.0) - tick
+
+
+@njit(cache=True, inline="always")
+def clock_time(timer):
+    """How long the stall clock has run, in its unit (the magnitude of its value)."""
+    return abs(timer)
 
 
 @njit(cache=True, inline="always")
@@ -98,4 +111,4 @@ def stalled(timer, stall_time, progress, stall_distance):
 
     ``stall_time`` in the clock's unit (steps when it counts steps).
     """
-    return timer >= stall_time and progress < stall_distance
+    return abs(timer) >= stall_time and progress < stall_distance

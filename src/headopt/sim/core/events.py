@@ -31,7 +31,12 @@ from headopt.sim.core.detectors import Episodes
 from headopt.sim.names import EVENT_COLUMNS
 
 __all__ = ["EventLog", "EventRows", "ClosedRows", "event_table", "closed_table", "joined",
-           "taken", "rows_of", "stub_text", "reached_text"]
+           "taken", "rows_of", "stub_text", "reached_text", "UNFED_STALL_TEXT"]
+
+#: The detail of a stall with no branch in a knife: at full command the stem does not
+#: follow the rollers (their traction, or the motors' torque, short of the stem's drag
+#: on the ground, its inertia and the knives' friction).
+UNFED_STALL_TEXT = "no branch in a knife: the stem does not follow the rollers"
 
 
 def stub_text(stub: float) -> str:

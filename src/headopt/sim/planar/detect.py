@@ -15,7 +15,7 @@ import math
 
 from numba import njit
 
-from headopt.sim.core.control import FULL_COMMAND_FRACTION, braked, stall_clock, stalled
+from headopt.sim.core.control import FULL_COMMAND_FRACTION, braked, clock_time, stall_clock, stalled
 from headopt.sim.planar import chipmunk as C
 from headopt.sim.planar.kernel import (
     ANGLE,
@@ -62,7 +62,7 @@ def _stall_monitor(cfg, st, output, t):
                                  st.n_engaged > 0, 1.0)
     if stalled(st.stall_timer, cfg.n_window, s_upper - before,
                cfg.slow_speed * cfg.stall_time):
-        st.report_time = t - st.stall_timer * cfg.dt
+        st.report_time = t - clock_time(st.stall_timer) * cfg.dt
         st.stall_timer = 0.0
         if cfg.policy and st.attempts < cfg.max_attempts:
             st.attempts += 1

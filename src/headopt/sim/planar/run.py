@@ -36,7 +36,7 @@ from headopt.laws.delimbing import branch_section_axes
 from headopt.params import UnknownNameError
 from headopt.sim.core import detectors
 from headopt.sim.core.carry import carried_cuts, cut_in_progress
-from headopt.sim.core.events import EventLog, reached_text, stub_text
+from headopt.sim.core.events import UNFED_STALL_TEXT, EventLog, reached_text, stub_text
 from headopt.sim.core.grip import (
     GripLaw,
     edge_stiffness,
@@ -463,11 +463,14 @@ def _log_stall(log: EventLog, ki: _KernelInputs, knives, branches, t: float) -> 
     items = ki.branches
     engaged = [b for b in branches if items[b.index]["knife"] >= 0
                and not items[b.index]["severed"]]
+    start = float(ki.state[0]["report_time"])
+    if not engaged:  # a stem the rollers cannot move
+        log.add("stall", "", -1, start, t, 0.0, math.nan, UNFED_STALL_TEXT, key=(t, 1, 0))
+        return
     detail = ", ".join(f"branch {b.index} at p = {items[b.index]['p_max'] * 1e3:.0f}/"
                        f"{b.a_par * 1e3:.0f} mm" for b in engaged)
     log.add("stall", knives[int(items[engaged[0].index]["knife"])].name, engaged[0].index,
-            float(ki.state[0]["report_time"]), t,
-            max(float(items[b.index]["peak"]) for b in engaged), math.nan, detail,
+            start, t, max(float(items[b.index]["peak"]) for b in engaged), math.nan, detail,
             key=(t, 1, 0))
 
 

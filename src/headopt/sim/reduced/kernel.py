@@ -29,7 +29,14 @@ import numpy as np
 from numba import njit, prange
 
 from headopt.sim.core import hydraulics
-from headopt.sim.core.control import STARTUP_SPEED_FRACTION, braked, slew, stall_clock, stalled
+from headopt.sim.core.control import (
+    STARTUP_SPEED_FRACTION,
+    braked,
+    clock_time,
+    slew,
+    stall_clock,
+    stalled,
+)
 from headopt.sim.core.cutting import lifted_penetration
 from headopt.sim.core.hydraulics import (
     B_INPUT,
@@ -340,8 +347,8 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
                                   n_eng > 0, 1.0)  # counting steps
         if stalled(stall_timer, n_window, _progress(ring, step, X), stall_dist):
             stall_timer, ne, nst, attempts, back, target, back_from, stop = _on_stall(
-                config[0], cuts, stall_rows, log, nst, ne, step, t_now, stall_timer * dt,
-                attempts, X, back, target, back_from)
+                config[0], cuts, stall_rows, log, nst, ne, step, t_now,
+                clock_time(stall_timer) * dt, attempts, X, back, target, back_from)
             if stop:
                 end_code = END_STALLED
                 break

@@ -72,6 +72,7 @@ from headopt.sim.core import detectors
 from headopt.sim.core.carry import carried_cuts, cut_in_progress
 from headopt.sim.core.control import FULL_COMMAND_FRACTION
 from headopt.sim.core.events import (
+    UNFED_STALL_TEXT,
     ClosedRows,
     EventRows,
     closed_table,
@@ -258,6 +259,8 @@ _KIND_NAMES = {EV_BRANCH: "branch", EV_PASSED: "branch_passed", EV_STALL: "stall
 def _stall_detail(cuts: _Cuts, stall_rows: np.ndarray, e: int) -> str:
     """The cuts engaged at the stall logged as row ``e``, with their depths."""
     mine = stall_rows[stall_rows["event"] == e]
+    if not len(mine):
+        return UNFED_STALL_TEXT
     return ", ".join(f"branch {cuts.branch[c]} at p = {p * 1e3:.0f}/"
                      f"{cuts.items['a_par'][c] * 1e3:.0f} mm"
                      for c, p in zip(mine["cut"].tolist(), mine["depth"].tolist(),

@@ -30,7 +30,7 @@ from headopt.params import (
 )
 from headopt.progress import as_reporter
 from headopt.report.numbers import counted, share_of
-from headopt.sim.names import OUTCOME_KPI
+from headopt.sim.names import OUTCOME_KPI, UNFED_LENGTH
 from headopt.study.errors import Problem, unknown_name_problem
 from headopt.study.kinds import KindResult, RunContext
 from headopt.study.kinds.common import (
@@ -551,6 +551,17 @@ def _simulator(study: Study, simulator_model):
                            tree_options=tree_options)
 
 
+def _undefined_warnings(sens: Any, method: str, key: str, summary: dict[str, Any],
+                        warnings: list[str]) -> None:
+    """Say which outputs have no indices since some samples leave them undefined."""
+    n = len(sens.results.frame)
+    for out, count in sens.undefined.items():
+        warnings.append(f"{out} is undefined in {count} of {n} samples (stems the head fed "
+                        f"less than {UNFED_LENGTH * 1e3:.0f} mm of), so it has no {method} "
+                        "indices; its statistics are over the samples that define it")
+        summary[f"{key}_{out}"] = {"undefined_in": count}
+
+
 def _half_width(values: np.ndarray) -> float:
     """95 % half-width of the mean of ``values`` (the Wilson one for a 0/1 outcome)."""
     x = values[np.isfinite(values)]
@@ -668,6 +679,7 @@ def run(study: Study, ctx: RunContext) -> KindResult:
             warnings.append(f"{out} is {value:.6g} in every sample: it varies with no input, "
                             "so it has no Sobol indices")
             summary[f"sobol_{out}"] = {"constant": value}
+        _undefined_warnings(sens, "Sobol", "sobol", summary, warnings)
     else:
         sens = run_morris(model, inputs, sampler.n, study.seed, outputs=outputs,
                           num_levels=sampler.levels, num_resamples=sampler.bootstrap, **common)
@@ -687,6 +699,7 @@ def run(study: Study, ctx: RunContext) -> KindResult:
                              f"{name} {r.mu_star:.3g} ± {r.mu_star_conf:.2g} "
                              f"({r.sigma:.3g})".replace("(nan)", "(none)")
                              for name, r in frame.iterrows()) + ".")
+        _undefined_warnings(sens, "Morris", "morris", summary, warnings)
     stats = summarize(res, outputs)
     tables["statistics"] = stats.reset_index()
     tables["samples"] = res.frame
