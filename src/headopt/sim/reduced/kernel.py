@@ -153,23 +153,25 @@ def _acceleration(drive, v, forward_resist, friction, mass, dt):
     friction (the knife leaves its kerf); a stopped trunk stays stopped unless the drive
     overcomes the resistance of the direction it pushes. A step that would reverse the
     motion stops the trunk instead (returned as the acceleration that brings it to 0).
+    Returns the acceleration and whether it follows the drive (False: the resistances
+    stop or hold the trunk).
     """
     eps = 1e-9
     if v > eps:
         a = (drive - forward_resist) / mass
         if v + a * dt < 0.0:
-            a = -v / dt
-        return a
+            return -v / dt, False
+        return a, True
     if v < -eps:
         a = (drive + friction) / mass
         if v + a * dt > 0.0:
-            a = -v / dt
-        return a
+            return -v / dt, False
+        return a, True
     if drive > forward_resist:
-        return (drive - forward_resist) / mass
+        return (drive - forward_resist) / mass, True
     if drive < -friction:
-        return (drive + friction) / mass
-    return -v / dt
+        return (drive + friction) / mass, True
+    return -v / dt, False
 
 
 @njit(cache=True, inline="always")
@@ -290,14 +292,11 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
         slip_mode[step] = 0
         slip_speed[step] = 0.0
         delta_before, was_slipping = delta, slipping
-        f_t, delta, slipping, sgn = _grip(w * R - V, delta, sgn, k_t, c_t, f_adh, f_adh_back,
-                                          dt)
-        T, w_new = _drive_torque(hydraulic, t_h, J, w_cmd, w, dt, f_t, R, tmax)
-        # ---- the trunk, driven by the rollers' traction against the knives
-        a_tr = _acceleration(n * f_t, V, fwd, f_fr, m, dt)
-        v_new = V + a_tr * dt
-        u_mid = 0.5 * (w + w_new) * R - 0.5 * (V + v_new)
-        delta = delta + u_mid * dt
+        # ---- the grip, the drive and the trunk, driven by the rollers' traction against
+        # the knives, over the step (the grip read at the step's mid-point)
+        f_t, delta, slipping, sgn, T, w_new, v_new, u_mid = _grip_step(
+            delta, sgn, k_t, c_t, f_adh, f_adh_back, dt, hydraulic, t_h, J, w_cmd, w, R, tmax,
+            n, V, fwd, f_fr, m)
         if slipping:
             slip_mode[step] = SLIP_ON
             slip_speed[step] = abs(w_new * R - v_new)
@@ -478,6 +477,55 @@ def _grip(u_rel, delta, sgn, k_t, c_t, f_adh, f_back, dt):
         delta = f_t / k_t if k_t > 0.0 else 0.0
         return f_t, delta, True, sgn
     return f_t, delta, False, sgn
+
+
+@njit(cache=True, inline="always")
+def _step_response(f_t, hydraulic, t_h, J, w_cmd, w, dt, R, tmax, n, V, fwd, f_fr, m):
+    """The roller's and the trunk's step under a traction ``f_t`` per roller.
+
+    Returns the roller torque, the new roller and trunk speeds, the mid-step slip rate and
+    its slope in ``f_t`` (the roller free of its speed loop: its limit, or the hydraulic
+    drive; the trunk free of its resistances' hold).
+    """
+    T, w_new = _drive_torque(hydraulic, t_h, J, w_cmd, w, dt, f_t, R, tmax)
+    a_tr, free = _acceleration(n * f_t, V, fwd, f_fr, m, dt)
+    v_new = V + a_tr * dt
+    slope = n * dt / (2.0 * m) if free else 0.0
+    if hydraulic or not (T < tmax and T > -tmax):
+        slope += R * R * dt / (2.0 * J)
+    return T, w_new, v_new, 0.5 * (w + w_new) * R - 0.5 * (V + v_new), slope
+
+
+@njit(cache=True, inline="always")
+def _grip_step(delta, sgn, k_t, c_t, f_adh, f_back, dt, hydraulic, t_h, J, w_cmd, w, R,
+               tmax, n, V, fwd, f_fr, m):
+    """The grip (:func:`_grip`) with the drive and the trunk over one step, read mid-step.
+
+    The traction is the spring at its mid-step travel and the damping at the mid-step slip
+    rate u_mid: ``f = k_t (delta + u_mid dt / 2) + c_t u_mid`` (the implicit mid-point rule:
+    the spring neither gains nor loses energy and the damping dissipates ``c_t u_mid²``
+    per unit time). u_mid depends on ``f`` through the roller's and the trunk's step,
+    linearly within a branch of their laws (:func:`_step_response`): from the traction
+    the slip rate at the step's start gives, one linear solve. Read at the step's start,
+    the damping lagged a trunk whose load changes within a step (a cut's force falling
+    off as it is cut through) by half a step, first order in the step. Returns the
+    traction per roller, the spring's travel at the step's end, whether it slides, its
+    sense, the roller torque, the new roller and trunk speeds and the mid-step slip rate.
+    """
+    f0, _, _, _ = _grip(w * R - V, delta, sgn, k_t, c_t, math.inf, math.inf, dt)
+    _, _, _, u0, slope = _step_response(f0, hydraulic, t_h, J, w_cmd, w, dt, R, tmax, n, V,
+                                        fwd, f_fr, m)
+    kappa = 0.5 * k_t * dt + c_t
+    f_t = (k_t * delta + kappa * (u0 + slope * f0)) / (1.0 + kappa * slope)
+    slipping = False
+    if f_t > f_adh or f_t < -f_back:
+        slipping = True
+        sgn = 1.0 if f_t > 0.0 else -1.0
+        f_t = f_adh if f_t > 0.0 else -f_back
+        delta = f_t / k_t if k_t > 0.0 else 0.0
+    T, w_new, v_new, u_mid, _ = _step_response(f_t, hydraulic, t_h, J, w_cmd, w, dt, R, tmax,
+                                               n, V, fwd, f_fr, m)
+    return f_t, delta + u_mid * dt, slipping, sgn, T, w_new, v_new, u_mid
 
 
 @njit(cache=True, inline="always")
@@ -682,7 +730,7 @@ def _write_final(fin, counts, state, pk, books):
     fin.motor_J, fin.cut_J, fin.friction_J, fin.slip_J = books
 
 
-_HELPERS = ("_acceleration", "_log", "_stall_rows", "_settings", "_command", "_on_stall",
+_HELPERS = ("_acceleration", "_step_response", "_grip_step", "_log", "_stall_rows", "_settings", "_command", "_on_stall",
             "_oil_step", "_feed_limits", "_grip", "_drive_torque", "_step_books", "_pass_cuts",
             "_meet_again", "_table_at", "_cut_forces",
             "_write_sample", "_book_cuts", "_progress", "_track_peaks", "_window_start",
