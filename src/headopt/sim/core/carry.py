@@ -31,8 +31,9 @@ def cut_in_progress(branch: int, knife: str, p: float, p_max: float, lift: float
 
     ``p``: the penetration at the run's end [m] (where the edge is in the section along
     the stem); ``p_max``: the deepest it reached (the kerf's end, for the re-entry law)
-    [m]; ``lift``: the edge's height off the stem surface [m] (0 in the reduced model,
-    whose knives stay on the stem); ``peak``: the cut's peak force so far [N].
+    [m]; ``lift``: the edge's height off the stem surface [m] (the reduced model starts
+    its knife at that lift, so the edge's station is ``p`` + lift·cot θ_b into the
+    section); ``peak``: the cut's peak force so far [N].
     """
     return {"branch": int(branch), "knife": str(knife), "p_m": float(p),
             "p_max_m": float(p_max), "lift_m": float(lift), "peak_N": float(peak)}

@@ -116,10 +116,12 @@ the steps in which the rollers slip; ``ground_J`` the ground drag's work."""
 #: One cut (a branch in its knife), sorted by start: its start feed ``x0`` and depth Φ//
 #: ``a_par`` [m], the branch's diameter [m] and cot θ_b of its insertion angle, knife;
 #: its deepest penetration [m], start and end [s], peak force [N], energy [J], the stub
-#: it left (its knife's lift as it cut through) [m], whether it is done with (``severed``:
-#: cut through, or let pass by its knife lifted off the stem, ``passed``) (outputs).
+#: it left (its knife's lift as it cut through) [m], its knife's lift off the stem [m] (a
+#: cut carried over a bucking stop: at the run's start, input; a cut in progress: at the
+#: run's end, output), whether it is done with (``severed``: cut through, or let pass by
+#: its knife lifted off the stem, ``passed``) (outputs).
 CUT = record_type(floats=("x0", "a_par", "diameter", "cot", "p_max", "t0", "t1", "peak",
-                          "energy", "stub"),
+                          "energy", "stub", "lift"),
                   ints=("knife",), flags=("severed", "passed"))
 #: A row of the event log: kind (``EV_*``), cut index or attempt, the step it happened
 #: in, times [s], peak force [N], energy [J]; a branch's deepest penetration and its
@@ -254,6 +256,8 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
     hist, met = np.zeros(6), -1.0  # :func:`_window_start`'s values; where a knife met
     per_knife, per_pen, per_ease = np.zeros(n_k), np.zeros(n_k), np.zeros(n_k)
     lift = np.zeros(n_k)  # each knife's lift off the stem surface [m]
+    for c in range(n_cuts):  # a cut carried over a bucking stop: its knife's lift
+        lift[cuts.knife[c]] = max(lift[cuts.knife[c]], cuts.lift[c])
     live_c, live_f = np.zeros(max(n_cuts, 1), dtype=np.int64), np.zeros(max(n_cuts, 1))
     X = V = w = v_cmd = delta = stall_timer = back_from = w_motor = w_cut = 0.0
     w_fric = w_slip = w_ground = T = 0.0
@@ -351,6 +355,9 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
         if X >= x_end:
             end_code = END_DELIMBED
             break
+    for c in range(n_cuts):  # the cuts in progress: their knives' lift
+        if not severed[c] and cuts.t0[c] == cuts.t0[c]:
+            cuts.lift[c] = lift[cuts.knife[c]]
     _write_final(final[0], (ns, ne, nst, step, end_code, attempts, n_slip),
                  (X, V, w, delta, blowup_t, w_ground), pk, (w_motor, w_cut, w_fric, w_slip))
 

@@ -71,6 +71,7 @@ import pandas as pd
 from headopt.sim.core import detectors
 from headopt.sim.core.carry import carried_cuts, cut_in_progress
 from headopt.sim.core.control import FULL_COMMAND_FRACTION
+from headopt.sim.core.cutting import lifted_penetration
 from headopt.sim.core.events import (
     ClosedRows,
     EventRows,
@@ -174,11 +175,12 @@ def _cuts(scene: Scene, knives) -> _Cuts:
     # Φ// of each cut branch: its table's (branch_section_axes, the law's elementwise)
     a_par = np.array([scene.tables[key].axis_parallel for key in keys], dtype=float)
     x0 = spec[cut, 0] - 0.5 * a_par - scene.start_s
-    # a cut carried over a bucking stop: the knife that far into it at the start (X = 0)
+    # a cut carried over a bucking stop: the knife's edge that far into it at the start
+    # (X = 0) at its lift off the stem (the travel p + lift·cot θ_b, lifted_penetration's)
     carried = carried_cuts(scene.trunk)
     for c, i in enumerate(cut_index if carried else ()):
         if i in carried:
-            x0[c] = -carried[i]["p_m"]
+            x0[c] = -(carried[i]["p_m"] + carried[i]["lift_m"] / math.tan(spec[i, 3]))
     by_start = np.argsort(x0, kind="stable")  # a stable sort: ties in branch order
     order = by_start.tolist()
     branch = [cut_index[j] for j in order]
@@ -191,10 +193,11 @@ def _cuts(scene: Scene, knives) -> _Cuts:
     items["diameter"] = spec[branch, 2]
     items["cot"] = 1.0 / np.tan(spec[branch, 3])
     items["t0"] = items["t1"] = items["stub"] = math.nan
-    for c, i in enumerate(branch if carried else ()):  # its deepest and its peak so far
+    items["lift"] = 0.0
+    for c, i in enumerate(branch if carried else ()):  # its deepest, its peak, its lift
         if i in carried:
-            items["p_max"][c], items["peak"][c] = (carried[i]["p_max_m"],
-                                                  carried[i]["peak_N"])
+            items["p_max"][c], items["peak"][c], items["lift"][c] = (
+                carried[i]["p_max_m"], carried[i]["peak_N"], carried[i]["lift_m"])
     tables = (np.array([scene.tables[key].values_array for key in keys]) if keys
               else np.zeros((0, 2)))
     return _Cuts(items, tables, branch, knife, (spec[branch, 2] * 1e3).tolist(),
@@ -504,14 +507,17 @@ def _event_rows(cuts: _Cuts, run: _KernelRun, done_reason: str, dt: float) -> Cl
 def _in_progress(cuts: _Cuts, x_end: float) -> list[dict[str, Any]]:
     """The cuts the run ended with a knife in (:func:`headopt.sim.core.carry.cut_in_progress`).
 
-    Met and not severed, at the penetration ``x_end - x0`` of the feed's end ``x_end``;
-    the knives stay on the stem (lift 0).
+    Met and not severed, at the penetration of the feed's end ``x_end`` with its knife's
+    lift off the stem there (:func:`headopt.sim.core.cutting.lifted_penetration`).
     """
     items = cuts.items
     live = np.flatnonzero((items["t0"] == items["t0"]) & ~items["severed"]
                           & (items["x0"] < x_end)).tolist()
-    return [cut_in_progress(cuts.branch[c], cuts.knife[c].name, x_end - float(items["x0"][c]),
-                            float(items["p_max"][c]), 0.0, float(items["peak"][c]))
+    return [cut_in_progress(cuts.branch[c], cuts.knife[c].name,
+                            lifted_penetration(x_end - float(items["x0"][c]),
+                                               float(items["lift"][c]), float(items["cot"][c])),
+                            float(items["p_max"][c]), float(items["lift"][c]),
+                            float(items["peak"][c]))
             for c in live]
 
 
