@@ -4,9 +4,10 @@ When a log reaches its mark with a knife in a branch, the next log starts with t
 knife in that branch at the penetration it had (``meta["logs"][k]["carried_cuts"]``),
 whichever model ran it: in the planar model a knife lifted off the stem cuts a branch
 higher up its axis (p = s - s_branch - g cot θ_b), so it can be in a branch whose far
-edge is already behind the knives' nominal station; in the reduced model, whose knives
-stay on the stem, the contact state and the nominal station give the same branches at
-the same penetrations. The stall text of a bucked log names the stem's branch numbers.
+edge is already behind the knives' nominal station; in the reduced model a knife on the
+stem gives the nominal station's branches at the same penetrations, and a knife lifted
+off it carries its lift into the next log with the edge's penetration. The stall text of
+a bucked log names the stem's branch numbers.
 """
 
 from __future__ import annotations
@@ -105,6 +106,38 @@ def test_the_reduced_models_contact_state_is_the_nominal_stations_rule():
     assert carried_over(4, upper, station, {0}, carried) == nominal
     assert carried_over(4, upper, station, {0}, {}) == nominal
     assert log["branches"] == 3 and res.kpis["branches_uncut"] == 0
+
+
+def test_a_reduced_cut_a_lifted_knife_is_in_at_a_stop_keeps_its_lift_and_depth():
+    """Reduced model, knife cylinders at 4 MPa: a 20 mm branch at 45° 20 mm behind the
+    knives' station at the restart. The cut lifts the knife ~16 mm off the stem; the log
+    ends with the edge ~18 mm into the branch's 28 mm section, the feed 34 mm past the
+    section's start (18 + 16·cot 45°). The next log starts with the knife at that lift and
+    that depth and cuts the branch through, with the energy of the rest of the cut (before,
+    the record took the feed's travel as the depth at no lift, so the next log started
+    beyond Φ// and severed the branch at once, at no energy)."""
+    head, dt, theta, diameter = HEAD.with_cylinder_pressure("knife", 4e6), 1e-3, \
+        math.pi / 4, 0.020
+    station = _restart_station(head, 7.0, "reduced", dt)
+    branch = BranchSpec(station - 0.020, 1.0, diameter, theta)
+    res = simulate(head, _cylinder(7.0, [branch]), feed_speed=4.0, fidelity="reduced",
+                   settings=Settings(dt=dt))
+    assert res.ok
+    first, second = res.meta["logs"][:2]
+    assert first["carried_cuts"] == []
+    (cut,) = second["carried_cuts"]
+    a_par = float(branch_section_axes(diameter, theta)[0])
+    assert cut["branch"] == 0
+    assert 0.005 < cut["lift_m"] < 0.05
+    # the edge where the cut left it: at its deepest (the log ended pushing into it)
+    assert cut["p_m"] == pytest.approx(cut["p_max_m"], abs=1e-4)
+    assert 0.0 < cut["p_m"] < a_par < cut["p_m"] + cut["lift_m"] / math.tan(theta)
+    ev = res.events
+    done = ev[(ev["kind"] == "branch") & (ev["branch"] == 0)]
+    assert len(done) == 1
+    buck = float(ev.loc[ev["kind"] == "buck", "start_s"].iloc[0])
+    assert float(done["end_s"].iloc[0]) > buck + 0.1  # cut through in the next log
+    assert float(done["energy_J"].iloc[0]) > 100.0
 
 
 def test_a_bucked_logs_stall_text_names_the_stems_branch():

@@ -20,11 +20,22 @@ here are those that did not converge before these changes of the step loop
   times up to two steps (stem 4, hydraulic: peak power 71.1 / 75.9 / 75.8 kW);
 * the cutting law and the grip springs were read at the step's start (the law is now
   read at X + V·dt/2, each spring half a step on: read at the start, the spring gained
-  (ω·dt)²/2 of its energy per step).
+  (ω·dt)²/2 of its energy per step);
+* the grip's damping was read at the step's start slip rate (now the traction is the
+  implicit mid-point rule's, spring and damping at the mid-step slip rate): where a cut's
+  force falls off as it is cut through, the trunk's speed changes within a step and the
+  damping lagged it by half a step (stem 1, ideal drive: the peak power at the end of
+  branch 6's cut 164.8 / 157.0 / 152.9 kW, now 154.2 / 153.0 / 152.5 kW).
 
-Stem 33's branch 9 (ideal drive) stays a near-tangency: the trunk's slowest speed through
-the fall of the cut's force is 0.16 / 0.27 / 0.32 m/s at 1 / 0.5 / 0.25 ms (0.36 m/s at
-0.0625 ms), 2.6 J left of 1.33 kJ at 1 ms: a change of the loop's numerics can flip it.
+Since the knives lift off the stem, stem 33's branch 9 (ideal drive; before, a
+near-tangency of a stall at p = 41 of 44 mm) is let pass at p = 8 mm at every step, the
+trunk's slowest speed through it 3.09 / 3.09 / 3.08 m/s at 1 / 0.5 / 0.25 ms. Two rows are
+near-tangencies of a re-attack, not errors of the step, and are not asserted here
+(docs/simulator.md, "Convergence on populations"): stem 33 with the hydraulic drive (its
+third attack on branch 11 comes to rest 0.07-0.25 mm short of the log mark at 0.5 ms and
+below, at it at 1 ms) and stem 2 with the 2,500 N·m drive from 0.5 ms (its second attack
+on branch 8 stalls at 0.125 ms with the cut's force within 0.05 % of what lifts the knife
+off the branch).
 """
 
 from __future__ import annotations
@@ -46,7 +57,7 @@ KPIS = ("energy_per_metre_kJ_m", "time_per_metre_s_m", "mean_power_kW",
 OUTCOMES = ("cannot_process", "first_attack_stall")
 #: (stem, drive) of the rows that moved by more than the bound before
 ROWS = ((33, "ideal"), (5, "ideal"), (5, "torque_limited"), (1, "hydraulic"),
-        (4, "hydraulic"))
+        (4, "hydraulic"), (1, "ideal"))
 
 
 @functools.cache
