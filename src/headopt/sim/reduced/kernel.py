@@ -468,7 +468,8 @@ def _feed_limits(X, inv_h, fric, adh, ground):
 def _grip(u_rel, delta, sgn, k_t, c_t, f_adh, f_back, dt):
     """The grip: a stick spring per roller with its damping, capped at the adhesion limit.
 
-    ``f_adh`` the limit pulling, ``f_back`` pushing back [N].
+    ``f_adh`` the limit pulling, ``f_back`` pushing back [N]. The loop's trial traction
+    (:func:`_grip_step` solves the mid-step one from it).
 
     The spring is read mid-step: its travel at the step's start plus half a step at the
     start's slip rate ``u_rel`` (the loop advances the travel by the mid-step slip rate;
@@ -737,8 +738,9 @@ def _write_final(fin, counts, state, pk, books):
     fin.motor_J, fin.cut_J, fin.friction_J, fin.slip_J = books
 
 
-_HELPERS = ("_acceleration", "_step_response", "_grip_step", "_log", "_stall_rows", "_settings", "_command", "_on_stall",
-            "_oil_step", "_feed_limits", "_grip", "_drive_torque", "_step_books", "_pass_cuts",
+_HELPERS = ("_acceleration", "_step_response", "_grip_step", "_log", "_stall_rows",
+            "_settings", "_command", "_on_stall", "_oil_step", "_feed_limits", "_grip",
+            "_drive_torque", "_step_books", "_pass_cuts",
             "_meet_again", "_table_at", "_cut_forces",
             "_write_sample", "_book_cuts", "_progress", "_track_peaks", "_window_start",
             "_write_final", "lifted_penetration", "circuit_step")

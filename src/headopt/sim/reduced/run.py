@@ -47,7 +47,9 @@ clamps' push along a tapered stem, and the compliance of the knives' contact (th
 cutting force is continuous in the penetration, so it needs none).
 
 Time stepping is semi-implicit Euler with a fixed step (the grip's displacement advances
-with the mid-step slip speed); the books (motor work, cutting work, friction losses, the
+with the mid-step slip speed, and its traction is the implicit mid-point rule's: spring
+and damping at the mid-step slip speed, one linear solve through the roller's and the
+trunk's step); the books (motor work, cutting work, friction losses, the
 grip's losses and stored energy, kinetic energy) use the mid-step speeds so that they
 close exactly in discrete time.
 

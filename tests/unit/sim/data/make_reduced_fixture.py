@@ -27,7 +27,12 @@ stalls and cannot back off, its rollers' grip pushing back, c_adh·N0 / (1 + c_a
 below the knives' friction; every run gained the stub KPIs); and when a feed braking
 to a log mark began to follow a curve at 0.9 of the drive's slew rate, which the slewed
 command catches up with (the bucked oak moved: delimbing time +3.4 %, time per metre
-+1.4 %, mean power -3.6 %, energy per metre -0.3 %; the other runs feed to no mark).
++1.4 %, mean power -3.6 %, energy per metre -0.3 %; the other runs feed to no mark);
+and when the grip's traction began to be read at the mid-step slip rate (the implicit
+mid-point rule) and a cut carried over a bucking stop to keep its knife's lift (every run
+moved: ``two_branches``' peak torque and power -5.2 %, 3,633 -> 3,443 N·m, the value at
+0.125 ms being 3,413; the crooked ideal run's slip fraction 0.0216 -> 0.0204; the others'
+KPIs by < 1 %).
 Regenerate it only when a change of the results is intended::
 
     python tests/unit/sim/data/make_reduced_fixture.py
