@@ -14,6 +14,7 @@ from headopt.sim.core import events
 from headopt.sim.core.cutting import CuttingTable, table_force
 from headopt.sim.core.scene import build_scene
 from headopt.sim.reduced.arms import _pose_tables
+from headopt.sim.reduced.kernel import _grip_step
 from headopt.sim.result import NO_REATTACK
 
 
@@ -182,3 +183,37 @@ def test_events_are_in_the_order_they_were_found(head):
     rank = np.where(body["kind"] == "slip", 0, 1)
     same = np.abs(np.diff(found)) < 1e-12
     assert np.all(np.diff(rank)[same] >= 0)
+
+
+#: (hydraulic, hydraulic torque [N m], torque limit [N m], trunk speed [m/s], forward
+#: resistance [N]): the speed loop holding the roller, at its limit, the hydraulic drive;
+#: the trunk moving, held at rest by the resistances, stopped by them within the step
+@pytest.mark.parametrize("hydraulic,t_h,tmax,V,fwd", [
+    (False, 0.0, math.inf, 3.0, 2.0e4), (False, 0.0, 400.0, 3.0, 2.0e4),
+    (True, 600.0, math.inf, 3.0, 2.0e4), (False, 0.0, math.inf, 0.0, 1.0e6),
+    (True, 600.0, math.inf, 0.01, 1.0e6)])
+def test_the_grips_traction_is_the_mid_step_one(hydraulic, t_h, tmax, V, fwd):
+    """One step of the grip with the roller and the trunk (``kernel._grip_step``): the
+    traction is the stick spring at its mid-step travel and the damping at the mid-step
+    slip rate of the very speeds the step ends with (the implicit mid-point rule, to
+    rounding, whichever branch the drive and the trunk take); beyond the adhesion limit
+    it slides at the limit."""
+    k_t, c_t, dt, J, R, n, m, f_fr = 8.0e6, 2.0e4, 1e-3, 0.9, 0.18, 2, 300.0, 1.5e3
+    w = w_cmd = 3.2 / R
+    delta = 5e-4
+    f, d_end, slipping, _, T, w_new, v_new, u_mid = _grip_step(
+        delta, 1.0, k_t, c_t, 1e9, 1e9, dt, hydraulic, t_h, J, w_cmd, w, R, tmax, n, V, fwd,
+        f_fr, m)
+    assert not slipping
+    assert u_mid == pytest.approx(0.5 * (w + w_new) * R - 0.5 * (V + v_new), rel=1e-12,
+                                  abs=1e-12)
+    assert f == pytest.approx(k_t * (delta + 0.5 * u_mid * dt) + c_t * u_mid, rel=1e-9)
+    assert d_end == pytest.approx(delta + u_mid * dt, rel=1e-12)
+    if not hydraulic and tmax < math.inf:
+        assert T == tmax  # the limit: the roller is not held at its command
+    limit = 0.5 * f
+    f, d_end, slipping, _, _, _, _, u_mid = _grip_step(
+        delta, 1.0, k_t, c_t, limit, limit, dt, hydraulic, t_h, J, w_cmd, w, R, tmax, n, V,
+        fwd, f_fr, m)
+    assert slipping and f == limit
+    assert d_end == pytest.approx(limit / k_t + u_mid * dt, rel=1e-12)
