@@ -17,7 +17,8 @@ __all__ = ["KPI_NAMES", "HYDRAULIC_KPI_NAMES", "STUB_KPI_NAMES", "EVENT_COLUMNS"
 #: step from which each KPI and each stem's stall outcome is converged on the as-harvested
 #: oaks of the reference population (docs/simulator.md, "Convergence on populations"). The
 #: planar model's outcomes at 1 ms differ from those at 0.5 and 0.25 ms; the reduced model's
-#: agree from 1 ms.
+#: agree from 1 ms but for one near-tangency of a re-attack (stem 33, hydraulic drive: its
+#: third attack comes to rest 0.2 mm short of a log mark at 0.5 ms and below, at it at 1 ms).
 DEFAULT_DT = {"planar": 2.5e-4, "reduced": 1e-3}
 
 #: A stem's stall outcome and the operator's re-attacks (0/1 flags, counts, seconds):
