@@ -10,7 +10,7 @@ description: >
   and sd), its strength along the grain and the cutting coefficients jointly from the
   calibrated oak set (fitted to GENERATED stand-in test records), and a feed speed across
   the working range of 3-7 m/s. Reported: the distribution of each KPI, the mean's
-  interval, the share of stems whose first attack of a branch stalls and the share the
+  interval, the share of stems whose first attack stalls and the share the
   head cannot process after its re-attacks (the head file's processing block: back-off
   and attempts), each with its Wilson interval; the study's P(stall) is the latter
   (stall_outcome).

@@ -11,7 +11,7 @@ runs from :func:`headopt.sim.simulate` (reduced model), the shares and intervals
 
 Shares of a population (per stem, on the reduced model, each stem fed with its head's
 re-attack policy, :meth:`headopt.sim.result.StallPolicy.of_head`, as a study feeds it):
-the simulator's outcome KPIs ``first_attack_stall`` (the first attack of a branch
+the simulator's outcome KPIs ``first_attack_stall`` (the first attack
 stalled) and ``cannot_process`` (the head did not feed the stem to its end)
 (:data:`headopt.sim.names.OUTCOME_KPI_NAMES`), their shares and 95 % Wilson intervals by
 :func:`headopt.report.outcomes.stall_outcomes`, the records a simulation study reports.

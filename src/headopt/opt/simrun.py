@@ -339,7 +339,7 @@ def simulate_designs(problem: DesignProblem, designs: Sequence[Mapping[str, floa
     stall_outcome : {"cannot_process", "first_attack"}
         What ``stall_probability`` counts (:data:`headopt.sim.names.STALL_OUTCOMES`):
         stems the head cannot process after its re-attacks (default), or stems whose
-        first attack of a branch stalled.
+        first attack stalled.
     wood : mapping, optional
         Per-tree wood and cutting parameters (:data:`WOOD_PARAMETERS` names -> one value
         per tree, SI): tree ``i`` runs with the ``i``-th values in every design (the

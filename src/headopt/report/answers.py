@@ -88,7 +88,7 @@ def simulation_answer(summary: Mapping[str, Any]) -> list[str]:
         if trunk != "population" or not rec:
             continue
         lines.append(f"{case}: the head cannot process {_share(rec['cannot_process'])} "
-                     f"(95 % Wilson); the first attack of a branch stalls on "
+                     f"(95 % Wilson); the first attack stalls on "
                      f"{_share(rec['first_attack'])}; "
                      f"{counted(rec['attempts_per_stem'], 're-attack')} and "
                      f"{sig(rec['reattack_time_s'])} s lost per stem; "
@@ -207,7 +207,7 @@ def comparison_answer(summary: Mapping[str, Any]) -> list[str]:
 
 #: the per-stem 0/1 outputs of a sensitivity study and what a share of them says
 _SHARES = {"cannot_process": "stems the head cannot process",
-           "first_attack_stall": "stems on which the first attack of a branch stalls",
+           "first_attack_stall": "stems on which the first attack stalls",
            "stalls": "stems with at least one stall",
            "stall": "samples that stall (feed capacity below the peak cutting force)",
            "body_contact": "samples whose drum touches the trunk"}

@@ -46,7 +46,7 @@ def stall_outcomes(runs: pd.DataFrame, conf_level: float = 0.95,
     -------
     dict
         ``first_attack`` and ``cannot_process``: :func:`stall_probability` records of the
-        shares of stems whose first attack of a branch stalled and of stems the head
+        shares of stems whose first attack stalled (at a branch or a stem the rollers cannot move) and of stems the head
         cannot process; ``attempts_per_stem`` (mean new attacks), ``reattack_time_s``
         (mean time lost per stem [s]), ``reattack_time_stalled_s`` (per stem that
         stalled [s], None where none stalled: it is not defined), ``n``.

@@ -736,7 +736,7 @@ class Study(_Strict):
         default="cannot_process", description="what 'the stem stalls' means for the study's "
         "UQ, optimisation, robust design and verification: cannot_process (the head does "
         "not feed the stem to its end after its re-attacks) or first_attack (the first "
-        "attack of a branch stalled)")
+        "attack stalled)")
 
     @field_validator("name")
     @classmethod
