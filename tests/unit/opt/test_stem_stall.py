@@ -121,10 +121,12 @@ def test_closed_form_per_stem_ranks_designs_as_the_reduced_model_does():
     assert np.ptp(sim[:, 0]) >= 0.2 and np.ptp(sim[:, 1]) >= 0.2
     assert rho[0] >= 0.8, (rho, cf.tolist(), sim.tolist())
     assert rho[1] >= 0.8, (rho, cf.tolist(), sim.tolist())
-    # stem by stem they say the same on 509 of the 640 (design, stem, outcome) cases
-    # (0.795; 530, 0.83, before the reduced model's knives lifted off the stem): the
+    # stem by stem they say the same on 522 of the 640 (design, stem, outcome) cases
+    # (0.816, since both count a stem the rollers cannot move, 12 of the 320 runs, as a
+    # first-attack stall; 509 before; 530, 0.83, before the reduced model's knives
+    # lifted off the stem): the
     # closed form leaves out the grip's spring and slip, the speed a stem regains between
     # branches and a knife pushed open by a branch it cannot hold (see
     # headopt.opt.stem_stall), so it counts stalls where the reduced model's knives let
     # the branch pass
-    assert agree / total >= 0.78, agree / total
+    assert agree / total >= 0.80, agree / total
