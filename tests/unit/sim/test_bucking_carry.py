@@ -40,6 +40,21 @@ def _restart_station(head, length: float, fidelity: str, dt: float) -> float:
     return plain.meta["logs"][1]["cut_m"] + knife_start(head)
 
 
+def _carried_cut(fidelity: str, dt: float):
+    """A 20 mm branch at 45° 20 mm behind the knives' station at the restart, knife
+    cylinders at 4 MPa: the run, the branch, the cut the second log carries, its Φ//."""
+    head, theta, diameter = HEAD.with_cylinder_pressure("knife", 4e6), math.pi / 4, 0.020
+    station = _restart_station(head, 7.0, fidelity, dt)
+    branch = BranchSpec(station - 0.020, 1.0, diameter, theta)
+    res = simulate(head, _cylinder(7.0, [branch]), feed_speed=4.0, fidelity=fidelity,
+                   settings=Settings(dt=dt))
+    assert res.ok
+    first, second = res.meta["logs"][:2]
+    assert first["carried_cuts"] == []
+    (cut,) = second["carried_cuts"]
+    return res, station, branch, cut, float(branch_section_axes(diameter, theta)[0])
+
+
 def test_a_cut_a_lifted_knife_is_in_at_a_stop_is_carried_over_and_finished():
     """Planar model, knife cylinders at 4 MPa (a quarter of the head's): a 20 mm branch
     at 45° whose far edge lies 6 mm behind the knives' station at the restart. The cut
@@ -47,18 +62,9 @@ def test_a_cut_a_lifted_knife_is_in_at_a_stop_is_carried_over_and_finished():
     branch's section higher up its axis; the next log starts with the knife in it at that
     penetration and cuts it through (before, it was dropped at the restart and reported
     uncut, "behind the knives at a bucking stop")."""
-    head, dt, theta, diameter = HEAD.with_cylinder_pressure("knife", 4e6), 5e-4, \
-        math.pi / 4, 0.020
-    station = _restart_station(head, 7.0, "planar", dt)
-    branch = BranchSpec(station - 0.020, 1.0, diameter, theta)
+    res, station, branch, cut, a_par = _carried_cut("planar", 5e-4)
+    theta, second = branch.insertion_angle, res.meta["logs"][1]
     assert branch.upper_end < station - 0.005  # the nominal station's rule drops it
-    res = simulate(head, _cylinder(7.0, [branch]), feed_speed=4.0, fidelity="planar",
-                   settings=Settings(dt=dt))
-    assert res.ok
-    first, second = res.meta["logs"][:2]
-    assert first["carried_cuts"] == []
-    (cut,) = second["carried_cuts"]
-    a_par = float(branch_section_axes(diameter, theta)[0])
     assert cut["branch"] == 0 and cut["knife"].endswith("_left")
     assert 0.0 < cut["p_m"] <= cut["p_max_m"] < a_par
     # the knife is lifted off the stem (within the 5 cm that keep it cutting), its edge in
@@ -116,17 +122,8 @@ def test_a_reduced_cut_a_lifted_knife_is_in_at_a_stop_keeps_its_lift_and_depth()
     that depth and cuts the branch through, with the energy of the rest of the cut (before,
     the record took the feed's travel as the depth at no lift, so the next log started
     beyond Φ// and severed the branch at once, at no energy)."""
-    head, dt, theta, diameter = HEAD.with_cylinder_pressure("knife", 4e6), 1e-3, \
-        math.pi / 4, 0.020
-    station = _restart_station(head, 7.0, "reduced", dt)
-    branch = BranchSpec(station - 0.020, 1.0, diameter, theta)
-    res = simulate(head, _cylinder(7.0, [branch]), feed_speed=4.0, fidelity="reduced",
-                   settings=Settings(dt=dt))
-    assert res.ok
-    first, second = res.meta["logs"][:2]
-    assert first["carried_cuts"] == []
-    (cut,) = second["carried_cuts"]
-    a_par = float(branch_section_axes(diameter, theta)[0])
+    res, _, branch, cut, a_par = _carried_cut("reduced", 1e-3)
+    theta = branch.insertion_angle
     assert cut["branch"] == 0
     assert 0.005 < cut["lift_m"] < 0.05
     # the edge where the cut left it: at its deepest (the log ended pushing into it)
