@@ -18,8 +18,9 @@ TOL = 0.02
 
 @pytest.fixture(scope="module", params=["planar", "reduced"])
 def run(request, check_head, check_trunk):
+    # each model at its default step (planar 0.25 ms, reduced 1 ms)
     res = simulate(check_head, check_trunk, feed_speed=0.5, drive="ideal",
-                   fidelity=request.param, settings=Settings(sample_rate=1000, dt=1e-3))
+                   fidelity=request.param, settings=Settings(sample_rate=1000))
     assert res.ok, res.failure_reason
     return request.param, res
 
@@ -50,7 +51,10 @@ def _slip_is_the_adhesion_limit(res):
     slid. The planar model's grip law splits it by the stick springs' travel, so the
     roller with the larger share (59 % at the cut's peak) reaches its limit c_adh·N
     (29.9 kN of a 49.9 kN demand, 60 kN for both rollers together), slides for a few ms
-    at up to 0.064 m/s (13 % of the feed speed), and the other roller takes the rest.
+    at up to 0.051 m/s at the planar default step of 0.25 ms (10 % of the feed speed;
+    0.048 / 0.126 / 0.051 / 0.051 m/s at 1 / 0.5 / 0.25 / 0.125 ms before the knife edges
+    carried their load from the last step, 0.082 / 0.127 / 0.051 / 0.051 since), and the
+    other roller takes the rest.
     That is what a real head would do, so slip is allowed here on three conditions: the
     sliding roller is at its limit (1 %), slip stays under 0.5 % of the samples, and it
     slides at under 0.15 × the feed speed.

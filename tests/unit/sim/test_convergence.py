@@ -81,7 +81,13 @@ def changes(case: str, fidelity: str, drive: str) -> tuple[dict, dict, dict]:
 #: 12's window (1.789 s), where the torque carried in from before it is larger than
 #: anything in the window (1,187 / 1,041 / 1,081 N·m in the 10 ms before, at 0.25 /
 #: 0.125 / 0.0625 ms; bench/peak_windows.py); a second-order stop and edge update left
-#: it unconverged (883 / 983 / 1,052 N·m) and blew the case up at 1 ms.
+#: it unconverged (883 / 983 / 1,052 N·m) and blew the case up at 1 ms. Since the knife
+#: edges carry the rest of their load from the last step and the hydraulic drive's windows
+#: extend by its loop time constant past a cut, the peak is 1,298 / 1,233 / 1,199 N·m and
+#: 59.5 / 56.9 / 55.5 kW at 0.25 / 0.125 / 0.0625 ms (8.2 % and 7.2 %; mean power and
+#: energy 2.2 %): the first step of the window that opens at 0.438 s, where the torque
+#: carried in (1,397 / 1,340 / 1,311 N·m in the 10 ms before it) is the response to the
+#: 0.345 s impact, still first order in the step.
 _OPEN = {("planar", "hydraulic", "paper_standard"): "one supply's peaks"}
 
 

@@ -143,9 +143,10 @@ _CONVERGING = [(c, d) for c in ("benchmark", "paper_standard")
 # moved 88.5 -> 83.0 -> 78.1 -> 75.2 kW from 1 to 0.125 ms (mean power 21.2-21.4 kW); the
 # branch contacts' peaks 1,435 -> 1,187 N·m and 61.7 -> 52.0 kW from 1 to 0.25 ms; from
 # 0.25 ms the peak is the first step of a window, the torque carried in from before it
-# (docs/simulator.md, Drives: a second-order stop update does not converge it)
+# (docs/simulator.md, Drives: a second-order stop update does not converge it); with the
+# knife edges' carried load and the windows' drive lag 1,298 -> 1,199 N·m, 59.5 -> 55.5 kW
 _CONVERGING += [pytest.param("paper_standard", "hydraulic", marks=pytest.mark.xfail(
-    strict=True, reason="the parallel circuit's peaks move 17-21 % "
+    strict=True, reason="the parallel circuit's peaks move 7-8 % "
                         "(docs/simulator.md, Drives)"))]
 _CONVERGING += [("oak_seed7", "torque_limited"), ("oak_seed7", "hydraulic")]
 

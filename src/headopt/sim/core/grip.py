@@ -136,15 +136,17 @@ def grip_law(roller: feeding.RollerGeometry, *, tip_mass: float, trunk_mass: flo
     return GripLaw(roller.tip_radius, m_n, m_t, normal_damping_ratio, k_t, c_t)
 
 
-def response_time(trunk_mass: float, stiffness: float) -> float:
-    """Half the period of the trunk's axial mode on the rollers' stick springs [s].
+def response_time(trunk_mass: float, stiffness: float, drive_lag: float) -> float:
+    """How long the feed's response to a branch's cut follows the cut [s].
 
-    ``trunk_mass`` [kg]; ``stiffness``: the rollers' tangential stiffnesses k_t together
-    [N/m]. The feed's response to a load (the springs' rebound after a branch is cut,
-    and the drive's) follows the load by up to this long: a branch contact's window for
-    the peaks extends as far past the branch's severing (:mod:`headopt.sim.result`).
+    A branch contact's window for the peaks extends this far past the branch's severing.
+    Half the period of the trunk's axial mode on the rollers' stick springs (the springs'
+    rebound after a branch is cut) plus the drive's lag ``drive_lag`` (the time constant
+    of its speed loop, :attr:`headopt.sim.core.scene.Scene.drive_lag`: the motors' torque
+    answers the speed the cut took with that delay). ``trunk_mass`` [kg]; ``stiffness``:
+    the rollers' tangential stiffnesses k_t together [N/m] (:mod:`headopt.sim.result`).
     """
-    return math.pi * math.sqrt(trunk_mass / stiffness)
+    return math.pi * math.sqrt(trunk_mass / stiffness) + drive_lag
 
 
 def stability(table: GripTable, law: GripLaw, stress_perpendicular: float,

@@ -76,7 +76,8 @@ from numba import njit
 from headopt.sim.core.records import new_record, record_type
 
 __all__ = ["HYDRAULIC", "Circuit", "PUMPING_BAND", "hydraulic_config",
-           "new_circuit", "hydraulic_books", "HYDRAULIC_BOOKS", "SUPPLY_BOOKS",
+           "new_circuit", "hydraulic_books", "loop_time_constant", "HYDRAULIC_BOOKS",
+           "SUPPLY_BOOKS",
            "valve_flow", "motor_torque", "oil_energy", "circuit_oil_energy",
            "circuit_step", "M_SPEED", "M_DP", "M_TORQUE", "M_FLOW", "M_LEAK", "S_VALVE",
            "S_PUMP_P", "S_PUMP_Q", "S_NODES", "B_INPUT", "B_MARGIN", "B_THROTTLE",
@@ -115,6 +116,14 @@ B_INPUT, B_MARGIN, B_THROTTLE, B_RELIEF, B_LEAK, B_MOTOR, B_DISPLACED, B_PEAK = 
 N_BOOKS = 8
 
 
+def loop_time_constant(loop_bandwidth: float) -> float:
+    """The speed loop's time constant τ = 1 / (2π f_loop) [s] of its bandwidth [Hz].
+
+    The valve flow's first-order lag behind the command.
+    """
+    return 1.0 / (2.0 * math.pi * loop_bandwidth)
+
+
 def hydraulic_config(*, displacement: float, efficiency: float, cutoff_pressure: float,
                      relief_pressure: float, margin_pressure: float,
                      meter_out_pressure: float, pump_flow: float,
@@ -138,7 +147,7 @@ def hydraulic_config(*, displacement: float, efficiency: float, cutoff_pressure:
         p_relief=relief_pressure, margin=margin_pressure, p_out=meter_out_pressure,
         q_max=pump_flow, volume=volume,
         stiffness=bulk_modulus / volume, leak=leakage,
-        tau=1.0 / (2.0 * math.pi * loop_bandwidth), beta=bulk_modulus, n_motors=n,
+        tau=loop_time_constant(loop_bandwidth), beta=bulk_modulus, n_motors=n,
         series=int(series))
 
 

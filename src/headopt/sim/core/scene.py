@@ -17,7 +17,7 @@ from headopt.laws import feeding
 from headopt.laws.ground import ground_drag_force, ground_supported_mass
 from headopt.params import UnknownNameError
 from headopt.sim.core.cutting import CuttingTable, cutting_coefficients_from
-from headopt.sim.core.hydraulics import hydraulic_config
+from headopt.sim.core.hydraulics import hydraulic_config, loop_time_constant
 from headopt.sim.names import DRIVES
 from headopt.sim.trunk import HELD_TOP, BranchSpec, TrunkProfile
 
@@ -121,6 +121,19 @@ class Scene:
         if self.drive == "hydraulic":
             return self.head.drive.hydraulic.max_torque
         return self.head.drive.max_torque_per_roller
+
+    @property
+    def drive_lag(self) -> float:
+        """The drive's lag behind a change of the roller's load [s].
+
+        The hydraulic drive's speed loop time constant (its valve flow follows the
+        command with it, :func:`headopt.sim.core.hydraulics.loop_time_constant`); 0 for
+        the ideal and torque-limited drives, whose motors hold or limit the speed within
+        the step.
+        """
+        if self.drive != "hydraulic":
+            return 0.0
+        return loop_time_constant(self.head.drive.hydraulic.loop_bandwidth)
 
     @property
     def hydraulic(self) -> np.ndarray | None:

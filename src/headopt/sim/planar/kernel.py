@@ -123,7 +123,7 @@ without shapes, so Chipmunk's step does no collision work)."""
 
 # ---- items: one record per knife, roller, branch, cutting force pair and share
 KNIFE = record_type(floats=("side", "tip_x", "tip_y", "s_prev", "force", "penetration",
-                            "k_edge", "m_tip", "h_prev"),
+                            "k_edge", "m_tip", "h_prev", "f_prev", "v_prev"),
                     ints=("record", "body", "armed", "next_branch", "component",
                           "side_list", "order", "column"))
 ROLLER = record_type(floats=("side", "c_adh", "tip_radius", "m_n", "zeta_n", "k_t", "c_t",

@@ -346,7 +346,8 @@ def _kernel_inputs(scene, settings, stall_policy, built, rec, knives, rollers, c
                           edge_stiffness(scene.knives[a.component], scene.stress_perpendicular),
                           _series(effective_tip_mass(a.arm.mass, a.arm.inertia, a.arm.pivot,
                                                      a.arm.tip, 0.0), scene.trunk.mass), -1.0,
-                          rec.index[a.body.id], chipmunk.address(a.body._body), 1, 0,
+                          0.0, math.nan, rec.index[a.body.id],
+                          chipmunk.address(a.body._body), 1, 0,
                           comps.index(a.component), 0 if a.side > 0 else 1, a.order,
                           first_column[a.name])
     roller_items = new_items(K.ROLLER, len(rollers))
@@ -696,7 +697,7 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     c_adh = _start_rollers(scene, rollers, knives, outline)
     tail = response_time(scene.trunk.mass, sum(
         _grip_law(scene, settings, a, c).tangential_stiffness
-        for a, c in zip(rollers, c_adh, strict=True)))
+        for a, c in zip(rollers, c_adh, strict=True)), scene.drive_lag)
     rec = StepRecorder(space, built["trunk"], arms, scene.head.drive.roller_inertia, dt,
                        len(branches), settings.steps_per_sample, _CHUNK, grip,
                        settings.ramp_time, scene.feed_speed, int(round(tail / dt)),

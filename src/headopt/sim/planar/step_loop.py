@@ -613,6 +613,7 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, nch, dt):
         pen, rt, g, gap = _surface_depth(-s, locy, side, cfg.edge_radius, win, outline)
         if pen <= 0.0:
             knife.h_prev = -1.0
+            knife.v_prev = math.nan
             _clear(kforces, nch, k)
             continue
         q, nx, ny, tx, ty, px, py = _surface_frame(tca, tsa, ttx, tty, -s, locy, side, g, gap)
@@ -633,7 +634,12 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, nch, dt):
         hdot = -q * ((vkx - vtx) * nx + (vky - vty) * ny)
         kk, m_tip = knife.k_edge, knife.m_tip
         cc = 2.0 * cfg.edge_zeta * math.sqrt(kk * m_tip)
-        f_across = _implicit_spring(kk, cc, m_tip, pen, hdot, dt)
+        load = 0.0  # the rest of the load on the tip along h, carried from the last step
+        if knife.v_prev == knife.v_prev:
+            load = m_tip * (hdot - knife.v_prev) / dt + knife.f_prev
+        f_across = _implicit_spring(kk, cc, m_tip, pen, hdot + load * dt / m_tip, dt)
+        knife.f_prev = f_across
+        knife.v_prev = hdot
         fn = f_across * q
         fr = vs / cfg.edge_v_reg  # (``cut_ramp`` is the cutting law's)
         if fr > 1.0:

@@ -246,7 +246,8 @@ def _config(scene: Scene, settings: Settings, stall_policy: StallPolicy | None, 
         n_knives=n_knives, hydraulic=scene.drive == "hydraulic",
         grip_stiffness=grip.tangential_stiffness, grip_damping=grip.tangential_damping,
         tail_steps=int(round(response_time(scene.trunk.mass,
-                                           n_rollers * grip.tangential_stiffness)
+                                           n_rollers * grip.tangential_stiffness,
+                                           scene.drive_lag)
                              / settings.dt)),
         ground_drag=scene.ground_drag, brake=scene.brake, knife_mu=scene.head.knife_friction)
 

@@ -28,7 +28,11 @@ along the edge's travel over the step (second order in dt). Regenerated again wh
 knife lifted off the stem began to cut the branch where its edge is (the branch's section
 that far up its axis, a stub as long as the lift) and to let it pass uncut beyond the
 branch's diameter and 5 cm; the planar model's default step became 0.25 ms, and the
-cases here pass 1 ms, the step they were recorded at. Regenerate it only when a
+cases here pass 1 ms, the step they were recorded at. Regenerated again when the knife
+edges' backward Euler began to carry the rest of the load on the tip from the last step
+(an edge held on the stem by its cylinder no longer settled softer by the step) and a
+branch contact's window for the peaks began to extend by the hydraulic drive's loop time
+constant past its severing. Regenerate it only when a
 change of the results is intended::
 
     python tests/unit/sim/data/make_planar_fixture.py
