@@ -19,7 +19,10 @@ import pytest
 from headopt.sim import Settings, simulate
 from headopt.sim.planar.step_loop import _implicit_spring
 
-_spring = _implicit_spring.py_func
+
+def _spring(k, c, m, x, xdot, dt):
+    """The stops' update: the mass taken as free (no other load)."""
+    return _implicit_spring.py_func(k, c, m, x, xdot, dt, 0.0)
 
 
 def _impact(omega_dt: float) -> tuple[float, float]:
@@ -56,6 +59,35 @@ def test_the_stop_update_is_one_sided_and_stable_at_any_step():
     resolved, coarse = _impact(0.05)[1], _impact(0.5)[1]
     assert coarse == pytest.approx(resolved, rel=0.25)
     assert resolved == pytest.approx(-0.213, abs=0.01)
+
+
+def _held(omega_dt: float, carried: bool) -> float:
+    """A 10 kg mass pressed onto a 10 MN/m contact (damping ratio 0.7) by a steady 1 kN,
+    stepped as the loop steps, the rest of the load carried from the last step as the
+    knife edges do (or the mass taken as free): its depth at rest x·k / P."""
+    m, k, p_load = 10.0, 1e7, 1e3
+    c = 2.0 * 0.7 * math.sqrt(k * m)
+    dt = omega_dt / math.sqrt(k / m)
+    x, v, v_prev, f_prev = 0.0, 0.0, math.nan, 0.0
+    for _ in range(int(round(400.0 / omega_dt))):
+        load = m * (v - v_prev) / dt + f_prev if carried and v_prev == v_prev else 0.0
+        f = _implicit_spring.py_func(k, c, m, x, v, dt, load) if x > 0.0 else 0.0
+        v_prev, f_prev = (v, f) if x > 0.0 else (math.nan, 0.0)
+        v += (p_load - f) / m * dt
+        x += v * dt
+    return x * k / p_load
+
+
+def test_a_contact_held_by_a_steady_load_bears_it_at_its_own_stiffness():
+    """Backward Euler on a free mass settles under a steady load P at F = k x / (1 + (k dt
+    + c) dt / m): the spring softer by the step (1.63 for the knife edges at 0.25 ms).
+    With the rest of the load carried from the last step F = k x at rest, at any step."""
+    for omega_dt in (0.05, 0.35, 1.42, 5.0):
+        k, m = 1e7, 10.0
+        dt = omega_dt / math.sqrt(k / m)
+        kc = k * dt + 2.0 * 0.7 * math.sqrt(k * m)
+        assert _held(omega_dt, carried=False) == pytest.approx(1.0 + kc * dt / m, rel=1e-6)
+        assert _held(omega_dt, carried=True) == pytest.approx(1.0, rel=1e-6)
 
 
 @functools.cache

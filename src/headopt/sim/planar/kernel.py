@@ -126,6 +126,9 @@ KNIFE = record_type(floats=("side", "tip_x", "tip_y", "s_prev", "force", "penetr
                             "k_edge", "m_tip", "h_prev", "f_prev", "v_prev"),
                     ints=("record", "body", "armed", "next_branch", "component",
                           "side_list", "order", "column"))
+"""A knife; with the grip law its edge's stiffness ``k_edge``, the tip's effective mass
+``m_tip``, the last step's depth ``h_prev``, force across the axis ``f_prev`` and depth
+rate ``v_prev`` (NaN off the stem: the load it carries to the next step's update)."""
 ROLLER = record_type(floats=("side", "c_adh", "tip_radius", "m_n", "zeta_n", "k_t", "c_t",
                              "h_prev", "delta", "normal", "p", "q", "torque"),
                      ints=("record", "shape", "motor", "body_id", "column", "body",

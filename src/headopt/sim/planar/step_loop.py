@@ -597,8 +597,11 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, nch, dt):
 
     Crushing under the wedge, linear in the depth (:func:`headopt.sim.core.grip.
     edge_stiffness`), linearly implicit on the tip's effective mass m (backward Euler of
-    m h'' = -F): F = (k h + (k dt + c) h') / (1 + (k dt + c) dt / m), stable at any step,
-    F the part across the axis of the force on the surface's local normal, the friction
+    m h'' = P - F, :func:`_implicit_spring`), stable at any step, P the rest of the load
+    on the tip carried from the last step (P = m (h' - h'_prev) / dt + F_prev, 0 on the
+    first step of a contact): an edge its cylinder holds on the stem then bears k h, not
+    k h / (1 + (k dt + c) dt / m) (1.63 at 0.25 ms, 1.13 at 0.0625 ms). F is the part
+    across the axis of the force on the surface's local normal, the friction
     on its tangent (:func:`_surface_frame`). ``kforces[nch]`` (knives x ``N_RF``): this
     step's contact records.
     """
@@ -634,10 +637,12 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, nch, dt):
         hdot = -q * ((vkx - vtx) * nx + (vky - vty) * ny)
         kk, m_tip = knife.k_edge, knife.m_tip
         cc = 2.0 * cfg.edge_zeta * math.sqrt(kk * m_tip)
-        load = 0.0  # the rest of the load on the tip along h, carried from the last step
+        # the rest of the load on the tip along h (its cylinder's clamp, the cut's moment,
+        # the arm's joint), carried from the last step by the tip's momentum balance
+        load = 0.0
         if knife.v_prev == knife.v_prev:
             load = m_tip * (hdot - knife.v_prev) / dt + knife.f_prev
-        f_across = _implicit_spring(kk, cc, m_tip, pen, hdot + load * dt / m_tip, dt)
+        f_across = _implicit_spring(kk, cc, m_tip, pen, hdot, dt, load)
         knife.f_prev = f_across
         knife.v_prev = hdot
         fn = f_across * q
@@ -654,15 +659,19 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, nch, dt):
 
 
 @njit(cache=True, inline="always")
-def _implicit_spring(k, c, m, x, xdot, dt):
+def _implicit_spring(k, c, m, x, xdot, dt, load):
     """A one-sided spring-dashpot's force, linearly implicit on the mass ``m`` it stops.
 
-    Backward Euler of m x'' = -F for F = k x + c x': F = (k x + (k dt + c) x') /
-    (1 + (k dt + c) dt / m), stable at any step; no tension (F >= 0). ``x`` the
-    penetration, ``xdot`` its current rate (the knife edges' crushing, the arms' stops).
+    Backward Euler of m x'' = P - F for F = k x + c x': F = (k x + (k dt + c) (x' +
+    P dt / m)) / (1 + (k dt + c) dt / m), stable at any step; no tension (F >= 0). ``x``
+    the penetration, ``xdot`` its current rate, ``load`` P the rest of the load on the
+    mass along x (the knife edges pass it from the last step, the arms' stops 0: the mass
+    taken as free). With P = 0 a contact held by a steady load P settles at F = k x /
+    (1 + (k dt + c) dt / m), softer by that factor (1.63 for the knife edges at 0.25 ms);
+    with it F = k x at rest.
     """
     kc = k * dt + c
-    f = (k * x + kc * xdot) / (1.0 + kc * dt / m)
+    f = (k * x + kc * (xdot + load * dt / m)) / (1.0 + kc * dt / m)
     if f < 0.0:
         f = 0.0
     return f
@@ -692,9 +701,9 @@ def _arm_stops(fp, cur, stops, torques, nch, dt):
             w -= cur[pr, OMEGA]
         tq = 0.0
         if rel > sp.hi:
-            tq = -_implicit_spring(sp.k, sp.c, sp.inertia, rel - sp.hi, w, dt)
+            tq = -_implicit_spring(sp.k, sp.c, sp.inertia, rel - sp.hi, w, dt, 0.0)
         elif rel < sp.lo:
-            tq = _implicit_spring(sp.k, sp.c, sp.inertia, sp.lo - rel, -w, dt)
+            tq = _implicit_spring(sp.k, sp.c, sp.inertia, sp.lo - rel, -w, dt, 0.0)
         torques[nch, j] = tq
         if tq != 0.0:
             _couple(fp, sp.body, cur[r, POS_X], cur[r, POS_Y], tq)
