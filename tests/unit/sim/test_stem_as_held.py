@@ -129,17 +129,18 @@ def test_crown_mass_raises_the_restart_inertia_a_equals_f_over_m():
     for name, trunk in (("bare", bare), ("topped", topped)):
         res = simulate(head, trunk, feed_speed=4.0, fidelity="reduced", settings=settings)
         ts = res.timeseries.iloc[:80]  # the start: acceleration from rest
-        v = ts["trunk_speed_m_s"].to_numpy()
+        # sample k ends step k (at (k + 1)·dt); the trunk is at rest at t = 0
+        v = np.concatenate([[0.0], ts["trunk_speed_m_s"].to_numpy()])
         f = (ts["traction_roller_left_N"] + ts["traction_roller_right_N"]).to_numpy()
         moving = v[1:] > 1e-6
+        assert moving.sum() > 40
         a = np.diff(v) / settings.dt
         mass = trunk.held().mass
         f_g = res.meta["ground_drag_N"]
-        assert np.allclose(a[moving], (f[1:][moving] - f_g) / mass, rtol=1e-6, atol=1e-6)
+        assert np.allclose(a[moving], (f[moving] - f_g) / mass, rtol=1e-6, atol=1e-6)
         # the rollers' impulse over the start is the held mass's momentum plus the drag's
-        impulse = float(np.sum(f[1:][moving] - f_g)) * settings.dt
-        assert impulse == pytest.approx(mass * (v[-1] - v[np.argmax(v > 1e-6) - 1]),
-                                        rel=1e-6)
+        impulse = float(np.sum(f[moving] - f_g)) * settings.dt
+        assert impulse == pytest.approx(mass * (v[-1] - v[np.argmax(moving)]), rel=1e-6)
         runs[name] = (mass, f_g)
     assert runs["topped"][0] == pytest.approx(runs["bare"][0] + 300.0)
     assert runs["bare"][1] == 0.0 and runs["topped"][1] > 0.0
