@@ -209,10 +209,9 @@ def _stall_rows(cuts, stall_rows, nst, ne):
 def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
     """Step the reduced model from rest until delimbed, stalled, blown up or timed out.
 
-    One loop over local state. Scalar work (grip, drive, books, oil step) and rare work
-    (cuts finished, a stall) are helpers compiled into it (``inline="always"``); the
-    cutting force walks the cuts' arrays every step and is written out here (as a helper
-    taking the arrays it ran ~3x slower: each one is counted in and out every step).
+    The loop's own arrays are made here and the loop is :func:`_steps`, compiled without
+    numba's reference counting (it makes no array: each one it passes to an inlined
+    helper, or takes out of a tuple, was counted in and out every step, most of its cost).
 
     Parameters
     ----------
@@ -236,6 +235,22 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
     final : ndarray
         One :data:`FINAL` record: the final state and the books.
     """
+    n_k, n_c = int(config[0].n_knives), max(cuts.shape[0], 1)
+    scratch = (np.zeros(6), np.zeros(int(config[0].n_window)), np.zeros(6), np.zeros(n_k),
+               np.zeros(n_k), np.zeros(n_k), np.zeros(n_k), np.zeros(n_c, dtype=np.int64),
+               np.zeros(n_c))
+    _steps(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final, scratch)
+
+
+@njit(cache=True, _nrt=False)
+def _steps(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final, scratch):
+    """:func:`step_loop`'s loop, on its arrays ``scratch`` (zeroed).
+
+    One loop over local state. Scalar work (grip, drive, books, oil step) and rare work
+    (cuts finished, a stall) are helpers compiled into it (``inline="always"``); the
+    cutting force walks the cuts' arrays every step and is written out here (as a helper
+    taking the arrays it ran ~3x slower: each one is counted in and out every step).
+    """
     (dt, v_feed, R, J, m, tmax, accel, n, n_k, n_steps_max, k_sample, x_end, stall_dist,
      n_window, stall_time, stall_fraction, k_t, c_t, ramp_cut, inv_h, slip_tol,
      hydraulic, f_ground, brake) = _settings(config[0])
@@ -248,11 +263,10 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
           cuts.energy, cuts.diameter, cuts.cot, cuts.stub, cuts.passed)
     c_peak, c_energy = cv[7], cv[8]
     n_cuts, ramp_time, tail_steps = c_x0.shape[0], config[0].ramp_time, config[0].tail_steps
-    pk, ring = np.zeros(6), np.zeros(n_window)  # the peaks, the stall window's feed
-    hist, met = np.zeros(6), -1.0  # :func:`_window_start`'s values; where a knife met
-    per_knife, per_pen, per_ease = np.zeros(n_k), np.zeros(n_k), np.zeros(n_k)
-    lift = np.zeros(n_k)  # each knife's lift off the stem surface [m]
-    live_c, live_f = np.zeros(max(n_cuts, 1), dtype=np.int64), np.zeros(max(n_cuts, 1))
+    # the peaks, the stall window's feed, :func:`_window_start`'s values, per knife its
+    # force, penetration, clamp's easing and lift off the stem surface [m], the live cuts
+    pk, ring, hist, per_knife, per_pen, per_ease, lift, live_c, live_f = scratch
+    met = -1.0  # where a knife met
     X = V = w = v_cmd = delta = stall_timer = back_from = w_motor = w_cut = 0.0
     w_fric = w_slip = w_ground = T = 0.0
     target, back, slipping, attempts, startup = v_feed, False, False, 0, True
@@ -682,9 +696,9 @@ def _write_final(fin, counts, state, pk, books):
     fin.motor_J, fin.cut_J, fin.friction_J, fin.slip_J = books
 
 
-_HELPERS = ("_acceleration", "_log", "_stall_rows", "_settings", "_command", "_on_stall",
-            "_oil_step", "_feed_limits", "_grip", "_drive_torque", "_step_books", "_pass_cuts",
-            "_meet_again", "_table_at", "_cut_forces",
+_HELPERS = ("_steps", "_acceleration", "_log", "_stall_rows", "_settings", "_command",
+            "_on_stall", "_oil_step", "_feed_limits", "_grip", "_drive_torque", "_step_books",
+            "_pass_cuts", "_meet_again", "_table_at", "_cut_forces",
             "_write_sample", "_book_cuts", "_progress", "_track_peaks", "_window_start",
             "_write_final", "lifted_penetration", "circuit_step")
 #: The shared cutting helpers, which call no other compiled function (run as they are).

@@ -104,7 +104,7 @@ def _excess(a, g):
         - _table_at(hold_row, (r + g) * inv_dy)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _lift(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, hold_row, r, inv_dy):
     """The lift of knife ``kk`` off the stem at which its clamp holds its cut [m].
 
