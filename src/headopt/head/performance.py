@@ -582,9 +582,26 @@ class AdhesionTable:
             sl = np.asarray(stress_parallel, dtype=float)
             f_in = f_in * (self.stress_perpendicular / sp)
             ratio = (sl / sp) / (self.stress_parallel / self.stress_perpendicular)
-        grid = self.clamp_forces
         f_in, d_in = np.broadcast_arrays(f_in, np.asarray(trunk_diameter, dtype=float))
-        i, i1, u = self._rows(d_in)
+        out = self._at_rows(self._rows(d_in), f_in)
+        return out if ratio is None else out * ratio
+
+    def at_diameters(self, trunk_diameter):
+        """c_adh [-] at fixed trunk diameters, a function of the clamp force [N].
+
+        ``f(clamp_force)`` is :meth:`evaluate` ``(trunk_diameter, clamp_force)`` (the
+        table's own stresses; ``clamp_force`` of the diameters' shape), the diameters'
+        rows looked up once: for fixed-point passes on the clamp.
+        """
+        d = np.asarray(trunk_diameter, dtype=float)
+        rows = self._rows(d)
+        return lambda clamp_force: self._at_rows(
+            rows, np.asarray(clamp_force, dtype=float).reshape(d.shape))
+
+    def _at_rows(self, rows, f_in):
+        """c_adh on the rows ``(i, i1, u)`` of :meth:`_rows` at clamp forces ``f_in``."""
+        i, i1, u = rows
+        grid = self.clamp_forces
         f = np.minimum(np.maximum(f_in, grid[0]), grid[-1])
         j = np.minimum(np.maximum(np.searchsorted(grid, f, side="right") - 1, 0), len(grid) - 2)
         v = (f - grid[j]) / (grid[j + 1] - grid[j])
@@ -594,7 +611,7 @@ class AdhesionTable:
         beyond = f_in > grid[-1]
         if np.any(beyond):
             out = np.where(beyond, out * (grid[-1] / np.where(beyond, f_in, 1.0)), out)
-        return out if ratio is None else out * ratio
+        return out
 
     def __call__(self, trunk_diameter: float, clamp_force: float) -> float:
         """c_adh [-] at a trunk diameter [m] and clamp force [N] (:meth:`evaluate`)."""

@@ -208,3 +208,17 @@ def test_bad_grids_and_stresses_are_refused():
         SIM.evaluate(0.3, 1e4, 2e7, -1.0)
     with pytest.raises(ValueError, match="depth_at needs trunk_diameter"):
         SIM.depth_at(1e4, 2e7)
+
+
+def test_at_fixed_diameters_is_evaluate_bit_for_bit():
+    """:meth:`AdhesionTable.at_diameters` (rows looked up once) gives :meth:`evaluate`'s
+    numbers exactly: on and between the nodes, below and beyond the loads, for the
+    simulator's table and a one-row one."""
+    rng = np.random.default_rng(20261224)
+    for table in (SIM, _uq_table(UQ_ROLLER, 0.3)):
+        f_min, f_max = float(table.clamp_forces[0]), float(table.clamp_forces[-1])
+        d = np.concatenate((table.diameters, rng.uniform(0.0, 1.2, 2000)))
+        for f in (np.resize(table.clamp_forces, d.size),
+                  np.exp(rng.uniform(np.log(0.1 * f_min), np.log(3.0 * f_max), d.size))):
+            got = table.at_diameters(d)(f)
+            assert got.tobytes() == table.evaluate(d, f).tobytes()

@@ -213,10 +213,11 @@ def _energised(adhesion, diameter, clamp, gain):
     n0 = np.concatenate((clamp, clamp))
     k2 = np.concatenate((gain, gain))
     normal = n0
+    c_adh = adhesion.at_diameters(d2)  # the diameters' rows of the table looked up once
     for _ in range(_ENERGISING_ITERATIONS):
-        c = adhesion.evaluate(d2, np.maximum(normal, 1.0))
+        c = c_adh(np.maximum(normal, 1.0))
         normal = n0 / np.maximum(1.0 + sense * c * k2, _ENERGISING_FLOOR)
-    limit = np.where(n0 > 0, adhesion.evaluate(d2, np.maximum(normal, 1.0)) * normal, 0.0)
+    limit = np.where(n0 > 0, c_adh(np.maximum(normal, 1.0)) * normal, 0.0)
     return limit[:n], limit[n:]
 
 
