@@ -371,12 +371,21 @@ class HarvesterHead:
     @property
     def knives(self) -> tuple[Arm, ...]:
         """Knife arms, in feed order (first met by a branch first)."""
-        return tuple(sorted((a for a in self.arms if a.kind == "knife"), key=lambda a: a.tip[0]))
+        got = self.__dict__.get("_knives")  # the arms are immutable: sorted once
+        if got is None:
+            got = tuple(sorted((a for a in self.arms if a.kind == "knife"),
+                               key=lambda a: a.tip[0]))
+            object.__setattr__(self, "_knives", got)
+        return got
 
     @property
     def rollers(self) -> tuple[Arm, ...]:
         """Roller arms."""
-        return tuple(a for a in self.arms if a.kind == "roller")
+        got = self.__dict__.get("_rollers")
+        if got is None:
+            got = tuple(a for a in self.arms if a.kind == "roller")
+            object.__setattr__(self, "_rollers", got)
+        return got
 
     def with_arm(self, name: str, **changes: Any) -> HarvesterHead:
         """Return a copy with fields of one arm replaced (for design variants)."""

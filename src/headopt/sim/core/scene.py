@@ -440,12 +440,13 @@ def build_scene(head: HarvesterHead, trunk: TrunkProfile, *, feed_speed: float, 
     at = _stations(SameObject(head), radius)
     x_first = at.x_first
     start_s = _first_fitting_station(head, trunk, knife_start(head), radius)
-    last = max((b.upper_end for b in trunk.branches), default=start_s)
     # keep the trunk gripped: the last roller must stay on it
     x_roll = at.x_roll
     grip_limit = trunk.s[-1] - (x_roll - x_first) - 0.2
-    end_s = min(max(last, start_s) + end_margin, grip_limit)
-    if feed_length is not None:
+    if feed_length is None:
+        last = max((b.upper_end for b in trunk.branches), default=start_s)
+        end_s = min(max(last, start_s) + end_margin, grip_limit)
+    else:
         end_s = min(start_s + float(feed_length), grip_limit)
     if end_s <= start_s:
         raise ValueError(f"trunk {trunk.label!r} of length {trunk.length:.3g} m is too short "

@@ -178,7 +178,8 @@ def _feed_limits_many(scenes: list[Scene], grids: list[np.ndarray]) -> list[Feed
         # the self-energised limits of all of them in one fixed-point pass (elementwise)
         gains = np.concatenate([poses[k][scenes[k].head.rollers[0].name][3]
                                 for k in members])
-        forward_all, back_all = _energised(table.obj, all_diameters, all_clamps, gains)
+        forward_all, back_all = _energised(table.obj, all_diameters, all_clamps, gains,
+                                           cadh_all)
         start = 0
         for k, roll_clamp in zip(members, clamps, strict=True):
             head = scenes[k].head
@@ -197,7 +198,7 @@ def _feed_limits_many(scenes: list[Scene], grids: list[np.ndarray]) -> list[Feed
 _ENERGISING_ITERATIONS, _ENERGISING_FLOOR = 4, 0.1
 
 
-def _energised(adhesion, diameter, clamp, gain):
+def _energised(adhesion, diameter, clamp, gain, c_static=None):
     """The adhesion limits per roller with the arm self-energised by its traction [N].
 
     Quasi-static: the clamp is N = N0 + k·T (N0 the cylinder's, k
@@ -205,7 +206,9 @@ def _energised(adhesion, diameter, clamp, gain):
     T = ±c_adh(d, N)·N, so pulling N = N0 / (1 - c_adh·k) and pushing back
     N = N0 / (1 + c_adh·k) (fixed-point iterations on c_adh's dependence on N, as the
     planar model's arm dynamics set its clamp and its c_adh from the measured clamp).
-    Returns the limits pulling and pushing back.
+    ``c_static``: c_adh at the cylinder's clamp (``adhesion.evaluate(diameter,
+    max(clamp, 1))``, the first pass's) when known. Returns the limits pulling and
+    pushing back.
     """
     n = clamp.size
     d2 = np.concatenate((diameter, diameter))
@@ -214,8 +217,9 @@ def _energised(adhesion, diameter, clamp, gain):
     k2 = np.concatenate((gain, gain))
     normal = n0
     c_adh = adhesion.at_diameters(d2)  # the diameters' rows of the table looked up once
-    for _ in range(_ENERGISING_ITERATIONS):
-        c = c_adh(np.maximum(normal, 1.0))
+    for k in range(_ENERGISING_ITERATIONS):
+        c = (np.concatenate((c_static, c_static)) if k == 0 and c_static is not None
+             else c_adh(np.maximum(normal, 1.0)))
         normal = n0 / np.maximum(1.0 + sense * c * k2, _ENERGISING_FLOOR)
     limit = np.where(n0 > 0, c_adh(np.maximum(normal, 1.0)) * normal, 0.0)
     return limit[:n], limit[n:]

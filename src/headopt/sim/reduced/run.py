@@ -188,8 +188,9 @@ def _cuts(scene: Scene, knives) -> _Cuts:
     items["x0"] = x0[by_start]
     items["a_par"] = a_par[by_start]
     items["knife"] = [knife_index[k.name] for k in knife]
-    items["diameter"] = spec[branch, 2]
-    items["cot"] = 1.0 / np.tan(spec[branch, 3])
+    at = np.asarray(branch, dtype=np.intp)
+    items["diameter"] = spec[at, 2]
+    items["cot"] = 1.0 / np.tan(spec[at, 3])
     items["t0"] = items["t1"] = items["stub"] = math.nan
     for c, i in enumerate(branch if carried else ()):  # its deepest and its peak so far
         if i in carried:
@@ -197,7 +198,7 @@ def _cuts(scene: Scene, knives) -> _Cuts:
                                                   carried[i]["peak_N"])
     tables = (np.array([scene.tables[key].values_array for key in keys]) if keys
               else np.zeros((0, 2)))
-    return _Cuts(items, tables, branch, knife, (spec[branch, 2] * 1e3).tolist(),
+    return _Cuts(items, tables, branch, knife, (spec[at, 2] * 1e3).tolist(),
                  np.flatnonzero(~cut).tolist())
 
 
@@ -494,10 +495,11 @@ def _event_rows(cuts: _Cuts, run: _KernelRun, done_reason: str, dt: float) -> Cl
     steps = int(run.final["steps"])
     log = _kernel_rows(cuts, run.log_rows, run.stall_rows, run.policy_max)
     slip, slip_closed = _slip_rows(run.out, steps, dt)
-    order = _found_order(run.log_rows["step"], slip_closed)
     rows = joined([log, slip])
-    if not (order == np.arange(len(order))).all():  # a slip episode found before a row
-        rows = taken(rows, order)
+    if len(slip_closed):  # the loop logs its rows in order: only a slip episode moves
+        order = _found_order(run.log_rows["step"], slip_closed)
+        if not (order == np.arange(len(order))).all():  # one found before a row
+            rows = taken(rows, order)
     return ClosedRows(rows, functools.partial(_closing_rows, cuts, steps * dt, done_reason))
 
 
