@@ -42,7 +42,8 @@ def _kpis(kpis: Mapping[str, Any], names) -> str:
         v = kpis.get(k)
         if isinstance(v, (int, float)):
             scale, unit, words = _SHOWN[k]
-            parts.append(f"{words} {sig(v * scale)} {unit}")
+            parts.append(f"{words} {sig(v * scale)} {unit}" if v == v
+                         else f"{words} per metre undefined (the head did not feed the stem)")
     return ", ".join(parts)
 
 
@@ -87,7 +88,7 @@ def simulation_answer(summary: Mapping[str, Any]) -> list[str]:
         if trunk != "population" or not rec:
             continue
         lines.append(f"{case}: the head cannot process {_share(rec['cannot_process'])} "
-                     f"(95 % Wilson); the first attack of a branch stalls on "
+                     f"(95 % Wilson); the first attack stalls on "
                      f"{_share(rec['first_attack'])}; "
                      f"{counted(rec['attempts_per_stem'], 're-attack')} and "
                      f"{sig(rec['reattack_time_s'])} s lost per stem; "
@@ -206,7 +207,7 @@ def comparison_answer(summary: Mapping[str, Any]) -> list[str]:
 
 #: the per-stem 0/1 outputs of a sensitivity study and what a share of them says
 _SHARES = {"cannot_process": "stems the head cannot process",
-           "first_attack_stall": "stems on which the first attack of a branch stalls",
+           "first_attack_stall": "stems on which the first attack stalls",
            "stalls": "stems with at least one stall",
            "stall": "samples that stall (feed capacity below the peak cutting force)",
            "body_contact": "samples whose drum touches the trunk"}
@@ -296,9 +297,13 @@ def sensitivity_answer(summary: Mapping[str, Any]) -> list[str]:
         scale, unit, bare = engineering_unit(out)
         bare = "stalls per stem" if out == "stalls" else bare
         unit = f" {unit}" if unit else ""
+        undefined = int(st.get("n_undefined", 0))
+        over = (f"{counted(int(st.get('n', 0)), 'sample')} that define it; undefined in "
+                f"{undefined}: stems the head did not feed" if undefined
+                else counted(int(st.get("n", 0)), "sample"))
         lines.append(f"{bare}: mean {sig(st.get('mean', float('nan')) * scale)}"
                      + _interval(st.get("mean_lower"), st.get("mean_upper"), scale)
-                     + f"{unit} (95 %, {counted(int(st.get('n', 0)), 'sample')}).")
+                     + f"{unit} (95 %, {over}).")
     lines = shares + lines
     for out, est in exceedance.items():
         if out in shares_said:

@@ -17,12 +17,13 @@ __all__ = ["KPI_NAMES", "HYDRAULIC_KPI_NAMES", "STUB_KPI_NAMES", "EVENT_COLUMNS"
 #: step from which each KPI and each stem's stall outcome is converged on the as-harvested
 #: oaks of the reference population (docs/simulator.md, "Convergence on populations"). The
 #: planar model's outcomes at 1 ms differ from those at 0.5 and 0.25 ms; the reduced model's
-#: agree from 1 ms.
+#: agree from 1 ms but for one near-tangency of a re-attack (stem 33, hydraulic drive: its
+#: third attack comes to rest 0.2 mm short of a log mark at 0.5 ms and below, at it at 1 ms).
 DEFAULT_DT = {"planar": 2.5e-4, "reduced": 1e-3}
 
 #: A stem's stall outcome and the operator's re-attacks (0/1 flags, counts, seconds):
-#: ``first_attack_stall`` 1 if any attack of a branch stalled (the first attack failed
-#: somewhere on the stem); ``cannot_process`` 1 if the head did not feed the stem to its
+#: ``first_attack_stall`` 1 if any attack stalled (the first attack failed somewhere on
+#: the stem: at a branch, or where the rollers could not move it); ``cannot_process`` 1 if the head did not feed the stem to its
 #: end (a stall its re-attacks did not clear, or a feed out of time); ``attempts`` the new
 #: attacks after stalls; ``reattack_time_s`` the time lost to them (each stall's window,
 #: back-off and feed back to where it stalled; the regain is read from the output
@@ -33,6 +34,18 @@ OUTCOME_KPI_NAMES = ("first_attack_stall", "cannot_process", "attempts", "reatta
 #: ``processing_time_s`` the delimbing time plus their saw time (the head's
 #: ``processing.cross_cut_time`` each), ``time_per_metre_s_m`` that over the length fed.
 TIME_KPI_NAMES = ("cross_cuts", "processing_time_s", "time_per_metre_s_m")
+
+#: The KPIs taken per metre fed. A run that fed the stem less than :data:`UNFED_LENGTH`
+#: leaves them undefined (NaN): a stem the rollers cannot move has no energy or time per
+#: metre (dividing by the few micrometres its springs give made them ~1e11); it counts
+#: in the stall and cannot-process shares, and the statistics of these KPIs are over the
+#: stems that define them, saying how many did not.
+PER_METRE_KPI_NAMES = ("energy_per_metre_kJ_m", "time_per_metre_s_m")
+
+#: A run that fed the stem less than this has not fed it [m] (one centimetre: the
+#: grip's spring travel and the trunk's settling stay well below it; a stem that moves
+#: at all at full command moves metres).
+UNFED_LENGTH = 0.01
 
 #: The KPIs of every run, whatever the drive. The peaks are taken from the per-step
 #: values: ``peak_roller_torque_Nm`` (the largest torque of a roller) and ``peak_power_kW``
