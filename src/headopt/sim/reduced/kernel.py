@@ -220,18 +220,16 @@ def _stall_rows(cuts, stall_rows, nst, ne):
 def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
     """Step the reduced model from rest until delimbed, stalled, blown up or timed out.
 
-    The loop's own arrays are made here and the loop is :func:`_steps`, compiled without
-    numba's reference counting (it makes no array: each one it passes to an inlined
-    helper, or takes out of a tuple, was counted in and out every step, most of its cost).
+    Its arrays are made here, the loop is :func:`_steps`: compiled without numba's reference
+    counting (counting each array it reads in and out, every step, was most of its cost).
 
     Parameters
     ----------
     config : ndarray
         One :data:`CONFIG` record.
     hyd : Circuit
-        The rollers' oil supply, a :data:`headopt.sim.core.hydraulics.Circuit` (read
-        when ``config.hydraulic``; its motors all turn at the one roller speed, the
-        state and books are advanced in place).
+        The rollers' oil supply, a :data:`headopt.sim.core.hydraulics.Circuit` (read when
+        ``config.hydraulic``; its motors at the one roller speed, advanced in place).
     feed : FeedTables
         Knife friction and per-roller adhesion limit along the feed [N].
     cuts : ndarray
@@ -247,6 +245,7 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
         One :data:`FINAL` record: the final state and the books.
     """
     n_k, n_c = int(config[0].n_knives), max(cuts.shape[0], 1)
+    # peaks, stall window, :func:`_window_start`'s; per knife force, depth, easing, lift; cuts
     scratch = (np.zeros(6), np.zeros(int(config[0].n_window)), np.zeros(6), np.zeros(n_k),
                np.zeros(n_k), np.zeros(n_k), np.zeros(n_k), np.zeros(n_c, dtype=np.int64),
                np.zeros(n_c))
@@ -255,12 +254,10 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
 
 @njit(cache=True, _nrt=False)
 def _steps(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final, scratch):
-    """:func:`step_loop`'s loop, on its arrays ``scratch`` (zeroed).
+    """:func:`step_loop`'s loop, on its zeroed arrays ``scratch``.
 
-    One loop over local state. Scalar work (grip, drive, books, oil step) and rare work
-    (cuts finished, a stall) are helpers compiled into it (``inline="always"``); the
-    cutting force walks the cuts' arrays every step and is written out here (as a helper
-    taking the arrays it ran ~3x slower: each one is counted in and out every step).
+    Over local state: scalar work (grip, drive, books, oil step) and rare work (cuts
+    finished, a stall) are helpers compiled into it (``inline="always"``).
     """
     (dt, v_feed, R, J, m, tmax, accel, n, n_k, n_steps_max, k_sample, x_end, stall_dist,
      n_window, stall_time, stall_fraction, k_t, c_t, ramp_cut, inv_h, slip_tol,
@@ -274,8 +271,6 @@ def _steps(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final, scr
           cuts.energy, cuts.diameter, cuts.cot, cuts.stub, cuts.passed)
     c_peak, c_energy = cv[7], cv[8]
     n_cuts, ramp_time, tail_steps = c_x0.shape[0], config[0].ramp_time, config[0].tail_steps
-    # the peaks, the stall window's feed, :func:`_window_start`'s values, per knife its
-    # force, penetration, clamp's easing and lift off the stem surface [m], the live cuts
     pk, ring, hist, per_knife, per_pen, per_ease, lift, live_c, live_f = scratch
     met = -1.0  # where a knife met
     for c in range(n_cuts):  # a cut carried over a bucking stop: its knife's lift
@@ -761,10 +756,9 @@ def _write_final(fin, counts, state, pk, books):
 
 _HELPERS = ("_steps", "_acceleration", "_step_response", "_grip_step", "_log",
             "_stall_rows", "_settings", "_command", "_on_stall", "_oil_step", "_feed_limits",
-            "_grip", "_drive_torque", "_step_books", "_pass_cuts",
-            "_meet_again", "_table_at", "_cut_forces",
-            "_write_sample", "_book_cuts", "_progress", "_track_peaks", "_window_start",
-            "_write_final", "lifted_penetration", "circuit_step")
+            "_grip", "_drive_torque", "_step_books", "_pass_cuts", "_meet_again", "_table_at",
+            "_cut_forces", "_write_sample", "_book_cuts", "_progress", "_track_peaks",
+            "_window_start", "_write_final", "lifted_penetration", "circuit_step")
 #: The shared cutting helpers, which call no other compiled function (run as they are).
 _LEAF_HELPERS = ("off_stem", "lifted_penetration", "kerf_reentry", "table_force")
 #: The lift's helpers (interpreted in their module's namespace).
