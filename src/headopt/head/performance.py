@@ -604,10 +604,14 @@ class AdhesionTable:
         grid = self.clamp_forces
         f = np.minimum(np.maximum(f_in, grid[0]), grid[-1])
         j = np.minimum(np.maximum(np.searchsorted(grid, f, side="right") - 1, 0), len(grid) - 2)
-        v = (f - grid[j]) / (grid[j + 1] - grid[j])
+        g0 = grid[j]
+        v = (f - g0) / (grid[j + 1] - g0)
+        # c[i, j] ... read from the flat table (the same nodes at a fraction of the cost)
         c = self.values
-        out = ((1 - u) * (1 - v) * c[i, j] + u * (1 - v) * c[i1, j]
-               + (1 - u) * v * c[i, j + 1] + u * v * c[i1, j + 1])
+        flat, n_f = c.reshape(-1), c.shape[1]
+        k, k1 = i * n_f + j, i1 * n_f + j
+        a, w = 1 - u, 1 - v
+        out = a * w * flat[k] + u * w * flat[k1] + a * v * flat[k + 1] + u * v * flat[k1 + 1]
         beyond = f_in > grid[-1]
         if np.any(beyond):
             out = np.where(beyond, out * (grid[-1] / np.where(beyond, f_in, 1.0)), out)
