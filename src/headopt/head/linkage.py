@@ -18,7 +18,7 @@ from headopt.head.model import Arm
 
 __all__ = ["rotate_about", "arm_angle_for_tip_y", "arm_angles_for_tip_y", "stack_arms",
            "static_clamps", "opening_sign", "static_clamp", "static_cut_holds",
-           "static_traction_gains"]
+           "static_traction_gains", "static_clamps_and_gains"]
 
 
 def rotate_about(point, centre, angle: float) -> tuple[float, float]:
@@ -122,7 +122,29 @@ def static_clamps(arm: Arm, angles: np.ndarray, roller_radius: float = 0.0) -> n
     """
     ang = np.asarray(angles, dtype=float)
     m_cyl, cx, _ = _cylinder_moment(arm, np.cos(ang), np.sin(ang))
+    return _clamp_of(arm, m_cyl, cx)
+
+
+def _clamp_of(arm: Arm, m_cyl, cx):
+    """The tip's normal force from the cylinder's moment and the tip's x offset [N]."""
     return -m_cyl / (cx * arm.side)
+
+
+def _gain_of(arm: Arm, cx, ty, roller_radius):
+    """dN/dT from the tip's offsets and the contact radius (:func:`static_traction_gains`)."""
+    return -(ty - arm.side * roller_radius) / (cx * arm.side)
+
+
+def static_clamps_and_gains(arm: Arm, angles: np.ndarray, roller_radius: float = 0.0
+                            ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`static_clamps` and :func:`static_traction_gains` at once [N], [-].
+
+    One moment balance at the poses for both (the reduced model's arm tables read both at
+    every station).
+    """
+    ang = np.asarray(angles, dtype=float)
+    m_cyl, cx, ty = _cylinder_moment(arm, np.cos(ang), np.sin(ang))
+    return _clamp_of(arm, m_cyl, cx), _gain_of(arm, cx, ty, roller_radius)
 
 
 def static_cut_holds(arm: Arm, angles: np.ndarray) -> np.ndarray:
@@ -186,7 +208,7 @@ def static_traction_gains(arm: Arm, angles: np.ndarray, roller_radius: float = 0
     """
     ang = np.asarray(angles, dtype=float)
     _, cx, ty = _cylinder_moment(arm, np.cos(ang), np.sin(ang))
-    return -(ty - arm.side * roller_radius) / (cx * arm.side)
+    return _gain_of(arm, cx, ty, roller_radius)
 
 
 def opening_sign(arm: Arm) -> float:

@@ -26,6 +26,9 @@ from headopt.head.design import apply_design
 from headopt.head.linkage import (
     arm_angle_for_tip_y,
     rotate_about,
+    stack_arms,
+    static_clamps,
+    static_clamps_and_gains,
     static_cut_holds,
     static_traction_gains,
 )
@@ -108,6 +111,18 @@ def test_the_traction_gain_by_virtual_work(radius):
         gain = float(static_traction_gains(arm, np.array([angle]), roller_radius)[0])
         assert gain == pytest.approx(dx / (arm.side * dy), rel=1e-6)
         assert gain > 0  # pulling closes the arm: it self-energises
+
+
+def test_the_clamps_and_gains_at_once_are_each_ones_bit_for_bit():
+    """:func:`static_clamps_and_gains` (one moment balance, the reduced model's arm
+    tables) gives :func:`static_clamps`' and :func:`static_traction_gains`' numbers
+    exactly, on the stacked arms of a head at many poses."""
+    stack = stack_arms(BASE.arms)
+    contact = np.array([[0.15 if a.kind == "roller" else 0.0] for a in BASE.arms])
+    angles = np.linspace(-0.6, 0.6, 241)[None, :] * np.ones((len(BASE.arms), 1))
+    clamps, gains = static_clamps_and_gains(stack, angles, contact)
+    assert clamps.tobytes() == static_clamps(stack, angles, contact).tobytes()
+    assert gains.tobytes() == static_traction_gains(stack, angles, contact).tobytes()
 
 
 # ---------------------------------------------------------------- the reduced model's lift

@@ -20,9 +20,8 @@ from headopt.head.linkage import (
     arm_angles_for_tip_y,
     opening_sign,
     stack_arms,
-    static_clamps,
+    static_clamps_and_gains,
     static_cut_holds,
-    static_traction_gains,
 )
 from headopt.sim.core.cutting import EDGE_RADIUS
 from headopt.sim.core.scene import SameObject, Scene
@@ -108,9 +107,8 @@ def _pose_tables_many(scenes: list[Scene], grids: list[np.ndarray]) -> list[dict
         out_of_reach = np.isnan(ang)
         inside = np.abs(np.where(out_of_reach, 10.0, ang)) <= lim
         ang_c = np.minimum(np.maximum(np.where(out_of_reach, 0.0, ang), -lim), lim)  # clip
-        clamp = np.where(inside, np.maximum(static_clamps(stack, ang_c, arms.contact), 0.0),
-                         0.0)
-        gain = static_traction_gains(stack, ang_c, arms.contact)
+        clamp, gain = static_clamps_and_gains(stack, ang_c, arms.contact)  # one balance
+        clamp = np.where(inside, np.maximum(clamp, 0.0), 0.0)
         d = 2.0 * r
         ends = np.cumsum([len(grids[k]) for k in members]).tolist()
         for k, start, end in zip(members, [0, *ends[:-1]], ends, strict=True):
