@@ -146,9 +146,13 @@ def _severed(result: SimulationResult, index_map: list[int]) -> tuple[set[int], 
     Its ``branch`` and ``branch_passed`` events (a branch a knife lifted off the stem
     let pass is behind it for good, as in one pass).
     """
-    if not _has_events(result):
+    source = table_source(result, "events")
+    if isinstance(source, ClosedRows):  # the rows it logged (the closing rows sever nothing)
+        rows = source.body
+    elif not _has_events(result):
         return set(), set()
-    rows = _log_rows(result, closing=False)  # the closing rows sever nothing
+    else:
+        rows = _log_rows(result, closing=False)
     kinds = np.array(rows.kind, dtype=object)
     return (_of_kind(kinds, rows.branch, "branch", index_map),
             _of_kind(kinds, rows.branch, "branch_passed", index_map))
