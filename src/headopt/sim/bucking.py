@@ -188,8 +188,8 @@ def carried_over(n_branches: int, upper: list[float], station: float, done: set[
 def _has_events(result: SimulationResult) -> bool:
     """Whether a log's run logged any event (its table not made for the question)."""
     source = table_source(result, "events")
-    if isinstance(source, ClosedRows):
-        return bool(len(source.body.kind) or len(source.closing().kind))
+    if isinstance(source, ClosedRows):  # its closing rows end with the run's end: never none
+        return True
     return bool(len(result.events) if source is None else len(source.kind))
 
 

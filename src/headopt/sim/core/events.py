@@ -81,8 +81,8 @@ class ClosedRows(NamedTuple):
     """A run's event rows as the rows it logged and its closing rows, made when asked.
 
     ``closing()`` gives the rows that follow everything the run logged, of the kinds
-    ``branch_uncut`` and ``end`` only (a bucked stem's join takes them from its last log
-    alone); :meth:`rows` all of them, in order.
+    ``branch_uncut`` and ``end`` only, the ``end`` row last (never none; a bucked stem's
+    join takes them from its last log alone); :meth:`rows` all of them, in order.
     """
 
     body: EventRows
