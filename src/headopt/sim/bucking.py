@@ -146,9 +146,13 @@ def _severed(result: SimulationResult, index_map: list[int]) -> tuple[set[int], 
     Its ``branch`` and ``branch_passed`` events (a branch a knife lifted off the stem
     let pass is behind it for good, as in one pass).
     """
-    if not _has_events(result):
+    source = table_source(result, "events")
+    if isinstance(source, ClosedRows):  # the rows it logged (the closing rows sever nothing)
+        rows = source.body
+    elif not _has_events(result):
         return set(), set()
-    rows = _log_rows(result, closing=False)  # the closing rows sever nothing
+    else:
+        rows = _log_rows(result, closing=False)
     kinds = np.array(rows.kind, dtype=object)
     return (_of_kind(kinds, rows.branch, "branch", index_map),
             _of_kind(kinds, rows.branch, "branch_passed", index_map))
@@ -184,8 +188,8 @@ def carried_over(n_branches: int, upper: list[float], station: float, done: set[
 def _has_events(result: SimulationResult) -> bool:
     """Whether a log's run logged any event (its table not made for the question)."""
     source = table_source(result, "events")
-    if isinstance(source, ClosedRows):
-        return bool(len(source.body.kind) or len(source.closing().kind))
+    if isinstance(source, ClosedRows):  # its closing rows end with the run's end: never none
+        return True
     return bool(len(result.events) if source is None else len(source.kind))
 
 
