@@ -45,11 +45,11 @@ def stall_outcomes(runs: pd.DataFrame, conf_level: float = 0.95,
     Returns
     -------
     dict
-        ``first_attack`` and ``cannot_process``: :func:`stall_probability` records of the
-        shares of stems whose first attack stalled (at a branch or a stem the rollers cannot move) and of stems the head
-        cannot process; ``attempts_per_stem`` (mean new attacks), ``reattack_time_s``
-        (mean time lost per stem [s]), ``reattack_time_stalled_s`` (per stem that
-        stalled [s], None where none stalled: it is not defined), ``n``.
+        ``first_attack`` and ``cannot_process``: :func:`stall_probability` records of the shares of
+        stems whose first attack stalled (at a branch, or a stem the rollers cannot move) and of
+        stems the head cannot process; ``attempts_per_stem`` (mean new attacks), ``reattack_time_s``
+        (mean time lost per stem [s]), ``reattack_time_stalled_s`` (per stem that stalled [s], None
+        where none stalled: it is not defined), ``n``.
     """
     fa = runs["first_attack_stall"].to_numpy(dtype=float) if len(runs) else np.zeros(0)
     lost = runs["reattack_time_s"].to_numpy(dtype=float) if len(runs) else np.zeros(0)

@@ -22,12 +22,12 @@ __all__ = ["KPI_NAMES", "HYDRAULIC_KPI_NAMES", "STUB_KPI_NAMES", "EVENT_COLUMNS"
 DEFAULT_DT = {"planar": 2.5e-4, "reduced": 1e-3}
 
 #: A stem's stall outcome and the operator's re-attacks (0/1 flags, counts, seconds):
-#: ``first_attack_stall`` 1 if any attack stalled (the first attack failed somewhere on
-#: the stem: at a branch, or where the rollers could not move it); ``cannot_process`` 1 if the head did not feed the stem to its
-#: end (a stall its re-attacks did not clear, or a feed out of time); ``attempts`` the new
-#: attacks after stalls; ``reattack_time_s`` the time lost to them (each stall's window,
-#: back-off and feed back to where it stalled; the regain is read from the output
-#: samples, so it resolves one output period, the only KPI that does).
+#: ``first_attack_stall`` 1 if any attack stalled (the first attack failed somewhere on the stem: at
+#: a branch, or where the rollers could not move it); ``cannot_process`` 1 if the head did not feed
+#: the stem to its end (a stall its re-attacks did not clear, or a feed out of time); ``attempts``
+#: the new attacks after stalls; ``reattack_time_s`` the time lost to them (each stall's window,
+#: back-off and feed back to where it stalled; the regain is read from the output samples, so it
+#: resolves one output period, the only KPI that does).
 OUTCOME_KPI_NAMES = ("first_attack_stall", "cannot_process", "attempts", "reattack_time_s")
 
 #: Processing time: ``cross_cuts`` the saw's cross-cuts of a bucked stem,
