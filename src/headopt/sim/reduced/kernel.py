@@ -28,15 +28,8 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
-from headopt.sim.core import hydraulics
-from headopt.sim.core.control import (
-    STARTUP_SPEED_FRACTION,
-    braked,
-    clock_time,
-    slew,
-    stall_clock,
-    stalled,
-)
+from headopt.sim.core import control, hydraulics
+from headopt.sim.core.control import STARTUP_SPEED_FRACTION, braked, slew, stall_clock, stalled
 from headopt.sim.core.cutting import lifted_penetration
 from headopt.sim.core.hydraulics import (
     B_INPUT,
@@ -49,6 +42,7 @@ from headopt.sim.core.hydraulics import (
     circuit_step,
 )
 from headopt.sim.core.records import record_type
+from headopt.sim.nrt import without_refcounts
 from headopt.sim.reduced import lift
 from headopt.sim.reduced.lift import _cut_forces, _meet_again, _table_at
 
@@ -252,7 +246,7 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
     _steps(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final, scratch)
 
 
-@njit(cache=True, _nrt=False)
+@njit(**without_refcounts(cache=True))
 def _steps(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final, scratch):
     """:func:`step_loop`'s loop, on its zeroed arrays ``scratch``.
 
@@ -360,7 +354,7 @@ def _steps(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final, scr
         if stalled(stall_timer, n_window, _progress(ring, step, X), stall_dist):
             stall_timer, ne, nst, attempts, back, target, back_from, stop = _on_stall(
                 config[0], cuts, stall_rows, log, nst, ne, step, t_now,
-                clock_time(stall_timer) * dt, attempts, X, back, target, back_from)
+                control.clock_time(stall_timer) * dt, attempts, X, back, target, back_from)
             if stop:
                 end_code = END_STALLED
                 break

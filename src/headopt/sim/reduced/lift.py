@@ -18,6 +18,7 @@ import math
 from numba import njit
 
 from headopt.sim.core.cutting import kerf_reentry, lifted_penetration, off_stem, table_force
+from headopt.sim.nrt import without_refcounts
 
 #: The lift's search: its step [m] and the bisection's halvings of a bracket.
 _LIFT_STEP, _LIFT_HALVINGS = 1e-3, 30
@@ -104,7 +105,7 @@ def _excess(a, g):
         - _table_at(hold_row, (r + g) * inv_dy)
 
 
-@njit(cache=True, _nrt=False)
+@njit(**without_refcounts(cache=True))
 def _lift(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, hold_row, r, inv_dy):
     """The lift of knife ``kk`` off the stem at which its clamp holds its cut [m].
 
