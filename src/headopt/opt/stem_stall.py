@@ -214,11 +214,15 @@ def _start_stalls(avail: float, mass: float, feed_speed: float, settings: Any) -
 
     The push left after the knives' friction and the ground's drag, ``avail`` [N],
     accelerates the carried ``mass`` [kg] from rest at ``min(V / ramp_time, avail / m)``
-    up to the feed speed V; the simulator's monitor declares a stall where, over its
-    window of ``stall_time`` after the command reaches V (at ``ramp_time``), the stem
-    advances less than ``stall_speed_fraction · V · stall_time``. A re-attack meets the
-    same push from rest, so such a log cannot be processed.
+    up to the feed speed V; with no branch in a knife the simulator's monitor declares a
+    stall where, over its window of ``stall_time`` after the command reaches V (at
+    ``ramp_time``), the stem advances less than
+    :data:`headopt.sim.core.control.STILL_FRACTION` of ``stall_speed_fraction · V ·
+    stall_time``. A re-attack meets the same push from rest, so such a log cannot be
+    processed.
     """
+    from headopt.sim.core.control import STILL_FRACTION
+
     if avail <= 0.0:
         return True
     accel = min(feed_speed / settings.ramp_time, avail / mass)
@@ -231,7 +235,8 @@ def _start_stalls(avail: float, mass: float, feed_speed: float, settings: Any) -
 
     t0 = settings.ramp_time
     advance = fed(t0 + settings.stall_time) - fed(t0)
-    return advance < settings.stall_speed_fraction * feed_speed * settings.stall_time
+    return advance < (STILL_FRACTION * settings.stall_speed_fraction * feed_speed
+                      * settings.stall_time)
 
 
 def _log_records(scene, cuts, near, log, feed_speed, settings, policy

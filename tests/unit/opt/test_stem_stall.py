@@ -121,8 +121,8 @@ def test_closed_form_per_stem_ranks_designs_as_the_reduced_model_does():
     assert np.ptp(sim[:, 0]) >= 0.2 and np.ptp(sim[:, 1]) >= 0.2
     assert rho[0] >= 0.8, (rho, cf.tolist(), sim.tolist())
     assert rho[1] >= 0.8, (rho, cf.tolist(), sim.tolist())
-    # stem by stem they say the same on 522 of the 640 (design, stem, outcome) cases
-    # (0.816, since both count a stem the rollers cannot move, 12 of the 320 runs, as a
+    # stem by stem they say the same on 519 of the 640 (design, stem, outcome) cases
+    # (0.811, since both count a stem the rollers cannot move, 8 of the 320 runs, as a
     # first-attack stall; 509 before; 530, 0.83, before the reduced model's knives
     # lifted off the stem): the
     # closed form leaves out the grip's spring and slip, the speed a stem regains between

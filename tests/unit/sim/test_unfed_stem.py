@@ -50,17 +50,21 @@ def test_a_stem_the_rollers_cannot_move_stalls_the_first_attack(fidelity):
     res = _run(fidelity)
     assert res.ok, res.failure_reason
     k = res.kpis
-    # it was not fed: less than a centimetre over the whole run
-    assert k["mean_speed_m_s"] * k["delimbing_time_s"] < UNFED_LENGTH
+    fed = k["mean_speed_m_s"] * k["delimbing_time_s"]
     assert res.meta["ground_drag_N"] > 7e3
     stalls = res.events[res.events["kind"] == "stall"]
     assert len(stalls) >= 1
     first = stalls.iloc[0]
-    # declared after the ramp and one stall window (0.25 + 0.3 s), with no branch
+    # declared after the ramp and one stall window (0.25 + 0.3 s), with no branch: less
+    # than a fifth of the stall distance fed over the window
     assert first["branch"] == -1 and first["detail"] == UNFED_STALL_TEXT
     assert first["end_s"] == pytest.approx(0.55, abs=0.01)
     assert k["first_attack_stall"] == 1.0 and k["cannot_process"] == 1.0
     assert k["stalls"] >= 1.0 and k["attempts"] >= 1.0
+    # not fed: less than a centimetre over the run (the planar stem creeps a few
+    # centimetres on its slipping rollers before the stall and as much back on the
+    # back-off)
+    assert fed < UNFED_LENGTH
     for name in PER_METRE_KPI_NAMES:
         assert math.isnan(k[name]), (name, k[name])
     # the other KPIs stay defined

@@ -11,7 +11,8 @@ Compiled (numba) and inlined into the step loops of the planar model
 * the stall clock runs while the command asks for (nearly) full forward speed, a branch
   in a knife or not (a stem whose drag the rollers cannot overcome stalls the head as a
   branch does); a stall is declared when it has run for ``stall_time`` and the trunk
-  advanced less than ``stall_distance`` over that window;
+  advanced less than ``stall_distance`` over that window with a branch in a knife, less
+  than :data:`STILL_FRACTION` of it without one;
 * the start-up of a run from rest, over which the peaks are reported apart from the
   branch contacts' (:data:`STARTUP_SPEED_FRACTION`).
 """
@@ -22,9 +23,18 @@ import math
 
 from numba import njit
 
-__all__ = ["FULL_COMMAND_FRACTION", "STARTUP_SPEED_FRACTION", "BRAKE_CREEP_FRACTION",
-           "BRAKE_RATE_FRACTION", "slew",
+__all__ = ["FULL_COMMAND_FRACTION", "STILL_FRACTION", "STARTUP_SPEED_FRACTION",
+           "BRAKE_CREEP_FRACTION", "BRAKE_RATE_FRACTION", "slew",
            "braked", "stall_clock", "clock_time", "stalled", "coulomb_direction"]
+
+#: Without a branch in a knife the stall monitor declares a stall where the stem moved
+#: less than this fraction of the stall distance over its window (2 % of the feed speed's
+#: travel with the default 10 %): the rollers cannot move it, or it creeps on their slip.
+#: A 3 t stem the rollers accelerate at 0.8 m/s² from rest covers 0.1 m over the window
+#: after the 0.25 s ramp (at 4 m/s the limit is 0.024 m): it is fed, slowly. (At the full
+#: stall distance such slow starters stalled at 0.55 s and, backing off with less grip
+#: than they feed with, could not be moved back: cannot-process stems a real head feeds.)
+STILL_FRACTION = 0.2
 
 #: The stall clock runs only while the command is at least this fraction of the feed speed.
 FULL_COMMAND_FRACTION = 0.99
@@ -107,8 +117,14 @@ def clock_time(timer):
 
 @njit(cache=True, inline="always")
 def stalled(timer, stall_time, progress, stall_distance):
-    """Whether the clock has run ``stall_time`` with less than ``stall_distance`` of feed.
+    """Whether the clock has run ``stall_time`` with too little feed over that window.
 
-    ``stall_time`` in the clock's unit (steps when it counts steps).
+    ``stall_time`` in the clock's unit (steps when it counts steps). With a branch in a
+    knife (the clock positive) too little is less than ``stall_distance``; without one,
+    less than :data:`STILL_FRACTION` of it: a heavy stem the rollers accelerate slowly is
+    fed, not stalled, and only a stem they cannot move (or that creeps on slipping
+    rollers) stalls the head.
     """
-    return abs(timer) >= stall_time and progress < stall_distance
+    if timer > 0.0:
+        return timer >= stall_time and progress < stall_distance
+    return -timer >= stall_time and progress < STILL_FRACTION * stall_distance
