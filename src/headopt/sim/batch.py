@@ -12,6 +12,8 @@ nothing but the call), whatever the batch and the number of threads; only
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import time
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -150,6 +152,37 @@ def _round(stems: list[_Stem], threads: int) -> None:
         stem.advance(checked_feed(res, share))
 
 
+#: The youngest generation's collection threshold during a batch (Python's default is 700
+#: allocations): a batch allocates many short-lived arrays and records, none in cycles.
+_YOUNG_THRESHOLD = 20_000
+
+
+@contextlib.contextmanager
+def _collector_aside():
+    """The cyclic garbage collector kept off the objects made before a batch, while it runs.
+
+    A full collection scans every tracked object of the process (some 200,000 in a study,
+    most of them the libraries'), 0.1-0.4 s each on 2 cores, and one fell in about one
+    batch of 48 bucked stems in three. The objects that exist at the batch's start are
+    frozen (:func:`gc.freeze`), so a collection in the batch scans only the batch's own,
+    and the youngest generation is collected less often (:data:`_YOUNG_THRESHOLD`); both
+    are put back at the end. Nothing is left uncollected for longer than the batch, and
+    no number depends on it. A process that froze objects itself, or runs without the
+    collector, is left as it is.
+    """
+    if not gc.isenabled() or gc.get_freeze_count():
+        yield
+        return
+    threshold = gc.get_threshold()
+    gc.freeze()
+    gc.set_threshold(max(threshold[0], _YOUNG_THRESHOLD), *threshold[1:])
+    try:
+        yield
+    finally:
+        gc.set_threshold(*threshold)
+        gc.unfreeze()
+
+
 def _failure(exc: BaseException, meta: dict[str, Any]) -> SimulationResult:
     return failed_result(f"numerical failure: {type(exc).__name__}: {exc}", meta)
 
@@ -189,6 +222,13 @@ def simulate_many(head: HarvesterHead | str | Sequence, trunks: Sequence, *,
     sets = [_parameter_set(p) if isinstance(p, str) else p
             for p in _each(params, n, "params", (str, Mapping))]
     settings = (settings or Settings(dt=dt)).for_model("reduced")
+    with _collector_aside():
+        return _simulated(heads, trunks, speeds, sets, drive, settings, stall_policy, threads)
+
+
+def _simulated(heads, trunks, speeds, sets, drive, settings, stall_policy,
+               threads) -> list[SimulationResult]:
+    """:func:`simulate_many`'s batch, its arguments resolved (one per stem)."""
     stems = []
     for h, trunk, speed, par in zip(heads, trunks, speeds, sets, strict=True):
         trunk_p = as_trunk(trunk).held()

@@ -17,6 +17,7 @@ import pytest
 from headopt.head import load_head
 from headopt.params import load_parameter_set
 from headopt.sim import Settings, TrunkProfile, simulate, simulate_many
+from headopt.sim import batch as batch_module
 from headopt.sim.core import scene as scene_module
 from headopt.sim.result import NO_REATTACK
 from headopt.trees import generate_population
@@ -118,3 +119,45 @@ def test_a_batch_needs_one_input_per_stem():
         simulate_many(HEAD, trunks, feed_speed=[4.0, 4.0, 4.0])
     assert simulate_many(HEAD, [], feed_speed=4.0) == []
     assert np.isfinite(simulate_many(HEAD, trunks[:1], feed_speed=4.0)[0].kpis["stalls"])
+
+
+def test_the_collector_is_put_back_as_it_was(stems):
+    """A batch freezes the objects made before it and collects its own less often; after it
+    (and after a batch that raises) the collector's thresholds and frozen objects are as
+    they were, and a process that froze objects itself keeps them frozen."""
+    import gc
+
+    before = gc.get_threshold()
+    seen = []
+    real_round = batch_module._round
+
+    def spy(pending, threads):  # the collector's state inside the batch
+        seen.append((gc.get_freeze_count() > 0, gc.get_threshold()[0]))
+        return real_round(pending, threads)
+
+    batch_module._round = spy
+    try:
+        simulate_many(HEAD, stems[:1], feed_speed=4.0)
+    finally:
+        batch_module._round = real_round
+    assert seen and all(frozen and young >= batch_module._YOUNG_THRESHOLD
+                        for frozen, young in seen)
+    assert gc.get_threshold() == before and gc.get_freeze_count() == 0
+
+    def broken(pending, threads):
+        raise RuntimeError("a round that raises")
+
+    batch_module._round = broken
+    try:
+        with pytest.raises(RuntimeError, match="a round that raises"):
+            simulate_many(HEAD, stems[:1], feed_speed=4.0)
+    finally:
+        batch_module._round = real_round
+    assert gc.get_threshold() == before and gc.get_freeze_count() == 0
+    gc.freeze()
+    try:
+        frozen = gc.get_freeze_count()
+        simulate_many(HEAD, stems[:1], feed_speed=4.0)
+        assert gc.get_freeze_count() >= frozen and gc.get_threshold() == before
+    finally:
+        gc.unfreeze()
