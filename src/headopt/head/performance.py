@@ -586,18 +586,6 @@ class AdhesionTable:
         out = self._at_rows(self._rows(d_in), f_in)
         return out if ratio is None else out * ratio
 
-    def at_diameters(self, trunk_diameter):
-        """c_adh [-] at fixed trunk diameters, a function of the clamp force [N].
-
-        ``f(clamp_force)`` is :meth:`evaluate` ``(trunk_diameter, clamp_force)`` (the
-        table's own stresses; ``clamp_force`` of the diameters' shape), the diameters'
-        rows looked up once: for fixed-point passes on the clamp.
-        """
-        d = np.asarray(trunk_diameter, dtype=float)
-        rows = self._row_starts(self._rows(d))  # the same for every clamp: made once
-        return lambda clamp_force: self._at_rows(
-            rows, np.asarray(clamp_force, dtype=float).reshape(d.shape))
-
     def _row_starts(self, rows):
         """The rows ``(i, i1, u)`` of :meth:`_rows` as :meth:`_at_rows` reads them.
 

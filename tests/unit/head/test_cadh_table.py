@@ -210,15 +210,37 @@ def test_bad_grids_and_stresses_are_refused():
         SIM.depth_at(1e4, 2e7)
 
 
-def test_at_fixed_diameters_is_evaluate_bit_for_bit():
-    """:meth:`AdhesionTable.at_diameters` (rows looked up once) gives :meth:`evaluate`'s
-    numbers exactly: on and between the nodes, below and beyond the loads, for the
-    simulator's table and a one-row one."""
+def _energised_by_evaluate(table, d, n0, k, iterations=4, floor=0.1):
+    """The self-energised limits' fixed point written with :meth:`AdhesionTable.evaluate`
+    (numpy, every station at once): the route the compiled one replaced."""
+    c_static = table.evaluate(d, np.maximum(n0, 1.0))
+    out = []
+    for sense in (-1.0, 1.0):
+        normal = n0
+        for it in range(iterations):
+            c = c_static if it == 0 else table.evaluate(d, np.maximum(normal, 1.0))
+            normal = n0 / np.maximum(1.0 + sense * c * k, floor)
+        out.append(np.where(n0 > 0, table.evaluate(d, np.maximum(normal, 1.0)) * normal, 0.0))
+    return c_static, out[0], out[1]
+
+
+def test_the_compiled_reading_and_the_energised_limits_are_evaluate_bit_for_bit():
+    """The compiled loop's c_adh (:func:`headopt.sim.core.adhesion.adhesion_at`, through the
+    reduced model's self-energised feed limits) gives :meth:`evaluate`'s numbers exactly:
+    on and between the nodes, below and beyond the loads, clamps of 0 and below 1 N, gains
+    that hit the floor, a NaN; for the simulator's table and a one-row one."""
+    from headopt.sim.reduced.arms import _energised
+
     rng = np.random.default_rng(20261224)
     for table in (SIM, _uq_table(UQ_ROLLER, 0.3)):
         f_min, f_max = float(table.clamp_forces[0]), float(table.clamp_forces[-1])
         d = np.concatenate((table.diameters, rng.uniform(0.0, 1.2, 2000)))
         for f in (np.resize(table.clamp_forces, d.size),
                   np.exp(rng.uniform(np.log(0.1 * f_min), np.log(3.0 * f_max), d.size))):
-            got = table.at_diameters(d)(f)
-            assert got.tobytes() == table.evaluate(d, f).tobytes()
+            f = f.copy()
+            f[:3] = (0.0, 0.5, np.nan)
+            k = rng.uniform(-1.0, 3.0, d.size)  # c·k > 0.9 somewhere: the floor
+            got = _energised(table, d, f, k)
+            want = _energised_by_evaluate(table, d, f, k)
+            for g, w in zip(got, want, strict=True):
+                assert g.tobytes() == w.tobytes()

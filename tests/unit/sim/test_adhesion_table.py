@@ -93,7 +93,7 @@ def test_the_planar_kernel_reads_the_table_by_its_rule(roller, d, log_f, one_row
     """The compiled loop's c_adh is :meth:`AdhesionTable.evaluate`'s, bit for bit: inside
     the grid, below and beyond it (F_e,max held), and on a one-row table."""
     from headopt.head import performance
-    from headopt.sim.planar.kernel import _adhesion
+    from headopt.sim.core.adhesion import adhesion_at as _adhesion
 
     _, table = _roller_contact(roller, 19000.0, 0.3, S_PERP, S_PAR)
     if one_row:

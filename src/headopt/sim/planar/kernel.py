@@ -37,6 +37,8 @@ from collections import namedtuple
 import numpy as np
 from numba import carray, njit
 
+from headopt.sim.core.adhesion import adhesion_at as _adhesion
+from headopt.sim.core.adhesion import locate as _locate
 from headopt.sim.core.records import record_type
 from headopt.sim.planar import chipmunk as C
 
@@ -295,39 +297,6 @@ def geom_many(s, s0, h, off, rad):
         else:
             o[q] = r[q] = math.nan
     return o, r
-
-
-@njit(cache=True, inline="always")
-def _locate(grid, x):
-    n = len(grid)
-    if x <= grid[0]:
-        return 0, 0.0
-    if x >= grid[n - 1]:
-        return n - 2, 1.0
-    lo = np.searchsorted(grid, x, side="right") - 1
-    return lo, (x - grid[lo]) / (grid[lo + 1] - grid[lo])
-
-
-@njit(cache=True, inline="always")
-def _adhesion(ad_d, ad_f, ad_c, d, f):
-    """c_adh by :meth:`headopt.head.performance.AdhesionTable.evaluate`'s rule.
-
-    The same arithmetic on the table's ``diameters``, ``clamp_forces`` and ``values``:
-    bilinear in (d, F), d clamped, c_adh of the first load below it, F_e,max of the last
-    load held beyond it.
-    """
-    if len(ad_d) == 1:
-        i, u = 0, 0.0
-    else:
-        i, u = _locate(ad_d, d)
-    i1 = min(i + 1, len(ad_d) - 1)
-    j, v = _locate(ad_f, f)
-    c = ((1 - u) * (1 - v) * ad_c[i, j] + u * (1 - v) * ad_c[i1, j]
-         + (1 - u) * v * ad_c[i, j + 1] + u * v * ad_c[i1, j + 1])
-    f_last = ad_f[len(ad_f) - 1]
-    if f > f_last:
-        c = c * (f_last / f)
-    return c
 
 
 @njit(cache=True, inline="always")

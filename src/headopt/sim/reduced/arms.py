@@ -15,6 +15,7 @@ import functools
 from typing import Any, NamedTuple
 
 import numpy as np
+from numba import njit
 
 from headopt.head.linkage import (
     arm_angles_for_tip_y,
@@ -23,6 +24,7 @@ from headopt.head.linkage import (
     static_clamps_and_gains,
     static_cut_holds,
 )
+from headopt.sim.core.adhesion import adhesion_at
 from headopt.sim.core.cutting import EDGE_RADIUS
 from headopt.sim.core.scene import SameObject, Scene
 
@@ -172,12 +174,11 @@ def _feed_limits_many(scenes: list[Scene], grids: list[np.ndarray]) -> list[Feed
             diameters.append(poses[k][roller][2])
         all_clamps = np.concatenate(clamps)
         all_diameters = np.concatenate(diameters)
-        cadh_all = table.obj.evaluate(all_diameters, np.maximum(all_clamps, 1.0))
-        # the self-energised limits of all of them in one fixed-point pass (elementwise)
+        # c_adh and the self-energised limits of all of them in one pass (elementwise)
         gains = np.concatenate([poses[k][scenes[k].head.rollers[0].name][3]
                                 for k in members])
-        forward_all, back_all = _energised(table.obj, all_diameters, all_clamps, gains,
-                                           cadh_all)
+        cadh_all, forward_all, back_all = _energised(table.obj, all_diameters, all_clamps,
+                                                     gains)
         start = 0
         for k, roll_clamp in zip(members, clamps, strict=True):
             head = scenes[k].head
@@ -196,31 +197,60 @@ def _feed_limits_many(scenes: list[Scene], grids: list[np.ndarray]) -> list[Feed
 _ENERGISING_ITERATIONS, _ENERGISING_FLOOR = 4, 0.1
 
 
-def _energised(adhesion, diameter, clamp, gain, c_static=None):
-    """The adhesion limits per roller with the arm self-energised by its traction [N].
+def _energised(adhesion, diameter, clamp, gain):
+    """c_adh at the cylinders' clamps, and the self-energised adhesion limits per roller [N].
 
-    Quasi-static: the clamp is N = N0 + k·T (N0 the cylinder's, k
-    :func:`~headopt.head.linkage.static_traction_gains`) and at the limit the traction is
-    T = ±c_adh(d, N)·N, so pulling N = N0 / (1 - c_adh·k) and pushing back
-    N = N0 / (1 + c_adh·k) (fixed-point iterations on c_adh's dependence on N, as the
-    planar model's arm dynamics set its clamp and its c_adh from the measured clamp).
-    ``c_static``: c_adh at the cylinder's clamp (``adhesion.evaluate(diameter,
-    max(clamp, 1))``, the first pass's) when known. Returns the limits pulling and
-    pushing back.
+    The limits with the arm self-energised by its traction. Quasi-static: the clamp is
+    N = N0 + k·T (N0 the cylinder's, k :func:`~headopt.head.linkage.
+    static_traction_gains`) and at the limit the traction is T = ±c_adh(d, N)·N, so
+    pulling N = N0 / (1 - c_adh·k) and pushing back N = N0 / (1 + c_adh·k) (fixed-point
+    iterations on c_adh's dependence on N, as the planar model's arm dynamics set its
+    clamp and its c_adh from the measured clamp). c_adh is the table's (``adhesion``, an
+    :class:`~headopt.head.performance.AdhesionTable`) at each diameter and clamp, at
+    least 1 N. Returns c_adh at the cylinders' clamps, the limits pulling and pushing
+    back (each of ``clamp``'s shape).
     """
-    n = clamp.size
-    d2 = np.concatenate((diameter, diameter))
-    sense = np.concatenate((np.full(n, -1.0), np.full(n, 1.0)))  # 1 - c k, 1 + c k
-    n0 = np.concatenate((clamp, clamp))
-    k2 = np.concatenate((gain, gain))
-    normal = n0
-    c_adh = adhesion.at_diameters(d2)  # the diameters' rows of the table looked up once
-    for k in range(_ENERGISING_ITERATIONS):
-        c = (np.concatenate((c_static, c_static)) if k == 0 and c_static is not None
-             else c_adh(np.maximum(normal, 1.0)))
-        normal = n0 / np.maximum(1.0 + sense * c * k2, _ENERGISING_FLOOR)
-    limit = np.where(n0 > 0, c_adh(np.maximum(normal, 1.0)) * normal, 0.0)
-    return limit[:n], limit[n:]
+    return _energised_rows(adhesion.diameters, adhesion.clamp_forces,
+                           np.ascontiguousarray(adhesion.values), diameter, clamp, gain,
+                           _ENERGISING_ITERATIONS, _ENERGISING_FLOOR)
+
+
+@njit(cache=True)
+def _energised_rows(ad_d, ad_f, ad_c, diameter, clamp, gain, iterations, floor):
+    """:func:`_energised` compiled, station by station (one call for a scene's stations).
+
+    Each value by the same arithmetic in the same order as the table's own reading
+    (:func:`headopt.sim.core.adhesion.adhesion_at`); ``max`` written so that a NaN
+    passes, as ``np.maximum``'s.
+    """
+    n = clamp.shape[0]
+    c_static = np.empty(n)
+    forward = np.empty(n)
+    back = np.empty(n)
+    for e in range(n):
+        d, n0, k = diameter[e], clamp[e], gain[e]
+        at_least = n0 if not n0 < 1.0 else 1.0
+        c0 = adhesion_at(ad_d, ad_f, ad_c, d, at_least)
+        c_static[e] = c0
+        for side in range(2):
+            sense = -1.0 if side == 0 else 1.0  # pulling: 1 - c k; pushing back: 1 + c k
+            normal = n0
+            for it in range(iterations):
+                if it == 0:
+                    c = c0
+                else:
+                    c = adhesion_at(ad_d, ad_f, ad_c, d, normal if not normal < 1.0 else 1.0)
+                den = 1.0 + sense * c * k
+                normal = n0 / (den if not den < floor else floor)
+            limit = 0.0
+            if n0 > 0:
+                limit = adhesion_at(ad_d, ad_f, ad_c, d,
+                                    normal if not normal < 1.0 else 1.0) * normal
+            if side == 0:
+                forward[e] = limit
+            else:
+                back[e] = limit
+    return c_static, forward, back
 
 
 #: The spacing of the knives' hold tables in the height of the edge off the axis [m], their
