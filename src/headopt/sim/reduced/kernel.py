@@ -116,7 +116,8 @@ the steps in which the rollers slip; ``ground_J`` the ground drag's work."""
 #: One cut (a branch in its knife), sorted by start: its start feed ``x0`` and depth Φ//
 #: ``a_par`` [m], the branch's diameter [m] and cot θ_b of its insertion angle, knife;
 #: its deepest penetration [m], start and end [s], peak force [N], energy [J], the stub
-#: it left (its knife's lift as it cut through) [m], its knife's lift off the stem [m] (a
+#: it left (its knife's lift as it cut through; let pass, the lift it was let pass at) [m],
+#: its knife's lift off the stem [m] (a
 #: cut carried over a bucking stop: at the run's start, input; a cut in progress: at the
 #: run's end, output), whether it is done with (``severed``: cut through, or let pass by
 #: its knife lifted off the stem, ``passed``) (outputs).
@@ -238,10 +239,11 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
         One :data:`FINAL` record: the final state and the books.
     """
     n_k, n_c = int(config[0].n_knives), max(cuts.shape[0], 1)
-    # peaks, stall window, :func:`_window_start`'s; per knife force, depth, easing, lift; cuts
+    # peaks, stall window, :func:`_window_start`'s; per knife force, depth, easing, lift and
+    # where it was read; cuts
     scratch = (np.zeros(6), np.zeros(int(config[0].n_window)), np.zeros(6), np.zeros(n_k),
-               np.zeros(n_k), np.zeros(n_k), np.zeros(n_k), np.zeros(n_c, dtype=np.int64),
-               np.zeros(n_c))
+               np.zeros(n_k), np.zeros(n_k), np.zeros(n_k), np.zeros(n_k),
+               np.zeros(n_c, dtype=np.int64), np.zeros(n_c))
     _steps(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final, scratch)
 
 
@@ -265,7 +267,7 @@ def _steps(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final, scr
           cuts.energy, cuts.diameter, cuts.cot, cuts.stub, cuts.passed)
     c_peak, c_energy = cv[7], cv[8]
     n_cuts, ramp_time, tail_steps = c_x0.shape[0], config[0].ramp_time, config[0].tail_steps
-    pk, ring, hist, per_knife, per_pen, per_ease, lift, live_c, live_f = scratch
+    pk, ring, hist, per_knife, per_pen, per_ease, lift, lift_at, live_c, live_f = scratch
     met = -1.0  # where a knife met
     for c in range(n_cuts):  # a cut carried over a bucking stop: its knife's lift
         lift[cuts.knife[c]] = max(lift[cuts.knife[c]], cuts.lift[c])
@@ -295,8 +297,9 @@ def _steps(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final, scr
                 live_c[n_live] = c
                 n_live += 1
             c += 1
-        f_cut, eased = _cut_forces(cv, cut_tables, live_c, live_f, n_live, lift, per_knife,
-                                   per_pen, per_ease, feed, X, half, inv_h, inv_dy, ramp_cut)
+        f_cut, eased = _cut_forces(cv, cut_tables, live_c, live_f, n_live, lift, lift_at,
+                                   per_knife, per_pen, per_ease, feed, X, half, inv_h, inv_dy,
+                                   ramp_cut)
         f_fr, f_adh = _feed_limits(X, inv_h, fric, adh, f_ground)  # knives and ground
         f_fr -= float(config[0].knife_mu) * eased  # the cutting knives' clamps eased
         f_adh_back = _table_at(adh_back, X * inv_h)
@@ -612,7 +615,8 @@ def _pass_cuts(cv, lift, log, ptr, n_eng, ne, x_old, x_new, t_now, step):
     ``cv``: the cuts' fields; ``lift``: each knife's lift off the stem over the step. A
     cut is through where its penetration with its knife's lift
     (:func:`headopt.sim.core.cutting.lifted_penetration`) reaches Φ// (the stub it leaves:
-    the lift), and a cut its knife was lifted off (``passed``) is let pass. Returns the
+    the lift), and a cut its knife was lifted off (``passed``, at the lift its ``stub``
+    holds) is let pass. Returns the
     first cut not done with, the number engaged, the event log's length and where in the
     step a knife first met a branch (the fraction of the step's travel; -1 if none did).
     """
@@ -637,7 +641,7 @@ def _pass_cuts(cv, lift, log, ptr, n_eng, ne, x_old, x_new, t_now, step):
                 n_eng -= 1
                 c_t1[c] = t_now
                 ne = _log(log, ne, EV_PASSED, c, step, c_t0[c], t_now, c_peak[c],
-                          c_energy[c], pmax[c], g)
+                          c_energy[c], pmax[c], c_stub[c])
             elif p >= c_apar[c]:
                 severed[c] = True
                 n_eng -= 1
@@ -762,7 +766,8 @@ _HELPERS = ("_steps", "_acceleration", "_step_response", "_grip_step", "_log",
 #: The shared cutting helpers, which call no other compiled function (run as they are).
 _LEAF_HELPERS = ("off_stem", "lifted_penetration", "kerf_reentry", "table_force")
 #: The lift's helpers (interpreted in their module's namespace).
-_LIFT_HELPERS = ("_meet_again", "_table_at", "_knife_force", "_excess", "_lift", "_cut_forces")
+_LIFT_HELPERS = ("_meet_again", "_table_at", "_knife_force", "_excess", "_lift", "_deepen",
+                 "_follow", "_cut_forces")
 #: The circuit step's own helpers (interpreted in its module's namespace).
 _HYDRAULIC_HELPERS = ("valve_flow", "motor_torque", "oil_energy", "_ends", "_node_step")
 

@@ -4,8 +4,9 @@ A knife arm is held shut by its clamp cylinder only; the cutting force it holds 
 stem is tabulated against the height of its edge (:func:`headopt.sim.reduced.arms.
 hold_tables`). Each step, :func:`_cut_forces` finds each knife's lift at which its cuts'
 force is within that hold (:func:`_lift`, quasi-static: from the lift it had, up while the
-force exceeds the hold, back towards the stem while it does not), with the planar model's
-rules from :mod:`headopt.sim.core.cutting`: the lifted penetration, the kerf's re-entry,
+force exceeds the hold, back towards the stem while it does not), its path tracked in
+the feed at stations :data:`_PATH_STEP` apart whatever the time step (:func:`_follow`),
+with the planar model's rules from :mod:`headopt.sim.core.cutting`: the lifted penetration, the kerf's re-entry,
 the pass beyond the branch's diameter (and 5 cm). Compiled into
 :func:`headopt.sim.reduced.kernel.step_loop`; its interpreted twin runs these from their
 own source too.
@@ -22,6 +23,10 @@ from headopt.sim.nrt import without_refcounts
 
 #: The lift's search: its step [m] and the bisection's halvings of a bracket.
 _LIFT_STEP, _LIFT_HALVINGS = 1e-3, 30
+#: The spacing in the feed of the stations the lift's path is followed through [m], and
+#: the halvings of the search at each (a 1 mm bracket to 15 nm: where the next search
+#: starts).
+_PATH_STEP, _PATH_HALVINGS = 5e-4, 16
 
 
 @njit(cache=True, inline="always")
@@ -67,12 +72,15 @@ def _knife_force(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, out):
     (:func:`headopt.sim.core.cutting.lifted_penetration`) half a step ahead, re-entering
     its kerf below its deepest point by :func:`headopt.sim.core.cutting.kerf_reentry`;
     none on a branch the lift is off the stem for (:func:`headopt.sim.core.cutting.
-    off_stem`). ``out`` (the live cuts' forces) is written when given, with each cut's
-    deepest penetration and the cuts it lets pass; returns the force and the knife's
-    penetration (the last cut's, where it is read).
+    off_stem`), one it has let pass already (at a station of the step's path,
+    :func:`_follow`) or one whose section begins beyond ``X + half`` (a station before
+    it). ``out`` (the live cuts' forces) is written when given, with each cut's deepest
+    penetration and the cuts it lets pass (with the lift it lets them pass at, their
+    ``stub``); returns the force and the knife's penetration (the last cut's, where it is
+    read).
     """
     c_x0, c_apar, pmax, c_kk = cv[0], cv[1], cv[2], cv[4]
-    c_diam, c_cot, passed = cv[9], cv[10], cv[12]
+    c_diam, c_cot, c_stub, passed = cv[9], cv[10], cv[11], cv[12]
     tot = 0.0
     pen = 0.0
     for j in range(n_live):
@@ -81,7 +89,9 @@ def _knife_force(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, out):
             continue
         f = 0.0
         off = off_stem(g, c_diam[c])
-        if not off:
+        if passed[c] or not c_x0[c] < X + half:
+            off = False  # (no force, and nothing to record)
+        elif not off:
             q = min(lifted_penetration(X - c_x0[c], g, c_cot[c]) + half, c_apar[c])
             q = max(q, 0.0)
             f = kerf_reentry(table_force(cut_tables[c], c_apar[c], q), q, pmax[c], ramp)
@@ -93,6 +103,7 @@ def _knife_force(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, out):
             out[j] = f
             if off:
                 passed[c] = True
+                c_stub[c] = g
         tot += f
     return tot, pen
 
@@ -106,7 +117,8 @@ def _excess(a, g):
 
 
 @njit(**without_refcounts(cache=True))
-def _lift(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, hold_row, r, inv_dy):
+def _lift(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, hold_row, r, inv_dy,
+          halvings):
     """The lift of knife ``kk`` off the stem at which its clamp holds its cut [m].
 
     Quasi-static: the cutting force F(g) the knife's cuts give at lift ``g``
@@ -114,7 +126,8 @@ def _lift(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, hold_row, r, inv
     (``hold_row``, against the edge's height ``r + g`` off the axis, ``r`` the stem's
     radius under it). From the lift ``g`` it had, the knife rides up while F(g) exceeds
     the hold and closes back towards the stem while it does not, to where they balance
-    (searched in steps of :data:`_LIFT_STEP`, then bisected), or to the stem. Compiled
+    (searched in steps of :data:`_LIFT_STEP`, then bisected ``halvings`` times), or to the
+    stem. Compiled
     without numba's reference counting (it makes no array; each of the ~30 evaluations
     of a search counted every array it reads in and out).
     """
@@ -133,7 +146,7 @@ def _lift(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, hold_row, r, inv
             lo = max(lo - _LIFT_STEP, 0.0)
         if hi <= 0.0:
             return 0.0
-    for _ in range(_LIFT_HALVINGS):
+    for _ in range(halvings):
         mid = 0.5 * (lo + hi)
         if _excess(a, mid) > 0.0:
             lo = mid
@@ -143,9 +156,66 @@ def _lift(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, hold_row, r, inv
 
 
 @njit(cache=True, inline="always")
-def _cut_forces(cv, cut_tables, live_c, live_f, n_live, lift, per_knife, per_pen, per_ease,
-                feed, X, half, inv_h, inv_dy, ramp):
+def _deepen(cv, live_c, n_live, kk, g, X, half):
+    """Knife ``kk``'s cuts at a station of its path: each one's deepest penetration, and
+    the cuts its lift ``g`` lets pass with that lift (:func:`_knife_force`'s records,
+    without its force).
+    """
+    c_x0, c_apar, pmax, c_kk = cv[0], cv[1], cv[2], cv[4]
+    c_diam, c_cot, c_stub, passed = cv[9], cv[10], cv[11], cv[12]
+    for j in range(n_live):
+        c = live_c[j]
+        if c_kk[c] != kk or passed[c] or not c_x0[c] < X + half:
+            continue
+        if off_stem(g, c_diam[c]):
+            passed[c] = True
+            c_stub[c] = g
+        else:
+            q = max(min(lifted_penetration(X - c_x0[c], g, c_cot[c]) + half, c_apar[c]), 0.0)
+            if q > pmax[c]:
+                pmax[c] = q
+
+
+@njit(cache=True, inline="always")
+def _follow(cv, cut_tables, live_c, n_live, kk, g, x_from, X, half, ramp, hold_row, r_row,
+            inv_h, inv_dy):
+    """Knife ``kk``'s lift followed from where it was read (``x_from``) to ``X + half``.
+
+    The quasi-static lift is a function of the feed, not of time: where its balance is
+    unstable (the hold and the cut's force both falling as the knife rises, beyond the
+    section's middle) the balance it ends on, or the stem, or the pass beyond the branch's
+    diameter, turns on the path through it. The path is followed through the stations
+    k·:data:`_PATH_STEP` between the two reads (:func:`_lift` at each, from the lift at
+    the last; each cut's deepest penetration and its pass recorded there), the same
+    stations whatever the step; a step that crosses none reads the lift as before.
+    Returns the lift at the last station (``g`` if none).
+    """
+    xe = X + half
+    if xe > x_from:
+        k = math.floor(x_from / _PATH_STEP) + 1.0
+        sense = 1.0
+    else:
+        k = math.ceil(x_from / _PATH_STEP) - 1.0
+        sense = -1.0
+    s = k * _PATH_STEP
+    while (s < xe) if sense > 0.0 else (s > xe):
+        xs = s - half  # the station read as the step reads its end: half a step ahead
+        r = _table_at(r_row, xs * inv_h)
+        g = _lift(cv, cut_tables, live_c, n_live, kk, g, xs, half, ramp, hold_row, r, inv_dy,
+                  _PATH_HALVINGS)
+        _deepen(cv, live_c, n_live, kk, g, xs, half)
+        k += sense
+        s = k * _PATH_STEP
+    return g
+
+
+@njit(cache=True, inline="always")
+def _cut_forces(cv, cut_tables, live_c, live_f, n_live, lift, lift_at, per_knife, per_pen,
+                per_ease, feed, X, half, inv_h, inv_dy, ramp):
     """The live cuts' forces over the step, each knife at its lift (:func:`_lift`).
+
+    ``lift_at``: where in the feed each knife's lift was last read (``X + half``; its path
+    followed from there, :func:`_follow`).
 
     Writes each live cut's force (``live_f``), each knife's force, penetration, lift and
     how much its clamp on the stem eases: by the same moment balance as its hold
@@ -167,11 +237,15 @@ def _cut_forces(cv, cut_tables, live_c, live_f, n_live, lift, per_knife, per_pen
                 break
         if not mine:
             lift[kk] = 0.0  # no branch in it: the clamp closes it on the stem
+            lift_at[kk] = X + half
             continue
+        g = _follow(cv, cut_tables, live_c, n_live, kk, lift[kk], lift_at[kk], X, half, ramp,
+                    hold[kk], knife_r[kk], inv_h, inv_dy)
         r = _table_at(knife_r[kk], X * inv_h)
-        g = _lift(cv, cut_tables, live_c, n_live, kk, lift[kk], X, half, ramp, hold[kk], r,
-                  inv_dy)
+        g = _lift(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, hold[kk], r, inv_dy,
+                  _LIFT_HALVINGS)
         lift[kk] = g
+        lift_at[kk] = X + half
         f, pen = _knife_force(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, live_f)
         per_knife[kk] = f
         per_pen[kk] = pen
