@@ -24,9 +24,9 @@ from headopt.sim.nrt import without_refcounts
 #: The lift's search: its step [m] and the bisection's halvings of a bracket.
 _LIFT_STEP, _LIFT_HALVINGS = 1e-3, 30
 #: The spacing in the feed of the stations the lift's path is followed through [m], and
-#: the halvings of the search at each (a 1 mm bracket to 15 nm: where the next search
+#: the halvings of the search at each (a 1 mm bracket to 4 µm: where the next search
 #: starts).
-_PATH_STEP, _PATH_HALVINGS = 5e-4, 16
+_PATH_STEP, _PATH_HALVINGS = 5e-4, 8
 
 
 @njit(cache=True, inline="always")
@@ -117,7 +117,7 @@ def _excess(a, g):
 
 
 @njit(**without_refcounts(cache=True))
-def _lift(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, hold_row, r, inv_dy,
+def _lift(cv, cut_tables, live_c, n_live, kk, g, e, X, half, ramp, hold_row, r, inv_dy,
           halvings):
     """The lift of knife ``kk`` off the stem at which its clamp holds its cut [m].
 
@@ -132,7 +132,9 @@ def _lift(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, hold_row, r, inv
     of a search counted every array it reads in and out).
     """
     a = (cv, cut_tables, live_c, n_live, kk, X, half, ramp, hold_row, r, inv_dy)
-    if _excess(a, g) > 0.0:
+    if e != e:  # not given
+        e = _excess(a, g)
+    if e > 0.0:
         lo = g
         hi = g + _LIFT_STEP
         while _excess(a, hi) > 0.0:
@@ -201,8 +203,8 @@ def _follow(cv, cut_tables, live_c, n_live, kk, g, x_from, X, half, ramp, hold_r
     while (s < xe) if sense > 0.0 else (s > xe):
         xs = s - half  # the station read as the step reads its end: half a step ahead
         r = _table_at(r_row, xs * inv_h)
-        g = _lift(cv, cut_tables, live_c, n_live, kk, g, xs, half, ramp, hold_row, r, inv_dy,
-                  _PATH_HALVINGS)
+        g = _lift(cv, cut_tables, live_c, n_live, kk, g, math.nan, xs, half, ramp, hold_row, r,
+                  inv_dy, _PATH_HALVINGS)
         _deepen(cv, live_c, n_live, kk, g, xs, half)
         k += sense
         s = k * _PATH_STEP
@@ -239,10 +241,15 @@ def _cut_forces(cv, cut_tables, live_c, live_f, n_live, lift, lift_at, per_knife
             lift[kk] = 0.0  # no branch in it: the clamp closes it on the stem
             lift_at[kk] = X + half
             continue
-        g = _follow(cv, cut_tables, live_c, n_live, kk, lift[kk], lift_at[kk], X, half, ramp,
-                    hold[kk], knife_r[kk], inv_h, inv_dy)
+        g = lift[kk]
         r = _table_at(knife_r[kk], X * inv_h)
-        g = _lift(cv, cut_tables, live_c, n_live, kk, g, X, half, ramp, hold[kk], r, inv_dy,
+        e = _excess((cv, cut_tables, live_c, n_live, kk, X, half, ramp, hold[kk], r, inv_dy), g)
+        if g > 0.0 and not e > 0.0:
+            # a lifted knife the step's end would close: its path through the step decides
+            g = _follow(cv, cut_tables, live_c, n_live, kk, g, lift_at[kk], X, half, ramp,
+                        hold[kk], knife_r[kk], inv_h, inv_dy)
+            e = math.nan
+        g = _lift(cv, cut_tables, live_c, n_live, kk, g, e, X, half, ramp, hold[kk], r, inv_dy,
                   _LIFT_HALVINGS)
         lift[kk] = g
         lift_at[kk] = X + half
