@@ -35,7 +35,12 @@ moved: ``two_branches``' peak torque and power -5.2 %, 3,633 -> 3,443 N·m, the 
 KPIs by < 1 %); and when a back-off that cannot move the stem back began to end after its
 own stall window (the 4 MPa "slip" case: its back-offs end and the head attacks again
 until its attempts are spent, instead of backing off to the time limit; the other runs
-are bit-identical).
+are bit-identical); and when a lifted knife's quasi-static lift began to be followed
+through stations 0.5 mm apart in the feed where the step's end would close it (the runs
+whose knives close from a lift moved: ``crooked_hydraulic``'s energy per metre and mean
+power +0.15 %, ``bucked_oak_seed_33``'s +0.16 % and its peak power -0.02 %, the cut
+branches' energies and peaks at 1 ms nearer their values at 0.25 ms; the other runs are
+bit-identical).
 Regenerate it only when a change of the results is intended::
 
     python tests/unit/sim/data/make_reduced_fixture.py
