@@ -767,7 +767,7 @@ _HELPERS = ("_steps", "_acceleration", "_step_response", "_grip_step", "_log",
 _LEAF_HELPERS = ("off_stem", "lifted_penetration", "kerf_reentry", "table_force")
 #: The lift's helpers (interpreted in their module's namespace).
 _LIFT_HELPERS = ("_meet_again", "_table_at", "_knife_force", "_excess", "_lift", "_deepen",
-                 "_follow", "_cut_forces")
+                 "_first_station", "_pass_within", "_follow", "_cut_forces")
 #: The circuit step's own helpers (interpreted in its module's namespace).
 _HYDRAULIC_HELPERS = ("valve_flow", "motor_torque", "oil_energy", "_ends", "_node_step")
 

@@ -18,7 +18,13 @@ import math
 
 from numba import njit
 
-from headopt.sim.core.cutting import kerf_reentry, lifted_penetration, off_stem, table_force
+from headopt.sim.core.cutting import (
+    PASS_LIFT_MIN,
+    kerf_reentry,
+    lifted_penetration,
+    off_stem,
+    table_force,
+)
 from headopt.sim.nrt import without_refcounts
 
 #: The lift's search: its step [m] and the bisection's halvings of a bracket.
@@ -179,6 +185,47 @@ def _deepen(cv, live_c, n_live, kk, g, X, half):
 
 
 @njit(cache=True, inline="always")
+def _first_station(x_from, xe):
+    """The index of the first station past ``x_from`` towards ``xe``, and that sense."""
+    if xe > x_from:
+        return math.floor(x_from / _PATH_STEP) + 1.0, 1.0
+    return math.ceil(x_from / _PATH_STEP) - 1.0, -1.0
+
+
+@njit(cache=True, inline="always")
+def _pass_within(cv, cut_tables, live_c, n_live, kk, x_from, X, half, ramp, hold_row, r_row,
+                 inv_h, inv_dy):
+    """Whether knife ``kk``'s cuts could lift it to a pass at a station of the step.
+
+    At the pass lift of its first cut to pass (the least of its cuts' diameters and 5 cm,
+    :func:`headopt.sim.core.cutting.off_stem`), the force exceeding the hold at a station
+    between ``x_from`` and ``X + half``: a balance the knife's path could follow to the
+    pass there, which the step's end no longer shows (the balance folded back below the
+    pass lift, or vanished). One force read a station.
+    """
+    c_kk, c_diam, passed = cv[4], cv[9], cv[12]
+    thr = math.inf
+    for j in range(n_live):
+        c = live_c[j]
+        if c_kk[c] == kk and not passed[c]:
+            thr = min(thr, max(c_diam[c], PASS_LIFT_MIN))
+    if thr == math.inf:
+        return False
+    xe = X + half
+    k, sense = _first_station(x_from, xe)
+    s = k * _PATH_STEP
+    while (s < xe) if sense > 0.0 else (s > xe):
+        xs = s - half
+        r = _table_at(r_row, xs * inv_h)
+        if _excess((cv, cut_tables, live_c, n_live, kk, xs, half, ramp, hold_row, r, inv_dy),
+                   thr) > 0.0:
+            return True
+        k += sense
+        s = k * _PATH_STEP
+    return False
+
+
+@njit(cache=True, inline="always")
 def _follow(cv, cut_tables, live_c, n_live, kk, g, x_from, X, half, ramp, hold_row, r_row,
             inv_h, inv_dy):
     """Knife ``kk``'s lift followed from where it was read (``x_from``) to ``X + half``.
@@ -193,12 +240,7 @@ def _follow(cv, cut_tables, live_c, n_live, kk, g, x_from, X, half, ramp, hold_r
     Returns the lift at the last station (``g`` if none).
     """
     xe = X + half
-    if xe > x_from:
-        k = math.floor(x_from / _PATH_STEP) + 1.0
-        sense = 1.0
-    else:
-        k = math.ceil(x_from / _PATH_STEP) - 1.0
-        sense = -1.0
+    k, sense = _first_station(x_from, xe)
     s = k * _PATH_STEP
     while (s < xe) if sense > 0.0 else (s > xe):
         xs = s - half  # the station read as the step reads its end: half a step ahead
@@ -244,8 +286,11 @@ def _cut_forces(cv, cut_tables, live_c, live_f, n_live, lift, lift_at, per_knife
         g = lift[kk]
         r = _table_at(knife_r[kk], X * inv_h)
         e = _excess((cv, cut_tables, live_c, n_live, kk, X, half, ramp, hold[kk], r, inv_dy), g)
-        if g > 0.0 and not e > 0.0:
-            # a lifted knife the step's end would close: its path through the step decides
+        if (g > 0.0 and not e > 0.0) or ((g > 0.0 or e > 0.0) and _pass_within(
+                cv, cut_tables, live_c, n_live, kk, lift_at[kk], X, half, ramp, hold[kk],
+                knife_r[kk], inv_h, inv_dy)):
+            # a lifted knife the step's end would close, or a pass within the step: the
+            # knife's path through the step decides where it ends
             g = _follow(cv, cut_tables, live_c, n_live, kk, g, lift_at[kk], X, half, ramp,
                         hold[kk], knife_r[kk], inv_h, inv_dy)
             e = math.nan
