@@ -36,10 +36,13 @@ KPIs by < 1 %); and when a back-off that cannot move the stem back began to end 
 own stall window (the 4 MPa "slip" case: its back-offs end and the head attacks again
 until its attempts are spent, instead of backing off to the time limit; the other runs
 are bit-identical); and when a lifted knife's quasi-static lift began to be followed
-through stations 0.5 mm apart in the feed where the step's end would close it (the runs
-whose knives close from a lift moved: ``crooked_hydraulic``'s energy per metre and mean
-power +0.15 %, ``bucked_oak_seed_33``'s +0.16 % and its peak power -0.02 %, the cut
-branches' energies and peaks at 1 ms nearer their values at 0.25 ms; the other runs are
+through stations 0.5 mm apart in the feed where the step's end would close it or a pass
+lies within the step (``crooked_hydraulic``'s energy per metre and mean power +0.15 %,
+``bucked_oak_seed_33``'s +0.16 % and its peak power -0.02 %, its cut branches' energies
+and peaks at 1 ms nearer their values at 0.25 ms; the crooked trunk's passed branches
+33, 37 and 39 are let pass 1 mm deeper, p = 13, 13 and 11 mm as at 0.25 ms, in
+``crooked_torque_limited``, ``crooked_ideal`` and ``crooked_articulated`` (their other
+numbers within 1e-11), two of them in ``crooked_hydraulic``; the other runs are
 bit-identical).
 Regenerate it only when a change of the results is intended::
 
