@@ -4,10 +4,17 @@ A knife arm is held shut by its clamp cylinder only; the cutting force it holds 
 stem is tabulated against the height of its edge (:func:`headopt.sim.reduced.arms.
 hold_tables`). Each step, :func:`_cut_forces` finds each knife's lift at which its cuts'
 force is within that hold (:func:`_lift`, quasi-static: from the lift it had, up while the
-force exceeds the hold, back towards the stem while it does not), its path tracked in
-the feed at stations :data:`_PATH_STEP` apart whatever the time step (:func:`_follow`),
-with the planar model's rules from :mod:`headopt.sim.core.cutting`: the lifted penetration, the kerf's re-entry,
-the pass beyond the branch's diameter (and 5 cm). Compiled into
+force exceeds the hold, back towards the stem while it does not), with the planar model's
+rules from :mod:`headopt.sim.core.cutting`: the lifted penetration, the kerf's re-entry,
+the pass beyond the branch's diameter (and 5 cm).
+
+The lift is a function of the feed, not of time, and beyond a section's middle (the hold
+and the cut's force both falling as the knife rises) where the knife ends can turn on its
+path: the balance it rides on may reach the pass lift and fold back below it, or vanish,
+within one step's feed travel. Where a step could jump over such a window (a lifted knife
+the step's end would close, or a knife whose cuts exceed its hold at the pass lift at a
+station of the step) its path is followed through stations :data:`_PATH_STEP` apart in
+the feed (:func:`_follow`), the same stations whatever the step. Compiled into
 :func:`headopt.sim.reduced.kernel.step_loop`; its interpreted twin runs these from their
 own source too.
 """
@@ -165,9 +172,10 @@ def _lift(cv, cut_tables, live_c, n_live, kk, g, e, X, half, ramp, hold_row, r, 
 
 @njit(cache=True, inline="always")
 def _deepen(cv, live_c, n_live, kk, g, X, half):
-    """Knife ``kk``'s cuts at a station of its path: each one's deepest penetration, and
-    the cuts its lift ``g`` lets pass with that lift (:func:`_knife_force`'s records,
-    without its force).
+    """Knife ``kk``'s cuts at a station of its path: their depths and passes.
+
+    Each one's deepest penetration, and the cuts its lift ``g`` lets pass with that lift
+    (:func:`_knife_force`'s records, without its force).
     """
     c_x0, c_apar, pmax, c_kk = cv[0], cv[1], cv[2], cv[4]
     c_diam, c_cot, c_stub, passed = cv[9], cv[10], cv[11], cv[12]
@@ -258,8 +266,15 @@ def _cut_forces(cv, cut_tables, live_c, live_f, n_live, lift, lift_at, per_knife
                 per_ease, feed, X, half, inv_h, inv_dy, ramp):
     """The live cuts' forces over the step, each knife at its lift (:func:`_lift`).
 
-    ``lift_at``: where in the feed each knife's lift was last read (``X + half``; its path
-    followed from there, :func:`_follow`).
+    ``lift_at``: where in the feed each knife's lift was last read (``X + half``). A knife
+    on the stem at both ends of the step is read at its end only (no lift within one step
+    reaches the pass from the stem and comes back); a lifted knife the step's end would
+    close (the balance it rode on may have moved past it, or folded, within the step), or
+    one whose force at the pass lift exceeds its hold at a station of the step
+    (:func:`_pass_within`), is followed from ``lift_at`` through the stations
+    (:func:`_follow`) before the read at the step's end. A knife rising through the step
+    to a balance below the pass lift is not: its search climbs from the lift it had to
+    the first balance above it, the one its path rides on.
 
     Writes each live cut's force (``live_f``), each knife's force, penetration, lift and
     how much its clamp on the stem eases: by the same moment balance as its hold
