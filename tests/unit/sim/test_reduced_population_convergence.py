@@ -25,17 +25,23 @@ here are those that did not converge before these changes of the step loop
   implicit mid-point rule's, spring and damping at the mid-step slip rate): where a cut's
   force falls off as it is cut through, the trunk's speed changes within a step and the
   damping lagged it by half a step (stem 1, ideal drive: the peak power at the end of
-  branch 6's cut 164.8 / 157.0 / 152.9 kW, now 154.2 / 153.0 / 152.5 kW).
+  branch 6's cut 164.8 / 157.0 / 152.9 kW, now 154.4 / 153.0 / 152.5 kW);
+* a knife lifted off the stem was read once a step, its quasi-static lift a function of
+  the feed: on stem 33 with the hydraulic drive the balance the upper right knife rode on
+  over branch 12 (18 mm) reached the pass lift at 213.7 mm of the log's feed and vanished
+  ~2.5 mm later, and the 1 ms step (3.6 mm of feed there) jumped the window, closed the
+  knife onto the stem and cut the branch through, where 0.5 ms and below let it pass
+  (cannot process at 1 ms only, 12.1 % in time per metre, 26.6 % in peak power); the
+  lift's path is now followed through stations 0.5 mm apart in the feed where a step could
+  jump such a window.
 
 Since the knives lift off the stem, stem 33's branch 9 (ideal drive; before, a
 near-tangency of a stall at p = 41 of 44 mm) is let pass at p = 8 mm at every step, the
-trunk's slowest speed through it 3.09 / 3.09 / 3.08 m/s at 1 / 0.5 / 0.25 ms. Two rows are
-near-tangencies of a re-attack, not errors of the step, and are not asserted here
-(docs/simulator.md, "Convergence on populations"): stem 33 with the hydraulic drive (its
-third attack on branch 11 comes to rest 0.07-0.25 mm short of the log mark at 0.5 ms and
-below, at it at 1 ms) and stem 2 with the 2,500 N·m drive from 0.5 ms (its second attack
-on branch 8 stalls at 0.125 ms with the cut's force within 0.05 % of what lifts the knife
-off the branch).
+trunk's slowest speed through it 3.09 / 3.09 / 3.08 m/s at 1 / 0.5 / 0.25 ms. One row is a
+near-tangency of a re-attack, not an error of the step, and is not asserted here
+(docs/simulator.md, "Convergence on populations"): stem 2 with the 2,500 N·m drive from
+0.5 ms (its second attack on branch 8 stalls at 0.125 ms with the cut's force within
+0.05 % of what lifts the knife off the branch).
 """
 
 from __future__ import annotations
@@ -57,7 +63,7 @@ KPIS = ("energy_per_metre_kJ_m", "time_per_metre_s_m", "mean_power_kW",
 OUTCOMES = ("cannot_process", "first_attack_stall")
 #: (stem, drive) of the rows that moved by more than the bound before
 ROWS = ((33, "ideal"), (5, "ideal"), (5, "torque_limited"), (1, "hydraulic"),
-        (4, "hydraulic"), (1, "ideal"))
+        (4, "hydraulic"), (1, "ideal"), (33, "hydraulic"))
 
 
 @functools.cache
@@ -111,3 +117,15 @@ def test_each_log_is_fed_to_its_mark_whatever_the_step(dt):
     assert len(fed) >= 5
     for f in fed:
         assert f == pytest.approx(length, abs=1e-9)
+
+
+def test_a_knife_riding_to_the_pass_lets_the_branch_pass_at_every_step():
+    """Stem 33, hydraulic drive: the upper right knife lets branch 12 (18 mm) pass at
+    p = 13 of 23 mm at its first meeting at every step (at 1 ms it cut it through before
+    its lift's path was followed in the feed)."""
+    for dt in STEPS:
+        ev = _run(33, "hydraulic", dt).events
+        first = ev[(ev.branch == 12) & ev.kind.isin(("branch", "branch_passed"))].iloc[0]
+        assert first["kind"] == "branch_passed", dt
+        assert first["subject"] == "upper_knife_right"
+        assert first["detail"].startswith("reached p = 13 of 23 mm"), first["detail"]
