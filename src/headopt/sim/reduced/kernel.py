@@ -117,10 +117,10 @@ the steps in which the rollers slip; ``ground_J`` the ground drag's work."""
 #: ``a_par`` [m], the branch's diameter [m] and cot θ_b of its insertion angle, knife;
 #: its deepest penetration [m], start and end [s], peak force [N], energy [J], the stub
 #: it left (its knife's lift as it cut through; let pass, the lift it was let pass at) [m],
-#: its knife's lift off the stem [m] (a
-#: cut carried over a bucking stop: at the run's start, input; a cut in progress: at the
-#: run's end, output), whether it is done with (``severed``: cut through, or let pass by
-#: its knife lifted off the stem, ``passed``) (outputs).
+#: its knife's lift off the stem [m] (a cut carried over a bucking stop: at the run's
+#: start, input; a cut in progress: at the run's end, output), whether it is done with
+#: (``severed``: cut through, or let pass by its knife lifted off the stem, ``passed``)
+#: (outputs).
 CUT = record_type(floats=("x0", "a_par", "diameter", "cot", "p_max", "t0", "t1", "peak",
                           "energy", "stub", "lift"),
                   ints=("knife",), flags=("severed", "passed"))
@@ -616,9 +616,9 @@ def _pass_cuts(cv, lift, log, ptr, n_eng, ne, x_old, x_new, t_now, step):
     cut is through where its penetration with its knife's lift
     (:func:`headopt.sim.core.cutting.lifted_penetration`) reaches Φ// (the stub it leaves:
     the lift), and a cut its knife was lifted off (``passed``, at the lift its ``stub``
-    holds) is let pass. Returns the
-    first cut not done with, the number engaged, the event log's length and where in the
-    step a knife first met a branch (the fraction of the step's travel; -1 if none did).
+    holds) is let pass. Returns the first cut not done with, the number engaged, the event
+    log's length and where in the step a knife first met a branch (the fraction of the
+    step's travel; -1 if none did).
     """
     c_x0, c_apar, pmax, severed, c_kk = cv[0], cv[1], cv[2], cv[3], cv[4]
     c_t0, c_t1, c_peak, c_energy = cv[5], cv[6], cv[7], cv[8]

@@ -140,9 +140,9 @@ def _lift(cv, cut_tables, live_c, n_live, kk, g, e, X, half, ramp, hold_row, r, 
     radius under it). From the lift ``g`` it had, the knife rides up while F(g) exceeds
     the hold and closes back towards the stem while it does not, to where they balance
     (searched in steps of :data:`_LIFT_STEP`, then bisected ``halvings`` times), or to the
-    stem. Compiled
-    without numba's reference counting (it makes no array; each of the ~30 evaluations
-    of a search counted every array it reads in and out).
+    stem. ``e``: the excess F(g) - hold at ``g`` if the caller has it (NaN: read here).
+    Compiled without numba's reference counting (it makes no array; each of the ~30
+    evaluations of a search counted every array it reads in and out).
     """
     a = (cv, cut_tables, live_c, n_live, kk, X, half, ramp, hold_row, r, inv_dy)
     if e != e:  # not given
