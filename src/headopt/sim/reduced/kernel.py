@@ -116,11 +116,9 @@ the steps in which the rollers slip; ``ground_J`` the ground drag's work."""
 #: One cut (a branch in its knife), sorted by start: its start feed ``x0`` and depth Φ//
 #: ``a_par`` [m], the branch's diameter [m] and cot θ_b of its insertion angle, knife;
 #: its deepest penetration [m], start and end [s], peak force [N], energy [J], the stub
-#: it left (its knife's lift as it cut through; let pass, the lift it was let pass at) [m],
-#: its knife's lift off the stem [m] (a cut carried over a bucking stop: at the run's
-#: start, input; a cut in progress: at the run's end, output), whether it is done with
-#: (``severed``: cut through, or let pass by its knife lifted off the stem, ``passed``)
-#: (outputs).
+#: it left (its knife's lift as it cut through or was let pass) [m], its knife's lift off
+#: the stem [m] (input for a cut carried over a bucking stop, output for one in progress),
+#: whether it is done with (``severed``: cut through or let pass, ``passed``) (outputs).
 CUT = record_type(floats=("x0", "a_par", "diameter", "cot", "p_max", "t0", "t1", "peak",
                           "energy", "stub", "lift"),
                   ints=("knife",), flags=("severed", "passed"))
@@ -133,17 +131,15 @@ EVENT = record_type(floats=("t0", "t1", "peak", "energy", "depth", "lift"),
 STALL_ROW = record_type(floats=("depth",), ints=("event", "cut"))
 
 #: Knife friction and per-roller adhesion limit along the feed, pulling and pushing back
-#: (the roller arms self-energised by their traction) [N]; each knife's stem
-#: radius along the feed (knives x stations) [m] and the cutting force it holds on the stem
-#: against the height of its edge off the axis (knives x heights, spacing ``1/inv_dy``)
-#: [N] (:func:`headopt.head.linkage.static_cut_holds`); each knife's clamp on the stem along
-#: the feed (knives x stations) [N].
+#: (the roller arms self-energised) [N]; each knife's stem radius (knives x stations) [m],
+#: the cutting force it holds against its edge's height off the axis (knives x heights,
+#: spacing ``1/inv_dy``; :func:`headopt.head.linkage.static_cut_holds`) and its clamp on
+#: the stem (knives x stations) [N].
 FeedTables = namedtuple("FeedTables", ["friction", "adhesion", "adhesion_back",
                                        "knife_radius", "hold", "knife_clamp"])
 #: Sample rows (:data:`SAMPLE_ROWS`), force and penetration per knife (knives x samples;
-#: the penetration where the sample's step read the cutting law, mid-step); per step,
-#: the slip mode (0, :data:`SLIP_ON`, :data:`SLIP_MET`) and the slip speed (written for
-#: the steps in the mode only).
+#: where the sample's step read the cutting law, mid-step); per step, the slip mode (0,
+#: :data:`SLIP_ON`, :data:`SLIP_MET`) and the slip speed (in the mode's steps only).
 Outputs = namedtuple("Outputs", ["samples", "knife_force", "knife_depth", "slip_mode",
                                  "slip_speed"])
 
@@ -239,8 +235,7 @@ def step_loop(config, hyd, feed, cuts, cut_tables, out, log, stall_rows, final):
         One :data:`FINAL` record: the final state and the books.
     """
     n_k, n_c = int(config[0].n_knives), max(cuts.shape[0], 1)
-    # peaks, stall window, :func:`_window_start`'s; per knife force, depth, easing, lift and
-    # where it was read; cuts
+    # peaks, stall window, _window_start's; per knife force, depth, easing, lift, its read
     scratch = (np.zeros(6), np.zeros(int(config[0].n_window)), np.zeros(6), np.zeros(n_k),
                np.zeros(n_k), np.zeros(n_k), np.zeros(n_k), np.zeros(n_k),
                np.zeros(n_c, dtype=np.int64), np.zeros(n_c))
@@ -615,10 +610,10 @@ def _pass_cuts(cv, lift, log, ptr, n_eng, ne, x_old, x_new, t_now, step):
     ``cv``: the cuts' fields; ``lift``: each knife's lift off the stem over the step. A
     cut is through where its penetration with its knife's lift
     (:func:`headopt.sim.core.cutting.lifted_penetration`) reaches Φ// (the stub it leaves:
-    the lift), and a cut its knife was lifted off (``passed``, at the lift its ``stub``
-    holds) is let pass. Returns the first cut not done with, the number engaged, the event
-    log's length and where in the step a knife first met a branch (the fraction of the
-    step's travel; -1 if none did).
+    the lift), and a cut its knife was lifted off (``passed``, at the lift in its ``stub``)
+    is let pass. Returns the first cut not done with, the number engaged, the event log's
+    length and where in the step a knife first met a branch (a fraction of its travel; -1:
+    none did).
     """
     c_x0, c_apar, pmax, severed, c_kk = cv[0], cv[1], cv[2], cv[3], cv[4]
     c_t0, c_t1, c_peak, c_energy = cv[5], cv[6], cv[7], cv[8]
