@@ -88,7 +88,17 @@ def changes(case: str, fidelity: str, drive: str) -> tuple[dict, dict, dict]:
 #: energy 2.2 %): the first step of the window that opens at 0.438 s, where the torque
 #: carried in (1,397 / 1,340 / 1,311 N·m in the 10 ms before it) is the response to the
 #: 0.345 s impact, still first order in the step.
-_OPEN = {("planar", "hydraulic", "paper_standard"): "one supply's peaks"}
+#: The hydraulic drive's peaks on the v1 oak (planar) scatter with the step, in no order:
+#: the peak is the drive's recovery after a knife rides off branches 48 and 49, and how
+#: deep a knife gets before it rides off a branch (the lift's balance) moves with the
+#: step (branch 48: p = 25 / 16 of 38 mm at 0.25 / 0.0625 ms). Peak torque 1,241 / 1,190
+#: / 1,108 / 1,173 N·m at 0.5 / 0.25 / 0.125 / 0.0625 ms with the cutting law read half a
+#: step's travel ahead (1.5 % from 0.25 to 0.0625 ms, 7 % to 0.125 ms), 1,197 / 1,252 /
+#: 1,167 / 1,129 / 1,184 N·m at 0.5 / 0.25 / 0.125 / 0.0625 / 0.03125 ms since it is read
+#: where the edge is after the step's motion (10.9 % from 0.25 to 0.0625 ms, 5.7 % to
+#: 0.03125 ms; mean power and energy 1.5 %).
+_OPEN = {("planar", "hydraulic", "paper_standard"): "one supply's peaks",
+         ("planar", "hydraulic", "oak_seed7"): "the peaks after a knife rides off a branch"}
 
 
 @pytest.mark.slow

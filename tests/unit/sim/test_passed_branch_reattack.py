@@ -235,7 +235,6 @@ def _one_knife_and_branch(monkeypatch, theta: float, diameter: float):
         monkeypatch.setattr(step_loop, name, getattr(step_loop, name).py_func)
     cfg = interpreted(new_record(K.CONFIG, edge_radius=_EDGE, cut_ramp=1e-3))[0]
     st = interpreted(new_record(K.STATE, n_engaged=1))[0]
-    win = interpreted(new_record(K.WINDOW, s0=0.0, h=1.0))[0]
     knife = interpreted(new_items(K.KNIFE, 1))[0]
     knife.side, knife.order = 1.0, 3
     branches = interpreted(new_items(K.BRANCH, 1))
@@ -244,15 +243,14 @@ def _one_knife_and_branch(monkeypatch, theta: float, diameter: float):
                    1.0 / math.tan(theta), math.nan, math.nan, 0, 0, 0)  # knife 0, half cut
     cutting = K.Cutting(np.zeros((2, 1), dtype=np.int64), np.array([1, 0]),
                         np.zeros((1, 8)), np.array([a_par]), np.zeros((1, 1), dtype=np.int64))
-    outline = K.Outline(np.zeros(11), np.full(11, _RADIUS))
     log = interpreted(new_items(K.SEVERED, 2))
     shares = interpreted(new_items(K.CUT_SHARE, 2))
 
     def at(s: float, lift: float) -> None:
         """The knife's edge at station s, ``lift`` off the stem surface, at t = 0.5 s."""
-        locy = _RADIUS + _EDGE + lift
-        step_loop._knife_branches.py_func(cfg, st, win, knife, 0, branches, cutting, outline,
-                                          shares, log, s, locy, 0.5, 0.0)
+        # (on the straight stem its gap off the surface is the lift; no travel ahead)
+        step_loop._knife_branches.py_func(cfg, st, knife, 0, branches, cutting, shares, log,
+                                          s, lift, 0.5, 0.0, lift)
     return branches, log, st, at, a_par
 
 

@@ -131,14 +131,17 @@ without shapes, so Chipmunk's step does no collision work)."""
 # ---- items: one record per knife, roller, branch, cutting force pair and share
 KNIFE = record_type(floats=("side", "tip_x", "tip_y", "s_prev", "force", "penetration",
                             "k_edge", "m_tip", "h_prev", "f_prev", "v_prev", "edge_x",
-                            "edge_y", "edge_s", "edge_offset"),
+                            "edge_y", "edge_s", "edge_offset", "gap_prev"),
                     ints=("record", "body", "armed", "next_branch", "component",
                           "side_list", "order", "column"))
 """A knife; with the grip law its edge's stiffness ``k_edge``, the tip's effective mass
 ``m_tip``, the last step's depth ``h_prev``, force across the axis ``f_prev`` and depth
 rate ``v_prev`` (NaN off the stem: the load it carries to the next step's update);
-``edge_*``: its edge at the bodies' last state (``step_loop.state_frame``), the world point
-and the trunk station and offset (:func:`_edge`)."""
+``s_prev``, ``gap_prev``: its edge's station and gap off the stem surface at the last
+armed step (NaN when disarmed: the cutting law extrapolates the edge's motion over the
+step from them); ``edge_*``: its edge at the bodies' last state
+(``step_loop.state_frame``), the world point and the trunk station and offset
+(:func:`_edge`)."""
 ROLLER = record_type(floats=("side", "c_adh", "tip_radius", "m_n", "zeta_n", "k_t", "c_t",
                              "h_prev", "delta", "normal", "p", "q", "torque"),
                      ints=("record", "shape", "motor", "body_id", "column", "body",
@@ -758,6 +761,7 @@ def _arm_knives(cfg, st, cur, knives, branches, cutting, v_ax, tca, tsa, ttx, tt
                     break
         if not arm_it:
             knife.s_prev = math.nan
+            knife.gap_prev = math.nan
             knife.force = 0.0
             knife.penetration = 0.0
         knife.armed = 1 if arm_it else 0

@@ -352,7 +352,7 @@ def _kernel_inputs(scene, settings, stall_policy, built, rec, knives, rollers, c
                           edge_stiffness(scene.knives[a.component], scene.stress_perpendicular),
                           _series(effective_tip_mass(a.arm.mass, a.arm.inertia, a.arm.pivot,
                                                      a.arm.tip, 0.0), scene.trunk.mass), -1.0,
-                          0.0, math.nan, math.nan, math.nan, math.nan, math.nan,
+                          0.0, math.nan, math.nan, math.nan, math.nan, math.nan, math.nan,
                           rec.index[a.body.id],
                           chipmunk.address(a.body._body), 1, 0,
                           comps.index(a.component), 0 if a.side > 0 else 1, a.order,

@@ -308,15 +308,23 @@ def _cut_at_knives(fp, cfg, st, win, cur, knives, branches, cutting, outline, re
         if not knife.armed:
             continue
         ewx, ewy, s, locy = edge_at(knife)
-        # the edge's travel over the step ahead, extrapolated from the last one (none on
-        # the first armed step): the law is read mid-way along it
-        half = 0.5 * (s - knife.s_prev)
-        if not half == half:
-            half = 0.0
+        # the edge's gap off the stem surface here (its lift, where positive)
+        o, rr = outline_at(s, win.s0, win.h, outline.offset, outline.radius)
+        gap = knife.side * (locy - o) - rr - cfg.edge_radius
+        # the edge's travel and the change of its gap over the step ahead, extrapolated
+        # from the last step (none on the first armed step): Chipmunk moves the bodies
+        # before it applies the forces to their velocities, so the law is read where the
+        # edge is after the step's motion (``_kerf_force``)
+        travel = s - knife.s_prev
+        d_gap = gap - knife.gap_prev
+        if not (travel == travel and d_gap == d_gap):
+            travel = 0.0
+            d_gap = 0.0
         knife.s_prev = s
+        knife.gap_prev = gap
         p0 = st.n_part
-        ftot = _knife_branches(cfg, st, win, knife, k, branches, cutting, outline,
-                               records.cut_shares, severed_log, s, locy, t, half)
+        ftot = _knife_branches(cfg, st, knife, k, branches, cutting, records.cut_shares,
+                               severed_log, s, gap, t, travel, gap + d_gap)
         knife.force = ftot
         if ftot > 0.0:  # the force pair on the trunk and the knife, at the edge
             fx, fy = ftot * tca, ftot * tsa
@@ -337,18 +345,19 @@ def _cut_at_knives(fp, cfg, st, win, cur, knives, branches, cutting, outline, re
 
 
 @njit(cache=True, inline="always")
-def _knife_branches(cfg, st, win, knife, k, branches, cutting, outline, cut_shares,
-                    severed_log, s, locy, t, half):
+def _knife_branches(cfg, st, knife, k, branches, cutting, cut_shares, severed_log, s, gap,
+                    t, travel, gap_ahead):
     """The cutting force on one knife at station ``s``: the sum over its branches.
 
-    Passes the branches behind the edge, engages a branch the edge meets on the stem,
-    logs a branch cut through and records each branch's share of the force, the law read
-    at the penetration ``half`` a step's travel ahead (:func:`_kerf_force`).
+    ``gap``: the edge's gap off the stem surface (its lift where positive). Passes the
+    branches behind the edge, engages a branch the edge meets on the stem, logs a branch
+    cut through and records each branch's share of the force, the law read at the
+    penetration the edge has after the step's motion: at station ``s + travel`` with the
+    gap ``gap_ahead`` (:func:`_kerf_force`).
     """
     by_side = cutting.by_side
     ftot = 0.0
     knife.penetration = 0.0
-    side = knife.side
     lst = knife.side_list
     n_b = cutting.n_by_side[lst]
     # the branches behind the edge are passed for good (one it is in is cut through or
@@ -370,8 +379,6 @@ def _knife_branches(cfg, st, win, knife, k, branches, cutting, outline, cut_shar
         owner = branch.knife
         if owner >= 0 and owner != k:
             continue
-        o, rr = outline_at(s, win.s0, win.h, outline.offset, outline.radius)
-        gap = side * (locy - o) - rr - cfg.edge_radius
         lift = max(gap, 0.0)
         if branch.carry == branch.carry:  # a cut carried over a bucking stop
             _seat(st, branch, s, lift, t)
@@ -403,7 +410,9 @@ def _knife_branches(cfg, st, win, knife, k, branches, cutting, outline, cut_shar
             branch.lift = lift
             _log_end(st, severed_log, knife, branch, b, t)
             continue
-        f = _kerf_force(cfg, knife, branch, cutting, b, p, half)
+        ahead = lifted_penetration(s + travel - branch.start, max(gap_ahead, 0.0),
+                                   branch.cot)
+        f = _kerf_force(cfg, knife, branch, cutting, b, p, ahead)
         if f > branch.peak:
             branch.peak = f
         if f > 0.0:
@@ -453,15 +462,26 @@ def _log_end(st, severed_log, knife, branch, b, t):
 
 
 @njit(cache=True, inline="always")
-def _kerf_force(cfg, knife, branch, cutting, b, p, half):
+def _kerf_force(cfg, knife, branch, cutting, b, p, q):
     """The cutting force on branch ``b`` at penetration ``p`` (its deepest kept).
 
-    The law F(p) is read at ``p + half``, mid-way along the step's travel of the edge
-    (``half``: half the last step's travel), so that the force applied over the step is
-    the law's mean over it to second order in dt: read at the step's start it lagged the
-    edge (a left Riemann sum of the law's work, short by ½·ΣΔF·Δp, first order in dt;
-    1157 / 1247 / 1310 J at 1 / 0.5 / 0.25 ms against the law's 1363 J on a 33 mm
-    branch of the generated oak, seed 7).
+    The law, F and its unloading in the kerf, is read at ``q``: the penetration after the
+    step's motion of the edge (its last step's travel and change of lift, extrapolated).
+    Chipmunk's step moves the bodies with their velocities first and then applies the
+    forces to the velocities, so the force applied before the step acts at the state
+    that motion reaches; read there, the step is the central difference x'' = F(x)/m
+    (second order in dt), the same point at which the stick springs' δ + v·dt read the
+    rollers' traction. Read half a step's travel ahead (the law's mean over the step's
+    travel, before) it lagged the motion by half a step, a first-order error: a rising
+    force read short (less resistance as the edge bites) and a kerf re-entered at the
+    step's start (the re-entry ramp read a whole step behind) let a trunk braked by a
+    cut push deeper at a coarser step (as-harvested oak 5 of the reference population,
+    2,500 N·m drive: its first attack on branch 35 stopped at p = 17.27 / 17.19 / 17.15
+    / 17.14 mm at 0.25 / 0.125 / 0.0625 / 0.025 ms, the second 25.27 / 25.00 / 24.85 /
+    24.78 mm, the third let through at 0.1 ms and above only; now 17.16 / 17.14 / 17.12
+    / 17.13 and 24.80 / 24.75 / 24.72 / 24.73 mm, three attacks at every step). Read at
+    the step's start the law lagged by a whole step (1157 / 1247 / 1310 J at 1 / 0.5 /
+    0.25 ms against the law's 1363 J on a 33 mm branch of the generated oak, seed 7).
 
     Re-entering the kerf (the edge backed off below its deepest point), the force unloads
     along a line, over ``cut_ramp`` or, on a compliant edge, over the edge's own elastic
@@ -473,7 +493,6 @@ def _kerf_force(cfg, knife, branch, cutting, b, p, half):
         pmax = p
         branch.p_max = p
     tab = cutting.table_row[b, knife.component]
-    q = p + half
     if q < 0.0:
         q = 0.0
     knife.penetration = q  # where the law is read
@@ -482,7 +501,7 @@ def _kerf_force(cfg, knife, branch, cutting, b, p, half):
     give = ramp
     if knife.k_edge > 0.0 and f > knife.k_edge * ramp:
         give = f / knife.k_edge
-    return kerf_reentry(f, p, pmax, give)
+    return kerf_reentry(f, q, pmax, give)
 
 
 @njit(cache=True, inline="always")

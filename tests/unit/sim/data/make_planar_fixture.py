@@ -32,7 +32,11 @@ cases here pass 1 ms, the step they were recorded at. Regenerated again when the
 edges' backward Euler began to carry the rest of the load on the tip from the last step
 (an edge held on the stem by its cylinder no longer settled softer by the step) and a
 branch contact's window for the peaks began to extend by the hydraulic drive's loop time
-constant past its severing. Regenerate it only when a
+constant past its severing. Regenerated again when the cutting law (and its re-entry in
+the kerf) began to be read where the edge is after the step's motion, a whole step's
+travel and change of lift ahead (Chipmunk moves the bodies before it applies the forces),
+not half of it: the cuts' energy rose by up to 6 % at the 1 ms of these cases, the
+``policy_planar`` stem cannot be processed at 1 ms since. Regenerate it only when a
 change of the results is intended::
 
     python tests/unit/sim/data/make_planar_fixture.py
