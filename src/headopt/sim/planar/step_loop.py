@@ -468,20 +468,13 @@ def _kerf_force(cfg, knife, branch, cutting, b, p, q):
     The law, F and its unloading in the kerf, is read at ``q``: the penetration after the
     step's motion of the edge (its last step's travel and change of lift, extrapolated).
     Chipmunk's step moves the bodies with their velocities first and then applies the
-    forces to the velocities, so the force applied before the step acts at the state
-    that motion reaches; read there, the step is the central difference x'' = F(x)/m
-    (second order in dt), the same point at which the stick springs' δ + v·dt read the
-    rollers' traction. Read half a step's travel ahead (the law's mean over the step's
-    travel, before) it lagged the motion by half a step, a first-order error: a rising
-    force read short (less resistance as the edge bites) and a kerf re-entered at the
-    step's start (the re-entry ramp read a whole step behind) let a trunk braked by a
-    cut push deeper at a coarser step (as-harvested oak 5 of the reference population,
-    2,500 N·m drive: its first attack on branch 35 stopped at p = 17.27 / 17.19 / 17.15
-    / 17.14 mm at 0.25 / 0.125 / 0.0625 / 0.025 ms, the second 25.27 / 25.00 / 24.85 /
-    24.78 mm, the third let through at 0.1 ms and above only; now 17.16 / 17.14 / 17.12
-    / 17.13 and 24.80 / 24.75 / 24.72 / 24.73 mm, three attacks at every step). Read at
-    the step's start the law lagged by a whole step (1157 / 1247 / 1310 J at 1 / 0.5 /
-    0.25 ms against the law's 1363 J on a 33 mm branch of the generated oak, seed 7).
+    forces to the velocities, so a force applied before the step acts at the state that
+    motion reaches; read there the step is the central difference x'' = F(x)/m (second
+    order in dt), as the stick springs' δ + v·dt read the rollers' traction. Read half a
+    step's travel ahead (before) the law lagged the motion by half a step (its re-entry
+    by a whole step), a first-order error that let a trunk braked by a cut go deeper at a
+    coarser step (docs/simulator.md, Convergence on populations: oak 5's re-attack on
+    branch 35 got through at 0.1 ms and above only).
 
     Re-entering the kerf (the edge backed off below its deepest point), the force unloads
     along a line, over ``cut_ramp`` or, on a compliant edge, over the edge's own elastic
