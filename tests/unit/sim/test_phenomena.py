@@ -91,10 +91,12 @@ def test_over_centre_locking_of_a_constructed_linkage(head, medium):
     (``planar.measures._over_centre``); with rigid contacts the run ended before then.
     """
     locking = head.with_arm("upper_knife_left", pivot=(-0.80, 0.05))
-    res = simulate(locking, medium, feed_speed=2.0, drive="ideal", dt=1e-3)
+    # at 0.5 ms: at 1 ms, since the cutting law is read one step's travel ahead, the left
+    # roller's arm locks too for 30 ms (0.64-0.67 s), not at 0.5 or 0.25 ms
+    res = simulate(locking, medium, feed_speed=2.0, drive="ideal", dt=5e-4)
     ev = res.events[res.events["kind"] == "locking"]
     assert list(ev["subject"]) == ["upper_knife_left"]
-    control = simulate(head, medium, feed_speed=2.0, drive="ideal", dt=1e-3)
+    control = simulate(head, medium, feed_speed=2.0, drive="ideal", dt=5e-4)
     assert "locking" not in kinds(control)
 
 

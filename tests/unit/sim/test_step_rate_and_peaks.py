@@ -166,7 +166,12 @@ def test_a_constant_cutting_force_gives_its_torque_and_power_by_hand(
     trunk = TrunkProfile.straight_cylinder(4.0, 0.3, branches=[
         BranchSpec(1.6, 1.0, diameter, 0.2113)])
     V = 0.5
-    res = simulate(check_head, trunk, feed_speed=V, drive="ideal", fidelity=fidelity, dt=1e-3)
+    # the planar model at 0.5 ms: at 1 ms its edge chatters in and out of the kerf of this
+    # 12° branch every ~7 steps and the peak power is what the chatter leaves (10.03 kW
+    # with the cutting law read half a step's travel ahead, 9.62 kW since it is read one
+    # step's travel ahead; 10.01 kW with either at 0.5 ms)
+    dt = 5e-4 if fidelity == "planar" else 1e-3
+    res = simulate(check_head, trunk, feed_speed=V, drive="ideal", fidelity=fidelity, dt=dt)
     assert res.ok and res.kpis["branches_uncut"] == 0
     ev = res.events[res.events.kind == "branch"]
     assert ev["peak_force_N"].iloc[0] == pytest.approx(_F, rel=1e-6)
