@@ -244,3 +244,21 @@ def test_the_compiled_reading_and_the_energised_limits_are_evaluate_bit_for_bit(
             want = _energised_by_evaluate(table, d, f, k)
             for g, w in zip(got, want, strict=True):
                 assert g.tobytes() == w.tobytes()
+
+
+@settings(max_examples=300, deadline=None)
+@given(x=st.one_of(st.floats(-1.0, 2.0e6), st.sampled_from([float(v) for v in SIM.clamp_forces])),
+       near=st.integers(-5, 200))
+def test_the_walk_from_a_near_cell_finds_the_binary_search_cell(x, near):
+    """:func:`headopt.sim.core.adhesion.locate_near` gives :func:`locate`'s cell and weight
+    to the bit from any starting cell (below, on and beyond the grid's nodes), and
+    :func:`adhesion_near` :func:`adhesion_at`'s value."""
+    from headopt.sim.core.adhesion import adhesion_at, adhesion_near, locate, locate_near
+
+    grid = SIM.clamp_forces
+    assert locate_near(grid, x, near) == locate(grid, x)
+    c, i, j = adhesion_near(SIM.diameters, grid, np.ascontiguousarray(SIM.values), 0.3, x,
+                            near, near)
+    want = adhesion_at(SIM.diameters, grid, np.ascontiguousarray(SIM.values), 0.3, x)
+    assert np.float64(c).tobytes() == np.float64(want).tobytes()
+    assert (i, j) == (locate(SIM.diameters, 0.3)[0], locate(grid, x)[0])

@@ -24,7 +24,7 @@ from headopt.head.linkage import (
     static_clamps_and_gains,
     static_cut_holds,
 )
-from headopt.sim.core.adhesion import adhesion_at
+from headopt.sim.core.adhesion import adhesion_near
 from headopt.sim.core.cutting import EDGE_RADIUS
 from headopt.sim.core.scene import SameObject, Scene
 
@@ -220,32 +220,36 @@ def _energised_rows(ad_d, ad_f, ad_c, diameter, clamp, gain, iterations, floor):
     """:func:`_energised` compiled, station by station (one call for a scene's stations).
 
     Each value by the same arithmetic in the same order as the table's own reading
-    (:func:`headopt.sim.core.adhesion.adhesion_at`); ``max`` written so that a NaN
-    passes, as ``np.maximum``'s.
+    (:func:`headopt.sim.core.adhesion.adhesion_at`; its cells searched from the last
+    reading's, :func:`~headopt.sim.core.adhesion.adhesion_near`); ``max`` written so
+    that a NaN passes, as ``np.maximum``'s.
     """
     n = clamp.shape[0]
     c_static = np.empty(n)
     forward = np.empty(n)
     back = np.empty(n)
+    i_d = j_f = 0  # the cells of the last reading: the next station's are near them
     for e in range(n):
         d, n0, k = diameter[e], clamp[e], gain[e]
         at_least = n0 if not n0 < 1.0 else 1.0
-        c0 = adhesion_at(ad_d, ad_f, ad_c, d, at_least)
+        c0, i_d, j_f = adhesion_near(ad_d, ad_f, ad_c, d, at_least, i_d, j_f)
         c_static[e] = c0
         for side in range(2):
             sense = -1.0 if side == 0 else 1.0  # pulling: 1 - c k; pushing back: 1 + c k
             normal = n0
+            j = j_f
             for it in range(iterations):
                 if it == 0:
                     c = c0
                 else:
-                    c = adhesion_at(ad_d, ad_f, ad_c, d, normal if not normal < 1.0 else 1.0)
+                    c, _, j = adhesion_near(ad_d, ad_f, ad_c, d,
+                                            normal if not normal < 1.0 else 1.0, i_d, j)
                 den = 1.0 + sense * c * k
                 normal = n0 / (den if not den < floor else floor)
             limit = 0.0
             if n0 > 0:
-                limit = adhesion_at(ad_d, ad_f, ad_c, d,
-                                    normal if not normal < 1.0 else 1.0) * normal
+                limit = adhesion_near(ad_d, ad_f, ad_c, d, normal if not normal < 1.0 else 1.0,
+                                      i_d, j)[0] * normal
             if side == 0:
                 forward[e] = limit
             else:
