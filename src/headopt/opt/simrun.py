@@ -25,7 +25,7 @@ from headopt.head.model import load_head
 from headopt.opt.head_model import HeadDesignModel
 from headopt.opt.problem import DesignProblem
 from headopt.params import UnknownNameError
-from headopt.sim.names import OUTCOME_KPI, REDUCED_RUNS_PER_TASK, STALL_OUTCOMES, UNFED_LENGTH
+from headopt.sim.names import OUTCOME_KPI, STALL_OUTCOMES, UNFED_LENGTH
 from headopt.trees import generate_population
 from headopt.uq.execution import FAILURE_KEY, PointModel, VectorModel, evaluate, failure_reason
 from headopt.uq.inputs import InputSpace
@@ -295,6 +295,20 @@ def _sample_kpis(res: Any, stall_outcome: str) -> dict[str, float]:
     return out
 
 
+def design_chunk(n_trees: int, n_designs: int, workers: int) -> int:
+    """Reduced-model runs per worker task of :func:`simulate_designs` [-].
+
+    A design's runs are not split between tasks unless there are fewer designs than
+    workers: each task builds the tables of its design's head (its roller's c_adh table,
+    its knives' cutting tables: ~0.15 s a design), and a design whose runs went to both
+    workers had them built twice (measured: 20-28 % of the workers' CPU on 10 candidates
+    of 32 stems). With fewer designs than workers each design's runs are split evenly.
+    A task of 32 stems is ~0.5 s of work, so an interrupt still loses little.
+    """
+    per_design = max(1, -(-max(int(workers), 1) // max(int(n_designs), 1)))
+    return max(1, -(-int(n_trees) // per_design))
+
+
 def simulate_designs(problem: DesignProblem, designs: Sequence[Mapping[str, float]],
                      trees: TreeSet, *, fidelity: str = "reduced", feed_speed: float = 4.0,
                      workers: int = 1, base: str = "kesla25rh_like",
@@ -386,9 +400,9 @@ def simulate_designs(problem: DesignProblem, designs: Sequence[Mapping[str, floa
         model = PointModel(functools.partial(_simulate_point, fidelity=fidelity, **options),
                            SIM_KPIS, name=name, parameters=described,
                            undefined=PER_METRE_SIM_KPIS)
-    # a task is one run on the planar model (~1 s each), a few on the reduced one, so an
-    # interrupt loses seconds of work; results do not depend on the chunking
-    chunk = 1 if fidelity == "planar" else min(nt, REDUCED_RUNS_PER_TASK)
+    # a task is one run on the planar model (~1 s each), so an interrupt loses seconds of
+    # work; results do not depend on the chunking
+    chunk = 1 if fidelity == "planar" else design_chunk(nt, nd, workers)
     res = evaluate(model, samples, workers=workers, chunk_size=chunk, store=store,
                    progress=progress)
     if counts is not None:

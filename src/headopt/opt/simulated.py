@@ -292,10 +292,11 @@ def simulated_design(problem: DesignProblem, start: Mapping[str, float], trees: 
     if retest is not None:
         fresh = dict(sim, fidelity=retest_fidelity or fidelity,
                      dt=retest_dt if retest_fidelity else dt)
-        k, _ = simulate_designs(problem, [start, candidate], retest, workers=workers,
-                                counts=counts, **fresh)
-        check = retest_comparison(k[1], k[0], weights, stall_limit, conf_level,
-                                  same=candidate == start)
+        same = candidate == start
+        # the start against itself (the search found nothing better): its runs once
+        k, _ = simulate_designs(problem, [start] if same else [start, candidate], retest,
+                                workers=workers, counts=counts, **fresh)
+        check = retest_comparison(k[-1], k[0], weights, stall_limit, conf_level, same=same)
         check.update(trees=retest.describe(), fidelity=fresh["fidelity"], dt_s=fresh["dt"])
         design = candidate if check["accepted"] else dict(start)
     return SimulatedDesignResult(

@@ -376,3 +376,19 @@ def test_time_per_metre_is_the_runs_time_over_the_length_it_fed(head_problem, cr
         assert k[0, i, col] * fed == pytest.approx(res.kpis["delimbing_time_s"], rel=0.02)
         # no run feeds faster than the commanded 4 m/s on average
         assert k[0, i, col] >= 0.25 - 1e-9
+
+
+@pytest.mark.parametrize("trees,designs,workers,want", [
+    (32, 10, 2, 32), (32, 1, 2, 16), (33, 1, 2, 17), (32, 2, 2, 32), (3, 4, 1, 3),
+    (64, 1, 1, 64), (32, 3, 8, 11), (1, 1, 4, 1)])
+def test_a_task_holds_one_designs_runs_unless_designs_are_fewer_than_workers(
+        trees, designs, workers, want):
+    """Each design's tables are built in one task: with at least as many designs as
+    workers a chunk is a design's whole set of stems, so no task straddles two designs;
+    with fewer, each design's stems are split evenly among the workers."""
+    from headopt.opt.simrun import design_chunk
+
+    chunk = design_chunk(trees, designs, workers)
+    assert chunk == want
+    if designs >= workers:
+        assert chunk == trees
