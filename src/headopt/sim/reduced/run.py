@@ -176,13 +176,19 @@ def _cuts(scene: Scene, knives) -> _Cuts:
     b_all = scene.trunk.branches
     # position, side, diameter, insertion angle of each branch
     spec = np.array(list(map(_BRANCH_SPEC, b_all)), dtype=float).reshape(-1, 4)
-    cut = np.array([b.side in first for b in b_all], dtype=bool)
-    cut_index = np.flatnonzero(cut).tolist()
-    keys = [(i, first[b_all[i].side].component) for i in cut_index]
+    cut_index, no_knife, keys = [], [], []
+    for i, b in enumerate(b_all):  # a branch on a side with a knife is cut by its first
+        knife_of = first.get(b.side)
+        if knife_of is None:
+            no_knife.append(i)
+        else:
+            cut_index.append(i)
+            keys.append((i, knife_of.component))
     scene.prepare_tables(keys)
+    tabs = [scene.tables[key] for key in keys]
     # Φ// of each cut branch: its table's (branch_section_axes, the law's elementwise)
-    a_par = np.array([scene.tables[key].axis_parallel for key in keys], dtype=float)
-    x0 = spec[cut, 0] - 0.5 * a_par - scene.start_s
+    a_par = np.array([t.axis_parallel for t in tabs], dtype=float)
+    x0 = spec[cut_index, 0] - 0.5 * a_par - scene.start_s
     # a cut carried over a bucking stop: the knife's edge that far into it at the start
     # (X = 0) at its lift off the stem (the travel p + lift·cot θ_b, lifted_penetration's)
     carried = carried_cuts(scene.trunk)
@@ -193,7 +199,6 @@ def _cuts(scene: Scene, knives) -> _Cuts:
     order = by_start.tolist()
     branch = [cut_index[j] for j in order]
     knife = [first[b_all[i].side] for i in branch]
-    keys = [keys[j] for j in order]
     items = new_items(CUT, len(branch))
     items["x0"] = x0[by_start]
     items["a_par"] = a_par[by_start]
@@ -207,10 +212,9 @@ def _cuts(scene: Scene, knives) -> _Cuts:
         if i in carried:
             items["p_max"][c], items["peak"][c], items["lift"][c] = (
                 carried[i]["p_max_m"], carried[i]["peak_N"], carried[i]["lift_m"])
-    tables = (np.array([scene.tables[key].values_array for key in keys]) if keys
+    tables = (np.array([tabs[j].values_array for j in order]) if keys
               else np.zeros((0, 2)))
-    return _Cuts(items, tables, branch, knife, (spec[at, 2] * 1e3).tolist(),
-                 np.flatnonzero(~cut).tolist())
+    return _Cuts(items, tables, branch, knife, (spec[at, 2] * 1e3).tolist(), no_knife)
 
 
 @functools.lru_cache(maxsize=64)
@@ -515,7 +519,8 @@ def _event_rows(cuts: _Cuts, run: _KernelRun, done_reason: str, dt: float) -> Cl
     steps = int(run.final["steps"])
     log = _kernel_rows(cuts, run.log_rows, run.stall_rows, run.policy_max)
     slip, slip_closed = _slip_rows(run.out, steps, dt)
-    rows = joined([log, slip])
+    # no slip episode (most logs): the loop's rows alone (their arrays read, never written)
+    rows = joined([log, slip]) if len(slip_closed) else log
     if len(slip_closed):  # the loop logs its rows in order: only a slip episode moves
         order = _found_order(run.log_rows["step"], slip_closed)
         if not (order == np.arange(len(order))).all():  # one found before a row
