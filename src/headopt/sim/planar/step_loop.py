@@ -303,6 +303,8 @@ def _cut_at_knives(fp, cfg, st, win, cur, knives, branches, cutting, outline, re
     if not any_armed:
         return
     tca, tsa, ttx, tty = _trunk_frame(cfg, st, cur)
+    gx, gy = local_to_world(tca, tsa, ttx, tty, cfg.trunk_cog_x, cfg.trunk_cog_y)
+    c1, s1, tx1, ty1 = _trunk_ahead(cfg, cur, gx, gy, cfg.dt)
     for k in range(nk):
         knife = knives[k]
         if not knife.armed:
@@ -315,11 +317,10 @@ def _cut_at_knives(fp, cfg, st, win, cur, knives, branches, cutting, outline, re
         # from the last step (none on the first armed step): Chipmunk moves the bodies
         # before it applies the forces to their velocities, so the law is read where the
         # edge is after the step's motion (``_kerf_force``)
-        travel = s - knife.s_prev
-        d_gap = gap - knife.gap_prev
-        if not (travel == travel and d_gap == d_gap):
-            travel = 0.0
-            d_gap = 0.0
+        lx1, ly1 = _edge_ahead(cur, knife, c1, s1, tx1, ty1, cfg.dt)
+        o1, rr1 = outline_at(-lx1, win.s0, win.h, outline.offset, outline.radius)
+        travel = -lx1 - s
+        d_gap = knife.side * (ly1 - o1) - rr1 - cfg.edge_radius - gap
         knife.s_prev = s
         knife.gap_prev = gap
         p0 = st.n_part
@@ -328,6 +329,7 @@ def _cut_at_knives(fp, cfg, st, win, cur, knives, branches, cutting, outline, re
         knife.force = ftot
         if ftot > 0.0:  # the force pair on the trunk and the knife, at the edge
             fx, fy = ftot * tca, ftot * tsa
+            ewx, ewy = _lever_ahead(cur, knife.record, ewx, ewy, cfg.dt)
             C.call_v_pdddd(fp[FP_APPLY_FORCE], cfg.trunk, -fx, -fy, ewx, ewy)
             C.call_v_pdddd(fp[FP_APPLY_FORCE], knife.body, fx, fy, ewx, ewy)
             c = st.n_cut
@@ -342,6 +344,16 @@ def _cut_at_knives(fp, cfg, st, win, cur, knives, branches, cutting, outline, re
             st.n_cut = c + 1
         else:
             st.n_part = p0  # (no share is recorded without a force)
+
+
+@njit(cache=True, inline="always")
+def _lever_ahead(cur, rk, ewx, ewy, dt):
+    """EXPERIMENT: the edge's lever about the knife's centre of gravity rotated by w dt."""
+    kx, ky = cur[rk, POS_X], cur[rk, POS_Y]
+    dth = cur[rk, OMEGA] * dt
+    c, sn = math.cos(dth), math.sin(dth)
+    rx, ry = ewx - kx, ewy - ky
+    return kx + c * rx - sn * ry, ky + sn * rx + c * ry
 
 
 @njit(cache=True, inline="always")
@@ -566,6 +578,34 @@ def _surface_frame(tca, tsa, ttx, tty, lx, ly, side, g, gap):
 
 
 @njit(cache=True, inline="always")
+def _trunk_ahead(cfg, cur, gx, gy, dt):
+    """The trunk's transform (cos, sin, position) after the step's motion.
+
+    Chipmunk's step moves each body's centre of gravity by its velocity and turns it by
+    its angular velocity before it applies the forces; (gx, gy): the trunk's centre of
+    gravity now.
+    """
+    itr = cfg.trunk_record
+    a1 = cur[itr, ANGLE] + cur[itr, OMEGA] * dt
+    c1, s1 = math.cos(a1), math.sin(a1)
+    gx1 = gx + cur[itr, VEL_X] * dt
+    gy1 = gy + cur[itr, VEL_Y] * dt
+    cx, cy = cfg.trunk_cog_x, cfg.trunk_cog_y
+    return c1, s1, gx1 - (c1 * cx - s1 * cy), gy1 - (s1 * cx + c1 * cy)
+
+
+@njit(cache=True, inline="always")
+def _edge_ahead(cur, knife, c1, s1, tx1, ty1, dt):
+    """A knife's edge in the trunk's frame after the step's motion (:func:`_trunk_ahead`)."""
+    rk = knife.record
+    ka1 = cur[rk, ANGLE] + cur[rk, OMEGA] * dt
+    ex1, ey1 = local_to_world(math.cos(ka1), math.sin(ka1),
+                              cur[rk, POS_X] + cur[rk, VEL_X] * dt,
+                              cur[rk, POS_Y] + cur[rk, VEL_Y] * dt, knife.tip_x, knife.tip_y)
+    return world_to_local(c1, s1, tx1, ty1, ex1, ey1)
+
+
+@njit(cache=True, inline="always")
 def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforces, nch,
                  dt):
     """The rollers' compliant contacts (the grip law), applied before the step.
@@ -579,13 +619,18 @@ def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforce
     gx, gy = local_to_world(tca, tsa, ttx, tty, cfg.trunk_cog_x, cfg.trunk_cog_y)
     w_t = cur[itr, OMEGA]
     s_perp = cfg.s_perp
+    c1, s1, tx1, ty1 = _trunk_ahead(cfg, cur, gx, gy, dt)
     for j in range(rollers.shape[0]):
         rl = rollers[j]
         rr = rl.record
         rcx, rcy = cur[rr, POS_X], cur[rr, POS_Y]
         lx, ly = world_to_local(tca, tsa, ttx, tty, rcx, rcy)
         side = rl.side
-        pen, rt, g, gap = _surface_depth(lx, ly, side, rl.tip_radius, win, outline)
+        _, _, g, gap = _surface_depth(lx, ly, side, rl.tip_radius, win, outline)
+        # the depth where the step's motion takes the roller and the trunk
+        lx1, ly1 = world_to_local(c1, s1, tx1, ty1, rcx + cur[rr, VEL_X] * dt,
+                                  rcy + cur[rr, VEL_Y] * dt)
+        pen, rt, _, _ = _surface_depth(lx1, ly1, side, rl.tip_radius, win, outline)
         if pen <= 0.0:
             rl.h_prev = -1.0
             rl.delta = 0.0
@@ -649,11 +694,16 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, nch, dt):
     tca, tsa, ttx, tty = _trunk_frame(cfg, st, cur)
     gx, gy = local_to_world(tca, tsa, ttx, tty, cfg.trunk_cog_x, cfg.trunk_cog_y)
     w_t = cur[itr, OMEGA]
+    c1, s1, tx1, ty1 = _trunk_ahead(cfg, cur, gx, gy, dt)
     for k in range(knives.shape[0]):
         knife = knives[k]
         ewx, ewy, s, locy = edge_at(knife)
         side = knife.side
-        pen, rt, g, gap = _surface_depth(-s, locy, side, cfg.edge_radius, win, outline)
+        _, rt, g, gap = _surface_depth(-s, locy, side, cfg.edge_radius, win, outline)
+        # the depth where the step's motion takes the edge and the trunk
+        rk = knife.record
+        lx1, ly1 = _edge_ahead(cur, knife, c1, s1, tx1, ty1, dt)
+        pen, _, _, _ = _surface_depth(lx1, ly1, side, cfg.edge_radius, win, outline)
         if pen <= 0.0:
             knife.h_prev = -1.0
             knife.v_prev = math.nan
@@ -663,7 +713,6 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, nch, dt):
         if pen > cfg.max_penetration and st.failure == 0:
             st.failure = FAIL_PENETRATION
         knife.h_prev = pen
-        rk = knife.record
         wk = cur[rk, OMEGA]
         cgx, cgy = cur[rk, POS_X], cur[rk, POS_Y]
         vkx = cur[rk, VEL_X] - wk * (py - cgy)
@@ -739,6 +788,7 @@ def _arm_stops(fp, cur, stops, torques, nch, dt):
         if pr >= 0:
             rel -= cur[pr, ANGLE]
             w -= cur[pr, OMEGA]
+        rel += w * dt  # where the step's motion turns the arm
         tq = 0.0
         if rel > sp.hi:
             tq = -_implicit_spring(sp.k, sp.c, sp.inertia, rel - sp.hi, w, dt, 0.0)
