@@ -145,7 +145,8 @@ step from them); ``edge_*``: its edge at the bodies' last state
 (``step_loop.state_frame``), the world point and the trunk station and offset
 (:func:`_edge`)."""
 ROLLER = record_type(floats=("side", "c_adh", "tip_radius", "m_n", "zeta_n", "k_t", "c_t",
-                             "h_prev", "delta", "normal", "p", "q", "torque"),
+                             "h_prev", "delta", "normal", "p", "q", "torque", "hdot_prev",
+                             "vs_prev"),
                      ints=("record", "shape", "motor", "body_id", "column", "body",
                            "arm_body", "arm_record"))
 """A roller; with the grip law: its contact's constants (:class:`headopt.sim.core.grip.

@@ -363,7 +363,7 @@ def _kernel_inputs(scene, settings, stall_policy, built, rec, knives, rollers, c
         roller_items[j] = (a.side, c_adh[j], law.tip_radius, law.normal_mass,
                            law.normal_damping_ratio, law.tangential_stiffness,
                            law.tangential_damping, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-                           rec.index[a.roller.id],
+                           math.nan, math.nan, rec.index[a.roller.id],
                            chipmunk.address(a.shape._shape) if a.shape is not None else 0,
                            chipmunk.address(a.motor._constraint), a.roller.id,
                            first_column[a.name], chipmunk.address(a.roller._body),

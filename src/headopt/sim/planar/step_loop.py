@@ -606,6 +606,20 @@ def _edge_ahead(cur, knife, c1, s1, tx1, ty1, dt):
 
 
 @njit(cache=True, inline="always")
+def _half_step_ahead(u, u_prev):
+    """A rate at the end of the step, from its value over this step and the last.
+
+    Chipmunk's step moves the bodies with the velocities they have (each the velocity
+    over the step ahead, mid-step) and then applies the forces: a force that acts at the
+    end of the step reads a rate there, half a step on, ``u + (u - u_prev) / 2``
+    (``u`` itself on a contact's first step, NaN ``u_prev``).
+    """
+    if u_prev == u_prev:
+        return u + 0.5 * (u - u_prev)
+    return u
+
+
+@njit(cache=True, inline="always")
 def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforces, nch,
                  dt):
     """The rollers' compliant contacts (the grip law), applied before the step.
@@ -635,6 +649,8 @@ def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforce
             rl.h_prev = -1.0
             rl.delta = 0.0
             rl.normal = 0.0
+            rl.hdot_prev = math.nan
+            rl.vs_prev = math.nan
             _clear(rforces, nch, j)
             continue
         if pen > cfg.max_depth and st.failure == 0:
@@ -647,7 +663,8 @@ def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforce
         rl.h_prev = pen
         c_n = 2.0 * rl.zeta_n * math.sqrt(s_perp * slope * rl.m_n)
         f_el = s_perp * area
-        f_across = f_el + c_n * hdot  # the part across the axis
+        f_across = f_el + c_n * _half_step_ahead(hdot, rl.hdot_prev)  # across the axis
+        rl.hdot_prev = hdot
         if f_across < 0.0:
             f_across = 0.0
         fn = f_across * q  # on the normal
@@ -663,7 +680,8 @@ def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforce
         lim = c * fn
         k_t = rl.k_t
         delta = rl.delta + vs * dt
-        ft = -(k_t * delta + rl.c_t * vs)
+        ft = -(k_t * delta + rl.c_t * _half_step_ahead(vs, rl.vs_prev))
+        rl.vs_prev = vs
         if ft > lim or ft < -lim:  # sliding: the traction at its limit
             ft = lim if ft > 0.0 else -lim
             delta = -ft / k_t
@@ -694,16 +712,11 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, nch, dt):
     tca, tsa, ttx, tty = _trunk_frame(cfg, st, cur)
     gx, gy = local_to_world(tca, tsa, ttx, tty, cfg.trunk_cog_x, cfg.trunk_cog_y)
     w_t = cur[itr, OMEGA]
-    c1, s1, tx1, ty1 = _trunk_ahead(cfg, cur, gx, gy, dt)
     for k in range(knives.shape[0]):
         knife = knives[k]
         ewx, ewy, s, locy = edge_at(knife)
         side = knife.side
-        _, rt, g, gap = _surface_depth(-s, locy, side, cfg.edge_radius, win, outline)
-        # the depth where the step's motion takes the edge and the trunk
-        rk = knife.record
-        lx1, ly1 = _edge_ahead(cur, knife, c1, s1, tx1, ty1, dt)
-        pen, _, _, _ = _surface_depth(lx1, ly1, side, cfg.edge_radius, win, outline)
+        pen, rt, g, gap = _surface_depth(-s, locy, side, cfg.edge_radius, win, outline)
         if pen <= 0.0:
             knife.h_prev = -1.0
             knife.v_prev = math.nan
@@ -713,6 +726,7 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, nch, dt):
         if pen > cfg.max_penetration and st.failure == 0:
             st.failure = FAIL_PENETRATION
         knife.h_prev = pen
+        rk = knife.record
         wk = cur[rk, OMEGA]
         cgx, cgy = cur[rk, POS_X], cur[rk, POS_Y]
         vkx = cur[rk, VEL_X] - wk * (py - cgy)
@@ -788,7 +802,6 @@ def _arm_stops(fp, cur, stops, torques, nch, dt):
         if pr >= 0:
             rel -= cur[pr, ANGLE]
             w -= cur[pr, OMEGA]
-        rel += w * dt  # where the step's motion turns the arm
         tq = 0.0
         if rel > sp.hi:
             tq = -_implicit_spring(sp.k, sp.c, sp.inertia, rel - sp.hi, w, dt, 0.0)
