@@ -13,7 +13,7 @@ stem and drive, each KPI at the three steps and the largest change, and the outc
 (cannot process / first attack stalled, 1 or 0) at each step.
 
 Run: ``python bench/convergence_population.py [--fidelity planar|reduced|both]
-[--stems 33,0,1,...] [--steps 1e-3,5e-4,2.5e-4] [--table]``
+[--stems 33,0,1,...] [--steps 1e-3,5e-4,2.5e-4] [--drives ideal,hydraulic] [--table]``
 """
 
 from __future__ import annotations
@@ -41,6 +41,7 @@ def main() -> None:
     ap.add_argument("--fidelity", default="both")
     ap.add_argument("--stems", default="33,0,1,2,3,4,5,6")
     ap.add_argument("--steps", default="1e-3,5e-4,2.5e-4")
+    ap.add_argument("--drives", default=",".join(DRIVES))
     ap.add_argument("--table", action="store_true")
     args = ap.parse_args()
     stems = [int(s) for s in args.stems.split(",")]
@@ -52,7 +53,7 @@ def main() -> None:
     head = load_head("kesla25rh_like")
     for fid in fidelities:
         rows = []
-        for drive in DRIVES:
+        for drive in args.drives.split(","):
             t0 = time.perf_counter()
             got = {dt: [simulate(head, trees[i], feed_speed=4.0, fidelity=fid, drive=drive,
                                  settings=Settings(dt=dt)) for i in stems] for dt in steps}

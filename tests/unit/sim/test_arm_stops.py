@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from headopt.sim import Settings, simulate
-from headopt.sim.planar.step_loop import _implicit_spring
+from headopt.sim.planar.contacts import _implicit_spring
 
 
 def _spring(k, c, m, x, xdot, dt):

@@ -131,17 +131,15 @@ from the outline's arrays: no segment is made and the window stays empty (a trun
 without shapes, so Chipmunk's step does no collision work)."""
 
 # ---- items: one record per knife, roller, branch, cutting force pair and share
-KNIFE = record_type(floats=("side", "tip_x", "tip_y", "s_prev", "force", "penetration",
+KNIFE = record_type(floats=("side", "tip_x", "tip_y", "force", "penetration",
                             "k_edge", "m_tip", "h_prev", "f_prev", "v_prev", "edge_x",
-                            "edge_y", "edge_s", "edge_offset", "gap_prev"),
+                            "edge_y", "edge_s", "edge_offset"),
                     ints=("record", "body", "armed", "next_branch", "component",
                           "side_list", "order", "column"))
 """A knife; with the grip law its edge's stiffness ``k_edge``, the tip's effective mass
 ``m_tip``, the last step's depth ``h_prev``, force across the axis ``f_prev`` and depth
 rate ``v_prev`` (NaN off the stem: the load it carries to the next step's update);
-``s_prev``, ``gap_prev``: its edge's station and gap off the stem surface at the last
-armed step (NaN when disarmed: the cutting law extrapolates the edge's motion over the
-step from them); ``edge_*``: its edge at the bodies' last state
+``edge_*``: its edge at the bodies' last state
 (``step_loop.state_frame``), the world point and the trunk station and offset
 (:func:`_edge`)."""
 ROLLER = record_type(floats=("side", "c_adh", "tip_radius", "m_n", "zeta_n", "k_t", "c_t",
@@ -151,7 +149,10 @@ ROLLER = record_type(floats=("side", "c_adh", "tip_radius", "m_n", "zeta_n", "k_
                            "arm_body", "arm_record"))
 """A roller; with the grip law: its contact's constants (:class:`headopt.sim.core.grip.
 GripLaw`), the last penetration ``h_prev``, the stick spring's travel ``delta`` and the
-last normal force ``normal``; ``body``: the roller body's C address; with the hydraulic
+last normal force ``normal``, the last step's rates of the depth ``hdot_prev`` and of
+the slip ``vs_prev`` (NaN off the stem: the dampers read the rates at the end of the
+step from them, ``contacts._half_step_ahead``); ``body``: the roller body's C address;
+with the hydraulic
 drive: the motor's pressure difference ``p``, displacement flow ``q`` and torque (feed
 sense), the arm's C address ``arm_body`` and record ``arm_record``."""
 #: Columns of a roller's or a knife edge's per-step contact record
@@ -730,8 +731,6 @@ def _arm_knives(cfg, st, cur, knives, branches, cutting, v_ax, tca, tsa, ttx, tt
                     arm_it = True
                     break
         if not arm_it:
-            knife.s_prev = math.nan
-            knife.gap_prev = math.nan
             knife.force = 0.0
             knife.penetration = 0.0
         knife.armed = 1 if arm_it else 0

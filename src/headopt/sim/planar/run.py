@@ -348,11 +348,11 @@ def _kernel_inputs(scene, settings, stall_policy, built, rec, knives, rollers, c
     comps = sorted({a.component for a in knives})
     knife_items = new_items(K.KNIFE, len(knives))
     for k, a in enumerate(knives):
-        knife_items[k] = (a.side, a.tip_local.x, a.tip_local.y, math.nan, 0.0, 0.0,
+        knife_items[k] = (a.side, a.tip_local.x, a.tip_local.y, 0.0, 0.0,
                           edge_stiffness(scene.knives[a.component], scene.stress_perpendicular),
                           _series(effective_tip_mass(a.arm.mass, a.arm.inertia, a.arm.pivot,
                                                      a.arm.tip, 0.0), scene.trunk.mass), -1.0,
-                          0.0, math.nan, math.nan, math.nan, math.nan, math.nan, math.nan,
+                          0.0, math.nan, math.nan, math.nan, math.nan, math.nan,
                           rec.index[a.body.id],
                           chipmunk.address(a.body._body), 1, 0,
                           comps.index(a.component), 0 if a.side > 0 else 1, a.order,

@@ -10,10 +10,9 @@ order:
    penetration, F(p) from the branch's table with its unloading in the kerf
    (:func:`_kerf_force`), the force pair on the trunk and the knife, severing at
    ``p = Φ//``;
-3. with the grip law, the rollers' compliant contacts (:func:`_roller_grip`) and the knife
-   edges' crushing contacts (:func:`_edge_contacts`), each force pair applied and recorded
-   by one helper (:func:`_apply_pair`), and the arms' compliant stops
-   (:func:`_arm_stops`);
+3. with the grip law, the rollers' compliant contacts and the knife edges' crushing
+   contacts, each force pair applied and recorded by one helper, and the arms' compliant
+   stops (:mod:`headopt.sim.planar.contacts`);
 4. Chipmunk's step and the records of bodies, contacts and motor impulses for the energy
    books (:func:`_step_space`), with whether the step is in a branch contact's window
    and the hydraulic input power;
@@ -46,16 +45,23 @@ from headopt.sim.core.hydraulics import (
     S_PUMP_Q,
     circuit_step,
 )
-from headopt.sim.core.surface import depth_slope
 from headopt.sim.planar import chipmunk as C
 from headopt.sim.planar import kernel as K
+from headopt.sim.planar.contacts import (
+    _arm_stops,
+    _edge_ahead,
+    _edge_contacts,
+    _roller_grip,
+    _trunk_ahead,
+    _trunk_frame,
+    edge_at,
+)
 from headopt.sim.planar.detect import _policy_tail, detect
 from headopt.sim.planar.kernel import (
     ANGLE,
     DONE_CHUNK,
     DONE_FAIL,
     DONE_TIME,
-    FAIL_PENETRATION,
     FP_APPLY_FORCE,
     FP_ARB_FN,
     FP_EACH_ARB,
@@ -67,31 +73,15 @@ from headopt.sim.planar.kernel import (
     FP_SET_RATE,
     FP_SET_TORQUE,
     FP_STEP,
-    N_RF,
     OMEGA,
     POS_X,
     POS_Y,
-    RF_FX,
-    RF_FY,
-    RF_N,
-    RF_NX,
-    RF_NY,
-    RF_SLIP,
-    RF_T,
-    RF_U,
-    RF_UT,
-    RF_X,
-    RF_Y,
     VEL_X,
     VEL_Y,
-    _adhesion,
     _edge,
-    _grip_area,
     _write_sample,
     local_to_world,
     outline_at,
-    outline_slope_at,
-    world_to_local,
 )
 
 __all__ = ["advance"]
@@ -187,12 +177,6 @@ def state_frame(cfg, st, cur, knives):
 
 
 @njit(cache=True, inline="always")
-def edge_at(knife):
-    """A knife's edge at the bodies' last state (:func:`state_frame`), as :func:`_edge`."""
-    return knife.edge_x, knife.edge_y, knife.edge_s, knife.edge_offset
-
-
-@njit(cache=True, inline="always")
 def _unowned(a):
     """A view of array ``a`` without a reference count (its owner outlives it).
 
@@ -284,13 +268,6 @@ def _ground_drag(fp, cfg, st, cur, dt):
 
 
 @njit(cache=True, inline="always")
-def _trunk_frame(cfg, st, cur):
-    """The trunk's rotation (cos, sin) and position, from its last record."""
-    itr = cfg.trunk_record
-    return st.trunk_cos, st.trunk_sin, cur[itr, POS_X], cur[itr, POS_Y]
-
-
-@njit(cache=True, inline="always")
 def _cut_at_knives(fp, cfg, st, win, cur, knives, branches, cutting, outline, records,
                    severed_log, t, nch):
     """The cutting law at the armed knives: the force pair of each on trunk and knife."""
@@ -313,19 +290,15 @@ def _cut_at_knives(fp, cfg, st, win, cur, knives, branches, cutting, outline, re
         # the edge's gap off the stem surface here (its lift, where positive)
         o, rr = outline_at(s, win.s0, win.h, outline.offset, outline.radius)
         gap = knife.side * (locy - o) - rr - cfg.edge_radius
-        # the edge's travel and the change of its gap over the step ahead, extrapolated
-        # from the last step (none on the first armed step): Chipmunk moves the bodies
-        # before it applies the forces to their velocities, so the law is read where the
-        # edge is after the step's motion (``_kerf_force``)
+        # the edge's travel and its gap after the step's motion: Chipmunk moves the
+        # bodies with their velocities before it applies the forces to them, so the law
+        # is read where the edge is then (``_kerf_force``)
         lx1, ly1 = _edge_ahead(cur, knife, c1, s1, tx1, ty1, cfg.dt)
         o1, rr1 = outline_at(-lx1, win.s0, win.h, outline.offset, outline.radius)
-        travel = -lx1 - s
-        d_gap = knife.side * (ly1 - o1) - rr1 - cfg.edge_radius - gap
-        knife.s_prev = s
-        knife.gap_prev = gap
+        gap_ahead = knife.side * (ly1 - o1) - rr1 - cfg.edge_radius
         p0 = st.n_part
         ftot = _knife_branches(cfg, st, knife, k, branches, cutting, records.cut_shares,
-                               severed_log, s, gap, t, travel, gap + d_gap)
+                               severed_log, s, gap, t, -lx1 - s, gap_ahead)
         knife.force = ftot
         if ftot > 0.0:  # the force pair on the trunk and the knife, at the edge
             fx, fy = ftot * tca, ftot * tsa
@@ -348,7 +321,13 @@ def _cut_at_knives(fp, cfg, st, win, cur, knives, branches, cutting, outline, re
 
 @njit(cache=True, inline="always")
 def _lever_ahead(cur, rk, ewx, ewy, dt):
-    """EXPERIMENT: the edge's lever about the knife's centre of gravity rotated by w dt."""
+    """Where the cutting force pair is applied: the edge (ewx, ewy) as the arm turns in the step.
+
+    Chipmunk takes a force's moment about the centre of gravity where the body is before
+    its step; the force acts after the step's motion, with the edge turned by w·dt about
+    the arm's centre of gravity (``rk``: the knife's body record): applied at that turned
+    point, its moment about the pivot is the one at the edge after the motion.
+    """
     kx, ky = cur[rk, POS_X], cur[rk, POS_Y]
     dth = cur[rk, OMEGA] * dt
     c, sn = math.cos(dth), math.sin(dth)
@@ -478,10 +457,10 @@ def _kerf_force(cfg, knife, branch, cutting, b, p, q):
     """The cutting force on branch ``b`` at penetration ``p`` (its deepest kept).
 
     The law, F and its unloading in the kerf, is read at ``q``: the penetration after the
-    step's motion of the edge (its last step's travel and change of lift, extrapolated).
-    Chipmunk's step moves the bodies with their velocities first and then applies the
-    forces to the velocities, so a force applied before the step acts at the state that
-    motion reaches; read there the step is the central difference x'' = F(x)/m (second
+    step's motion of the edge (the edge and the trunk moved by their velocities,
+    ``contacts._edge_ahead``). Chipmunk's step moves the bodies with their velocities
+    first and then applies the forces to the velocities, so a force applied before the
+    step acts at the state that motion reaches; read there the step is the central difference x'' = F(x)/m (second
     order in dt), as the stick springs' δ + v·dt read the rollers' traction. Read half a
     step's travel ahead (before) the law lagged the motion by half a step (its re-entry
     by a whole step), a first-order error that let a trunk braked by a cut go deeper at a
@@ -507,311 +486,6 @@ def _kerf_force(cfg, knife, branch, cutting, b, p, q):
     if knife.k_edge > 0.0 and f > knife.k_edge * ramp:
         give = f / knife.k_edge
     return kerf_reentry(f, q, pmax, give)
-
-
-@njit(cache=True, inline="always")
-def _clear(rec, nch, j):
-    """An empty contact record (no contact in step ``nch``) in row ``j``."""
-    for q in range(N_RF):
-        rec[nch, j, q] = 0.0
-
-
-@njit(cache=True, inline="always")
-def _apply_pair(fp, body, trunk, rec, nch, j, fx, fy, px, py, fn, ft, nx, ny, stored,
-                stored_t, slip):
-    """Apply a contact's force and its reaction, and write the step's contact record.
-
-    The force (fx, fy) at (px, py) acts on ``body``, its reaction on the trunk; row ``j`` of
-    step ``nch`` of ``rec`` (steps x items x ``N_RF``; indexed, not a row view, which
-    would cost a reference count each step) gets the columns ``RF_*`` (force, point,
-    normal and traction parts, the unit normal (nx, ny), the normal and tangential stored
-    energies, sliding speed).
-    """
-    C.call_v_pdddd(fp[FP_APPLY_FORCE], body, fx, fy, px, py)
-    C.call_v_pdddd(fp[FP_APPLY_FORCE], trunk, -fx, -fy, px, py)
-    rec[nch, j, RF_FX] = fx
-    rec[nch, j, RF_FY] = fy
-    rec[nch, j, RF_X] = px
-    rec[nch, j, RF_Y] = py
-    rec[nch, j, RF_N] = fn
-    rec[nch, j, RF_T] = ft
-    rec[nch, j, RF_NX] = nx
-    rec[nch, j, RF_NY] = ny
-    rec[nch, j, RF_U] = stored
-    rec[nch, j, RF_UT] = stored_t
-    rec[nch, j, RF_SLIP] = slip
-
-
-@njit(cache=True, inline="always")
-def _surface_depth(lx, ly, side, radius, win, outline):
-    """A circle of ``radius`` centred at (lx, ly) in the trunk's frame on the outline.
-
-    The depth ``pen`` is measured across the axis at the centre's station (:mod:`headopt.
-    sim.core.surface`); its gradient is -(g, side) in the trunk's frame, g the depth's
-    slope along the axis from the outline's own slopes. Returns the depth, the local
-    radius, g and the centre's distance from the surface across the axis, ``gap``.
-    """
-    o, rt, d_o, d_r = outline_slope_at(-lx, win.s0, win.h, outline.offset, outline.radius)
-    gap = side * (ly - o) - rt
-    return radius - gap, rt, depth_slope(d_r, d_o, side), gap
-
-
-@njit(cache=True, inline="always")
-def _surface_frame(tca, tsa, ttx, tty, lx, ly, side, g, gap):
-    """The contact's normal, tangent and point for a depth of slope g (:func:`_surface_depth`).
-
-    A force f·(g, side) on the body in the trunk's frame (f its part across the axis) is
-    the gradient of the stored energy and lies on the surface's outward normal. Returns
-    sec φ = √(1 + g²), the unit normal (nx, ny) from the trunk to the body and the tangent
-    (tx, ty) along the surface towards the butt (the trunk's axis on a cylinder), in the
-    world, and the point: on the normal through the centre, at the surface (the centre's
-    distance gap·cos φ from the segment's line).
-    """
-    q = math.sqrt(1.0 + g * g)
-    iq = 1.0 / q
-    nlx, nly = g * iq, side * iq
-    nx, ny = tca * nlx - tsa * nly, tsa * nlx + tca * nly
-    d = gap * iq
-    px, py = local_to_world(tca, tsa, ttx, tty, lx - nlx * d, ly - nly * d)
-    # the tangent (side·nly, -side·nlx) in the trunk's frame, rotated alike
-    return q, nx, ny, side * ny, -side * nx, px, py
-
-
-@njit(cache=True, inline="always")
-def _trunk_ahead(cfg, cur, gx, gy, dt):
-    """The trunk's transform (cos, sin, position) after the step's motion.
-
-    Chipmunk's step moves each body's centre of gravity by its velocity and turns it by
-    its angular velocity before it applies the forces; (gx, gy): the trunk's centre of
-    gravity now.
-    """
-    itr = cfg.trunk_record
-    a1 = cur[itr, ANGLE] + cur[itr, OMEGA] * dt
-    c1, s1 = math.cos(a1), math.sin(a1)
-    gx1 = gx + cur[itr, VEL_X] * dt
-    gy1 = gy + cur[itr, VEL_Y] * dt
-    cx, cy = cfg.trunk_cog_x, cfg.trunk_cog_y
-    return c1, s1, gx1 - (c1 * cx - s1 * cy), gy1 - (s1 * cx + c1 * cy)
-
-
-@njit(cache=True, inline="always")
-def _edge_ahead(cur, knife, c1, s1, tx1, ty1, dt):
-    """A knife's edge in the trunk's frame after the step's motion (:func:`_trunk_ahead`)."""
-    rk = knife.record
-    ka1 = cur[rk, ANGLE] + cur[rk, OMEGA] * dt
-    ex1, ey1 = local_to_world(math.cos(ka1), math.sin(ka1),
-                              cur[rk, POS_X] + cur[rk, VEL_X] * dt,
-                              cur[rk, POS_Y] + cur[rk, VEL_Y] * dt, knife.tip_x, knife.tip_y)
-    return world_to_local(c1, s1, tx1, ty1, ex1, ey1)
-
-
-@njit(cache=True, inline="always")
-def _half_step_ahead(u, u_prev):
-    """A rate at the end of the step, from its value over this step and the last.
-
-    Chipmunk's step moves the bodies with the velocities they have (each the velocity
-    over the step ahead, mid-step) and then applies the forces: a force that acts at the
-    end of the step reads a rate there, half a step on, ``u + (u - u_prev) / 2``
-    (``u`` itself on a contact's first step, NaN ``u_prev``).
-    """
-    if u_prev == u_prev:
-        return u + 0.5 * (u - u_prev)
-    return u
-
-
-@njit(cache=True, inline="always")
-def _roller_grip(fp, cfg, st, win, cur, rollers, grip, adhesion, outline, rforces, nch,
-                 dt):
-    """The rollers' compliant contacts (the grip law), applied before the step.
-
-    The normal force on the surface's local normal, the traction on its tangent
-    (:func:`_surface_frame`). ``rforces[nch]`` (rollers x ``N_RF``): this step's
-    contact records.
-    """
-    itr = cfg.trunk_record
-    tca, tsa, ttx, tty = _trunk_frame(cfg, st, cur)
-    gx, gy = local_to_world(tca, tsa, ttx, tty, cfg.trunk_cog_x, cfg.trunk_cog_y)
-    w_t = cur[itr, OMEGA]
-    s_perp = cfg.s_perp
-    c1, s1, tx1, ty1 = _trunk_ahead(cfg, cur, gx, gy, dt)
-    for j in range(rollers.shape[0]):
-        rl = rollers[j]
-        rr = rl.record
-        rcx, rcy = cur[rr, POS_X], cur[rr, POS_Y]
-        lx, ly = world_to_local(tca, tsa, ttx, tty, rcx, rcy)
-        side = rl.side
-        _, _, g, gap = _surface_depth(lx, ly, side, rl.tip_radius, win, outline)
-        # the depth where the step's motion takes the roller and the trunk
-        lx1, ly1 = world_to_local(c1, s1, tx1, ty1, rcx + cur[rr, VEL_X] * dt,
-                                  rcy + cur[rr, VEL_Y] * dt)
-        pen, rt, _, _ = _surface_depth(lx1, ly1, side, rl.tip_radius, win, outline)
-        if pen <= 0.0:
-            rl.h_prev = -1.0
-            rl.delta = 0.0
-            rl.normal = 0.0
-            rl.hdot_prev = math.nan
-            rl.vs_prev = math.nan
-            _clear(rforces, nch, j)
-            continue
-        if pen > cfg.max_depth and st.failure == 0:
-            st.failure = FAIL_PENETRATION
-        q, nx, ny, tx, ty, px, py = _surface_frame(tca, tsa, ttx, tty, lx, ly, side, g, gap)
-        area, slope, vol = _grip_area(grip, 2.0 * rt, pen)
-        # penetration rate by the step's difference (0 at first touch: a contact
-        # that starts in the wood, as at the run's start, starts undamped)
-        hdot = (pen - rl.h_prev) / dt if rl.h_prev >= 0.0 else 0.0
-        rl.h_prev = pen
-        c_n = 2.0 * rl.zeta_n * math.sqrt(s_perp * slope * rl.m_n)
-        f_el = s_perp * area
-        f_across = f_el + c_n * _half_step_ahead(hdot, rl.hdot_prev)  # across the axis
-        rl.hdot_prev = hdot
-        if f_across < 0.0:
-            f_across = 0.0
-        fn = f_across * q  # on the normal
-        w_r = cur[rr, OMEGA]
-        vrx = cur[rr, VEL_X] - w_r * (py - rcy)
-        vry = cur[rr, VEL_Y] + w_r * (px - rcx)
-        vtx = cur[itr, VEL_X] - w_t * (py - gy)
-        vty = cur[itr, VEL_Y] + w_t * (px - gx)
-        vs = (vrx - vtx) * tx + (vry - vty) * ty  # slip along the surface's tangent
-        c = _adhesion(adhesion.diameters, adhesion.forces, adhesion.values,
-                      2.0 * rt, max(fn, 1.0))
-        rl.c_adh = c
-        lim = c * fn
-        k_t = rl.k_t
-        delta = rl.delta + vs * dt
-        ft = -(k_t * delta + rl.c_t * _half_step_ahead(vs, rl.vs_prev))
-        rl.vs_prev = vs
-        if ft > lim or ft < -lim:  # sliding: the traction at its limit
-            ft = lim if ft > 0.0 else -lim
-            delta = -ft / k_t
-        sliding = vs - (delta - rl.delta) / dt
-        rl.delta = delta
-        rl.normal = fn
-        fx = fn * nx + ft * tx
-        fy = fn * ny + ft * ty
-        _apply_pair(fp, rl.body, cfg.trunk, rforces, nch, j, fx, fy, px, py, fn, ft, nx, ny,
-                    s_perp * vol, 0.5 * k_t * delta * delta, sliding)
-
-
-@njit(cache=True, inline="always")
-def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, nch, dt):
-    """The knife edges' compliant contacts, with the grip law only.
-
-    Crushing under the wedge, linear in the depth (:func:`headopt.sim.core.grip.
-    edge_stiffness`), linearly implicit on the tip's effective mass m (backward Euler of
-    m h'' = P - F, :func:`_implicit_spring`), stable at any step, P the rest of the load
-    on the tip carried from the last step (P = m (h' - h'_prev) / dt + F_prev, 0 on the
-    first step of a contact): an edge its cylinder holds on the stem then bears k h, not
-    k h / (1 + (k dt + c) dt / m) (1.63 at 0.25 ms, 1.13 at 0.0625 ms). F is the part
-    across the axis of the force on the surface's local normal, the friction
-    on its tangent (:func:`_surface_frame`). ``kforces[nch]`` (knives x ``N_RF``): this
-    step's contact records.
-    """
-    itr = cfg.trunk_record
-    tca, tsa, ttx, tty = _trunk_frame(cfg, st, cur)
-    gx, gy = local_to_world(tca, tsa, ttx, tty, cfg.trunk_cog_x, cfg.trunk_cog_y)
-    w_t = cur[itr, OMEGA]
-    for k in range(knives.shape[0]):
-        knife = knives[k]
-        ewx, ewy, s, locy = edge_at(knife)
-        side = knife.side
-        pen, rt, g, gap = _surface_depth(-s, locy, side, cfg.edge_radius, win, outline)
-        if pen <= 0.0:
-            knife.h_prev = -1.0
-            knife.v_prev = math.nan
-            _clear(kforces, nch, k)
-            continue
-        q, nx, ny, tx, ty, px, py = _surface_frame(tca, tsa, ttx, tty, -s, locy, side, g, gap)
-        if pen > cfg.max_penetration and st.failure == 0:
-            st.failure = FAIL_PENETRATION
-        knife.h_prev = pen
-        rk = knife.record
-        wk = cur[rk, OMEGA]
-        cgx, cgy = cur[rk, POS_X], cur[rk, POS_Y]
-        vkx = cur[rk, VEL_X] - wk * (py - cgy)
-        vky = cur[rk, VEL_Y] + wk * (px - cgx)
-        vtx = cur[itr, VEL_X] - w_t * (py - gy)
-        vty = cur[itr, VEL_Y] + w_t * (px - gx)
-        vs = (vkx - vtx) * tx + (vky - vty) * ty
-        # the rate of the depth now (the implicit update needs the current velocity,
-        # not a lagged difference): -(g, side)·v in the trunk's frame, sec φ x the
-        # approach speed on the normal
-        hdot = -q * ((vkx - vtx) * nx + (vky - vty) * ny)
-        kk, m_tip = knife.k_edge, knife.m_tip
-        cc = 2.0 * cfg.edge_zeta * math.sqrt(kk * m_tip)
-        # the rest of the load on the tip along h (its cylinder's clamp, the cut's moment,
-        # the arm's joint), carried from the last step by the tip's momentum balance
-        load = 0.0
-        if knife.v_prev == knife.v_prev:
-            load = m_tip * (hdot - knife.v_prev) / dt + knife.f_prev
-        f_across = _implicit_spring(kk, cc, m_tip, pen, hdot, dt, load)
-        knife.f_prev = f_across
-        knife.v_prev = hdot
-        fn = f_across * q
-        fr = vs / cfg.edge_v_reg  # (``cut_ramp`` is the cutting law's)
-        if fr > 1.0:
-            fr = 1.0
-        elif fr < -1.0:
-            fr = -1.0
-        ft = -cfg.knife_mu * fn * fr
-        fx = fn * nx + ft * tx
-        fy = fn * ny + ft * ty
-        _apply_pair(fp, knife.body, cfg.trunk, kforces, nch, k, fx, fy, px, py, fn, ft, nx,
-                    ny, 0.5 * kk * pen * pen, 0.0, 0.0)
-
-
-@njit(cache=True, inline="always")
-def _implicit_spring(k, c, m, x, xdot, dt, load):
-    """A one-sided spring-dashpot's force, linearly implicit on the mass ``m`` it stops.
-
-    Backward Euler of m x'' = P - F for F = k x + c x': F = (k x + (k dt + c) (x' +
-    P dt / m)) / (1 + (k dt + c) dt / m), stable at any step; no tension (F >= 0). ``x``
-    the penetration, ``xdot`` its current rate, ``load`` P the rest of the load on the
-    mass along x (the knife edges pass it from the last step, the arms' stops 0: the mass
-    taken as free). With P = 0 a contact held by a steady load P settles at F = k x /
-    (1 + (k dt + c) dt / m), softer by that factor (1.63 for the knife edges at 0.25 ms);
-    with it F = k x at rest.
-    """
-    kc = k * dt + c
-    f = (k * x + kc * (xdot + load * dt / m)) / (1.0 + kc * dt / m)
-    if f < 0.0:
-        f = 0.0
-    return f
-
-
-@njit(cache=True, inline="always")
-def _couple(fp, body, x, y, torque):
-    """A pure torque on a body: two opposite forces 1 m apart (no net force)."""
-    C.call_v_pdddd(fp[FP_APPLY_FORCE], body, 0.0, torque, x + 1.0, y)
-    C.call_v_pdddd(fp[FP_APPLY_FORCE], body, 0.0, -torque, x, y)
-
-
-@njit(cache=True, inline="always")
-def _arm_stops(fp, cur, stops, torques, nch, dt):
-    """The arms' compliant rotation stops (grip law), each on its arm and its parent.
-
-    Beyond a stop (the arm's rotation relative to its parent outside ``lo``..``hi``) a
-    one-sided spring and dashpot about the pivot (:func:`_implicit_spring` on the arm's
-    inertia about its pivot) pushes it back; ``torques[nch]``: this step's torque on each arm.
-    """
-    for j in range(stops.shape[0]):
-        sp = stops[j]
-        r, pr = sp.record, sp.parent_record
-        rel, w = cur[r, ANGLE], cur[r, OMEGA]
-        if pr >= 0:
-            rel -= cur[pr, ANGLE]
-            w -= cur[pr, OMEGA]
-        tq = 0.0
-        if rel > sp.hi:
-            tq = -_implicit_spring(sp.k, sp.c, sp.inertia, rel - sp.hi, w, dt, 0.0)
-        elif rel < sp.lo:
-            tq = _implicit_spring(sp.k, sp.c, sp.inertia, sp.lo - rel, -w, dt, 0.0)
-        torques[nch, j] = tq
-        if tq != 0.0:
-            _couple(fp, sp.body, cur[r, POS_X], cur[r, POS_Y], tq)
-            if pr >= 0:
-                _couple(fp, sp.parent, cur[pr, POS_X], cur[pr, POS_Y], -tq)
 
 
 @njit(cache=True, inline="always")
