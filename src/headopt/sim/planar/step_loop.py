@@ -460,9 +460,10 @@ def _kerf_force(cfg, knife, branch, cutting, b, p, q):
     step's motion of the edge (the edge and the trunk moved by their velocities,
     ``contacts._edge_ahead``). Chipmunk's step moves the bodies with their velocities
     first and then applies the forces to the velocities, so a force applied before the
-    step acts at the state that motion reaches; read there the step is the central difference x'' = F(x)/m (second
-    order in dt), as the stick springs' δ + v·dt read the rollers' traction. Read half a
-    step's travel ahead (before) the law lagged the motion by half a step (its re-entry
+    step acts at the state that motion reaches; read there the step is the central
+    difference x'' = F(x)/m (second order in dt), as the rollers' contacts are read
+    (:mod:`headopt.sim.planar.contacts`). Read half a step's travel ahead (before) the
+    law lagged the motion by half a step (its re-entry
     by a whole step), a first-order error that let a trunk braked by a cut go deeper at a
     coarser step (docs/simulator.md, Convergence on populations: oak 5's re-attack on
     branch 35 got through at 0.1 ms and above only).
