@@ -36,8 +36,14 @@ constant past its severing. Regenerated again when the cutting law (and its re-e
 the kerf) began to be read where the edge is after the step's motion, a whole step's
 travel and change of lift ahead (Chipmunk moves the bodies before it applies the forces),
 not half of it: the cuts' energy rose by up to 6 % at the 1 ms of these cases, the
-``policy_planar`` stem cannot be processed at 1 ms since. Regenerate it only when a
-change of the results is intended::
+``policy_planar`` stem cannot be processed at 1 ms since. Regenerated again when the
+rollers' compliant contacts began to be read there too (their depth where the step's
+motion takes the roller and the trunk, not where they were before it, and their dampers
+at the rates at the end of the step) and the cutting law at the edge moved by the
+bodies' velocities, its moment at the edge turned with the arm: at the 1 ms of these
+cases energy per metre moved by up to 3 %, peaks by up to 3.6 %, and the crooked
+trunks let a branch more or fewer pass. Regenerate it only when a change of the results
+is intended::
 
     python tests/unit/sim/data/make_planar_fixture.py
 
