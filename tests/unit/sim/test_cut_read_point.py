@@ -14,9 +14,11 @@ Checked on the samples of every step: the penetration at which the law was read 
 step (the ``penetration_*`` column) less the upper knife's station after that step (the
 feed position, ``trunk_position_m``) is the branch's start plus the lift's share, the
 same in every step of a cut on the stem up to the change of the edge's travel from one
-step to the next, O(dt²): its spread over the cut falls by 4 when the step halves. Read
-half a step ahead it varied with the trunk's speed by V·dt/2 (124 µm at 0.25 ms, by 2
-when the step halves).
+step to the next, O(dt²): its spread over the cut fell by 4 when the step halved (13 µm
+at 0.25 ms). Read half a step ahead it varied with the trunk's speed by V·dt/2 (124 µm
+at 0.25 ms, by 2 when the step halves). Since the edge's position after the step is
+taken from the bodies' velocities (the motion Chipmunk's step makes) instead of the last
+step's travel, extrapolated, the read point is the station the step reaches to rounding.
 """
 
 from __future__ import annotations
@@ -50,9 +52,8 @@ def _spread(dt: float) -> float:
 
 def test_cut_law_read_at_the_motion_of_the_step():
     spreads = [_spread(dt) for dt in STEPS]
-    # second order: a quarter when the step halves (0.27 and 0.26 measured; 0.49 and 0.50
-    # with the law read half a step's travel ahead)
-    for coarse, fine in zip(spreads, spreads[1:], strict=False):
-        assert fine < 0.35 * coarse
-    # 13 µm at 0.25 ms (124 µm before), against ~1 mm of travel in a step
-    assert spreads[1] < 3e-5
+    # ~1e-15 m at each step (13 µm at 0.25 ms with the last step's travel extrapolated,
+    # 124 µm with the law read half a step's travel ahead), against ~1 mm of travel in a
+    # step
+    for spread in spreads:
+        assert spread < 1e-9

@@ -172,8 +172,13 @@ def test_a_constant_cutting_force_gives_its_torque_and_power_by_hand(
     # step's travel ahead; 10.01 kW with either at 0.5 ms)
     dt = 5e-4 if fidelity == "planar" else 1e-3
     res = simulate(check_head, trunk, feed_speed=V, drive="ideal", fidelity=fidelity, dt=dt)
-    assert res.ok and res.kpis["branches_uncut"] == 0
-    ev = res.events[res.events.kind == "branch"]
+    assert res.ok
+    # the planar knife, lifted a few mm by the cut's moment, meets the branch's section
+    # that far up its axis (p less lift·cot 12°) and is still in it when the feed ends
+    # (p = 133.4 of 150 mm at 0.5 / 0.25 / 0.125 ms; with the rollers' contacts read
+    # before the step's motion it cut through at 1 and 0.5 ms only)
+    kinds = ("branch",) if fidelity == "reduced" else ("branch", "branch_uncut")
+    ev = res.events[res.events.kind.isin(kinds)]
     assert ev["peak_force_N"].iloc[0] == pytest.approx(_F, rel=1e-6)
     # all the rollers' power goes into the cut: F·V (the trunk keeps its speed)
     assert res.kpis["peak_power_kW"] == pytest.approx(_F * V / 1e3, rel=0.03)
