@@ -29,9 +29,11 @@ The contact (all its constants are in :class:`GripLaw`):
   2 ζ_t √(k_t m_t), ζ_t = ``tangential_damping_ratio``, m_t the roller's rotational mass
   at the contact (J/R²) in series with the trunk.
 
-The explicit step (the loop applies the forces of the state at the start of a step and
-Chipmunk integrates them semi-implicitly) is stable while ω·dt < 2 for ω = √(k/m);
-:func:`stability` gives ω·dt of the stiffest normal and tangential branches.
+The explicit step (the planar loop reads the contact where Chipmunk's step moves the
+bodies, its dampers at the rates at the end of the step, ``headopt.sim.planar.contacts``)
+is stable while ω·dt < 2 for ω = √(k/m) without damping, < 0.82 at ζ = 0.5 and < 0.63 at
+ζ = 0.7 with the dampers read half a step on; :func:`stability` gives ω·dt of the
+stiffest normal and tangential branches.
 
 The constants named in ``code`` are :class:`headopt.sim.Settings` fields (assumptions,
 without a published value). This room imports NumPy and the feeding law only.
