@@ -348,11 +348,11 @@ def _kernel_inputs(scene, settings, stall_policy, built, rec, knives, rollers, c
     comps = sorted({a.component for a in knives})
     knife_items = new_items(K.KNIFE, len(knives))
     for k, a in enumerate(knives):
-        knife_items[k] = (a.side, a.tip_local.x, a.tip_local.y, math.nan, 0.0, 0.0,
+        knife_items[k] = (a.side, a.tip_local.x, a.tip_local.y, 0.0, 0.0,
                           edge_stiffness(scene.knives[a.component], scene.stress_perpendicular),
                           _series(effective_tip_mass(a.arm.mass, a.arm.inertia, a.arm.pivot,
                                                      a.arm.tip, 0.0), scene.trunk.mass), -1.0,
-                          0.0, math.nan, math.nan, math.nan, math.nan, math.nan, math.nan,
+                          0.0, math.nan, math.nan, math.nan, math.nan, math.nan,
                           rec.index[a.body.id],
                           chipmunk.address(a.body._body), 1, 0,
                           comps.index(a.component), 0 if a.side > 0 else 1, a.order,
@@ -363,7 +363,7 @@ def _kernel_inputs(scene, settings, stall_policy, built, rec, knives, rollers, c
         roller_items[j] = (a.side, c_adh[j], law.tip_radius, law.normal_mass,
                            law.normal_damping_ratio, law.tangential_stiffness,
                            law.tangential_damping, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-                           rec.index[a.roller.id],
+                           math.nan, math.nan, rec.index[a.roller.id],
                            chipmunk.address(a.shape._shape) if a.shape is not None else 0,
                            chipmunk.address(a.motor._constraint), a.roller.id,
                            first_column[a.name], chipmunk.address(a.roller._body),
