@@ -9,7 +9,10 @@ Two figures, each beside the one-stem route on the same inputs in the same proce
   grown before the clock starts (their ``Tree`` objects are passed, so the stem's
   conversion to a trunk is timed). Each repeat forgets the cutting tables first (new
   stems: their tables are built inside the timed call, as for a new population), and a
-  second figure keeps them (the same stems again). Target < 0.5 s.
+  second figure keeps them (the same stems again). Target < 0.5 s. Beside them the same
+  batch shared between this process and one loky worker (``simulate_many(workers=2)``,
+  the worker started and warmed before the clock starts, its tables forgotten too),
+  timed by the wall clock: what a population costs on the 2 cores.
 * **10,000 reduced simulations with a new as-harvested oak and sampled inputs per
   sample** (target < 120 s on 2 cores): ``uq.run_monte_carlo`` of the reduced simulator
   model on 2 loky workers over the design card's inputs (sigma_perp, sigma_par and the
@@ -18,9 +21,9 @@ Two figures, each beside the one-stem route on the same inputs in the same proce
   ``n`` projected to 10,000; the point model (one simulation per sample) beside the
   batch (a chunk of samples at once); both give the same outputs (checked).
 
-Times are ``time.process_time`` of this process for the stems and the wall clock for the
-parallel study; the 1-minute load average is recorded beside each figure (the machine's
-2 cores are shared).
+Times are ``time.process_time`` of this process for the one-process stems and the wall
+clock for the 2-worker stems and the parallel study; the 1-minute load average is
+recorded beside each figure (the machine's 2 cores are shared).
 
 Run: ``python bench/bench_batch.py`` (``--quick``: fewer repeats and samples).
 """
@@ -39,42 +42,62 @@ def _stems(n: int):
     return generate_population("oak", n, 20261213, levels=2, sweep_class="2-4", harvest=True)
 
 
-def bench_stems(quick: bool) -> list[dict]:
-    """48 bucked stems: one ``simulate`` each, then one ``simulate_many``."""
-    from headopt.sim import simulate, simulate_many
+def _forget_tables() -> None:
+    """Forget the cutting tables (in this process, or in a worker it is sent to)."""
     from headopt.sim.core import scene
+
+    scene._TABLE_CACHE.clear()
+
+
+def bench_stems(quick: bool) -> list[dict]:
+    """48 bucked stems: one ``simulate`` each, one ``simulate_many``, and one on 2 workers."""
+    from headopt.sim import simulate, simulate_many
+    from headopt.sim.batch import _pool
 
     stems = _stems(48)
     head = "kesla25rh_like"
     simulate_many(head, stems[:2], feed_speed=4.0)  # warm-up: compilation, caches
     simulate(head, stems[0], feed_speed=4.0, fidelity="reduced")
+    for _ in range(2):  # the worker started, its loops loaded and run once
+        simulate_many(head, stems, feed_speed=4.0, workers=2)
     got: dict[str, list[float]] = {k: [] for k in ("one_fresh", "many_fresh", "one_kept",
-                                                    "many_kept")}
+                                                    "many_kept", "two_fresh", "two_kept")}
     loads = []
+
+    def two_workers():
+        return simulate_many(head, stems, feed_speed=4.0, workers=2)
+
     for r in range(2 if quick else 5):
         routes = [("one", lambda: [simulate(head, s, feed_speed=4.0, fidelity="reduced")
                                    for s in stems]),
-                  ("many", lambda: simulate_many(head, stems, feed_speed=4.0))]
+                  ("many", lambda: simulate_many(head, stems, feed_speed=4.0)),
+                  ("two", two_workers)]
         for name, call in routes if r % 2 == 0 else routes[::-1]:
-            scene._TABLE_CACHE.clear()
+            _forget_tables()
+            _pool(1).submit(_forget_tables).result()
+            clock = time.perf_counter if name == "two" else time.process_time
             for kept in ("fresh", "kept"):
-                t0 = time.process_time()
+                t0 = clock()
                 call()
-                got[f"{name}_{kept}"].append(time.process_time() - t0)
+                got[f"{name}_{kept}"].append(clock() - t0)
         loads.append(load_average())
     med = {k: statistics.median(v) for k, v in got.items()}
     for k, v in got.items():
         print(f"  48 bucked stems, {k:10s}: median {v and med[k]:.3f} s "
               f"[{min(v):.3f} - {max(v):.3f}] = {1e3 * med[k] / 48:.1f} ms per stem")
     load = statistics.median(loads)
-    return [record_below("48 bucked stems of the reduced model, new stems (batch)",
-                         med["many_fresh"], "s", 0.5,
+    return [record_below("48 bucked stems of the reduced model, new stems (batch, one process,"
+                         " CPU time)", med["many_fresh"], "s", 0.5,
                          f"one simulate per stem {med['one_fresh']:.3f} s",
                          per_stem_ms=1e3 * med["many_fresh"] / 48, load_average=load),
-            record_below("48 bucked stems of the reduced model, tables kept (batch)",
-                         med["many_kept"], "s", 0.5,
+            record_below("48 bucked stems of the reduced model, tables kept (batch, one "
+                         "process, CPU time)", med["many_kept"], "s", 0.5,
                          f"one simulate per stem {med['one_kept']:.3f} s",
-                         per_stem_ms=1e3 * med["many_kept"] / 48, load_average=load)]
+                         per_stem_ms=1e3 * med["many_kept"] / 48, load_average=load),
+            record_below("48 bucked stems of the reduced model, new stems (batch on 2 "
+                         "workers, wall clock)", med["two_fresh"], "s", 0.5,
+                         f"one process {med['many_fresh']:.3f} s CPU",
+                         per_stem_ms=1e3 * med["two_fresh"] / 48, load_average=load)]
 
 
 def bench_uq(quick: bool) -> list[dict]:

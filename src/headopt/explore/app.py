@@ -160,13 +160,16 @@ class Explorer:
     background : bool
         Run the population in a thread (a server or a notebook); False runs it in the
         call (scripts, tests).
+    workers : int
+        Processes feeding the population's stems (the numbers do not depend on it).
     """
 
     def __init__(self, *, head: str = "kesla25rh_like", species: str = "oak",
                  stems: int = DEFAULT_STEMS, seed: int = DEFAULT_SEED,
                  save_dir: str | Path = ".", planar_stems: int = DEFAULT_PLANAR_STEMS,
-                 background: bool = True) -> None:
+                 background: bool = True, workers: int = 1) -> None:
         self.head_name = head
+        self.workers = int(workers)
         self.save_dir = Path(save_dir)
         self.background = background
         self.base = ds.base_values(head)
@@ -405,7 +408,7 @@ class Explorer:
     def _runs_job(self, progress):
         key = self._run_key()
         head, pop = self.head(), self.population()
-        kw = {"feed_speed": key[4], "drive": key[5]}
+        kw = {"feed_speed": key[4], "drive": key[5], "workers": self.workers}
         ref = _reference_run(key, lambda: md.run_population(load_head(self.head_name), pop,
                                                             **kw))
         return {"design": md.run_population(head, pop, progress=progress, **kw),

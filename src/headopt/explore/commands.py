@@ -28,6 +28,9 @@ def register(subparsers) -> None:
     p.add_argument("--stems", type=int, default=48, help="stems of the population (48)")
     p.add_argument("--seed", type=int, default=20261213, help="root seed of the population")
     p.add_argument("--save-dir", default=".", help="folder 'save as study' writes into")
+    p.add_argument("--workers", type=int, default=1,
+                   help="processes feeding the population's stems in the reduced model "
+                        "(default 1; 2 on a 2-core machine halves a run once started)")
     p.set_defaults(handler=run_explore)
 
 
@@ -43,8 +46,11 @@ def run_explore(args: argparse.Namespace) -> int:
 
     if args.stems < 2:
         raise ValueError(f"--stems must be >= 2, got {args.stems}")
+    if args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
     print(f"headopt explore: serving on http://127.0.0.1:{args.port}/ (Ctrl-C stops)",
           flush=True)
     serve(args.port, open_browser=not args.no_browser, head=args.head, species=args.species,
-          stems=args.stems, seed=args.seed, save_dir=args.save_dir)
+          stems=args.stems, seed=args.seed, save_dir=args.save_dir,
+          workers=args.workers)
     return 0

@@ -269,7 +269,8 @@ class PopulationRun:
 def run_population(head: HarvesterHead, pop: Population, *, feed_speed: float, drive: str,
                    fidelity: str = "reduced", dt: float = 1e-3,
                    stems: Sequence[int] | None = None,
-                   progress: Callable[[int, int], None] | None = None) -> PopulationRun:
+                   progress: Callable[[int, int], None] | None = None,
+                   workers: int = 1) -> PopulationRun:
     """Feed every stem of ``pop`` (or the ``stems`` given) through ``head``.
 
     Each stem with the head's re-attack policy (the simulator's default).
@@ -289,6 +290,9 @@ def run_population(head: HarvesterHead, pop: Population, *, feed_speed: float, d
         Indices of the stems to feed (default all).
     progress : callable, optional
         ``progress(done, total)`` after each stem.
+    workers : int
+        Processes feeding the reduced model's stems (:func:`headopt.sim.simulate_many`;
+        the numbers do not depend on it).
     """
     from headopt.sim import simulate, simulate_many
 
@@ -296,13 +300,13 @@ def run_population(head: HarvesterHead, pop: Population, *, feed_speed: float, d
     index = list(range(len(pop.trunks))) if stems is None else list(stems)
     results, rows, failed = [], [], []
     # the reduced model feeds a chunk of stems at once (each one's result its own run's)
-    chunk = _BATCH_STEMS if fidelity == "reduced" else 1
+    chunk = _BATCH_STEMS * max(int(workers), 1) if fidelity == "reduced" else 1
     for start in range(0, len(index), chunk):
         part = index[start:start + chunk]
         trunks = [pop.trunks[i] for i in part]
         if fidelity == "reduced":
             done = simulate_many(head, trunks, feed_speed=feed_speed, drive=drive, dt=dt,
-                                 params=MATERIAL)
+                                 params=MATERIAL, workers=workers)
         else:
             done = [simulate(head, t, feed_speed=feed_speed, fidelity=fidelity, drive=drive,
                              dt=dt, params=MATERIAL) for t in trunks]
@@ -319,8 +323,8 @@ def run_population(head: HarvesterHead, pop: Population, *, feed_speed: float, d
                          time.perf_counter() - t0)
 
 
-#: Stems the reduced model feeds at once in :func:`run_population` (the progress is
-#: reported after each such chunk).
+#: Stems the reduced model feeds at once in :func:`run_population`, per worker (the
+#: progress is reported after each such chunk).
 _BATCH_STEMS = 16
 
 

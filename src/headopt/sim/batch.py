@@ -6,8 +6,14 @@ side: every round sets up the next feed of each stem still feeding (its log, or 
 only pass), runs all their step loops in one compiled call
 (:func:`headopt.sim.reduced.batch.run_prepared`) and hands each stem its feed's result.
 A stem's result is the one :func:`headopt.sim.simulate` gives it alone (the runs share
-nothing but the call), whatever the batch and the number of threads; only
-``meta["wall_time_s"]`` differs (a feed's share of its round's loop).
+nothing but the call), whatever the batch, the number of threads and the number of
+worker processes; only ``meta["wall_time_s"]`` differs (a feed's share of its round's
+loop).
+
+With ``workers`` > 1 the stems are split by their length into that many shares: this
+process feeds one share while joblib's loky processes (kept between calls) feed the
+others, so on 2 cores a population takes about half its time once the workers have
+started (their first call imports the simulator, ~2-3 s).
 """
 
 from __future__ import annotations
@@ -192,7 +198,7 @@ def simulate_many(head: HarvesterHead | str | Sequence, trunks: Sequence, *,
                   dt: float | None = None,
                   params: Mapping[str, float] | str | Sequence = "paper_reference",
                   settings: Settings | None = None, stall_policy: StallPolicy | None = None,
-                  threads: int = 1) -> list[SimulationResult]:
+                  threads: int = 1, workers: int = 1) -> list[SimulationResult]:
     """The reduced model on many stems at once; each stem's result as ``simulate`` gives it.
 
     Parameters
@@ -209,6 +215,9 @@ def simulate_many(head: HarvesterHead | str | Sequence, trunks: Sequence, *,
         Wood and cutting parameters, one set for all or one per stem.
     threads : int
         Numba threads sharing each round's step loops (1: one after the other).
+    workers : int
+        Processes feeding the stems (1: this one alone). The stems are shared out by
+        length; the results do not depend on it.
 
     Returns
     -------
@@ -222,6 +231,69 @@ def simulate_many(head: HarvesterHead | str | Sequence, trunks: Sequence, *,
     sets = [_parameter_set(p) if isinstance(p, str) else p
             for p in _each(params, n, "params", (str, Mapping))]
     settings = (settings or Settings(dt=dt)).for_model("reduced")
+    if int(workers) != workers or workers < 1:
+        raise ValueError(f"simulate_many: workers must be an integer >= 1, got {workers!r}")
+    shares = _shares([_length(t) for t in trunks], int(workers))
+    if len(shares) < 2:
+        return _share(heads, trunks, speeds, sets, drive, settings, stall_policy, threads)
+    parts = [([heads[i] for i in sh], [trunks[i] for i in sh], [speeds[i] for i in sh],
+              [sets[i] for i in sh], drive, settings, stall_policy, threads) for sh in shares]
+    pending = [_pool(len(parts) - 1).submit(_share, *part) for part in parts[1:]]
+    try:
+        mine = _share(*parts[0])  # this process's share while the pool feeds the others
+        results = [mine, *(f.result() for f in pending)]
+    finally:
+        for f in pending:
+            f.cancel()
+    out: list[Any] = [None] * n
+    for share, got in zip(shares, results, strict=True):
+        for i, res in zip(share, got, strict=True):
+            out[i] = res
+    return out
+
+
+def _pool(size: int):
+    """A loky executor of ``size`` worker processes, kept between calls.
+
+    A new worker imports the simulator and loads its compiled loops (~2-3 s). It is the
+    executor joblib's ``loky`` backend runs on (loky's ``get_reusable_executor``, vendored
+    by joblib): it pickles with cloudpickle and needs no ``__main__`` guard.
+    """
+    try:
+        from joblib.externals.loky import get_reusable_executor
+    except ImportError as exc:  # joblib moved its vendored loky
+        raise ImportError("simulate_many(workers > 1) needs joblib's vendored loky "
+                          "(joblib.externals.loky.get_reusable_executor); this joblib has "
+                          f"none ({exc}). Use workers=1.") from exc
+    return get_reusable_executor(max_workers=size)
+
+
+def _length(trunk) -> float:
+    """A stem's length [m] (its share of a batch's work), 1 if it has none."""
+    s = getattr(trunk, "stem_s", None)
+    if s is None:
+        s = getattr(trunk, "s", None)
+    return float(s[-1] - s[0]) if s is not None and len(s) else 1.0
+
+
+def _shares(lengths: Sequence[float], workers: int) -> list[list[int]]:
+    """The stems' indices in ``workers`` shares of about equal length (each in order).
+
+    Longest first, each to the share with the least so far (ties to the first share,
+    which this process feeds); empty shares are dropped.
+    """
+    totals = [0.0] * workers
+    shares: list[list[int]] = [[] for _ in range(workers)]
+    for i in sorted(range(len(lengths)), key=lambda k: -lengths[k]):
+        w = min(range(workers), key=totals.__getitem__)
+        shares[w].append(i)
+        totals[w] += lengths[i]
+    return [sorted(sh) for sh in shares if sh]
+
+
+def _share(heads, trunks, speeds, sets, drive, settings, stall_policy,
+           threads) -> list[SimulationResult]:
+    """One process's share of :func:`simulate_many` (its arguments one per stem)."""
     with _collector_aside():
         return _simulated(heads, trunks, speeds, sets, drive, settings, stall_policy, threads)
 

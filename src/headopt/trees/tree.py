@@ -775,7 +775,7 @@ def build_tree(grown: GrownTree, *, density_kg_m3: float, seed: Any, species: st
         cols["dir"].append(dn)
         cols["vol"].append(vol_levels[li][rows])
     branches: list[TreeBranch] = []
-    dirs: list[np.ndarray] = []
+    dirs = np.zeros((0, 3))  # one row per branch: pickled as one array, not n small ones
     own: dict[int, float] = {}
     if cols["gid"]:
         col = {k: np.concatenate(v) for k, v in cols.items()}
@@ -786,7 +786,7 @@ def build_tree(grown: GrownTree, *, density_kg_m3: float, seed: Any, species: st
             col["az"].tolist(), col["ins"].tolist(), col["diam"].tolist(),
             col["length"].tolist(), par.tolist(), perp.tolist(), col["fork"].tolist(),
             col["height"].tolist())
-        dirs = list(col["dir"])
+        dirs = col["dir"]
         own = dict(zip(gids, col["vol"].tolist(), strict=True))
     extra = dict(info or {})
     extra["_branch_dirs"] = dirs

@@ -204,6 +204,10 @@ def test_shares_are_the_librarys_outcome_kpis_and_their_wilson_records():
         np.mean([r.kpis["energy_per_metre_kJ_m"] for r in run.results if r.ok]), rel=1e-12)
     # the population is grown once
     assert md.population("oak", 4, 20261213) is pop
+    # fed on two processes, each stem's numbers are the same
+    two = md.run_population(head, pop, feed_speed=4.0, drive="torque_limited", workers=2)
+    assert [r.kpis for r in two.results] == [r.kpis for r in run.results]
+    assert two.kpis.equals(run.kpis)
 
 
 @given(st.lists(st.tuples(st.floats(0, 1), st.floats(0, 10)), min_size=1, max_size=12))

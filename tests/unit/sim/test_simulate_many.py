@@ -13,6 +13,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from headopt.head import load_head
 from headopt.params import load_parameter_set
@@ -103,6 +105,31 @@ def test_the_threads_change_no_number(stems):
     two = simulate_many(HEAD, stems[:3], feed_speed=4.0, threads=2)
     for a, b in zip(one, two, strict=True):
         assert_same_result(a, b)
+
+
+def test_two_worker_processes_change_no_number(stems):
+    """A batch shared between this process and a loky worker gives each stem its result."""
+    _fresh_tables()
+    one = simulate_many(HEAD, stems, feed_speed=4.0)
+    two = simulate_many(HEAD, stems, feed_speed=4.0, workers=2)
+    assert len(two) == len(stems)
+    for a, b in zip(one, two, strict=True):
+        assert_same_result(a, b)
+    with pytest.raises(ValueError, match=r"workers must be an integer >= 1, got 0"):
+        simulate_many(HEAD, stems, feed_speed=4.0, workers=0)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(0.5, 40.0), max_size=30), st.integers(1, 4))
+def test_the_shares_hold_each_stem_once_in_order_and_about_equal_length(lengths, workers):
+    shares = batch_module._shares(lengths, workers)
+    assert sorted(i for sh in shares for i in sh) == list(range(len(lengths)))
+    assert all(sh == sorted(sh) and sh for sh in shares)
+    assert len(shares) <= workers
+    if len(shares) > 1:  # longest first to the shortest share: within one stem's length
+        totals = [sum(lengths[i] for i in sh) for sh in shares]
+        assert max(totals) - min(totals) <= max(lengths) + 1e-9
+        assert lengths.index(max(lengths)) in shares[0]  # this process's: the longest stem
 
 
 def test_the_interpreted_loop_runs_in_a_batch_too():
