@@ -125,6 +125,32 @@ def test_pose_tables_match_the_scalar_linkage_route(head_name, variant):
                 float(static_traction_gains(arm, np.array([a]), rr)[0]), rel=1e-9)
 
 
+def test_pose_tables_of_scenes_with_their_own_contact_radius_are_each_ones_own():
+    """One head's scenes with their own wood (so their own contact radius, as the samples
+    of a UQ study have) are evaluated together, each table the one its scene alone gives,
+    to the bit."""
+    from headopt.head import load_head
+    from headopt.sim.reduced.arms import _pose_tables_many
+
+    head = load_head("kesla25rh_like")
+    s = np.linspace(0.0, 8.0, 161)
+    trunk = TrunkProfile.from_arrays(s, 0.0 * s, 0.2 - 0.012 * s, [], density=1080.0)
+    base = dict(_parameter_set("paper_reference"))
+    scenes = [build_scene(head, trunk, feed_speed=4.0, drive="torque_limited",
+                          params=base | {"stress_perpendicular": sp}, end_margin=0.1)
+              for sp in (base["stress_perpendicular"], 12e6, 18e6)]
+    assert len({sc.roller_radius for sc in scenes}) == 3  # three contact radii
+    grids = [sc.start_s + np.linspace(0.0, 3.0, n)
+             for sc, n in zip(scenes, (7, 40, 13), strict=True)]
+    together = _pose_tables_many(scenes, grids)
+    for sc, grid, tables in zip(scenes, grids, together, strict=True):
+        alone = _pose_tables(sc, grid)
+        assert alone.keys() == tables.keys()
+        for name, parts in alone.items():
+            for a, b in zip(parts, tables[name], strict=True):
+                np.testing.assert_array_equal(a, b)
+
+
 def test_compiled_table_force_is_the_interpreted_one(head):
     """The compiled interpolation used by the step loop and the interpreted one behind
     CuttingTable.force are one function; both follow the table's ends and the law."""

@@ -91,25 +91,36 @@ def _pose_tables(scene: Scene, s_grid: np.ndarray):
 def _pose_tables_many(scenes: list[Scene], grids: list[np.ndarray]) -> list[dict]:
     """:func:`_pose_tables` of many scenes at their stations (1-D arrays) [m].
 
-    The scenes of one head and contact radius are evaluated together, their stations
-    side by side in one linkage evaluation (elementwise: each table is the one its scene
-    alone gives).
+    The scenes of one head are evaluated together, their stations side by side in one
+    linkage evaluation, each with its own contact radius (elementwise: each table is the
+    one its scene alone gives).
     """
-    groups: dict[tuple, list[int]] = {}
+    groups: dict[SameObject, list[int]] = {}
     for k, scene in enumerate(scenes):
-        groups.setdefault((SameObject(scene.head), scene.roller_radius), []).append(k)
+        groups.setdefault(SameObject(scene.head), []).append(k)
     out: list[dict] = [{} for _ in scenes]
-    for (head, radius), members in groups.items():
-        arms = _distinct_arms(head, radius)
+    for head, members in groups.items():
+        # the distinct arms do not depend on the contact radius (every roller has it);
+        # each scene's radius is its columns' contact (a UQ sample's wood sets its own)
+        arms = _distinct_arms(head, scenes[members[0]].roller_radius)
         stack, lim = arms.stack, arms.limit
+        radii = {scenes[k].roller_radius for k in members}
+        if len(radii) == 1:
+            contact = arms.contact
+        else:
+            roller_rows = arms.contact != 0.0
+            contact = np.concatenate(
+                [np.broadcast_to(np.where(roller_rows, scenes[k].roller_radius, 0.0),
+                                 (roller_rows.shape[0], len(grids[k]))) for k in members],
+                axis=1)
         # the stem under each arm
         r = np.concatenate([scenes[k].trunk.radius_at(grids[k][None, :] - arms.lead)
                             for k in members], axis=1)
-        ang = arm_angles_for_tip_y(stack, stack.side * (r + arms.contact))
+        ang = arm_angles_for_tip_y(stack, stack.side * (r + contact))
         out_of_reach = np.isnan(ang)
         inside = np.abs(np.where(out_of_reach, 10.0, ang)) <= lim
         ang_c = np.minimum(np.maximum(np.where(out_of_reach, 0.0, ang), -lim), lim)  # clip
-        clamp, gain = static_clamps_and_gains(stack, ang_c, arms.contact)  # one balance
+        clamp, gain = static_clamps_and_gains(stack, ang_c, contact)  # one balance
         clamp = np.where(inside, np.maximum(clamp, 0.0), 0.0)
         d = 2.0 * r
         ends = np.cumsum([len(grids[k]) for k in members]).tolist()
