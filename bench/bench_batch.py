@@ -42,17 +42,36 @@ def _stems(n: int):
     return generate_population("oak", n, 20261213, levels=2, sweep_class="2-4", harvest=True)
 
 
-def _forget_tables() -> None:
-    """Forget the cutting tables (in this process, or in a worker it is sent to)."""
+def _forget_tables(hold: float = 0.0) -> int:
+    """Forget the cutting tables (in this process, or in a worker it is sent to).
+
+    Returns the process id; ``hold`` [s] keeps the worker busy so that a second such task
+    goes to the other worker.
+    """
+    import os
+
     from headopt.sim.core import scene
 
     scene._TABLE_CACHE.clear()
+    time.sleep(hold)
+    return os.getpid()
+
+
+def _forget_workers_tables() -> None:
+    """Forget the cutting tables in both loky workers of ``simulate_many(workers=2)``."""
+    from joblib import Parallel, delayed
+
+    for _ in range(5):
+        pids = Parallel(n_jobs=2, backend="loky")(delayed(_forget_tables)(0.3)
+                                                  for _ in range(2))
+        if len(set(pids)) == 2:
+            return
+    raise RuntimeError("bench_batch: could not reach both workers to forget their tables")
 
 
 def bench_stems(quick: bool) -> list[dict]:
     """48 bucked stems: one ``simulate`` each, one ``simulate_many``, and one on 2 workers."""
     from headopt.sim import simulate, simulate_many
-    from headopt.sim.batch import _pool
 
     stems = _stems(48)
     head = "kesla25rh_like"
@@ -74,7 +93,7 @@ def bench_stems(quick: bool) -> list[dict]:
                   ("two", two_workers)]
         for name, call in routes if r % 2 == 0 else routes[::-1]:
             _forget_tables()
-            _pool(1).submit(_forget_tables).result()
+            _forget_workers_tables()
             clock = time.perf_counter if name == "two" else time.process_time
             for kept in ("fresh", "kept"):
                 t0 = clock()

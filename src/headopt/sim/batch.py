@@ -11,9 +11,9 @@ worker processes; only ``meta["wall_time_s"]`` differs (a feed's share of its ro
 loop).
 
 With ``workers`` > 1 the stems are split by their length into that many shares: this
-process feeds one share while joblib's loky processes (kept between calls) feed the
-others, so on 2 cores a population takes about half its time once the workers have
-started (their first call imports the simulator, ~2-3 s).
+process feeds one share while joblib's loky workers (kept between calls) feed the
+others, so on 2 cores a population takes about 0.6 of its time once the workers have
+started (a new worker imports the simulator and loads its compiled loops, ~2-3 s).
 """
 
 from __future__ import annotations
@@ -238,34 +238,21 @@ def simulate_many(head: HarvesterHead | str | Sequence, trunks: Sequence, *,
         return _share(heads, trunks, speeds, sets, drive, settings, stall_policy, threads)
     parts = [([heads[i] for i in sh], [trunks[i] for i in sh], [speeds[i] for i in sh],
               [sets[i] for i in sh], drive, settings, stall_policy, threads) for sh in shares]
-    pending = [_pool(len(parts) - 1).submit(_share, *part) for part in parts[1:]]
+    from joblib import Parallel, delayed  # the workers start on the first such call
+
+    # joblib's loky workers (the pool its other calls share, idle workers kept 300 s) take
+    # the other shares at once, in its dispatch thread, while this process feeds its own
+    others = Parallel(n_jobs=len(parts), backend="loky", return_as="generator")(
+        delayed(_share)(*part) for part in parts[1:])
     try:
-        mine = _share(*parts[0])  # this process's share while the pool feeds the others
-        results = [mine, *(f.result() for f in pending)]
+        results = [_share(*parts[0]), *others]
     finally:
-        for f in pending:
-            f.cancel()
+        others.close()
     out: list[Any] = [None] * n
     for share, got in zip(shares, results, strict=True):
         for i, res in zip(share, got, strict=True):
             out[i] = res
     return out
-
-
-def _pool(size: int):
-    """A loky executor of ``size`` worker processes, kept between calls.
-
-    A new worker imports the simulator and loads its compiled loops (~2-3 s). It is the
-    executor joblib's ``loky`` backend runs on (loky's ``get_reusable_executor``, vendored
-    by joblib): it pickles with cloudpickle and needs no ``__main__`` guard.
-    """
-    try:
-        from joblib.externals.loky import get_reusable_executor
-    except ImportError as exc:  # joblib moved its vendored loky
-        raise ImportError("simulate_many(workers > 1) needs joblib's vendored loky "
-                          "(joblib.externals.loky.get_reusable_executor); this joblib has "
-                          f"none ({exc}). Use workers=1.") from exc
-    return get_reusable_executor(max_workers=size)
 
 
 def _length(trunk) -> float:

@@ -115,6 +115,10 @@ def test_two_worker_processes_change_no_number(stems):
     assert len(two) == len(stems)
     for a, b in zip(one, two, strict=True):
         assert_same_result(a, b)
+    # its workers are joblib's own: a joblib call after it runs on them as usual
+    from joblib import Parallel, delayed
+
+    assert Parallel(n_jobs=2, backend="loky")(delayed(abs)(-k) for k in range(4)) == [0, 1, 2, 3]
     with pytest.raises(ValueError, match=r"workers must be an integer >= 1, got 0"):
         simulate_many(HEAD, stems, feed_speed=4.0, workers=0)
 
