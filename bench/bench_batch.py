@@ -18,8 +18,9 @@ Two figures, each beside the one-stem route on the same inputs in the same proce
   model on 2 loky workers over the design card's inputs (sigma_perp, sigma_par and the
   k's drawn jointly from the reference fallback distributions) and a tree seed, the oak
   grown per sample with first-level branches and its harvest rule (bucked); a sample of
-  ``n`` projected to 10,000; the point model (one simulation per sample) beside the
-  batch (a chunk of samples at once); both give the same outputs (checked).
+  ``n`` projected to 10,000 with ``--quick``, a real 10,000-sample study without it; the
+  point model (one simulation per sample, projected from 192) beside the batch (a chunk
+  of samples at once); both give the same outputs on 64 samples (checked).
 
 Times are ``time.process_time`` of this process for the one-process stems and the wall
 clock for the 2-worker stems and the parallel study; the 1-minute load average is
@@ -125,34 +126,50 @@ def bench_uq(quick: bool) -> list[dict]:
     from headopt.uq import models
     from headopt.uq.calibrated import reference_inputs
 
-    n = 64 if quick else 192
     space = uq.InputSpace([*reference_inputs().inputs, uq.StreamSeed("tree_seed")])
-    out, frames = [], {}
-    for batch in (False, True):
-        model = models.simulator_model("kesla25rh_like", fidelity="reduced",
-                                       defaults={"feed_speed": 4.0, "species": "oak"},
-                                       tree_options={"levels": 2, "harvest": True},
-                                       batch=batch)
-        uq.run_monte_carlo(model, space, 16, 99, workers=2, progress=False)  # warm-up
+
+    def model(batch: bool):
+        return models.simulator_model("kesla25rh_like", fidelity="reduced",
+                                      defaults={"feed_speed": 4.0, "species": "oak"},
+                                      tree_options={"levels": 2, "harvest": True},
+                                      batch=batch)
+
+    def timed(batch: bool, n: int):
         load0 = load_average()
         t0 = time.perf_counter()
-        res = uq.run_monte_carlo(model, space, n, 5, workers=2, progress=False)
+        res = uq.run_monte_carlo(model(batch), space, n, 5, workers=2, progress=False)
         wall = time.perf_counter() - t0
-        frames[batch] = res.frame
         label = "batch" if batch else "one simulation per sample"
         projected = wall / n * 10_000
         print(f"  {n} samples ({label}) on 2 workers: {wall:.2f} s, "
-              f"{1e3 * wall / n:.1f} ms per sample wall; 10,000 would take {projected:.0f} s"
-              f" (failed {res.n_failed}; load {load0:.2f} -> {load_average():.2f})")
-        out.append((label, projected, wall, res.n_failed, load0))
+              f"{1e3 * wall / n:.1f} ms per sample wall; 10,000 "
+              f"{'take' if n == 10_000 else 'would take'} {projected:.0f} s "
+              f"(failed {res.n_failed}; load {load0:.2f} -> {load_average():.2f})")
+        return res, projected, load0
+
+    runs = {}
+    for batch in (False, True):
+        uq.run_monte_carlo(model(batch), space, 16, 99, workers=2, progress=False)  # warm-up
+        runs[batch] = timed(batch, 64)
+    frames = {batch: run[0].frame for batch, run in runs.items()}
     cols = [c for c in frames[True].columns if c not in ("elapsed_s", "worker", "pid")]
     same = frames[True][cols].equals(frames[False][cols])
-    print(f"  outputs of the two routes identical: {same}")
-    (_, p_one, *_), (_, p_many, wall, failed, load0) = out
+    print(f"  outputs of the two routes on 64 samples identical: {same}")
+    if quick:
+        n_one = n_many = 64
+        (_, p_one, _), (res, p_many, load0) = runs[False], runs[True]
+    else:  # a real 10,000-sample study (its first, timed chunk in this process, as in any
+        # study), beside today's route projected from 192 samples
+        n_one, n_many = 192, 10_000
+        _, p_one, _ = timed(False, n_one)
+        res, p_many, load0 = timed(True, n_many)
     return [record_below("10,000 reduced simulations, new as-harvested oak and sampled inputs "
-                         "per sample, 2 cores (projected, batch)", p_many, "s", 120,
-                         f"one simulation per sample {p_one:.0f} s",
-                         samples=n, failed=failed, same_outputs=same, load_average=load0)]
+                         "per sample, 2 cores (batch"
+                         + (", projected from 64)" if quick else ", a real 10,000-sample run)"),
+                         p_many, "s", 120, f"one simulation per sample {p_one:.0f} s "
+                         f"(projected from {n_one})",
+                         samples=n_many, failed=res.n_failed, same_outputs=same,
+                         load_average=load0)]
 
 
 def run(quick: bool = False) -> list[dict]:
