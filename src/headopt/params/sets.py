@@ -148,6 +148,20 @@ class ParameterSet(Mapping[str, float]):
                             dict(self.citations), self.description, self.source,
                             dict(self.extra))
 
+    def __reduce__(self):
+        """Pickled with its read-only map as a plain dict (a mappingproxy has no pickle)."""
+        values = [getattr(self, f.name) for f in dataclasses.fields(self)]
+        proxy = isinstance(self.data, MappingProxyType)
+        values[1] = dict(self.data)
+        return (_unpickled_parameter_set, (values, proxy))
+
+
+def _unpickled_parameter_set(values: list, proxy: bool) -> ParameterSet:
+    """The :class:`ParameterSet` :meth:`ParameterSet.__reduce__` pickled."""
+    if proxy:
+        values = [values[0], MappingProxyType(values[1]), *values[2:]]
+    return ParameterSet(*values)
+
 
 def _is_leaf(node: Any) -> bool:
     return isinstance(node, Mapping) and "value" in node

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import pickle
 import time
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -241,9 +242,12 @@ def simulate_many(head: HarvesterHead | str | Sequence, trunks: Sequence, *,
     from joblib import Parallel, delayed  # the workers start on the first such call
 
     # joblib's loky workers (the pool its other calls share, idle workers kept 300 s) take
-    # the other shares at once, in its dispatch thread, while this process feeds its own
+    # the other shares at once while this process feeds its own. Their stems are pickled
+    # here first: joblib's dispatch thread then sends bytes, and does not pickle them
+    # against this process's share for the interpreter
+    blobs = [pickle.dumps(part, protocol=pickle.HIGHEST_PROTOCOL) for part in parts[1:]]
     others = Parallel(n_jobs=len(parts), backend="loky", return_as="generator")(
-        delayed(_share)(*part) for part in parts[1:])
+        delayed(_pickled_share)(blob) for blob in blobs)
     try:
         results = [_share(*parts[0]), *others]
     finally:
@@ -276,6 +280,11 @@ def _shares(lengths: Sequence[float], workers: int) -> list[list[int]]:
         shares[w].append(i)
         totals[w] += lengths[i]
     return [sorted(sh) for sh in shares if sh]
+
+
+def _pickled_share(blob: bytes) -> list[SimulationResult]:
+    """:func:`_share` of its pickled arguments (a worker's share of a batch)."""
+    return _share(*pickle.loads(blob))
 
 
 def _share(heads, trunks, speeds, sets, drive, settings, stall_policy,

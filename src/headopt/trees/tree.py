@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import operator
 import os
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
@@ -286,6 +287,24 @@ class Tree:
     info: dict = field(default_factory=dict)
     harvest: HarvestRule | None = None
     stem_end: StemEnd | None = None
+
+    def __getstate__(self) -> dict:
+        """The fields, the branches as one column per :class:`TreeBranch` field.
+
+        A population's pickle (to the workers of a study) is then one list of numbers per
+        field rather than one record per branch: half the time each way.
+        """
+        state = self.__dict__.copy()
+        rows = list(map(_BRANCH_ROW, state.pop("branches")))
+        state["branches_by_field"] = list(zip(*rows, strict=True))
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        state = dict(state)
+        columns = state.pop("branches_by_field", None)
+        if columns is not None:  # (a pickle of a record per branch has "branches")
+            state["branches"] = _branches(*columns) if columns else []
+        self.__dict__.update(state)
 
     # ------------------------------------------------------------------ views
     def branches_of_trunk(self) -> list[TreeBranch]:
@@ -665,6 +684,8 @@ class Tree:
 
 
 _BRANCH_FIELDS = tuple(f.name for f in fields(TreeBranch))
+#: a branch's fields in :data:`_BRANCH_FIELDS` order (:meth:`Tree.__getstate__`)
+_BRANCH_ROW = operator.attrgetter(*_BRANCH_FIELDS)
 
 
 def _branches(*columns: list) -> list[TreeBranch]:

@@ -85,3 +85,22 @@ def test_overrides_keep_names_strict():
     assert q["stress_parallel"] == 20e6 and p["stress_parallel"] == pytest.approx(24.14e6)
     with pytest.raises(UnknownNameError):
         p.with_overrides({"stres_parallel": 1.0})
+
+
+def test_a_parameter_set_pickles_to_an_equal_read_only_set():
+    """Its read-only map pickles (a mappingproxy has no pickle of its own), e.g. to a
+    study's workers by the standard pickle."""
+    import pickle
+    from types import MappingProxyType
+
+    from headopt.params import load_parameter_set
+
+    ps = load_parameter_set("paper_reference")
+    back = pickle.loads(pickle.dumps(ps))
+    assert back == ps and dict(back) == dict(ps)
+    assert isinstance(back.data, MappingProxyType)
+    assert (back.name, back.units, back.citations, back.citation_keys) == (
+        ps.name, ps.units, ps.citations, ps.citation_keys)
+    changed = ps.with_overrides({"stress_parallel": 1.0e7})
+    again = pickle.loads(pickle.dumps(changed))
+    assert again["stress_parallel"] == 1.0e7 and type(again.data) is dict

@@ -222,3 +222,34 @@ def test_branch_fields_keep_their_python_types():
         for f in fields(TreeBranch):
             assert type(getattr(b, f.name)) is kinds[f.type], f.name
     assert any(b.is_fork for b in tree.branches)
+
+
+@pytest.mark.parametrize("harvested", [False, True])
+def test_a_pickled_tree_is_the_same_tree(harvested):
+    """A tree pickles its branches as one column per field (a population sent to a
+    study's workers) and comes back equal in every field, its stem for the simulator
+    the same to the bit; a pickle of a record per branch (before) still loads."""
+    from headopt.sim.api import as_trunk
+
+    tree = generate_tree("oak", 11, levels=2)
+    if harvested:
+        tree = tree.as_harvested()
+    assert len(tree.branches) > 20
+    back = pickle.loads(pickle.dumps(tree, protocol=pickle.HIGHEST_PROTOCOL))
+    assert back.branches == tree.branches
+    assert all(type(a.is_fork) is bool and type(a.index) is int for a in back.branches)
+    for f in fields(tree):
+        a, b = getattr(back, f.name), getattr(tree, f.name)
+        if isinstance(b, np.ndarray):
+            np.testing.assert_array_equal(a, b)
+        elif f.name not in ("grown", "info"):  # (arrays inside: compared below)
+            assert a == b, f.name
+    np.testing.assert_array_equal(back.info["_branch_dirs"], tree.info["_branch_dirs"])
+    p, q = as_trunk(back), as_trunk(tree)
+    for name in ("s", "offset", "radius"):
+        np.testing.assert_array_equal(getattr(p, name), getattr(q, name))
+    assert (p.mass, p.inertia, p.branches) == (q.mass, q.inertia, q.branches)
+    # the state a pickle of a record per branch holds
+    old = object.__new__(type(tree))
+    old.__setstate__(dict(tree.__dict__))
+    assert old.branches == tree.branches
