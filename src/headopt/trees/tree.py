@@ -124,8 +124,17 @@ def _planar_branch(*values) -> PlanarBranch:
     return branch
 
 
-def _rows_of(vectors) -> np.ndarray:
-    """``np.asarray(vectors, dtype=float).reshape(-1, 3)`` of 3-vectors, concatenated."""
+def _rows_of(vectors, rows=None) -> np.ndarray:
+    """The 3-vectors ``vectors`` (those at ``rows``, a list of indices) as an (n, 3) array.
+
+    A tree's branch directions are one (n, 3) array; a list of 3-vectors (a tree
+    pickled before they were) is concatenated.
+    """
+    if isinstance(vectors, np.ndarray):
+        out = np.asarray(vectors, dtype=float).reshape(-1, 3)
+        return out[rows] if rows is not None else out.copy()
+    if rows is not None:
+        vectors = [vectors[k] for k in rows]
     return np.concatenate(vectors, dtype=float).reshape(-1, 3)
 
 
@@ -387,17 +396,17 @@ class Tree:
                                        self.grown.params["LobeDepth"])
         mass, inertia, (sc, oc) = planar_mass_properties(s, off, r, self.density_kg_m3, lobe)
         vols = self.info.get("_branch_own_volume", {})
-        below = [(b, vec) for b, vec in zip(self.branches, self.info.get("_branch_dirs", []),
-                                            strict=False)
+        dirs = self.info.get("_branch_dirs", [])
+        taken = [k for k, b in enumerate(self.branches[:len(dirs)])
                  if b.parent == 0 and not b.is_fork
                  and (end is None or not b.position_m >= end.position_m)]
         out = []
-        if below:
-            pos = np.interp([b.position_m for b, _ in below], arc, s_nodes).tolist()
+        if taken:
+            below = [self.branches[k] for k in taken]
+            pos = np.interp([b.position_m for b in below], arc, s_nodes).tolist()
             # the sums are those of ``@`` on 3-vectors
-            across = ((_rows_of([v for _, v in below]) * lat).sum(axis=1)
-                      >= 0).tolist()
-            for (b, _), x, up in zip(below, pos, across, strict=True):
+            across = ((_rows_of(dirs, taken) * lat).sum(axis=1) >= 0).tolist()
+            for b, x, up in zip(below, pos, across, strict=True):
                 out.append(_planar_branch(x, 1 if up else -1, b.diameter_m,
                                           b.insertion_angle_rad, b.length_m, b.axis_parallel_m,
                                           b.axis_perpendicular_m,
