@@ -551,42 +551,6 @@ class Tree:
             Path(path).write_text(text, encoding="utf-8")
         return text
 
-    def _tubes(self, sides=(16, 6, 4, 3)):
-        verts, faces = [], []
-        nv = 0
-        lobes = int(self.grown.params["Lobes"])
-        depth = self.grown.params["LobeDepth"]
-        for lv in self.grown.levels:
-            n = sides[min(lv.level, len(sides) - 1)]
-            ang = 2 * np.pi * np.arange(n) / n
-            factor = rules.lobe_factor(ang, lobes, depth) if lv.level == 0 else np.ones(n)
-            for r in range(lv.count):
-                p = lv.points[r, lv.first[r]:]
-                rad = lv.radius[r, lv.first[r]:]
-                if p.shape[0] < 2:
-                    continue
-                t = np.gradient(p, axis=0)
-                t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-12)
-                helper = np.where(np.abs(t[:, :1]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
-                u = np.cross(t, helper)
-                u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-12)
-                w = np.cross(t, u)
-                ring = (p[:, None, :] + (rad[:, None] * factor[None, :])[..., None]
-                        * (np.cos(ang)[None, :, None] * u[:, None, :]
-                           + np.sin(ang)[None, :, None] * w[:, None, :]))
-                k = p.shape[0]
-                verts.append(ring.reshape(-1, 3))
-                i = np.arange(k - 1)[:, None]
-                j = np.arange(n)[None, :]
-                a = nv + i * n + j
-                b = nv + i * n + (j + 1) % n
-                c = a + n
-                e = b + n
-                faces.append(np.stack([a, b, e], -1).reshape(-1, 3))
-                faces.append(np.stack([a, e, c], -1).reshape(-1, 3))
-                nv += k * n
-        return np.vstack(verts), np.vstack(faces)
-
     def write_mesh(self, path: str | os.PathLike) -> Path:
         """Write the tree as a triangle mesh: ``.obj`` (Wavefront) or ``.ply`` (ASCII).
 
@@ -595,24 +559,9 @@ class Tree:
         path : str or PathLike
             Output file; the suffix chooses the format.
         """
-        path = Path(path)
-        v, f = self._tubes()
-        if path.suffix.lower() == ".obj":
-            with open(path, "w", encoding="ascii") as fh:
-                fh.write(f"# headopt tree {self.species} seed {self.seed}; units m; z up\n")
-                np.savetxt(fh, v, fmt="v %.5f %.5f %.5f")
-                np.savetxt(fh, f + 1, fmt="f %d %d %d")
-        elif path.suffix.lower() == ".ply":
-            with open(path, "w", encoding="ascii") as fh:
-                fh.write("ply\nformat ascii 1.0\ncomment headopt tree, units m\n"
-                         f"element vertex {len(v)}\nproperty float x\nproperty float y\n"
-                         f"property float z\nelement face {len(f)}\n"
-                         "property list uchar int vertex_indices\nend_header\n")
-                np.savetxt(fh, v, fmt="%.5f %.5f %.5f")
-                np.savetxt(fh, np.column_stack([np.full(len(f), 3), f]), fmt="%d %d %d %d")
-        else:
-            raise ValueError(f"write_mesh: path {str(path)!r} must end in .obj or .ply")
-        return path
+        from headopt.trees.pictures import write_mesh
+
+        return write_mesh(self, path)
 
     def write_png(self, path: str | os.PathLike, *, dpi: int = 110) -> Path:
         """Picture of the tree: two side views, and the trunk's sweep and taper.
@@ -624,72 +573,9 @@ class Tree:
         dpi : int
             Resolution [dots per inch].
         """
-        # matplotlib loads only when a tree is drawn: headopt.trees is on the command
-        # line's start-up path
-        from matplotlib.collections import LineCollection
+        from headopt.trees.pictures import write_png
 
-        from headopt._figures import subplots
-
-        path = Path(path)
-        fig, axes = subplots(1, 4, figsize=(15, 7.5),
-                                 gridspec_kw={"width_ratios": [3, 3, 1.3, 1.3]})
-        colours = ["#5b3a1e", "#7a5230", "#4f7f3a", "#7fae5b"]
-        for ax, (ia, name) in zip(axes[:2], ((0, "x"), (1, "y")), strict=True):
-            for lv in reversed(self.grown.levels):
-                segs, widths = [], []
-                for r in range(lv.count):
-                    p = lv.points[r, lv.first[r]:]
-                    rad = lv.radius[r, lv.first[r]:]
-                    if lv.level == 0:
-                        continue
-                    segs.append(p[:, [ia, 2]])
-                    widths.append(max(rad[0] * 2 * 40, 0.3))
-                if segs:
-                    ax.add_collection(LineCollection(segs, linewidths=widths,
-                                                     colors=colours[min(lv.level, 3)],
-                                                     alpha=0.85, capstyle="round"))
-            trunk = self.grown.levels[0]
-            for r in range(trunk.count):
-                p = trunk.points[r, trunk.first[r]:]
-                rad = trunk.radius[r, trunk.first[r]:]
-                ax.fill(np.r_[p[:, ia] - rad, (p[:, ia] + rad)[::-1]],
-                        np.r_[p[:, 2], p[::-1, 2]], color=colours[0], lw=0)
-            ax.set_aspect("equal")
-            ax.autoscale_view()
-            ax.set_xlabel(f"{name} [m]")
-            ax.set_ylabel("height z [m]")
-            ax.set_title(f"side view, looking along {'y' if ia == 0 else 'x'}")
-            ax.grid(alpha=0.3)
-        pl = self.planar(0.0, whole=True)
-        pl90 = self.planar(np.pi / 2, whole=True)
-        axes[2].plot(100 * pl.offset, pl.s, label="in x-z plane")
-        axes[2].plot(100 * pl90.offset, pl90.s, label="in y-z plane")
-        axes[2].set_xlabel("centreline offset from chord [cm]")
-        axes[2].set_ylabel("along trunk axis [m]")
-        axes[2].set_title(f"sweep {self.sweep_cm_per_m:.2f} cm/m")
-        axes[2].legend(fontsize=8)
-        axes[2].grid(alpha=0.3)
-        axes[3].plot(200 * self.stem_radius, self.stem_s, color=colours[0])
-        for b in self.branches_of_trunk():
-            axes[3].plot([0, 100 * b.diameter_m], [b.position_m] * 2, color=colours[2], lw=1)
-        if self.stem_end is not None:
-            for ax in axes[2:]:
-                ax.axhline(self.stem_end.position_m, color="#b22222", ls="--", lw=1)
-            axes[3].annotate(f"stem end: {self.stem_end.reason}",
-                             (0.0, self.stem_end.position_m), color="#b22222", fontsize=8,
-                             xytext=(2, 3), textcoords="offset points")
-        axes[3].set_xlabel("trunk / branch diameter [cm]")
-        axes[3].set_title("taper, branches")
-        axes[3].grid(alpha=0.3)
-        seed = self.seed.get("entropy", self.seed) if isinstance(self.seed, dict) else self.seed
-        forks = sum(b.is_fork and b.level == 0 for b in self.branches)
-        fig.suptitle(f"{self.species} (seed {seed}): height {self.height_m:.1f} m, "
-                     f"DBH {100 * self.dbh_m:.1f} cm, trunk {self.volume_m3:.2f} m³ / "
-                     f"{self.mass_kg:.0f} kg green, {len(self.branches_of_trunk())} branches "
-                     f"on the trunk, {forks} codominant stem(s); leaves not drawn")
-        fig.tight_layout()
-        fig.savefig(path, dpi=dpi)
-        return path
+        return write_png(self, path, dpi=dpi)
 
 
 _BRANCH_FIELDS = tuple(f.name for f in fields(TreeBranch))
