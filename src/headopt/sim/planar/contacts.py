@@ -301,7 +301,9 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, nch, dt):
         cc = 2.0 * cfg.edge_zeta * math.sqrt(kk * m_tip)
         # the rest of the load on the tip along h (its cylinder's clamp, the cut's moment,
         # the arm's joint), carried from the last step by the tip's momentum balance
-        load = _carried_load(m_tip, hdot, knife.v_prev, knife.f_prev, dt)
+        load = 0.0
+        if knife.v_prev == knife.v_prev:
+            load = m_tip * (hdot - knife.v_prev) / dt + knife.f_prev
         f_across = _implicit_spring(kk, cc, m_tip, pen, hdot, dt, load)
         knife.f_prev = f_across
         knife.v_prev = hdot
@@ -325,30 +327,16 @@ def _implicit_spring(k, c, m, x, xdot, dt, load):
     Backward Euler of m x'' = P - F for F = k x + c x': F = (k x + (k dt + c) (x' +
     P dt / m)) / (1 + (k dt + c) dt / m), stable at any step; no tension (F >= 0). ``x``
     the penetration, ``xdot`` its current rate, ``load`` P the rest of the load on the
-    mass along x (the knife edges and the arms' stops pass it from the last step,
-    :func:`_carried_load`). With P = 0 (the mass taken as free) a contact held by a steady
-    load P settles at F = k x / (1 + (k dt + c) dt / m), softer by that factor (1.63 for
-    the knife edges and 1.33 for a knife arm's stop at 0.25 ms); with it F = k x at rest.
+    mass along x (the knife edges pass it from the last step, the arms' stops 0: the mass
+    taken as free). With P = 0 a contact held by a steady load P settles at F = k x /
+    (1 + (k dt + c) dt / m), softer by that factor (1.63 for the knife edges at 0.25 ms);
+    with it F = k x at rest.
     """
     kc = k * dt + c
     f = (k * x + kc * (xdot + load * dt / m)) / (1.0 + kc * dt / m)
     if f < 0.0:
         f = 0.0
     return f
-
-
-@njit(cache=True, inline="always")
-def _carried_load(m, xdot, v_prev, f_prev, dt):
-    """The rest of the load on a contact's mass along x, from the last step.
-
-    The mass's momentum balance over the last step, ``P = m (x' - x'_prev) / dt +
-    F_prev`` (its rate now and then, the contact's force then), for
-    :func:`_implicit_spring`: 0 on a contact's first step (NaN ``v_prev``), where the
-    mass is taken as free (an impact is stepped as on a free mass).
-    """
-    if v_prev == v_prev:
-        return m * (xdot - v_prev) / dt + f_prev
-    return 0.0
 
 
 @njit(cache=True, inline="always")
@@ -364,15 +352,7 @@ def _arm_stops(fp, cur, stops, torques, nch, dt):
 
     Beyond a stop (the arm's rotation relative to its parent outside ``lo``..``hi``) a
     one-sided spring and dashpot about the pivot (:func:`_implicit_spring` on the arm's
-    inertia about its pivot) pushes it back, with the rest of the load on the arm about
-    its pivot (its cylinder, its roller's grip or its knife's edge and cut, its joint)
-    carried from the last step as the knife edges carry theirs (:func:`_carried_load`):
-    an arm its load holds on its stop bears k x there at any step. Taken as a free mass
-    (before) it settled deeper by the factor 1 + (k dt + c) dt / m: 1.33 at 0.25 ms and
-    1.07 at 0.0625 ms for a knife arm, 1.10 and 1.03 for a roller arm, which moved a trunk
-    held between a cut and a roller arm on its opening stop with the step
-    (docs/simulator.md, Convergence on populations). ``torques[nch]``: this step's torque
-    on each arm.
+    inertia about its pivot) pushes it back; ``torques[nch]``: this step's torque on each arm.
     """
     for j in range(stops.shape[0]):
         sp = stops[j]
@@ -388,7 +368,9 @@ def _arm_stops(fp, cur, stops, torques, nch, dt):
         elif rel < sp.lo:
             x, rate = sp.lo - rel, -w
         if x > 0.0:
-            load = _carried_load(sp.inertia, rate, sp.v_prev, sp.f_prev, dt)
+            load = 0.0
+            if sp.v_prev == sp.v_prev:
+                load = sp.inertia * (rate - sp.v_prev) / dt + sp.f_prev
             f = _implicit_spring(sp.k, sp.c, sp.inertia, x, rate, dt, load)
             sp.v_prev, sp.f_prev = rate, f
             tq = -f if rel > sp.hi else f

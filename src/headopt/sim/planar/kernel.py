@@ -167,10 +167,8 @@ STOP = record_type(floats=("lo", "hi", "k", "c", "inertia", "v_prev", "f_prev"),
                    ints=("record", "body", "parent_record", "parent"))
 """An arm's compliant rotation stops (grip law): its rotation relative to its parent
 between ``lo`` and ``hi``, beyond them a one-sided spring ``k`` and dashpot ``c`` about
-the pivot, linearly implicit on the arm's ``inertia`` about its pivot with the rest of the
-load on the arm carried from the last step (``v_prev``: the rate beyond the stop then, NaN
-off the stop; ``f_prev``: the stop's force then); ``body``/``parent``: C addresses
-(``parent`` 0 for the static frame, ``parent_record`` -1)."""
+the pivot, linearly implicit on the arm's ``inertia`` about its pivot; ``body``/``parent``:
+C addresses (``parent`` 0 for the static frame, ``parent_record`` -1)."""
 BRANCH = record_type(floats=("start", "a_par", "diameter", "p_max", "peak", "t_start",
                              "t_end", "lift", "cot", "p", "carry"),
                      ints=("severed", "knife", "meeting"))
