@@ -362,20 +362,10 @@ def _arm_stops(fp, cur, stops, torques, nch, dt):
             rel -= cur[pr, ANGLE]
             w -= cur[pr, OMEGA]
         tq = 0.0
-        x, rate = 0.0, 0.0
         if rel > sp.hi:
-            x, rate = rel - sp.hi, w
+            tq = -_implicit_spring(sp.k, sp.c, sp.inertia, rel - sp.hi, w, dt, 0.0)
         elif rel < sp.lo:
-            x, rate = sp.lo - rel, -w
-        if x > 0.0:
-            load = 0.0
-            if sp.v_prev == sp.v_prev:
-                load = sp.inertia * (rate - sp.v_prev) / dt + sp.f_prev
-            f = _implicit_spring(sp.k, sp.c, sp.inertia, x, rate, dt, load)
-            sp.v_prev, sp.f_prev = rate, f
-            tq = -f if rel > sp.hi else f
-        else:
-            sp.v_prev, sp.f_prev = math.nan, 0.0
+            tq = _implicit_spring(sp.k, sp.c, sp.inertia, sp.lo - rel, -w, dt, 0.0)
         torques[nch, j] = tq
         if tq != 0.0:
             _couple(fp, sp.body, cur[r, POS_X], cur[r, POS_Y], tq)

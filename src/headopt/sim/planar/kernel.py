@@ -163,7 +163,7 @@ sense), the arm's C address ``arm_body`` and record ``arm_record``."""
 #: rate).
 RF_FX, RF_FY, RF_X, RF_Y, RF_N, RF_T, RF_NX, RF_NY, RF_U, RF_UT, RF_SLIP = range(11)
 N_RF = 11
-STOP = record_type(floats=("lo", "hi", "k", "c", "inertia", "v_prev", "f_prev"),
+STOP = record_type(floats=("lo", "hi", "k", "c", "inertia"),
                    ints=("record", "body", "parent_record", "parent"))
 """An arm's compliant rotation stops (grip law): its rotation relative to its parent
 between ``lo`` and ``hi``, beyond them a one-sided spring ``k`` and dashpot ``c`` about
