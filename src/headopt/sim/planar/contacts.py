@@ -10,9 +10,10 @@ Chipmunk's step (pymunk 7) moves each body with the velocity it has and then app
 forces to the velocities: a force the loop applies before the step acts at the state that
 motion reaches. The rollers' compliant contacts are read there: their depth where the
 step's motion takes the roller and the trunk (:func:`_trunk_ahead`), their dampers at the
-rates at the end of the step (:func:`_half_step_ahead`); the knife edges and the stops,
-linearly implicit on the mass they stop (:func:`_implicit_spring`), reach that state
-through the velocity they solve for. The cutting law's read point is the same
+rates at the end of the step (:func:`_half_step_ahead`); the arms' stops at the
+rotation the motion reaches (:func:`_stop_force`); the knife edges, linearly implicit on
+the mass they stop (:func:`_implicit_spring`), reach that state through the velocity they
+solve for. The cutting law's read point is the same
 (:func:`_edge_ahead`, ``step_loop._cut_at_knives``).
 """
 
@@ -327,13 +328,30 @@ def _implicit_spring(k, c, m, x, xdot, dt, load):
     Backward Euler of m x'' = P - F for F = k x + c x': F = (k x + (k dt + c) (x' +
     P dt / m)) / (1 + (k dt + c) dt / m), stable at any step; no tension (F >= 0). ``x``
     the penetration, ``xdot`` its current rate, ``load`` P the rest of the load on the
-    mass along x (the knife edges pass it from the last step, the arms' stops 0: the mass
-    taken as free). With P = 0 a contact held by a steady load P settles at F = k x /
-    (1 + (k dt + c) dt / m), softer by that factor (1.63 for the knife edges at 0.25 ms);
-    with it F = k x at rest.
+    mass along x (the knife edges pass it from the last step). With P = 0 (the mass taken
+    as free) a contact held by a steady load P settles at F = k x / (1 + (k dt + c) dt /
+    m), softer by that factor (1.63 for the knife edges at 0.25 ms); with it F = k x at
+    rest.
     """
     kc = k * dt + c
     f = (k * x + kc * (xdot + load * dt / m)) / (1.0 + kc * dt / m)
+    if f < 0.0:
+        f = 0.0
+    return f
+
+
+@njit(cache=True, inline="always")
+def _stop_force(k, c, x1, rate):
+    """A compliant stop's force where the step's motion takes its arm: ``k x1 + c x'``.
+
+    ``x1`` the arm's rotation beyond the stop after the step's motion (its angle moved by
+    its rate over the step), ``rate`` that rate (positive into the stop); no tension. It
+    acts as Chipmunk's own springs and the rollers' contacts are read: at the state the
+    motion reaches, the central difference of the spring, so an arm its load holds on the
+    stop bears k x there at any step. Explicit: stable while ω dt < 1.04 at the damping
+    ratio 0.7 (a knife arm: 0.82 at 1 ms, a roller arm 0.28).
+    """
+    f = k * x1 + c * rate
     if f < 0.0:
         f = 0.0
     return f
@@ -350,9 +368,16 @@ def _couple(fp, body, x, y, torque):
 def _arm_stops(fp, cur, stops, torques, nch, dt):
     """The arms' compliant rotation stops (grip law), each on its arm and its parent.
 
-    Beyond a stop (the arm's rotation relative to its parent outside ``lo``..``hi``) a
-    one-sided spring and dashpot about the pivot (:func:`_implicit_spring` on the arm's
-    inertia about its pivot) pushes it back; ``torques[nch]``: this step's torque on each arm.
+    Beyond a stop (the arm's rotation relative to its parent outside ``lo``..``hi``, where
+    the step's motion takes it) a one-sided spring and dashpot about the pivot pushes it
+    back (:func:`_stop_force`); ``torques[nch]``: this step's torque on each arm. Until
+    this was found the stops were the knife edges' backward Euler on the arm taken as a
+    free mass, read at the state before the step: an arm its load held on its stop settled
+    deeper by 1 + (k dt + c) dt / m (1.33 at 0.25 ms and 1.07 at 0.0625 ms for a knife
+    arm, 1.10 and 1.03 for a roller arm), a bias of the clamp balance by the step, and an
+    arm striking its stop went in a step late, 58 % deeper than the resolved impact at a
+    knife arm's ω dt = 0.2 (0.25 ms), 4 % now (docs/simulator.md, Convergence on
+    populations; ``tests/unit/sim/test_arm_stops.py``).
     """
     for j in range(stops.shape[0]):
         sp = stops[j]
@@ -361,11 +386,12 @@ def _arm_stops(fp, cur, stops, torques, nch, dt):
         if pr >= 0:
             rel -= cur[pr, ANGLE]
             w -= cur[pr, OMEGA]
+        rel1 = rel + w * dt  # where the step's motion takes the arm
         tq = 0.0
-        if rel > sp.hi:
-            tq = -_implicit_spring(sp.k, sp.c, sp.inertia, rel - sp.hi, w, dt, 0.0)
-        elif rel < sp.lo:
-            tq = _implicit_spring(sp.k, sp.c, sp.inertia, sp.lo - rel, -w, dt, 0.0)
+        if rel1 > sp.hi:
+            tq = -_stop_force(sp.k, sp.c, rel1 - sp.hi, w)
+        elif rel1 < sp.lo:
+            tq = _stop_force(sp.k, sp.c, sp.lo - rel1, -w)
         torques[nch, j] = tq
         if tq != 0.0:
             _couple(fp, sp.body, cur[r, POS_X], cur[r, POS_Y], tq)

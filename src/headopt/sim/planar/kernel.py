@@ -167,7 +167,7 @@ STOP = record_type(floats=("lo", "hi", "k", "c", "inertia"),
                    ints=("record", "body", "parent_record", "parent"))
 """An arm's compliant rotation stops (grip law): its rotation relative to its parent
 between ``lo`` and ``hi``, beyond them a one-sided spring ``k`` and dashpot ``c`` about
-the pivot, linearly implicit on the arm's ``inertia`` about its pivot; ``body``/``parent``:
+the pivot (``inertia``: the arm's about its pivot, which sets ``c``); ``body``/``parent``:
 C addresses (``parent`` 0 for the static frame, ``parent_record`` -1)."""
 BRANCH = record_type(floats=("start", "a_par", "diameter", "p_max", "peak", "t_start",
                              "t_end", "lift", "cot", "p", "carry"),
