@@ -302,9 +302,7 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, nch, dt):
         cc = 2.0 * cfg.edge_zeta * math.sqrt(kk * m_tip)
         # the rest of the load on the tip along h (its cylinder's clamp, the cut's moment,
         # the arm's joint), carried from the last step by the tip's momentum balance
-        load = 0.0
-        if knife.v_prev == knife.v_prev:
-            load = m_tip * (hdot - knife.v_prev) / dt + knife.f_prev
+        load = _carried_load(m_tip, hdot, knife.v_prev, knife.f_prev, dt)
         f_across = _implicit_spring(kk, cc, m_tip, pen, hdot, dt, load)
         knife.f_prev = f_across
         knife.v_prev = hdot
@@ -341,17 +339,33 @@ def _implicit_spring(k, c, m, x, xdot, dt, load):
 
 
 @njit(cache=True, inline="always")
-def _stop_force(k, c, x1, rate):
-    """A compliant stop's force where the step's motion takes its arm: ``k x1 + c x'``.
+def _carried_load(m, xdot, v_prev, f_prev, dt):
+    """The rest of the load on a contact's mass along x, carried from the last step.
 
-    ``x1`` the arm's rotation beyond the stop after the step's motion (its angle moved by
-    its rate over the step), ``rate`` that rate (positive into the stop); no tension. It
-    acts as Chipmunk's own springs and the rollers' contacts are read: at the state the
-    motion reaches, the central difference of the spring, so an arm its load holds on the
-    stop bears k x there at any step. Explicit: stable while ω dt < 1.04 at the damping
-    ratio 0.7 (a knife arm: 0.82 at 1 ms, a roller arm 0.28).
+    The mass's momentum balance over the last step: ``P = m (x' - x'_prev) / dt +
+    F_prev`` (its rate now and then, the contact's force then); 0 on a contact's first
+    step (NaN ``v_prev``), where the mass is taken as free.
     """
-    f = k * x1 + c * rate
+    if v_prev == v_prev:
+        return m * (xdot - v_prev) / dt + f_prev
+    return 0.0
+
+
+@njit(cache=True, inline="always")
+def _stop_force(k, c, m, x1, rate, dt, load):
+    """A compliant stop's force at the rotation the step's motion reaches; no tension.
+
+    Chipmunk moves the arm by its rate before it applies the forces, so the spring is
+    read at ``x1`` (the rotation beyond the stop after that motion, x + x' dt) and the
+    dashpot at the rate there, the mean of the rate over this step and over the next,
+    which the force sets: x'' = x' + (P - F) dt / m on the arm's inertia ``m`` about its
+    pivot, ``load`` P the rest of the load about the pivot carried from the last step
+    (:func:`_carried_load`). Solved: ``F = (k x1 + c (x' + P dt / 2m)) / (1 + c dt / 2m)``,
+    the central difference, so an arm its load holds on its stop bears k x at any step.
+    Stable (a free arm, ζ = 0.7) while ω dt < 2; a knife arm's is 0.82 at 1 ms.
+    """
+    h = 0.5 * dt / m
+    f = (k * x1 + c * (rate + load * h)) / (1.0 + c * h)
     if f < 0.0:
         f = 0.0
     return f
@@ -370,13 +384,14 @@ def _arm_stops(fp, cur, stops, torques, nch, dt):
 
     Beyond a stop (the arm's rotation relative to its parent outside ``lo``..``hi``, where
     the step's motion takes it) a one-sided spring and dashpot about the pivot pushes it
-    back (:func:`_stop_force`); ``torques[nch]``: this step's torque on each arm. Until
-    this was found the stops were the knife edges' backward Euler on the arm taken as a
-    free mass, read at the state before the step: an arm its load held on its stop settled
-    deeper by 1 + (k dt + c) dt / m (1.33 at 0.25 ms and 1.07 at 0.0625 ms for a knife
-    arm, 1.10 and 1.03 for a roller arm), a bias of the clamp balance by the step, and an
-    arm striking its stop went in a step late, 58 % deeper than the resolved impact at a
-    knife arm's ω dt = 0.2 (0.25 ms), 4 % now (docs/simulator.md, Convergence on
+    back (:func:`_stop_force`, the rest of the load on the arm carried from the last
+    step); ``torques[nch]``: this step's torque on each arm. Until this was found the
+    stops were the knife edges' backward Euler on the arm taken as a free mass, read at
+    the state before the step: an arm its load held on its stop settled deeper by 1 + (k
+    dt + c) dt / m (1.33 at 0.25 ms and 1.07 at 0.0625 ms for a knife arm, 1.10 and 1.03
+    for a roller arm), a bias of the clamp balance by the step, and an arm striking its
+    stop went in a step late, its deepest rotation 58 % beyond the resolved impact's at a
+    knife arm's ω dt = 0.2 (0.25 ms), 14 % now (docs/simulator.md, Convergence on
     populations; ``tests/unit/sim/test_arm_stops.py``).
     """
     for j in range(stops.shape[0]):
@@ -388,10 +403,18 @@ def _arm_stops(fp, cur, stops, torques, nch, dt):
             w -= cur[pr, OMEGA]
         rel1 = rel + w * dt  # where the step's motion takes the arm
         tq = 0.0
+        x1, rate = 0.0, 0.0
         if rel1 > sp.hi:
-            tq = -_stop_force(sp.k, sp.c, rel1 - sp.hi, w)
+            x1, rate = rel1 - sp.hi, w
         elif rel1 < sp.lo:
-            tq = _stop_force(sp.k, sp.c, sp.lo - rel1, -w)
+            x1, rate = sp.lo - rel1, -w
+        if x1 > 0.0:
+            load = _carried_load(sp.inertia, rate, sp.v_prev, sp.f_prev, dt)
+            f = _stop_force(sp.k, sp.c, sp.inertia, x1, rate, dt, load)
+            sp.v_prev, sp.f_prev = rate, f
+            tq = -f if rel1 > sp.hi else f
+        else:
+            sp.v_prev, sp.f_prev = math.nan, 0.0
         torques[nch, j] = tq
         if tq != 0.0:
             _couple(fp, sp.body, cur[r, POS_X], cur[r, POS_Y], tq)

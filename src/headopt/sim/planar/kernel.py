@@ -163,11 +163,13 @@ sense), the arm's C address ``arm_body`` and record ``arm_record``."""
 #: rate).
 RF_FX, RF_FY, RF_X, RF_Y, RF_N, RF_T, RF_NX, RF_NY, RF_U, RF_UT, RF_SLIP = range(11)
 N_RF = 11
-STOP = record_type(floats=("lo", "hi", "k", "c", "inertia"),
+STOP = record_type(floats=("lo", "hi", "k", "c", "inertia", "v_prev", "f_prev"),
                    ints=("record", "body", "parent_record", "parent"))
 """An arm's compliant rotation stops (grip law): its rotation relative to its parent
 between ``lo`` and ``hi``, beyond them a one-sided spring ``k`` and dashpot ``c`` about
-the pivot (``inertia``: the arm's about its pivot, which sets ``c``); ``body``/``parent``:
+the pivot on the arm's ``inertia`` about it, read where the step's motion takes the arm,
+with the rest of the load on the arm carried from the last step (``v_prev``: the rate
+beyond the stop then, NaN off it; ``f_prev``: the stop's force then); ``body``/``parent``:
 C addresses (``parent`` 0 for the static frame, ``parent_record`` -1)."""
 BRANCH = record_type(floats=("start", "a_par", "diameter", "p_max", "peak", "t_start",
                              "t_end", "lift", "cot", "p", "carry"),

@@ -410,7 +410,7 @@ def _stops(settings: Settings, arms, rec: StepRecorder) -> np.ndarray:
         k = settings.stop_stiffness * L2
         c = 2.0 * settings.stop_damping_ratio * math.sqrt(k * a.stop_inertia)
         dynamic = a.parent.body_type == pymunk.Body.DYNAMIC
-        items[j] = (a.lo, a.hi, k, c, a.stop_inertia, rec.index[a.body.id],
+        items[j] = (a.lo, a.hi, k, c, a.stop_inertia, math.nan, 0.0, rec.index[a.body.id],
                     chipmunk.address(a.body._body),
                     rec.index[a.parent.id] if dynamic else -1,
                     chipmunk.address(a.parent._body) if dynamic else 0)
