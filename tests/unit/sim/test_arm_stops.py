@@ -17,48 +17,76 @@ import numpy as np
 import pytest
 
 from headopt.sim import Settings, simulate
-from headopt.sim.planar.contacts import _implicit_spring
+from headopt.sim.planar.contacts import _carried_load, _implicit_spring, _stop_force
+
+#: a 10 kg mass on a 10 MN/m stop, damping ratio 0.7
+_M, _K = 10.0, 1e7
+_C = 2.0 * 0.7 * math.sqrt(_K * _M)
 
 
-def _spring(k, c, m, x, xdot, dt):
-    """The stops' update: the mass taken as free (no other load)."""
-    return _implicit_spring.py_func(k, c, m, x, xdot, dt, 0.0)
+def _stepped(omega_dt: float, v0: float, load: float, n: int) -> tuple[float, float, float]:
+    """The mass stepped as the loop steps a stop: the force from the step's start (the
+    penetration the step's motion reaches, the rest of the load carried from the last
+    step), then Chipmunk's step, which moves the bodies with their velocities first and
+    then applies the forces (pymunk 7.4). Returns its deepest penetration x ω / v0 (NaN
+    without ``v0``), its speed at the end [m/s] and its penetration x k / P at the end."""
+    dt = omega_dt / math.sqrt(_K / _M)
+    x, v, v_prev, f_prev, x_max = 0.0, v0, math.nan, 0.0, 0.0
+    for _ in range(n):
+        x1 = x + v * dt
+        f = 0.0
+        if x1 > 0.0:
+            load_est = _carried_load.py_func(_M, v, v_prev, f_prev, dt)
+            f = _stop_force.py_func(_K, _C, _M, x1, v, dt, load_est)
+            v_prev, f_prev = v, f
+        else:
+            v_prev, f_prev = math.nan, 0.0
+        x += v * dt
+        v += (load - f) / _M * dt
+        x_max = max(x_max, x)
+    omega = math.sqrt(_K / _M)
+    return (x_max * omega / v0 if v0 else math.nan), v, (x * _K / load if load else math.nan)
 
 
 def _impact(omega_dt: float) -> tuple[float, float]:
-    """A 10 kg mass hitting a 10 MN/m stop (damping ratio 0.7) at 1 m/s, stepped as the
-    loop steps (the force from the step's start, then Chipmunk's semi-implicit Euler):
-    its deepest penetration x ω / v0 and its speed after the bounce [m/s]."""
-    m, k = 10.0, 1e7
-    omega = math.sqrt(k / m)
-    c = 2.0 * 0.7 * math.sqrt(k * m)
-    dt = omega_dt / omega
-    x, v, x_max = 0.0, 1.0, 0.0
-    for _ in range(int(round(40.0 / omega_dt))):
-        f = _spring(k, c, m, x, v, dt) if x > 0.0 else 0.0
-        v -= f / m * dt
-        x += v * dt
-        x_max = max(x_max, x)
-    return x_max * omega, v
+    """The mass hitting the stop at 1 m/s: its deepest penetration x ω / v0 and its speed
+    after the bounce [m/s]."""
+    depth, v, _ = _stepped(omega_dt, 1.0, 0.0, int(round(40.0 / omega_dt)))
+    return depth, v
 
 
-def test_the_stop_update_is_one_sided_and_stable_at_any_step():
-    """Backward Euler of m x'' = -F(x, x'): no tension; an impact never gains speed,
-    even at ω·dt = 20 (the explicit update's limit is 2), and at ω·dt = 0.5 (a roller arm
-    on its stop at 1 ms) it bounces as the resolved impact does (ω·dt = 0.05: 21 % of
-    the impact speed; the one-sided dashpot lets go before the spring is relaxed, so
-    more than a linear oscillator's e^(-ζπ/√(1-ζ²)) = 4.6 %)."""
-    k, c, m = 1e7, 2.0 * 0.7 * math.sqrt(1e8), 10.0
-    assert _spring(k, c, m, -1e-3, 0.0, 1e-3) == 0.0  # off the stop: nothing
-    assert _spring(k, c, m, 1e-4, -50.0, 1e-3) == 0.0  # leaving fast: no pull
-    assert _spring(k, c, m, 1e-4, 0.0, 1e-3) > 0.0
-    for omega_dt in (20.0, 2.0, 0.5, 0.05):
+def test_the_stop_update_is_one_sided_and_bounces_an_impact_off_slower():
+    """No tension; an impact never gains speed up to ω·dt = 1.2 (a knife arm on its stop
+    at 1 ms: 0.82; the linear update is stable to 2), and the impact converges in the
+    step: its deepest penetration is 12 % beyond the resolved one's at ω·dt = 0.2 (a knife
+    arm at 0.25 ms), 5 % at 0.1, and the bounce as the resolved impact's (ω·dt = 0.025:
+    21 % of the impact speed; the one-sided dashpot lets go before the spring is relaxed,
+    so more than a linear oscillator's e^(-ζπ/√(1-ζ²)) = 4.6 %). The former update (the
+    knife edges' backward Euler on a free mass at the state before the step) went in a
+    step late: 55 % deeper at ω·dt = 0.2."""
+    h = 0.5 * 1e-3 / _M
+    assert _stop_force.py_func(_K, _C, _M, 1e-4, -50.0, 1e-3, 0.0) == 0.0  # leaving: no pull
+    assert _stop_force.py_func(_K, _C, _M, 1e-4, 0.0, 1e-3, 0.0) == pytest.approx(
+        _K * 1e-4 / (1.0 + _C * h))
+    for omega_dt in (1.2, 0.82, 0.5, 0.2, 0.05):
         depth, v = _impact(omega_dt)
         assert -1.0 < v < 0.0  # bounced off, slower than it came
-        assert depth <= max(omega_dt, 1.0)  # at most the first step's travel
-    resolved, coarse = _impact(0.05)[1], _impact(0.5)[1]
-    assert coarse == pytest.approx(resolved, rel=0.25)
-    assert resolved == pytest.approx(-0.213, abs=0.01)
+    resolved = _impact(0.025)
+    assert resolved[1] == pytest.approx(-0.214, abs=0.01)
+    assert _impact(0.2)[0] == pytest.approx(resolved[0], rel=0.13)
+    assert _impact(0.1)[0] == pytest.approx(resolved[0], rel=0.06)
+    assert _impact(0.2)[1] == pytest.approx(resolved[1], rel=0.15)
+
+
+@pytest.mark.parametrize("omega_dt", [0.05, 0.2, 0.82, 1.5])
+def test_an_arm_held_on_its_stop_bears_the_load_at_the_stops_stiffness(omega_dt):
+    """Pressed onto the stop by a steady 1 kN it comes to rest at x = P / k at any step:
+    the former update (the arm taken as a free mass) settled at 1 + (k dt + c) dt / m
+    times that, 1.32 at ω·dt = 0.2 (a knife arm at 0.25 ms), which moved a trunk held
+    between a cut and a roller arm on its stop with the step."""
+    _, v, depth = _stepped(omega_dt, 0.0, 1e3, int(round(400.0 / omega_dt)))
+    assert depth == pytest.approx(1.0, rel=1e-9)
+    assert abs(v) < 1e-9
 
 
 def _held(omega_dt: float, carried: bool) -> float:

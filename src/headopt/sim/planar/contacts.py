@@ -362,7 +362,9 @@ def _stop_force(k, c, m, x1, rate, dt, load):
     pivot, ``load`` P the rest of the load about the pivot carried from the last step
     (:func:`_carried_load`). Solved: ``F = (k x1 + c (x' + P dt / 2m)) / (1 + c dt / 2m)``,
     the central difference, so an arm its load holds on its stop bears k x at any step.
-    Stable (a free arm, ζ = 0.7) while ω dt < 2; a knife arm's is 0.82 at 1 ms.
+    Linearly stable while ω dt < 2 (ζ = 0.7); a free arm striking the stop bounces off
+    slower than it came while ω dt < 1.4 (a knife arm's ω dt is 0.82 at 1 ms, a roller
+    arm's 0.28).
     """
     h = 0.5 * dt / m
     f = (k * x1 + c * (rate + load * h)) / (1.0 + c * h)
@@ -390,8 +392,8 @@ def _arm_stops(fp, cur, stops, torques, nch, dt):
     the state before the step: an arm its load held on its stop settled deeper by 1 + (k
     dt + c) dt / m (1.33 at 0.25 ms and 1.07 at 0.0625 ms for a knife arm, 1.10 and 1.03
     for a roller arm), a bias of the clamp balance by the step, and an arm striking its
-    stop went in a step late, its deepest rotation 58 % beyond the resolved impact's at a
-    knife arm's ω dt = 0.2 (0.25 ms), 14 % now (docs/simulator.md, Convergence on
+    stop went in a step late, its deepest rotation 55 % beyond the resolved impact's at a
+    knife arm's ω dt = 0.2 (0.25 ms), 12 % now (docs/simulator.md, Convergence on
     populations; ``tests/unit/sim/test_arm_stops.py``).
     """
     for j in range(stops.shape[0]):
