@@ -42,8 +42,17 @@ motion takes the roller and the trunk, not where they were before it, and their 
 at the rates at the end of the step) and the cutting law at the edge moved by the
 bodies' velocities, its moment at the edge turned with the arm: at the 1 ms of these
 cases energy per metre moved by up to 3 %, peaks by up to 3.6 %, and the crooked
-trunks let a branch more or fewer pass. Regenerate it only when a change of the results
-is intended::
+trunks let a branch more or fewer pass. Regenerated again when the arms' compliant stops
+began to be read at the rotation the step's motion reaches (the spring there, the dashpot
+at the mean of the step's two rates, solved on the arm's inertia with the rest of its load
+carried from the last step), not by the knife edges' backward Euler on the arm taken as a
+free mass at the state before the step (an arm held on its stop settled deeper by 1 + (k
+dt + c) dt / m, 3.4 at 1 ms for a knife arm, and one striking it went in a step late): in
+``compare_runs.py`` 76 of the 552 parts of 15 planar runs moved, every reduced run
+bit-identical; at the 1 ms of these cases energy per metre moved by up to 4.6 %, the
+slip case's peaks by 6.6 %, and the crooked trunk let up to three branches more or fewer
+pass (the re-attack trunk of ``compare_runs.py``, ``policy``, stalled once, not three
+times). Regenerate it only when a change of the results is intended::
 
     python tests/unit/sim/data/make_planar_fixture.py
 
