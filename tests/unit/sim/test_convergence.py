@@ -96,9 +96,11 @@ def changes(case: str, fidelity: str, drive: str) -> tuple[dict, dict, dict]:
 #: step's travel ahead (1.5 % from 0.25 to 0.0625 ms, 7 % to 0.125 ms), 1,197 / 1,252 /
 #: 1,167 / 1,129 / 1,184 N·m at 0.5 / 0.25 / 0.125 / 0.0625 / 0.03125 ms since it is read
 #: where the edge is after the step's motion (10.9 % from 0.25 to 0.0625 ms, 5.7 % to
-#: 0.03125 ms; mean power and energy 1.5 %).
-_OPEN = {("planar", "hydraulic", "paper_standard"): "one supply's peaks",
-         ("planar", "hydraulic", "oak_seed7"): "the peaks after a knife rides off a branch"}
+#: 0.03125 ms; mean power and energy 1.5 %). Since the arms' stops are read at the
+#: rotation the step's motion reaches (the knife arms' opening stops, which an arm riding
+#: off a branch strikes, went in a step late before) it converges: 1,153 / 1,134 N·m at
+#: 0.25 / 0.0625 ms (1.7 %).
+_OPEN = {("planar", "hydraulic", "paper_standard"): "one supply's peaks"}
 
 
 @pytest.mark.slow

@@ -149,12 +149,11 @@ _CONVERGING += [pytest.param("paper_standard", "hydraulic", marks=pytest.mark.xf
     strict=True, reason="the parallel circuit's peaks move 7-8 % "
                         "(docs/simulator.md, Drives)"))]
 _CONVERGING += [("oak_seed7", "torque_limited")]
-# the v1 oak's hydraulic peaks scatter with the step (1,252 -> 1,129 N·m from 0.25 to
-# 0.0625 ms, 1,184 at 0.03125 ms): the drive's recovery after a knife rides off a branch
-# (test_convergence, _OPEN)
-_CONVERGING += [pytest.param("oak_seed7", "hydraulic", marks=pytest.mark.xfail(
-    strict=True, reason="the peaks after a knife rides off a branch scatter with the step "
-                        "(test_convergence)"))]
+# the v1 oak's hydraulic peaks scattered with the step (1,252 -> 1,129 N·m from 0.25 to
+# 0.0625 ms, 1,184 at 0.03125 ms: the drive's recovery after a knife rides off a branch)
+# until the arms' stops were read at the rotation the step's motion reaches: 1,153 ->
+# 1,134 N·m (docs/simulator.md, Convergence on populations)
+_CONVERGING += [("oak_seed7", "hydraulic")]
 
 
 @pytest.mark.slow
