@@ -10,9 +10,10 @@ Chipmunk's step (pymunk 7) moves each body with the velocity it has and then app
 forces to the velocities: a force the loop applies before the step acts at the state that
 motion reaches. The rollers' compliant contacts are read there: their depth where the
 step's motion takes the roller and the trunk (:func:`_trunk_ahead`), their dampers at the
-rates at the end of the step (:func:`_half_step_ahead`); the knife edges and the stops,
-linearly implicit on the mass they stop (:func:`_implicit_spring`), reach that state
-through the velocity they solve for. The cutting law's read point is the same
+rates at the end of the step (:func:`_half_step_ahead`); the arms' stops at the
+rotation the motion reaches (:func:`_stop_force`); the knife edges, linearly implicit on
+the mass they stop (:func:`_implicit_spring`), reach that state through the velocity they
+solve for. The cutting law's read point is the same
 (:func:`_edge_ahead`, ``step_loop._cut_at_knives``).
 """
 
@@ -301,9 +302,7 @@ def _edge_contacts(fp, cfg, st, win, cur, knives, outline, kforces, nch, dt):
         cc = 2.0 * cfg.edge_zeta * math.sqrt(kk * m_tip)
         # the rest of the load on the tip along h (its cylinder's clamp, the cut's moment,
         # the arm's joint), carried from the last step by the tip's momentum balance
-        load = 0.0
-        if knife.v_prev == knife.v_prev:
-            load = m_tip * (hdot - knife.v_prev) / dt + knife.f_prev
+        load = _carried_load(m_tip, hdot, knife.v_prev, knife.f_prev, dt)
         f_across = _implicit_spring(kk, cc, m_tip, pen, hdot, dt, load)
         knife.f_prev = f_across
         knife.v_prev = hdot
@@ -327,13 +326,48 @@ def _implicit_spring(k, c, m, x, xdot, dt, load):
     Backward Euler of m x'' = P - F for F = k x + c x': F = (k x + (k dt + c) (x' +
     P dt / m)) / (1 + (k dt + c) dt / m), stable at any step; no tension (F >= 0). ``x``
     the penetration, ``xdot`` its current rate, ``load`` P the rest of the load on the
-    mass along x (the knife edges pass it from the last step, the arms' stops 0: the mass
-    taken as free). With P = 0 a contact held by a steady load P settles at F = k x /
-    (1 + (k dt + c) dt / m), softer by that factor (1.63 for the knife edges at 0.25 ms);
-    with it F = k x at rest.
+    mass along x (the knife edges pass it from the last step). With P = 0 (the mass taken
+    as free) a contact held by a steady load P settles at F = k x / (1 + (k dt + c) dt /
+    m), softer by that factor (1.63 for the knife edges at 0.25 ms); with it F = k x at
+    rest.
     """
     kc = k * dt + c
     f = (k * x + kc * (xdot + load * dt / m)) / (1.0 + kc * dt / m)
+    if f < 0.0:
+        f = 0.0
+    return f
+
+
+@njit(cache=True, inline="always")
+def _carried_load(m, xdot, v_prev, f_prev, dt):
+    """The rest of the load on a contact's mass along x, carried from the last step.
+
+    The mass's momentum balance over the last step: ``P = m (x' - x'_prev) / dt +
+    F_prev`` (its rate now and then, the contact's force then); 0 on a contact's first
+    step (NaN ``v_prev``), where the mass is taken as free.
+    """
+    if v_prev == v_prev:
+        return m * (xdot - v_prev) / dt + f_prev
+    return 0.0
+
+
+@njit(cache=True, inline="always")
+def _stop_force(k, c, m, x1, rate, dt, load):
+    """A compliant stop's force at the rotation the step's motion reaches; no tension.
+
+    Chipmunk moves the arm by its rate before it applies the forces, so the spring is
+    read at ``x1`` (the rotation beyond the stop after that motion, x + x' dt) and the
+    dashpot at the rate there, the mean of the rate over this step and over the next,
+    which the force sets: x'' = x' + (P - F) dt / m on the arm's inertia ``m`` about its
+    pivot, ``load`` P the rest of the load about the pivot carried from the last step
+    (:func:`_carried_load`). Solved: ``F = (k x1 + c (x' + P dt / 2m)) / (1 + c dt / 2m)``,
+    the central difference, so an arm its load holds on its stop bears k x at any step.
+    Linearly stable while ω dt < 2 (ζ = 0.7); a free arm striking the stop bounces off
+    slower than it came while ω dt < 1.4 (a knife arm's ω dt is 0.82 at 1 ms, a roller
+    arm's 0.28).
+    """
+    h = 0.5 * dt / m
+    f = (k * x1 + c * (rate + load * h)) / (1.0 + c * h)
     if f < 0.0:
         f = 0.0
     return f
@@ -350,9 +384,17 @@ def _couple(fp, body, x, y, torque):
 def _arm_stops(fp, cur, stops, torques, nch, dt):
     """The arms' compliant rotation stops (grip law), each on its arm and its parent.
 
-    Beyond a stop (the arm's rotation relative to its parent outside ``lo``..``hi``) a
-    one-sided spring and dashpot about the pivot (:func:`_implicit_spring` on the arm's
-    inertia about its pivot) pushes it back; ``torques[nch]``: this step's torque on each arm.
+    Beyond a stop (the arm's rotation relative to its parent outside ``lo``..``hi``, where
+    the step's motion takes it) a one-sided spring and dashpot about the pivot pushes it
+    back (:func:`_stop_force`, the rest of the load on the arm carried from the last
+    step); ``torques[nch]``: this step's torque on each arm. Until this was found the
+    stops were the knife edges' backward Euler on the arm taken as a free mass, read at
+    the state before the step: an arm its load held on its stop settled deeper by 1 + (k
+    dt + c) dt / m (1.33 at 0.25 ms and 1.07 at 0.0625 ms for a knife arm, 1.10 and 1.03
+    for a roller arm), a bias of the clamp balance by the step, and an arm striking its
+    stop went in a step late, its deepest rotation 55 % beyond the resolved impact's at a
+    knife arm's ω dt = 0.2 (0.25 ms), 12 % now (docs/simulator.md, Convergence on
+    populations; ``tests/unit/sim/test_arm_stops.py``).
     """
     for j in range(stops.shape[0]):
         sp = stops[j]
@@ -361,11 +403,20 @@ def _arm_stops(fp, cur, stops, torques, nch, dt):
         if pr >= 0:
             rel -= cur[pr, ANGLE]
             w -= cur[pr, OMEGA]
+        rel1 = rel + w * dt  # where the step's motion takes the arm
         tq = 0.0
-        if rel > sp.hi:
-            tq = -_implicit_spring(sp.k, sp.c, sp.inertia, rel - sp.hi, w, dt, 0.0)
-        elif rel < sp.lo:
-            tq = _implicit_spring(sp.k, sp.c, sp.inertia, sp.lo - rel, -w, dt, 0.0)
+        x1, rate = 0.0, 0.0
+        if rel1 > sp.hi:
+            x1, rate = rel1 - sp.hi, w
+        elif rel1 < sp.lo:
+            x1, rate = sp.lo - rel1, -w
+        if x1 > 0.0:
+            load = _carried_load(sp.inertia, rate, sp.v_prev, sp.f_prev, dt)
+            f = _stop_force(sp.k, sp.c, sp.inertia, x1, rate, dt, load)
+            sp.v_prev, sp.f_prev = rate, f
+            tq = -f if rel1 > sp.hi else f
+        else:
+            sp.v_prev, sp.f_prev = math.nan, 0.0
         torques[nch, j] = tq
         if tq != 0.0:
             _couple(fp, sp.body, cur[r, POS_X], cur[r, POS_Y], tq)
