@@ -301,7 +301,7 @@ class Tree:
         """The fields, the branches as one column per :class:`TreeBranch` field.
 
         A population's pickle (to the workers of a study) is then one list of numbers per
-        field rather than one record per branch: half the time each way.
+        field rather than one record per branch: made in half the time.
         """
         state = self.__dict__.copy()
         rows = list(map(_BRANCH_ROW, state.pop("branches")))
