@@ -55,13 +55,7 @@ def tubes(tree, sides=(16, 6, 4, 3)):
 
 
 def write_mesh(tree, path: str | os.PathLike) -> Path:
-    """Write the tree as a triangle mesh: ``.obj`` (Wavefront) or ``.ply`` (ASCII).
-
-    Parameters
-    ----------
-    path : str or PathLike
-        Output file; the suffix chooses the format.
-    """
+    """:meth:`headopt.trees.Tree.write_mesh`: ``.obj`` (Wavefront) or ``.ply`` (ASCII)."""
     path = Path(path)
     v, f = tubes(tree)
     if path.suffix.lower() == ".obj":
@@ -81,16 +75,9 @@ def write_mesh(tree, path: str | os.PathLike) -> Path:
         raise ValueError(f"write_mesh: path {str(path)!r} must end in .obj or .ply")
     return path
 
-def write_png(tree, path: str | os.PathLike, *, dpi: int = 110) -> Path:
-    """Picture of the tree: two side views, and the trunk's sweep and taper.
 
-    Parameters
-    ----------
-    path : str or PathLike
-        Output ``.png`` file.
-    dpi : int
-        Resolution [dots per inch].
-    """
+def write_png(tree, path: str | os.PathLike, *, dpi: int = 110) -> Path:
+    """:meth:`headopt.trees.Tree.write_png`: two side views, the trunk's sweep and taper."""
     # matplotlib loads only when a tree is drawn: headopt.trees is on the command
     # line's start-up path
     from matplotlib.collections import LineCollection
