@@ -103,7 +103,8 @@ def assert_same_result(a, b) -> None:
 
 
 #: further interrupt points: the first unit, and late in the run
-MORE_POINTS = {"simulation": ["1:SIGINT", "5:SIGTERM"], "sobol": ["64:SIGTERM", "448:SIGINT"],
+MORE_POINTS = {"simulation": ["1:SIGINT", "5:SIGTERM", "3:SIGINT:swallowed"],
+               "sobol": ["64:SIGTERM", "448:SIGINT", "192:SIGTERM:swallowed"],
                "monte_carlo": ["1:SIGINT", "5:SIGINT"]}
 POINTS = [(k, CASES[k][2]) for k in CASES] + [(k, h) for k, hs in MORE_POINTS.items()
                                               for h in hs]
@@ -117,7 +118,9 @@ def test_an_interrupted_study_resumes_to_the_uninterrupted_result(kind, hook, tm
     name, sets, _ = CASES[kind]
     study = validate_study(ROOT / "studies" / f"{name}.yaml", sets).study
     assert study.kind == kind
-    rows, signame = hook.split(":")
+    # "swallowed": the signal comes from a finaliser, which swallows its exception; the
+    # stop must get through all the same
+    rows, signame, *_ = hook.split(":")
     monkeypatch.setenv(HOOK, hook)
     with terminate_as_interrupt(), pytest.raises(KeyboardInterrupt) as info:
         _run_kind(study, tmp_path / "a")
@@ -137,6 +140,22 @@ def _cli(name, sets, out):
     for k, v in sets.items():
         cmd += ["--set", f"{k}={v}"]
     return cmd
+
+
+def test_without_its_remembering_a_swallowed_interrupt_is_lost(tmp_path, monkeypatch):
+    # what the "swallowed" hook stands for: outside terminate_as_interrupt, Python's own
+    # SIGINT handler raises into the code the signal landed in, which discards it, and the
+    # study runs to its end (what a Ctrl-C in a finaliser did to a study on two workers)
+    name, sets, _ = CASES["simulation"]
+    study = validate_study(ROOT / "studies" / f"{name}.yaml", sets).study
+    monkeypatch.setenv(HOOK, "3:SIGINT:swallowed")
+    swallowed = []
+    monkeypatch.setattr(sys, "unraisablehook", swallowed.append)
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    result = _run_kind(study, tmp_path / "a")
+    assert [type(u.exc_value) for u in swallowed] == [KeyboardInterrupt]
+    assert result.summary["reused_from_store"] == 0
+    assert _rows(tmp_path / "a" / "evaluations.sqlite") > 3
 
 
 @pytest.mark.slow
@@ -173,7 +192,7 @@ def test_ctrl_c_on_two_workers_prints_one_line_and_keeps_the_finished_runs(tmp_p
     assert proc.poll() is None, "the study ended before it could be interrupted"
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130
+    assert proc.returncode == 130, err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     stored = _rows(work / "store" / "evaluations.sqlite")
     assert 2 <= stored < 33

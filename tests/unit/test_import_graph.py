@@ -29,9 +29,9 @@ PACKAGE = "headopt"
 # builders sit below the study runner, which calls them (they never read a study).
 LAYERS: tuple[tuple[str, ...], ...] = (
     # the dependency guard, lazy package names, input errors and the closest-name helper,
-    # progress lines and bars, figures without pyplot:
+    # progress lines and bars, figures without pyplot, remembered stop signals:
     # none imports anything of headopt
-    ("_versions", "_lazy", "_figures", "errors", "progress"),
+    ("_versions", "_lazy", "_figures", "errors", "progress", "interrupts"),
     ("laws",),
     ("geometry",),
     ("params",),

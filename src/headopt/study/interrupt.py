@@ -17,10 +17,10 @@ from __future__ import annotations
 
 import contextlib
 import signal
-import threading
 from collections.abc import Iterator
 from pathlib import Path
 
+from headopt.interrupts import remembered
 from headopt.uq.store import ResultStore, StoreCorruptedError
 
 __all__ = ["StudyInterrupted", "StudyTerminated", "EXIT_INTERRUPTED",
@@ -60,25 +60,18 @@ class StudyInterrupted(KeyboardInterrupt):
                          f"{self.work_folder}; run the same command again to resume")
 
 
-def _raise_terminated(signum, frame) -> None:
-    raise StudyTerminated()
-
-
 @contextlib.contextmanager
 def terminate_as_interrupt() -> Iterator[None]:
     """Within the block, SIGTERM raises :class:`StudyTerminated` (as Ctrl-C would).
 
-    Only in the main thread (elsewhere signals cannot be handled); the previous handler
-    is restored on leaving.
+    Both stop signals are remembered until they get through
+    (:func:`headopt.interrupts.remembered`): one swallowed on its way (by a finaliser
+    the garbage collector ran when it came) is raised again at the next results-store
+    commit, or on leaving the block. Only in the main thread (elsewhere signals cannot be
+    handled); the previous handlers are restored on leaving.
     """
-    if threading.current_thread() is not threading.main_thread():
+    with remembered({signal.SIGINT: KeyboardInterrupt, signal.SIGTERM: StudyTerminated}):
         yield
-        return
-    previous = signal.signal(signal.SIGTERM, _raise_terminated)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
 
 
 def stored_units(store_dir: Path) -> int:

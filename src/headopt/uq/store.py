@@ -28,6 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from headopt import interrupts
+
 __all__ = ["ResultStore", "StoreCorruptedError", "StoreRecord", "evaluation_keys",
            "FORMAT_VERSION"]
 
@@ -94,6 +96,16 @@ def evaluation_keys(model_fingerprint: str, values: dict[str, np.ndarray], root_
             h.update(f"|stream:{int(root_seed)}:1:{int(i)}".encode())
         out.append(h.hexdigest())
     return out
+
+
+class _SignalInFinaliser:
+    """Testing hook's object: its finaliser signals this process."""
+
+    def __init__(self, sig: int) -> None:
+        self.sig = sig
+
+    def __del__(self) -> None:
+        signal.raise_signal(self.sig)
 
 
 def _checksum(key: str, index: int, status: str, reason: str | None, outputs: str) -> str:
@@ -262,6 +274,7 @@ class ResultStore:
                 "WHERE key='row_count'", (added,))
         if added and _SIGNAL_HOOK_ENV in os.environ:
             self._signal_hook(added)
+        interrupts.check()  # a stop signal that something swallowed: stop here, stored
         return added
 
     def _signal_hook(self, added: int) -> None:
@@ -271,11 +284,20 @@ class ResultStore:
         interrupts a study at a known point, right after the commit that brings the
         store to N rows or more, as a user or a scheduler would; the tests of resuming
         use it. A store that already held N rows is not signalled again.
+        ``"N:SIGINT:swallowed"`` sends the signal from a finaliser, as the garbage
+        collector would run one when the signal comes: the exception it raises there is
+        swallowed (unraisable), and the stop must still get through.
         """
-        rows, _, name = os.environ[_SIGNAL_HOOK_ENV].partition(":")
+        rows, _, rest = os.environ[_SIGNAL_HOOK_ENV].partition(":")
+        name, _, mode = rest.partition(":")
         after = len(self)
-        if after - added < int(rows) <= after:
-            os.kill(os.getpid(), getattr(signal, name or "SIGINT"))
+        if not after - added < int(rows) <= after:
+            return
+        sig = getattr(signal, name or "SIGINT")
+        if mode == "swallowed":
+            _SignalInFinaliser(sig)  # dropped at once: its finaliser runs here
+        else:
+            os.kill(os.getpid(), sig)
 
     def keys(self) -> set[str]:
         """All stored keys."""
