@@ -47,8 +47,8 @@ def remembered(signals: dict[int, type[BaseException]]) -> Iterator[None]:
         :class:`KeyboardInterrupt`, so that ``except Exception`` lets it through).
 
     A stop exception swallowed by a finaliser is raised again by the next :func:`check`
-    or on leaving the block. On leaving, the previous signal handlers and unraisable
-    hook are restored.
+    or on leaving the block. A signal ignored on entry stays ignored. On leaving, the
+    previous signal handlers and unraisable hook are restored.
     """
     global _pending
     if threading.current_thread() is not threading.main_thread():
@@ -64,7 +64,10 @@ def remembered(signals: dict[int, type[BaseException]]) -> Iterator[None]:
         else:
             previous_hook(unraisable)
 
-    previous = {num: signal.signal(num, _raiser(exc)) for num, exc in signals.items()}
+    # a signal ignored on entry stays ignored (a background job of a script: the shell
+    # set SIGINT so, as POSIX has it)
+    previous = {num: signal.signal(num, _raiser(exc)) for num, exc in signals.items()
+                if signal.getsignal(num) is not signal.SIG_IGN}
     sys.unraisablehook = note_swallowed_stop
     outer, _pending = _pending, None
     try:

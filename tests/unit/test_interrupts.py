@@ -100,3 +100,14 @@ def test_a_results_store_commit_raises_a_swallowed_signal_after_keeping_its_row(
             db.write([("b", 1, "ok", None, {"y": 2.0}, 0.1)])
             pytest.fail("the commit did not raise the swallowed signal")  # pragma: no cover
         assert db.keys() == {"a", "b"}
+
+
+def test_a_signal_ignored_on_entry_stays_ignored():
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with interrupts.remembered({signal.SIGINT: _Stop}):
+            assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+            signal.raise_signal(signal.SIGINT)  # ignored: nothing raises
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, before)
