@@ -6,7 +6,7 @@ callback run by the garbage collector, as joblib's and loky's objects have), Pyt
 reports the exception as unraisable ("Exception ignored") and goes on: the Ctrl-C is
 lost and a study that was asked to stop runs to its end. Within :func:`remembered`, a
 stop exception that reaches :data:`sys.unraisablehook` is noted instead, and
-:func:`check`, which the results store calls after each commit
+:func:`raise_swallowed`, which the results store calls after each commit
 (``ResultStore.write``), raises it again; so does the end of the block. A stop costs
 at most the units of work in flight, wherever the signal landed.
 
@@ -22,7 +22,7 @@ import sys
 import threading
 from collections.abc import Iterator
 
-__all__ = ["remembered", "check", "pending"]
+__all__ = ["remembered", "raise_swallowed", "swallowed"]
 
 #: the stop exception a finaliser swallowed in the open :func:`remembered` block
 #: (``None``: none)
@@ -46,7 +46,7 @@ def remembered(signals: dict[int, type[BaseException]]) -> Iterator[None]:
         Signal number to the exception its handler raises (a subclass of
         :class:`KeyboardInterrupt`, so that ``except Exception`` lets it through).
 
-    A stop exception swallowed by a finaliser is raised again by the next :func:`check`
+    A stop exception swallowed by a finaliser is raised again by the next :func:`raise_swallowed`
     or on leaving the block. A signal ignored on entry stays ignored. On leaving, the
     previous signal handlers and unraisable hook are restored.
     """
@@ -72,7 +72,7 @@ def remembered(signals: dict[int, type[BaseException]]) -> Iterator[None]:
     outer, _pending = _pending, None
     try:
         yield
-        check()  # swallowed after the last commit: the block did not finish its work
+        raise_swallowed()  # swallowed after the last commit: the block did not finish its work
     finally:
         _pending = outer
         sys.unraisablehook = previous_hook
@@ -80,12 +80,12 @@ def remembered(signals: dict[int, type[BaseException]]) -> Iterator[None]:
             signal.signal(num, handler)
 
 
-def pending() -> type[BaseException] | None:
+def swallowed() -> type[BaseException] | None:
     """The stop exception a finaliser swallowed in the open block, or ``None``."""
     return _pending
 
 
-def check() -> None:
+def raise_swallowed() -> None:
     """Raise (once) the stop exception a finaliser swallowed in the open block, if any.
 
     Called where stopping keeps every finished unit: right after a results-store commit.

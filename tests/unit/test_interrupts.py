@@ -2,10 +2,11 @@
 
 The failure it prevents, shown with a real finaliser: a SIGINT whose handler runs while
 the garbage collector runs a ``__del__`` raises there, Python reports the exception as
-"ignored" and goes on. Inside :func:`remembered` the next :func:`check` (the results
+"ignored" and goes on. Inside :func:`remembered` the next :func:`raise_swallowed` (the results
 store's commit) or the end of the block raises it again.
 """
 
+import contextlib
 import gc
 import signal
 import sys
@@ -27,12 +28,16 @@ class _Stop(KeyboardInterrupt):
     pass
 
 
-@pytest.fixture
-def unraisable(monkeypatch):
-    """What Python reports as "Exception ignored" (collected here, not printed)."""
-    seen = []
-    monkeypatch.setattr(sys, "unraisablehook", seen.append)
-    return seen
+@contextlib.contextmanager
+def _unraisable():
+    """What Python reports as "Exception ignored" within the block (collected, not
+    printed). Set in the test's body: pytest puts its own hook around each test call."""
+    seen, before = [], sys.unraisablehook
+    sys.unraisablehook = seen.append
+    try:
+        yield seen
+    finally:
+        sys.unraisablehook = before
 
 
 def _swallow_in_finaliser():
@@ -41,32 +46,35 @@ def _swallow_in_finaliser():
     gc.collect()
 
 
-def test_python_loses_a_sigint_raised_in_a_finaliser(unraisable):
+def test_python_loses_a_sigint_raised_in_a_finaliser():
     # the default handler: the KeyboardInterrupt is reported as ignored, nothing raises
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
-    _swallow_in_finaliser()
+    with _unraisable() as unraisable:
+        _swallow_in_finaliser()
     assert [type(u.exc_value) for u in unraisable] == [KeyboardInterrupt]
-    interrupts.check()  # outside a remembered block: nothing to raise
+    interrupts.raise_swallowed()  # outside a remembered block: nothing to raise
 
 
-def test_the_next_check_raises_a_signal_swallowed_in_a_finaliser(unraisable):
-    with pytest.raises(_Stop), interrupts.remembered({signal.SIGINT: _Stop}):
+def test_the_next_check_raises_a_signal_swallowed_in_a_finaliser():
+    with (_unraisable() as unraisable, pytest.raises(_Stop),
+          interrupts.remembered({signal.SIGINT: _Stop})):
         _swallow_in_finaliser()
         assert unraisable == []  # noted, not reported
-        assert interrupts.pending() is _Stop
-        interrupts.check()
-        pytest.fail("check() did not raise the swallowed signal")  # pragma: no cover
-    assert interrupts.pending() is None
+        assert interrupts.swallowed() is _Stop
+        interrupts.raise_swallowed()
+        pytest.fail("raise_swallowed() did not raise the swallowed signal")  # pragma: no cover
+    assert interrupts.swallowed() is None
 
 
-def test_leaving_the_block_raises_a_swallowed_signal_and_restores_the_handler(unraisable):
+def test_leaving_the_block_raises_a_swallowed_signal_and_restores_the_handler():
     before = signal.getsignal(signal.SIGINT)
-    with pytest.raises(_Stop), interrupts.remembered({signal.SIGINT: _Stop}):
+    with (_unraisable(), pytest.raises(_Stop),
+          interrupts.remembered({signal.SIGINT: _Stop})):
         assert signal.getsignal(signal.SIGINT) is not before
         _swallow_in_finaliser()
     assert signal.getsignal(signal.SIGINT) is before
-    assert interrupts.pending() is None
-    interrupts.check()
+    assert interrupts.swallowed() is None
+    interrupts.raise_swallowed()
 
 
 def test_a_signal_that_gets_through_is_not_raised_again():
@@ -74,16 +82,16 @@ def test_a_signal_that_gets_through_is_not_raised_again():
     with interrupts.remembered({signal.SIGINT: _Stop}):
         with pytest.raises(_Stop):
             signal.raise_signal(signal.SIGINT)
-        assert interrupts.pending() is None
-        interrupts.check()
+        assert interrupts.swallowed() is None
+        interrupts.raise_swallowed()
 
 
-def test_other_unraisable_exceptions_still_reach_the_previous_hook(unraisable):
+def test_other_unraisable_exceptions_still_reach_the_previous_hook():
     class Faulty:
         def __del__(self):
             raise RuntimeError("a finaliser's own error")
 
-    with interrupts.remembered({signal.SIGINT: _Stop}):
+    with _unraisable() as unraisable, interrupts.remembered({signal.SIGINT: _Stop}):
         obj = Faulty()
         del obj
         gc.collect()
@@ -91,9 +99,9 @@ def test_other_unraisable_exceptions_still_reach_the_previous_hook(unraisable):
 
 
 def test_a_results_store_commit_raises_a_swallowed_signal_after_keeping_its_row(
-        tmp_path, unraisable):
+        tmp_path):
     path = tmp_path / "evaluations.sqlite"
-    with ResultStore(path) as db:
+    with _unraisable(), ResultStore(path) as db:
         with pytest.raises(_Stop), interrupts.remembered({signal.SIGINT: _Stop}):
             db.write([("a", 0, "ok", None, {"y": 1.0}, 0.1)])
             _swallow_in_finaliser()

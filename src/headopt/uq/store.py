@@ -274,7 +274,7 @@ class ResultStore:
                 "WHERE key='row_count'", (added,))
         if added and _SIGNAL_HOOK_ENV in os.environ:
             self._signal_hook(added)
-        interrupts.check()  # a stop signal that something swallowed: stop here, stored
+        interrupts.raise_swallowed()  # a stop signal that something swallowed: stop here, stored
         return added
 
     def _signal_hook(self, added: int) -> None:
