@@ -52,7 +52,12 @@ dt + c) dt / m, 3.4 at 1 ms for a knife arm, and one striking it went in a step 
 bit-identical; at the 1 ms of these cases energy per metre moved by up to 4.6 %, the
 slip case's peaks by 6.6 %, and the crooked trunk let up to three branches more or fewer
 pass (the re-attack trunk of ``compare_runs.py``, ``policy``, stalled once, not three
-times). Regenerate it only when a change of the results is intended::
+times). Regenerated again when a log fed to its mark began to end at the mark (its
+distance, and the cuts it ends in, without the last step's overshoot beyond it, up to
+v·dt): in ``compare_runs.py`` 24 of the 552 parts of 14 planar runs moved, every reduced
+run bit-identical; here only the KPIs of the distance moved, in 5 of the 7 cases (mean
+speed, energy and time per metre, by up to 0.27 %, the slip case). Regenerate it only
+when a change of the results is intended::
 
     python tests/unit/sim/data/make_planar_fixture.py
 
