@@ -21,7 +21,7 @@ import pytest
 
 from headopt.head import load_head
 from headopt.sim.api import simulate
-from headopt.sim.planar.run import _fed_to_mark, _in_progress
+from headopt.sim.planar.run import _in_progress
 from headopt.sim.result import Settings
 from headopt.sim.trunk import TrunkProfile
 
@@ -41,11 +41,7 @@ def test_a_bucked_stems_logs_are_cut_at_their_marks_at_any_step(dt):
     assert [lg["fed_m"] for lg in logs[:2]] == pytest.approx([2.5, 2.5], abs=1e-12)
 
 
-def test_the_overshoot_is_left_out_of_the_distance_and_the_cuts_in_progress():
-    scene = types.SimpleNamespace(start_s=1.0, end_s=3.5)
-    assert _fed_to_mark(3.5004, scene) == pytest.approx((2.5, 0.0004), abs=1e-15)
-    assert _fed_to_mark(3.49, scene) == pytest.approx((2.49, 0.0), abs=1e-15)  # short of it
-    assert _fed_to_mark(0.9, scene) == (0.0, 0.0)
+def test_the_cuts_in_progress_are_taken_back_by_the_overshoot():
     fields = [("knife", "i8"), ("severed", "i8"), ("carry", "f8"), ("p", "f8"),
               ("p_max", "f8"), ("lift", "f8"), ("peak", "f8")]
     items = np.array([

@@ -431,47 +431,21 @@ def _in_progress(items: np.ndarray, knives, over: float = 0.0) -> list[dict[str,
 
     A branch its knife is in and has neither cut through nor let pass; its penetration
     and the edge's lift at the last step (a carried cut not met yet: its own), taken back
-    to the mark: ``over`` [m] is how far the last step took the feed beyond its mark
-    (:func:`_fed_to_mark`), and the edge was that much less deep in the branch when the
-    feed reached it (its deepest point too, where the cut was deepening).
+    by ``over``, the last step's overshoot of the mark (``run_planar``): the edge was that
+    much less deep when the feed reached the mark (its deepest point too, where the cut
+    was deepening).
     """
     cuts = []
     for i, it in enumerate(items):
-        if int(it["knife"]) < 0 or int(it["severed"]):
-            continue
-        p_max = float(it["p_max"])
-        if it["carry"] == it["carry"]:
-            p = float(it["carry"])
-        else:
-            p = float(it["p"])
-            if over > 0.0:
-                if p_max <= p:
-                    p_max = max(p_max - over, 0.0)
-                p = max(p - over, 0.0)
-        cuts.append(cut_in_progress(i, knives[int(it["knife"])].name, p, p_max,
-                                    float(it["lift"]) if it["lift"] == it["lift"] else 0.0,
-                                    float(it["peak"])))
+        if int(it["knife"]) >= 0 and not int(it["severed"]):
+            p, p_max = float(it["p"]), float(it["p_max"])
+            if it["carry"] == it["carry"]:
+                p = float(it["carry"])
+            elif over > 0.0:
+                p, p_max = max(p - over, 0.0), (max(p_max - over, 0.0) if p_max <= p else p_max)
+            cuts.append(cut_in_progress(i, knives[int(it["knife"])].name, p, p_max, float(
+                it["lift"]) if it["lift"] == it["lift"] else 0.0, float(it["peak"])))
     return cuts
-
-
-def _fed_to_mark(s_upper: float, scene: Scene) -> tuple[float, float]:
-    """The distance a run fed to its end [m] and how far its last step overshot the mark.
-
-    The feed ends at the first step that takes the upper knives' station ``s_upper`` to the
-    mark ``scene.end_s`` (or beyond): the step's motion overshoots it by up to v·dt, the
-    feed moving at the braking curve's creep or, when the drive overruns the command (the
-    hydraulic drive's oil driving the rollers on), faster. The log ends at the mark
-    itself, so the distance stops there and the overshoot is returned to take the cuts in
-    progress back to it (:func:`_in_progress`). Before this a bucked stem's next log was
-    cut where the last step ended, the overshoot (up to 0.25 mm at 0.125 ms on a feed
-    at 2 m/s) adding up over the logs: as-harvested oak 1 with the hydraulic drive
-    started its seventh log 0.68 mm farther along the stem at 0.125 ms than at 0.0625 ms
-    and 0.9 mm than at 0.025 ms, enough to turn a knife's race with its lift on branch 12
-    (cut or let pass) and with it the last log's first attack (docs/simulator.md,
-    Convergence on populations).
-    """
-    over = max(s_upper - scene.end_s, 0.0)
-    return max(s_upper - over - scene.start_s, 0.0), over
 
 
 def _arbiter_deeper(rec: StepRecorder, limit: float) -> bool:
@@ -789,7 +763,10 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
             key=(t_end, 5, 0))
     ts = _timeseries(ki, online_names, measures, arms, subframes)
     ev = log.table()  # chronological, as they happened
-    distance, over = _fed_to_mark(float(st["s_upper"]), scene)
+    # the log ends at its mark, not up to v·dt beyond it where its last step ended (a bucked
+    # stem's next log was cut there, the overshoots adding up: docs/simulator.md)
+    over = max(float(st["s_upper"]) - scene.end_s, 0.0)
+    distance = max(float(st["s_upper"]) - over - scene.start_s, 0.0)
     meta = dict(meta)
     meta.update(stubs=[{"branch": bi, "stub_m": g} for bi, g in sorted(outcome.stubs.items())],
                 cuts_in_progress=_in_progress(items, knives, over),
