@@ -426,17 +426,26 @@ class _Outcome(NamedTuple):
     stubs: dict  #: branch index -> the stub its cut left [m] (the branches cut)
 
 
-def _in_progress(items: np.ndarray, knives) -> list[dict[str, Any]]:
+def _in_progress(items: np.ndarray, knives, over: float = 0.0) -> list[dict[str, Any]]:
     """The cuts the run ended with a knife in (:func:`headopt.sim.core.carry.cut_in_progress`).
 
     A branch its knife is in and has neither cut through nor let pass; its penetration
-    and the edge's lift at the last step (a carried cut not met yet: its own).
+    and the edge's lift at the last step (a carried cut not met yet: its own), taken back
+    by ``over``, the last step's overshoot of the mark (``run_planar``): the edge was that
+    much less deep when the feed reached the mark (its deepest point too, where the cut
+    was deepening).
     """
-    return [cut_in_progress(i, knives[int(it["knife"])].name,
-                            float(it["carry"] if it["carry"] == it["carry"] else it["p"]),
-                            float(it["p_max"]), float(it["lift"]) if it["lift"] == it["lift"]
-                            else 0.0, float(it["peak"]))
-            for i, it in enumerate(items) if int(it["knife"]) >= 0 and not int(it["severed"])]
+    cuts = []
+    for i, it in enumerate(items):
+        if int(it["knife"]) >= 0 and not int(it["severed"]):
+            p, p_max = float(it["p"]), float(it["p_max"])
+            if it["carry"] == it["carry"]:
+                p = float(it["carry"])
+            elif over > 0.0:
+                p, p_max = max(p - over, 0.0), (max(p_max - over, 0.0) if p_max <= p else p_max)
+            cuts.append(cut_in_progress(i, knives[int(it["knife"])].name, p, p_max, float(
+                it["lift"]) if it["lift"] == it["lift"] else 0.0, float(it["peak"])))
+    return cuts
 
 
 def _arbiter_deeper(rec: StepRecorder, limit: float) -> bool:
@@ -754,9 +763,13 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
             key=(t_end, 5, 0))
     ts = _timeseries(ki, online_names, measures, arms, subframes)
     ev = log.table()  # chronological, as they happened
+    # the log ends at its mark, not up to v·dt beyond it where its last step ended (a bucked
+    # stem's next log was cut there, the overshoots adding up: docs/simulator.md)
+    over = max(float(st["s_upper"]) - scene.end_s, 0.0)
+    distance = max(float(st["s_upper"]) - over - scene.start_s, 0.0)
     meta = dict(meta)
     meta.update(stubs=[{"branch": bi, "stub_m": g} for bi, g in sorted(outcome.stubs.items())],
-                cuts_in_progress=_in_progress(items, knives),
+                cuts_in_progress=_in_progress(items, knives, over),
                 end_reason=outcome.reason, stalled=outcome.stalled,
                 attempts=int(st["attempts"]), roller_radius_m=R,
                 nominal_roller_clamp_N=scene.nominal_roller_clamp)
@@ -772,7 +785,6 @@ def run_planar(scene: Scene, settings: Settings, stall_policy: StallPolicy | Non
     if scene.ground_drag > 0.0:  # the top and crown dragging on the ground
         energy["ground_drag_losses_J"] = float(st["ground_work"])
         energy["residual_J"] -= energy["ground_drag_losses_J"]
-    distance = max(float(st["s_upper"]) - scene.start_s, 0.0)
     n_cut = int(np.count_nonzero(items["severed"] == 1))
     pk = rec.peaks
     n_steps = int(st["step"])
