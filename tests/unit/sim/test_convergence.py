@@ -88,6 +88,33 @@ def changes(case: str, fidelity: str, drive: str) -> tuple[dict, dict, dict]:
 #: energy 2.2 %): the first step of the window that opens at 0.438 s, where the torque
 #: carried in (1,397 / 1,340 / 1,311 N·m in the 10 ms before it) is the response to the
 #: 0.345 s impact, still first order in the step.
+#: Since the arms' stops are read at the rotation the step's motion reaches, 1,174 / 872 /
+#: 848 / 843 N·m and 54.6 / 40.5 / 39.6 / 39.4 kW at 0.25 / 0.125 / 0.0625 / 0.03125 ms
+#: (38 % from 0.25 to 0.0625 ms; mean power 19.04 / 18.80 / 18.80 / 18.80 kW, 1.3 %).
+#: Up to 1.3 s the runs stay close (the stem's sideways position within 1.8 / 0.34 mm of
+#: the 0.03125 ms run's at 0.25 / 0.125 ms; the 0.345 s impact converges, the lower right
+#: knife's clamp peaking at 65.7 / 65.4 / 65.3 / 65.3 kN), and the 0.25 ms run falls on the
+#: other side of two thresholds. (1) The start-up ends where the trunk first reaches 99 % of the
+#: feed speed (3.96 m/s): the speed's maximum after the impact, at 0.443 s, where the upper
+#: right knife strikes its opening stop (0.4390 / 0.4380 / 0.4379 / 0.4378 s), is 3.968 /
+#: 3.957 / 3.954 / 3.954 m/s, so only at 0.25 ms does the start-up end there (0.440 s;
+#: 0.487 s at the finer steps), and the tail of branch 1's window to 0.447 s, where the
+#: circuit carries 1,174 N·m in from its response to the impact, counts as a branch
+#: contact. (2) Without it the 0.25 ms peak is 1,043 N·m (at the finer steps 872 / 848 / 843,
+#: the peak itself): the first step of branch 12's window (1.788 s), on the falling flank of
+#: the response to the upper left knife striking its opening stop at 1.704 s at 0.25 ms and
+#: 1.686 / 1.685 / 1.684 s at the finer steps. The runs part between 1.3 and 1.6 s (the
+#: lower right knife is on its stop at 1.32-1.36 s at the finer steps, not at 0.25 ms; the
+#: stem's sideways position at 1.6 s is 6.2 / 1.2 mm off the 0.03125 ms run's at 0.25 /
+#: 0.125 ms), and at 0.25 ms branch 11 meets the upper right knife on its opening stop 50 mm
+#: off the stem (passed at p = 2 mm, 1.664 s) instead of being cut by the lower right knife
+#: at 1.908 s (bench/peak_windows.py; the arms' stops from the loop's stop torques).
+#: Tried, not kept: the knife edges' crushing contact read at the depth the step's motion
+#: reaches with the stops' central dashpot (``_stop_force``) halves the 0.25 ms run's
+#: differences (the speed's maximum 3.963 m/s, the upper left knife's strike at 1.691 s,
+#: branch 11 cut by the lower knife) but leaves 1,154 / 862 / 847 / 840 N·m (925 N·m at
+#: 0.25 ms without the start-up's tail); the valve's command at mid-step, the meter-out
+#: orifice at the implicit midpoint and 10-30 solver iterations leave the peaks as they are.
 #: The hydraulic drive's peaks on the v1 oak (planar) scatter with the step, in no order:
 #: the peak is the drive's recovery after a knife rides off branches 48 and 49, and how
 #: deep a knife gets before it rides off a branch (the lift's balance) moves with the

@@ -144,10 +144,15 @@ _CONVERGING = [(c, d) for c in ("benchmark", "paper_standard")
 # branch contacts' peaks 1,435 -> 1,187 N·m and 61.7 -> 52.0 kW from 1 to 0.25 ms; from
 # 0.25 ms the peak is the first step of a window, the torque carried in from before it
 # (docs/simulator.md, Drives: a second-order stop update does not converge it); with the
-# knife edges' carried load and the windows' drive lag 1,298 -> 1,199 N·m, 59.5 -> 55.5 kW
+# knife edges' carried load and the windows' drive lag 1,298 -> 1,199 N·m, 59.5 -> 55.5 kW;
+# since the arms' stops are read at the rotation the step's motion reaches 1,174 -> 848 N·m,
+# 54.6 -> 39.6 kW (38 %): at 0.25 ms only, the start-up ends at 0.440 s (the speed's
+# maximum after the 0.345 s impact 3.968 m/s, 3.954 at 0.0625 ms, the start-up's end at
+# 3.96) and a window's tail counts; without it 1,043 N·m at branch 12's window, where the
+# upper left knife's strike on its opening stop comes 19 ms later (test_convergence's note)
 _CONVERGING += [pytest.param("paper_standard", "hydraulic", marks=pytest.mark.xfail(
-    strict=True, reason="the parallel circuit's peaks move 7-8 % "
-                        "(docs/simulator.md, Drives)"))]
+    strict=True, reason="the parallel circuit's peaks move 38 % "
+                        "(test_convergence: two thresholds at 0.25 ms)"))]
 _CONVERGING += [("oak_seed7", "torque_limited")]
 # the v1 oak's hydraulic peaks scattered with the step (1,252 -> 1,129 N·m from 0.25 to
 # 0.0625 ms, 1,184 at 0.03125 ms: the drive's recovery after a knife rides off a branch)
