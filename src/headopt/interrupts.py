@@ -46,9 +46,9 @@ def remembered(signals: dict[int, type[BaseException]]) -> Iterator[None]:
         Signal number to the exception its handler raises (a subclass of
         :class:`KeyboardInterrupt`, so that ``except Exception`` lets it through).
 
-    A stop exception swallowed by a finaliser is raised again by the next :func:`raise_swallowed`
-    or on leaving the block. A signal ignored on entry stays ignored. On leaving, the
-    previous signal handlers and unraisable hook are restored.
+    A stop exception swallowed by a finaliser is raised again by the next
+    :func:`raise_swallowed` or on leaving the block. A signal ignored on entry stays
+    ignored. On leaving, the previous signal handlers and unraisable hook are restored.
     """
     global _pending
     if threading.current_thread() is not threading.main_thread():
@@ -72,7 +72,7 @@ def remembered(signals: dict[int, type[BaseException]]) -> Iterator[None]:
     outer, _pending = _pending, None
     try:
         yield
-        raise_swallowed()  # swallowed after the last commit: the block did not finish its work
+        raise_swallowed()  # swallowed after the last commit: the work did not finish
     finally:
         _pending = outer
         sys.unraisablehook = previous_hook
